@@ -1,0 +1,322 @@
+"""The simple (and compound) pendulum, exactly: PHYSICS.md §6.
+
+θ̈ + (g/l) sin θ = 0, with θ measured from the downward vertical. The motion is
+classified by the energy e = E/(m g l) = l θ̇²/(2g) − cos θ:
+
+- oscillation (−1 < e < 1): sin(θ/2) = k sn(ω0 t + u0, k), k² = (1 + e)/2,
+  period T = 4 K(k)/ω0;
+- rotation (e > 1): θ/2 = am(ω0 t/k + u0, k), k² = 2/(e + 1), one full turn
+  takes T = 2 k K(k)/ω0;
+- separatrix (e = 1): sin(θ/2) = tanh(ω0 t + u0); θ → ±π only as t → ∞.
+
+A bob with its own moment of inertia I about its centre (the *compound*
+pendulum, inertia ratio ρ = I/(m l²)) obeys the same equation with the
+equivalent length l_eq = l (1 + ρ), so every function takes ``inertia_ratio``
+and accounts for it exactly. The rod tension (the force along the rod on the
+bob, positive when pulling it towards the pivot) is m(l θ̇² + g cos θ) whatever ρ.
+
+scipy's elliptic functions take the parameter m = k², not the modulus k. Near
+the separatrix, 1 − k² is formed from cos²(θ0/2) directly and K is evaluated
+with ``ellipkm1`` so that amplitudes within 1e-8 rad of π keep full precision.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from scipy.special import ellipj, ellipkinc, ellipkm1
+
+from analytic._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
+
+# Inputs carry rounding: an energy within this many ulps of e = 1 is the separatrix
+# to within the precision of the initial conditions themselves.
+SEPARATRIX_ULPS = 16
+
+
+class PendulumRegime(StrEnum):
+    """Which of the three kinds of motion §6 distinguishes."""
+
+    OSCILLATION = "oscillation"
+    ROTATION = "rotation"
+    SEPARATRIX = "separatrix"
+
+
+def _check_common(length, g, inertia_ratio) -> tuple[float, float, float]:
+    length = float(as_positive("length", length))
+    g = float(as_positive("g", g))
+    inertia_ratio = float(as_nonnegative("inertia_ratio", inertia_ratio))
+    return length, g, inertia_ratio
+
+
+def _wrap(theta):
+    """Angle in [−π, π) and the multiple of 2π removed."""
+    turns = np.floor((theta + np.pi) / (2 * np.pi))
+    return theta - 2 * np.pi * turns, turns
+
+
+def energy(theta, theta_dot, length: float, g: float, inertia_ratio: float = 0.0):
+    """Dimensionless energy e = E/(m g l) = l_eq θ̇²/(2g) − cos θ (§6).
+
+    Args:
+        theta: angle from the downward vertical, rad (array or scalar).
+        theta_dot: angular velocity, rad/s (same shape as ``theta``).
+        length: rod length l > 0, m.
+        g: gravitational acceleration > 0, m/s².
+        inertia_ratio: ρ = I_cm/(m l²) >= 0 of the bob; l_eq = l(1 + ρ).
+
+    Returns:
+        e, with −1 at rest at the bottom, 1 on the separatrix.
+    """
+    length, g, inertia_ratio = _check_common(length, g, inertia_ratio)
+    theta = as_finite("theta", theta)
+    theta_dot = as_finite("theta_dot", theta_dot)
+    l_eq = length * (1.0 + inertia_ratio)
+    return scalar_or_array(l_eq * theta_dot**2 / (2 * g) - np.cos(theta))
+
+
+def rod_tension(theta, theta_dot, length: float, g: float, mass: float):
+    """Tension of the rod, T = m (l θ̇² + g cos θ), N (§6); negative in compression.
+
+    Args:
+        theta: angle from the downward vertical, rad.
+        theta_dot: angular velocity, rad/s.
+        length: rod length l > 0, m (pivot to the bob's centre of mass).
+        g: gravitational acceleration > 0, m/s².
+        mass: bob mass m > 0, kg.
+    """
+    length, g, _ = _check_common(length, g, 0.0)
+    mass = float(as_positive("mass", mass))
+    theta = as_finite("theta", theta)
+    theta_dot = as_finite("theta_dot", theta_dot)
+    return scalar_or_array(mass * (length * theta_dot**2 + g * np.cos(theta)))
+
+
+def _one_minus_e(theta0, omega0, l_eq, g):
+    """1 − e formed without cancellation near the separatrix: 2cos²(θ/2) − l θ̇²/(2g)."""
+    return 2 * np.cos(theta0 / 2) ** 2 - l_eq * omega0**2 / (2 * g)
+
+
+def classify(theta0, omega0, length: float, g: float, inertia_ratio: float = 0.0):
+    """Regime of the motion started at (θ0, θ̇0) (§6).
+
+    Args:
+        theta0: initial angle, rad, scalar.
+        omega0: initial angular velocity, rad/s, scalar.
+        length, g, inertia_ratio: as in :func:`energy`.
+
+    Returns:
+        The :class:`PendulumRegime`. Energies within ``SEPARATRIX_ULPS`` ulps of
+        e = 1 count as the separatrix.
+    """
+    length, g, inertia_ratio = _check_common(length, g, inertia_ratio)
+    theta0 = float(as_finite("theta0", theta0))
+    omega0 = float(as_finite("omega0", omega0))
+    one_minus_e = float(_one_minus_e(theta0, omega0, length * (1 + inertia_ratio), g))
+    if abs(one_minus_e) <= SEPARATRIX_ULPS * np.finfo(float).eps:
+        return PendulumRegime.SEPARATRIX
+    return PendulumRegime.OSCILLATION if one_minus_e > 0 else PendulumRegime.ROTATION
+
+
+def period(theta0, omega0=0.0, *, length: float, g: float, inertia_ratio: float = 0.0):
+    """Exact period: of the oscillation, or of one full turn of a rotation (§6).
+
+    T = 4 K(k)/ω0 for an oscillation (k² = (1 + e)/2), T = 2 k K(k)/ω0 for a
+    rotation (k² = 2/(e + 1)), infinite on the separatrix; ω0 = √(g/l_eq).
+
+    Args:
+        theta0: initial angle(s), rad; broadcast against ``omega0``.
+        omega0: initial angular velocity(ies), rad/s.
+        length: rod length > 0, m.
+        g: gravitational acceleration > 0, m/s².
+        inertia_ratio: ρ = I_cm/(m l²) >= 0; l_eq = l(1 + ρ).
+
+    Returns:
+        Period(s) in s (``inf`` on the separatrix).
+    """
+    length, g, inertia_ratio = _check_common(length, g, inertia_ratio)
+    theta0, omega0 = np.broadcast_arrays(as_finite("theta0", theta0), as_finite("omega0", omega0))
+    l_eq = length * (1 + inertia_ratio)
+    natural = math.sqrt(g / l_eq)
+    one_minus_e = _one_minus_e(theta0, omega0, l_eq, g)
+    e = 1 - one_minus_e
+    tol = SEPARATRIX_ULPS * np.finfo(float).eps
+    result = np.full(theta0.shape, np.inf)
+    osc = one_minus_e > tol
+    rot = one_minus_e < -tol
+    # Oscillation: 1 − k² = (1 − e)/2.
+    result[osc] = 4 * ellipkm1(one_minus_e[osc] / 2) / natural
+    # Rotation: k² = 2/(e + 1), 1 − k² = (e − 1)/(e + 1).
+    k_rot = np.sqrt(2 / (e[rot] + 1))
+    result[rot] = 2 * k_rot * ellipkm1(-one_minus_e[rot] / (e[rot] + 1)) / natural
+    return scalar_or_array(result)
+
+
+def period_series(theta0, *, length: float, g: float, terms: int = 10):
+    """Partial sum of the period series, from rest at θ0 (§6).
+
+    T = 2π √(l/g) [1 + Σ_{j=1}^{terms} ((2j−1)!!/(2j)!!)² k^{2j}], k = sin(θ0/2).
+    It converges slowly as k → 1; it is the teaching counterpart of :func:`period`.
+
+    Args:
+        theta0: amplitude(s), rad, |θ0| < π.
+        length: rod length > 0, m.
+        g: gravitational acceleration > 0, m/s².
+        terms: number of correction terms >= 0.
+    """
+    length, g, _ = _check_common(length, g, 0.0)
+    theta0 = as_finite("theta0", theta0)
+    if not np.all(np.abs(theta0) < np.pi):
+        raise ValueError(f"theta0 must satisfy |theta0| < pi, got {theta0!r}")
+    if int(terms) != terms or terms < 0:
+        raise ValueError(f"terms must be a non-negative integer, got {terms!r}")
+    k2 = np.sin(theta0 / 2) ** 2
+    total = np.ones_like(k2)
+    coefficient = 1.0
+    power = np.ones_like(k2)
+    for j in range(1, int(terms) + 1):
+        coefficient *= ((2 * j - 1) / (2 * j)) ** 2
+        power = power * k2
+        total = total + coefficient * power
+    return scalar_or_array(2 * np.pi * math.sqrt(length / g) * total)
+
+
+@dataclass(frozen=True)
+class PendulumMotion:
+    """The exact motion from given initial conditions; build it with :func:`motion`."""
+
+    length: float
+    """Rod length l, m (pivot to the bob's centre of mass)."""
+    g: float
+    """Gravitational acceleration, m/s²."""
+    theta0: float
+    """Initial angle from the downward vertical, rad."""
+    omega0: float
+    """Initial angular velocity θ̇(0), rad/s."""
+    inertia_ratio: float
+    """ρ = I_cm/(m l²) of the bob; the θ dynamics is that of length l(1 + ρ)."""
+    regime: PendulumRegime
+    """Oscillation, rotation or separatrix, from the initial energy."""
+    energy: float
+    """e = E/(m g l), conserved."""
+    modulus: float
+    """Elliptic modulus k (k² = (1+e)/2 oscillating, 2/(e+1) rotating, 1 on the separatrix)."""
+    period: float
+    """Period of the oscillation or of one turn, s; inf on the separatrix."""
+    natural_frequency: float
+    """ω0 = √(g/l_eq), rad/s."""
+    _phase0: float
+    """Initial argument u0 of the Jacobi (or tanh) functions."""
+    _direction: float
+    """+1 or −1: the sense of a rotation or separatrix motion."""
+    _turns: float
+    """Multiple of 2π about which an oscillation takes place."""
+
+    def _argument(self, t):
+        t = as_finite("t", t)
+        if self.regime is PendulumRegime.ROTATION:
+            return self.natural_frequency * t / self.modulus + self._phase0
+        return self.natural_frequency * t + self._phase0
+
+    def theta(self, t):
+        """θ(t), rad, continuous (unwrapped) through rotations."""
+        u = self._argument(t)
+        offset = 2 * np.pi * self._turns
+        if self.regime is PendulumRegime.OSCILLATION:
+            sn = ellipj(u, self.modulus**2)[0]
+            return scalar_or_array(offset + 2 * np.arcsin(np.clip(self.modulus * sn, -1, 1)))
+        if self.regime is PendulumRegime.ROTATION:
+            amplitude = ellipj(u, self.modulus**2)[3]
+            return scalar_or_array(offset + self._direction * 2 * amplitude)
+        return scalar_or_array(offset + self._direction * 2 * np.arcsin(np.tanh(u)))
+
+    def theta_dot(self, t):
+        """θ̇(t), rad/s."""
+        u = self._argument(t)
+        w = self.natural_frequency
+        if self.regime is PendulumRegime.OSCILLATION:
+            cn = ellipj(u, self.modulus**2)[1]
+            return scalar_or_array(2 * self.modulus * w * cn)
+        if self.regime is PendulumRegime.ROTATION:
+            dn = ellipj(u, self.modulus**2)[2]
+            return scalar_or_array(self._direction * 2 * w * dn / self.modulus)
+        return scalar_or_array(self._direction * 2 * w / np.cosh(u))
+
+    def tension_over_weight(self, t):
+        """T(t)/(m g) = l θ̇²/g + cos θ, the rod tension in units of the bob's weight."""
+        return scalar_or_array(
+            self.length * self.theta_dot(t) ** 2 / self.g + np.cos(self.theta(t))
+        )
+
+
+def motion(
+    theta0: float,
+    omega0: float = 0.0,
+    *,
+    length: float,
+    g: float,
+    inertia_ratio: float = 0.0,
+) -> PendulumMotion:
+    """The exact pendulum motion started at (θ0, θ̇0); the regime is chosen from them (§6).
+
+    Args:
+        theta0: initial angle from the downward vertical, rad (any real).
+        omega0: initial angular velocity, rad/s.
+        length: rod length > 0, m.
+        g: gravitational acceleration > 0, m/s².
+        inertia_ratio: ρ = I_cm/(m l²) >= 0 of the bob (compound pendulum).
+
+    Raises:
+        ValueError: for a non-finite or out-of-domain argument, or the unstable
+            upright equilibrium (cos θ0 = −1 with θ̇0 = 0), which never moves in
+            exact arithmetic and has no defined period.
+    """
+    length, g, inertia_ratio = _check_common(length, g, inertia_ratio)
+    theta0 = float(as_finite("theta0", theta0))
+    omega0 = float(as_finite("omega0", omega0))
+    if omega0 == 0.0 and math.cos(theta0) == -1.0:
+        raise ValueError(
+            f"theta0 = {theta0!r} with omega0 = 0 is the unstable upright equilibrium; "
+            "it has no period (choose |theta0| < pi)"
+        )
+    l_eq = length * (1 + inertia_ratio)
+    w = math.sqrt(g / l_eq)
+    regime = classify(theta0, omega0, length, g, inertia_ratio)
+    e = l_eq * omega0**2 / (2 * g) - math.cos(theta0)
+    wrapped, turns = _wrap(theta0)
+    direction = 1.0 if omega0 >= 0 else -1.0
+    if regime is PendulumRegime.OSCILLATION:
+        k = math.sqrt((1 + e) / 2)
+        if k == 0.0:  # at rest at the bottom: θ ≡ 2π·turns whatever the phase
+            phase0 = 0.0
+        else:
+            sn0 = min(1.0, max(-1.0, math.sin(wrapped / 2) / k))
+            cn0 = omega0 / (2 * k * w)
+            phase0 = float(ellipkinc(math.atan2(sn0, cn0), k * k))
+        turns_kept = float(turns)
+    elif regime is PendulumRegime.ROTATION:
+        k = math.sqrt(2 / (e + 1))
+        # θ/2 = direction · am(u): u0 = F(direction · θ0/2), am is continuous in u.
+        phase0 = float(ellipkinc(direction * theta0 / 2, k * k))
+        turns_kept = 0.0
+    else:
+        k = 1.0
+        phase0 = math.atanh(direction * math.sin(wrapped / 2))
+        turns_kept = float(turns)
+    return PendulumMotion(
+        length=length,
+        g=g,
+        theta0=theta0,
+        omega0=omega0,
+        inertia_ratio=inertia_ratio,
+        regime=regime,
+        energy=e,
+        modulus=k,
+        period=float(period(theta0, omega0, length=length, g=g, inertia_ratio=inertia_ratio)),
+        natural_frequency=w,
+        _phase0=phase0,
+        _direction=direction,
+        _turns=turns_kept,
+    )

@@ -1,0 +1,214 @@
+"""The exact pendulum of analytic/pendulum.py against mpmath, DOP853 and its own identities."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+
+from analytic import pendulum as P
+
+G = 9.81
+L = 1.0
+
+# Frozen with mpmath at mp.dps = 40, g = mpf('9.81'), l = 1:
+#   oscillation from rest: 4*sqrt(l/g)*ellipk(sin(theta0/2)**2)
+#   rotation from theta = 0: e = l*w**2/(2g) - 1, k2 = 2/(e+1), 2*sqrt(k2)*ellipk(k2)/sqrt(g/l)
+# theta0 is the float given (for pi - 1e-6, mpf(math.pi - 1e-6), the exact double).
+PERIOD_CASES = [
+    # PHYSICS.md's own check values, a moderate and a large amplitude.
+    pytest.param(1.0, 0.0, 2.139137600558688844797731026662088, id="theta0=1.0"),
+    pytest.param(3.0, 0.0, 5.158066754267865913204453616986581, id="theta0=3.0"),
+    # Small-amplitude limit: T -> 2 pi sqrt(l/g) (1 + theta0^2/16).
+    pytest.param(1e-4, 0.0, 2.006066681964439117468146029603636, id="small-amplitude"),
+    # k -> 1: within 2.6e-6 rad of the top, K(k) grows like ln(4/k').
+    pytest.param(3.14159, 0.0, 19.05312993720638768664715385923506, id="near-top-2.6e-6"),
+    # Closer still: 1 - k^2 = cos^2(theta0/2) ~ 2.5e-13, where forming k^2 first loses digits.
+    pytest.param(math.pi - 1e-6, 0.0, 20.29947056416000961317781990841302, id="near-top-1e-6"),
+    # Rotation: PHYSICS.md's check value, one full turn from theta = 0 at 10 rad/s.
+    pytest.param(0.0, 10.0, 0.708914091785200412065337709281871, id="rotation-10"),
+]
+
+
+@pytest.mark.parametrize(("theta0", "omega0", "expected"), PERIOD_CASES)
+def test_period_against_mpmath(theta0, omega0, expected):
+    got = P.period(theta0, omega0, length=L, g=G)
+    # ellipkm1 is accurate to a few ulps; the near-top case amplifies the 1-ulp
+    # rounding of theta0 itself by d ln T / d theta0 ~ 1/(pi - theta0), hence rtol 1e-11.
+    assert_allclose(got, expected, rtol=1e-11, atol=0)
+
+
+# Frozen with mpmath at mp.dps = 40 (g = 9.81, l = 1):
+#   oscillation from rest at theta0 = 2: u = w t + ellipk(k^2), theta = 2 asin(k sn(u)),
+#   theta_dot = 2 k w cn(u), k = sin(1), w = sqrt(g);
+#   rotation from 0 at 10 rad/s: theta = 2 am(w t/k), am found as findroot of ellipf(phi, k^2) = u;
+#   separatrix from 0: theta = 2 asin(tanh(w t)).
+TRAJECTORY_CASES = [
+    # Large oscillation, mid-period and after several periods (phase accumulates).
+    pytest.param(2.0, 0.0, 1.3, -1.99516014149785267323790672138478, id="osc-t1.3"),
+    pytest.param(2.0, 0.0, 7.77, 1.765258882288234989056166020071419, id="osc-t7.77"),
+    # Rotation: theta unwrapped past three turns.
+    pytest.param(0.0, 10.0, 2.5, 22.13778204058671949797312402421722, id="rotation-t2.5"),
+    # Separatrix: close to the top, where tanh saturates.
+    pytest.param(0.0, 2 * math.sqrt(G), 0.8, 2.815832357908074608122753458031238, id="separatrix"),
+]
+
+
+@pytest.mark.parametrize(("theta0", "omega0", "t", "expected"), TRAJECTORY_CASES)
+def test_theta_against_mpmath(theta0, omega0, t, expected):
+    got = P.motion(theta0, omega0, length=L, g=G).theta(t)
+    assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_theta_dot_against_mpmath():
+    # Same point as "osc-t1.3" above: 2 k w cn(u) at mp.dps = 40.
+    got = P.motion(2.0, 0.0, length=L, g=G).theta_dot(1.3)
+    assert_allclose(got, -0.2940074429615819285344677671929205, rtol=1e-11, atol=1e-12)
+
+
+def _dop853(theta0, omega0, t_end, times, length=L, g=G):
+    solution = solve_ivp(
+        lambda t, y: [y[1], -(g / length) * np.sin(y[0])],
+        (0, t_end),
+        [theta0, omega0],
+        method="DOP853",
+        # Tighter than the 1e-12 asked of the check: near the separatrix (case
+        # "large-oscillation") DOP853 at 1e-12 itself drifts by 6e-10 over 10 s.
+        rtol=1e-13,
+        atol=1e-13,
+        t_eval=times,
+    )
+    return solution.y
+
+
+@pytest.mark.parametrize(
+    ("theta0", "omega0", "t_end"),
+    [
+        pytest.param(0.3, 0.0, 10.0, id="small-oscillation"),
+        pytest.param(0.5, -2.0, 10.0, id="oscillation-moving-start"),
+        pytest.param(2.9, 0.7, 10.0, id="large-oscillation"),
+        pytest.param(7.0, 1.0, 10.0, id="oscillation-about-2pi"),
+        pytest.param(0.0, 10.0, 10.0, id="rotation"),
+        pytest.param(1.0, -9.0, 10.0, id="rotation-backwards"),
+        # The separatrix is unstable: DOP853's 1e-12 grows like exp(w t), so compare briefly.
+        pytest.param(0.0, 2 * math.sqrt(G), 2.0, id="separatrix"),
+    ],
+)
+def test_motion_against_dop853(theta0, omega0, t_end):
+    times = np.linspace(0, t_end, 101)
+    exact = P.motion(theta0, omega0, length=L, g=G)
+    theta, theta_dot = _dop853(theta0, omega0, t_end, times)
+    # DOP853 at rtol 1e-13 over ~5 periods accumulates ~1e-11 (rotation: on ~100 rad).
+    assert_allclose(exact.theta(times), theta, rtol=1e-10, atol=1e-9)
+    assert_allclose(exact.theta_dot(times), theta_dot, rtol=1e-10, atol=1e-9)
+
+
+def test_compound_pendulum_is_the_simple_one_of_equivalent_length():
+    # A bob with I_cm = rho m l^2 swings as length l(1 + rho); check against that ODE.
+    rho = 0.05
+    times = np.linspace(0, 8, 81)
+    exact = P.motion(1.2, 0.0, length=L, g=G, inertia_ratio=rho)
+    theta, _ = _dop853(1.2, 0.0, 8, times, length=L * (1 + rho))
+    assert_allclose(exact.theta(times), theta, rtol=1e-10, atol=1e-10)
+    assert_allclose(exact.period, P.period(1.2, length=L * (1 + rho), g=G), rtol=1e-15, atol=0)
+
+
+@pytest.mark.parametrize(
+    ("theta0", "omega0", "regime"),
+    [
+        (1.0, 0.0, P.PendulumRegime.OSCILLATION),
+        (3.14, 0.0, P.PendulumRegime.OSCILLATION),
+        (0.0, 10.0, P.PendulumRegime.ROTATION),
+        (math.pi, 0.1, P.PendulumRegime.ROTATION),
+        (0.0, 2 * math.sqrt(G), P.PendulumRegime.SEPARATRIX),
+        (0.0, -2 * math.sqrt(G), P.PendulumRegime.SEPARATRIX),
+    ],
+)
+def test_regime_is_chosen_from_initial_conditions(theta0, omega0, regime):
+    assert P.classify(theta0, omega0, L, G) is regime
+    assert P.motion(theta0, omega0, length=L, g=G).regime is regime
+
+
+def test_separatrix_period_is_infinite():
+    assert P.period(0.0, 2 * math.sqrt(G), length=L, g=G) == math.inf
+
+
+def test_period_is_vectorised():
+    amplitudes = np.array([0.1, 1.0, 3.0])
+    expected = [P.period(a, length=L, g=G) for a in amplitudes]
+    assert_allclose(P.period(amplitudes, length=L, g=G), expected, rtol=0, atol=0)
+
+
+def test_series_converges_to_the_elliptic_period():
+    # k = sin(0.5) ~ 0.48: terms fall like k^(2j), so 40 terms reach rounding.
+    exact = P.period(1.0, length=L, g=G)
+    assert_allclose(P.period_series(1.0, length=L, g=G, terms=40), exact, rtol=1e-14, atol=0)
+    # And the partial sums approach it from below, monotonically.
+    partial = [P.period_series(1.0, length=L, g=G, terms=n) for n in range(6)]
+    assert all(a < b < exact for a, b in zip(partial, partial[1:], strict=False))
+    assert partial[0] == pytest.approx(2 * math.pi / math.sqrt(G), rel=1e-15)
+
+
+def test_tension_matches_the_energy_form():
+    # PHYSICS.md §6: m (l theta_dot^2 + g cos theta) = m g (3 cos theta + 2 e).
+    exact = P.motion(2.0, 0.5, length=L, g=G)
+    t = np.linspace(0, 5, 50)
+    e = P.energy(exact.theta(t), exact.theta_dot(t), L, G)
+    assert_allclose(
+        exact.tension_over_weight(t), 3 * np.cos(exact.theta(t)) + 2 * e, rtol=1e-12, atol=1e-12
+    )
+    assert_allclose(P.rod_tension(0.0, 0.0, L, G, 2.0), 2.0 * G, rtol=1e-15, atol=0)
+
+
+amplitude = st.floats(min_value=1e-3, max_value=3.14, allow_nan=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(a=amplitude, b=amplitude)
+def test_period_increases_with_amplitude(a, b):
+    if a == b:
+        return
+    low, high = sorted((a, b))
+    assert P.period(low, length=L, g=G) < P.period(high, length=L, g=G)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    theta0=st.floats(min_value=-6.0, max_value=6.0),
+    omega0=st.floats(min_value=-12.0, max_value=12.0),
+)
+def test_energy_is_conserved_along_the_exact_motion(theta0, omega0):
+    if omega0 == 0.0 and math.cos(theta0) == -1.0:
+        return
+    exact = P.motion(theta0, omega0, length=L, g=G)
+    t = np.linspace(0, 3, 31)
+    e = P.energy(exact.theta(t), exact.theta_dot(t), L, G)
+    # Near the separatrix sn/cn lose digits as k -> 1 (the parameter m = k^2 rounds).
+    assert_allclose(e, exact.energy, rtol=0, atol=1e-8)
+    assert_allclose(exact.theta(0.0), theta0, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"theta0": 1.0, "length": -1.0, "g": G}, "length"),
+        ({"theta0": 1.0, "length": 1.0, "g": 0.0}, "g"),
+        ({"theta0": float("nan"), "length": 1.0, "g": G}, "theta0"),
+        ({"theta0": 1.0, "omega0": float("inf"), "length": 1.0, "g": G}, "omega0"),
+        ({"theta0": 1.0, "length": 1.0, "g": G, "inertia_ratio": -0.1}, "inertia_ratio"),
+        ({"theta0": math.pi, "length": 1.0, "g": G}, "upright equilibrium"),
+    ],
+)
+def test_bad_input_names_the_argument(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        P.motion(**kwargs)
+
+
+def test_series_rejects_the_top():
+    with pytest.raises(ValueError, match="theta0"):
+        P.period_series(math.pi, length=L, g=G)
+    with pytest.raises(ValueError, match="terms"):
+        P.period_series(1.0, length=L, g=G, terms=-1)
