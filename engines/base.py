@@ -1,0 +1,178 @@
+"""The adapter surface every engine presents to the harness.
+
+An :class:`Engine` knows its name, version, options and how to open a
+:class:`Simulation` of a scenario; the scenario supplies, per engine, a builder
+that lays its bodies into the engine and says how to read its channels. The
+harness then only calls :meth:`Simulation.advance` once per step.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from scenarios.base import Scenario
+
+
+class EngineNotInstalled(RuntimeError):
+    """The engine's Python package does not import; the message says how to install it."""
+
+
+class ScenarioUnsupported(RuntimeError):
+    """The engine cannot express the scenario; the message gives the physical reason."""
+
+
+class SimulationDiverged(RuntimeError):
+    """The engine itself reported a blow-up (MuJoCo's bad-acceleration reset, say)."""
+
+
+@dataclass(frozen=True)
+class OptionSpec:
+    """One engine option that a user may set with ``--option ENGINE.NAME=VALUE``."""
+
+    name: str
+    """Key after the engine's name, e.g. ``integrator``."""
+    default: Any
+    """Value of the default profile."""
+    doc: str
+    """What it changes in the engine, in one line."""
+    choices: tuple[str, ...] | None = None
+    """Allowed values of a string option; None for a number."""
+    minimum: float | None = None
+    """Smallest allowed value of a numeric option."""
+    integer: bool = False
+    """Whether a numeric option must be a whole number."""
+
+    def parse(self, engine: str, raw: Any) -> Any:
+        """Turn a user's value (a string from the CLI, or already typed) into the option's type."""
+        label = f"option {engine}.{self.name}"
+        if self.choices is not None:
+            value = str(raw)
+            if value not in self.choices:
+                raise ValueError(f"{label} must be one of {', '.join(self.choices)}, got {raw!r}")
+            return value
+        try:
+            number = float(raw)
+        except (TypeError, ValueError):
+            raise ValueError(f"{label} must be a number, got {raw!r}") from None
+        if not np.isfinite(number):
+            raise ValueError(f"{label} must be finite, got {raw!r}")
+        if self.integer:
+            if number != int(number):
+                raise ValueError(f"{label} must be a whole number, got {raw!r}")
+            number = int(number)
+        if self.minimum is not None and number < self.minimum:
+            raise ValueError(f"{label} must be >= {self.minimum}, got {raw!r}")
+        return number
+
+
+class Simulation(ABC):
+    """One running model of a scenario in an engine. Use it as a context manager."""
+
+    channels: tuple[str, ...]
+    """Names of the values :meth:`advance` writes, in row order."""
+    model_info: dict[str, float]
+    """Facts of the built model the reference must know (the bob's inertia, say)."""
+
+    @abstractmethod
+    def advance(self, row: np.ndarray) -> None:
+        """Write every channel at the current time into ``row``, then take one step.
+
+        Constraint forces that an engine only computes while stepping belong to
+        the state at the start of that step, so they land in the same row as it.
+        """
+
+    def close(self) -> None:
+        """Release the engine's resources (a Bullet client, say); nothing by default."""
+        return None
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class Engine(ABC):
+    """An engine behind the common surface: name, version, options, simulations."""
+
+    name: str
+    """Short name used on the command line and in the results store."""
+    module: str
+    """Python module to import."""
+    distribution: str
+    """PyPI distribution that provides it (for the install hint and the version)."""
+    options: tuple[OptionSpec, ...] = ()
+    """Options a user may set; their defaults form the engine's default profile."""
+    profile_doc: str = ""
+    """What the default profile is and why, one paragraph."""
+
+    def available(self) -> bool:
+        """Whether the engine's package imports here."""
+        try:
+            importlib.import_module(self.module)
+        except ImportError:
+            return False
+        return True
+
+    def require(self):
+        """Import and return the engine's module, or raise :class:`EngineNotInstalled`."""
+        try:
+            return importlib.import_module(self.module)
+        except ImportError as error:
+            raise EngineNotInstalled(
+                f"engine {self.name!r} needs the Python package {self.distribution!r}: "
+                f"install it with `python -m pip install {self.distribution}` ({error})"
+            ) from error
+
+    def version(self) -> str:
+        """Version of the installed engine package, or "not installed"."""
+        try:
+            return importlib.metadata.version(self.distribution)
+        except importlib.metadata.PackageNotFoundError:
+            return "not installed"
+
+    def default_options(self) -> dict[str, Any]:
+        """The default profile as a mapping of option name to value."""
+        return {spec.name: spec.default for spec in self.options}
+
+    def check_options(self, options: Mapping[str, Any] | None) -> dict[str, Any]:
+        """Validate user options against :attr:`options` and fill in the defaults.
+
+        Raises:
+            ValueError: an unknown option or a bad value, naming both.
+        """
+        known = {spec.name: spec for spec in self.options}
+        resolved = self.default_options()
+        for key, raw in (options or {}).items():
+            if key not in known:
+                names = ", ".join(known) or "none"
+                raise ValueError(f"engine {self.name!r} has no option {key!r} (options: {names})")
+            resolved[key] = known[key].parse(self.name, raw)
+        return resolved
+
+    def open(
+        self, scenario: Scenario, params: Any, dt: float, options: Mapping[str, Any]
+    ) -> Simulation:
+        """Build ``scenario`` with ``params`` at time step ``dt`` under checked ``options``.
+
+        Raises:
+            EngineNotInstalled: the engine's package is missing.
+            ScenarioUnsupported: the scenario cannot be expressed in this engine.
+        """
+        builder = scenario.builder(self.name)
+        self.require()
+        return self._open(builder, params, dt, dict(options), scenario.channel_names)
+
+    @abstractmethod
+    def _open(
+        self, builder, params: Any, dt: float, options: dict[str, Any], channels: tuple[str, ...]
+    ) -> Simulation:
+        """Engine-specific: set up the world, call ``builder`` in it, return the simulation."""

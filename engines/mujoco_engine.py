@@ -1,0 +1,91 @@
+"""MuJoCo behind the common surface.
+
+A scenario's MuJoCo builder returns a :class:`MujocoModel`: MJCF text and two
+readers. After ``mj_step`` ``qpos``/``qvel`` are the new state but sensors and
+constraint forces belong to the state at the start of the step, so the
+simulation reads the state before stepping and the sensors after it, into one
+row. Positions derived by kinematics (``site_xpos``) are not safe to read after
+the step: RK4 leaves them at its last stage. Read them through sensors
+(``framepos``), which ``mj_forward`` evaluates at the start state for every
+integrator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from engines.base import Engine, OptionSpec, Simulation, SimulationDiverged
+
+INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+
+
+@dataclass(frozen=True)
+class MujocoModel:
+    """What a scenario gives MuJoCo."""
+
+    xml: str
+    """MJCF of the scene; the timestep and integrator are set by the adapter."""
+    read_state: Callable
+    """read_state(model, data, row): channels of the current state."""
+    read_sensors: Callable
+    """read_sensors(model, data, row) after mj_step: sensors of the state before it."""
+    initialise: Callable | None = None
+    """initialise(model, data): set qpos/qvel before the first step."""
+    model_info: dict[str, float] = field(default_factory=dict)
+    """Facts of the model for the reference (the bob's inertia, say)."""
+
+
+class MujocoSimulation(Simulation):
+    """One MjModel/MjData pair stepped with ``mj_step``."""
+
+    def __init__(self, mujoco, spec: MujocoModel, dt: float, integrator: str, channels):
+        self.channels = channels
+        self.model_info = dict(spec.model_info)
+        self._mujoco = mujoco
+        self._spec = spec
+        self.model = mujoco.MjModel.from_xml_string(spec.xml)
+        self.model.opt.timestep = dt
+        self.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+        self.data = mujoco.MjData(self.model)
+        if spec.initialise is not None:
+            spec.initialise(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+        self._bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+
+    def advance(self, row: np.ndarray) -> None:
+        model, data = self.model, self.data
+        self._spec.read_state(model, data, row)
+        self._mujoco.mj_step(model, data)
+        # MuJoCo silently resets a state whose acceleration blew up: that is divergence.
+        if self._bad_acceleration.number:
+            raise SimulationDiverged("MuJoCo reset the state after a non-finite acceleration")
+        self._spec.read_sensors(model, data, row)
+
+
+class MujocoEngine(Engine):
+    """DeepMind's MuJoCo, stepped by ``mj_step``."""
+
+    name = "mujoco"
+    module = "mujoco"
+    distribution = "mujoco"
+    options = (
+        OptionSpec(
+            "integrator",
+            "Euler",
+            "numerical integrator (Euler is MuJoCo's semi-implicit default)",
+            choices=INTEGRATORS,
+        ),
+    )
+    profile_doc = (
+        "MuJoCo's own defaults: the semi-implicit Euler integrator, the Newton solver "
+        "with its default iterations and tolerance."
+    )
+
+    def _open(self, builder, params, dt, options, channels):
+        mujoco = self.require()
+        return MujocoSimulation(
+            mujoco, builder(params, options), dt, options["integrator"], channels
+        )

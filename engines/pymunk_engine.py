@@ -1,0 +1,61 @@
+"""pymunk (Chipmunk2D) behind the common surface. pymunk is two-dimensional.
+
+A scenario's pymunk builder is called as ``builder(pymunk, space, params, options)``
+with a fresh Space (gravity and iterations set by the scene) and returns a
+:class:`PymunkModel`. Constraint impulses after ``Space.step`` are those applied
+during the step, so they share the row of the state at its start.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from engines.base import Engine, OptionSpec, Simulation
+
+
+@dataclass(frozen=True)
+class PymunkModel:
+    """What a scenario gives pymunk."""
+
+    read_state: Callable
+    """read_state(row): channels of the current state."""
+    read_forces: Callable
+    """read_forces(row, dt) after Space.step: forces applied during the step."""
+    model_info: dict[str, float] = field(default_factory=dict)
+    """Facts of the model for the reference."""
+
+
+class PymunkSimulation(Simulation):
+    """A pymunk Space, rebuilt for every run (``Space.copy`` is not bit-identical)."""
+
+    def __init__(self, pymunk, builder, params, dt: float, options: dict, channels):
+        self.channels = channels
+        self._dt = dt
+        self.space = pymunk.Space()
+        self.space.iterations = options["iterations"]
+        self._model = builder(pymunk, self.space, params, options)
+        self.model_info = dict(self._model.model_info)
+
+    def advance(self, row: np.ndarray) -> None:
+        self._model.read_state(row)
+        self.space.step(self._dt)
+        self._model.read_forces(row, self._dt)
+
+
+class PymunkEngine(Engine):
+    """pymunk, the Python wrapper of Chipmunk2D; scenes are in the x–y plane, y up."""
+
+    name = "pymunk"
+    module = "pymunk"
+    distribution = "pymunk"
+    options = (
+        OptionSpec("iterations", 10, "constraint solver iterations", minimum=1, integer=True),
+    )
+    profile_doc = "pymunk's defaults: 10 solver iterations, no damping, default collision slop."
+
+    def _open(self, builder, params, dt, options, channels):
+        pymunk = self.require()
+        return PymunkSimulation(pymunk, builder, params, dt, options, channels)

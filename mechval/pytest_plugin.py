@@ -1,0 +1,1 @@
+"""pytest plugin of mechval: fixtures for users' own accuracy checks."""

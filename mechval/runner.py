@@ -1,0 +1,247 @@
+"""One run: (scenario, engine, params, dt, duration, options) → trajectory → records.
+
+Every input is checked by :func:`make_spec` before any engine is built. A run
+never raises for what happens inside the engine: it ends ``ok``, ``diverged``
+(non-finite values, an energy blow-up or the engine's own divergence report,
+with the time it happened), ``error`` (the engine failed; the message says how)
+or ``unsupported`` (the engine cannot express the scenario; the reason).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from engines import ENGINES, EngineNotInstalled, ScenarioUnsupported, SimulationDiverged
+from engines import get_engine as _get_engine
+from scenarios import SCENARIOS, Comparison, Trajectory, get_scenario
+
+OK, DIVERGED, ERROR, UNSUPPORTED = "ok", "diverged", "error", "unsupported"
+STATUSES = (OK, DIVERGED, ERROR, UNSUPPORTED)
+
+BLOWUP_FACTOR = 1e3
+"""A run has diverged once |E − E0| exceeds this many times the scenario's energy scale:
+no integrator error worth measuring is that large, and beyond it values soon overflow."""
+
+CHECK_EVERY = 512
+"""Steps between divergence checks: often enough to stop a blow-up before it overflows,
+rare enough to cost nothing per step."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """A fully resolved, validated run; build it with :func:`make_spec`."""
+
+    scenario: str
+    """Scenario name."""
+    engine: str
+    """Engine name."""
+    params: Mapping[str, float]
+    """Every scenario parameter (defaults filled in)."""
+    dt: float
+    """Time step, s."""
+    duration: float
+    """Simulated time, s; the run takes round(duration/dt) steps."""
+    options: Mapping[str, Any]
+    """Every engine option (the default profile filled in)."""
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps; the trajectory has n_steps + 1 samples."""
+        return max(1, round(self.duration / self.dt))
+
+    def options_key(self) -> str:
+        """The options as canonical JSON, to group runs of one option set."""
+        return json.dumps(dict(self.options), sort_keys=True)
+
+    def params_key(self) -> str:
+        """The params as canonical JSON, to group runs of one physical case."""
+        return json.dumps(dict(self.params), sort_keys=True)
+
+
+def _check_time(name: str, value: Any) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number) or number <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return number
+
+
+def make_spec(
+    scenario: str,
+    engine: str,
+    *,
+    dt: float,
+    duration: float | None = None,
+    params: Mapping[str, Any] | None = None,
+    options: Mapping[str, Any] | None = None,
+) -> RunSpec:
+    """Validate a run's inputs and resolve its defaults; no engine is built.
+
+    Raises:
+        ValueError: an unknown scenario, engine, parameter or option, a value that is
+            not a number, a time step that is not > 0 or exceeds the duration, or
+            parameters the scenario rejects; the message names the field and value.
+    """
+    chosen = get_scenario(scenario)
+    chosen_engine = _get_engine(engine)
+    resolved_params = chosen.make_params(params)
+    dt = _check_time("dt", dt)
+    duration = chosen.default_duration if duration is None else _check_time("duration", duration)
+    if dt > duration:
+        raise ValueError(f"dt = {dt!r} is larger than the duration {duration!r}")
+    chosen.check_run(resolved_params, dt, duration)
+    return RunSpec(
+        scenario=chosen.name,
+        engine=chosen_engine.name,
+        params=resolved_params.as_dict(),
+        dt=dt,
+        duration=duration,
+        options=chosen_engine.check_options(options),
+    )
+
+
+@dataclass
+class RunRecord:
+    """What one run produced; one row of the results store."""
+
+    spec: RunSpec
+    """What was run."""
+    scenario_version: str
+    """Version of the scenario's models and reference."""
+    engine_version: str
+    """Version of the engine package."""
+    status: str
+    """One of ok, diverged, error, unsupported."""
+    observables: dict[str, Comparison]
+    """Every observable of the scenario; unavailable ones are all None."""
+    message: str = ""
+    """Why a run is not ok (the exception, the divergence, the missing capability)."""
+    diverged_at: float | None = None
+    """Simulated time at which divergence was detected, s."""
+    wall_time: float = 0.0
+    """Seconds of wall-clock time for building and stepping."""
+    model_info: dict[str, float] = field(default_factory=dict)
+    """Facts of the built model the reference used (the bob's inertia ratio, say)."""
+    trajectory: Trajectory | None = None
+    """The sampled channels, kept only when asked for."""
+
+    def to_json(self) -> dict[str, Any]:
+        """The record as plain JSON types, NaN and inf as null."""
+        return {
+            "scenario": self.spec.scenario,
+            "scenario_version": self.scenario_version,
+            "engine": self.spec.engine,
+            "engine_version": self.engine_version,
+            "params": dict(self.spec.params),
+            "dt": self.spec.dt,
+            "duration": self.spec.duration,
+            "n_steps": self.spec.n_steps,
+            "options": dict(self.spec.options),
+            "status": self.status,
+            "message": self.message,
+            "diverged_at": self.diverged_at,
+            "wall_time": self.wall_time,
+            "model_info": dict(self.model_info),
+            "observables": {
+                name: {key: _json_number(value) for key, value in comparison._asdict().items()}
+                for name, comparison in self.observables.items()
+            },
+        }
+
+
+def _json_number(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else value
+
+
+def _first_divergence(scenario, params, block: Trajectory, energy0: float, columns) -> int | None:
+    """Index of the first row of ``block`` that is non-finite or past the energy blow-up."""
+    bad = ~np.all(np.isfinite(block.values[:, columns]), axis=1)
+    with np.errstate(all="ignore"):
+        energy = scenario.energy(params, block)
+        bad |= ~np.isfinite(energy)
+        bad |= np.abs(energy - energy0) > BLOWUP_FACTOR * scenario.energy_scale(params)
+    hits = np.flatnonzero(bad)
+    return int(hits[0]) if hits.size else None
+
+
+def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
+    """Run ``spec`` to its end or its divergence and compare it with the reference."""
+    scenario = SCENARIOS[spec.scenario]
+    engine = ENGINES[spec.engine]
+    params = scenario.make_params(spec.params)
+    record = RunRecord(
+        spec=spec,
+        scenario_version=scenario.version,
+        engine_version=engine.version(),
+        status=OK,
+        observables={name: Comparison.unavailable() for name in scenario.observable_names},
+    )
+    n = spec.n_steps
+    values = np.full((n + 1, len(scenario.channels)), np.nan)
+    times = spec.dt * np.arange(n + 1)
+    last = n + 1  # rows filled and valid
+    started = time.perf_counter()
+    try:
+        with engine.open(scenario, params, spec.dt, spec.options) as simulation:
+            record.model_info = dict(simulation.model_info)
+            last = _step_all(simulation, scenario, params, values, times, record)
+    except ScenarioUnsupported as reason:
+        record.status, record.message = UNSUPPORTED, str(reason)
+    except EngineNotInstalled as missing:
+        record.status, record.message = ERROR, str(missing)
+    except Exception as failure:  # an engine error must not end a sweep
+        record.status, record.message = ERROR, f"{type(failure).__name__}: {failure}"
+    record.wall_time = time.perf_counter() - started
+    trajectory = Trajectory(times[:last], values[:last], scenario.channel_names, record.model_info)
+    if record.status == OK:
+        try:
+            record.observables = scenario.compare(params, trajectory)
+        except Exception as failure:
+            record.status = ERROR
+            record.message = f"comparison failed: {type(failure).__name__}: {failure}"
+    if keep_trajectory and record.status in (OK, DIVERGED):
+        record.trajectory = trajectory
+    return record
+
+
+def _step_all(simulation, scenario, params, values, times, record: RunRecord) -> int:
+    """Advance through every row, checking for divergence; return the rows kept."""
+    channels = scenario.channel_names
+    info = dict(simulation.model_info)
+    energy0 = None
+    columns = None
+    checked = 0
+    n_rows = len(values)
+    for k in range(n_rows):
+        try:
+            simulation.advance(values[k])
+        except SimulationDiverged as blowup:
+            record.status, record.message = DIVERGED, str(blowup)
+            record.diverged_at = float(times[k])
+            return k
+        if k == n_rows - 1 or (k + 1) % CHECK_EVERY == 0:
+            if columns is None:  # channels the engine measures are finite at t = 0
+                columns = np.flatnonzero(np.isfinite(values[0]))
+                first = Trajectory(times[:1], values[:1], channels, info)
+                energy0 = float(scenario.energy(params, first)[0])
+            block = Trajectory(times[checked : k + 1], values[checked : k + 1], channels, info)
+            bad = _first_divergence(scenario, params, block, energy0, columns)
+            if bad is not None:
+                record.status = DIVERGED
+                record.diverged_at = float(times[checked + bad])
+                record.message = (
+                    f"non-finite state or |E - E0| > {BLOWUP_FACTOR:g} x the energy scale "
+                    f"at t = {record.diverged_at:.6g} s"
+                )
+                return checked + bad
+            checked = k + 1
+    return n_rows

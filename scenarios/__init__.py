@@ -1,0 +1,22 @@
+"""The physical scenarios, one module each, gathered in one registry.
+
+Adding a scenario is one module plus one line in :data:`SCENARIOS`; the
+conformance tests pick it up by themselves.
+"""
+
+from scenarios.base import Comparison, Scenario, ScenarioParams, Trajectory
+from scenarios.pendulum import Pendulum
+
+SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(),)}
+"""Every scenario, by name."""
+
+
+def get_scenario(name: str) -> Scenario:
+    """The scenario called ``name``; ValueError naming the known ones otherwise."""
+    try:
+        return SCENARIOS[name]
+    except KeyError:
+        raise ValueError(f"unknown scenario {name!r} (scenarios: {', '.join(SCENARIOS)})") from None
+
+
+__all__ = ["SCENARIOS", "Comparison", "Scenario", "ScenarioParams", "Trajectory", "get_scenario"]
