@@ -1,0 +1,270 @@
+"""The ``mechval`` command: list, run, report.
+
+Every input is validated before any engine is built; a bad one ends the command
+with exit status 2 and one line on stderr that names the field and the value.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+
+from engines import ENGINES, get_engine
+from mechval.runner import RunRecord, RunSpec, make_spec
+from mechval.store import DEFAULT_PATH, ResultsStore
+from mechval.sweep import fit_orders, run_sweep
+from scenarios import SCENARIOS, get_scenario
+
+
+DEFAULT_DT = 0.001
+"""Time step of ``mechval run`` without ``--dt``, s."""
+
+
+class UsageError(ValueError):
+    """Bad command-line input: printed as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, not argparse's usage block
+        raise UsageError(message)
+
+
+def _pairs(items: Sequence[str], flag: str) -> list[tuple[str, str]]:
+    pairs = []
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise UsageError(f"{flag} expects NAME=VALUE, got {item!r}")
+        pairs.append((name.strip(), value.strip()))
+    return pairs
+
+
+def _engine_options(items: Sequence[str]) -> dict[str, dict[str, str]]:
+    """``ENGINE.KEY=VALUE`` items grouped by engine; the engine must exist."""
+    grouped: dict[str, dict[str, str]] = {}
+    for key, value in _pairs(items, "--option"):
+        engine, dot, option = key.partition(".")
+        if not dot or not option:
+            raise UsageError(f"--option expects ENGINE.KEY=VALUE, got {key}={value!r}")
+        get_engine(engine)
+        grouped.setdefault(engine, {})[option] = value
+    return grouped
+
+
+def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
+    """Every (scenario, engine, dt) the filters select, validated; no engine is built."""
+    scenarios = args.scenario or list(SCENARIOS)
+    engines = args.engine or list(ENGINES)
+    for name in scenarios:
+        get_scenario(name)
+    for name in engines:
+        get_engine(name)
+    params = dict(_pairs(args.param, "--param"))
+    options = _engine_options(args.option)
+    for engine, engine_options in options.items():
+        get_engine(engine).check_options(engine_options)  # a typo fails even if not selected
+    specs = []
+    for scenario in scenarios:
+        for engine in engines:
+            for dt in args.dt or [DEFAULT_DT]:
+                specs.append(
+                    make_spec(
+                        scenario,
+                        engine,
+                        dt=dt,
+                        duration=args.duration,
+                        params=params,
+                        options=options.get(engine),
+                    )
+                )
+    return specs
+
+
+def _format_error(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.3g}"
+
+
+def _print_table(records: list[RunRecord]) -> None:
+    by_scenario: dict[str, list[RunRecord]] = {}
+    for record in records:
+        by_scenario.setdefault(record.spec.scenario, []).append(record)
+    for scenario_name, members in by_scenario.items():
+        names = SCENARIOS[scenario_name].observable_names
+        header = ["engine", "version", "options", "dt", "status", *[f"{n} err" for n in names]]
+        rows = []
+        for record in members:
+            options = ",".join(f"{k}={v}" for k, v in record.spec.options.items())
+            status = record.status
+            if record.diverged_at is not None:
+                status += f"@{record.diverged_at:.4g}s"
+            rows.append(
+                [
+                    record.spec.engine,
+                    record.engine_version,
+                    options,
+                    f"{record.spec.dt:g}",
+                    status,
+                    *[_format_error(record.observables[n].abs_error) for n in names],
+                ]
+            )
+        widths = [max(len(str(cell)) for cell in column) for column in zip(header, *rows)]
+        params = ", ".join(f"{k}={v:g}" for k, v in members[0].spec.params.items())
+        print(f"{scenario_name} ({params})")
+        for line in [header, *rows]:
+            print("  ".join(str(cell).ljust(width) for cell, width in zip(line, widths)).rstrip())
+        for record in members:
+            if record.message:
+                print(f"  note: {record.spec.engine} {record.status}: {record.message}")
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    """Scenarios and engines, with versions and whether each engine imports."""
+    scenarios = [
+        {
+            "name": s.name,
+            "version": s.version,
+            "summary": s.summary,
+            "params": s.make_params().as_dict(),
+            "observables": list(s.observable_names),
+            "unsupported": dict(s.unsupported),
+        }
+        for s in SCENARIOS.values()
+    ]
+    engines = [
+        {
+            "name": e.name,
+            "version": e.version(),
+            "available": e.available(),
+            "options": {o.name: o.default for o in e.options},
+            "install": f"python -m pip install {e.distribution}",
+        }
+        for e in ENGINES.values()
+    ]
+    if args.format == "json":
+        print(json.dumps({"scenarios": scenarios, "engines": engines}, indent=2))
+        return 0
+    print("scenarios:")
+    for s in scenarios:
+        params = ", ".join(f"{k}={v:g}" for k, v in s["params"].items())
+        print(f"  {s['name']} (v{s['version']}): {s['summary']}")
+        print(f"      params: {params}")
+        for engine, reason in s["unsupported"].items():
+            print(f"      not in {engine}: {reason}")
+    print("engines:")
+    for e in engines:
+        state = "ok" if e["available"] else f"not installed ({e['install']})"
+        options = ", ".join(f"{k}={v}" for k, v in e["options"].items())
+        print(f"  {e['name']} {e['version']}: {state}; options: {options}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run the selected cases, store them, print the records."""
+    specs = plan_runs(args)
+
+    def progress(done: int, planned: int, record: RunRecord) -> None:
+        print(
+            f"[{done}/{planned}] {record.spec.engine} dt={record.spec.dt:g} {record.status}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    sweep = args.sweep or f"run-{time.strftime('%Y%m%dT%H%M%S')}"
+    with ResultsStore(args.db) as store:
+        records = run_sweep(
+            specs,
+            store=store,
+            sweep=sweep,
+            jobs=args.jobs,
+            progress=None if args.quiet else progress,
+        )
+        fits = fit_orders(records)
+        store.add_convergence(fits, sweep)
+    if args.format == "json":
+        print(json.dumps([record.to_json() for record in records], indent=2))
+        return 0
+    _print_table(records)
+    for fit in fits:
+        stderr = "" if fit.order_stderr is None else f" ± {fit.order_stderr:.2f}"
+        print(
+            f"order of {fit.observable} error, {fit.engine} {fit.options}: "
+            f"{fit.order:.2f}{stderr} ({fit.n_points} dt from {fit.dt_min:g} to {fit.dt_max:g})"
+        )
+    print(f"stored {len(records)} runs in {args.db} (sweep {sweep})", file=sys.stderr)
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Run the default suite and write the HTML and Markdown report."""
+    from mechval.report import build_report
+
+    def progress(done: int, planned: int, record: RunRecord) -> None:
+        spec = record.spec
+        options = ",".join(f"{k}={v}" for k, v in spec.options.items())
+        params = ",".join(f"{k}={v:g}" for k, v in spec.params.items() if k in ("theta0", "omega0"))
+        print(
+            f"[{done}/{planned}] {spec.engine} {options} {params} dt={spec.dt:g} {record.status}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    started = time.perf_counter()
+    directory = build_report(
+        args.name, db=args.db, out_dir=args.out, jobs=args.jobs,
+        progress=None if args.quiet else progress,
+    )
+    elapsed = time.perf_counter() - started
+    print(f"wrote {directory / 'index.html'} and {directory / 'README.md'} in {elapsed:.1f} s")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``mechval``."""
+    parser = _Parser(prog="mechval", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    listing = commands.add_parser("list", help="scenarios and engines with versions")
+    listing.add_argument("--format", choices=("table", "json"), default="table")
+    listing.set_defaults(handler=cmd_list)
+
+    run = commands.add_parser("run", help="run scenarios in engines and compare with the exact")
+    run.add_argument("--scenario", action="append", default=[], help="scenario (repeatable)")
+    run.add_argument("--engine", action="append", default=[], help="engine (repeatable)")
+    run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    run.add_argument("--dt", nargs="+", action="extend", default=[], help=f"time step(s), s (default {DEFAULT_DT})")
+    run.add_argument("--duration", default=None, help="simulated time, s")
+    run.add_argument("--option", action="append", default=[], metavar="ENGINE.KEY=VALUE")
+    run.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
+    run.add_argument("--format", choices=("table", "json"), default="table")
+    run.add_argument("--jobs", type=int, default=1, help="worker processes")
+    run.add_argument("--sweep", default=None, help="name stored with these runs")
+    run.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    run.set_defaults(handler=cmd_run)
+
+    report = commands.add_parser("report", help="run the default suite and write the report")
+    report.add_argument("--name", default="pendulum", help="report folder under --out")
+    report.add_argument("--out", default="reports", help="parent folder of the report")
+    report.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
+    report.add_argument("--jobs", type=int, default=2, help="worker processes")
+    report.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    report.set_defaults(handler=cmd_report)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mechval`` console script."""
+    try:
+        args = build_parser().parse_args(argv)
+        if getattr(args, "jobs", 1) < 1:
+            raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+        return args.handler(args)
+    except ValueError as error:  # UsageError and every validation error of the inputs
+        print(f"mechval: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

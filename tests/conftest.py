@@ -1,0 +1,17 @@
+"""Shared fixtures: every (scenario, engine) pair, skipped visibly where impossible."""
+
+import pytest
+
+from engines import ENGINES
+from scenarios import SCENARIOS
+
+PAIRS = [(s, e) for s in SCENARIOS for e in ENGINES]
+
+
+def require_pair(scenario: str, engine: str) -> None:
+    """Skip, with the reason shown, where the engine is missing or cannot express the scenario."""
+    if not ENGINES[engine].available():
+        pytest.skip(f"{engine} is not installed: pip install {ENGINES[engine].distribution}")
+    reason = SCENARIOS[scenario].unsupported.get(engine)
+    if reason:
+        pytest.skip(f"{scenario} is not expressible in {engine}: {reason}")
