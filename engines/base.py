@@ -167,8 +167,8 @@ class Engine(ABC):
             EngineNotInstalled: the engine's package is missing.
             ScenarioUnsupported: the scenario cannot be expressed in this engine.
         """
-        builder = scenario.builder(self.name)
         self.require()
+        builder = scenario.builder(self.name)
         return self._open(builder, params, dt, dict(options), scenario.channel_names)
 
     @abstractmethod

@@ -189,8 +189,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     _print_table(records)
     for fit in fits:
         stderr = "" if fit.order_stderr is None else f" ± {fit.order_stderr:.2f}"
+        options = ",".join(f"{k}={v}" for k, v in fit.options.items())
         print(
-            f"order of {fit.observable} error, {fit.engine} {fit.options}: "
+            f"order of {fit.observable} error, {fit.engine} {options}: "
             f"{fit.order:.2f}{stderr} ({fit.n_points} dt from {fit.dt_min:g} to {fit.dt_max:g})"
         )
     print(f"stored {len(records)} runs in {args.db} (sweep {sweep})", file=sys.stderr)

@@ -1,0 +1,116 @@
+"""The mechval command, through a real subprocess, as a user types it."""
+
+import json
+import math
+import sqlite3
+import subprocess
+import sys
+
+import pytest
+
+MECHVAL = [sys.executable, "-m", "mechval.cli"]
+
+
+def mechval(*args, cwd, check=True):
+    result = subprocess.run(
+        [*MECHVAL, *args], cwd=cwd, capture_output=True, text=True, timeout=300
+    )
+    if check:
+        assert result.returncode == 0, result.stderr
+    return result
+
+
+def test_run_prints_json_records_and_stores_them(tmp_path):
+    # The issue's acceptance command.
+    result = mechval(
+        "run", "--scenario", "pendulum", "--engine", "mujoco", "--param", "theta0=2.0",
+        "--dt", "0.001", "--duration", "20", "--format", "json", cwd=tmp_path,
+    )
+    records = json.loads(result.stdout)
+    assert len(records) == 1
+    record = records[0]
+    for key in (
+        "scenario", "engine", "engine_version", "params", "dt", "duration", "options",
+        "status", "observables",
+    ):
+        assert key in record
+    assert record["status"] == "ok"
+    assert record["params"]["theta0"] == 2.0
+    assert record["options"] == {"integrator": "Euler"}
+    assert set(record["observables"]) == {
+        "period", "energy_drift", "tension", "constraint_violation", "phase"
+    }
+    period = record["observables"]["period"]
+    assert set(period) == {"measured", "reference", "abs_error", "rel_error"}
+    assert period["abs_error"] == pytest.approx(abs(period["measured"] - period["reference"]))
+    # The exact period at 2 rad, from K(k): 4 sqrt(l/g) K(sin^2 1).
+    assert period["reference"] == pytest.approx(2.665870944167861, rel=1e-12)
+    with sqlite3.connect(tmp_path / "mechval-results.sqlite") as db:
+        assert db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 1
+
+
+def test_unavailable_observables_are_null_not_zero(tmp_path):
+    result = mechval(
+        "run", "--engine", "textbook", "--dt", "0.01", "--duration", "2", "--format", "json",
+        "--db", str(tmp_path / "r.sqlite"), cwd=tmp_path,
+    )
+    tension = json.loads(result.stdout)[0]["observables"]["tension"]
+    assert tension == {"measured": None, "reference": None, "abs_error": None, "rel_error": None}
+
+
+def test_dt_sweep_table_prints_fitted_orders(tmp_path):
+    result = mechval(
+        "run", "--engine", "textbook", "--option", "textbook.method=rk4", "--dt", "0.02",
+        "0.01", "0.005", "--duration", "10", "--quiet", cwd=tmp_path,
+    )
+    assert "order of period error, textbook" in result.stdout
+    order_line = next(
+        line for line in result.stdout.splitlines() if line.startswith("order of phase")
+    )
+    order = float(order_line.rsplit(": ", 1)[1].split()[0])
+    assert 3.5 < order < 4.5  # RK4
+
+
+def test_list_names_engines_with_versions(tmp_path):
+    result = mechval("list", "--format", "json", cwd=tmp_path)
+    listing = json.loads(result.stdout)
+    engines = {e["name"]: e for e in listing["engines"]}
+    assert set(engines) == {"mujoco", "bullet", "pymunk", "textbook"}
+    assert all(e["available"] and e["version"] != "not installed" for e in engines.values())
+    assert listing["scenarios"][0]["name"] == "pendulum"
+
+
+BAD_INPUTS = [
+    pytest.param(["--scenario", "nope"], "unknown scenario 'nope'", id="unknown-scenario"),
+    pytest.param(["--engine", "ode"], "unknown engine 'ode'", id="unknown-engine"),
+    pytest.param(["--param", "theta0=abc"], "parameter theta0 must be a number", id="nan-param"),
+    pytest.param(["--param", "theta0"], "--param expects NAME=VALUE", id="param-syntax"),
+    pytest.param(["--param", "bob=1"], "unknown parameter 'bob'", id="unknown-param"),
+    pytest.param(
+        ["--param", f"theta0={math.pi!r}"], "upright equilibrium", id="theta0-is-pi"
+    ),
+    pytest.param(["--dt", "0"], "dt must be a finite number > 0", id="dt-zero"),
+    pytest.param(["--dt", "-0.01"], "dt must be a finite number > 0", id="dt-negative"),
+    pytest.param(["--dt", "30", "--duration", "20"], "larger than the duration", id="dt>T"),
+    pytest.param(["--param", "length=-1"], "parameter length must be > 0", id="length<0"),
+    pytest.param(["--param", "mass=0"], "parameter mass must be > 0", id="mass-zero"),
+    pytest.param(["--duration", "inf"], "duration must be a finite number", id="duration-inf"),
+    pytest.param(
+        ["--option", "mujoco.integrator=Verlet"], "option mujoco.integrator must be one of",
+        id="bad-option-value",
+    ),
+    pytest.param(["--option", "bullet.speed=2"], "has no option 'speed'", id="unknown-option"),
+    pytest.param(["--option", "havok.x=1"], "unknown engine 'havok'", id="option-engine"),
+]
+
+
+@pytest.mark.parametrize(("args", "message"), BAD_INPUTS)
+def test_bad_input_exits_with_one_clear_line(tmp_path, args, message):
+    result = mechval("run", *args, cwd=tmp_path, check=False)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert message in lines[0]
+    assert result.stdout == ""
+    # Rejected before any engine was built, or any store was opened.
+    assert not (tmp_path / "mechval-results.sqlite").exists()

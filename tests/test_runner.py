@@ -1,0 +1,103 @@
+"""The runner's outcomes: diverged, error, unsupported; a sweep goes on past each."""
+
+import math
+
+import numpy as np
+import pytest
+
+from engines import ENGINES, EngineNotInstalled
+from engines.mujoco_engine import MujocoEngine
+from mechval.runner import DIVERGED, ERROR, OK, UNSUPPORTED, execute, make_spec
+from mechval.sweep import run_sweep
+from scenarios import SCENARIOS
+from scenarios.pendulum import Pendulum
+
+
+def test_explicit_euler_blow_up_is_recorded_as_diverged():
+    # ω dt = 3.1: each explicit Euler step kicks θ̇ by up to g dt in a near-random
+    # direction, so E/(m g l) random-walks upwards by ~(g dt)²/(2 g l) ≈ 5 per step and
+    # passes the blow-up threshold of 1000 within a few hundred steps.
+    spec = make_spec(
+        "pendulum", "textbook", dt=1.0, duration=2000, options={"method": "explicit_euler"}
+    )
+    record = execute(spec, keep_trajectory=True)
+    assert record.status == DIVERGED
+    assert 0 < record.diverged_at < 2000
+    assert "energy scale" in record.message
+    assert all(c.measured is None for c in record.observables.values())
+    # What was computed before the blow-up is kept.
+    assert record.trajectory.times[-1] < record.diverged_at
+    assert np.all(np.isfinite(record.trajectory["theta"]))
+
+
+def test_mujoco_instability_is_diverged_not_silently_reset():
+    # Semi-implicit Euler is unstable for ω dt > 2: here ω dt = 9.4.
+    record = execute(make_spec("pendulum", "mujoco", dt=3.0, duration=3000))
+    assert record.status == DIVERGED
+    assert record.diverged_at is not None
+
+
+class _BrokenMujoco(Pendulum):
+    name = "broken_pendulum"
+
+    builders = {**Pendulum.builders, "mujoco": lambda params, options: 1 / 0}
+    unsupported = {"pymunk": "needs three dimensions, pymunk is 2-D"}
+
+
+@pytest.fixture
+def broken(monkeypatch):
+    monkeypatch.setitem(SCENARIOS, "broken_pendulum", _BrokenMujoco())
+    return "broken_pendulum"
+
+
+def test_sweep_goes_on_past_error_and_unsupported(broken):
+    specs = [
+        make_spec(broken, engine, dt=0.01, duration=1)
+        for engine in ("mujoco", "pymunk", "textbook")
+    ]
+    records = run_sweep(specs)
+    assert [r.status for r in records] == [ERROR, UNSUPPORTED, OK]
+    assert "ZeroDivisionError" in records[0].message
+    assert records[1].message == "needs three dimensions, pymunk is 2-D"
+
+
+class _Missing(MujocoEngine):
+    name = "missing"
+    module = "mechval_no_such_engine_module"
+    distribution = "no-such-engine"
+
+
+def test_missing_engine_says_how_to_install(monkeypatch):
+    monkeypatch.setitem(ENGINES, "missing", _Missing())
+    engine = ENGINES["missing"]
+    assert not engine.available()
+    assert engine.version() == "not installed"
+    with pytest.raises(EngineNotInstalled, match="pip install no-such-engine"):
+        engine.require()
+    record = execute(make_spec("pendulum", "missing", dt=0.01, duration=1))
+    assert record.status == ERROR
+    assert "pip install no-such-engine" in record.message
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dt": math.nan}, "dt must be a finite number"),
+        ({"dt": 0.1, "duration": 0.05}, "larger than the duration"),
+        ({"dt": 0.01, "params": {"g": -9.81}}, "parameter g must be > 0"),
+        ({"dt": 0.01, "options": {"method": "leapfrog"}}, "option textbook.method"),
+    ],
+)
+def test_make_spec_rejects_bad_input(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        make_spec("pendulum", "textbook", **kwargs)
+
+
+def test_separatrix_has_no_period_but_the_rest_is_measured():
+    spec = make_spec(
+        "pendulum", "textbook", dt=1e-3, duration=2,
+        params={"theta0": 0.0, "omega0": 2 * math.sqrt(9.81)}, options={"method": "rk4"},
+    )
+    record = execute(spec)
+    assert record.observables["period"].measured is None
+    assert record.observables["phase"].abs_error < 1e-6

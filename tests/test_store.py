@@ -1,0 +1,108 @@
+"""The results store on a real SQLite file, including a sweep killed midway."""
+
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from mechval.runner import OK, execute, make_spec
+from mechval.store import ResultsStore
+from mechval.sweep import fit_orders, run_sweep
+
+
+def test_round_trip_of_a_run_with_its_trajectory(tmp_path):
+    spec = make_spec("pendulum", "pymunk", dt=0.01, duration=3, params={"theta0": 0.5})
+    record = execute(spec, keep_trajectory=True)
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        run_id = store.add_run(record, sweep="s1")
+        (stored,) = store.runs(sweep="s1")
+        trajectory = store.trajectory(run_id)
+    assert stored.id == run_id
+    assert stored.record.spec == spec
+    assert stored.record.engine_version == record.engine_version
+    assert stored.record.scenario_version == record.scenario_version
+    assert stored.record.status == OK
+    assert stored.record.observables == record.observables
+    assert stored.record.model_info == record.model_info
+    assert np.array_equal(trajectory.values, record.trajectory.values, equal_nan=True)
+    assert np.array_equal(trajectory.times, record.trajectory.times)
+
+
+def test_unavailable_values_are_null(tmp_path):
+    record = execute(make_spec("pendulum", "textbook", dt=0.01, duration=1))
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        run_id = store.add_run(record)
+    with sqlite3.connect(tmp_path / "r.sqlite") as db:
+        row = db.execute(
+            "SELECT measured, reference, abs_error, rel_error FROM observables "
+            "WHERE run_id = ? AND name = 'tension'",
+            (run_id,),
+        ).fetchone()
+    assert row == (None, None, None, None)
+
+
+def test_convergence_fits_are_stored(tmp_path):
+    specs = [
+        make_spec("pendulum", "textbook", dt=dt, duration=10, options={"method": "rk4"})
+        for dt in (0.02, 0.01, 0.005, 0.0025)
+    ]
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        records = run_sweep(specs, store=store, sweep="dt")
+        store.add_convergence(fit_orders(records), sweep="dt")
+        fits = {f.observable: f for f in store.convergence(sweep="dt")}
+    assert fits["period"].order == pytest.approx(4.0, abs=0.2)
+    assert fits["period"].n_points == 4
+    assert fits["period"].order_stderr is not None
+
+
+def test_sweep_in_worker_processes_matches_serial(tmp_path):
+    specs = [
+        make_spec("pendulum", engine, dt=0.01, duration=2) for engine in ("mujoco", "pymunk")
+    ]
+    serial = run_sweep(specs)
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        parallel = run_sweep(specs, store=store, jobs=2)
+        assert len(store.runs()) == 2
+    assert [r.observables for r in serial] == [r.observables for r in parallel]
+
+
+def test_killed_sweep_keeps_every_finished_run(tmp_path):
+    db = tmp_path / "killed.sqlite"
+    # Twelve runs of ~0.3 s each; the process is killed (SIGKILL: no cleanup at all)
+    # once at least three are stored.
+    dts = [str(0.001 + 1e-6 * i) for i in range(12)]
+    process = subprocess.Popen(
+        [sys.executable, "-m", "mechval.cli", "run", "--engine", "textbook", "--option",
+         "textbook.method=rk4", "--duration", "20", "--quiet", "--db", str(db), "--dt", *dts],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        stored = 0
+        while stored < 3 and time.monotonic() < deadline and process.poll() is None:
+            time.sleep(0.05)
+            if db.exists():
+                try:
+                    with sqlite3.connect(db) as connection:
+                        stored = connection.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+                except sqlite3.OperationalError:  # schema not created yet
+                    pass
+        process.send_signal(signal.SIGKILL)
+    finally:
+        process.wait(timeout=30)
+    assert process.returncode == -signal.SIGKILL, "the sweep ended before it could be killed"
+    with sqlite3.connect(db) as connection:
+        assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    with ResultsStore(db) as store:
+        runs = store.runs()
+    assert 3 <= len(runs) < 12
+    for run in runs:  # every stored run is whole: status and all its observables
+        assert run.record.status == OK
+        assert set(run.record.observables) == {
+            "period", "energy_drift", "tension", "constraint_violation", "phase"
+        }
+        assert run.record.observables["period"].abs_error is not None
