@@ -214,7 +214,10 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     directory = build_report(
-        args.name, db=args.db, out_dir=args.out, jobs=args.jobs,
+        args.name,
+        db=args.db,
+        out_dir=args.out,
+        jobs=args.jobs,
         progress=None if args.quiet else progress,
     )
     elapsed = time.perf_counter() - started
@@ -235,7 +238,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--scenario", action="append", default=[], help="scenario (repeatable)")
     run.add_argument("--engine", action="append", default=[], help="engine (repeatable)")
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
-    run.add_argument("--dt", nargs="+", action="extend", default=[], help=f"time step(s), s (default {DEFAULT_DT})")
+    run.add_argument(
+        "--dt",
+        nargs="+",
+        action="extend",
+        default=[],
+        help=f"time step(s), s (default {DEFAULT_DT})",
+    )
     run.add_argument("--duration", default=None, help="simulated time, s")
     run.add_argument("--option", action="append", default=[], metavar="ENGINE.KEY=VALUE")
     run.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")

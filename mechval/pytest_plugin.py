@@ -51,9 +51,7 @@ def mechval_run(request) -> Callable[..., RunRecord]:
         adapter = get_engine(engine)
         if not adapter.available():
             pytest.skip(f"{engine} is not installed: pip install {adapter.distribution}")
-        spec = make_spec(
-            scenario, engine, dt=dt, duration=duration, params=params, options=options
-        )
+        spec = make_spec(scenario, engine, dt=dt, duration=duration, params=params, options=options)
         record = execute(spec, keep_trajectory=keep_trajectory)
         if "mechval_store" in request.fixturenames:
             request.getfixturevalue("mechval_store").add_run(record, sweep="pytest")

@@ -12,9 +12,7 @@ MECHVAL = [sys.executable, "-m", "mechval.cli"]
 
 
 def mechval(*args, cwd, check=True):
-    result = subprocess.run(
-        [*MECHVAL, *args], cwd=cwd, capture_output=True, text=True, timeout=300
-    )
+    result = subprocess.run([*MECHVAL, *args], cwd=cwd, capture_output=True, text=True, timeout=300)
     if check:
         assert result.returncode == 0, result.stderr
     return result
@@ -23,22 +21,45 @@ def mechval(*args, cwd, check=True):
 def test_run_prints_json_records_and_stores_them(tmp_path):
     # The acceptance command.
     result = mechval(
-        "run", "--scenario", "pendulum", "--engine", "mujoco", "--param", "theta0=2.0",
-        "--dt", "0.001", "--duration", "20", "--format", "json", cwd=tmp_path,
+        "run",
+        "--scenario",
+        "pendulum",
+        "--engine",
+        "mujoco",
+        "--param",
+        "theta0=2.0",
+        "--dt",
+        "0.001",
+        "--duration",
+        "20",
+        "--format",
+        "json",
+        cwd=tmp_path,
     )
     records = json.loads(result.stdout)
     assert len(records) == 1
     record = records[0]
     for key in (
-        "scenario", "engine", "engine_version", "params", "dt", "duration", "options",
-        "status", "observables",
+        "scenario",
+        "engine",
+        "engine_version",
+        "params",
+        "dt",
+        "duration",
+        "options",
+        "status",
+        "observables",
     ):
         assert key in record
     assert record["status"] == "ok"
     assert record["params"]["theta0"] == 2.0
     assert record["options"] == {"integrator": "Euler"}
     assert set(record["observables"]) == {
-        "period", "energy_drift", "tension", "constraint_violation", "phase"
+        "period",
+        "energy_drift",
+        "tension",
+        "constraint_violation",
+        "phase",
     }
     period = record["observables"]["period"]
     assert set(period) == {"measured", "reference", "abs_error", "rel_error"}
@@ -51,8 +72,18 @@ def test_run_prints_json_records_and_stores_them(tmp_path):
 
 def test_unavailable_observables_are_null_not_zero(tmp_path):
     result = mechval(
-        "run", "--engine", "textbook", "--dt", "0.01", "--duration", "2", "--format", "json",
-        "--db", str(tmp_path / "r.sqlite"), cwd=tmp_path,
+        "run",
+        "--engine",
+        "textbook",
+        "--dt",
+        "0.01",
+        "--duration",
+        "2",
+        "--format",
+        "json",
+        "--db",
+        str(tmp_path / "r.sqlite"),
+        cwd=tmp_path,
     )
     tension = json.loads(result.stdout)[0]["observables"]["tension"]
     assert tension == {"measured": None, "reference": None, "abs_error": None, "rel_error": None}
@@ -60,8 +91,19 @@ def test_unavailable_observables_are_null_not_zero(tmp_path):
 
 def test_dt_sweep_table_prints_fitted_orders(tmp_path):
     result = mechval(
-        "run", "--engine", "textbook", "--option", "textbook.method=rk4", "--dt", "0.02",
-        "0.01", "0.005", "--duration", "10", "--quiet", cwd=tmp_path,
+        "run",
+        "--engine",
+        "textbook",
+        "--option",
+        "textbook.method=rk4",
+        "--dt",
+        "0.02",
+        "0.01",
+        "0.005",
+        "--duration",
+        "10",
+        "--quiet",
+        cwd=tmp_path,
     )
     assert "order of period error, textbook" in result.stdout
     order_line = next(
@@ -86,9 +128,7 @@ BAD_INPUTS = [
     pytest.param(["--param", "theta0=abc"], "parameter theta0 must be a number", id="nan-param"),
     pytest.param(["--param", "theta0"], "--param expects NAME=VALUE", id="param-syntax"),
     pytest.param(["--param", "bob=1"], "unknown parameter 'bob'", id="unknown-param"),
-    pytest.param(
-        ["--param", f"theta0={math.pi!r}"], "upright equilibrium", id="theta0-is-pi"
-    ),
+    pytest.param(["--param", f"theta0={math.pi!r}"], "upright equilibrium", id="theta0-is-pi"),
     pytest.param(["--dt", "0"], "dt must be a finite number > 0", id="dt-zero"),
     pytest.param(["--dt", "-0.01"], "dt must be a finite number > 0", id="dt-negative"),
     pytest.param(["--dt", "30", "--duration", "20"], "larger than the duration", id="dt>T"),
@@ -96,7 +136,8 @@ BAD_INPUTS = [
     pytest.param(["--param", "mass=0"], "parameter mass must be > 0", id="mass-zero"),
     pytest.param(["--duration", "inf"], "duration must be a finite number", id="duration-inf"),
     pytest.param(
-        ["--option", "mujoco.integrator=Verlet"], "option mujoco.integrator must be one of",
+        ["--option", "mujoco.integrator=Verlet"],
+        "option mujoco.integrator must be one of",
         id="bad-option-value",
     ),
     pytest.param(["--option", "bullet.speed=2"], "has no option 'speed'", id="unknown-option"),

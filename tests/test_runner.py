@@ -95,8 +95,12 @@ def test_make_spec_rejects_bad_input(kwargs, message):
 
 def test_separatrix_has_no_period_but_the_rest_is_measured():
     spec = make_spec(
-        "pendulum", "textbook", dt=1e-3, duration=2,
-        params={"theta0": 0.0, "omega0": 2 * math.sqrt(9.81)}, options={"method": "rk4"},
+        "pendulum",
+        "textbook",
+        dt=1e-3,
+        duration=2,
+        params={"theta0": 0.0, "omega0": 2 * math.sqrt(9.81)},
+        options={"method": "rk4"},
     )
     record = execute(spec)
     assert record.observables["period"].measured is None

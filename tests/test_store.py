@@ -60,9 +60,7 @@ def test_convergence_fits_are_stored(tmp_path):
 
 
 def test_sweep_in_worker_processes_matches_serial(tmp_path):
-    specs = [
-        make_spec("pendulum", engine, dt=0.01, duration=2) for engine in ("mujoco", "pymunk")
-    ]
+    specs = [make_spec("pendulum", engine, dt=0.01, duration=2) for engine in ("mujoco", "pymunk")]
     serial = run_sweep(specs)
     with ResultsStore(tmp_path / "r.sqlite") as store:
         parallel = run_sweep(specs, store=store, jobs=2)
@@ -76,9 +74,25 @@ def test_killed_sweep_keeps_every_finished_run(tmp_path):
     # once at least three are stored.
     dts = [str(0.001 + 1e-6 * i) for i in range(12)]
     process = subprocess.Popen(
-        [sys.executable, "-m", "mechval.cli", "run", "--engine", "textbook", "--option",
-         "textbook.method=rk4", "--duration", "20", "--quiet", "--db", str(db), "--dt", *dts],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        [
+            sys.executable,
+            "-m",
+            "mechval.cli",
+            "run",
+            "--engine",
+            "textbook",
+            "--option",
+            "textbook.method=rk4",
+            "--duration",
+            "20",
+            "--quiet",
+            "--db",
+            str(db),
+            "--dt",
+            *dts,
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
     )
     try:
         deadline = time.monotonic() + 120
@@ -103,6 +117,10 @@ def test_killed_sweep_keeps_every_finished_run(tmp_path):
     for run in runs:  # every stored run is whole: status and all its observables
         assert run.record.status == OK
         assert set(run.record.observables) == {
-            "period", "energy_drift", "tension", "constraint_violation", "phase"
+            "period",
+            "energy_drift",
+            "tension",
+            "constraint_violation",
+            "phase",
         }
         assert run.record.observables["period"].abs_error is not None
