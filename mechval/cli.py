@@ -18,7 +18,6 @@ from mechval.store import DEFAULT_PATH, ResultsStore
 from mechval.sweep import fit_orders, run_sweep
 from scenarios import SCENARIOS, get_scenario
 
-
 DEFAULT_DT = 0.001
 """Time step of ``mechval run`` without ``--dt``, s."""
 
@@ -110,11 +109,17 @@ def _print_table(records: list[RunRecord]) -> None:
                     *[_format_error(record.observables[n].abs_error) for n in names],
                 ]
             )
-        widths = [max(len(str(cell)) for cell in column) for column in zip(header, *rows)]
+        widths = [
+            max(len(str(cell)) for cell in column) for column in zip(header, *rows, strict=True)
+        ]
         params = ", ".join(f"{k}={v:g}" for k, v in members[0].spec.params.items())
         print(f"{scenario_name} ({params})")
         for line in [header, *rows]:
-            print("  ".join(str(cell).ljust(width) for cell, width in zip(line, widths)).rstrip())
+            print(
+                "  ".join(
+                    str(cell).ljust(width) for cell, width in zip(line, widths, strict=True)
+                ).rstrip()
+            )
         for record in members:
             if record.message:
                 print(f"  note: {record.spec.engine} {record.status}: {record.message}")
