@@ -1,0 +1,87 @@
+"""The mapping from physical parameters to each engine's, read back from the engine."""
+
+import math
+
+import mujoco
+import pybullet as p
+import pytest
+
+from engines import ENGINES
+from mechval.runner import execute, make_spec
+from scenarios import SCENARIOS
+from scenarios.pendulum import (
+    BULLET_MAXIMAL_INERTIA_RATIO,
+    POINT_INERTIA_RATIO,
+    build_bullet,
+    build_mujoco,
+)
+
+PARAMS = SCENARIOS["pendulum"].make_params({"length": 0.7, "mass": 2.5, "g": 9.7})
+
+
+@pytest.mark.parametrize("integrator", ["Euler", "RK4", "implicit", "implicitfast"])
+def test_mujoco_model_carries_the_parameters(integrator):
+    simulation = ENGINES["mujoco"].open(
+        SCENARIOS["pendulum"], PARAMS, 0.004, {"integrator": integrator}
+    )
+    model = simulation.model
+    assert model.opt.timestep == 0.004
+    assert model.opt.integrator == getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+    assert model.opt.gravity[2] == -9.7
+    assert model.body_mass[1] == 2.5
+    assert model.body_ipos[1][2] == -0.7
+    # The inertia the reference is told about is the one MuJoCo integrates.
+    assert model.body_inertia[1][1] / (2.5 * 0.7**2) == pytest.approx(POINT_INERTIA_RATIO)
+    assert simulation.model_info["inertia_ratio"] == POINT_INERTIA_RATIO
+
+
+@pytest.mark.parametrize(
+    ("coordinates", "ratio"),
+    [("reduced", POINT_INERTIA_RATIO), ("maximal", BULLET_MAXIMAL_INERTIA_RATIO)],
+)
+def test_bullet_bodies_carry_the_parameters(coordinates, ratio):
+    client = p.connect(p.DIRECT)
+    try:
+        options = ENGINES["bullet"].check_options({"coordinates": coordinates})
+        model = build_bullet(p, client, PARAMS, options)
+        bodies = [
+            p.getBodyUniqueId(i, physicsClientId=client)
+            for i in range(p.getNumBodies(physicsClientId=client))
+        ]
+        link = 0 if coordinates == "reduced" else -1
+        body = bodies[0] if coordinates == "reduced" else bodies[-1]
+        mass, _, inertia, *_ = p.getDynamicsInfo(body, link, physicsClientId=client)
+        assert mass == 2.5
+        assert inertia[1] / (2.5 * 0.7**2) == pytest.approx(ratio)
+        assert model.model_info["inertia_ratio"] == ratio
+        # getDynamicsInfo does not return damping; that Bullet's default 0.04 is off shows
+        # in test_accuracy: the multibody follows undamped symplectic Euler to 3e-8 rad.
+    finally:
+        p.disconnect(physicsClientId=client)
+
+
+@pytest.mark.parametrize(
+    ("engine", "options", "tolerance"),
+    [
+        # Reduced coordinates: the reaction of the initial state itself, to rounding.
+        ("mujoco", {}, 1e-12),
+        ("mujoco", {"integrator": "RK4"}, 1e-12),
+        ("bullet", {}, 1e-12),
+        # pymunk's impulse is the first step's average: within one step's change.
+        ("pymunk", {}, 1e-3),
+    ],
+)
+def test_tension_sign_in_compression(engine, options, tolerance):
+    # From rest at 3 rad the rod pushes: T = m g cos(3) < 0.
+    spec = make_spec(
+        "pendulum", engine, dt=1e-4, duration=1e-2, params={"theta0": 3.0}, options=options
+    )
+    record = execute(spec, keep_trajectory=True)
+    tension = record.trajectory["tension"][0]
+    assert tension < 0
+    assert tension == pytest.approx(9.81 * math.cos(3.0), abs=tolerance * 9.81)
+
+
+def test_mujoco_xml_is_built_from_the_parameters():
+    xml = build_mujoco(PARAMS, {}).xml
+    assert 'mass="2.5"' in xml and 'gravity="0 0 -9.7"' in xml and 'pos="0 0 -0.7"' in xml
