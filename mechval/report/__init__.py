@@ -59,8 +59,13 @@ def build_report(
         stored = [run.record for run in store.runs(sweep=sweep)]
         store.add_convergence(fit_orders(stored), sweep)
         return render_sweep(
-            store, sweep, suite, Path(out_dir) / name, title=f"mechval report: {name}",
-            wall_time=wall_time, jobs=jobs,
+            store,
+            sweep,
+            suite,
+            Path(out_dir) / name,
+            title=f"mechval report: {name}",
+            wall_time=wall_time,
+            jobs=jobs,
         )
 
 

@@ -28,22 +28,35 @@ DPI = 120
 """Resolution of every PNG."""
 
 MARKERS = ("o", "s", "^", "v", "D", "P", "X", "*", "h", "<", ">")
+SETTLE_TIME = 0.05
+"""s: a maximal-coordinates constraint solver's start-up transient is over by then (the
+tension figure quotes the largest residual after it as well)."""
+
 REFERENCE_SLOPES = (1, 2, 4)
 """Orders drawn as grey guide lines on the convergence plots."""
 
 
+COLOURS = tuple(c for i, c in enumerate(matplotlib.colormaps["tab10"].colors) if i != 7)
+"""tab10 without its grey, which the reference and guide lines use."""
+
+
 def _style(index: int, option_set: OptionSet) -> dict:
     """Colour, marker and line style of the ``index``-th option set, the same in every figure."""
-    colours = matplotlib.colormaps["tab10"].colors
     return {
-        "color": colours[index % len(colours)],
+        "color": COLOURS[index % len(COLOURS)],
         "marker": MARKERS[index % len(MARKERS)],
         "linestyle": "--" if option_set.engine == "textbook" else "-",
     }
 
 
+FOOTER_INCHES = 0.25
+"""Height kept free at the bottom of every figure for the engine versions."""
+
+
 def _png(figure: MplFigure, data: ReportData) -> bytes:
     """The figure with the engine versions as a footer, as PNG bytes."""
+    footer = FOOTER_INCHES / figure.get_figheight()
+    figure.get_layout_engine().set(rect=(0, footer, 1, 1 - footer))
     figure.text(
         0.5,
         0.004,
@@ -56,6 +69,24 @@ def _png(figure: MplFigure, data: ReportData) -> bytes:
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=DPI)
     return buffer.getvalue()
+
+
+def _superscript(number: int) -> str:
+    return str(number).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+
+
+def _plot_scaled(axis, times, values, label: str, **style) -> None:
+    """Plot ``values`` divided by a power of ten named in the y label.
+
+    matplotlib's own offset text sits where the panel title is; a ×10ⁿ in the
+    label cannot collide with anything.
+    """
+    peak = float(np.max(np.abs(values))) if len(values) else 0.0
+    exponent = math.floor(math.log10(peak)) if peak > 0 else 0
+    if -2 <= exponent <= 2:
+        exponent = 0
+    axis.plot(times, values / 10.0**exponent, **style)
+    axis.set_ylabel(label if exponent == 0 else f"{label}  [×10{_superscript(exponent)}]")
 
 
 def _styles(data: ReportData) -> list[tuple[OptionSet, dict]]:
@@ -168,6 +199,16 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
             label = f"{option_set.label}: {_order_text(fit)}"
             (line,) = axis.loglog(dts, errors, **style, markersize=6, label=label)
             handles.append(line)
+            below = [(dt, e) for dt, e in zip(dts, errors, strict=True) if e <= floors[observable]]
+            if below:  # hollow: under the round-off floor, left out of the fit
+                axis.loglog(
+                    *zip(*below, strict=True),
+                    linestyle="none",
+                    marker=style["marker"],
+                    markersize=6,
+                    markerfacecolor="white",
+                    markeredgecolor=style["color"],
+                )
         dt_range = np.array([min(suite.dts), max(suite.dts)])
         if at_largest:
             anchor = math.exp(np.mean(np.log(at_largest)))
@@ -191,7 +232,14 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
         )
         handles.append(
             Line2D(
-                [], [], color="0.3", linestyle=":", label=f"round-off floor {floor:g} (not fitted)"
+                [],
+                [],
+                color="0.3",
+                linestyle=":",
+                marker="o",
+                markerfacecolor="white",
+                markeredgecolor="0.3",
+                label=f"round-off floor {floor:g} (hollow: not fitted)",
             )
         )
         axis.set_xlim(dt_range[0] / 2.2, dt_range[1] * 1.3)
@@ -227,10 +275,6 @@ def _order_text(fit) -> str:
     return f"p = {fit.order:.2f}{stderr} ({fit.n_points})"
 
 
-def _superscript(order: int) -> str:
-    return str(order).translate(str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹"))
-
-
 def _kept(data: ReportData) -> list[tuple[OptionSet, dict, object, object]]:
     """(option set, style, stored run, trajectory) of each figure-case run with a trajectory."""
     suite = data.suite
@@ -255,13 +299,13 @@ def energy_figure(data: ReportData) -> Figure:
         scale = scenario.energy_scale(params)
         energy = scenario.energy(params, trajectory) / scale
         change = energy - energy[0]
-        axis.plot(trajectory.times, change, color=style["color"], linewidth=1)
         axis.axhline(0, color="0.6", linewidth=0.6)
+        _plot_scaled(
+            axis, trajectory.times, change, "(E − E0)/(m g l)", color=style["color"], linewidth=1
+        )
         peak = float(np.max(np.abs(change)))
-        axis.set_title(f"{option_set.label}: max |ΔE|/mgl = {peak:.2e}", fontsize=10)
-        axis.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3), useMathText=True)
+        axis.set_title(f"{option_set.label}\nmax |E − E0|/(m g l) = {peak:.2e}", fontsize=10)
         axis.grid(alpha=0.3)
-        axis.set_ylabel("(E − E0)/(m g l)")
     for axis in axes[len(kept) :]:
         axis.set_visible(False)
     for axis in axes[: len(kept)][-columns:]:
@@ -270,30 +314,31 @@ def energy_figure(data: ReportData) -> Figure:
     case = data.suite.figure_case
     figure.suptitle(
         f"Energy error over time, {case.label}, dt = {data.suite.amplitude_dt:g} s "
-        "(each panel has its own y scale)",
+        "(each panel has its own y scale: mind the ×10ⁿ in its label)",
         fontsize=13,
     )
     return Figure(
         "energy_vs_time.png",
         f"Change of total energy (E(t) − E0)/(m g l) along each option set's trajectory for "
         f"{case.label} at dt = {data.suite.amplitude_dt:g} s. Each panel has its own linear "
-        "y scale (note the ×10ⁿ factor at the top of its axis); the panel title gives the "
+        "y scale (mind the ×10ⁿ factor in its label); the panel title gives the "
         f"largest excursion. Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )
 
 
 def drift_figure(data: ReportData) -> Figure:
-    """Largest energy excursion per option set and case, horizontal bars on a log axis."""
+    """Largest energy excursion per option set and case: one row each, log x axis."""
     suite = data.suite
     cases = list(dict.fromkeys((*suite.table_cases, suite.figure_case)))
     styles = _styles(data)
-    figure = MplFigure(figsize=(11, 0.55 * len(styles) * len(cases) / 2 + 2.2), layout="constrained")
+    figure = MplFigure(figsize=(11, 0.42 * len(styles) + 2.0), layout="constrained")
     axis = figure.subplots()
-    height = 0.8 / len(cases)
-    hatch_colours = matplotlib.colormaps["Set2"].colors
+    case_colours = matplotlib.colormaps["Dark2"].colors
+    case_markers = ("o", "s", "D", "^", "v")
+    spread = 0.5 / max(1, len(cases) - 1)
     for j, case in enumerate(cases):
-        positions, values = [], []
+        rows, values = [], []
         for i, (option_set, _) in enumerate(styles):
             run = data.run(option_set, case, suite.amplitude_dt)
             if run is None or run.record.status != "ok":
@@ -301,31 +346,33 @@ def drift_figure(data: ReportData) -> Figure:
             drift = run.record.observables.get("energy_drift")
             if drift is None or drift.measured is None:
                 continue
-            positions.append(i + (j - (len(cases) - 1) / 2) * height)
+            rows.append(i + (j - (len(cases) - 1) / 2) * spread)
             values.append(max(drift.measured, 1e-17))
-        axis.barh(
-            positions,
+        axis.plot(
             values,
-            height=height,
-            color=hatch_colours[j % len(hatch_colours)],
-            edgecolor="0.3",
-            linewidth=0.5,
+            rows,
+            linestyle="none",
+            marker=case_markers[j % len(case_markers)],
+            markersize=7,
+            color=case_colours[j % len(case_colours)],
             label=case.label,
         )
+    for i in range(len(styles)):
+        axis.axhline(i, color="0.85", linewidth=0.6, zorder=0)
     axis.set_xscale("log")
     axis.set_yticks(range(len(styles)), [option_set.label for option_set, _ in styles])
-    axis.invert_yaxis()
-    axis.set_xlabel("energy drift max |E(t) − E0| / (m g l)  (dimensionless)")
+    axis.set_ylim(len(styles) - 0.5, -0.5)
+    axis.set_xlabel("energy drift max |E(t) − E0| / (m g l)  (dimensionless, log scale)")
     axis.set_title(
         f"Largest energy excursion per option set, dt = {suite.amplitude_dt:g} s, "
         f"{suite.duration:g} s runs"
     )
-    axis.grid(alpha=0.3, axis="x", which="both")
-    axis.legend(fontsize=9, loc="lower right")
+    axis.grid(alpha=0.3, axis="x", which="major")
+    figure.legend(fontsize=9, loc="outside right center")
     return Figure(
         "energy_drift.png",
-        "Energy drift observable (from the store) per option set and case, on a log axis: "
-        "bars differing by a decade differ tenfold. "
+        "Energy drift observable (from the store) per option set and case on a log axis: "
+        "one decade is a factor of ten. "
         f"Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )
@@ -357,32 +404,36 @@ def tension_figure(data: ReportData) -> Figure | None:
         left.set_title(f"{option_set.label}: tension, first {times[window][-1]:.1f} s", fontsize=10)
         left.grid(alpha=0.3)
         residual = tension - own_state
-        right.plot(times, residual, color=style["color"], linewidth=0.8)
         right.axhline(0, color="0.6", linewidth=0.6)
-        right.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3), useMathText=True)
-        right.set_ylabel("(T − T_own)/(m g)")
+        _plot_scaled(
+            right, times, residual, "(T − T_own)/(m g)", color=style["color"], linewidth=0.8
+        )
+        peak = float(np.max(np.abs(residual)))
+        settle = int(np.searchsorted(times, SETTLE_TIME))
+        later = float(np.max(np.abs(residual[settle:]))) if len(residual) > settle else peak
+        first_step = f"\n({later:.2e} after t = {SETTLE_TIME:g} s)" if later < peak / 3 else ""
         right.set_title(
-            f"{option_set.label}: engine minus exact at own state, "
-            f"max {np.max(np.abs(residual)):.2e}",
+            f"{option_set.label}: engine − exact at own state, max {peak:.2e}{first_step}",
             fontsize=10,
         )
         right.grid(alpha=0.3)
     axes[-1][0].set_xlabel("time t (s)")
     axes[-1][1].set_xlabel("time t (s)")
-    axes[0][0].legend(
+    first = axes[0][0]
+    low, high = first.get_ylim()
+    first.set_ylim(low, high + 0.3 * (high - low))  # headroom for the legend
+    first.legend(
         handles=[
             Line2D([], [], color="0.2", linewidth=1.6, label="engine"),
             Line2D([], [], color="black", linestyle="--", label="exact at engine's own state"),
             Line2D([], [], color="0.55", linestyle=":", label="exact solution T(t)"),
         ],
         fontsize=8,
-        loc="upper right",
+        loc="upper center",
         ncols=3,
     )
     case = data.suite.figure_case
-    figure.suptitle(
-        f"Rod tension, {case.label}, dt = {data.suite.amplitude_dt:g} s", fontsize=13
-    )
+    figure.suptitle(f"Rod tension, {case.label}, dt = {data.suite.amplitude_dt:g} s", fontsize=13)
     return Figure(
         "tension_vs_time.png",
         "Left: the engine's rod tension T/(m g) (colour), the exact tension "

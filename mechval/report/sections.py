@@ -13,8 +13,8 @@ from engines import ENGINES
 from mechval.report import figures
 from mechval.report.data import ReportData
 from mechval.report.render import Section, Table
-from mechval.report.suite import Case, OptionSet
-from mechval.runner import OK, STATUSES
+from mechval.report.suite import SEPARATRIX, Case, OptionSet
+from mechval.runner import OK, STATUSES, RunRecord
 from scenarios import SCENARIOS, Comparison
 
 NOT_AVAILABLE = "n/a"
@@ -41,11 +41,23 @@ def format_error(value: float | None) -> str:
     return NOT_AVAILABLE if value is None else f"{value:.3e}"
 
 
-def _unavailable_reason(observable: str, engine: str, case: Case) -> str:
-    """Why ``observable`` is None for a run that ended ok."""
-    if observable == "period" and case.label.startswith("separatrix"):
+def unavailable_reason(observable: str, record: RunRecord) -> str:
+    """Why ``observable`` is None in ``record``, a run that ended ok."""
+    engine, params = record.spec.engine, record.spec.params
+    case = _case_of(params)
+    if observable == "period" and case == SEPARATRIX:
         return "undefined on the separatrix: T = ∞ (θ → π only as t → ∞)"
     if observable == "period":
+        drift = record.observables.get("energy_drift")
+        energy0 = params["length"] * params["omega0"] ** 2 / (2 * params["g"]) - math.cos(
+            params["theta0"]
+        )
+        if drift is not None and drift.measured is not None and energy0 + drift.measured >= 1:
+            return (
+                f"the run gained {drift.measured:.3g} m g l, more than the {1 - energy0:.3g} "
+                "that separates it from the separatrix: it went over the top and stopped "
+                "oscillating"
+            )
         return "fewer than two crossings in the run"
     if engine == "textbook" and observable == "tension":
         return "no constraint force: the textbook ODE is in θ alone"
@@ -60,7 +72,7 @@ def _relative_note(observable: str, comparison: Comparison) -> str:
     if observable == "phase":
         return "angle: absolute (wrapped) error only"
     if comparison.reference == 0:
-        return "reference is 0: the measured value is the error"
+        return "reference 0: measured is the error"
     return ""
 
 
@@ -200,10 +212,8 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str, ...]]:
             comparison = record.observables.get(spec.name, Comparison.unavailable())
             label = f"{spec.name} ({spec.unit})"
             if comparison.measured is None:
-                reason = _unavailable_reason(spec.name, option_set.engine, case)
-                rows.append(
-                    (option_set.label, record.status, label, *[NOT_AVAILABLE] * 4, reason)
-                )
+                reason = unavailable_reason(spec.name, record)
+                rows.append((option_set.label, record.status, label, *[NOT_AVAILABLE] * 4, reason))
                 continue
             rows.append(
                 (
@@ -264,7 +274,8 @@ def period_section(data: ReportData) -> Section:
         cells = [option_set.label]
         for theta0 in suite.amplitudes:
             run = data.run(option_set, Case(theta0), suite.amplitude_dt)
-            period = run.record.observables.get("period") if run and run.record.status == OK else None
+            ok = run is not None and run.record.status == OK
+            period = run.record.observables.get("period") if ok else None
             cells.append(format_error(period.rel_error) if period else NOT_AVAILABLE)
         rows.append(tuple(cells))
     table = Table(
@@ -272,6 +283,12 @@ def period_section(data: ReportData) -> Section:
         ("option set", *(f"θ0 = {a:g}" for a in suite.amplitudes)),
         tuple(rows),
     )
+    missing = [
+        f"{option_set.label} at θ0 = {theta0:g}: {reason}"
+        for option_set in data.option_sets()
+        for theta0 in suite.amplitudes
+        if (reason := _missing_period(data, option_set, Case(theta0))) is not None
+    ]
     return Section(
         "Period against amplitude",
         (
@@ -284,7 +301,45 @@ def period_section(data: ReportData) -> Section:
         ),
         tables=(table,),
         figures=(figures.period_figure(data),),
+        items=tuple(f"No point: {line}." for line in missing),
     )
+
+
+def _missing_period(data: ReportData, option_set: OptionSet, case: Case) -> str | None:
+    """Why the period figure has no point for ``option_set`` on ``case``; None if it has one."""
+    run = data.run(option_set, case, data.suite.amplitude_dt)
+    if run is None:
+        return "not run"
+    if run.record.status != OK:
+        return f"{run.record.status}: {run.record.message}"
+    period = run.record.observables.get("period")
+    if period is None or period.measured is None:
+        return unavailable_reason("period", run.record)
+    return None
+
+
+SATURATED = {"phase": 0.3, "period": 0.01}
+"""Largest error (phase in rad, period relative) below which a fit is taken as asymptotic:
+a phase error is wrapped to [0, π] and saturates; a period off by percents is not yet in
+the range where the leading error term dominates."""
+
+
+def _saturation_note(data: ReportData, option_set: OptionSet, case: Case, observable: str) -> str:
+    """A warning where the errors of a fit are too large for its slope to be the order."""
+    worst = 0.0
+    for dt in data.suite.dts:
+        run = data.run(option_set, case, dt)
+        value = run.record.observables.get(observable) if run and run.record.status == OK else None
+        if value is None:
+            continue
+        error = value.abs_error if observable == "phase" else value.rel_error
+        if error is not None:
+            worst = max(worst, error)
+    if worst <= SATURATED[observable]:
+        return ""
+    if observable == "phase":
+        return f"phase errors up to {worst:.2g} rad: wrapped and saturated, slope is not an order"
+    return f"relative errors up to {worst:.2g}: not in the asymptotic range"
 
 
 def convergence_section(data: ReportData) -> Section:
@@ -293,34 +348,28 @@ def convergence_section(data: ReportData) -> Section:
     rows = []
     for case in suite.convergence_cases:
         for option_set in data.option_sets():
+            choice = next(iter(option_set.options.values()), None)
+            nominal = NOMINAL_ORDERS.get((option_set.engine, choice))
             for observable in ("period", "phase"):
                 fit = data.fit(option_set, case, observable)
-                choice = next(iter(option_set.options.values()), None)
-                nominal = NOMINAL_ORDERS.get((option_set.engine, choice))
-                if fit is None:
-                    rows.append(
-                        (
-                            option_set.label,
-                            case.label,
-                            observable,
-                            "not fitted",
-                            "—",
-                            "< 3",
-                            "—",
-                            "—" if nominal is None else str(nominal),
-                        )
+                fitted = (
+                    ("not fitted", "—", "< 3", "—")
+                    if fit is None
+                    else (
+                        f"{fit.order:.2f}",
+                        NOT_AVAILABLE if fit.order_stderr is None else f"{fit.order_stderr:.2f}",
+                        str(fit.n_points),
+                        f"{fit.dt_min:g} – {fit.dt_max:g}",
                     )
-                    continue
+                )
                 rows.append(
                     (
                         option_set.label,
                         case.label,
                         observable,
-                        f"{fit.order:.2f}",
-                        NOT_AVAILABLE if fit.order_stderr is None else f"{fit.order_stderr:.2f}",
-                        str(fit.n_points),
-                        f"{fit.dt_min:g} – {fit.dt_max:g}",
+                        *fitted,
                         "—" if nominal is None else str(nominal),
+                        _saturation_note(data, option_set, case, observable),
                     )
                 )
     table = Table(
@@ -334,6 +383,7 @@ def convergence_section(data: ReportData) -> Section:
             "points",
             "dt range (s)",
             "nominal order",
+            "note",
         ),
         tuple(rows),
     )
@@ -343,11 +393,16 @@ def convergence_section(data: ReportData) -> Section:
             "Halving dt divides the error of an order-p method by 2^p, so on log-log axes its "
             "errors fall on a line of slope p. The grey guides show slopes 1, 2 and 4. Orders "
             "are fitted by least squares over the points above the observable's round-off "
-            "floor (dotted); below it the error is floating-point noise, not the method's.",
+            "floor (dotted); below it the error is floating-point noise, not the method's, and "
+            "those points are drawn hollow.",
             "Symplectic (semi-implicit) Euler, which MuJoCo's Euler and Bullet's multibody "
             "integrator also are for this undamped system, is conjugate to velocity Verlet by "
             "a half kick: its period, which conjugation does not change, converges at order 2, "
-            "while its phase at a fixed time converges at order 1 only.",
+            "while its phase at a fixed time converges at order 1 only. The nominal order "
+            "column is the method's global order as its textbook states it (the phase's).",
+            "A slope is an order only in the asymptotic range. Where the phase error is a "
+            "sizeable fraction of a radian the wrapped error saturates, and the fitted slope "
+            "(even a negative one) means nothing; the note column flags those fits.",
             *_coincidences(data),
         ),
         tables=(table,),
@@ -417,9 +472,7 @@ def energy_section(data: ReportData) -> Section:
 def tension_section(data: ReportData) -> Section:
     """Rod tension of the engines that measure a constraint force."""
     figure = figures.tension_figure(data)
-    missing = [
-        s.label for s in data.option_sets() if not _has_tension(data, s)
-    ]
+    missing = [s.label for s in data.option_sets() if not _has_tension(data, s)]
     text = [
         "The rod's tension is the constraint force that keeps the bob on its circle: "
         "T = m(l θ̇² + g cos θ) exactly. Comparing the engine's own constraint force with "
