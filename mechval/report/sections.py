@@ -296,7 +296,7 @@ def period_section(data: ReportData) -> Section:
             "infinity at θ0 = π (the separatrix), as 4√(l/g) K(sin²(θ0/2)). The top panel shows "
             "the exact curve with every option set's measured periods; at this scale they lie "
             "on it. The bottom panel shows what the top cannot: the relative error on a log "
-            "axis, where a factor of ten is one grid line. Larger amplitudes are harder: the "
+            "axis, where each decade is a factor of ten. Larger amplitudes are harder: the "
             "motion lingers near the top, where the nonlinearity is strongest.",
         ),
         tables=(table,),
@@ -413,8 +413,13 @@ def convergence_section(data: ReportData) -> Section:
     )
 
 
+AGREEMENT_DIGITS = 8
+"""Digits to which two engines' periods and phases must agree to be called the same method
+(MuJoCo's Euler and Bullet's multibody agree to 2e-10 even on the separatrix)."""
+
+
 def _coincidences(data: ReportData) -> list[str]:
-    """Sentences naming option sets whose observables agree to 12 digits on every common run."""
+    """Sentences naming option sets of two engines whose results agree on every common run."""
     sets = data.option_sets()
     notes = []
     for i, first in enumerate(sets):
@@ -423,8 +428,8 @@ def _coincidences(data: ReportData) -> list[str]:
                 continue
             if _same_results(data, first, second):
                 notes.append(
-                    f"{first.label} and {second.label} give the same period and phase to 12 "
-                    "significant digits in every run: their lines coincide."
+                    f"{first.label} and {second.label} give the same period and phase to "
+                    f"{AGREEMENT_DIGITS} significant digits in every run: their lines coincide."
                 )
     return notes
 
@@ -442,7 +447,10 @@ def _same_results(data: ReportData, first: OptionSet, second: OptionSet) -> bool
             if a is None or b is None or (a.measured is None) != (b.measured is None):
                 return False
             if a.measured is not None and not math.isclose(
-                a.measured, b.measured, rel_tol=1e-12, abs_tol=1e-12
+                a.measured,
+                b.measured,
+                rel_tol=10.0**-AGREEMENT_DIGITS,
+                abs_tol=10.0**-AGREEMENT_DIGITS,
             ):
                 return False
         compared += 1
