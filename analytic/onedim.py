@@ -144,14 +144,20 @@ def _mean(function: Function, start: float, length: float) -> float:
     return float(np.dot(weights, values))
 
 
-def _phi_integrand(potential, dpotential, inertia, energy, lower, upper, exact_slopes) -> Function:
+def _phi_integrand(
+    potential, dpotential, inertia, energy, lower, upper, exact_slopes, kinks=()
+) -> Function:
     """The smooth integrand of t = ∫ dφ (...) after s = c + h sin φ (see module docstring).
 
     With ``exact_slopes`` (a true V' was given) E − V is d times the Gauss-Legendre
     mean of V' everywhere, which has no cancellation even when V carries a large
     constant (the pendulum's −m g l cos s at small amplitude); otherwise the
-    finite-difference V' is used only near the ends.
+    finite-difference V' is used only near the ends. Gauss-Legendre is exact only for
+    smooth V', so an averaging interval containing one of the ``kinks`` (where V is
+    not smooth), or lying closer to one than its own length, falls back to the exact
+    ∫V' = V(s_end) − V(s).
     """
+    kinks = tuple(k for k in kinks if lower < k < upper)
     centre = 0.5 * (lower + upper)
     half = 0.5 * (upper - lower)
     v_lower = potential(lower)
@@ -163,14 +169,16 @@ def _phi_integrand(potential, dpotential, inertia, energy, lower, upper, exact_s
         if phi >= 0.0:
             # distance to the upper root, without the cancellation of s2 − s
             distance = 2.0 * half * math.sin(math.pi / 4 - phi / 2) ** 2
-            if exact_slopes or distance < END_FRACTION * half:
+            smooth = _far_from_kinks(s, upper, kinks)
+            if smooth and (exact_slopes or distance < END_FRACTION * half):
                 slope = _mean(dpotential, s, distance)  # mean of V' over [s, s2]
             else:
                 slope = (v_upper - potential(s)) / distance
             stretch = 1.0 + sin_phi  # cos φ / √(1 − sin φ) = √(1 + sin φ)
         else:
             distance = 2.0 * half * math.sin(math.pi / 4 + phi / 2) ** 2
-            if exact_slopes or distance < END_FRACTION * half:
+            smooth = _far_from_kinks(lower, s, kinks)
+            if smooth and (exact_slopes or distance < END_FRACTION * half):
                 slope = -_mean(dpotential, lower, distance)  # mean of −V' over [s1, s]
             else:
                 slope = (v_lower - potential(s)) / distance
@@ -181,6 +189,12 @@ def _phi_integrand(potential, dpotential, inertia, energy, lower, upper, exact_s
 
     del energy  # the ends use V(s1), V(s2), equal to E to the precision of the roots
     return integrand
+
+
+def _far_from_kinks(a: float, b: float, kinks) -> bool:
+    """True when every kink is at least b − a away from [a, b] (Gauss-Legendre converges fast)."""
+    length = b - a
+    return all(k <= a - length or k >= b + length for k in kinks)
 
 
 def _phi_of(s: float, lower: float, upper: float) -> float:
@@ -411,7 +425,9 @@ def period_between(
     else:
         _check_callable("dpotential", dpotential)
     breakpoints = [float(b) for b in as_finite("breakpoints", list(breakpoints)).ravel()]
-    integrand = _phi_integrand(potential, dpotential, inertia, None, lower, upper, exact_slopes)
+    integrand = _phi_integrand(
+        potential, dpotential, inertia, None, lower, upper, exact_slopes, breakpoints
+    )
     points = [_phi_of(b, lower, upper) for b in breakpoints] + [0.0]
     half_time, error = _integrate(integrand, -math.pi / 2, math.pi / 2, points)
     return 2.0 * half_time, 2.0 * error
