@@ -17,15 +17,15 @@ L = 1.0
 # Frozen with mpmath at mp.dps = 40, g = mpf('9.81'), l = 1:
 #   oscillation from rest: 4*sqrt(l/g)*ellipk(sin(theta0/2)**2)
 #   rotation from theta = 0: e = l*w**2/(2g) - 1, k2 = 2/(e+1), 2*sqrt(k2)*ellipk(k2)/sqrt(g/l)
-# theta0 is the float given (for pi - 1e-6, mpf(math.pi - 1e-6), the exact double).
+# theta0 enters as mpf(theta0) of the double the code evaluates at, not the decimal.
 PERIOD_CASES = [
     # PHYSICS.md's own check values, a moderate and a large amplitude.
     pytest.param(1.0, 0.0, 2.139137600558688844797731026662088, id="theta0=1.0"),
     pytest.param(3.0, 0.0, 5.158066754267865913204453616986581, id="theta0=3.0"),
     # Small-amplitude limit: T -> 2 pi sqrt(l/g) (1 + theta0^2/16).
-    pytest.param(1e-4, 0.0, 2.006066681964439117468146029603636, id="small-amplitude"),
+    pytest.param(1e-4, 0.0, 2.006066681964439117468146149771383, id="small-amplitude"),
     # k -> 1: within 2.6e-6 rad of the top, K(k) grows like ln(4/k').
-    pytest.param(3.14159, 0.0, 19.05312993720638768664715385923506, id="near-top-2.6e-6"),
+    pytest.param(3.14159, 0.0, 19.05312993714989503678681536906009, id="near-top-2.6e-6"),
     # Closer still: 1 - k^2 = cos^2(theta0/2) ~ 2.5e-13, where forming k^2 first loses digits.
     pytest.param(math.pi - 1e-6, 0.0, 20.29947056416000961317781990841302, id="near-top-1e-6"),
     # Rotation: PHYSICS.md's check value, one full turn from theta = 0 at 10 rad/s.
@@ -36,9 +36,9 @@ PERIOD_CASES = [
 @pytest.mark.parametrize(("theta0", "omega0", "expected"), PERIOD_CASES)
 def test_period_against_mpmath(theta0, omega0, expected):
     got = P.period(theta0, omega0, length=L, g=G)
-    # ellipkm1 is accurate to a few ulps; the near-top case amplifies the 1-ulp
-    # rounding of theta0 itself by d ln T / d theta0 ~ 1/(pi - theta0), hence rtol 1e-11.
-    assert_allclose(got, expected, rtol=1e-11, atol=0)
+    # Forming 1 - k^2 as cos^2(theta0/2) and calling ellipkm1 keeps full precision up
+    # to the top (forming k^2 first would lose ~1e-10 at pi - 1e-6): a few ulps.
+    assert_allclose(got, expected, rtol=1e-14, atol=0)
 
 
 # Frozen with mpmath at mp.dps = 40 (g = 9.81, l = 1):
