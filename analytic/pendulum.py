@@ -214,6 +214,11 @@ class PendulumMotion:
     _turns: float
     """Multiple of 2π about which an oscillation takes place."""
 
+    @property
+    def centre(self) -> float:
+        """Angle 2πn about which an oscillation swings (the offset of θ otherwise), rad."""
+        return 2 * np.pi * self._turns
+
     def _argument(self, t):
         t = as_finite("t", t)
         if self.regime is PendulumRegime.ROTATION:
