@@ -398,7 +398,9 @@ def convergence_section(data: ReportData) -> Section:
             "Symplectic (semi-implicit) Euler, which MuJoCo's Euler and Bullet's multibody "
             "integrator also are for this undamped system, is conjugate to velocity Verlet by "
             "a half kick: its period, which conjugation does not change, converges at order 2, "
-            "while its phase at a fixed time converges at order 1 only. The nominal order "
+            "while its phase at a fixed time converges at order 1, the size of that half kick "
+            "(h/2)θ̈(0). A run started at θ0 = 0, as the rotation is, has θ̈(0) = 0: the kick "
+            "vanishes and its phase converges at order 2 as well. The nominal order "
             "column is the method's global order as its textbook states it (the phase's).",
             "A slope is an order only in the asymptotic range. Where the phase error is a "
             "sizeable fraction of a radian the wrapped error saturates, and the fitted slope "
