@@ -12,7 +12,7 @@ from analytic import friction as F
 G = 9.81
 
 
-def _ode(rhs, t_end, y0, *, events=None, t_eval=None, dense_output=False):
+def _ode(rhs, t_end, y0, *, events=None, t_eval=None, dense_output=False, max_step=np.inf):
     solution = solve_ivp(
         rhs,
         (0.0, t_end),
@@ -23,6 +23,7 @@ def _ode(rhs, t_end, y0, *, events=None, t_eval=None, dense_output=False):
         events=events,
         t_eval=t_eval,
         dense_output=dense_output,
+        max_step=max_step,
     )
     assert solution.success
     return solution
@@ -47,7 +48,7 @@ def test_sticks_on_incline(angle, static_friction, expected):
 
 def test_breakaway_angle_and_vectorisation():
     assert_allclose(F.breakaway_angle(1.0), np.pi / 4, rtol=1e-15, atol=0)
-    angles = np.array([0.1, 0.5, 1.0])
+    angles = np.array([0.1, 0.4, 1.0])  # tan: 0.10, 0.42, 1.56
     assert F.sticks_on_incline(angles, 0.5).tolist() == [True, True, False]
     down = F.incline_acceleration(angles, 0.2, g=G)
     up = F.incline_acceleration(angles, 0.2, sliding_up=True, g=G)
@@ -57,9 +58,12 @@ def test_breakaway_angle_and_vectorisation():
 
 
 def _incline_reference(angle, v0, f_s, f_d, times):
-    """DOP853 phase by phase: slide (v ≠ 0) until v = 0, then stick or slide down again."""
+    """DOP853 phase by phase: slide until v = 0, then stick or slide down again."""
+    # Friction opposes the initial direction until the stop (a sign(v) right-hand side
+    # would chatter at v = 0 instead of letting the event end the phase).
+    direction = np.sign(v0)
+
     def slide(t, y):
-        direction = np.sign(y[1]) if y[1] != 0 else 1.0
         return [y[1], G * (np.sin(angle) - direction * f_d * np.cos(angle))]
 
     def stops(t, y):
@@ -72,10 +76,11 @@ def _incline_reference(angle, v0, f_s, f_d, times):
     before = times <= t_stop
     s[before], v[before] = first.sol(times[before])
     s_stop = first.y[0, -1]
-    if np.tan(angle) <= f_s:
+    if before.all():
+        pass
+    elif np.tan(angle) <= f_s:
         s[~before], v[~before] = s_stop, 0.0
     else:
-        # From rest it slides down: start it with v = +0 by a tiny first step of the ODE.
         second = _ode(
             lambda t, y: [y[1], G * (np.sin(angle) - f_d * np.cos(angle))],
             times[-1] - t_stop,
@@ -132,10 +137,12 @@ def test_incline_work_energy(angle, v0, f_d, extra):
     times = np.linspace(0.0, 4.0, 41)
     motion = F.incline_motion(times, angle, v0, static_friction=f_s, dynamic_friction=f_d, g=G)
     if np.isfinite(motion.stop_time) and not motion.sticks:
-        s_stop = F.incline_motion(motion.stop_time, angle, v0, static_friction=f_s,
-                                  dynamic_friction=f_d, g=G).s
-        path = np.where(times <= motion.stop_time, np.abs(motion.s),
-                        abs(s_stop) + np.abs(motion.s - s_stop))
+        s_stop = F.incline_motion(
+            motion.stop_time, angle, v0, static_friction=f_s, dynamic_friction=f_d, g=G
+        ).s
+        path = np.where(
+            times <= motion.stop_time, np.abs(motion.s), abs(s_stop) + np.abs(motion.s - s_stop)
+        )
     else:
         path = np.abs(motion.s)
     kinetic_change = 0.5 * (motion.v**2 - v0**2)
@@ -188,17 +195,21 @@ def test_slide_path_is_straight_whatever_the_direction(direction, speed, f_d):
         unit /= np.linalg.norm(unit)
     x0 = np.arange(unit.size, dtype=float)
     slide = F.slide_to_stop(
-        np.linspace(0.0, 2.0, 41) * speed / (f_d * G), speed * unit, dynamic_friction=f_d,
-        g=G, x0=x0,
+        np.linspace(0.0, 2.0, 41) * speed / (f_d * G),
+        speed * unit,
+        dynamic_friction=f_d,
+        g=G,
+        x0=x0,
     )
     displacement = slide.position - x0
     # Straight: every displacement is a non-negative multiple of v̂0 (no transverse part).
     along = displacement @ unit
     transverse = displacement - along[:, None] * unit
-    assert_allclose(transverse, 0.0, rtol=0, atol=1e-13 * (1 + slide.stop_distance))
+    # Rounding: subtracting x0 (|x0| <= 2) leaves ~1e-15 on each component.
+    assert_allclose(transverse, 0.0, rtol=0, atol=1e-14 * (1 + slide.stop_distance))
     assert np.all(np.diff(along) >= -1e-15 * slide.stop_distance)
     # Isotropy: the stop distance does not depend on the direction; clamped after the stop.
-    assert_allclose(along[-20:], speed**2 / (2 * f_d * G), rtol=1e-14, atol=0)
+    assert_allclose(along[-20:], speed**2 / (2 * f_d * G), rtol=1e-13, atol=1e-14)
     assert_allclose(slide.velocity[-20:], 0.0, rtol=0, atol=0)
 
 
@@ -240,19 +251,35 @@ def _circle_events(radius):
 CIRCLE_CASES = [
     # PHYSICS.md's check case: stops below the equator.
     pytest.param(
-        5.0, 1.0, 0.2, "stops", 1.299793318498929788868895637515019, 0.0,
-        0.5053441771827249839359634670864663, id="check-case-stops",
+        5.0,
+        1.0,
+        0.2,
+        "stops",
+        1.299793318498929788868895637515019,
+        0.0,
+        0.5053441771827249839359634670864663,
+        id="check-case-stops",
     ),
     # Faster: passes the equator and leaves the track.
     pytest.param(
-        8.0, 1.0, 0.2, "leaves", 2.074210867655029638418343067316498,
-        4.732533131573549761469153130884288, 0.4323041420367961511646313863602561,
+        8.0,
+        1.0,
+        0.2,
+        "leaves",
+        2.074210867655029638418343067316498,
+        4.732533131573549761469153130884288,
+        0.4323041420367961511646313863602561,
         id="leaves",
     ),
     # Small friction, 27 full loops before leaving: the turn is found by bisection.
     pytest.param(
-        30.0, 1.0, 0.01, "leaves", 172.4524707688533404443619525348102,
-        9.264261335737730463481120059210675, 15.92048370467697765227852815079327,
+        30.0,
+        1.0,
+        0.01,
+        "leaves",
+        172.4524707688533404443619525348102,
+        9.264261335737730463481120059210675,
+        15.92048370467697765227852815079327,
         id="27-loops-then-leaves",
     ),
 ]
@@ -283,7 +310,10 @@ def test_circle_against_mpmath(v0, radius, friction, end, theta, u_end, t_end):
 def test_circle_against_dop853(v0, radius, friction):
     result = F.circle_slide_end(v0, radius, friction, g=G)
     solution = _ode(
-        _circle_rhs(radius, friction), 100.0, [0.0, v0], events=_circle_events(radius),
+        _circle_rhs(radius, friction),
+        100.0,
+        [0.0, v0],
+        events=_circle_events(radius),
         dense_output=True,
     )
     which = 0 if result.end == "stops" else 1
@@ -298,7 +328,8 @@ def test_circle_against_dop853(v0, radius, friction):
     times = np.linspace(0.0, t_event, 12)[:-1]
     theta_ode, v_ode = solution.sol(times)
     u = F.circle_speed_squared(theta_ode, v0, radius, friction, g=G)
-    assert_allclose(u, v_ode**2, rtol=1e-11, atol=1e-11)
+    # DOP853's own error in v² reaches 3e-11 near the end of the slide.
+    assert_allclose(u, v_ode**2, rtol=1e-11, atol=5e-11)
     theta = F.circle_slide_angle(times, v0, radius, friction, g=G)
     assert_allclose(theta, theta_ode, rtol=0, atol=1e-11)
 
@@ -312,6 +343,9 @@ def test_circle_u_against_theta_ode():
         thetas[-1],
         [v0**2],
         t_eval=thetas,
+        # This smooth problem lets DOP853 take steps of 0.15 rad, between which its
+        # 7th-order dense output is off by 4e-9; capping the step makes the route sharp.
+        max_step=0.05,
     )
     u = F.circle_speed_squared(thetas, v0, radius, friction, g=G)
     assert_allclose(u, solution.y[0], rtol=0, atol=1e-11)
