@@ -91,6 +91,10 @@ def fit_orders(records: Iterable[RunRecord]) -> list[ConvergenceFit]:
                     and error.abs_error is not None
                     and math.isfinite(error.abs_error)
                     and error.abs_error > observable.convergence_floor
+                    and (
+                        observable.convergence_ceiling is None
+                        or error.abs_error < observable.convergence_ceiling
+                    )
                 ):
                     points[record.spec.dt] = error.abs_error
             if len(points) < 3:

@@ -45,6 +45,9 @@ class ObservableSpec:
     """Definition, as the report prints it."""
     convergence_floor: float | None = None
     """Errors below this are round-off, left out of order fits; None: never fitted."""
+    convergence_ceiling: float | None = None
+    """Errors above this have left the asymptotic range (a wrapped angle saturates at π),
+    left out of order fits; None: no ceiling."""
 
 
 class Comparison(NamedTuple):

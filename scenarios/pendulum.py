@@ -350,7 +350,7 @@ class Pendulum(Scenario):
     """The simple pendulum in its three regimes: oscillation, rotation, separatrix."""
 
     name = "pendulum"
-    version = "1"
+    version = "2"
     summary = "point mass on a massless rod; exact period from K(k), all three regimes (§6)"
     params_type = PendulumParams
     default_duration = 20.0
@@ -388,8 +388,14 @@ class Pendulum(Scenario):
         ObservableSpec(
             "tension",
             "1",
-            "max |T − T_exact| / (m g), T_exact = m(l θ̇² + g cos θ) at the engine's own "
-            "state (the trajectory's own error is measured by phase)",
+            "max |T(t) − T_exact(t)| / (m g), T_exact the exact solution's tension at the "
+            "same time: the force as a user reads it, the trajectory's error included",
+        ),
+        ObservableSpec(
+            "tension_residual",
+            "1",
+            "max |T − m(l θ̇² + g cos θ)| / (m g) at the engine's own state: the constraint "
+            "force solve alone, without the trajectory's error",
         ),
         ObservableSpec("constraint_violation", "m", "max |r − l| of the distance pivot–bob"),
         ObservableSpec(
@@ -397,6 +403,8 @@ class Pendulum(Scenario):
             "rad",
             "θ at the final time; the error is |θ − θ_exact| wrapped to [0, π]",
             convergence_floor=1e-10,
+            # Past 1 rad the wrapped error no longer grows with dt: out of the asymptotic range.
+            convergence_ceiling=1.0,
         ),
     )
     builders = {
@@ -416,6 +424,16 @@ class Pendulum(Scenario):
             inertia_ratio=inertia_ratio,
         )
 
+    @staticmethod
+    def _measured_regime(reference: exact.PendulumMotion, theta: np.ndarray):
+        """The regime the engine's motion shows. An oscillation whose energy grew until it
+        went over the top is measured as the rotation it became (time per turn), so that
+        its period error shows instead of going missing."""
+        went_over = np.max(np.abs(theta - reference.centre)) >= np.pi
+        if reference.regime is exact.PendulumRegime.OSCILLATION and went_over:
+            return exact.PendulumRegime.ROTATION
+        return reference.regime
+
     def energy(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray:
         rho = trajectory.model_info.get("inertia_ratio", 0.0)
         e = exact.energy(trajectory["theta"], trajectory["theta_dot"], params.length, params.g, rho)
@@ -433,7 +451,8 @@ class Pendulum(Scenario):
         if reference.regime is exact.PendulumRegime.SEPARATRIX:
             results["period"] = Comparison.unavailable()
         else:
-            period = measured_period(times, theta, theta_dot, reference.regime, reference.centre)
+            regime = self._measured_regime(reference, theta)
+            period = measured_period(times, theta, theta_dot, regime, reference.centre)
             results["period"] = (
                 Comparison.unavailable()
                 if period is None
@@ -445,11 +464,15 @@ class Pendulum(Scenario):
         results["energy_drift"] = Comparison.of(drift, 0.0, drift)
 
         if trajectory.has("tension"):
+            tension = trajectory["tension"] / (params.mass * params.g)
+            error = float(np.max(np.abs(tension - reference.tension_over_weight(times))))
             own_state = params.length * theta_dot**2 / params.g + np.cos(theta)
-            error = np.max(np.abs(trajectory["tension"] / (params.mass * params.g) - own_state))
+            residual = float(np.max(np.abs(tension - own_state)))
             results["tension"] = Comparison.of(error, 0.0, error)
+            results["tension_residual"] = Comparison.of(residual, 0.0, residual)
         else:
             results["tension"] = Comparison.unavailable()
+            results["tension_residual"] = Comparison.unavailable()
 
         if trajectory.has("rod_length"):
             violation = np.max(np.abs(trajectory["rod_length"] - params.length))

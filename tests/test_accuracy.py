@@ -77,6 +77,11 @@ def test_rk4_period_and_energy(engine, options):
     assert record.observables["period"].rel_error < 1e-11
     # RK4's energy error per period is O(h⁶) (~1e-15 here): what is left is rounding.
     assert record.observables["energy_drift"].measured < 1e-11
+    if engine == "mujoco":
+        # Against the exact solution's tension in time: |dT/dθ| <= 3 m g and
+        # |dT/dθ̇| = 2 m l θ̇ <= 2 m l ω0 √2, times the trajectory's error (< 1e-10 rad
+        # by the period band over 9 periods of 2π): below 1e-9 m g.
+        assert record.observables["tension"].measured < 1e-9
 
 
 def test_velocity_verlet_period_and_energy():
@@ -109,7 +114,7 @@ def test_point_mass_tension_in_reduced_coordinates_is_exact():
     # sign or a one-step misalignment would show as ~1e-2.
     for engine in ("mujoco", "bullet"):
         record = run(engine)
-        assert record.observables["tension"].measured < 1e-12, engine
+        assert record.observables["tension_residual"].measured < 1e-12, engine
         assert record.observables["constraint_violation"].measured < 1e-12, engine
 
 
@@ -127,7 +132,7 @@ def test_pymunk_pin_joint():
     # The impulse is the step's average while T_exact is taken at its start: a one-step
     # offset, so |ΔT|/(m g) <= max|dT/dt| dt/(m g) = 3 max|sin θ θ̇| dt.
     offset = 3 * np.max(np.abs(np.sin(trajectory["theta"]) * trajectory["theta_dot"])) * DT
-    assert record.observables["tension"].measured < offset
+    assert record.observables["tension_residual"].measured < offset
     # Velocity-level constraints dissipate: the energy at the end is below E0.
     e = L * trajectory["theta_dot"] ** 2 / (2 * G) - np.cos(trajectory["theta"])
     assert e[-1] < e[0]

@@ -58,6 +58,7 @@ def test_run_prints_json_records_and_stores_them(tmp_path):
         "period",
         "energy_drift",
         "tension",
+        "tension_residual",
         "constraint_violation",
         "phase",
     }

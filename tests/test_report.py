@@ -17,6 +17,7 @@ from mechval.report import build_report, default_suite
 from mechval.report.sections import NOT_AVAILABLE, format_error, format_value
 from mechval.report.suite import Case, OptionSet, option_sets
 from mechval.store import ResultsStore
+from scenarios import SCENARIOS
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -167,7 +168,8 @@ def test_observable_tables_match_the_store(report, stored):
             assert abs_error == format_error(comparison.abs_error)
             assert rel_error == format_error(comparison.rel_error)
             checked += 1
-    assert checked == len(suite.table_cases) * 9 * 5
+    observables = len(SCENARIOS["pendulum"].observables)
+    assert checked == len(suite.table_cases) * len(suite.option_sets) * observables
 
 
 def test_observable_table_spot_values(report, stored):

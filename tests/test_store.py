@@ -120,6 +120,7 @@ def test_killed_sweep_keeps_every_finished_run(tmp_path):
             "period",
             "energy_drift",
             "tension",
+            "tension_residual",
             "constraint_violation",
             "phase",
         }

@@ -59,7 +59,7 @@ def unavailable_reason(observable: str, record: RunRecord) -> str:
                 "oscillating"
             )
         return "fewer than two crossings in the run"
-    if engine == "textbook" and observable == "tension":
+    if engine == "textbook" and observable in ("tension", "tension_residual"):
         return "no constraint force: the textbook ODE is in θ alone"
     if engine == "textbook" and observable == "constraint_violation":
         return "no rod: the textbook ODE is in θ alone"
