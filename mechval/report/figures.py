@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import matplotlib
 import numpy as np
+import PIL.Image
 from matplotlib.figure import Figure as MplFigure
 from matplotlib.lines import Line2D
 
@@ -24,7 +25,7 @@ from scenarios import SCENARIOS
 if TYPE_CHECKING:
     from mechval.report.data import ReportData
 
-DPI = 120
+DPI = 100
 """Resolution of every PNG."""
 
 MARKERS = ("o", "s", "^", "v", "D", "P", "X", "*", "h", "<", ">")
@@ -68,7 +69,13 @@ def _png(figure: MplFigure, data: ReportData) -> bytes:
     )
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=DPI)
-    return buffer.getvalue()
+    # A 256-colour palette keeps line plots visually identical at a third of the size,
+    # which keeps the self-contained HTML (base64 PNGs) small enough to commit.
+    with PIL.Image.open(io.BytesIO(buffer.getvalue())) as image:
+        palette = image.convert("RGB").quantize(colors=256, method=PIL.Image.Quantize.MEDIANCUT)
+        compact = io.BytesIO()
+        palette.save(compact, format="png", optimize=True)
+    return compact.getvalue()
 
 
 def _superscript(number: int) -> str:
@@ -85,8 +92,30 @@ def _plot_scaled(axis, times, values, label: str, **style) -> None:
     exponent = math.floor(math.log10(peak)) if peak > 0 else 0
     if -2 <= exponent <= 2:
         exponent = 0
-    axis.plot(times, values / 10.0**exponent, **style)
+    axis.plot(*_envelope(times, values / 10.0**exponent), **style)
     axis.set_ylabel(label if exponent == 0 else f"{label}  [×10{_superscript(exponent)}]")
+
+
+PLOT_POINTS = 2000
+"""Most points a time series is drawn with; more cannot be seen at these sizes."""
+
+
+def _envelope(times: np.ndarray, values: np.ndarray, limit: int = PLOT_POINTS):
+    """The series thinned to about ``limit`` points, keeping each bucket's min and max,
+    so that a peak (the largest residual, say) is drawn however dense the samples."""
+    if len(values) <= limit:
+        return times, values
+    buckets = limit // 2
+    size = len(values) // buckets
+    shape = (buckets, size)
+    t = times[: buckets * size].reshape(shape)
+    v = values[: buckets * size].reshape(shape)
+    rows = np.arange(buckets)
+    low, high = np.argmin(v, axis=1), np.argmax(v, axis=1)
+    first, second = np.minimum(low, high), np.maximum(low, high)
+    thinned_t = np.column_stack([t[rows, first], t[rows, second]]).ravel()
+    thinned_v = np.column_stack([v[rows, first], v[rows, second]]).ravel()
+    return thinned_t, thinned_v
 
 
 def _styles(data: ReportData) -> list[tuple[OptionSet, dict]]:
