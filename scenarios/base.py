@@ -196,6 +196,12 @@ class Scenario(ABC):
         """Scenario-specific checks of a run's time step and duration (none by default)."""
         return None
 
+    def reference_notes(
+        self, params: ScenarioParams, model_info: Mapping[str, float]
+    ) -> dict[str, str]:
+        """Observable → what a reader must know about its reference for this model (none)."""
+        return {}
+
     @abstractmethod
     def energy(self, params: ScenarioParams, trajectory: Trajectory) -> np.ndarray:
         """Total mechanical energy along the trajectory, J (for drift and blow-up)."""

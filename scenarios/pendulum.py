@@ -323,7 +323,7 @@ def measured_period(times, theta, theta_dot, regime: exact.PendulumRegime, centr
     crossings of θ through the bottom, θ = centre + 2πn, once per turn.
     """
     if regime is exact.PendulumRegime.ROTATION:
-        direction = 1.0 if theta_dot[0] >= 0 else -1.0
+        direction = 1.0 if theta[-1] >= theta[0] else -1.0  # the sense it turns in, net
         turns = np.floor(direction * (theta - centre) / (2 * np.pi))
         hits = np.flatnonzero(np.diff(turns) == 1)
         crossings = np.array(
@@ -433,6 +433,22 @@ class Pendulum(Scenario):
         if reference.regime is exact.PendulumRegime.OSCILLATION and went_over:
             return exact.PendulumRegime.ROTATION
         return reference.regime
+
+    def reference_notes(self, params: PendulumParams, model_info) -> dict[str, str]:
+        """Say so where the model's bob inertia moves the motion into another regime: on
+        the separatrix of the point mass, ρ = 1e-9 is enough to make the exact reference
+        a slow rotation (or an oscillation that never quite reaches the top)."""
+        rho = model_info.get("inertia_ratio", 0.0)
+        point_mass, model = self.motion(params), self.motion(params, rho)
+        if model.regime is point_mass.regime:
+            return {}
+        return {
+            "period": (
+                f"the model's bob inertia ρ = {rho:g} makes e = {model.energy:.12g}: the exact "
+                f"motion of this model is a {model.regime.value}, not the point mass's "
+                f"{point_mass.regime.value}"
+            )
+        }
 
     def energy(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray:
         rho = trajectory.model_info.get("inertia_ratio", 0.0)

@@ -208,6 +208,9 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str, ...]]:
                 (option_set.label, record.status, "—", "—", "—", "—", "—", record.message + where)
             )
             continue
+        notes = scenario.reference_notes(
+            scenario.make_params(record.spec.params), record.model_info
+        )
         for spec in scenario.observables:
             comparison = record.observables.get(spec.name, Comparison.unavailable())
             label = f"{spec.name} ({spec.unit})"
@@ -224,7 +227,11 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str, ...]]:
                     format_value(comparison.reference),
                     format_error(comparison.abs_error),
                     format_error(comparison.rel_error),
-                    _relative_note(spec.name, comparison),
+                    "; ".join(
+                        n
+                        for n in (notes.get(spec.name), _relative_note(spec.name, comparison))
+                        if n
+                    ),
                 )
             )
     return rows
