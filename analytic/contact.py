@@ -14,9 +14,9 @@
   static compression mg/k instead, which lengthens the contact and deepens it.
 
 Convention for the spring-damper contact: contact lasts while the penetration x > 0 and
-ends when x returns to 0 (the convention behind e(ζ) above and in MuJoCo's soft contacts'
-documentation); the damper then pulls (force k x + c ẋ < 0) just before separation, which
-a strictly unilateral force law would cut short.
+ends when x returns to 0 (the convention behind e(ζ) above); the damper then pulls
+(force k x + c ẋ < 0) just before separation, which a strictly unilateral force law
+would cut short.
 """
 
 from __future__ import annotations
