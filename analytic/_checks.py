@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+STANDARD_GRAVITY = 9.81
+"""m/s², the g that PHYSICS.md's check values use; every function takes its own g."""
+
 
 def as_finite(name: str, value) -> np.ndarray:
     """Return ``value`` as a float array, raising if any element is NaN or infinite."""
@@ -51,3 +54,10 @@ def as_in_range(name: str, value, low: float, high: float, *, closed: str = "bot
 def scalar_or_array(result: np.ndarray):
     """Return a Python float for a 0-d result, the array otherwise."""
     return float(result) if np.ndim(result) == 0 else result
+
+
+def as_scalar(name: str, array: np.ndarray) -> float:
+    """Return a 0-d array as a float, raising ValueError naming ``name`` if it is not one."""
+    if np.ndim(array) != 0:
+        raise ValueError(f"{name} must be a scalar, got shape {np.shape(array)}")
+    return float(array)

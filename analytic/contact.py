@@ -27,22 +27,14 @@ import numpy as np
 from scipy import optimize
 
 from analytic._checks import (
+    STANDARD_GRAVITY,
     as_finite,
     as_in_range,
     as_nonnegative,
     as_positive,
+    as_scalar,
     scalar_or_array,
 )
-
-STANDARD_GRAVITY = 9.81
-
-
-def _scalar(name: str, array: np.ndarray) -> float:
-    """Return a 0-d array as a float, raising ValueError if it is not a scalar."""
-    if np.ndim(array) != 0:
-        raise ValueError(f"{name} must be a scalar, got shape {np.shape(array)}")
-    return float(array)
-
 
 # ---------------------------------------------------------------------------------------
 # Bouncing ball
@@ -61,10 +53,10 @@ class BounceTrajectory(NamedTuple):
 
 
 def _check_drop(height, restitution, w0, g):
-    height = _scalar("height", as_nonnegative("height", height))
-    restitution = _scalar("restitution", as_in_range("restitution", restitution, 0.0, 1.0))
-    w0 = _scalar("w0", as_finite("w0", w0))
-    g = _scalar("g", as_positive("g", g))
+    height = as_scalar("height", as_nonnegative("height", height))
+    restitution = as_scalar("restitution", as_in_range("restitution", restitution, 0.0, 1.0))
+    w0 = as_scalar("w0", as_finite("w0", w0))
+    g = as_scalar("g", as_positive("g", g))
     return height, restitution, w0, g
 
 
@@ -316,13 +308,13 @@ def linear_contact(
     Returns:
         :class:`LinearContact`.
     """
-    v_in = _scalar("v_in", as_positive("v_in", v_in))
-    mass = _scalar("mass", as_positive("mass", mass))
-    stiffness = _scalar("stiffness", as_positive("stiffness", stiffness))
-    zeta = _scalar(
+    v_in = as_scalar("v_in", as_positive("v_in", v_in))
+    mass = as_scalar("mass", as_positive("mass", mass))
+    stiffness = as_scalar("stiffness", as_positive("stiffness", stiffness))
+    zeta = as_scalar(
         "damping_ratio", as_in_range("damping_ratio", damping_ratio, 0.0, 1.0, closed="left")
     )
-    g = _scalar("g", as_nonnegative("g", g))
+    g = as_scalar("g", as_nonnegative("g", g))
     omega = np.sqrt(stiffness / mass)
     root = np.sqrt((1 - zeta) * (1 + zeta))
     omega_d = omega * root

@@ -27,14 +27,14 @@ import numpy as np
 from scipy import integrate, optimize
 
 from analytic._checks import (
+    STANDARD_GRAVITY,
     as_finite,
     as_in_range,
     as_nonnegative,
     as_positive,
+    as_scalar,
     scalar_or_array,
 )
-
-STANDARD_GRAVITY = 9.81
 
 # Grid points per revolution when bracketing the end of the circular slide. u and the
 # normal force are sums of a decaying exponential and one harmonic of θ, so between two
@@ -43,16 +43,9 @@ STANDARD_GRAVITY = 9.81
 _GRID_PER_TURN = 512
 
 
-def _scalar(name: str, array: np.ndarray) -> float:
-    """Return a 0-d array as a float, raising ValueError if it is not a scalar."""
-    if np.ndim(array) != 0:
-        raise ValueError(f"{name} must be a scalar, got shape {np.shape(array)}")
-    return float(array)
-
-
 def _check_coefficients(static, dynamic) -> tuple[float, float]:
-    static = _scalar("static_friction", as_nonnegative("static_friction", static))
-    dynamic = _scalar("dynamic_friction", as_nonnegative("dynamic_friction", dynamic))
+    static = as_scalar("static_friction", as_nonnegative("static_friction", static))
+    dynamic = as_scalar("dynamic_friction", as_nonnegative("dynamic_friction", dynamic))
     if dynamic > static:
         raise ValueError(
             f"dynamic_friction must not exceed static_friction = {static}, got {dynamic}"
@@ -155,10 +148,10 @@ def incline_motion(
     Returns:
         :class:`InclineMotion`.
     """
-    angle = _scalar("angle", as_in_range("angle", angle, 0.0, np.pi / 2, closed="left"))
-    v0 = _scalar("v0", as_finite("v0", v0))
+    angle = as_scalar("angle", as_in_range("angle", angle, 0.0, np.pi / 2, closed="left"))
+    v0 = as_scalar("v0", as_finite("v0", v0))
     static, dynamic = _check_coefficients(static_friction, dynamic_friction)
-    g = _scalar("g", as_positive("g", g))
+    g = as_scalar("g", as_positive("g", g))
     t = as_nonnegative("t", t)
     sin, cos = np.sin(angle), np.cos(angle)
     down = g * (sin - dynamic * cos)  # acceleration while sliding down
@@ -257,8 +250,8 @@ def slide_to_stop(
     x0 = np.zeros_like(v0) if x0 is None else as_finite("x0", x0)
     if x0.shape != v0.shape:
         raise ValueError(f"x0 must have the shape of v0 {v0.shape}, got shape {x0.shape}")
-    dynamic = _scalar("dynamic_friction", as_positive("dynamic_friction", dynamic_friction))
-    g = _scalar("g", as_positive("g", g))
+    dynamic = as_scalar("dynamic_friction", as_positive("dynamic_friction", dynamic_friction))
+    g = as_scalar("g", as_positive("g", g))
     t = as_nonnegative("t", t)
     speed = float(np.linalg.norm(v0))
     deceleration = dynamic * g
@@ -309,10 +302,10 @@ def _circle_constants(v0, radius, friction, g):
 
 
 def _check_circle(v0, radius, friction, g):
-    v0 = _scalar("v0", as_positive("v0", v0))
-    radius = _scalar("radius", as_positive("radius", radius))
-    friction = _scalar("friction", as_nonnegative("friction", friction))
-    g = _scalar("g", as_positive("g", g))
+    v0 = as_scalar("v0", as_positive("v0", v0))
+    radius = as_scalar("radius", as_positive("radius", radius))
+    friction = as_scalar("friction", as_nonnegative("friction", friction))
+    g = as_scalar("g", as_positive("g", g))
     return v0, radius, friction, g
 
 
@@ -350,7 +343,7 @@ def circle_normal_force(
         mass: m > 0, kg.
     """
     v0, radius, friction, g = _check_circle(v0, radius, friction, g)
-    mass = _scalar("mass", as_positive("mass", mass))
+    mass = as_scalar("mass", as_positive("mass", mass))
     theta = as_nonnegative("theta", theta)
     u = _u(theta, v0, radius, friction, g)
     return scalar_or_array(mass * (u / radius + g * np.cos(theta)))

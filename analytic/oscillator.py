@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import integrate
 
-from analytic._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
+from analytic._checks import as_finite, as_nonnegative, as_positive, as_scalar, scalar_or_array
 
 # |ω² − β²| <= CRITICAL_TOLERANCE · ω² counts as critical damping. Both neighbouring
 # closed forms are written without cancellation, so this only decides which one is used:
@@ -106,24 +106,19 @@ class EnergyBalance(NamedTuple):
     """∫_0^t F(t) ẋ dt, J, the work done by the driving force (0 when unforced)."""
 
 
-def _scalar(name: str, array: np.ndarray) -> float:
-    """Return a 0-d array as a float, raising ValueError if it is not a scalar."""
-    if np.ndim(array) != 0:
-        raise ValueError(f"{name} must be a scalar, got shape {np.shape(array)}")
-    return float(array)
-
-
 def _check_oscillator(omega, beta) -> tuple[float, float]:
-    omega = _scalar("omega", as_positive("omega", omega))
-    beta = _scalar("beta", as_nonnegative("beta", beta))
+    omega = as_scalar("omega", as_positive("omega", omega))
+    beta = as_scalar("beta", as_nonnegative("beta", beta))
     return omega, beta
 
 
 def _check_drive(mass, force_amplitude, drive_frequency, drive_phase):
-    mass = _scalar("mass", as_positive("mass", mass))
-    force_amplitude = _scalar("force_amplitude", as_finite("force_amplitude", force_amplitude))
-    drive_frequency = _scalar("drive_frequency", as_nonnegative("drive_frequency", drive_frequency))
-    drive_phase = _scalar("drive_phase", as_finite("drive_phase", drive_phase))
+    mass = as_scalar("mass", as_positive("mass", mass))
+    force_amplitude = as_scalar("force_amplitude", as_finite("force_amplitude", force_amplitude))
+    drive_frequency = as_scalar(
+        "drive_frequency", as_nonnegative("drive_frequency", drive_frequency)
+    )
+    drive_phase = as_scalar("drive_phase", as_finite("drive_phase", drive_phase))
     return mass, force_amplitude, drive_frequency, drive_phase
 
 
@@ -199,8 +194,8 @@ def free_response(t, omega: float, beta: float, x0: float, v0: float) -> Oscilla
         :class:`OscillatorState` with x and v of the shape of ``t``.
     """
     omega, beta = _check_oscillator(omega, beta)
-    x0 = _scalar("x0", as_finite("x0", x0))
-    v0 = _scalar("v0", as_finite("v0", v0))
+    x0 = as_scalar("x0", as_finite("x0", x0))
+    v0 = as_scalar("v0", as_finite("v0", v0))
     t = as_nonnegative("t", t)
     x, v = _free(t, omega, beta, x0, v0)
     return OscillatorState(scalar_or_array(x), scalar_or_array(v))
@@ -234,8 +229,8 @@ def steady_response(
         :class:`SteadyResponse` of the shape of ``drive_frequency``.
     """
     omega, beta = _check_oscillator(omega, beta)
-    mass = _scalar("mass", as_positive("mass", mass))
-    force_amplitude = _scalar("force_amplitude", as_finite("force_amplitude", force_amplitude))
+    mass = as_scalar("mass", as_positive("mass", mass))
+    force_amplitude = as_scalar("force_amplitude", as_finite("force_amplitude", force_amplitude))
     drive_frequency = as_nonnegative("drive_frequency", drive_frequency)
     if beta == 0 and np.any(drive_frequency == omega):
         raise ValueError(
@@ -260,8 +255,8 @@ def resonance(omega: float, beta: float, *, force_amplitude: float, mass: float)
         mass: m > 0, kg.
     """
     omega, beta = _check_oscillator(omega, beta)
-    mass = _scalar("mass", as_positive("mass", mass))
-    force_amplitude = _scalar("force_amplitude", as_finite("force_amplitude", force_amplitude))
+    mass = as_scalar("mass", as_positive("mass", mass))
+    force_amplitude = as_scalar("force_amplitude", as_finite("force_amplitude", force_amplitude))
     force_per_mass = abs(force_amplitude) / mass
     # ω² − 2β² = (ω − √2β)(ω + √2β) keeps the sign decision and Ω_R accurate near the edge.
     margin = (omega - np.sqrt(2) * beta) * (omega + np.sqrt(2) * beta)
@@ -378,8 +373,8 @@ def forced_response(
         :class:`ForcedMotion` with arrays of the shape of ``t``.
     """
     omega, beta = _check_oscillator(omega, beta)
-    x0 = _scalar("x0", as_finite("x0", x0))
-    v0 = _scalar("v0", as_finite("v0", v0))
+    x0 = as_scalar("x0", as_finite("x0", x0))
+    v0 = as_scalar("v0", as_finite("v0", v0))
     mass, force_amplitude, drive_frequency, drive_phase = _check_drive(
         mass, force_amplitude, drive_frequency, drive_phase
     )
@@ -397,8 +392,8 @@ def energy(x, v, *, mass: float, omega: float):
         mass: m > 0, kg.
         omega: natural angular frequency ω > 0, rad/s.
     """
-    mass = _scalar("mass", as_positive("mass", mass))
-    omega = _scalar("omega", as_positive("omega", omega))
+    mass = as_scalar("mass", as_positive("mass", mass))
+    omega = as_scalar("omega", as_positive("omega", omega))
     x = as_finite("x", x)
     v = as_finite("v", v)
     return scalar_or_array(0.5 * mass * (v**2 + omega**2 * x**2))
@@ -452,8 +447,8 @@ def energy_balance(
         :class:`EnergyBalance` of the shape of ``t``.
     """
     omega, beta = _check_oscillator(omega, beta)
-    x0 = _scalar("x0", as_finite("x0", x0))
-    v0 = _scalar("v0", as_finite("v0", v0))
+    x0 = as_scalar("x0", as_finite("x0", x0))
+    v0 = as_scalar("v0", as_finite("v0", v0))
     mass, force_amplitude, drive_frequency, drive_phase = _check_drive(
         mass, force_amplitude, drive_frequency, drive_phase
     )

@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from analytic._checks import as_in_range, as_positive, scalar_or_array
+from analytic._checks import as_in_range, as_positive, as_scalar, scalar_or_array
 
 
 class WindingState(NamedTuple):
@@ -41,17 +41,10 @@ class WindingState(NamedTuple):
     """τ = m v0²/L, N (inf at full wind-up)."""
 
 
-def _scalar(name: str, array: np.ndarray) -> float:
-    """Return a 0-d array as a float, raising ValueError if it is not a scalar."""
-    if np.ndim(array) != 0:
-        raise ValueError(f"{name} must be a scalar, got shape {np.shape(array)}")
-    return float(array)
-
-
 def _check(free_length, radius, speed) -> tuple[float, float, float]:
-    free_length = _scalar("free_length", as_positive("free_length", free_length))
-    radius = _scalar("radius", as_positive("radius", radius))
-    speed = _scalar("speed", as_positive("speed", speed))
+    free_length = as_scalar("free_length", as_positive("free_length", free_length))
+    radius = as_scalar("radius", as_positive("radius", radius))
+    speed = as_scalar("speed", as_positive("speed", speed))
     return free_length, radius, speed
 
 
@@ -86,7 +79,7 @@ def winding_motion(
         :class:`WindingState`.
     """
     free_length, radius, speed = _check(free_length, radius, speed)
-    mass = _scalar("mass", as_positive("mass", mass))
+    mass = as_scalar("mass", as_positive("mass", mass))
     total = free_length**2 / (2 * radius * speed)
     t = as_in_range("t", t, 0.0, total)
     length = np.sqrt(2 * radius * speed * (total - t))
