@@ -152,7 +152,13 @@ class RunRecord:
             "wall_time": self.wall_time,
             "model_info": dict(self.model_info),
             "observables": {
-                name: {key: _json_number(value) for key, value in comparison._asdict().items()}
+                name: {
+                    "measured": _json_number(comparison.measured),
+                    "reference": _json_number(comparison.reference),
+                    "abs_error": _json_number(comparison.abs_error),
+                    "rel_error": _json_number(comparison.rel_error),
+                    "note": comparison.note,
+                }
                 for name, comparison in self.observables.items()
             },
         }
@@ -183,7 +189,10 @@ def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
         scenario_version=scenario.version,
         engine_version=engine.version(),
         status=OK,
-        observables={name: Comparison.unavailable() for name in scenario.observable_names},
+        observables={
+            name: Comparison.unavailable("the run did not end ok")
+            for name in scenario.observable_names
+        },
     )
     n = spec.n_steps
     values = np.full((n + 1, len(scenario.channels)), np.nan)

@@ -6,7 +6,7 @@ Tables:
   params, dt, duration, options (JSON), status, message, divergence time, wall
   time, model facts, the sweep it belonged to and when it was stored;
 - ``observables``: per run and observable, measured, reference, absolute and
-  relative error (NULL where not available);
+  relative error (NULL where not available) and a note (why not, or what to know);
 - ``trajectories``: the sampled channels of the runs a report plots (npz blob);
 - ``convergence``: fitted orders of convergence per sweep, engine and option set.
 
@@ -59,6 +59,7 @@ CREATE TABLE IF NOT EXISTS observables (
     reference REAL,
     abs_error REAL,
     rel_error REAL,
+    note TEXT NOT NULL,
     PRIMARY KEY (run_id, name)
 );
 CREATE TABLE IF NOT EXISTS trajectories (
@@ -179,9 +180,9 @@ class ResultsStore:
             )
             run_id = cursor.lastrowid
             self._connection.executemany(
-                "INSERT INTO observables VALUES (?, ?, ?, ?, ?, ?)",
+                "INSERT INTO observables VALUES (?, ?, ?, ?, ?, ?, ?)",
                 [
-                    (run_id, name, *[_real(v) for v in comparison])
+                    (run_id, name, *[_real(v) for v in comparison[:4]], comparison.note)
                     for name, comparison in record.observables.items()
                 ],
             )
@@ -245,7 +246,8 @@ class ResultsStore:
             chunk = ids[start : start + 500]
             marks = ",".join("?" * len(chunk))
             yield from self._connection.execute(
-                "SELECT run_id, name, measured, reference, abs_error, rel_error FROM observables "
+                "SELECT run_id, name, measured, reference, abs_error, rel_error, note "
+                "FROM observables "
                 f"WHERE run_id IN ({marks})",
                 chunk,
             )

@@ -61,11 +61,13 @@ class Comparison(NamedTuple):
     """|measured − reference| (wrapped for angles)."""
     rel_error: float | None
     """abs_error/|reference|; None where the reference is 0 or the ratio means nothing."""
+    note: str = ""
+    """Why a value is missing, or what a reader must know to read it."""
 
     @classmethod
-    def unavailable(cls) -> Comparison:
-        """The engine gives no channel this observable needs, or it does not apply."""
-        return cls(None, None, None, None)
+    def unavailable(cls, why: str) -> Comparison:
+        """The engine gives no channel this observable needs, or it does not apply: say why."""
+        return cls(None, None, None, None, why)
 
     @classmethod
     def of(
@@ -75,6 +77,7 @@ class Comparison(NamedTuple):
         abs_error: float | None = None,
         *,
         relative: bool = True,
+        note: str = "",
     ) -> Comparison:
         """Compare ``measured`` with ``reference``; ``abs_error`` defaults to their distance."""
         measured, reference = float(measured), float(reference)
@@ -82,7 +85,7 @@ class Comparison(NamedTuple):
             abs_error = abs(measured - reference)
         abs_error = float(abs_error)
         rel_error = abs_error / abs(reference) if relative and reference != 0 else None
-        return cls(measured, reference, abs_error, rel_error)
+        return cls(measured, reference, abs_error, rel_error, note)
 
 
 @dataclass
@@ -195,12 +198,6 @@ class Scenario(ABC):
     def check_run(self, params: ScenarioParams, dt: float, duration: float) -> None:
         """Scenario-specific checks of a run's time step and duration (none by default)."""
         return None
-
-    def reference_notes(
-        self, params: ScenarioParams, model_info: Mapping[str, float]
-    ) -> dict[str, str]:
-        """Observable → what a reader must know about its reference for this model (none)."""
-        return {}
 
     @abstractmethod
     def energy(self, params: ScenarioParams, trajectory: Trajectory) -> np.ndarray:

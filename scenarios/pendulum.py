@@ -434,21 +434,30 @@ class Pendulum(Scenario):
             return exact.PendulumRegime.ROTATION
         return reference.regime
 
-    def reference_notes(self, params: PendulumParams, model_info) -> dict[str, str]:
-        """Say so where the model's bob inertia moves the motion into another regime: on
-        the separatrix of the point mass, ρ = 1e-9 is enough to make the exact reference
-        a slow rotation (or an oscillation that never quite reaches the top)."""
-        rho = model_info.get("inertia_ratio", 0.0)
-        point_mass, model = self.motion(params), self.motion(params, rho)
-        if model.regime is point_mass.regime:
-            return {}
-        return {
-            "period": (
-                f"the model's bob inertia ρ = {rho:g} makes e = {model.energy:.12g}: the exact "
-                f"motion of this model is a {model.regime.value}, not the point mass's "
-                f"{point_mass.regime.value}"
+    def _period(self, params, reference, times, theta, theta_dot) -> Comparison:
+        """The period measured in the regime the engine shows, with what a reader must know."""
+        point_mass = self.motion(params)
+        notes = []
+        if reference.regime is not point_mass.regime:
+            # On the point mass's separatrix, ρ = 1e-9 is enough to make the exact motion
+            # of the model a slow rotation.
+            notes.append(
+                f"the model's bob inertia ρ = {reference.inertia_ratio:g} makes "
+                f"e = {reference.energy:.12g}: its exact motion is a {reference.regime.value}, "
+                f"not the point mass's {point_mass.regime.value}"
             )
-        }
+        if reference.regime is exact.PendulumRegime.SEPARATRIX:
+            return Comparison.unavailable("undefined on the separatrix: θ → π only as t → ∞")
+        regime = self._measured_regime(reference, theta)
+        if regime is not reference.regime:
+            notes.append(
+                "the run gained enough energy to go over the top: measured as the time per "
+                "turn of the rotation it became"
+            )
+        period = measured_period(times, theta, theta_dot, regime, reference.centre)
+        if period is None:
+            return Comparison.unavailable("fewer than two crossings in the run")
+        return Comparison.of(period, reference.period, note="; ".join(notes))
 
     def energy(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray:
         rho = trajectory.model_info.get("inertia_ratio", 0.0)
@@ -464,16 +473,7 @@ class Pendulum(Scenario):
         times, theta, theta_dot = trajectory.times, trajectory["theta"], trajectory["theta_dot"]
         results: dict[str, Comparison] = {}
 
-        if reference.regime is exact.PendulumRegime.SEPARATRIX:
-            results["period"] = Comparison.unavailable()
-        else:
-            regime = self._measured_regime(reference, theta)
-            period = measured_period(times, theta, theta_dot, regime, reference.centre)
-            results["period"] = (
-                Comparison.unavailable()
-                if period is None
-                else Comparison.of(period, reference.period)
-            )
+        results["period"] = self._period(params, reference, times, theta, theta_dot)
 
         scale = self.energy_scale(params)
         drift = np.max(np.abs(self.energy(params, trajectory) / scale - reference.energy))
@@ -487,14 +487,17 @@ class Pendulum(Scenario):
             results["tension"] = Comparison.of(error, 0.0, error)
             results["tension_residual"] = Comparison.of(residual, 0.0, residual)
         else:
-            results["tension"] = Comparison.unavailable()
-            results["tension_residual"] = Comparison.unavailable()
+            why = "no constraint force in this model (the textbook ODE is in θ alone)"
+            results["tension"] = Comparison.unavailable(why)
+            results["tension_residual"] = Comparison.unavailable(why)
 
         if trajectory.has("rod_length"):
             violation = np.max(np.abs(trajectory["rod_length"] - params.length))
             results["constraint_violation"] = Comparison.of(violation, 0.0, violation)
         else:
-            results["constraint_violation"] = Comparison.unavailable()
+            results["constraint_violation"] = Comparison.unavailable(
+                "no rod in this model (the textbook ODE is in θ alone)"
+            )
 
         final, final_exact = theta[-1], float(reference.theta(times[-1]))
         wrapped = abs((final - final_exact + np.pi) % (2 * np.pi) - np.pi)

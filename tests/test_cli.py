@@ -63,7 +63,7 @@ def test_run_prints_json_records_and_stores_them(tmp_path):
         "phase",
     }
     period = record["observables"]["period"]
-    assert set(period) == {"measured", "reference", "abs_error", "rel_error"}
+    assert set(period) == {"measured", "reference", "abs_error", "rel_error", "note"}
     assert period["abs_error"] == pytest.approx(abs(period["measured"] - period["reference"]))
     # The exact period at 2 rad, from K(k): 4 sqrt(l/g) K(sin^2 1).
     assert period["reference"] == pytest.approx(2.665870944167861, rel=1e-12)
@@ -87,7 +87,13 @@ def test_unavailable_observables_are_null_not_zero(tmp_path):
         cwd=tmp_path,
     )
     tension = json.loads(result.stdout)[0]["observables"]["tension"]
-    assert tension == {"measured": None, "reference": None, "abs_error": None, "rel_error": None}
+    assert {k: tension[k] for k in ("measured", "reference", "abs_error", "rel_error")} == {
+        "measured": None,
+        "reference": None,
+        "abs_error": None,
+        "rel_error": None,
+    }
+    assert "no constraint force" in tension["note"]
 
 
 def test_dt_sweep_table_prints_fitted_orders(tmp_path):

@@ -81,15 +81,19 @@ def test_oscillation_that_goes_over_the_top_is_measured_as_the_rotation_it_becam
     period = record.observables["period"]
     assert period.measured is not None
     assert period.rel_error > 0.1  # a rotation's turn is nothing like the exact swing
+    assert "go over the top" in period.note
 
 
-def test_reference_note_when_bob_inertia_changes_the_regime():
-    separatrix = PENDULUM.make_params({"theta0": 0.0, "omega0": 2 * math.sqrt(9.81)})
-    notes = PENDULUM.reference_notes(separatrix, {"inertia_ratio": 1e-9})
-    assert "rotation" in notes["period"] and "separatrix" in notes["period"]
-    assert PENDULUM.reference_notes(separatrix, {"inertia_ratio": 0.0}) == {}
-    swing = PENDULUM.make_params({"theta0": 1.0})
-    assert PENDULUM.reference_notes(swing, {"inertia_ratio": 1e-3}) == {}
+def test_note_when_bob_inertia_changes_the_regime():
+    # On the point mass's separatrix, MuJoCo's ρ = 1e-9 lifts e by 2e-9: its exact motion
+    # is a slow rotation, and the record says so beside the period.
+    separatrix = {"theta0": 0.0, "omega0": 2 * math.sqrt(9.81)}
+    mujoco = execute(make_spec("pendulum", "mujoco", dt=1e-3, duration=20, params=separatrix))
+    assert "its exact motion is a rotation" in mujoco.observables["period"].note
+    textbook = execute(make_spec("pendulum", "textbook", dt=1e-3, duration=2, params=separatrix))
+    assert textbook.observables["period"].measured is None
+    assert "undefined on the separatrix" in textbook.observables["period"].note
+    assert "no constraint force" in textbook.observables["tension"].note
 
 
 @pytest.mark.parametrize(

@@ -192,8 +192,8 @@ def test_observable_table_spot_values(report, stored):
 
 def test_unavailable_observables_say_why(report):
     section = _section(_markdown(report), 2)
-    assert "no constraint force: the textbook ODE is in θ alone" in section
-    assert "no rod: the textbook ODE is in θ alone" in section
+    assert "no constraint force in this model (the textbook ODE is in θ alone)" in section
+    assert "no rod in this model (the textbook ODE is in θ alone)" in section
     assert "undefined on the separatrix" in section
     separatrix = [
         row for caption, rows in _tables(section).items() for row in rows if "separatrix" in caption

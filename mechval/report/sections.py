@@ -13,7 +13,7 @@ from engines import ENGINES
 from mechval.report import figures
 from mechval.report.data import ReportData
 from mechval.report.render import Section, Table
-from mechval.report.suite import SEPARATRIX, Case, OptionSet
+from mechval.report.suite import Case, OptionSet
 from mechval.runner import OK, STATUSES, RunRecord
 from scenarios import SCENARIOS, Comparison
 
@@ -42,27 +42,10 @@ def format_error(value: float | None) -> str:
 
 
 def unavailable_reason(observable: str, record: RunRecord) -> str:
-    """Why ``observable`` is None in ``record``, a run that ended ok."""
-    engine, params = record.spec.engine, record.spec.params
-    case = _case_of(params)
-    if observable == "period" and case == SEPARATRIX:
-        return "undefined on the separatrix: T = ∞ (θ → π only as t → ∞)"
-    if observable == "period":
-        drift = record.observables.get("energy_drift")
-        energy0 = params["length"] * params["omega0"] ** 2 / (2 * params["g"]) - math.cos(
-            params["theta0"]
-        )
-        if drift is not None and drift.measured is not None and energy0 + drift.measured >= 1:
-            return (
-                f"the run gained {drift.measured:.3g} m g l, more than the {1 - energy0:.3g} "
-                "that separates it from the separatrix: it went over the top and stopped "
-                "oscillating"
-            )
-        return "fewer than two crossings in the run"
-    if engine == "textbook" and observable in ("tension", "tension_residual"):
-        return "no constraint force: the textbook ODE is in θ alone"
-    if engine == "textbook" and observable == "constraint_violation":
-        return "no rod: the textbook ODE is in θ alone"
+    """Why ``observable`` is None in ``record``: the scenario's own note on it."""
+    comparison = record.observables.get(observable)
+    if comparison is not None and comparison.note:
+        return comparison.note
     return "the engine gives no channel this observable needs"
 
 
@@ -208,11 +191,10 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str, ...]]:
                 (option_set.label, record.status, "—", "—", "—", "—", "—", record.message + where)
             )
             continue
-        notes = scenario.reference_notes(
-            scenario.make_params(record.spec.params), record.model_info
-        )
         for spec in scenario.observables:
-            comparison = record.observables.get(spec.name, Comparison.unavailable())
+            comparison = record.observables.get(
+                spec.name, Comparison.unavailable("not recorded for this run")
+            )
             label = f"{spec.name} ({spec.unit})"
             if comparison.measured is None:
                 reason = unavailable_reason(spec.name, record)
@@ -228,9 +210,7 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str, ...]]:
                     format_error(comparison.abs_error),
                     format_error(comparison.rel_error),
                     "; ".join(
-                        n
-                        for n in (notes.get(spec.name), _relative_note(spec.name, comparison))
-                        if n
+                        n for n in (comparison.note, _relative_note(spec.name, comparison)) if n
                     ),
                 )
             )
