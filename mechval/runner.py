@@ -213,13 +213,29 @@ def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
     trajectory = Trajectory(times[:last], values[:last], scenario.channel_names, record.model_info)
     if record.status == OK:
         try:
-            record.observables = scenario.compare(params, trajectory)
+            record.observables = _flag_unresolved(scenario, scenario.compare(params, trajectory))
         except Exception as failure:
             record.status = ERROR
             record.message = f"comparison failed: {type(failure).__name__}: {failure}"
     if keep_trajectory and record.status in (OK, DIVERGED):
         record.trajectory = trajectory
     return record
+
+
+def _flag_unresolved(scenario, observables: dict[str, Comparison]) -> dict[str, Comparison]:
+    """Note the errors at or below the observable's round-off floor: there the reference and
+    the extraction are no sharper than the engine, so the error is an upper bound only."""
+    flagged = dict(observables)
+    for spec in scenario.observables:
+        comparison = flagged.get(spec.name)
+        floor = spec.convergence_floor
+        if comparison is None or comparison.abs_error is None or floor is None:
+            continue
+        if comparison.abs_error <= floor:
+            note = f"at the round-off floor ({floor:g} {spec.unit}): an upper bound only"
+            joined = "; ".join(n for n in (comparison.note, note) if n)
+            flagged[spec.name] = comparison._replace(note=joined)
+    return flagged
 
 
 def _step_all(simulation, scenario, params, values, times, record: RunRecord) -> int:
