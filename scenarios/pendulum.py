@@ -378,7 +378,9 @@ class Pendulum(Scenario):
             "s",
             "period of the oscillation (or of one turn) from interpolated crossings over "
             "all whole periods of the run; not defined on the separatrix",
-            convergence_floor=1e-11,
+            # Rounding of ~2e4 steps accumulates to ~N·ε ≈ 4e-12 in θ at worst; the crossing
+            # extraction itself is exact to 1e-14 s on exact samples (tests): 5e-13 s.
+            convergence_floor=5e-13,
         ),
         ObservableSpec(
             "energy_drift",
@@ -402,7 +404,8 @@ class Pendulum(Scenario):
             "phase",
             "rad",
             "θ at the final time; the error is |θ − θ_exact| wrapped to [0, π]",
-            convergence_floor=1e-10,
+            # N·ε ≈ 4e-12 rad of accumulated rounding over ~2e4 steps, rounded up.
+            convergence_floor=5e-12,
             # Past 1 rad the wrapped error no longer grows with dt: out of the asymptotic range.
             convergence_ceiling=1.0,
         ),

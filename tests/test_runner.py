@@ -108,10 +108,10 @@ def test_separatrix_has_no_period_but_the_rest_is_measured():
 
 
 def test_errors_at_the_round_off_floor_are_flagged():
-    # RK4 at 1 ms: the period error (~1e-12 s) is below the 1e-11 s floor of the crossing
-    # extraction; Euler's (~5e-7 s) is far above it.
+    # RK4 at 0.25 ms: the period error (h⁴/120 · T ~ 7e-15 s) is below the 5e-13 s floor
+    # of accumulated rounding; Euler's (~5e-7 s) is far above it.
     rk4 = execute(
-        make_spec("pendulum", "textbook", dt=1e-3, duration=20, options={"method": "rk4"})
+        make_spec("pendulum", "textbook", dt=2.5e-4, duration=10, options={"method": "rk4"})
     )
     euler = execute(make_spec("pendulum", "textbook", dt=1e-3, duration=20))
     assert "round-off floor" in rk4.observables["period"].note
