@@ -293,7 +293,8 @@ def motion(
     wrapped, turns = _wrap(theta0)
     direction = 1.0 if omega0 >= 0 else -1.0
     if regime is PendulumRegime.OSCILLATION:
-        k = math.sqrt((1 + e) / 2)
+        # 1 + e from sin²(θ0/2) directly: for tiny swings −cos θ0 rounds to −1 and k to 0.
+        k = math.sqrt(math.sin(theta0 / 2) ** 2 + l_eq * omega0**2 / (4 * g))
         if k == 0.0:  # at rest at the bottom: θ ≡ 2π·turns whatever the phase
             phase0 = 0.0
         else:

@@ -1,9 +1,18 @@
 """Shared fixtures: every (scenario, engine) pair, skipped visibly where impossible."""
 
+import os
+
 import pytest
+from hypothesis import settings
 
 from engines import ENGINES
 from scenarios import SCENARIOS
+
+# CI runs the same examples every time (a red CI must be reproducible); locally hypothesis
+# keeps exploring new ones.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 PAIRS = [(s, e) for s in SCENARIOS for e in ENGINES]
 

@@ -175,6 +175,15 @@ def test_period_increases_with_amplitude(a, b):
     assert P.period(low, length=L, g=G) < P.period(high, length=L, g=G)
 
 
+def test_tiny_swing_keeps_its_amplitude():
+    # Found by hypothesis: at θ0 = 1.7e-9, 1 + e = 1 − cos θ0 rounds to 0, so k must come
+    # from sin²(θ0/2); the swing is then harmonic: θ(t) = θ0 cos(ω0 t) to rounding.
+    theta0 = 1.7255396003967132e-09
+    t = np.linspace(0, 3, 7)
+    got = P.motion(theta0, length=L, g=G).theta(t)
+    assert_allclose(got, theta0 * np.cos(math.sqrt(G / L) * t), rtol=1e-12, atol=1e-24)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     theta0=st.floats(min_value=-6.0, max_value=6.0),
