@@ -8,6 +8,7 @@ harness then only calls :meth:`Simulation.advance` once per step.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.metadata
 from abc import ABC, abstractmethod
@@ -19,6 +20,15 @@ import numpy as np
 
 if TYPE_CHECKING:
     from scenarios.base import Scenario
+
+
+@functools.cache
+def _distribution_version(distribution: str) -> str:
+    """Installed version of a distribution; cached, since reading its metadata costs ms."""
+    try:
+        return importlib.metadata.version(distribution)
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
 
 
 class EngineNotInstalled(RuntimeError):
@@ -134,10 +144,7 @@ class Engine(ABC):
 
     def version(self) -> str:
         """Version of the installed engine package, or "not installed"."""
-        try:
-            return importlib.metadata.version(self.distribution)
-        except importlib.metadata.PackageNotFoundError:
-            return "not installed"
+        return _distribution_version(self.distribution)
 
     def default_options(self) -> dict[str, Any]:
         """The default profile as a mapping of option name to value."""

@@ -24,7 +24,7 @@ from scenarios.pendulum import build_mujoco, build_textbook
 
 DT, DURATION = 1e-3, 5.0  # 5000 steps: large against the build, small for CI
 PARAMS = {"theta0": 1.0}
-REPEATS = 5
+REPEATS = 7
 
 
 def bare_mujoco(spec):
@@ -134,13 +134,16 @@ BARE = {
 }
 
 
-def _median_seconds(function, spec, repeats=REPEATS):
-    samples = []
+def _interleaved_medians(first, second, spec, repeats=REPEATS) -> tuple[float, float]:
+    """Median seconds of ``first(spec)`` and ``second(spec)``, timed alternately so that
+    a change in the machine's load falls on both alike."""
+    samples: tuple[list[float], list[float]] = ([], [])
     for _ in range(repeats):
-        started = time.perf_counter()
-        function(spec)
-        samples.append(time.perf_counter() - started)
-    return statistics.median(samples)
+        for function, bucket in zip((first, second), samples, strict=True):
+            started = time.perf_counter()
+            function(spec)
+            bucket.append(time.perf_counter() - started)
+    return statistics.median(samples[0]), statistics.median(samples[1])
 
 
 @pytest.mark.parametrize("engine", list(BARE))
@@ -163,8 +166,7 @@ def test_harness_cost_per_step(benchmark, engine):
 
     benchmark.group = f"pendulum-{engine}"
     benchmark.pedantic(execute, args=(spec,), rounds=REPEATS, iterations=1)
-    harness = _median_seconds(execute, spec)
-    bare_seconds = _median_seconds(bare, spec)
+    harness, bare_seconds = _interleaved_medians(execute, bare, spec)
     steps = spec.n_steps + 1
     ratio = harness / bare_seconds
     benchmark.extra_info.update(
