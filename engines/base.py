@@ -99,6 +99,16 @@ class Simulation(ABC):
         the state at the start of that step, so they land in the same row as it.
         """
 
+    batched: bool = False
+    """Whether :meth:`advance_all` runs the whole run in the engine's own loop."""
+
+    def advance_all(self, values: np.ndarray) -> None:
+        """Fill every row of ``values`` as repeated :meth:`advance` would, in one call.
+
+        Only simulations with :attr:`batched` set implement it (MuJoCo's rollout).
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no batched path")
+
     def close(self) -> None:
         """Release the engine's resources (a Bullet client, say); nothing by default."""
         return None

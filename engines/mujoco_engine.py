@@ -8,6 +8,12 @@ row. Positions derived by kinematics (``site_xpos``) are not safe to read after
 the step: RK4 leaves them at its last stage. Read them through sensors
 (``framepos``), which ``mj_forward`` evaluates at the start state for every
 integrator.
+
+With the option ``stepping=rollout`` the whole run is one call of MuJoCo's
+``rollout`` (C, no Python per step); it is bit-identical to the ``mj_step`` loop
+(tested), and needs the scenario's vectorised ``read_rollout``. MuJoCo's own
+bad-acceleration signal is not seen inside a rollout: there divergence is caught
+by the harness's finite and energy checks alone.
 """
 
 from __future__ import annotations
@@ -17,9 +23,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engines.base import Engine, OptionSpec, Simulation, SimulationDiverged
+from engines.base import (
+    Engine,
+    OptionSpec,
+    ScenarioUnsupported,
+    Simulation,
+    SimulationDiverged,
+)
 
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+STEPPING = ("mj_step", "rollout")
 
 
 @dataclass(frozen=True)
@@ -34,26 +47,34 @@ class MujocoModel:
     """read_sensors(model, data, row) after mj_step: sensors of the state before it."""
     initialise: Callable | None = None
     """initialise(model, data): set qpos/qvel before the first step."""
+    read_rollout: Callable | None = None
+    """read_rollout(model, states, sensordata, values) for ``stepping=rollout``: fill
+    ``values`` (n, channels) from the full-physics states at t_0..t_{n-1} and the sensors
+    of those same states (both arrays of n rows)."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference (the bob's inertia, say)."""
 
 
 class MujocoSimulation(Simulation):
-    """One MjModel/MjData pair stepped with ``mj_step``."""
+    """One MjModel/MjData pair stepped with ``mj_step`` (or one ``rollout`` call)."""
 
-    def __init__(self, mujoco, spec: MujocoModel, dt: float, integrator: str, channels):
+    def __init__(self, mujoco, spec: MujocoModel, dt: float, options: dict, channels):
         self.channels = channels
         self.model_info = dict(spec.model_info)
         self._mujoco = mujoco
         self._spec = spec
         self.model = mujoco.MjModel.from_xml_string(spec.xml)
         self.model.opt.timestep = dt
+        integrator = options["integrator"]
         self.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
         self.data = mujoco.MjData(self.model)
         if spec.initialise is not None:
             spec.initialise(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self._bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        self.batched = options.get("stepping") == "rollout"
+        if self.batched and spec.read_rollout is None:
+            raise ScenarioUnsupported("this scenario's MuJoCo model has no rollout reader")
 
     def advance(self, row: np.ndarray) -> None:
         model, data = self.model, self.data
@@ -63,6 +84,19 @@ class MujocoSimulation(Simulation):
         if self._bad_acceleration.number:
             raise SimulationDiverged("MuJoCo reset the state after a non-finite acceleration")
         self._spec.read_sensors(model, data, row)
+
+    def advance_all(self, values: np.ndarray) -> None:
+        from mujoco import rollout  # must be imported explicitly
+
+        mujoco, model = self._mujoco, self.model
+        kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        initial = np.empty(mujoco.mj_stateSize(model, kind))
+        mujoco.mj_getState(model, self.data, initial, kind)
+        n = len(values)
+        # After step k the state is t_{k+1} and the sensors are those of t_k, as in advance.
+        after, sensors = rollout.rollout(model, self.data, initial, nstep=n)
+        states = np.vstack([initial, after[0, :-1]])
+        self._spec.read_rollout(model, states, sensors[0], values)
 
 
 class MujocoEngine(Engine):
@@ -78,6 +112,12 @@ class MujocoEngine(Engine):
             "numerical integrator (Euler is MuJoCo's semi-implicit default)",
             choices=INTEGRATORS,
         ),
+        OptionSpec(
+            "stepping",
+            "mj_step",
+            "mj_step: a Python loop of mj_step; rollout: the whole run in MuJoCo's C rollout",
+            choices=STEPPING,
+        ),
     )
     profile_doc = (
         "MuJoCo's own defaults: the semi-implicit Euler integrator, the Newton solver "
@@ -86,6 +126,4 @@ class MujocoEngine(Engine):
 
     def _open(self, builder, params, dt, options, channels):
         mujoco = self.require()
-        return MujocoSimulation(
-            mujoco, builder(params, options), dt, options["integrator"], channels
-        )
+        return MujocoSimulation(mujoco, builder(params, options), dt, options, channels)

@@ -168,15 +168,32 @@ def _json_number(value: float | None) -> float | None:
     return None if value is None or not math.isfinite(value) else value
 
 
-def _first_divergence(scenario, params, block: Trajectory, energy0: float, columns) -> int | None:
-    """Index of the first row of ``block`` that is non-finite or past the energy blow-up."""
-    bad = ~np.all(np.isfinite(block.values[:, columns]), axis=1)
-    with np.errstate(all="ignore"):
-        energy = scenario.energy(params, block)
-        bad |= ~np.isfinite(energy)
-        bad |= np.abs(energy - energy0) > BLOWUP_FACTOR * scenario.energy_scale(params)
-    hits = np.flatnonzero(bad)
-    return int(hits[0]) if hits.size else None
+class _DivergenceCheck:
+    """Finds the first row that is non-finite or past the energy blow-up, block by block."""
+
+    def __init__(self, scenario, params, values: np.ndarray, times: np.ndarray, info: dict):
+        self.scenario, self.params, self.times, self.info = scenario, params, times, info
+        self.values = values
+        # The channels an engine measures are finite at t = 0; the others stay NaN.
+        self.columns = np.flatnonzero(np.isfinite(values[0]))
+        first = Trajectory(times[:1], values[:1], scenario.channel_names, info)
+        self.energy0 = float(scenario.energy(params, first)[0])
+        self.limit = BLOWUP_FACTOR * scenario.energy_scale(params)
+
+    def first_bad(self, start: int, stop: int) -> int | None:
+        """Index of the first bad row in rows start..stop-1, or None."""
+        block = Trajectory(
+            self.times[start:stop],
+            self.values[start:stop],
+            self.scenario.channel_names,
+            self.info,
+        )
+        bad = ~np.all(np.isfinite(block.values[:, self.columns]), axis=1)
+        with np.errstate(all="ignore"):
+            energy = self.scenario.energy(self.params, block)
+            bad |= ~np.isfinite(energy) | (np.abs(energy - self.energy0) > self.limit)
+        hits = np.flatnonzero(bad)
+        return start + int(hits[0]) if hits.size else None
 
 
 def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
@@ -240,12 +257,14 @@ def _flag_unresolved(scenario, observables: dict[str, Comparison]) -> dict[str, 
 
 def _step_all(simulation, scenario, params, values, times, record: RunRecord) -> int:
     """Advance through every row, checking for divergence; return the rows kept."""
-    channels = scenario.channel_names
-    info = dict(simulation.model_info)
-    energy0 = None
-    columns = None
-    checked = 0
     n_rows = len(values)
+    info = dict(simulation.model_info)
+    if simulation.batched:  # the engine's own loop: check the whole run once, after it
+        simulation.advance_all(values)
+        check = _DivergenceCheck(scenario, params, values, times, info)
+        return _diverged_at(record, times, check.first_bad(0, n_rows), n_rows)
+    check = None
+    checked = 0
     for k in range(n_rows):
         try:
             simulation.advance(values[k])
@@ -254,19 +273,22 @@ def _step_all(simulation, scenario, params, values, times, record: RunRecord) ->
             record.diverged_at = float(times[k])
             return k
         if k == n_rows - 1 or (k + 1) % CHECK_EVERY == 0:
-            if columns is None:  # channels the engine measures are finite at t = 0
-                columns = np.flatnonzero(np.isfinite(values[0]))
-                first = Trajectory(times[:1], values[:1], channels, info)
-                energy0 = float(scenario.energy(params, first)[0])
-            block = Trajectory(times[checked : k + 1], values[checked : k + 1], channels, info)
-            bad = _first_divergence(scenario, params, block, energy0, columns)
+            check = check or _DivergenceCheck(scenario, params, values, times, info)
+            bad = check.first_bad(checked, k + 1)
             if bad is not None:
-                record.status = DIVERGED
-                record.diverged_at = float(times[checked + bad])
-                record.message = (
-                    f"non-finite state or |E - E0| > {BLOWUP_FACTOR:g} x the energy scale "
-                    f"at t = {record.diverged_at:.6g} s"
-                )
-                return checked + bad
+                return _diverged_at(record, times, bad, n_rows)
             checked = k + 1
     return n_rows
+
+
+def _diverged_at(record: RunRecord, times, bad: int | None, n_rows: int) -> int:
+    """Record a divergence at row ``bad`` (if any) and return the rows kept."""
+    if bad is None:
+        return n_rows
+    record.status = DIVERGED
+    record.diverged_at = float(times[bad])
+    record.message = (
+        f"non-finite state or |E - E0| > {BLOWUP_FACTOR:g} x the energy scale "
+        f"at t = {record.diverged_at:.6g} s"
+    )
+    return bad

@@ -107,13 +107,23 @@ def build_mujoco(params: PendulumParams, options) -> MujocoModel:
         # which turns with the rod: +z points from the bob to the pivot.
         sensors = data.sensordata
         row[TENSION] = sensors[2]
-        row[ROD_LENGTH] = math.sqrt(sensors[3] ** 2 + sensors[4] ** 2 + sensors[5] ** 2)
+        x, y, z = sensors[3], sensors[4], sensors[5]
+        row[ROD_LENGTH] = math.sqrt(x * x + y * y + z * z)
+
+    def read_rollout(model, states, sensordata, values):
+        # Full-physics state: [time, qpos, qvel, ...]; sensors: force (3), position (3).
+        values[:, THETA] = states[:, 1]
+        values[:, THETA_DOT] = states[:, 2]
+        values[:, TENSION] = sensordata[:, 2]
+        x, y, z = sensordata[:, 3], sensordata[:, 4], sensordata[:, 5]
+        values[:, ROD_LENGTH] = np.sqrt(x * x + y * y + z * z)  # as read_sensors, bit for bit
 
     return MujocoModel(
         xml=xml,
         initialise=initialise,
         read_state=read_state,
         read_sensors=read_sensors,
+        read_rollout=read_rollout,
         model_info={"inertia_ratio": POINT_INERTIA_RATIO},
     )
 

@@ -53,7 +53,7 @@ def test_run_prints_json_records_and_stores_them(tmp_path):
         assert key in record
     assert record["status"] == "ok"
     assert record["params"]["theta0"] == 2.0
-    assert record["options"] == {"integrator": "Euler"}
+    assert record["options"] == {"integrator": "Euler", "stepping": "mj_step"}
     assert set(record["observables"]) == {
         "period",
         "energy_drift",

@@ -67,3 +67,36 @@ def test_engine_reports_name_version_and_default_profile(engine):
     assert adapter.profile_doc
     defaults = adapter.check_options({})
     assert defaults == {o.name: o.default for o in adapter.options}
+
+
+@pytest.mark.parametrize("integrator", ["Euler", "RK4", "implicitfast"])
+def test_mujoco_rollout_is_bit_identical_to_the_step_loop(integrator):
+    """The fast path (one C rollout, no Python per step) against the loop it replaces."""
+    require_pair("pendulum", "mujoco")
+    records = [
+        execute(
+            make_spec(
+                "pendulum",
+                "mujoco",
+                dt=1e-3,
+                duration=5,
+                params={"theta0": 2.5},
+                options={"integrator": integrator, "stepping": stepping},
+            ),
+            keep_trajectory=True,
+        )
+        for stepping in ("mj_step", "rollout")
+    ]
+    loop, rollout = (r.trajectory.values for r in records)
+    assert np.array_equal(loop, rollout)
+    assert records[0].observables == records[1].observables
+
+
+def test_mujoco_rollout_divergence_is_caught_by_the_energy_check():
+    # ω dt = 9.4: semi-implicit Euler is unstable; inside a rollout MuJoCo's own warning
+    # is not seen, so the harness's energy check must catch it.
+    record = execute(
+        make_spec("pendulum", "mujoco", dt=3.0, duration=3000, options={"stepping": "rollout"})
+    )
+    assert record.status == "diverged"
+    assert "energy scale" in record.message

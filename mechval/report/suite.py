@@ -65,14 +65,16 @@ class OptionSet:
 
 
 def option_label(engine: str, options: Mapping[str, Any]) -> str:
-    """``engine`` followed by its choice options' values and any non-default number."""
+    """``engine``, the value of its first choice option (the integrator, the coordinates),
+    then any other option that differs from the default profile."""
     parts = [engine]
+    first_choice = next((spec for spec in ENGINES[engine].options if spec.choices), None)
     for spec in ENGINES[engine].options:
         value = options.get(spec.name, spec.default)
-        if spec.choices is not None:
+        if spec is first_choice:
             parts.append(str(value))
         elif value != spec.default:
-            parts.append(f"{spec.name}={value:g}")
+            parts.append(str(value) if spec.choices else f"{spec.name}={value:g}")
     return " ".join(parts)
 
 

@@ -41,7 +41,8 @@ def bare_mujoco(spec):
         theta, theta_dot = data.qpos[0], data.qvel[0]
         mujoco.mj_step(model, data)
         s = data.sensordata
-        rows.append((theta, theta_dot, s[2], math.sqrt(s[3] ** 2 + s[4] ** 2 + s[5] ** 2)))
+        x, y, z = s[3], s[4], s[5]
+        rows.append((theta, theta_dot, s[2], math.sqrt(x * x + y * y + z * z)))
     return np.array(rows)
 
 
@@ -128,6 +129,8 @@ def bare_textbook(spec):
 
 BARE = {
     "mujoco": (bare_mujoco, ["theta", "theta_dot", "tension", "rod_length"]),
+    # The harness's rollout path against the same bare mj_step loop: the fast path's gain.
+    "mujoco-rollout": (bare_mujoco, ["theta", "theta_dot", "tension", "rod_length"]),
     "pymunk": (bare_pymunk, None),
     "bullet": (bare_bullet, ["theta", "theta_dot", "tension"]),
     "textbook": (bare_textbook, ["theta", "theta_dot"]),
@@ -146,12 +149,14 @@ def _interleaved_medians(first, second, spec, repeats=REPEATS) -> tuple[float, f
     return statistics.median(samples[0]), statistics.median(samples[1])
 
 
-@pytest.mark.parametrize("engine", list(BARE))
-def test_harness_cost_per_step(benchmark, engine):
+@pytest.mark.parametrize("case", list(BARE))
+def test_harness_cost_per_step(benchmark, case):
+    engine, _, path = case.partition("-")
     if not ENGINES[engine].available():
         pytest.skip(f"{engine} is not installed")
-    spec = make_spec("pendulum", engine, dt=DT, duration=DURATION, params=PARAMS)
-    bare, channels = BARE[engine]
+    options = {"stepping": path} if path else None
+    spec = make_spec("pendulum", engine, dt=DT, duration=DURATION, params=PARAMS, options=options)
+    bare, channels = BARE[case]
 
     # Same work: the bare loop reads what the harness writes (pymunk's bare loop keeps
     # raw positions, so compare θ derived from them).
@@ -164,7 +169,7 @@ def test_harness_cost_per_step(benchmark, engine):
         for column, name in enumerate(channels):
             np.testing.assert_array_equal(bare_rows[:, column], record.trajectory[name])
 
-    benchmark.group = f"pendulum-{engine}"
+    benchmark.group = f"pendulum-{case}"
     benchmark.pedantic(execute, args=(spec,), rounds=REPEATS, iterations=1)
     harness, bare_seconds = _interleaved_medians(execute, bare, spec)
     steps = spec.n_steps + 1
@@ -175,6 +180,6 @@ def test_harness_cost_per_step(benchmark, engine):
         ratio=ratio,
     )
     print(
-        f"\n{engine}: harness {1e6 * harness / steps:.2f} us/step, bare loop "
+        f"\n{case}: harness {1e6 * harness / steps:.2f} us/step, bare loop "
         f"{1e6 * bare_seconds / steps:.2f} us/step, ratio {ratio:.2f} (medians of {REPEATS})"
     )
