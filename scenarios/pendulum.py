@@ -36,6 +36,11 @@ from scenarios.base import (
 # multibody take a near-point mass; Bullet's point-to-point constraint needs a
 # body inertia that is not tiny, so there the compound reference matters.
 POINT_INERTIA_RATIO = 1e-9
+# The smaller ρ, the worse conditioned Bullet's three p2p rows (lever l against
+# inertia I) and the slower its PGS solve converges: at θ0 = 1, dt = 1 ms, default
+# profile, ρ = 1e-3 / 1e-2 / 1e-1 gave tension residual 0.48 / 0.16 / 0.018 m g at
+# the first step and period error 4.1e-4 / 2.9e-5 / 9.3e-6. 1e-3 keeps the bob close
+# to a point mass (its √(1+ρ) period shift is in the reference either way).
 BULLET_MAXIMAL_INERTIA_RATIO = 1e-3
 
 THETA, THETA_DOT, TENSION, ROD_LENGTH = range(4)
