@@ -233,7 +233,9 @@ def cmd_report(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``mechval``."""
     parser = _Parser(prog="mechval", description=__doc__.splitlines()[0])
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    commands = parser.add_subparsers(
+        dest="command", required=True, parser_class=_Parser, metavar="{list,run,report}"
+    )
 
     listing = commands.add_parser("list", help="scenarios and engines with versions")
     listing.add_argument("--format", choices=("table", "json"), default="table")
@@ -242,7 +244,13 @@ def build_parser() -> argparse.ArgumentParser:
     run = commands.add_parser("run", help="run scenarios in engines and compare with the exact")
     run.add_argument("--scenario", action="append", default=[], help="scenario (repeatable)")
     run.add_argument("--engine", action="append", default=[], help="engine (repeatable)")
-    run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    run.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="scenario parameter (repeatable), e.g. theta0=2.0; see `mechval list`",
+    )
     run.add_argument(
         "--dt",
         nargs="+",
@@ -250,8 +258,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         help=f"time step(s), s (default {DEFAULT_DT})",
     )
-    run.add_argument("--duration", default=None, help="simulated time, s")
-    run.add_argument("--option", action="append", default=[], metavar="ENGINE.KEY=VALUE")
+    run.add_argument("--duration", default=None, help="simulated time, s (default: the scenario's)")
+    run.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="ENGINE.KEY=VALUE",
+        help="engine option (repeatable), e.g. mujoco.integrator=RK4; see `mechval list`",
+    )
     run.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
     run.add_argument("--format", choices=("table", "json"), default="table")
     run.add_argument("--jobs", type=int, default=1, help="worker processes")
