@@ -16,8 +16,12 @@ and accounts for it exactly. The rod tension (the force along the rod on the
 bob, positive when pulling it towards the pivot) is m(l θ̇² + g cos θ) whatever ρ.
 
 scipy's elliptic functions take the parameter m = k², not the modulus k. Near
-the separatrix, 1 − k² is formed from cos²(θ0/2) directly and K is evaluated
-with ``ellipkm1`` so that amplitudes within 1e-8 rad of π keep full precision.
+the separatrix everything is computed from the complementary parameter
+m1 = 1 − k², formed without cancellation from cos²(θ0/2): K by ``ellipkm1``, the
+initial phase by Carlson's R_F, and sn, cn, dn, am by the arithmetic-geometric
+mean seeded with k' = √m1 (Abramowitz & Stegun 16.4), because scipy's ``ellipj``
+switches to a first-order expansion for m > 1 − 1e-9 that fails at u ~ K (it put
+θ 2π off for swings within 1e-6 rad of the top).
 """
 
 from __future__ import annotations
@@ -27,12 +31,12 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
-from scipy.special import ellipj, ellipkinc, ellipkm1
+from scipy.special import ellipkm1, elliprf
 
 from analytic._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
 
-# Inputs carry rounding: an energy within this many ulps of e = 1 is the separatrix
-# to within the precision of the initial conditions themselves.
+# Inputs carry rounding: 1 − e within this many ulps of the terms it is formed from
+# is the separatrix to within the precision of the initial conditions themselves.
 SEPARATRIX_ULPS = 16
 
 
@@ -49,6 +53,13 @@ def _check_common(length, g, inertia_ratio) -> tuple[float, float, float]:
     g = float(as_positive("g", g))
     inertia_ratio = float(as_nonnegative("inertia_ratio", inertia_ratio))
     return length, g, inertia_ratio
+
+
+def is_upright_at_rest(theta0: float, omega0: float) -> bool:
+    """Whether (θ0, θ̇0) is the unstable upright equilibrium: at rest on π (mod 2π), to
+    within the rounding of π itself. It never moves in exact arithmetic: no period."""
+    wrapped, _ = _wrap(float(theta0))
+    return omega0 == 0.0 and abs(abs(wrapped) - math.pi) <= 4 * np.finfo(float).eps * math.pi
 
 
 def _wrap(theta):
@@ -99,6 +110,43 @@ def _one_minus_e(theta0, omega0, l_eq, g):
     return 2 * np.cos(theta0 / 2) ** 2 - l_eq * omega0**2 / (2 * g)
 
 
+def _separatrix_band(theta0, omega0, l_eq, g):
+    """|1 − e| below this is the separatrix: the rounding of the two terms of 1 − e."""
+    scale = 2 * np.cos(theta0 / 2) ** 2 + l_eq * omega0**2 / (2 * g)
+    return SEPARATRIX_ULPS * np.finfo(float).eps * scale
+
+
+def _incomplete_f(phi: float, m1: float) -> float:
+    """F(φ | m) for any real φ, from m1 = 1 − m: sin φ R_F(cos²φ, cos²φ + m1 sin²φ, 1)
+    on |φ| <= π/2, and F(φ + nπ) = F(φ) + 2nK beyond."""
+    turns = math.floor(phi / math.pi + 0.5)
+    r = phi - turns * math.pi
+    sin, cos = math.sin(r), math.cos(r)
+    partial = sin * float(elliprf(cos * cos, cos * cos + m1 * sin * sin, 1.0))
+    return partial + 2 * turns * float(ellipkm1(m1)) if turns else partial
+
+
+def _jacobi(u, m1: float):
+    """sn, cn, dn and am(u) for parameter m = 1 − m1 (A&S 16.4.3, 16.9.1).
+
+    am(u) comes from the arithmetic-geometric mean seeded with b0 = √m1, and
+    dn = √(m1 + m cn²), a sum of positive terms: it keeps its relative precision
+    where it is smallest (dn(K) = k'), which sets θ near the top.
+    """
+    u = np.asarray(u, dtype=float)
+    m = 1.0 - m1
+    a, b, c = 1.0, math.sqrt(m1), math.sqrt(m)
+    ratios = []
+    while abs(c) > np.finfo(float).eps * a and len(ratios) < 16:
+        a, b, c = (a + b) / 2, math.sqrt(a * b), (a - b) / 2
+        ratios.append(c / a)
+    phi = (2.0 ** len(ratios)) * a * u
+    for ratio in reversed(ratios):
+        phi = (phi + np.arcsin(ratio * np.sin(phi))) / 2
+    sn, cn = np.sin(phi), np.cos(phi)
+    return sn, cn, np.sqrt(m1 + m * cn * cn), phi
+
+
 def classify(theta0, omega0, length: float, g: float, inertia_ratio: float = 0.0):
     """Regime of the motion started at (θ0, θ̇0) (§6).
 
@@ -114,8 +162,9 @@ def classify(theta0, omega0, length: float, g: float, inertia_ratio: float = 0.0
     length, g, inertia_ratio = _check_common(length, g, inertia_ratio)
     theta0 = float(as_finite("theta0", theta0))
     omega0 = float(as_finite("omega0", omega0))
-    one_minus_e = float(_one_minus_e(theta0, omega0, length * (1 + inertia_ratio), g))
-    if abs(one_minus_e) <= SEPARATRIX_ULPS * np.finfo(float).eps:
+    l_eq = length * (1 + inertia_ratio)
+    one_minus_e = float(_one_minus_e(theta0, omega0, l_eq, g))
+    if abs(one_minus_e) <= _separatrix_band(theta0, omega0, l_eq, g):
         return PendulumRegime.SEPARATRIX
     return PendulumRegime.OSCILLATION if one_minus_e > 0 else PendulumRegime.ROTATION
 
@@ -142,7 +191,7 @@ def period(theta0, omega0=0.0, *, length: float, g: float, inertia_ratio: float 
     natural = math.sqrt(g / l_eq)
     one_minus_e = _one_minus_e(theta0, omega0, l_eq, g)
     e = 1 - one_minus_e
-    tol = SEPARATRIX_ULPS * np.finfo(float).eps
+    tol = _separatrix_band(theta0, omega0, l_eq, g)
     result = np.full(theta0.shape, np.inf)
     osc = one_minus_e > tol
     rot = one_minus_e < -tol
@@ -209,6 +258,8 @@ class PendulumMotion:
     """ω0 = √(g/l_eq), rad/s."""
     _phase0: float
     """Initial argument u0 of the Jacobi (or tanh) functions."""
+    _m1: float
+    """Complementary parameter 1 − k², formed without cancellation."""
     _direction: float
     """+1 or −1: the sense of a rotation or separatrix motion."""
     _turns: float
@@ -230,22 +281,24 @@ class PendulumMotion:
         u = self._argument(t)
         offset = 2 * np.pi * self._turns
         if self.regime is PendulumRegime.OSCILLATION:
-            sn = ellipj(u, self.modulus**2)[0]
-            return scalar_or_array(offset + 2 * np.arcsin(np.clip(self.modulus * sn, -1, 1)))
+            # sin(θ/2) = k sn and cos(θ/2) = dn: atan2 stays exact next to the top.
+            sn, _, dn, _ = _jacobi(u, self._m1)
+            return scalar_or_array(offset + 2 * np.arctan2(self.modulus * sn, dn))
         if self.regime is PendulumRegime.ROTATION:
-            amplitude = ellipj(u, self.modulus**2)[3]
+            amplitude = _jacobi(u, self._m1)[3]
             return scalar_or_array(offset + self._direction * 2 * amplitude)
-        return scalar_or_array(offset + self._direction * 2 * np.arcsin(np.tanh(u)))
+        # Separatrix: θ/2 = gd(u) = atan(sinh u), exact where tanh u rounds to 1.
+        return scalar_or_array(offset + self._direction * 2 * np.arctan(np.sinh(u)))
 
     def theta_dot(self, t):
         """θ̇(t), rad/s."""
         u = self._argument(t)
         w = self.natural_frequency
         if self.regime is PendulumRegime.OSCILLATION:
-            cn = ellipj(u, self.modulus**2)[1]
+            cn = _jacobi(u, self._m1)[1]
             return scalar_or_array(2 * self.modulus * w * cn)
         if self.regime is PendulumRegime.ROTATION:
-            dn = ellipj(u, self.modulus**2)[2]
+            dn = _jacobi(u, self._m1)[2]
             return scalar_or_array(self._direction * 2 * w * dn / self.modulus)
         return scalar_or_array(self._direction * 2 * w / np.cosh(u))
 
@@ -275,13 +328,13 @@ def motion(
 
     Raises:
         ValueError: for a non-finite or out-of-domain argument, or the unstable
-            upright equilibrium (cos θ0 = −1 with θ̇0 = 0), which never moves in
-            exact arithmetic and has no defined period.
+            upright equilibrium (θ0 = π mod 2π, to rounding, with θ̇0 = 0), which
+            never moves in exact arithmetic and has no defined period.
     """
     length, g, inertia_ratio = _check_common(length, g, inertia_ratio)
     theta0 = float(as_finite("theta0", theta0))
     omega0 = float(as_finite("omega0", omega0))
-    if omega0 == 0.0 and math.cos(theta0) == -1.0:
+    if is_upright_at_rest(theta0, omega0):
         raise ValueError(
             f"theta0 = {theta0!r} with omega0 = 0 is the unstable upright equilibrium; "
             "it has no period (choose |theta0| < pi)"
@@ -290,26 +343,30 @@ def motion(
     w = math.sqrt(g / l_eq)
     regime = classify(theta0, omega0, length, g, inertia_ratio)
     e = l_eq * omega0**2 / (2 * g) - math.cos(theta0)
+    one_minus_e = float(_one_minus_e(theta0, omega0, l_eq, g))
     wrapped, turns = _wrap(theta0)
     direction = 1.0 if omega0 >= 0 else -1.0
     if regime is PendulumRegime.OSCILLATION:
         # 1 + e from sin²(θ0/2) directly: for tiny swings −cos θ0 rounds to −1 and k to 0.
-        k = math.sqrt(math.sin(theta0 / 2) ** 2 + l_eq * omega0**2 / (4 * g))
+        k = math.sqrt(math.sin(wrapped / 2) ** 2 + l_eq * omega0**2 / (4 * g))
+        m1 = one_minus_e / 2
         if k == 0.0:  # at rest at the bottom: θ ≡ 2π·turns whatever the phase
             phase0 = 0.0
         else:
-            sn0 = min(1.0, max(-1.0, math.sin(wrapped / 2) / k))
-            cn0 = omega0 / (2 * k * w)
-            phase0 = float(ellipkinc(math.atan2(sn0, cn0), k * k))
+            # sn(u0) = sin(θ0/2)/k, cn(u0) = θ̇0/(2 k ω0): u0 = F(am u0 | m).
+            amplitude0 = math.atan2(math.sin(wrapped / 2) / k, omega0 / (2 * k * w))
+            phase0 = _incomplete_f(amplitude0, m1)
         turns_kept = float(turns)
     elif regime is PendulumRegime.ROTATION:
         k = math.sqrt(2 / (e + 1))
+        m1 = -one_minus_e / (e + 1)
         # θ/2 = direction · am(u): u0 = F(direction · θ0/2), am is continuous in u.
-        phase0 = float(ellipkinc(direction * theta0 / 2, k * k))
+        phase0 = _incomplete_f(direction * theta0 / 2, m1)
         turns_kept = 0.0
     else:
-        k = 1.0
-        phase0 = math.atanh(direction * math.sin(wrapped / 2))
+        k, m1 = 1.0, 0.0
+        # u0 = atanh(sin x) = asinh(tan x): finite even where sin x rounds to 1.
+        phase0 = math.asinh(direction * math.tan(wrapped / 2))
         turns_kept = float(turns)
     return PendulumMotion(
         length=length,
@@ -323,6 +380,7 @@ def motion(
         period=float(period(theta0, omega0, length=length, g=g, inertia_ratio=inertia_ratio)),
         natural_frequency=w,
         _phase0=phase0,
+        _m1=m1,
         _direction=direction,
         _turns=turns_kept,
     )

@@ -64,7 +64,7 @@ class PendulumParams(ScenarioParams):
     def __post_init__(self):
         for name in ("length", "mass", "g"):
             self.require_positive(name, getattr(self, name))
-        if self.omega0 == 0.0 and math.cos(self.theta0) == -1.0:
+        if exact.is_upright_at_rest(self.theta0, self.omega0):
             raise ValueError(
                 f"parameter theta0 = {self.theta0!r} with omega0 = 0 is the unstable upright "
                 "equilibrium, which has no period (choose |theta0| < pi or omega0 != 0)"

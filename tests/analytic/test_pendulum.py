@@ -52,6 +52,14 @@ TRAJECTORY_CASES = [
     pytest.param(2.0, 0.0, 7.77, 1.765258882288234989056166020071419, id="osc-t7.77"),
     # Rotation: theta unwrapped past three turns.
     pytest.param(0.0, 10.0, 2.5, 22.13778204058671949797312402421722, id="rotation-t2.5"),
+    # Within 1e-6 rad of the top, where scipy's ellipj (m > 1 - 1e-9 expansion) put θ
+    # 2π off at t = 10: mpmath with k = sin(mpf(theta0)/2) of the double theta0.
+    pytest.param(
+        math.pi - 1e-6, 0.0, 10.0, -3.141591541585957133682821855627282, id="top-1e-6-t10"
+    ),
+    pytest.param(math.pi - 1e-6, 0.0, 3.0, 3.1355709352915561801492404513225, id="top-1e-6-t3"),
+    # 2e-8 from the top: once taken for the separatrix (crash); an oscillation of T = 25 s.
+    pytest.param(math.pi - 2e-8, 0.0, 10.0, -3.141552694324803010883639692474339, id="top-2e-8"),
     # Separatrix: close to the top, where tanh saturates.
     pytest.param(0.0, 2 * math.sqrt(G), 0.8, 2.815832357908074608122753458031238, id="separatrix"),
 ]
@@ -60,7 +68,18 @@ TRAJECTORY_CASES = [
 @pytest.mark.parametrize(("theta0", "omega0", "t", "expected"), TRAJECTORY_CASES)
 def test_theta_against_mpmath(theta0, omega0, t, expected):
     got = P.motion(theta0, omega0, length=L, g=G).theta(t)
-    assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+    # Near the top the first Landen step of the AGM amplifies rounding by ~1/k' in the
+    # fast part of the swing: ~1e-12 rad there, a few ulps elsewhere.
+    assert_allclose(got, expected, rtol=0, atol=2e-12)
+
+
+def test_near_the_top_from_rest_is_an_oscillation_that_starts_at_rest():
+    # 1 - e = 2 cos²(θ0/2) is positive however small: never the separatrix from rest.
+    for distance in (1e-6, 1e-7, 5e-8, 2e-8, 1.5e-8):
+        motion = P.motion(math.pi - distance, length=L, g=G)
+        assert motion.regime is P.PendulumRegime.OSCILLATION
+        assert motion.theta_dot(0.0) == pytest.approx(0.0, abs=1e-12)
+        assert motion.theta(motion.period / 2) == pytest.approx(-(math.pi - distance), abs=1e-12)
 
 
 def test_theta_dot_against_mpmath():
@@ -163,7 +182,7 @@ def test_tension_matches_the_energy_form():
     assert_allclose(P.rod_tension(0.0, 0.0, L, G, 2.0), 2.0 * G, rtol=1e-15, atol=0)
 
 
-amplitude = st.floats(min_value=1e-3, max_value=3.14, allow_nan=False)
+amplitude = st.floats(min_value=1e-3, max_value=math.pi - 1e-7, allow_nan=False)
 
 
 @settings(max_examples=40, deadline=None)
@@ -190,14 +209,29 @@ def test_tiny_swing_keeps_its_amplitude():
     omega0=st.floats(min_value=-12.0, max_value=12.0),
 )
 def test_energy_is_conserved_along_the_exact_motion(theta0, omega0):
-    if omega0 == 0.0 and math.cos(theta0) == -1.0:
+    if P.is_upright_at_rest(theta0, omega0):
         return
+    _check_energy_and_start(theta0, omega0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(distance=st.floats(min_value=1e-14, max_value=1e-1), sign=st.sampled_from([-1, 1]))
+def test_energy_is_conserved_next_to_the_top(distance, sign):
+    # From rest within 1e-14..0.1 rad of π, where k -> 1 and scipy's ellipj failed.
+    theta0 = sign * (math.pi - distance)
+    if P.is_upright_at_rest(theta0, 0.0):
+        return
+    _check_energy_and_start(theta0, 0.0)
+
+
+def _check_energy_and_start(theta0, omega0):
     exact = P.motion(theta0, omega0, length=L, g=G)
     t = np.linspace(0, 3, 31)
     e = P.energy(exact.theta(t), exact.theta_dot(t), L, G)
-    # Near the separatrix sn/cn lose digits as k -> 1 (the parameter m = k^2 rounds).
-    assert_allclose(e, exact.energy, rtol=0, atol=1e-8)
-    assert_allclose(exact.theta(0.0), theta0, rtol=0, atol=1e-9)
+    # A few ulps of e ~ 1 and of θ ~ 6: the closed form is exact to rounding throughout
+    # (a 4000-point scan including the top and the separatrix gave 5e-15 and 4e-15).
+    assert_allclose(e, exact.energy, rtol=0, atol=1e-13)
+    assert_allclose(exact.theta(0.0), theta0, rtol=0, atol=1e-13)
 
 
 @pytest.mark.parametrize(
