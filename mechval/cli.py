@@ -32,13 +32,17 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _pairs(items: Sequence[str], flag: str) -> list[tuple[str, str]]:
-    pairs = []
+    """NAME=VALUE items as pairs; a name given twice is an error, not "last one wins"."""
+    pairs: dict[str, str] = {}
     for item in items:
         name, sep, value = item.partition("=")
+        name = name.strip()
         if not sep or not name:
             raise UsageError(f"{flag} expects NAME=VALUE, got {item!r}")
-        pairs.append((name.strip(), value.strip()))
-    return pairs
+        if name in pairs:
+            raise UsageError(f"{flag} {name} is given twice ({pairs[name]!r} and {value!r})")
+        pairs[name] = value.strip()
+    return list(pairs.items())
 
 
 def _engine_options(items: Sequence[str]) -> dict[str, dict[str, str]]:
@@ -64,7 +68,12 @@ def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
     params = dict(_pairs(args.param, "--param"))
     options = _engine_options(args.option)
     for engine, engine_options in options.items():
-        get_engine(engine).check_options(engine_options)  # a typo fails even if not selected
+        get_engine(engine).check_options(engine_options)
+        if engine not in engines:  # an option that would be silently ignored
+            raise UsageError(
+                f"--option {engine}.* is for engine {engine!r}, which is not selected "
+                f"(engines: {', '.join(engines)})"
+            )
     specs = []
     for scenario in scenarios:
         for engine in engines:

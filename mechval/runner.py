@@ -29,6 +29,10 @@ BLOWUP_FACTOR = 1e3
 """A run has diverged once |E − E0| exceeds this many times the scenario's energy scale:
 no integrator error worth measuring is that large, and beyond it values soon overflow."""
 
+MAX_STEPS = 10_000_000
+"""Most steps in one run: its channels are held in memory (10⁷ rows of a few floats is a
+few hundred MB); a longer run is almost always a mistyped dt."""
+
 CHECK_EVERY = 512
 """Steps between divergence checks: often enough to stop a blow-up before it overflows,
 rare enough to cost nothing per step."""
@@ -47,7 +51,7 @@ class RunSpec:
     dt: float
     """Time step, s."""
     duration: float
-    """Simulated time, s; the run takes round(duration/dt) steps."""
+    """Simulated time, s: a whole number of steps, n_steps · dt."""
     options: Mapping[str, Any]
     """Every engine option (the default profile filled in)."""
 
@@ -98,13 +102,19 @@ def make_spec(
     duration = chosen.default_duration if duration is None else _check_time("duration", duration)
     if dt > duration:
         raise ValueError(f"dt = {dt!r} is larger than the duration {duration!r}")
+    n_steps = round(duration / dt)
+    if n_steps > MAX_STEPS:
+        raise ValueError(
+            f"dt = {dt!r} and duration = {duration!r} give {n_steps:.3g} steps; "
+            f"at most {MAX_STEPS:.0e} are allowed"
+        )
     chosen.check_run(resolved_params, dt, duration)
     return RunSpec(
         scenario=chosen.name,
         engine=chosen_engine.name,
         params=resolved_params.as_dict(),
         dt=dt,
-        duration=duration,
+        duration=n_steps * dt,  # what the run simulates: a whole number of steps
         options=chosen_engine.check_options(options),
     )
 
@@ -212,11 +222,13 @@ def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
         },
     )
     n = spec.n_steps
-    values = np.full((n + 1, len(scenario.channels)), np.nan)
-    times = spec.dt * np.arange(n + 1)
-    last = n + 1  # rows filled and valid
+    last = 0  # rows filled and valid
+    values = np.empty((0, len(scenario.channels)))
+    times = np.empty(0)
     started = time.perf_counter()
     try:
+        values = np.full((n + 1, len(scenario.channels)), np.nan)
+        times = spec.dt * np.arange(n + 1)
         with engine.open(scenario, params, spec.dt, spec.options) as simulation:
             record.model_info = dict(simulation.model_info)
             last = _step_all(simulation, scenario, params, values, times, record)

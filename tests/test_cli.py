@@ -142,6 +142,8 @@ BAD_INPUTS = [
     pytest.param(["--param", "length=-1"], "parameter length must be > 0", id="length<0"),
     pytest.param(["--param", "mass=0"], "parameter mass must be > 0", id="mass-zero"),
     pytest.param(["--duration", "inf"], "duration must be a finite number", id="duration-inf"),
+    pytest.param(["--dt", "1e-12"], "steps; at most 1e+07 are allowed", id="too-many-steps"),
+    pytest.param(["--duration", "1e300"], "steps; at most", id="duration-huge"),
     pytest.param(
         ["--option", "mujoco.integrator=Verlet"],
         "option mujoco.integrator must be one of",
@@ -149,6 +151,16 @@ BAD_INPUTS = [
     ),
     pytest.param(["--option", "bullet.speed=2"], "has no option 'speed'", id="unknown-option"),
     pytest.param(["--option", "havok.x=1"], "unknown engine 'havok'", id="option-engine"),
+    pytest.param(
+        ["--engine", "pymunk", "--option", "mujoco.integrator=RK4"],
+        "which is not selected",
+        id="option-for-unselected-engine",
+    ),
+    pytest.param(
+        ["--param", "theta0=1", "--param", "theta0=2"],
+        "--param theta0 is given twice",
+        id="param-twice",
+    ),
 ]
 
 
