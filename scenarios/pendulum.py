@@ -43,7 +43,7 @@ POINT_INERTIA_RATIO = 1e-9
 # to a point mass (its √(1+ρ) period shift is in the reference either way).
 BULLET_MAXIMAL_INERTIA_RATIO = 1e-3
 
-THETA, THETA_DOT, TENSION, ROD_LENGTH = range(4)
+THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = range(5)
 
 
 @dataclass(frozen=True)
@@ -218,14 +218,18 @@ def _bullet_point_to_point(p, client, params: PendulumParams) -> BulletModel:
     state = {"theta": theta0, "x": position[0], "z": position[2], "r": l}
 
     def read_state(row):
-        (x, _, z), _ = p.getBasePositionAndOrientation(bob, physicsClientId=client)
-        (vx, _, vz), _ = p.getBaseVelocity(bob, physicsClientId=client)
+        (x, y, z), _ = p.getBasePositionAndOrientation(bob, physicsClientId=client)
+        (vx, vy, vz), (wx, wy, wz) = p.getBaseVelocity(bob, physicsClientId=client)
         r2 = x * x + z * z
         state["theta"] = _unwrapped(state["theta"], math.atan2(x, -z))
-        state.update(x=x, z=z, r=math.sqrt(r2))
+        state.update(x=x, z=z, r=math.sqrt(r2 + y * y))
         row[THETA] = state["theta"]
         row[THETA_DOT] = (-z * vx + x * vz) / r2
         row[ROD_LENGTH] = state["r"]
+        # The free bob's own energy: a stretched rod or a radial velocity shows here,
+        # where E from θ and θ̇ with the nominal l would miss them.
+        speed2, spin2 = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz
+        row[ENERGY] = 0.5 * m * speed2 + 0.5 * inertia * spin2 + m * params.g * z
 
     def read_forces(row):
         # Constraint force on the bob, world frame; tension is its part towards the pivot.
@@ -260,6 +264,8 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
         row[THETA] = before["theta"]
         row[THETA_DOT] = (-y * vx + x * vy) / r2
         row[ROD_LENGTH] = before["r"]
+        spin = bob.angular_velocity
+        row[ENERGY] = 0.5 * m * (vx * vx + vy * vy) + 0.5 * bob.moment * spin * spin + m * g * y
 
     def read_forces(row, dt):
         # pymunk's impulse is unsigned; the velocity change it caused, less gravity's,
@@ -386,6 +392,13 @@ class Pendulum(Scenario):
             "distance pivot–bob from the bob's world position; the textbook integrators "
             "work in θ alone and have none",
         ),
+        ChannelSpec(
+            "energy",
+            "J",
+            "total mechanical energy from the free bob's world velocity, spin and height "
+            "(Bullet maximal, pymunk), where the rod can stretch; reduced-coordinate models "
+            "leave it out and E comes from θ and θ̇ exactly",
+        ),
     )
     observables = (
         ObservableSpec(
@@ -400,7 +413,8 @@ class Pendulum(Scenario):
         ObservableSpec(
             "energy_drift",
             "1",
-            "max |E(t) − E0| / (m g l), E from θ and θ̇ (compound bob included)",
+            "max |E(t) − E0| / (m g l): E from the free bob's own state where the model has "
+            "one, from θ and θ̇ (compound bob included) in reduced coordinates",
         ),
         ObservableSpec(
             "tension",
@@ -478,6 +492,9 @@ class Pendulum(Scenario):
         return Comparison.of(period, reference.period, note="; ".join(notes))
 
     def energy(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray:
+        """The engine's own energy where it has a free bob, else E from θ and θ̇."""
+        if trajectory.has("energy"):
+            return trajectory["energy"]
         rho = trajectory.model_info.get("inertia_ratio", 0.0)
         e = exact.energy(trajectory["theta"], trajectory["theta_dot"], params.length, params.g, rho)
         return self.energy_scale(params) * np.asarray(e)

@@ -88,7 +88,7 @@ def test_mujoco_rollout_is_bit_identical_to_the_step_loop(integrator):
         for stepping in ("mj_step", "rollout")
     ]
     loop, rollout = (r.trajectory.values for r in records)
-    assert np.array_equal(loop, rollout)
+    assert np.array_equal(loop, rollout, equal_nan=True)
     assert records[0].observables == records[1].observables
 
 

@@ -85,3 +85,27 @@ def test_tension_sign_in_compression(engine, options, tolerance):
 def test_mujoco_xml_is_built_from_the_parameters():
     xml = build_mujoco(PARAMS, {}).xml
     assert 'mass="2.5"' in xml and 'gravity="0 0 -9.7"' in xml and 'pos="0 0 -0.7"' in xml
+
+
+@pytest.mark.parametrize(
+    ("engine", "options"), [("bullet", {"coordinates": "maximal"}), ("pymunk", {})]
+)
+def test_free_bob_energy_comes_from_its_own_state(engine, options):
+    # A free bob's rod can stretch and it can move radially: E is taken from its world
+    # velocity, spin and height, which at t = 0 is the exact initial energy.
+    spec = make_spec(
+        "pendulum",
+        engine,
+        dt=1e-3,
+        duration=5,
+        params={"theta0": 1.0, "omega0": 2.0},
+        options=options,
+    )
+    record = execute(spec, keep_trajectory=True)
+    scenario, params = SCENARIOS["pendulum"], SCENARIOS["pendulum"].make_params(spec.params)
+    exact_e0 = scenario.motion(params, record.model_info["inertia_ratio"]).energy
+    energy = record.trajectory["energy"]
+    weight_length = params.mass * params.g * params.length
+    assert energy[0] / weight_length == pytest.approx(exact_e0, abs=1e-12)
+    drift = abs(energy / weight_length - exact_e0).max()
+    assert record.observables["energy_drift"].measured == pytest.approx(drift, rel=1e-12)

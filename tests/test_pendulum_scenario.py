@@ -19,7 +19,9 @@ def exact_trajectory(params, dt, duration, inertia_ratio=0.0):
     times = dt * np.arange(round(duration / dt) + 1)
     theta, theta_dot = motion.theta(times), motion.theta_dot(times)
     tension = params.mass * params.g * motion.tension_over_weight(times)
-    values = np.column_stack([theta, theta_dot, tension, np.full_like(times, params.length)])
+    rod = np.full_like(times, params.length)
+    energy = np.full_like(times, np.nan)  # a reduced-coordinate model: E from θ and θ̇
+    values = np.column_stack([theta, theta_dot, tension, rod, energy])
     return Trajectory(times, values, PENDULUM.channel_names, {"inertia_ratio": inertia_ratio})
 
 
