@@ -33,9 +33,14 @@ from scenarios.base import (
 )
 
 # ρ = I/(m l²) of the bob's own inertia in each model. MuJoCo and Bullet's
-# multibody take a near-point mass; Bullet's point-to-point constraint needs a
-# body inertia that is not tiny, so there the compound reference matters.
-POINT_INERTIA_RATIO = 1e-9
+# multibody take a point mass as near as MuJoCo allows (its bodies need I > 1e-15
+# kg m²): at ρ ~ 1e-15 the bob stays on the point mass's separatrix to within the
+# rounding of the initial conditions (ρ = 1e-9 had lifted it into a rotation).
+# Bullet's point-to-point constraint needs a body inertia that is not tiny, so
+# there the compound reference matters.
+POINT_INERTIA_RATIO = 1e-15
+SMALLEST_INERTIA = 2e-15
+"""kg m²: above MuJoCo's mjMINVAL for the inertia of a moving body."""
 # The smaller ρ, the worse conditioned Bullet's three p2p rows (lever l against
 # inertia I) and the slower its PGS solve converges: at θ0 = 1, dt = 1 ms, default
 # profile, ρ = 1e-3 / 1e-2 / 1e-1 gave tension residual 0.48 / 0.16 / 0.018 m g at
@@ -76,13 +81,18 @@ def _unwrapped(previous: float, angle: float) -> float:
     return previous + (angle - previous + math.pi) % (2 * math.pi) - math.pi
 
 
+def _point_inertia(params: PendulumParams) -> float:
+    """The bob's own moment of inertia in the reduced-coordinate models, kg m²."""
+    return max(POINT_INERTIA_RATIO * params.mass * params.length**2, SMALLEST_INERTIA)
+
+
 # --- MuJoCo: a hinge about −y, the mass at the rod's end -------------------------
 
 
 def build_mujoco(params: PendulumParams, options) -> MujocoModel:
     """A hinge with the bob's mass at (0, 0, −l); force and position sensors at the bob."""
     l, m = params.length, params.mass
-    inertia = POINT_INERTIA_RATIO * m * l * l
+    inertia = _point_inertia(params)
     xml = f"""
 <mujoco model="pendulum">
   <option gravity="0 0 {-params.g!r}"/>
@@ -129,7 +139,7 @@ def build_mujoco(params: PendulumParams, options) -> MujocoModel:
         read_state=read_state,
         read_sensors=read_sensors,
         read_rollout=read_rollout,
-        model_info={"inertia_ratio": POINT_INERTIA_RATIO},
+        model_info={"inertia_ratio": inertia / (m * l * l)},
     )
 
 
@@ -146,7 +156,7 @@ def build_bullet(p, client, params: PendulumParams, options) -> BulletModel:
 
 def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
     l, m = params.length, params.mass
-    inertia = POINT_INERTIA_RATIO * m * l * l
+    inertia = _point_inertia(params)
     body = p.createMultiBody(
         baseMass=0,
         basePosition=[0, 0, 0],
@@ -183,7 +193,7 @@ def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
         # Joint reaction in the link frame, which turns with the rod: +z is bob → pivot.
         row[TENSION] = p.getJointState(body, 0, physicsClientId=client)[2][2]
 
-    return BulletModel(read_state, read_forces, model_info={"inertia_ratio": POINT_INERTIA_RATIO})
+    return BulletModel(read_state, read_forces, model_info={"inertia_ratio": inertia / (m * l * l)})
 
 
 def _bullet_point_to_point(p, client, params: PendulumParams) -> BulletModel:
@@ -248,7 +258,7 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
     """A pin joint to the bob's centre of mass, so the bob's rotation is decoupled."""
     l, m, theta0, omega0, g = params.length, params.mass, params.theta0, params.omega0, params.g
     space.gravity = (0.0, -g)
-    bob = pymunk.Body(m, POINT_INERTIA_RATIO * m * l * l)
+    bob = pymunk.Body(m, _point_inertia(params))
     bob.position = (l * math.sin(theta0), -l * math.cos(theta0))
     bob.velocity = (l * omega0 * math.cos(theta0), l * omega0 * math.sin(theta0))
     joint = pymunk.PinJoint(space.static_body, bob, (0, 0), (0, 0))

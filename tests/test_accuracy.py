@@ -55,12 +55,13 @@ def test_semi_implicit_euler_period_and_bounded_energy(engine, options):
 def test_engines_semi_implicit_euler_is_the_textbook_method(engine, options):
     textbook = run("textbook", {"method": "symplectic_euler"}, keep=True)
     other = run(engine, options, keep=True)
-    # Same method, same bits up to the bob's inertia ratio ρ = 1e-9 in these models,
-    # which shifts ω by ρ/2 and the phase by ω t ρ/2 ~ 3e-8 rad over 20 s. A different
-    # first-order method would differ by ~1e-3 rad.
-    assert other.model_info["inertia_ratio"] == pytest.approx(1e-9)
+    # Same method: equal up to the bob's inertia ratio ρ (2e-15 here: ω t ρ/2 ~ 6e-14
+    # rad over 20 s) and the order of floating-point operations, whose rounding adds up
+    # to at most ~N ε |θ| ≈ 2e4 × 2.2e-16 ≈ 4e-12 rad. A different first-order method
+    # would differ by ~1e-3 rad.
+    assert other.model_info["inertia_ratio"] < 1e-14
     difference = np.max(np.abs(other.trajectory["theta"] - textbook.trajectory["theta"]))
-    assert difference < 3 * math.sqrt(G / L) * DURATION * 1e-9 / 2
+    assert difference < 1e-11
 
 
 @pytest.mark.parametrize(

@@ -65,8 +65,9 @@ def test_run_prints_json_records_and_stores_them(tmp_path):
     period = record["observables"]["period"]
     assert set(period) == {"measured", "reference", "abs_error", "rel_error", "note"}
     assert period["abs_error"] == pytest.approx(abs(period["measured"] - period["reference"]))
-    # The exact period at 2 rad, from K(k): 4 sqrt(l/g) K(sin^2 1).
-    assert period["reference"] == pytest.approx(2.665870944167861, rel=1e-12)
+    # The exact period at 2 rad: mpmath at 30 digits, 4/sqrt(9.81) ellipk(sin(1)**2)
+    # (MuJoCo's bob inertia ratio, 2e-15, shifts it by 1e-15 relative).
+    assert period["reference"] == pytest.approx(2.66587094283492586482591039312, rel=1e-14)
     with sqlite3.connect(tmp_path / "mechval-results.sqlite") as db:
         assert db.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 1
 

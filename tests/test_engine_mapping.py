@@ -11,7 +11,6 @@ from mechval.runner import execute, make_spec
 from scenarios import SCENARIOS
 from scenarios.pendulum import (
     BULLET_MAXIMAL_INERTIA_RATIO,
-    POINT_INERTIA_RATIO,
     build_bullet,
     build_mujoco,
 )
@@ -31,13 +30,14 @@ def test_mujoco_model_carries_the_parameters(integrator):
     assert model.body_mass[1] == 2.5
     assert model.body_ipos[1][2] == -0.7
     # The inertia the reference is told about is the one MuJoCo integrates.
-    assert model.body_inertia[1][1] / (2.5 * 0.7**2) == pytest.approx(POINT_INERTIA_RATIO)
-    assert simulation.model_info["inertia_ratio"] == POINT_INERTIA_RATIO
+    ratio = model.body_inertia[1][1] / (2.5 * 0.7**2)
+    assert ratio == pytest.approx(simulation.model_info["inertia_ratio"], rel=1e-12)
+    assert ratio < 1e-14  # a point mass to MuJoCo's smallest inertia
 
 
 @pytest.mark.parametrize(
     ("coordinates", "ratio"),
-    [("reduced", POINT_INERTIA_RATIO), ("maximal", BULLET_MAXIMAL_INERTIA_RATIO)],
+    [("reduced", None), ("maximal", BULLET_MAXIMAL_INERTIA_RATIO)],
 )
 def test_bullet_bodies_carry_the_parameters(coordinates, ratio):
     client = p.connect(p.DIRECT)
@@ -52,8 +52,9 @@ def test_bullet_bodies_carry_the_parameters(coordinates, ratio):
         body = bodies[0] if coordinates == "reduced" else bodies[-1]
         mass, _, inertia, *_ = p.getDynamicsInfo(body, link, physicsClientId=client)
         assert mass == 2.5
-        assert inertia[1] / (2.5 * 0.7**2) == pytest.approx(ratio)
-        assert model.model_info["inertia_ratio"] == ratio
+        assert inertia[1] / (2.5 * 0.7**2) == pytest.approx(model.model_info["inertia_ratio"])
+        if ratio is not None:
+            assert model.model_info["inertia_ratio"] == ratio
         # getDynamicsInfo does not return damping; that Bullet's default 0.04 is off shows
         # in test_accuracy: the multibody follows undamped symplectic Euler to 3e-8 rad.
     finally:

@@ -87,14 +87,25 @@ def test_oscillation_that_goes_over_the_top_is_measured_as_the_rotation_it_becam
 
 
 def test_note_when_bob_inertia_changes_the_regime():
-    # On the point mass's separatrix, MuJoCo's ρ = 1e-9 lifts e by 2e-9: its exact motion
-    # is a slow rotation, and the record says so beside the period.
+    # On the point mass's separatrix, Bullet's maximal-coordinate bob (ρ = 1e-3) has
+    # e = 1 + 2e-3: its exact motion is a rotation, and the record says so beside the
+    # period. MuJoCo's ρ = 2e-15 stays within the rounding of the separatrix.
     separatrix = {"theta0": 0.0, "omega0": 2 * math.sqrt(9.81)}
-    mujoco = execute(make_spec("pendulum", "mujoco", dt=1e-3, duration=20, params=separatrix))
-    assert "its exact motion is a rotation" in mujoco.observables["period"].note
+    maximal = execute(
+        make_spec(
+            "pendulum",
+            "bullet",
+            dt=1e-3,
+            duration=20,
+            params=separatrix,
+            options={"coordinates": "maximal"},
+        )
+    )
+    assert "its exact motion is a rotation" in maximal.observables["period"].note
+    mujoco = execute(make_spec("pendulum", "mujoco", dt=1e-3, duration=2, params=separatrix))
+    assert mujoco.observables["period"].measured is None
+    assert "undefined on the separatrix" in mujoco.observables["period"].note
     textbook = execute(make_spec("pendulum", "textbook", dt=1e-3, duration=2, params=separatrix))
-    assert textbook.observables["period"].measured is None
-    assert "undefined on the separatrix" in textbook.observables["period"].note
     assert "no constraint force" in textbook.observables["tension"].note
 
 

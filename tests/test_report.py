@@ -184,8 +184,8 @@ def test_observable_table_spot_values(report, stored):
         f"{format_value(period.reference)} | {format_error(period.abs_error)} |"
     )
     assert row in markdown
-    # T(θ0 = 1) = 2.139137600558689 s (PHYSICS.md §6); ρ = 1e-9 lengthens it by 5e-10.
-    assert period.reference == pytest.approx(2.139137600558689 * (1 + 5e-10), rel=1e-12)
+    # T(θ0 = 1) = 2.139137600558689 s (PHYSICS.md §6); ρ = 2e-15 lengthens it by 1e-15.
+    assert period.reference == pytest.approx(2.139137600558689, rel=1e-14)
     rk4 = _run(runs, "textbook rk4", Case(1.0), suite.amplitude_dt).record
     assert format_error(rk4.observables["phase"].abs_error) in markdown
 

@@ -20,7 +20,7 @@ import pytest
 from engines import ENGINES
 from mechval.runner import execute, make_spec
 from scenarios import SCENARIOS
-from scenarios.pendulum import build_mujoco, build_textbook
+from scenarios.pendulum import _point_inertia, build_mujoco, build_textbook
 
 DT, DURATION = 1e-3, 5.0  # 5000 steps: large against the build, small for CI
 PARAMS = {"theta0": 1.0}
@@ -53,7 +53,7 @@ def bare_pymunk(spec):
     l, m, g = params.length, params.mass, params.g
     space = pymunk.Space()
     space.gravity = (0.0, -g)
-    bob = pymunk.Body(m, 1e-9 * m * l * l)
+    bob = pymunk.Body(m, _point_inertia(params))
     bob.position = (l * math.sin(params.theta0), -l * math.cos(params.theta0))
     joint = pymunk.PinJoint(space.static_body, bob, (0, 0), (0, 0))
     space.add(bob, joint)
@@ -98,7 +98,7 @@ def bare_bullet(spec):
                 jointDamping=0,
                 physicsClientId=client,
             )
-        inertia = [1e-9 * params.mass * params.length**2] * 3
+        inertia = [_point_inertia(params)] * 3
         p.changeDynamics(body, 0, localInertiaDiagonal=inertia, physicsClientId=client)
         p.enableJointForceTorqueSensor(body, 0, True, physicsClientId=client)
         p.resetJointState(body, 0, params.theta0, 0.0, physicsClientId=client)
