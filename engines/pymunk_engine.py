@@ -3,7 +3,10 @@
 A scenario's pymunk builder is called as ``builder(pymunk, space, params, options)``
 with a fresh Space (gravity and iterations set by the scene) and returns a
 :class:`PymunkModel`. Constraint impulses after ``Space.step`` are those applied
-during the step, so they share the row of the state at its start.
+during the step; they share the row of the state at its start, although Chipmunk
+moves the bodies first and solves its constraints at the new positions with the
+old velocities, so they belong to neither state exactly (the residual this leaves
+is within one step's change of the force: tests/test_accuracy.py).
 """
 
 from __future__ import annotations

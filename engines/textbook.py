@@ -9,9 +9,9 @@ that their error is exactly the textbook's:
 - ``velocity_verlet`` (order 2, symplectic for a(q)),
 - ``rk4`` (classical Runge-Kutta, order 4, not symplectic).
 
-Constraint forces in generalised coordinates are not computed by any solver:
-the scenario derives them from the state (the rod tension m(l θ̇² + g cos θ), say),
-as a reduced-coordinate engine would report its joint reaction.
+No constraint force exists in generalised coordinates, so a scenario's textbook
+model leaves such channels out (NaN) and their observables are recorded as
+unavailable, with that reason.
 """
 
 from __future__ import annotations

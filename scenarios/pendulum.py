@@ -377,6 +377,15 @@ def measured_period(times, theta, theta_dot, regime: exact.PendulumRegime, centr
     return (crossings[-1] - crossings[0]) / (len(crossings) - 1)
 
 
+def _largest_deviation(times: np.ndarray, deviation: np.ndarray) -> Comparison:
+    """max |deviation| with where it happened and the median: a solver's start-up transient
+    (Bullet's point-to-point rows take ~15 steps to converge) dominates the max alone."""
+    worst = int(np.argmax(deviation))
+    largest = float(deviation[worst])
+    note = f"largest at t = {times[worst]:.4g} s; median {float(np.median(deviation)):.3g}"
+    return Comparison.of(largest, 0.0, largest, note=note)
+
+
 class Pendulum(Scenario):
     """The simple pendulum in its three regimes: oscillation, rotation, separatrix."""
 
@@ -526,11 +535,12 @@ class Pendulum(Scenario):
 
         if trajectory.has("tension"):
             tension = trajectory["tension"] / (params.mass * params.g)
-            error = float(np.max(np.abs(tension - reference.tension_over_weight(times))))
             own_state = params.length * theta_dot**2 / params.g + np.cos(theta)
-            residual = float(np.max(np.abs(tension - own_state)))
-            results["tension"] = Comparison.of(error, 0.0, error)
-            results["tension_residual"] = Comparison.of(residual, 0.0, residual)
+            for name, deviation in (
+                ("tension", np.abs(tension - reference.tension_over_weight(times))),
+                ("tension_residual", np.abs(tension - own_state)),
+            ):
+                results[name] = _largest_deviation(times, deviation)
         else:
             why = "no constraint force in this model (the textbook ODE is in θ alone)"
             results["tension"] = Comparison.unavailable(why)

@@ -76,7 +76,8 @@ def test_rk4_period_and_energy(engine, options):
     # Linear theory: relative frequency error h⁴/120 = 8e-13; the crossings' Hermite
     # interpolation and rounding add ~1e-13 s; 1e-11 leaves a decade for both.
     assert record.observables["period"].rel_error < 1e-11
-    # RK4's energy error per period is O(h⁶) (~1e-15 here): what is left is rounding.
+    # RK4's energy error is O(h⁶) per step, ~N h⁶/72 ≈ 3e-13 over the run; 1e-11 leaves
+    # room for the rounding of 2e4 steps.
     assert record.observables["energy_drift"].measured < 1e-11
     if engine == "mujoco":
         # Against the exact solution's tension in time: |dT/dθ| <= 3 m g and
@@ -130,8 +131,11 @@ def test_pymunk_pin_joint():
     assert record.observables["constraint_violation"].measured < (
         v_max2 * DT / (L * math.log(1 / 0.9**60))
     )
-    # The impulse is the step's average while T_exact is taken at its start: a one-step
-    # offset, so |ΔT|/(m g) <= max|dT/dt| dt/(m g) = 3 max|sin θ θ̇| dt.
+    # Chipmunk moves the bodies before it solves the constraints, so the pin's impulse is
+    # solved at the position after the step with the velocity before it (plus its bias
+    # correction): it belongs to neither row exactly. Bound: within one step's change of
+    # the tension, |dT/dt| dt/(m g) = 3 max|sin θ θ̇| dt (measured: shifting the rows by
+    # ±1 or ½ step does not remove it).
     offset = 3 * np.max(np.abs(np.sin(trajectory["theta"]) * trajectory["theta_dot"])) * DT
     assert record.observables["tension_residual"].measured < offset
     # Velocity-level constraints dissipate: the energy at the end is below E0.
@@ -155,3 +159,12 @@ def test_bullet_point_to_point_constraint():
     assert record.observables["period"].rel_error < 1e-3
     # Its bob is a compound pendulum (ρ = 1e-3): the reference accounts for it exactly.
     assert record.model_info["inertia_ratio"] == pytest.approx(1e-3)
+
+
+def test_bullet_point_to_point_period_needs_the_compound_reference():
+    # At dt = 0.1 ms the p2p period error falls well below the √(1+ρ) − 1 = 5e-4 shift
+    # of its bob's inertia (ρ = 1e-3): against the compound reference it must be under a
+    # tenth of that shift, which a point-mass reference could not pass.
+    record = run("bullet", {"coordinates": "maximal"}, dt=1e-4, duration=5.0)
+    shift = math.sqrt(1 + record.model_info["inertia_ratio"]) - 1
+    assert record.observables["period"].rel_error < shift / 10
