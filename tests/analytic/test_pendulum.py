@@ -41,17 +41,17 @@ def test_period_against_mpmath(theta0, omega0, expected):
     assert_allclose(got, expected, rtol=1e-14, atol=0)
 
 
-# Frozen with mpmath at mp.dps = 40 (g = 9.81, l = 1):
+# Frozen with mpmath at mp.dps = 40 (g = mpf('9.81'), l = 1), t = mpf(t) of the double:
 #   oscillation from rest at theta0 = 2: u = w t + ellipk(k^2), theta = 2 asin(k sn(u)),
 #   theta_dot = 2 k w cn(u), k = sin(1), w = sqrt(g);
 #   rotation from 0 at 10 rad/s: theta = 2 am(w t/k), am found as findroot of ellipf(phi, k^2) = u;
 #   separatrix from 0: theta = 2 asin(tanh(w t)).
 TRAJECTORY_CASES = [
     # Large oscillation, mid-period and after several periods (phase accumulates).
-    pytest.param(2.0, 0.0, 1.3, -1.99516014149785267323790672138478, id="osc-t1.3"),
-    pytest.param(2.0, 0.0, 7.77, 1.765258882288234989056166020071419, id="osc-t7.77"),
+    pytest.param(2.0, 0.0, 1.3, -1.99516014149785269598372690044207, id="osc-t1.3"),
+    pytest.param(2.0, 0.0, 7.77, 1.765258882288234509419233528591607, id="osc-t7.77"),
     # Rotation: theta unwrapped past three turns.
-    pytest.param(0.0, 10.0, 2.5, 22.13778204058671949797312402421722, id="rotation-t2.5"),
+    pytest.param(0.0, 10.0, 2.5, 22.1377820405867193468263249911838, id="rotation-t2.5"),
     # Within 1e-6 rad of the top, where scipy's ellipj (m > 1 - 1e-9 expansion) put θ
     # 2π off at t = 10: mpmath with k = sin(mpf(theta0)/2) of the double theta0.
     pytest.param(
@@ -61,7 +61,7 @@ TRAJECTORY_CASES = [
     # 2e-8 from the top: once taken for the separatrix (crash); an oscillation of T = 25 s.
     pytest.param(math.pi - 2e-8, 0.0, 10.0, -3.141552694324803010883639692474339, id="top-2e-8"),
     # Separatrix: close to the top, where tanh saturates.
-    pytest.param(0.0, 2 * math.sqrt(G), 0.8, 2.815832357908074608122753458031238, id="separatrix"),
+    pytest.param(0.0, 2 * math.sqrt(G), 0.8, 2.815832357908074673834664023010714, id="separatrix"),
 ]
 
 
@@ -85,7 +85,7 @@ def test_near_the_top_from_rest_is_an_oscillation_that_starts_at_rest():
 def test_theta_dot_against_mpmath():
     # Same point as "osc-t1.3" above: 2 k w cn(u) at mp.dps = 40.
     got = P.motion(2.0, 0.0, length=L, g=G).theta_dot(1.3)
-    assert_allclose(got, -0.2940074429615819285344677671929205, rtol=1e-11, atol=1e-12)
+    assert_allclose(got, -0.2940074429615812443573652662144548, rtol=1e-11, atol=1e-12)
 
 
 def _dop853(theta0, omega0, t_end, times, length=L, g=G):
