@@ -556,5 +556,12 @@ class Pendulum(Scenario):
 
         final, final_exact = theta[-1], float(reference.theta(times[-1]))
         wrapped = abs((final - final_exact + np.pi) % (2 * np.pi) - np.pi)
-        results["phase"] = Comparison.of(final, final_exact, wrapped, relative=False)
+        unstable = reference.regime is exact.PendulumRegime.SEPARATRIX
+        note = (
+            "on the separatrix the exact motion creeps up to the top for ever; the smallest "
+            "error decides whether a run falls back or goes over, so this measures that"
+            if unstable
+            else ""
+        )
+        results["phase"] = Comparison.of(final, final_exact, wrapped, relative=False, note=note)
         return results
