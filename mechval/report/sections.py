@@ -288,8 +288,27 @@ def period_section(data: ReportData) -> Section:
         ),
         tables=(table,),
         figures=(figures.period_figure(data),),
-        items=tuple(f"No point: {line}." for line in missing),
+        items=(
+            *(f"No point: {line}." for line in missing),
+            *(f"Note: {line}." for line in _period_notes(data)),
+        ),
     )
+
+
+def _period_notes(data: ReportData) -> list[str]:
+    """The scenario's notes on measured periods of the amplitude sweep (a run that went
+    over the top and was measured per turn, say), round-off floor remarks left out."""
+    notes = []
+    for option_set in data.option_sets():
+        for theta0 in data.suite.amplitudes:
+            run = data.run(option_set, Case(theta0), data.suite.amplitude_dt)
+            period = run.record.observables.get("period") if run is not None else None
+            if period is None or period.measured is None or not period.note:
+                continue
+            kept = [n for n in period.note.split("; ") if "round-off floor" not in n]
+            if kept:
+                notes.append(f"{option_set.label} at θ0 = {theta0:g}: {'; '.join(kept)}")
+    return notes
 
 
 def _missing_period(data: ReportData, option_set: OptionSet, case: Case) -> str | None:
