@@ -3,7 +3,7 @@
 The plane is (x, z) with z up and gravity −g e_z. On a curve r(p) = (x(p), z(p))
 the particle's kinetic energy per unit mass is ½ |r'(p)|² ṗ² and its potential
 g z(p): a one-dimensional motion with a position-dependent inertia, solved by the
-quadrature of :mod:`analytic.onedim`. Doing the quadrature in the parameter p
+quadrature of :mod:`mechval.analytic.onedim`. Doing the quadrature in the parameter p
 rather than in the arc length s = ∫ |r'| dp is the same integral
 (ds = |r'| dp) and avoids inverting s(p).
 
@@ -31,8 +31,14 @@ from typing import NamedTuple
 import numpy as np
 from scipy.integrate import quad
 
-from analytic import onedim
-from analytic._checks import as_finite, as_in_range, as_nonnegative, as_positive, scalar_or_array
+from mechval.analytic import onedim
+from mechval.analytic._checks import (
+    as_finite,
+    as_in_range,
+    as_nonnegative,
+    as_positive,
+    scalar_or_array,
+)
 
 Function = Callable[[float], float]
 
@@ -279,7 +285,7 @@ def heavy_particle_period(
 
     T = 2 ∫_{p1}^{p2} |r'(p)| dp / √(2 (E − g z(p))), E = g z(p0) + ½ v0², which is
     2 ∫ ds/√(2(E − g z)) in arc length. The inversion points come from
-    :func:`analytic.onedim.turning_points`; a start at a maximum-height separatrix
+    :func:`mechval.analytic.onedim.turning_points`; a start at a maximum-height separatrix
     gives an infinite period with ``asymptotic=True``.
 
     Args:
@@ -289,7 +295,7 @@ def heavy_particle_period(
         speed0: initial speed |v0| >= 0 along the curve (either direction: same period).
 
     Returns:
-        :class:`analytic.onedim.Period`; its ``lower``/``upper`` are parameter values.
+        :class:`mechval.analytic.onedim.Period`; its ``lower``/``upper`` are parameter values.
     """
     curve = _check_curve(curve)
     p0 = float(as_finite("p0", p0))
@@ -381,7 +387,7 @@ def parallel_curve_period(
         speed0: initial speed >= 0 of the centre.
 
     Returns:
-        :class:`analytic.onedim.Period`, inversion points as parameter values.
+        :class:`mechval.analytic.onedim.Period`, inversion points as parameter values.
 
     Raises:
         ValueError: bad arguments, or rκ >= 1 somewhere on the swept arc (``offset``).

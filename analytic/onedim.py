@@ -41,7 +41,7 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq, minimize_scalar
 
-from analytic._checks import as_finite, as_positive, scalar_or_array
+from mechval.analytic._checks import as_finite, as_positive, scalar_or_array
 
 Function = Callable[[float], float]
 MassLike = float | Callable[[float], float]

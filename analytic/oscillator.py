@@ -32,7 +32,13 @@ from typing import NamedTuple
 import numpy as np
 from scipy import integrate
 
-from analytic._checks import as_finite, as_nonnegative, as_positive, as_scalar, scalar_or_array
+from mechval.analytic._checks import (
+    as_finite,
+    as_nonnegative,
+    as_positive,
+    as_scalar,
+    scalar_or_array,
+)
 
 # |ω² − β²| <= CRITICAL_TOLERANCE · ω² counts as critical damping. Both neighbouring
 # closed forms are written without cancellation, so this only decides which one is used:

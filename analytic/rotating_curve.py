@@ -25,8 +25,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.special import ellipe
 
-from analytic import onedim
-from analytic._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
+from mechval.analytic import onedim
+from mechval.analytic._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
 
 _EPS = np.finfo(float).eps
 
@@ -153,7 +153,7 @@ def oscillation_period(
     """Period of the bead released from rest at x0, by the §4 quadrature (§9).
 
     T = 2 ∫ √((1 + z'(x)²)/(2 (F(x0) − F(x)))) dx between the inversion points around
-    x0 (those of :func:`analytic.onedim.turning_points`): the arc-length metric is the
+    x0 (those of :func:`mechval.analytic.onedim.turning_points`): the arc-length metric is the
     position-dependent inertia. x = 0 is passed as a breakpoint where |x|ⁿ is not
     smooth (n not an even integer).
 
@@ -162,7 +162,7 @@ def oscillation_period(
         x0: release position (at rest), not an equilibrium.
 
     Returns:
-        :class:`analytic.onedim.Period` in x.
+        :class:`mechval.analytic.onedim.Period` in x.
     """
     n, lam, omega, g = _check(n, lam, omega, g)
     x0 = float(as_finite("x0", x0))

@@ -1,6 +1,6 @@
-"""Engine adapters behind one surface (see :mod:`engines.base`)."""
+"""Engine adapters behind one surface (see :mod:`mechval.engines.base`)."""
 
-from engines.base import (
+from mechval.engines.base import (
     Engine,
     EngineNotInstalled,
     OptionSpec,
@@ -8,10 +8,10 @@ from engines.base import (
     Simulation,
     SimulationDiverged,
 )
-from engines.bullet_engine import BulletEngine
-from engines.mujoco_engine import MujocoEngine
-from engines.pymunk_engine import PymunkEngine
-from engines.textbook import TextbookEngine
+from mechval.engines.bullet_engine import BulletEngine
+from mechval.engines.mujoco_engine import MujocoEngine
+from mechval.engines.pymunk_engine import PymunkEngine
+from mechval.engines.textbook import TextbookEngine
 
 ENGINES: dict[str, Engine] = {
     engine.name: engine

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from scenarios.base import Scenario
+    from mechval.scenarios.base import Scenario
 
 
 @functools.cache

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engines.base import Engine, OptionSpec, Simulation
+from mechval.engines.base import Engine, OptionSpec, Simulation
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engines.base import (
+from mechval.engines.base import (
     Engine,
     OptionSpec,
     ScenarioUnsupported,

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from engines.base import Engine, OptionSpec, Simulation
+from mechval.engines.base import Engine, OptionSpec, Simulation
 
 METHODS = ("explicit_euler", "symplectic_euler", "velocity_verlet", "rk4")
 

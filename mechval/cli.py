@@ -12,11 +12,11 @@ import sys
 import time
 from collections.abc import Sequence
 
-from engines import ENGINES, get_engine
+from mechval.engines import ENGINES, get_engine
 from mechval.runner import RunRecord, RunSpec, make_spec
+from mechval.scenarios import SCENARIOS, get_scenario
 from mechval.store import DEFAULT_PATH, ResultsStore
 from mechval.sweep import fit_orders, run_sweep
-from scenarios import SCENARIOS, get_scenario
 
 DEFAULT_DT = 0.001
 """Time step of ``mechval run`` without ``--dt``, s."""

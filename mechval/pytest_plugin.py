@@ -17,7 +17,7 @@ from typing import Any
 
 import pytest
 
-from engines import get_engine
+from mechval.engines import get_engine
 from mechval.runner import RunRecord, execute, make_spec
 from mechval.store import ResultsStore
 

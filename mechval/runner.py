@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from engines import ENGINES, EngineNotInstalled, ScenarioUnsupported, SimulationDiverged
-from engines import get_engine as _get_engine
-from scenarios import SCENARIOS, Comparison, Trajectory, get_scenario
+from mechval.engines import ENGINES, EngineNotInstalled, ScenarioUnsupported, SimulationDiverged
+from mechval.engines import get_engine as _get_engine
+from mechval.scenarios import SCENARIOS, Comparison, Trajectory, get_scenario
 
 OK, DIVERGED, ERROR, UNSUPPORTED = "ok", "diverged", "error", "unsupported"
 STATUSES = (OK, DIVERGED, ERROR, UNSUPPORTED)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from mechval.runner import RunRecord, RunSpec
-from scenarios import Comparison, Trajectory
+from mechval.scenarios import Comparison, Trajectory
 
 DEFAULT_PATH = "mechval-results.sqlite"
 

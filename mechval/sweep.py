@@ -15,8 +15,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 import numpy as np
 
 from mechval.runner import OK, RunRecord, RunSpec, execute
+from mechval.scenarios import SCENARIOS
 from mechval.store import ConvergenceFit, ResultsStore
-from scenarios import SCENARIOS
 
 Progress = Callable[[int, int, RunRecord], None]
 

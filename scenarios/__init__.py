@@ -4,8 +4,8 @@ Adding a scenario is one module plus one line in :data:`SCENARIOS`; the
 conformance tests pick it up by themselves.
 """
 
-from scenarios.base import Comparison, Scenario, ScenarioParams, Trajectory
-from scenarios.pendulum import Pendulum
+from mechval.scenarios.base import Comparison, Scenario, ScenarioParams, Trajectory
+from mechval.scenarios.pendulum import Pendulum
 
 SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(),)}
 """Every scenario, by name."""

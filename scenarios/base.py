@@ -18,7 +18,7 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from engines.base import ScenarioUnsupported
+from mechval.engines.base import ScenarioUnsupported
 
 
 @dataclass(frozen=True)

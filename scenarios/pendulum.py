@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analytic import pendulum as exact
-from engines.bullet_engine import BulletModel
-from engines.mujoco_engine import MujocoModel
-from engines.pymunk_engine import PymunkModel
-from engines.textbook import SecondOrderODE
-from scenarios.base import (
+from mechval.analytic import pendulum as exact
+from mechval.engines.bullet_engine import BulletModel
+from mechval.engines.mujoco_engine import MujocoModel
+from mechval.engines.pymunk_engine import PymunkModel
+from mechval.engines.textbook import SecondOrderODE
+from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
     ObservableSpec,

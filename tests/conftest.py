@@ -5,8 +5,8 @@ import os
 import pytest
 from hypothesis import settings
 
-from engines import ENGINES
-from scenarios import SCENARIOS
+from mechval.engines import ENGINES
+from mechval.scenarios import SCENARIOS
 
 # CI runs the same examples every time (a red CI must be reproducible); locally hypothesis
 # keeps exploring new ones.

@@ -4,9 +4,9 @@ two runs are bit-identical. New scenarios and engines are picked up from the reg
 import numpy as np
 import pytest
 
-from engines import ENGINES
+from mechval.engines import ENGINES
 from mechval.runner import OK, execute, make_spec
-from scenarios import SCENARIOS
+from mechval.scenarios import SCENARIOS
 from tests.conftest import PAIRS, require_pair
 
 # Short runs: enough steps for the constraint solvers to settle and for drift to begin.

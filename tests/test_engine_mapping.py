@@ -6,10 +6,10 @@ import mujoco
 import pybullet as p
 import pytest
 
-from engines import ENGINES
+from mechval.engines import ENGINES
 from mechval.runner import execute, make_spec
-from scenarios import SCENARIOS
-from scenarios.pendulum import (
+from mechval.scenarios import SCENARIOS
+from mechval.scenarios.pendulum import (
     BULLET_MAXIMAL_INERTIA_RATIO,
     build_bullet,
     build_mujoco,

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from analytic import pendulum as exact
+from mechval.analytic import pendulum as exact
 from mechval.runner import execute, make_spec
-from scenarios import SCENARIOS, Trajectory
-from scenarios.pendulum import measured_period
+from mechval.scenarios import SCENARIOS, Trajectory
+from mechval.scenarios.pendulum import measured_period
 
 PENDULUM = SCENARIOS["pendulum"]
 

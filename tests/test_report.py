@@ -12,12 +12,12 @@ from pathlib import Path
 
 import pytest
 
-from engines import ENGINES
+from mechval.engines import ENGINES
 from mechval.report import build_report, default_suite
 from mechval.report.sections import NOT_AVAILABLE, format_error, format_value
 from mechval.report.suite import Case, OptionSet, option_sets
+from mechval.scenarios import SCENARIOS
 from mechval.store import ResultsStore
-from scenarios import SCENARIOS
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from engines import ENGINES, EngineNotInstalled
-from engines.mujoco_engine import MujocoEngine
+from mechval.engines import ENGINES, EngineNotInstalled
+from mechval.engines.mujoco_engine import MujocoEngine
 from mechval.runner import DIVERGED, ERROR, OK, UNSUPPORTED, execute, make_spec
+from mechval.scenarios import SCENARIOS
+from mechval.scenarios.pendulum import Pendulum
 from mechval.sweep import run_sweep
-from scenarios import SCENARIOS
-from scenarios.pendulum import Pendulum
 
 
 def test_explicit_euler_blow_up_is_recorded_as_diverged():

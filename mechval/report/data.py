@@ -13,10 +13,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
 
-from engines import ENGINES
+from mechval.engines import ENGINES
 from mechval.report.suite import Case, OptionSet, Suite
+from mechval.scenarios import Trajectory
 from mechval.store import ConvergenceFit, ResultsStore, StoredRun
-from scenarios import Trajectory
 
 STAMP_FORMAT = "%Y%m%dT%H%M%SZ"
 """UTC timestamp at the end of a report's sweep name, e.g. ``20250101T120000Z``."""

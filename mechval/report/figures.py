@@ -17,10 +17,10 @@ import PIL.Image
 from matplotlib.figure import Figure as MplFigure
 from matplotlib.lines import Line2D
 
-from analytic import pendulum as exact
+from mechval.analytic import pendulum as exact
 from mechval.report.render import Figure
 from mechval.report.suite import Case, OptionSet
-from scenarios import SCENARIOS
+from mechval.scenarios import SCENARIOS
 
 if TYPE_CHECKING:
     from mechval.report.data import ReportData

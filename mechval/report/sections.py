@@ -9,13 +9,13 @@ import platform
 import sys
 from collections.abc import Callable
 
-from engines import ENGINES
+from mechval.engines import ENGINES
 from mechval.report import figures
 from mechval.report.data import ReportData
 from mechval.report.render import Section, Table
 from mechval.report.suite import Case, OptionSet
 from mechval.runner import OK, STATUSES, RunRecord
-from scenarios import SCENARIOS, Comparison
+from mechval.scenarios import SCENARIOS, Comparison
 
 NOT_AVAILABLE = "n/a"
 """Printed where an observable does not exist for a run; the note says why."""

@@ -13,8 +13,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from engines import ENGINES
-from engines.textbook import METHODS
+from mechval.engines import ENGINES
+from mechval.engines.textbook import METHODS
 from mechval.runner import RunSpec, make_spec
 
 SCENARIO = "pendulum"

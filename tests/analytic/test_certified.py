@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from analytic import certified as CS
+from mechval.analytic import certified as CS
 
 
 def _oscillator(omega, beta):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from analytic import constrained as K
-from analytic import sphere
+from mechval.analytic import constrained as K
+from mechval.analytic import sphere
 
 G = 9.81
 

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from analytic import contact as C
+from mechval.analytic import contact as C
 
 G = 9.81
 

@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 from scipy.special import ellipkm1
 
-from analytic import curves as C
+from mechval.analytic import curves as C
 
 G = 9.81
 

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from analytic import friction as F
+from mechval.analytic import friction as F
 
 G = 9.81
 

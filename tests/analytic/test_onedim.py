@@ -10,7 +10,7 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 from scipy.special import ellipk, ellipkinc, ellipkm1, gamma
 
-from analytic import onedim as O
+from mechval.analytic import onedim as O
 
 G = 9.81
 

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.integrate import quad, solve_ivp
 
-from analytic import oscillator as O
+from mechval.analytic import oscillator as O
 
 X0, V0 = 0.3, -0.7
 F0, MASS, GAMMA = 1.3, 1.0, 0.4

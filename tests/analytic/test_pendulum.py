@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from analytic import pendulum as P
+from mechval.analytic import pendulum as P
 
 G = 9.81
 L = 1.0

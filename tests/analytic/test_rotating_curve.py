@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from analytic import rotating_curve as Rc
+from mechval.analytic import rotating_curve as Rc
 
 G = 9.81
 

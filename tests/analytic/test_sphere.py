@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from analytic import onedim
-from analytic import sphere as S
+from mechval.analytic import onedim
+from mechval.analytic import sphere as S
 
 G = 9.81
 R = 1.3

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from analytic import winding as W
+from mechval.analytic import winding as W
 
 
 def _string_ode(radius):

@@ -17,10 +17,10 @@ import time
 import numpy as np
 import pytest
 
-from engines import ENGINES
+from mechval.engines import ENGINES
 from mechval.runner import execute, make_spec
-from scenarios import SCENARIOS
-from scenarios.pendulum import _point_inertia, build_mujoco, build_textbook
+from mechval.scenarios import SCENARIOS
+from mechval.scenarios.pendulum import _point_inertia, build_mujoco, build_textbook
 
 DT, DURATION = 1e-3, 5.0  # 5000 steps: large against the build, small for CI
 PARAMS = {"theta0": 1.0}
@@ -117,7 +117,7 @@ def bare_bullet(spec):
 def bare_textbook(spec):
     params = SCENARIOS["pendulum"].make_params(spec.params)
     ode = build_textbook(params, spec.options)
-    from engines.textbook import TextbookSimulation
+    from mechval.engines.textbook import TextbookSimulation
 
     simulation = TextbookSimulation(ode, spec.dt, spec.options["method"], ())
     rows = []
