@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import StrEnum
+from fractions import Fraction
 
 import numpy as np
 from scipy.special import ellipkm1, elliprf
@@ -105,9 +106,21 @@ def rod_tension(theta, theta_dot, length: float, g: float, mass: float):
     return scalar_or_array(mass * (length * theta_dot**2 + g * np.cos(theta)))
 
 
+def _one_minus_e_exactly(theta0: float, omega0: float, l_eq: float, g: float) -> float:
+    c = Fraction(math.cos(theta0 / 2))
+    return float(2 * c * c - Fraction(l_eq) * Fraction(omega0) ** 2 / (2 * Fraction(g)))
+
+
 def _one_minus_e(theta0, omega0, l_eq, g):
-    """1 − e formed without cancellation near the separatrix: 2cos²(θ/2) − l θ̇²/(2g)."""
-    return 2 * np.cos(theta0 / 2) ** 2 - l_eq * omega0**2 / (2 * g)
+    """1 − e = 2cos²(θ0/2) − l θ̇0²/(2g), formed without cancellation near the separatrix.
+
+    Near the separatrix both terms are close to 2 (from θ0 = 0 at θ̇0 = 2√(g/l)(1 + δ),
+    1 − e = −4δ − 2δ²), so a float subtraction keeps the rounding of each term and little
+    else: at δ = 1e-12 the period lost digits to 1.5e-6 relative. The kinetic term and
+    the difference are therefore formed exactly, in rationals from the doubles given
+    (only cos(θ0/2) is rounded, once), and the result is rounded once.
+    """
+    return np.vectorize(_one_minus_e_exactly, otypes=[float])(theta0, omega0, l_eq, g)
 
 
 def _separatrix_band(theta0, omega0, l_eq, g):

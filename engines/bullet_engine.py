@@ -15,6 +15,62 @@ import numpy as np
 
 from mechval.engines.base import Engine, OptionSpec, Simulation
 
+MAX_JOINT_VELOCITY = 1e6
+"""rad/s (or m/s): what multibody joints are allowed, raised from Bullet's default cap of
+100 (bullet3 #1890), which silently clamps a fast rotation or a short rod and takes its
+energy. Set by :func:`free_multibody`; the profile says so."""
+
+
+def free_multibody(p, client: int, body: int) -> None:
+    """Switch off what Bullet adds to a multibody that is not physics.
+
+    Every revolute and prismatic joint has a velocity motor that holds it still, every
+    spherical joint a position motor; links and base have linear and angular damping of
+    0.04; joint velocities are capped at 100. Motors get zero force, damping is zeroed,
+    the cap raised to :data:`MAX_JOINT_VELOCITY`. ``getDynamicsInfo`` does not return
+    damping, so what is set here is the record of it.
+    """
+    for link in range(-1, p.getNumJoints(body, physicsClientId=client)):
+        p.changeDynamics(
+            body, link, linearDamping=0, angularDamping=0, jointDamping=0, physicsClientId=client
+        )
+        if link < 0:
+            continue
+        p.changeDynamics(body, link, maxJointVelocity=MAX_JOINT_VELOCITY, physicsClientId=client)
+        kind = p.getJointInfo(body, link, physicsClientId=client)[2]
+        if kind in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC):
+            p.setJointMotorControl2(body, link, p.VELOCITY_CONTROL, force=0, physicsClientId=client)
+        elif kind == p.JOINT_SPHERICAL:
+            p.setJointMotorControlMultiDof(
+                body,
+                link,
+                p.POSITION_CONTROL,
+                targetPosition=[0, 0, 0, 1],
+                targetVelocity=[0, 0, 0],
+                positionGain=0,
+                velocityGain=0,
+                force=[0, 0, 0],
+                physicsClientId=client,
+            )
+
+
+def set_inertia(p, client: int, body: int, link: int, mass: float, inertia) -> None:
+    """Set a body's mass and principal moments of inertia, and check that they took.
+
+    Inertia from a collision shape is that of its bounding box, so it is set explicitly;
+    a maximal-coordinate body loses its mass unless the mass is passed in the same call,
+    and a multibody may ignore an inertia given beside other arguments: so this call has
+    only these two, and the result is read back.
+    """
+    p.changeDynamics(
+        body, link, mass=mass, localInertiaDiagonal=list(inertia), physicsClientId=client
+    )
+    info = p.getDynamicsInfo(body, link, physicsClientId=client)
+    if info[0] != mass or not np.allclose(info[2], inertia, rtol=1e-12, atol=0):
+        raise RuntimeError(
+            f"Bullet kept mass {info[0]!r} and inertia {info[2]!r}, not {mass!r} and {inertia!r}"
+        )
+
 
 @dataclass(frozen=True)
 class BulletModel:
@@ -23,7 +79,8 @@ class BulletModel:
     read_state: Callable
     """read_state(row): channels of the current state."""
     read_forces: Callable
-    """read_forces(row) after stepSimulation: forces of the state before it."""
+    """read_forces(row, dt) after stepSimulation: forces of the state before it (dt for
+    forces derived from a velocity change over the step)."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference (the bob's inertia, say)."""
 
@@ -49,11 +106,12 @@ class BulletSimulation(Simulation):
             self.close()
             raise
         self.model_info = dict(self._model.model_info)
+        self._dt = dt
 
     def advance(self, row: np.ndarray) -> None:
         self._model.read_state(row)
         self._p.stepSimulation(physicsClientId=self._client)
-        self._model.read_forces(row)
+        self._model.read_forces(row, self._dt)
 
     def close(self) -> None:
         if self._client is not None and self._p.isConnected(physicsClientId=self._client):
@@ -71,9 +129,11 @@ class BulletEngine(Engine):
         OptionSpec(
             "coordinates",
             "reduced",
-            "reduced: a Featherstone multibody joint; maximal: a free body held by a "
-            "point-to-point constraint (where constraint drift and ERP show)",
-            choices=("reduced", "maximal"),
+            "reduced: a Featherstone multibody joint; floating_base: a floating-base "
+            "multibody held by a multibody point-to-point constraint; maximal: pybullet's "
+            "maximal-coordinate rigid body (useMaximalCoordinates) held by a point-to-point "
+            "constraint (where constraint drift and ERP show)",
+            choices=("reduced", "floating_base", "maximal"),
         ),
         OptionSpec(
             "solver_iterations",
@@ -85,9 +145,10 @@ class BulletEngine(Engine):
         OptionSpec("erp", 0.2, "error reduction parameter of non-contact constraints", minimum=0.0),
     )
     profile_doc = (
-        "pybullet's defaults: 50 solver iterations, ERP 0.2, no sub-steps; pendulums in "
-        "reduced (multibody) coordinates. Two defaults that are not physics are switched "
-        "off by the scenarios: link damping (0.04) and the joint's velocity motor."
+        "pybullet's defaults: 50 solver iterations, ERP 0.2, no sub-steps; joints in "
+        "reduced (multibody) coordinates. Three defaults that are not physics are switched "
+        "off: link damping (0.04), the joints' motors, and the joint-velocity cap of "
+        f"100 rad/s (raised to {MAX_JOINT_VELOCITY:g})."
     )
 
     def _open(self, builder, params, dt, options, channels):

@@ -32,6 +32,17 @@ from mechval.engines.base import (
 )
 
 INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast")
+
+SMALLEST_INERTIA = 2e-15
+"""kg m²: just above MuJoCo's mjMINVAL, the smallest moment of inertia it accepts for a
+moving body (smaller raises at compile): a point mass in MuJoCo is a body this small."""
+
+
+def point_mass_inertia(inertia: float) -> float:
+    """``inertia`` raised to what MuJoCo accepts for a body, kg m² (see SMALLEST_INERTIA)."""
+    return max(inertia, SMALLEST_INERTIA)
+
+
 STEPPING = ("mj_step", "rollout")
 
 

@@ -11,6 +11,7 @@ is within one step's change of the force: tests/test_accuracy.py).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -29,6 +30,16 @@ class PymunkModel:
     """read_forces(row, dt) after Space.step: forces applied during the step."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference."""
+
+
+def signed_force(constraint, dt: float, pulling: float) -> float:
+    """The force a pymunk constraint applied during the last step, signed.
+
+    pymunk's ``impulse`` is a magnitude only: a rod in compression reads positive, as in
+    tension. ``pulling`` is any quantity whose sign says which way it acted (> 0 pulling
+    the bodies together, e.g. the velocity change it caused towards the anchor).
+    """
+    return math.copysign(constraint.impulse / dt, pulling)
 
 
 class PymunkSimulation(Simulation):

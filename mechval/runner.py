@@ -227,6 +227,10 @@ def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
     times = np.empty(0)
     started = time.perf_counter()
     try:
+        engine.require()
+        reason = scenario.unsupported_reason(spec.engine, params, spec.options)
+        if reason is not None:
+            raise ScenarioUnsupported(reason)
         values = np.full((n + 1, len(scenario.channels)), np.nan)
         times = spec.dt * np.arange(n + 1)
         with engine.open(scenario, params, spec.dt, spec.options) as simulation:

@@ -14,11 +14,15 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, NamedTuple
+from enum import StrEnum
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
 
 from mechval.engines.base import ScenarioUnsupported
+
+if TYPE_CHECKING:
+    from mechval.scenarios.plan import ReportPlan
 
 
 @dataclass(frozen=True)
@@ -31,11 +35,43 @@ class ChannelSpec:
     """SI unit, e.g. ``rad``."""
     doc: str
     """What it is and how each engine measures it."""
+    absent: str = ""
+    """Why a model that leaves it out (all NaN) has none, e.g. "the textbook ODE is in θ
+    alone": the note of every observable that requires it."""
+
+
+class Kind(StrEnum):
+    """How an observable's error is formed and read."""
+
+    RELATIVE = "relative"
+    """A value with an exact reference: absolute and relative error (a period)."""
+    DEVIATION = "deviation"
+    """Already an error, e.g. max |x − x_exact|: reference 0, measured is the error."""
+    ANGLE = "angle"
+    """An angle: absolute error wrapped to [0, π], no relative error."""
+    FLAG = "flag"
+    """A yes/no or a category coded as a number: error 0 if it matches, else 1."""
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What an observable's ``measure`` function is given: one run, and its reference."""
+
+    params: ScenarioParams
+    """The run's validated parameters."""
+    trajectory: Trajectory
+    """The sampled channels."""
+    reference: Any
+    """The scenario's exact reference for this run's model (:meth:`Scenario.reference`)."""
+    scenario: Scenario
+    """The scenario, for its energy and helpers."""
 
 
 @dataclass(frozen=True)
 class ObservableSpec:
-    """One number extracted from a trajectory and compared with the exact one."""
+    """One number extracted from a trajectory and compared with the exact one, declared
+    so that the runner, the store, the order fits and the report treat every observable
+    alike."""
 
     name: str
     """Key in the records, e.g. ``period``."""
@@ -43,11 +79,26 @@ class ObservableSpec:
     """Unit of measured and reference values."""
     doc: str
     """Definition, as the report prints it."""
+    measure: Callable[[Measurement], Comparison]
+    """Measures the observable in one run (with :mod:`mechval.scenarios.measure`)."""
+    kind: Kind = Kind.RELATIVE
+    """How its error is formed and read."""
+    requires: tuple[str, ...] = ()
+    """Channels it needs; where a model leaves one out, the observable is unavailable with
+    that channel's ``absent`` reason and ``measure`` is not called."""
     convergence_floor: float | None = None
     """Errors below this are round-off, left out of order fits; None: never fitted."""
     convergence_ceiling: float | None = None
     """Errors above this have left the asymptotic range (a wrapped angle saturates at π),
     left out of order fits; None: no ceiling."""
+    saturation: float | None = None
+    """Largest error (relative for RELATIVE, absolute otherwise) for which an order fit is
+    taken as asymptotic; the report flags fits above it. None: no such limit."""
+
+    @property
+    def fitted(self) -> bool:
+        """Whether order fits in dt are made for it."""
+        return self.convergence_floor is not None
 
 
 class Comparison(NamedTuple):
@@ -71,20 +122,18 @@ class Comparison(NamedTuple):
 
     @classmethod
     def of(
-        cls,
-        measured: float,
-        reference: float,
-        abs_error: float | None = None,
-        *,
-        relative: bool = True,
-        note: str = "",
+        cls, measured: float, reference: float, *, kind: Kind = Kind.RELATIVE, note: str = ""
     ) -> Comparison:
-        """Compare ``measured`` with ``reference``; ``abs_error`` defaults to their distance."""
+        """Compare ``measured`` with ``reference`` as an observable of ``kind`` does."""
         measured, reference = float(measured), float(reference)
-        if abs_error is None:
+        if kind is Kind.ANGLE:
+            abs_error = abs((measured - reference + math.pi) % (2 * math.pi) - math.pi)
+        elif kind is Kind.FLAG:
+            abs_error = 0.0 if measured == reference else 1.0
+        else:
             abs_error = abs(measured - reference)
-        abs_error = float(abs_error)
-        rel_error = abs_error / abs(reference) if relative and reference != 0 else None
+        relative = kind is Kind.RELATIVE and reference != 0
+        rel_error = abs_error / abs(reference) if relative else None
         return cls(measured, reference, abs_error, rel_error, note)
 
 
@@ -109,9 +158,22 @@ class Trajectory:
         return name in self.channels and not np.all(np.isnan(self[name]))
 
 
+def param(default: float, unit: str, doc: str, *, integer: bool = False) -> Any:
+    """A scenario parameter: its default, SI unit and meaning (``mechval list`` prints them).
+
+    ``integer`` parameters (a number of track pieces) must be whole numbers and are
+    stored as ints.
+    """
+    return field(default=default, metadata={"unit": unit, "doc": doc, "integer": integer})
+
+
 @dataclass(frozen=True)
 class ScenarioParams:
-    """Base of every scenario's parameters: build from a mapping of names to numbers."""
+    """Base of every scenario's parameters: build from a mapping of names to numbers.
+
+    Declare each field with :func:`param`; validate in ``__post_init__`` with the
+    ``require_*`` helpers, which raise ``ValueError`` naming the field and the value.
+    """
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -119,24 +181,41 @@ class ScenarioParams:
         return tuple(f.name for f in dataclasses.fields(cls))
 
     @classmethod
+    def describe(cls) -> list[dict[str, Any]]:
+        """Each parameter's name, default, unit and meaning, in declaration order."""
+        return [
+            {
+                "name": f.name,
+                "default": f.default,
+                "unit": f.metadata.get("unit", ""),
+                "doc": f.metadata.get("doc", ""),
+            }
+            for f in dataclasses.fields(cls)
+        ]
+
+    @classmethod
     def from_mapping(cls, values: Mapping[str, Any]):
         """Parse ``values`` (strings from the CLI or numbers), naming a bad field.
 
         Raises:
-            ValueError: an unknown name, a value that is not a finite number, or a
-                value the scenario rejects.
+            ValueError: an unknown name, a value that is not a finite number (or not a
+                whole number where one is needed), or a value the scenario rejects.
         """
-        known = cls.field_names()
+        fields = {f.name: f for f in dataclasses.fields(cls)}
         parsed = {}
         for name, raw in values.items():
-            if name not in known:
-                raise ValueError(f"unknown parameter {name!r} (parameters: {', '.join(known)})")
+            if name not in fields:
+                raise ValueError(f"unknown parameter {name!r} (parameters: {', '.join(fields)})")
             try:
                 number = float(raw)
             except (TypeError, ValueError):
                 raise ValueError(f"parameter {name} must be a number, got {raw!r}") from None
             if not math.isfinite(number):
                 raise ValueError(f"parameter {name} must be finite, got {raw!r}")
+            if fields[name].metadata.get("integer"):
+                if number != int(number):
+                    raise ValueError(f"parameter {name} must be a whole number, got {raw!r}")
+                number = int(number)
             parsed[name] = number
         return cls(**parsed)
 
@@ -150,9 +229,39 @@ class ScenarioParams:
         if not value > 0:
             raise ValueError(f"parameter {name} must be > 0, got {value!r}")
 
+    @staticmethod
+    def require_nonnegative(name: str, value: float) -> None:
+        """Raise naming ``name`` unless ``value`` >= 0."""
+        if not value >= 0:
+            raise ValueError(f"parameter {name} must be >= 0, got {value!r}")
+
+    @staticmethod
+    def require_between(
+        name: str, value: float, low: float, high: float, *, open_high: bool = False
+    ) -> None:
+        """Raise naming ``name`` unless low <= value <= high (< high if ``open_high``)."""
+        inside = low <= value < high if open_high else low <= value <= high
+        if not inside:
+            bracket = ")" if open_high else "]"
+            raise ValueError(
+                f"parameter {name} must be in [{low:g}, {high:g}{bracket}, got {value!r}"
+            )
+
+    @staticmethod
+    def require_at_least(name: str, value: float, minimum: float) -> None:
+        """Raise naming ``name`` unless ``value`` >= ``minimum``."""
+        if not value >= minimum:
+            raise ValueError(f"parameter {name} must be >= {minimum:g}, got {value!r}")
+
 
 class Scenario(ABC):
-    """One physical situation, written once, built in every engine that can express it."""
+    """One physical situation, written once, built in every engine that can express it.
+
+    A subclass declares its params, channels and observables (each observable with the
+    function that measures it), one builder per engine, the exact reference
+    (:meth:`reference`), its energy for drift and blow-up checks, and its report plan.
+    The generic :meth:`compare` does the rest.
+    """
 
     name: ClassVar[str]
     """Registry key, e.g. ``pendulum``."""
@@ -171,7 +280,7 @@ class Scenario(ABC):
     builders: ClassVar[Mapping[str, Callable]]
     """Engine name → builder; the builder's type is defined by that engine's adapter."""
     unsupported: ClassVar[Mapping[str, str]] = {}
-    """Engine name → why the scenario cannot be expressed there."""
+    """Engine name → why the scenario cannot be expressed there, whatever the params."""
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -183,9 +292,31 @@ class Scenario(ABC):
         """Names of :attr:`observables`."""
         return tuple(spec.name for spec in self.observables)
 
+    def channel(self, name: str) -> ChannelSpec:
+        """The channel called ``name``."""
+        return next(spec for spec in self.channels if spec.name == name)
+
+    def observable(self, name: str) -> ObservableSpec:
+        """The observable called ``name``."""
+        return next(spec for spec in self.observables if spec.name == name)
+
     def make_params(self, values: Mapping[str, Any] | None = None) -> ScenarioParams:
         """Validated parameters from user values, defaults for the rest."""
         return self.params_type.from_mapping(values or {})
+
+    def unsupported_reason(
+        self, engine: str, params: ScenarioParams, options: Mapping[str, Any]
+    ) -> str | None:
+        """Why ``engine`` with ``options`` cannot express these ``params``; None if it can.
+
+        Override to add reasons that depend on the parameters or options (pymunk slides
+        along its one horizontal axis only, say); call this base for the static ones.
+        """
+        if engine in self.unsupported:
+            return self.unsupported[engine]
+        if engine not in self.builders:
+            return f"scenario {self.name!r} has no model for engine {engine!r}"
+        return None
 
     def builder(self, engine: str) -> Callable:
         """The builder for ``engine``, or :class:`ScenarioUnsupported` with the reason."""
@@ -200,6 +331,11 @@ class Scenario(ABC):
         return None
 
     @abstractmethod
+    def reference(self, params: ScenarioParams, model_info: Mapping[str, float]) -> Any:
+        """The exact solution for ``params`` and the built model's facts, from ``analytic/``;
+        handed to every observable's ``measure`` as ``Measurement.reference``."""
+
+    @abstractmethod
     def energy(self, params: ScenarioParams, trajectory: Trajectory) -> np.ndarray:
         """Total mechanical energy along the trajectory, J (for drift and blow-up)."""
 
@@ -207,6 +343,25 @@ class Scenario(ABC):
     def energy_scale(self, params: ScenarioParams) -> float:
         """A natural energy of the motion, J: drifts are quoted in its units."""
 
-    @abstractmethod
+    def report_plan(self, *, quick: bool = False) -> ReportPlan:
+        """Which runs the report makes and which figures it draws (quick: a small plan with
+        short runs, for tests)."""
+        raise NotImplementedError(f"scenario {self.name!r} has no report plan")
+
     def compare(self, params: ScenarioParams, trajectory: Trajectory) -> dict[str, Comparison]:
-        """Every observable of :attr:`observables`, measured and exact."""
+        """Every observable of :attr:`observables`, measured and exact.
+
+        An observable whose required channel the model leaves out is unavailable, with
+        that channel's ``absent`` reason; the others are measured by their ``measure``.
+        """
+        reference = self.reference(params, trajectory.model_info)
+        context = Measurement(params, trajectory, reference, self)
+        results = {}
+        for spec in self.observables:
+            missing = [name for name in spec.requires if not trajectory.has(name)]
+            if missing:
+                why = self.channel(missing[0]).absent or f"this model has no {missing[0]} channel"
+                results[spec.name] = Comparison.unavailable(why)
+            else:
+                results[spec.name] = spec.measure(context)
+        return results

@@ -14,33 +14,37 @@ reference is the compound pendulum of equivalent length l(1 + ρ), exactly.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from mechval.analytic import pendulum as exact
-from mechval.engines.bullet_engine import BulletModel
-from mechval.engines.mujoco_engine import MujocoModel
-from mechval.engines.pymunk_engine import PymunkModel
-from mechval.engines.textbook import SecondOrderODE
+from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
+from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
+from mechval.engines.pymunk_engine import PymunkModel, signed_force
+from mechval.engines.textbook import METHODS, SecondOrderODE
+from mechval.scenarios import measure
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
+    Kind,
+    Measurement,
     ObservableSpec,
     Scenario,
     ScenarioParams,
     Trajectory,
+    param,
 )
+from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
 # ρ = I/(m l²) of the bob's own inertia in each model. MuJoCo and Bullet's
-# multibody take a point mass as near as MuJoCo allows (its bodies need I > 1e-15
-# kg m²): at ρ ~ 1e-15 the bob stays on the point mass's separatrix to within the
-# rounding of the initial conditions (ρ = 1e-9 had lifted it into a rotation).
-# Bullet's point-to-point constraint needs a body inertia that is not tiny, so
-# there the compound reference matters.
+# multibody take a point mass as near as MuJoCo allows (point_mass_inertia): at
+# ρ ~ 1e-15 the bob stays on the point mass's separatrix to within the rounding of
+# the initial conditions (ρ = 1e-9 had lifted it into a rotation). Bullet's
+# point-to-point constraint needs a body inertia that is not tiny, so there the
+# compound reference matters.
 POINT_INERTIA_RATIO = 1e-15
-SMALLEST_INERTIA = 2e-15
-"""kg m²: above MuJoCo's mjMINVAL for the inertia of a moving body."""
 # The smaller ρ, the worse conditioned Bullet's three p2p rows (lever l against
 # inertia I) and the slower its PGS solve converges: at θ0 = 1, dt = 1 ms, default
 # profile, ρ = 1e-3 / 1e-2 / 1e-1 gave tension residual 0.48 / 0.16 / 0.018 m g at
@@ -55,16 +59,11 @@ THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = range(5)
 class PendulumParams(ScenarioParams):
     """Parameters of the pendulum; every one a finite number."""
 
-    length: float = 1.0
-    """Rod length l, pivot to the bob, m (> 0)."""
-    mass: float = 1.0
-    """Bob mass m, kg (> 0)."""
-    g: float = 9.81
-    """Gravitational acceleration, m/s² (> 0)."""
-    theta0: float = 1.0
-    """Initial angle from the downward vertical, rad."""
-    omega0: float = 0.0
-    """Initial angular velocity θ̇(0), rad/s."""
+    length: float = param(1.0, "m", "rod length l, pivot to the bob (> 0)")
+    mass: float = param(1.0, "kg", "bob mass m (> 0)")
+    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+    theta0: float = param(1.0, "rad", "initial angle from the downward vertical")
+    omega0: float = param(0.0, "rad/s", "initial angular velocity θ̇(0)")
 
     def __post_init__(self):
         for name in ("length", "mass", "g"):
@@ -83,7 +82,7 @@ def _unwrapped(previous: float, angle: float) -> float:
 
 def _point_inertia(params: PendulumParams) -> float:
     """The bob's own moment of inertia in the reduced-coordinate models, kg m²."""
-    return max(POINT_INERTIA_RATIO * params.mass * params.length**2, SMALLEST_INERTIA)
+    return point_mass_inertia(POINT_INERTIA_RATIO * params.mass * params.length**2)
 
 
 # --- MuJoCo: a hinge about −y, the mass at the rod's end -------------------------
@@ -151,7 +150,7 @@ def build_bullet(p, client, params: PendulumParams, options) -> BulletModel:
     p.setGravity(0, 0, -params.g, physicsClientId=client)
     if options["coordinates"] == "reduced":
         return _bullet_multibody(p, client, params)
-    return _bullet_point_to_point(p, client, params)
+    return _bullet_point_to_point(p, client, params, maximal=options["coordinates"] == "maximal")
 
 
 def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
@@ -172,13 +171,8 @@ def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
         linkJointAxis=[[0, -1, 0]],
         physicsClientId=client,
     )
-    # Bullet's defaults are not physics: a velocity motor holds the joint, links damp.
-    p.setJointMotorControl2(body, 0, p.VELOCITY_CONTROL, force=0, physicsClientId=client)
-    for link in (-1, 0):
-        p.changeDynamics(
-            body, link, linearDamping=0, angularDamping=0, jointDamping=0, physicsClientId=client
-        )
-    p.changeDynamics(body, 0, localInertiaDiagonal=[inertia] * 3, physicsClientId=client)
+    free_multibody(p, client, body)
+    set_inertia(p, client, body, 0, m, [inertia] * 3)
     p.enableJointForceTorqueSensor(body, 0, True, physicsClientId=client)
     p.resetJointState(body, 0, params.theta0, params.omega0, physicsClientId=client)
 
@@ -189,27 +183,24 @@ def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
         position = p.getLinkState(body, 0, computeForwardKinematics=1, physicsClientId=client)[0]
         row[ROD_LENGTH] = math.sqrt(sum(c * c for c in position))
 
-    def read_forces(row):
+    def read_forces(row, dt):
         # Joint reaction in the link frame, which turns with the rod: +z is bob → pivot.
         row[TENSION] = p.getJointState(body, 0, physicsClientId=client)[2][2]
 
     return BulletModel(read_state, read_forces, model_info={"inertia_ratio": inertia / (m * l * l)})
 
 
-def _bullet_point_to_point(p, client, params: PendulumParams) -> BulletModel:
-    l, m, theta0, omega0 = params.length, params.mass, params.theta0, params.omega0
+def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) -> BulletModel:
+    """A free bob held at the pivot by a point-to-point constraint: a floating-base
+    multibody (multibody constraint) or pybullet's maximal-coordinate rigid body."""
+    l, m, g, theta0, omega0 = params.length, params.mass, params.g, params.theta0, params.omega0
     inertia = BULLET_MAXIMAL_INERTIA_RATIO * m * l * l
-    anchor = p.createMultiBody(baseMass=0, basePosition=[0, 0, 0], physicsClientId=client)
+    flag = {"useMaximalCoordinates": 1} if maximal else {}
+    anchor = p.createMultiBody(baseMass=0, basePosition=[0, 0, 0], physicsClientId=client, **flag)
     position = [l * math.sin(theta0), 0.0, -l * math.cos(theta0)]
-    bob = p.createMultiBody(baseMass=m, basePosition=position, physicsClientId=client)
-    p.changeDynamics(
-        bob,
-        -1,
-        linearDamping=0,
-        angularDamping=0,
-        localInertiaDiagonal=[inertia] * 3,
-        physicsClientId=client,
-    )
+    bob = p.createMultiBody(baseMass=m, basePosition=position, physicsClientId=client, **flag)
+    free_multibody(p, client, bob)
+    set_inertia(p, client, bob, -1, m, [inertia] * 3)
     # The bob turns with the rod: angular velocity θ̇ about −y.
     velocity = [l * omega0 * math.cos(theta0), 0.0, l * omega0 * math.sin(theta0)]
     p.resetBaseVelocity(bob, velocity, [0.0, -omega0, 0.0], physicsClientId=client)
@@ -232,22 +223,33 @@ def _bullet_point_to_point(p, client, params: PendulumParams) -> BulletModel:
         (vx, vy, vz), (wx, wy, wz) = p.getBaseVelocity(bob, physicsClientId=client)
         r2 = x * x + z * z
         state["theta"] = _unwrapped(state["theta"], math.atan2(x, -z))
-        state.update(x=x, z=z, r=math.sqrt(r2 + y * y))
+        state.update(x=x, z=z, r=math.sqrt(r2 + y * y), vx=vx, vz=vz)
         row[THETA] = state["theta"]
         row[THETA_DOT] = (-z * vx + x * vz) / r2
         row[ROD_LENGTH] = state["r"]
         # The free bob's own energy: a stretched rod or a radial velocity shows here,
         # where E from θ and θ̇ with the nominal l would miss them.
         speed2, spin2 = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz
-        row[ENERGY] = 0.5 * m * speed2 + 0.5 * inertia * spin2 + m * params.g * z
+        row[ENERGY] = 0.5 * m * speed2 + 0.5 * inertia * spin2 + m * g * z
 
-    def read_forces(row):
+    def read_constraint_force(row, dt):
         # Constraint force on the bob, world frame; tension is its part towards the pivot.
         fx, _, fz = p.getConstraintState(constraint, physicsClientId=client)
         row[TENSION] = -(fx * state["x"] + fz * state["z"]) / state["r"]
 
+    def read_momentum_change(row, dt):
+        # getConstraintState fails for maximal-coordinate constraints: the constraint's
+        # force is the bob's momentum change less gravity's, m (Δv/dt − g), which is what
+        # the velocity-level solver applied during the step.
+        (vx, _, vz), _ = p.getBaseVelocity(bob, physicsClientId=client)
+        fx = m * (vx - state["vx"]) / dt
+        fz = m * ((vz - state["vz"]) / dt + g)
+        row[TENSION] = -(fx * state["x"] + fz * state["z"]) / state["r"]
+
     return BulletModel(
-        read_state, read_forces, model_info={"inertia_ratio": BULLET_MAXIMAL_INERTIA_RATIO}
+        read_state,
+        read_momentum_change if maximal else read_constraint_force,
+        model_info={"inertia_ratio": BULLET_MAXIMAL_INERTIA_RATIO},
     )
 
 
@@ -282,7 +284,7 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
         # points towards the pivot under tension and away from it under compression.
         vx, vy = bob.velocity
         outward = (vx - before["vx"]) * before["x"] + (vy - before["vy"] + g * dt) * before["y"]
-        row[TENSION] = math.copysign(joint.impulse / dt, -outward)
+        row[TENSION] = signed_force(joint, dt, -outward)
 
     # The pin acts at the centre of mass: the bob's inertia does not enter the swing.
     return PymunkModel(read_state, read_forces, model_info={"inertia_ratio": 0.0})
@@ -315,36 +317,7 @@ def build_textbook(params: PendulumParams, options) -> SecondOrderODE:
 
 # --- observables -------------------------------------------------------------------
 
-
-def _hermite_root(t0, t1, y0, y1, dy0, dy1) -> float:
-    """Root in [t0, t1] of the cubic Hermite interpolant of y (values and slopes)."""
-    h = t1 - t0
-    # y(s) on s in [0, 1]: coefficients of the Hermite cubic.
-    a = 2 * y0 - 2 * y1 + h * (dy0 + dy1)
-    b = -3 * y0 + 3 * y1 - h * (2 * dy0 + dy1)
-    c = h * dy0
-    d = y0
-    roots = np.roots([a, b, c, d]) if abs(a) > 1e-300 else np.roots([b, c, d])
-    real = [r.real for r in roots if abs(r.imag) < 1e-9 and -1e-9 <= r.real <= 1 + 1e-9]
-    if not real:  # the cubic missed: fall back to the chord
-        return t0 + h * y0 / (y0 - y1)
-    s = min(real, key=lambda r: abs(r - y0 / (y0 - y1)))
-    return t0 + h * s
-
-
-def crossing_times(times, y, dy, *, upward: bool = True) -> np.ndarray:
-    """Times where y crosses 0 (upward or downward), by cubic Hermite interpolation.
-
-    Using the slope dy as well as y keeps the interpolation error at O(dt⁴), below
-    the error of every integrator measured here.
-    """
-    if upward:
-        hits = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
-    else:
-        hits = np.flatnonzero((y[:-1] > 0) & (y[1:] <= 0))
-    return np.array(
-        [_hermite_root(times[k], times[k + 1], y[k], y[k + 1], dy[k], dy[k + 1]) for k in hits]
-    )
+NO_ROD = "no rod in this model (the textbook ODE is in θ alone)"
 
 
 def measured_period(times, theta, theta_dot, regime: exact.PendulumRegime, centre: float):
@@ -354,43 +327,148 @@ def measured_period(times, theta, theta_dot, regime: exact.PendulumRegime, centr
     crossings of θ through the bottom, θ = centre + 2πn, once per turn.
     """
     if regime is exact.PendulumRegime.ROTATION:
-        direction = 1.0 if theta[-1] >= theta[0] else -1.0  # the sense it turns in, net
-        turns = np.floor(direction * (theta - centre) / (2 * np.pi))
-        hits = np.flatnonzero(np.diff(turns) == 1)
-        crossings = np.array(
-            [
-                _hermite_root(
-                    times[k],
-                    times[k + 1],
-                    direction * (theta[k] - centre) - 2 * np.pi * turns[k + 1],
-                    direction * (theta[k + 1] - centre) - 2 * np.pi * turns[k + 1],
-                    direction * theta_dot[k],
-                    direction * theta_dot[k + 1],
-                )
-                for k in hits
-            ]
+        return measure.mean_period(measure.turn_times(times, theta, theta_dot, centre))
+    return measure.oscillation_period(times, theta, theta_dot, centre)
+
+
+def _measured_regime(reference: exact.PendulumMotion, theta: np.ndarray):
+    """The regime the engine's motion shows. An oscillation whose energy grew until it
+    went over the top is measured as the rotation it became (time per turn), so that
+    its period error shows instead of going missing."""
+    went_over = np.max(np.abs(theta - reference.centre)) >= np.pi
+    if reference.regime is exact.PendulumRegime.OSCILLATION and went_over:
+        return exact.PendulumRegime.ROTATION
+    return reference.regime
+
+
+def _period(run: Measurement) -> Comparison:
+    """The period measured in the regime the engine shows, with what a reader must know."""
+    params, reference, trajectory = run.params, run.reference, run.trajectory
+    point_mass = motion(params)
+    notes = []
+    if reference.regime is not point_mass.regime:
+        # On the point mass's separatrix, ρ = 1e-9 is enough to make the exact motion
+        # of the model a slow rotation.
+        notes.append(
+            f"the model's bob inertia ρ = {reference.inertia_ratio:g} makes "
+            f"e = {reference.energy:.12g}: its exact motion is a {reference.regime.value}, "
+            f"not the point mass's {point_mass.regime.value}"
         )
-    else:
-        crossings = crossing_times(times, theta - centre, theta_dot)
-    if len(crossings) < 2:
-        return None
-    return (crossings[-1] - crossings[0]) / (len(crossings) - 1)
+    if reference.regime is exact.PendulumRegime.SEPARATRIX:
+        return Comparison.unavailable("undefined on the separatrix: θ → π only as t → ∞")
+    theta = trajectory["theta"]
+    regime = _measured_regime(reference, theta)
+    if regime is not reference.regime:
+        notes.append(
+            "the run gained enough energy to go over the top: measured as the time per "
+            "turn of the rotation it became"
+        )
+    period = measured_period(
+        trajectory.times, theta, trajectory["theta_dot"], regime, reference.centre
+    )
+    if period is None:
+        return Comparison.unavailable("fewer than two crossings in the run")
+    return measure.relative(period, reference.period, note="; ".join(notes))
 
 
-def _largest_deviation(times: np.ndarray, deviation: np.ndarray) -> Comparison:
-    """max |deviation| with where it happened and the median: a solver's start-up transient
-    (Bullet's point-to-point rows take ~15 steps to converge) dominates the max alone."""
-    worst = int(np.argmax(deviation))
-    largest = float(deviation[worst])
-    note = f"largest at t = {times[worst]:.4g} s; median {float(np.median(deviation)):.3g}"
-    return Comparison.of(largest, 0.0, largest, note=note)
+def _energy_drift(run: Measurement) -> Comparison:
+    scenario, params = run.scenario, run.params
+    drift = measure.largest_drift(
+        scenario.energy(params, run.trajectory) / scenario.energy_scale(params),
+        run.reference.energy,
+        1.0,
+    )
+    return Comparison.of(drift, 0.0, kind=Kind.DEVIATION)
+
+
+def _tension_over_weight(run: Measurement) -> np.ndarray:
+    return run.trajectory["tension"] / (run.params.mass * run.params.g)
+
+
+def _tension(run: Measurement) -> Comparison:
+    times = run.trajectory.times
+    exact_tension = run.reference.tension_over_weight(times)
+    return measure.deviation(times, np.abs(_tension_over_weight(run) - exact_tension))
+
+
+def _tension_residual(run: Measurement) -> Comparison:
+    trajectory, params = run.trajectory, run.params
+    theta, theta_dot = trajectory["theta"], trajectory["theta_dot"]
+    own_state = params.length * theta_dot**2 / params.g + np.cos(theta)
+    return measure.deviation(trajectory.times, np.abs(_tension_over_weight(run) - own_state))
+
+
+def _constraint_violation(run: Measurement) -> Comparison:
+    violation = float(np.max(np.abs(run.trajectory["rod_length"] - run.params.length)))
+    return Comparison.of(violation, 0.0, kind=Kind.DEVIATION)
+
+
+def _phase(run: Measurement) -> Comparison:
+    times, theta = run.trajectory.times, run.trajectory["theta"]
+    final_exact = float(run.reference.theta(times[-1]))
+    note = (
+        "on the separatrix the exact motion creeps up to the top for ever; the smallest "
+        "error decides whether a run falls back or goes over, so this measures that"
+        if run.reference.regime is exact.PendulumRegime.SEPARATRIX
+        else ""
+    )
+    return measure.angle(theta[-1], final_exact, note=note)
+
+
+def motion(params: PendulumParams, inertia_ratio: float = 0.0) -> exact.PendulumMotion:
+    """The exact motion of ``params`` for a bob of inertia ratio ρ = I/(m l²)."""
+    return exact.motion(
+        params.theta0, params.omega0, length=params.length, g=params.g, inertia_ratio=inertia_ratio
+    )
+
+
+# --- the report's plan -------------------------------------------------------------
+
+PHYSICS = {"length": 1.0, "mass": 1.0, "g": 9.81}
+"""l = 1 m, m = 1 kg, g = 9.81 m/s² for every run of the report."""
+
+ROTATION = Case("rotation θ0 = 0, θ̇0 = 10 rad/s", {**PHYSICS, "theta0": 0.0, "omega0": 10.0})
+"""A full rotation, e ≈ 4.1, well above the separatrix: one turn every 0.709 s."""
+
+SEPARATRIX = Case(
+    "separatrix θ̇0 = 2√(g/l)",
+    {**PHYSICS, "theta0": 0.0, "omega0": 2 * math.sqrt(PHYSICS["g"] / PHYSICS["length"])},
+)
+"""θ0 = 0 with exactly the energy of the upright position: θ → π only as t → ∞."""
+
+
+def oscillation(theta0: float) -> Case:
+    """The swing from rest at ``theta0``."""
+    return Case(f"oscillation θ0 = {theta0:g} rad", {**PHYSICS, "theta0": theta0, "omega0": 0.0})
+
+
+OPTION_SETS = (
+    ("mujoco", {}),
+    ("mujoco", {"integrator": "RK4"}),
+    ("bullet", {}),
+    ("bullet", {"coordinates": "floating_base"}),
+    ("bullet", {"coordinates": "maximal"}),
+    ("pymunk", {}),
+    ("textbook", {}),
+    *(("textbook", {"method": method}) for method in METHODS),
+)
+"""Each engine's default profile, then the variants that matter for a bilateral
+constraint: MuJoCo's RK4, Bullet's two free-body variants, the four textbook methods."""
+
+
+def _period_of(params: PendulumParams) -> float:
+    return float(motion(params).period)
+
+
+def _exact_tension(params: PendulumParams, times: np.ndarray) -> np.ndarray:
+    return params.mass * params.g * motion(params).tension_over_weight(times)
 
 
 class Pendulum(Scenario):
     """The simple pendulum in its three regimes: oscillation, rotation, separatrix."""
 
     name = "pendulum"
-    version = "2"
+    version = "3"
     summary = "point mass on a massless rod; exact period from K(k), all three regimes (§6)"
     params_type = PendulumParams
     default_duration = 20.0
@@ -401,22 +479,24 @@ class Pendulum(Scenario):
             "tension",
             "N",
             "rod tension from the engine's own constraint force (MuJoCo: force sensor at "
-            "the bob; Bullet: joint reaction or point-to-point constraint force; pymunk: "
-            "pin joint impulse/dt, signed from the velocity change); textbook integrators "
-            "have no constraint force",
+            "the bob; Bullet: joint reaction, point-to-point constraint force, or for the "
+            "maximal-coordinate body its momentum change less gravity's; pymunk: pin joint "
+            "impulse/dt, signed from the velocity change)",
+            absent="no constraint force in this model (the textbook ODE is in θ alone)",
         ),
         ChannelSpec(
             "rod_length",
             "m",
-            "distance pivot–bob from the bob's world position; the textbook integrators "
-            "work in θ alone and have none",
+            "distance pivot–bob from the bob's world position",
+            absent=NO_ROD,
         ),
         ChannelSpec(
             "energy",
             "J",
             "total mechanical energy from the free bob's world velocity, spin and height "
-            "(Bullet maximal, pymunk), where the rod can stretch; reduced-coordinate models "
-            "leave it out and E comes from θ and θ̇ exactly",
+            "(Bullet's free bodies, pymunk), where the rod can stretch; reduced-coordinate "
+            "models leave it out and E comes from θ and θ̇ exactly",
+            absent="a reduced-coordinate model: E from θ and θ̇",
         ),
     )
     observables = (
@@ -425,37 +505,63 @@ class Pendulum(Scenario):
             "s",
             "period of the oscillation (or of one turn) from interpolated crossings over "
             "all whole periods of the run; not defined on the separatrix",
-            # Rounding of ~2e4 steps accumulates to ~N·ε ≈ 4e-12 in θ at worst; the crossing
-            # extraction itself is exact to 1e-14 s on exact samples (tests): 5e-13 s.
-            convergence_floor=5e-13,
+            _period,
+            requires=("theta", "theta_dot"),
+            # Measured noise of the period at the smallest errors is ~2e-14 s (RK4 at
+            # dt = 5e-4: ~2e4 steps of rounding, and the crossings' Hermite extraction is
+            # exact to 1e-14 s on exact samples, tests): 5e-14 s keeps the points still
+            # falling as h⁴ (5e-13 dropped them) and leaves out the noise.
+            convergence_floor=5e-14,
+            # A period off by a percent is not yet where the leading error term dominates.
+            saturation=0.01,
         ),
         ObservableSpec(
             "energy_drift",
             "1",
             "max |E(t) − E0| / (m g l): E from the free bob's own state where the model has "
             "one, from θ and θ̇ (compound bob included) in reduced coordinates",
+            _energy_drift,
+            kind=Kind.DEVIATION,
         ),
         ObservableSpec(
             "tension",
             "1",
             "max |T(t) − T_exact(t)| / (m g), T_exact the exact solution's tension at the "
             "same time: the force as a user reads it, the trajectory's error included",
+            _tension,
+            kind=Kind.DEVIATION,
+            requires=("tension",),
         ),
         ObservableSpec(
             "tension_residual",
             "1",
             "max |T − m(l θ̇² + g cos θ)| / (m g) at the engine's own state: the constraint "
             "force solve alone, without the trajectory's error",
+            _tension_residual,
+            kind=Kind.DEVIATION,
+            requires=("tension",),
         ),
-        ObservableSpec("constraint_violation", "m", "max |r − l| of the distance pivot–bob"),
+        ObservableSpec(
+            "constraint_violation",
+            "m",
+            "max |r − l| of the distance pivot–bob",
+            _constraint_violation,
+            kind=Kind.DEVIATION,
+            requires=("rod_length",),
+        ),
         ObservableSpec(
             "phase",
             "rad",
             "θ at the final time; the error is |θ − θ_exact| wrapped to [0, π]",
+            _phase,
+            kind=Kind.ANGLE,
+            requires=("theta",),
             # N·ε ≈ 4e-12 rad of accumulated rounding over ~2e4 steps, rounded up.
             convergence_floor=5e-12,
             # Past 1 rad the wrapped error no longer grows with dt: out of the asymptotic range.
             convergence_ceiling=1.0,
+            # A wrapped phase error of a sizeable fraction of a radian saturates.
+            saturation=0.3,
         ),
     )
     builders = {
@@ -467,48 +573,10 @@ class Pendulum(Scenario):
 
     def motion(self, params: PendulumParams, inertia_ratio: float = 0.0) -> exact.PendulumMotion:
         """The exact motion of ``params`` for a bob of inertia ratio ρ = I/(m l²)."""
-        return exact.motion(
-            params.theta0,
-            params.omega0,
-            length=params.length,
-            g=params.g,
-            inertia_ratio=inertia_ratio,
-        )
+        return motion(params, inertia_ratio)
 
-    @staticmethod
-    def _measured_regime(reference: exact.PendulumMotion, theta: np.ndarray):
-        """The regime the engine's motion shows. An oscillation whose energy grew until it
-        went over the top is measured as the rotation it became (time per turn), so that
-        its period error shows instead of going missing."""
-        went_over = np.max(np.abs(theta - reference.centre)) >= np.pi
-        if reference.regime is exact.PendulumRegime.OSCILLATION and went_over:
-            return exact.PendulumRegime.ROTATION
-        return reference.regime
-
-    def _period(self, params, reference, times, theta, theta_dot) -> Comparison:
-        """The period measured in the regime the engine shows, with what a reader must know."""
-        point_mass = self.motion(params)
-        notes = []
-        if reference.regime is not point_mass.regime:
-            # On the point mass's separatrix, ρ = 1e-9 is enough to make the exact motion
-            # of the model a slow rotation.
-            notes.append(
-                f"the model's bob inertia ρ = {reference.inertia_ratio:g} makes "
-                f"e = {reference.energy:.12g}: its exact motion is a {reference.regime.value}, "
-                f"not the point mass's {point_mass.regime.value}"
-            )
-        if reference.regime is exact.PendulumRegime.SEPARATRIX:
-            return Comparison.unavailable("undefined on the separatrix: θ → π only as t → ∞")
-        regime = self._measured_regime(reference, theta)
-        if regime is not reference.regime:
-            notes.append(
-                "the run gained enough energy to go over the top: measured as the time per "
-                "turn of the rotation it became"
-            )
-        period = measured_period(times, theta, theta_dot, regime, reference.centre)
-        if period is None:
-            return Comparison.unavailable("fewer than two crossings in the run")
-        return Comparison.of(period, reference.period, note="; ".join(notes))
+    def reference(self, params: PendulumParams, model_info: Mapping[str, float]):
+        return motion(params, model_info.get("inertia_ratio", 0.0))
 
     def energy(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray:
         """The engine's own energy where it has a free bob, else E from θ and θ̇."""
@@ -521,47 +589,68 @@ class Pendulum(Scenario):
     def energy_scale(self, params: PendulumParams) -> float:
         return params.mass * params.g * params.length
 
-    def compare(self, params: PendulumParams, trajectory: Trajectory) -> dict[str, Comparison]:
-        rho = trajectory.model_info.get("inertia_ratio", 0.0)
-        reference = self.motion(params, rho)
-        times, theta, theta_dot = trajectory.times, trajectory["theta"], trajectory["theta_dot"]
-        results: dict[str, Comparison] = {}
-
-        results["period"] = self._period(params, reference, times, theta, theta_dot)
-
-        scale = self.energy_scale(params)
-        drift = np.max(np.abs(self.energy(params, trajectory) / scale - reference.energy))
-        results["energy_drift"] = Comparison.of(drift, 0.0, drift)
-
-        if trajectory.has("tension"):
-            tension = trajectory["tension"] / (params.mass * params.g)
-            own_state = params.length * theta_dot**2 / params.g + np.cos(theta)
-            for name, deviation in (
-                ("tension", np.abs(tension - reference.tension_over_weight(times))),
-                ("tension_residual", np.abs(tension - own_state)),
-            ):
-                results[name] = _largest_deviation(times, deviation)
+    def report_plan(self, *, quick: bool = False) -> ReportPlan:
+        """Full: 8 amplitudes from 0.1 to 3.1 rad, the rotation and the separatrix at
+        dt = 1 ms, and dt from 0.02 to 0.001 s for θ0 = 1 and the rotation, 20 s each.
+        Quick: 3 amplitudes, dt from 0.02 to 0.005 s, 5 s each."""
+        if quick:
+            amplitudes: tuple[float, ...] = (0.5, 1.0, 2.0)
+            dts: tuple[float, ...] = (0.02, 0.01, 0.005)
+            duration = 5.0
         else:
-            why = "no constraint force in this model (the textbook ODE is in θ alone)"
-            results["tension"] = Comparison.unavailable(why)
-            results["tension_residual"] = Comparison.unavailable(why)
-
-        if trajectory.has("rod_length"):
-            violation = np.max(np.abs(trajectory["rod_length"] - params.length))
-            results["constraint_violation"] = Comparison.of(violation, 0.0, violation)
-        else:
-            results["constraint_violation"] = Comparison.unavailable(
-                "no rod in this model (the textbook ODE is in θ alone)"
-            )
-
-        final, final_exact = theta[-1], float(reference.theta(times[-1]))
-        wrapped = abs((final - final_exact + np.pi) % (2 * np.pi) - np.pi)
-        unstable = reference.regime is exact.PendulumRegime.SEPARATRIX
-        note = (
-            "on the separatrix the exact motion creeps up to the top for ever; the smallest "
-            "error decides whether a run falls back or goes over, so this measures that"
-            if unstable
-            else ""
+            amplitudes = (0.1, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.1)
+            dts = (0.02, 0.01, 0.005, 0.002, 0.001)
+            duration = 20.0
+        return ReportPlan(
+            option_sets=OPTION_SETS,
+            dt=min(dts),
+            duration=duration,
+            cases=(oscillation(1.0), ROTATION, SEPARATRIX),
+            figure_case=oscillation(2.0),
+            sweeps=(
+                Sweep(
+                    "period",
+                    "theta0",
+                    amplitudes,
+                    title="Period against amplitude",
+                    caption=(
+                        "The pendulum's period grows with amplitude, from 2π√(l/g) at small "
+                        "swings to infinity at θ0 = π (the separatrix), as 4√(l/g) "
+                        "K(sin²(θ0/2)). At this scale every option set's periods lie on the "
+                        "exact curve; the error panel shows what the top cannot. Larger "
+                        "amplitudes are harder: the motion lingers near the top, where the "
+                        "nonlinearity is strongest."
+                    ),
+                    base={**PHYSICS, "omega0": 0.0},
+                    exact=_period_of,
+                ),
+            ),
+            time_series=(
+                TimeSeries(
+                    "tension",
+                    "Rod tension over time",
+                    (
+                        "The rod's tension is the constraint force that keeps the bob on its "
+                        "circle, T = m(l θ̇² + g cos θ). The exact solution's tension (grey) "
+                        "differs from an engine's by its phase error as well as its force "
+                        "error; the tension_residual observable isolates the force solve."
+                    ),
+                    exact=_exact_tension,
+                ),
+            ),
+            dts=dts,
+            convergence_cases=(oscillation(1.0), ROTATION),
+            notes=(
+                "Where a model's bob turns with the rod (MuJoCo's and Bullet's bodies), its "
+                "own moment of inertia I makes it a compound pendulum of equivalent length "
+                "l(1 + ρ), ρ = I/(m l²), whose period is longer by √(1 + ρ). The reference of "
+                "every run uses the model's own ρ exactly, so this shift is not counted as an "
+                "error.",
+                "Symplectic (semi-implicit) Euler, which MuJoCo's Euler and Bullet's "
+                "multibody integrator also are for this undamped system, is conjugate to "
+                "velocity Verlet by a half kick: its period converges at order 2 while its "
+                "phase at a fixed time converges at order 1, the size of that half kick "
+                "(h/2)θ̈(0). The rotation starts at θ0 = 0, where θ̈(0) = 0: the kick vanishes "
+                "and its phase converges at order 2 as well.",
+            ),
         )
-        results["phase"] = Comparison.of(final, final_exact, wrapped, relative=False, note=note)
-        return results

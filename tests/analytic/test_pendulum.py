@@ -30,6 +30,18 @@ PERIOD_CASES = [
     pytest.param(math.pi - 1e-6, 0.0, 20.29947056416000961317781990841302, id="near-top-1e-6"),
     # Rotation: PHYSICS.md's check value, one full turn from theta = 0 at 10 rad/s.
     pytest.param(0.0, 10.0, 0.708914091785200412065337709281871, id="rotation-10"),
+    # 1e-12 either side of the separatrix from theta0 = 0, omega0 = 2 sqrt(g/l)(1 + delta):
+    # both terms of 1 - e are ~2 and their float difference kept 1.5e-6 of the period
+    # (an outside audit's finding). Frozen at mp.dps = 40 from the doubles themselves,
+    # g = mpf(9.81) and omega0 = mpf(w0), since 1 - e ~ 4e-12 is 2e-5 sensitive to g's
+    # last bit: e = W^2/(2g) - 1; rotation k^2 = 2/(e+1), T = 2 k K(k^2)/sqrt(g);
+    # oscillation k^2 = (1+e)/2, T = 4 K(k^2)/sqrt(g).
+    pytest.param(
+        0.0, 6.264183905352595, 9.485806560802892183853218180399201, id="separatrix+1e-12"
+    ),
+    pytest.param(
+        0.0, 6.264183905340066, 18.97164141752843050415026114030412, id="separatrix-1e-12"
+    ),
 ]
 
 

@@ -1,0 +1,279 @@
+"""Measurements on sampled trajectories, written once and tested once.
+
+Every scenario extracts its observables with these: crossing times and periods,
+the largest deviation with where it happened and the median, wrapped angle
+errors, apexes and impacts of a bouncing body, decay rates from successive
+extrema, least-squares fits of a rate or of a steady sinusoid, and when a body
+comes to rest. Inputs are plain arrays (times, values), so each function is
+tested on exact samples in ``tests/scenarios/test_measure.py``.
+
+The functions return numbers or small NamedTuples; turning them into a
+:class:`~mechval.scenarios.base.Comparison` with the reference is the job of
+:func:`relative`, :func:`deviation`, :func:`angle` and :func:`flag`, one per
+:class:`~mechval.scenarios.base.Kind`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from mechval.scenarios.base import Comparison, Kind
+
+# --- comparisons, one per kind ---------------------------------------------------------
+
+
+def relative(measured: float, reference: float, note: str = "") -> Comparison:
+    """A value with an exact reference: absolute and relative error."""
+    return Comparison.of(measured, reference, kind=Kind.RELATIVE, note=note)
+
+
+def deviation(times: np.ndarray, deviations: np.ndarray, note: str = "") -> Comparison:
+    """The largest of ``deviations`` (already errors, ≥ 0) with where it happened and the
+    median: a solver's start-up transient (Bullet's point-to-point rows take ~15 steps to
+    converge) dominates the max alone, and the median shows the steady error."""
+    deviations = np.asarray(deviations, dtype=float)
+    worst = int(np.argmax(deviations))
+    largest = float(deviations[worst])
+    where = f"largest at t = {times[worst]:.4g} s; median {float(np.median(deviations)):.3g}"
+    return Comparison.of(
+        largest, 0.0, kind=Kind.DEVIATION, note="; ".join(filter(None, [note, where]))
+    )
+
+
+def angle(measured: float, reference: float, note: str = "") -> Comparison:
+    """An angle: the error is |measured − reference| wrapped to [0, π]."""
+    return Comparison.of(measured, reference, kind=Kind.ANGLE, note=note)
+
+
+def flag(measured: float, reference: float, note: str = "") -> Comparison:
+    """A yes/no or a category as a number (sticks 1/0, stop/leave/loops as 0/1/2): the
+    error is 0 where they agree and 1 where they do not."""
+    return Comparison.of(measured, reference, kind=Kind.FLAG, note=note)
+
+
+def wrapped_angle_error(measured, reference):
+    """|measured − reference| wrapped to [0, π] (element-wise)."""
+    return np.abs((np.asarray(measured) - reference + np.pi) % (2 * np.pi) - np.pi)
+
+
+# --- crossings and periods -------------------------------------------------------------
+
+
+def hermite_root(t0, t1, y0, y1, dy0, dy1) -> float:
+    """Root in [t0, t1] of the cubic Hermite interpolant of y (values and slopes)."""
+    h = t1 - t0
+    # y(s) on s in [0, 1]: coefficients of the Hermite cubic.
+    a = 2 * y0 - 2 * y1 + h * (dy0 + dy1)
+    b = -3 * y0 + 3 * y1 - h * (2 * dy0 + dy1)
+    c = h * dy0
+    d = y0
+    roots = np.roots([a, b, c, d]) if abs(a) > 1e-300 else np.roots([b, c, d])
+    real = [r.real for r in roots if abs(r.imag) < 1e-9 and -1e-9 <= r.real <= 1 + 1e-9]
+    if not real:  # the cubic missed: fall back to the chord
+        return t0 + h * y0 / (y0 - y1)
+    s = min(real, key=lambda r: abs(r - y0 / (y0 - y1)))
+    return t0 + h * s
+
+
+def crossing_times(times, y, dy, *, upward: bool = True) -> np.ndarray:
+    """Times where y crosses 0 (upward or downward), by cubic Hermite interpolation.
+
+    Using the slope dy as well as y keeps the interpolation error at O(dt⁴), below
+    the error of every integrator measured here.
+    """
+    y, dy = np.asarray(y), np.asarray(dy)
+    if upward:
+        hits = np.flatnonzero((y[:-1] < 0) & (y[1:] >= 0))
+    else:
+        hits = np.flatnonzero((y[:-1] > 0) & (y[1:] <= 0))
+    return np.array(
+        [hermite_root(times[k], times[k + 1], y[k], y[k + 1], dy[k], dy[k + 1]) for k in hits]
+    )
+
+
+def turn_times(times, angle_values, rate, centre: float = 0.0) -> np.ndarray:
+    """Times a rotating angle passes centre + 2πn, once per turn, in the sense it turns
+    in net (a rotation that reverses is counted by its net direction)."""
+    angle_values, rate = np.asarray(angle_values), np.asarray(rate)
+    direction = 1.0 if angle_values[-1] >= angle_values[0] else -1.0
+    turns = np.floor(direction * (angle_values - centre) / (2 * np.pi))
+    hits = np.flatnonzero(np.diff(turns) == 1)
+    return np.array(
+        [
+            hermite_root(
+                times[k],
+                times[k + 1],
+                direction * (angle_values[k] - centre) - 2 * np.pi * turns[k + 1],
+                direction * (angle_values[k + 1] - centre) - 2 * np.pi * turns[k + 1],
+                direction * rate[k],
+                direction * rate[k + 1],
+            )
+            for k in hits
+        ]
+    )
+
+
+def mean_period(crossings: np.ndarray) -> float | None:
+    """Mean spacing of successive crossings over all whole periods, or None with fewer
+    than two."""
+    if len(crossings) < 2:
+        return None
+    return float((crossings[-1] - crossings[0]) / (len(crossings) - 1))
+
+
+def oscillation_period(times, y, dy, centre: float = 0.0) -> float | None:
+    """Period of an oscillation of y about ``centre`` from its upward crossings."""
+    return mean_period(crossing_times(times, np.asarray(y) - centre, dy))
+
+
+# --- energy ----------------------------------------------------------------------------
+
+
+def largest_drift(energy: np.ndarray, reference: float, scale: float) -> float:
+    """max |E(t) − reference| / scale."""
+    return float(np.max(np.abs(np.asarray(energy) - reference)) / scale)
+
+
+# --- extrema, apexes, impacts ----------------------------------------------------------
+
+
+class Extremum(NamedTuple):
+    """A local maximum or minimum refined between samples."""
+
+    time: float
+    """When, s (vertex of the parabola through the three samples around it)."""
+    value: float
+    """Its value, from the same parabola."""
+
+
+def _parabola_vertex(t, y) -> Extremum:
+    """Vertex of the parabola through three equally spaced samples."""
+    denominator = y[0] - 2 * y[1] + y[2]
+    if denominator == 0:
+        return Extremum(float(t[1]), float(y[1]))
+    s = 0.5 * (y[0] - y[2]) / denominator  # offset from the middle sample, in steps
+    h = t[1] - t[0]
+    return Extremum(float(t[1] + s * h), float(y[1] - 0.25 * (y[0] - y[2]) * s))
+
+
+def extrema(times, y, *, maxima: bool = True) -> list[Extremum]:
+    """Local maxima (or minima) of y, each refined by the parabola through the three
+    samples around it."""
+    y = np.asarray(y, dtype=float)
+    z = y if maxima else -y
+    hits = np.flatnonzero((z[1:-1] > z[:-2]) & (z[1:-1] >= z[2:])) + 1
+    return [_parabola_vertex(times[k - 1 : k + 2], y[k - 1 : k + 2]) for k in hits]
+
+
+def apexes(times, height, vertical_velocity) -> list[Extremum]:
+    """Tops of flight: where the vertical velocity turns from up to down, refined on the
+    step's constant-acceleration parabola (exact for ballistic flight between samples)."""
+    z = np.asarray(height, dtype=float)
+    v = np.asarray(vertical_velocity, dtype=float)
+    found = []
+    for k in np.flatnonzero((v[:-1] > 0) & (v[1:] <= 0)):
+        h = times[k + 1] - times[k]
+        acceleration = (v[k + 1] - v[k]) / h
+        s = -v[k] / acceleration  # time after t_k where v = 0
+        found.append(
+            Extremum(float(times[k] + s), float(z[k] + v[k] * s + 0.5 * acceleration * s * s))
+        )
+    return found
+
+
+def impact_times(times, normal_velocity) -> np.ndarray:
+    """Times the normal velocity jumps from approach (< 0) to separation (≥ 0): one per
+    bounce of a body on a surface, taken as the last sample of approach plus half a step
+    (a soft contact spreads the reversal over several steps; its mid-point is where
+    the rigid impact would be)."""
+    v = np.asarray(normal_velocity, dtype=float)
+    hits = np.flatnonzero((v[:-1] < 0) & (v[1:] >= 0))
+    return np.array([0.5 * (times[k] + times[k + 1]) for k in hits])
+
+
+# --- fits ------------------------------------------------------------------------------
+
+
+class LineFit(NamedTuple):
+    """Least-squares line y ≈ intercept + slope · t."""
+
+    slope: float
+    """dy/dt."""
+    intercept: float
+    """y at t = 0."""
+    residual: float
+    """Largest |y − fit| over the points."""
+
+
+def fit_line(times, y) -> LineFit:
+    """Least-squares straight line through (times, y): a constant acceleration from a
+    velocity, say. Needs two points or more."""
+    times, y = np.asarray(times, dtype=float), np.asarray(y, dtype=float)
+    if len(times) < 2:
+        raise ValueError(f"a line fit needs at least 2 points, got {len(times)}")
+    slope, intercept = np.polyfit(times, y, 1)
+    residual = float(np.max(np.abs(y - (intercept + slope * times))))
+    return LineFit(float(slope), float(intercept), residual)
+
+
+def decay_rate(extremum_times, extremum_values) -> float | None:
+    """β of an envelope |y| ∝ e^{−βt}, least squares on log|y| at successive extrema;
+    None with fewer than two usable extrema."""
+    t = np.asarray(extremum_times, dtype=float)
+    magnitude = np.abs(np.asarray(extremum_values, dtype=float))
+    usable = magnitude > 0
+    if usable.sum() < 2:
+        return None
+    slope, _ = np.polyfit(t[usable], np.log(magnitude[usable]), 1)
+    return float(-slope)
+
+
+class Sinusoid(NamedTuple):
+    """y ≈ offset + amplitude · cos(Ω t − lag), fitted by least squares."""
+
+    amplitude: float
+    """≥ 0."""
+    lag: float
+    """Phase lag behind cos(Ω t), rad, in (−π, π]."""
+    offset: float
+    """Mean value."""
+    residual: float
+    """RMS of y − fit, in the units of y: the fit's own error."""
+
+
+def fit_sinusoid(times, y, frequency: float) -> Sinusoid:
+    """Least-squares fit of a sinusoid of known angular frequency Ω (the drive's) to y.
+
+    Fit over whole drive periods (the caller chooses the window) so that the sine and
+    cosine columns are orthogonal and the amplitude's error is that of the data.
+    """
+    times, y = np.asarray(times, dtype=float), np.asarray(y, dtype=float)
+    columns = np.column_stack(
+        [np.cos(frequency * times), np.sin(frequency * times), np.ones_like(times)]
+    )
+    (c, s, offset), *_ = np.linalg.lstsq(columns, y, rcond=None)
+    residual = float(np.sqrt(np.mean((columns @ np.array([c, s, offset]) - y) ** 2)))
+    # c cos Ωt + s sin Ωt = B cos(Ωt − δ), B = hypot(c, s), δ = atan2(s, c).
+    return Sinusoid(float(math.hypot(c, s)), float(math.atan2(s, c)), float(offset), residual)
+
+
+# --- rest ------------------------------------------------------------------------------
+
+
+def rest_time(times, speed, threshold: float) -> float | None:
+    """First time from which the speed stays at or below ``threshold`` to the run's end,
+    interpolated linearly to where it fell through the threshold; None if it never rests.
+    """
+    speed = np.asarray(speed, dtype=float)
+    above = np.flatnonzero(speed > threshold)
+    if above.size == 0:
+        return float(times[0])
+    last = int(above[-1])
+    if last == len(speed) - 1:
+        return None
+    s0, s1 = speed[last], speed[last + 1]
+    fraction = (s0 - threshold) / (s0 - s1) if s0 != s1 else 1.0
+    return float(times[last] + fraction * (times[last + 1] - times[last]))

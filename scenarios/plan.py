@@ -1,0 +1,98 @@
+"""A scenario's report plan: which runs its report makes and which figures it draws.
+
+A plan is data, written in the scenario's module beside its physics
+(:meth:`mechval.scenarios.base.Scenario.report_plan`); ``mechval.report`` turns it
+into runs, stores them, and draws the generic sections (what was run, observable
+tables, error against dt, energy over time, failures) and the figures the plan
+declares: an observable against a parameter beside its exact curve
+(:class:`Sweep`), and channels against time beside the exact solution
+(:class:`TimeSeries`). Nothing here imports the harness: a plan is how the
+scenario asks, the report is how it is answered.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Case:
+    """One physical case of the scenario."""
+
+    label: str
+    """How the report names it, e.g. ``oscillation θ0 = 1 rad``."""
+    params: Mapping[str, float] = field(default_factory=dict)
+    """Parameters that differ from the scenario's defaults."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A figure and table: one observable against one parameter, every option set's
+    measured values beside the exact curve."""
+
+    observable: str
+    """Observable on the y axis."""
+    param: str
+    """Parameter on the x axis."""
+    values: tuple[float, ...]
+    """Values of ``param`` that are run."""
+    title: str
+    """Section title, e.g. ``Period against amplitude``."""
+    caption: str
+    """What a reader should see in the figure, in a sentence or two."""
+    base: Mapping[str, float] = field(default_factory=dict)
+    """The other parameters of every run of the sweep (overrides of the defaults)."""
+    exact: Callable[[Any], float] | None = None
+    """The exact observable as a function of the scenario's params (drawn as a curve on
+    a fine grid of ``param``); None: the stored references are drawn as points."""
+    option_sets: tuple[tuple[str, Mapping[str, Any]], ...] | None = None
+    """Option sets run in this sweep; None: every option set of the plan."""
+    companion: tuple[str, str] | None = None
+    """(scenario, param) of another scenario whose same observable is drawn on the same
+    axes for contrast (the cycloid's flat period beside the circle's rising one)."""
+
+
+@dataclass(frozen=True)
+class TimeSeries:
+    """A figure: one channel of the figure case against time, per option set."""
+
+    channel: str
+    """The channel drawn."""
+    title: str
+    """Section title."""
+    caption: str
+    """What a reader should see."""
+    exact: Callable[[Any, np.ndarray], np.ndarray] | None = None
+    """The exact channel as a function of (params, times); None if there is none."""
+
+
+@dataclass(frozen=True)
+class ReportPlan:
+    """Every run of one scenario's report and what each table and figure takes from it."""
+
+    option_sets: tuple[tuple[str, Mapping[str, Any]], ...]
+    """(engine, options) pairs in report order: each engine's default profile first, then
+    the options that matter for this scenario; resolved and deduplicated by the report."""
+    dt: float
+    """Time step of the tables, sweeps and time series, s."""
+    duration: float
+    """Simulated time of every run, s."""
+    cases: tuple[Case, ...]
+    """The cases of the observable tables."""
+    figure_case: Case | None = None
+    """The case whose trajectories are kept for the time-series and energy figures."""
+    sweeps: tuple[Sweep, ...] = ()
+    """Observable-against-parameter figures."""
+    time_series: tuple[TimeSeries, ...] = ()
+    """Channel-against-time figures of the figure case."""
+    dts: tuple[float, ...] = ()
+    """Time steps of the convergence sweep, s, largest first; empty: none."""
+    convergence_cases: tuple[Case, ...] = ()
+    """The cases swept in dt."""
+    notes: tuple[str, ...] = ()
+    """The scenario's own paragraphs for the top of its page (what the models are, what
+    to know to read the numbers)."""
