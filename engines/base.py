@@ -61,8 +61,14 @@ class OptionSpec:
     """Whether a numeric option must be a whole number."""
 
     def parse(self, engine: str, raw: Any) -> Any:
-        """Turn a user's value (a string from the CLI, or already typed) into the option's type."""
+        """Turn a user's value (a string from the CLI, or already typed) into the option's type.
+
+        A numeric option whose default is None (the engine's own value, which its API
+        does not report) also takes ``default``, meaning that.
+        """
         label = f"option {engine}.{self.name}"
+        if self.choices is None and self.default is None and raw in (None, "default"):
+            return None
         if self.choices is not None:
             value = str(raw)
             if value not in self.choices:

@@ -99,8 +99,14 @@ class BulletSimulation(Simulation):
                 numSubSteps=0,
                 numSolverIterations=options["solver_iterations"],
                 erp=options["erp"],
+                restitutionVelocityThreshold=options["restitution_threshold"],
+                enableConeFriction=int(options["cone_friction"] == "on"),
                 physicsClientId=self._client,
             )
+            if options["contact_erp"] is not None:
+                p.setPhysicsEngineParameter(
+                    contactERP=options["contact_erp"], physicsClientId=self._client
+                )
             self._model = builder(p, self._client, params, options)
         except BaseException:
             self.close()
@@ -143,6 +149,34 @@ class BulletEngine(Engine):
             integer=True,
         ),
         OptionSpec("erp", 0.2, "error reduction parameter of non-contact constraints", minimum=0.0),
+        OptionSpec(
+            "restitution_threshold",
+            0.2,
+            "relative normal speed below which Bullet drops restitution, m/s (Bullet's "
+            "btContactSolverInfo default 0.2; 0 for every bounce to count)",
+            minimum=0.0,
+        ),
+        OptionSpec(
+            "contact_erp",
+            None,
+            "error reduction parameter of contacts (penetration recovery); default: "
+            "Bullet's own, which pybullet does not report",
+            minimum=0.0,
+        ),
+        OptionSpec(
+            "contact_processing_threshold",
+            None,
+            "distance below which Bullet processes a contact, m, set on every body "
+            "(0: only touching contacts); default: Bullet's own",
+            minimum=0.0,
+        ),
+        OptionSpec(
+            "cone_friction",
+            "on",
+            "on: Bullet's implicit friction cone (pybullet's default); off: its "
+            "two-direction pyramid",
+            choices=("on", "off"),
+        ),
     )
     profile_doc = (
         "pybullet's defaults: 50 solver iterations, ERP 0.2, no sub-steps; joints in "

@@ -78,6 +78,9 @@ class MujocoSimulation(Simulation):
         self.model.opt.timestep = dt
         integrator = options["integrator"]
         self.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+        self.model.opt.cone = getattr(mujoco.mjtCone, f"mjCONE_{options['cone'].upper()}")
+        self.model.opt.impratio = options["impratio"]
+        self.model.opt.noslip_iterations = options["noslip_iterations"]
         self.data = mujoco.MjData(self.model)
         if spec.initialise is not None:
             spec.initialise(self.model, self.data)
@@ -124,6 +127,41 @@ class MujocoEngine(Engine):
             choices=INTEGRATORS,
         ),
         OptionSpec(
+            "cone",
+            "pyramidal",
+            "friction cone of contacts: MuJoCo's default pyramid, or the elliptic cone",
+            choices=("pyramidal", "elliptic"),
+        ),
+        OptionSpec(
+            "impratio",
+            1.0,
+            "ratio of frictional to normal constraint impedance (> 1 holds static "
+            "friction harder; MuJoCo recommends it with the elliptic cone)",
+            minimum=1e-6,
+        ),
+        OptionSpec(
+            "noslip_iterations",
+            0,
+            "iterations of the no-slip post-solver that removes friction creep (0: off)",
+            minimum=0,
+            integer=True,
+        ),
+        OptionSpec(
+            "contact_timeconst",
+            0.02,
+            "time constant of contacts' positive solref (timeconst, dampratio), s; the "
+            "damping ratio comes from the restitution (engines/contact.py)",
+            minimum=1e-6,
+        ),
+        OptionSpec(
+            "contact_stiffness",
+            None,
+            "if set, contacts use the negative solref form (-stiffness, -damping), in "
+            "1/s² per metre of penetration, the damping from the restitution; default: "
+            "the positive form with contact_timeconst",
+            minimum=1e-9,
+        ),
+        OptionSpec(
             "stepping",
             "mj_step",
             "mj_step: a Python loop of mj_step; rollout: the whole run in MuJoCo's C rollout",
@@ -132,7 +170,9 @@ class MujocoEngine(Engine):
     )
     profile_doc = (
         "MuJoCo's own defaults: the semi-implicit Euler integrator, the Newton solver "
-        "with its default iterations and tolerance."
+        "with its default iterations and tolerance, the pyramidal friction cone, "
+        "impratio 1, no no-slip iterations, contacts with solref timeconst 0.02 s and the "
+        "damping ratio that gives the scenario's restitution."
     )
 
     def _open(self, builder, params, dt, options, channels):

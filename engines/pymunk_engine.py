@@ -50,6 +50,7 @@ class PymunkSimulation(Simulation):
         self._dt = dt
         self.space = pymunk.Space()
         self.space.iterations = options["iterations"]
+        self.space.collision_slop = options["collision_slop"]
         self._model = builder(pymunk, self.space, params, options)
         self.model_info = dict(self._model.model_info)
 
@@ -67,8 +68,18 @@ class PymunkEngine(Engine):
     distribution = "pymunk"
     options = (
         OptionSpec("iterations", 10, "constraint solver iterations", minimum=1, integer=True),
+        OptionSpec(
+            "collision_slop",
+            0.1,
+            "overlap allowed between shapes before a contact pushes them apart, m "
+            "(pymunk's default 0.1, sized for pixels; 0 for exact contact geometry)",
+            minimum=0.0,
+        ),
     )
-    profile_doc = "pymunk's defaults: 10 solver iterations, no damping, default collision slop."
+    profile_doc = (
+        "pymunk's defaults: 10 solver iterations, no damping, collision slop 0.1 (pymunk "
+        "sizes it for pixels: on metre scales it lets shapes overlap visibly)."
+    )
 
     def _open(self, builder, params, dt, options, channels):
         pymunk = self.require()

@@ -336,6 +336,11 @@ class Scenario(ABC):
         handed to every observable's ``measure`` as ``Measurement.reference``."""
 
     @abstractmethod
+    def initial_channels(self, params: ScenarioParams) -> Mapping[str, float]:
+        """Exact values of channels at t = 0, which row 0 of every model that measures
+        them must hold (the conformance tests check it): the initial state as built."""
+
+    @abstractmethod
     def energy(self, params: ScenarioParams, trajectory: Trajectory) -> np.ndarray:
         """Total mechanical energy along the trajectory, J (for drift and blow-up)."""
 

@@ -578,6 +578,9 @@ class Pendulum(Scenario):
     def reference(self, params: PendulumParams, model_info: Mapping[str, float]):
         return motion(params, model_info.get("inertia_ratio", 0.0))
 
+    def initial_channels(self, params: PendulumParams) -> Mapping[str, float]:
+        return {"theta": params.theta0, "theta_dot": params.omega0, "rod_length": params.length}
+
     def energy(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray:
         """The engine's own energy where it has a free bob, else E from θ and θ̇."""
         if trajectory.has("energy"):

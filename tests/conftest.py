@@ -21,6 +21,8 @@ def require_pair(scenario: str, engine: str) -> None:
     """Skip, with the reason shown, where the engine is missing or cannot express the scenario."""
     if not ENGINES[engine].available():
         pytest.skip(f"{engine} is not installed: pip install {ENGINES[engine].distribution}")
-    reason = SCENARIOS[scenario].unsupported.get(engine)
+    chosen = SCENARIOS[scenario]
+    defaults = ENGINES[engine].default_options()
+    reason = chosen.unsupported_reason(engine, chosen.make_params(), defaults)
     if reason:
         pytest.skip(f"{scenario} is not expressible in {engine}: {reason}")

@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+from mechval.engines import ENGINES
+
 MECHVAL = [sys.executable, "-m", "mechval.cli"]
 
 
@@ -53,7 +55,7 @@ def test_run_prints_json_records_and_stores_them(tmp_path):
         assert key in record
     assert record["status"] == "ok"
     assert record["params"]["theta0"] == 2.0
-    assert record["options"] == {"integrator": "Euler", "stepping": "mj_step"}
+    assert record["options"] == ENGINES["mujoco"].default_options()
     assert set(record["observables"]) == {
         "period",
         "energy_drift",

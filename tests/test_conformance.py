@@ -1,16 +1,25 @@
-"""Conformance over every (scenario, engine) pair: it builds, its channels are finite, and
-two runs are bit-identical. New scenarios and engines are picked up from the registries."""
+"""Conformance over every (scenario, engine) pair: it builds, its channels are finite, two
+runs are bit-identical, row 0 is the initial state, and every observable is formed as its
+kind says. New scenarios and engines are picked up from the registries; what to check is
+read from each scenario (its channels, its initial state, its observables' declarations),
+so no scenario is named here."""
 
 import numpy as np
 import pytest
 
 from mechval.engines import ENGINES
-from mechval.runner import OK, execute, make_spec
+from mechval.runner import OK, UNSUPPORTED, execute, make_spec
 from mechval.scenarios import SCENARIOS
+from mechval.scenarios.base import Kind
 from tests.conftest import PAIRS, require_pair
 
-# Short runs: enough steps for the constraint solvers to settle and for drift to begin.
-DT, DURATION = 0.005, 1.0
+# Short runs: enough steps for the constraint solvers to settle and for drift to begin, at
+# the time step the scenario's own report uses (stiff contact needs its small dt).
+DURATION = 1.0
+
+
+def _dt(scenario: str) -> float:
+    return SCENARIOS[scenario].report_plan(quick=True).dt
 
 
 def _variants(engine: str):
@@ -32,9 +41,11 @@ CASES = [
 @pytest.mark.parametrize(("scenario", "engine", "options"), CASES)
 def test_builds_runs_and_is_deterministic(scenario, engine, options):
     require_pair(scenario, engine)
-    spec = make_spec(scenario, engine, dt=DT, duration=DURATION, options=options)
+    spec = make_spec(scenario, engine, dt=_dt(scenario), duration=DURATION, options=options)
     first = execute(spec, keep_trajectory=True)
     second = execute(spec, keep_trajectory=True)
+    if first.status == UNSUPPORTED:
+        pytest.skip(f"{scenario} with {engine} {options}: {first.message}")
     assert first.status == OK, first.message
     channels = SCENARIOS[scenario].channel_names
     assert first.trajectory.channels == channels
@@ -53,10 +64,61 @@ def test_builds_runs_and_is_deterministic(scenario, engine, options):
 def test_initial_row_is_the_initial_condition(scenario, engine):
     """Row 0 is sampled before the first step, so it holds the scenario's initial state."""
     require_pair(scenario, engine)
-    spec = make_spec(scenario, engine, dt=DT, duration=10 * DT, params={"theta0": 0.7})
+    dt = _dt(scenario)
+    spec = make_spec(scenario, engine, dt=dt, duration=10 * dt)
     record = execute(spec, keep_trajectory=True)
-    assert record.trajectory["theta"][0] == pytest.approx(0.7, abs=1e-12)
-    assert record.trajectory["theta_dot"][0] == pytest.approx(0.0, abs=1e-12)
+    assert record.status == OK, record.message
+    expected = SCENARIOS[scenario].initial_channels(SCENARIOS[scenario].make_params())
+    assert expected, "a scenario states its initial state"
+    checked = 0
+    for name, value in expected.items():
+        if record.trajectory.has(name):
+            # Engines store positions in float32 here and there (pymunk's Vec2d is double;
+            # Bullet's API returns doubles of its btScalar): 1e-9 of the value's scale.
+            assert record.trajectory[name][0] == pytest.approx(value, rel=1e-9, abs=1e-9), name
+            checked += 1
+    assert checked, f"{engine} measures none of {sorted(expected)}"
+
+
+@pytest.mark.parametrize(("scenario", "engine"), PAIRS)
+def test_observables_are_formed_as_their_kind_says(scenario, engine):
+    require_pair(scenario, engine)
+    dt = _dt(scenario)
+    record = execute(make_spec(scenario, engine, dt=dt, duration=DURATION))
+    assert record.status == OK, record.message
+    for spec in SCENARIOS[scenario].observables:
+        comparison = record.observables[spec.name]
+        if comparison.measured is None:
+            assert comparison.note, f"{spec.name} is unavailable without saying why"
+            continue
+        assert comparison.abs_error is not None and comparison.abs_error >= 0, spec.name
+        if spec.kind is Kind.DEVIATION:
+            assert comparison.reference == 0.0 and comparison.rel_error is None, spec.name
+        elif spec.kind is Kind.ANGLE:
+            assert comparison.abs_error <= np.pi and comparison.rel_error is None, spec.name
+        elif spec.kind is Kind.FLAG:
+            assert comparison.abs_error in (0.0, 1.0), spec.name
+        elif comparison.reference != 0:
+            assert comparison.rel_error == pytest.approx(
+                comparison.abs_error / abs(comparison.reference), rel=1e-12
+            ), spec.name
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_scenario_declares_what_the_harness_needs(scenario):
+    chosen = SCENARIOS[scenario]
+    params = chosen.make_params()
+    assert chosen.summary and chosen.version
+    for spec in chosen.observables:
+        for channel in spec.requires:
+            assert channel in chosen.channel_names, f"{spec.name} requires unknown {channel}"
+    for described in params.describe():
+        assert described["unit"] and described["doc"], f"parameter {described['name']}"
+    plan = chosen.report_plan(quick=True)
+    full = chosen.report_plan()
+    for option_engine, options in (*plan.option_sets, *full.option_sets):
+        ENGINES[option_engine].check_options(options)  # every planned option set is valid
+    assert full.cases, "the report has at least one table case"
 
 
 @pytest.mark.parametrize("engine", list(ENGINES))

@@ -20,10 +20,14 @@ PARAMS = SCENARIOS["pendulum"].make_params({"length": 0.7, "mass": 2.5, "g": 9.7
 
 @pytest.mark.parametrize("integrator", ["Euler", "RK4", "implicit", "implicitfast"])
 def test_mujoco_model_carries_the_parameters(integrator):
+    options = {"integrator": integrator, "cone": "elliptic", "impratio": 3, "noslip_iterations": 7}
     simulation = ENGINES["mujoco"].open(
-        SCENARIOS["pendulum"], PARAMS, 0.004, {"integrator": integrator}
+        SCENARIOS["pendulum"], PARAMS, 0.004, ENGINES["mujoco"].check_options(options)
     )
     model = simulation.model
+    assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    assert model.opt.impratio == 3
+    assert model.opt.noslip_iterations == 7
     assert model.opt.timestep == 0.004
     assert model.opt.integrator == getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     assert model.opt.gravity[2] == -9.7
