@@ -57,6 +57,52 @@ def _engine_options(items: Sequence[str]) -> dict[str, dict[str, str]]:
     return grouped
 
 
+def _scoped_params(items: Sequence[str], scenarios: Sequence[str]) -> dict[str, dict[str, str]]:
+    """``--param`` values per selected scenario.
+
+    ``NAME=V`` applies to every selected scenario that has a parameter NAME and is an
+    error only if none has it; ``SCENARIO.NAME=V`` applies to that scenario alone (which
+    must be selected and have NAME) and wins over an unscoped NAME for it.
+    """
+    general: dict[str, str] = {}
+    scoped: dict[str, dict[str, str]] = {name: {} for name in scenarios}
+    for key, value in _pairs(items, "--param"):
+        owner, dot, name = key.rpartition(".")
+        if not dot:
+            having = [s for s in scenarios if name in get_scenario(s).params_type.field_names()]
+            if not having:
+                raise UsageError(
+                    f"--param {name}: no selected scenario has a parameter {name!r} "
+                    f"(scenarios: {', '.join(scenarios)}; see `mechval list`)"
+                )
+            general[name] = value
+            continue
+        get_scenario(owner)
+        if owner not in scenarios:
+            raise UsageError(
+                f"--param {key} is for scenario {owner!r}, which is not selected "
+                f"(scenarios: {', '.join(scenarios)})"
+            )
+        known = get_scenario(owner).params_type.field_names()
+        if name not in known:
+            raise UsageError(
+                f"--param {key}: scenario {owner!r} has no parameter {name!r} "
+                f"(parameters: {', '.join(known)})"
+            )
+        scoped[owner][name] = value
+    return {
+        scenario: {
+            **{
+                k: v
+                for k, v in general.items()
+                if k in get_scenario(scenario).params_type.field_names()
+            },
+            **scoped[scenario],
+        }
+        for scenario in scenarios
+    }
+
+
 def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
     """Every (scenario, engine, dt) the filters select, validated; no engine is built."""
     scenarios = args.scenario or list(SCENARIOS)
@@ -65,7 +111,7 @@ def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
         get_scenario(name)
     for name in engines:
         get_engine(name)
-    params = dict(_pairs(args.param, "--param"))
+    params = _scoped_params(args.param, scenarios)
     options = _engine_options(args.option)
     for engine, engine_options in options.items():
         get_engine(engine).check_options(engine_options)
@@ -84,7 +130,7 @@ def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
                         engine,
                         dt=dt,
                         duration=args.duration,
-                        params=params,
+                        params=params[scenario],
                         options=options.get(engine),
                     )
                 )
@@ -134,43 +180,64 @@ def _print_table(records: list[RunRecord]) -> None:
                 print(f"  note: {record.spec.engine} {record.status}: {record.message}")
 
 
+def describe_scenario(scenario) -> dict:
+    """A scenario as ``mechval list --format json`` prints it."""
+    params = scenario.make_params()
+    return {
+        "name": scenario.name,
+        "version": scenario.version,
+        "summary": scenario.summary,
+        "params": scenario.params_type.describe(),
+        "observables": [
+            {"name": o.name, "unit": o.unit, "kind": str(o.kind), "doc": o.doc}
+            for o in scenario.observables
+        ],
+        # With its default parameters and each engine's default profile.
+        "engines": {
+            engine.name: scenario.unsupported_reason(engine.name, params, engine.default_options())
+            or "supported"
+            for engine in ENGINES.values()
+        },
+    }
+
+
+def describe_engine(engine) -> dict:
+    """An engine as ``mechval list --format json`` prints it."""
+    return {
+        "name": engine.name,
+        "version": engine.version(),
+        "installed": engine.available(),
+        "install": f"python -m pip install {engine.distribution}",
+        "profile": engine.profile_doc,
+        "options": [
+            {"name": o.name, "default": o.default, "choices": o.choices, "doc": o.doc}
+            for o in engine.options
+        ],
+    }
+
+
 def cmd_list(args: argparse.Namespace) -> int:
-    """Scenarios and engines, with versions and whether each engine imports."""
-    scenarios = [
-        {
-            "name": s.name,
-            "version": s.version,
-            "summary": s.summary,
-            "params": s.make_params().as_dict(),
-            "observables": list(s.observable_names),
-            "unsupported": dict(s.unsupported),
-        }
-        for s in SCENARIOS.values()
-    ]
-    engines = [
-        {
-            "name": e.name,
-            "version": e.version(),
-            "available": e.available(),
-            "options": {o.name: o.default for o in e.options},
-            "install": f"python -m pip install {e.distribution}",
-        }
-        for e in ENGINES.values()
-    ]
+    """Scenarios and engines, with versions, parameters, and whether each engine imports."""
+    scenarios = [describe_scenario(s) for s in SCENARIOS.values()]
+    engines = [describe_engine(e) for e in ENGINES.values()]
     if args.format == "json":
         print(json.dumps({"scenarios": scenarios, "engines": engines}, indent=2))
         return 0
     print("scenarios:")
     for s in scenarios:
-        params = ", ".join(f"{k}={v:g}" for k, v in s["params"].items())
+        params = ", ".join(
+            f"{p['name']}={p['default']:g} {p['unit']}".rstrip() for p in s["params"]
+        )
         print(f"  {s['name']} (v{s['version']}): {s['summary']}")
         print(f"      params: {params}")
-        for engine, reason in s["unsupported"].items():
-            print(f"      not in {engine}: {reason}")
+        print(f"      observables: {', '.join(o['name'] for o in s['observables'])}")
+        for engine, support in s["engines"].items():
+            if support != "supported":
+                print(f"      not in {engine}: {support}")
     print("engines:")
     for e in engines:
-        state = "ok" if e["available"] else f"not installed ({e['install']})"
-        options = ", ".join(f"{k}={v}" for k, v in e["options"].items())
+        state = "ok" if e["installed"] else f"not installed ({e['install']})"
+        options = ", ".join(f"{o['name']}={o['default']}" for o in e["options"])
         print(f"  {e['name']} {e['version']}: {state}; options: {options}")
     return 0
 
@@ -258,7 +325,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="scenario parameter (repeatable), e.g. theta0=2.0; see `mechval list`",
+        help="scenario parameter (repeatable): NAME=VALUE for every selected scenario that "
+        "has NAME, SCENARIO.NAME=VALUE for one, e.g. theta0=2.0 or bounce.height=1; "
+        "see `mechval list`",
     )
     run.add_argument(
         "--dt",

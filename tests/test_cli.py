@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from mechval.engines import ENGINES
+from mechval.scenarios import SCENARIOS
 
 MECHVAL = [sys.executable, "-m", "mechval.cli"]
 
@@ -128,8 +129,43 @@ def test_list_names_engines_with_versions(tmp_path):
     listing = json.loads(result.stdout)
     engines = {e["name"]: e for e in listing["engines"]}
     assert set(engines) == {"mujoco", "bullet", "pymunk", "textbook"}
-    assert all(e["available"] and e["version"] != "not installed" for e in engines.values())
+    assert all(e["installed"] and e["version"] != "not installed" for e in engines.values())
+    assert all(o["doc"] for e in engines.values() for o in e["options"])
+    scenarios = {s["name"]: s for s in listing["scenarios"]}
     assert listing["scenarios"][0]["name"] == "pendulum"
+    for name, scenario in scenarios.items():
+        assert scenario["version"] and scenario["summary"], name
+        assert {p["name"] for p in scenario["params"]} == set(
+            SCENARIOS[name].params_type.field_names()
+        )
+        assert all(p["unit"] for p in scenario["params"]), name
+        assert [o["name"] for o in scenario["observables"]] == list(
+            SCENARIOS[name].observable_names
+        )
+        assert set(scenario["engines"]) == set(engines), name
+    assert scenarios["pendulum"]["engines"]["mujoco"] == "supported"
+
+
+def test_a_scoped_param_applies_to_its_scenario_alone(tmp_path):
+    result = mechval(
+        "run",
+        "--scenario",
+        "pendulum",
+        "--engine",
+        "textbook",
+        "--param",
+        "theta0=0.5",
+        "--param",
+        "pendulum.theta0=0.25",
+        "--duration",
+        "1",
+        "--quiet",
+        "--format",
+        "json",
+        cwd=tmp_path,
+    )
+    (record,) = json.loads(result.stdout)
+    assert record["params"]["theta0"] == 0.25  # the scoped value wins for its scenario
 
 
 BAD_INPUTS = [
@@ -137,7 +173,15 @@ BAD_INPUTS = [
     pytest.param(["--engine", "ode"], "unknown engine 'ode'", id="unknown-engine"),
     pytest.param(["--param", "theta0=abc"], "parameter theta0 must be a number", id="nan-param"),
     pytest.param(["--param", "theta0"], "--param expects NAME=VALUE", id="param-syntax"),
-    pytest.param(["--param", "bob=1"], "unknown parameter 'bob'", id="unknown-param"),
+    pytest.param(
+        ["--param", "bob=1"], "no selected scenario has a parameter 'bob'", id="unknown-param"
+    ),
+    pytest.param(
+        ["--param", "pendulum.bob=1"],
+        "scenario 'pendulum' has no parameter 'bob'",
+        id="scoped-unknown",
+    ),
+    pytest.param(["--param", "nope.theta0=1"], "unknown scenario 'nope'", id="scoped-scenario"),
     pytest.param(["--param", f"theta0={math.pi!r}"], "upright equilibrium", id="theta0-is-pi"),
     pytest.param(["--dt", "0"], "dt must be a finite number > 0", id="dt-zero"),
     pytest.param(["--dt", "-0.01"], "dt must be a finite number > 0", id="dt-negative"),
