@@ -114,3 +114,44 @@ def test_free_bob_energy_comes_from_its_own_state(engine, options):
     assert energy[0] / weight_length == pytest.approx(exact_e0, abs=1e-12)
     drift = abs(energy / weight_length - exact_e0).max()
     assert record.observables["energy_drift"].measured == pytest.approx(drift, rel=1e-12)
+
+
+def test_bullet_multibody_joint_velocity_is_not_capped():
+    # Bullet clamps multibody joint speeds at 100 rad/s by default (bullet3 #1890); the
+    # adapter raises the cap. A rotation at 150 rad/s (e ≈ 1150) would turn at 100 rad/s
+    # under the cap, a period error of ~50%; raised, the error is the integrator's
+    # (semi-implicit Euler at h = ω dt = 0.015: ~1e-8).
+    record = execute(
+        make_spec(
+            "pendulum",
+            "bullet",
+            dt=1e-4,
+            duration=1.0,
+            params={"theta0": 0.0, "omega0": 150.0},
+        )
+    )
+    assert record.status == "ok", record.message
+    assert record.observables["period"].rel_error < 1e-6
+
+
+@pytest.mark.parametrize("coordinates", ["floating_base", "maximal"])
+def test_bullet_free_bob_variants_are_what_they_say(coordinates):
+    """floating_base is a multibody (its constraint state is readable); maximal is
+    pybullet's rigid body (useMaximalCoordinates), whose constraint state is not."""
+    options = ENGINES["bullet"].check_options({"coordinates": coordinates})
+    client = p.connect(p.DIRECT)
+    try:
+        build_bullet(p, client, PARAMS, options)
+        bob = p.getNumBodies(physicsClientId=client) - 1
+        mass, _, inertia = p.getDynamicsInfo(bob, -1, physicsClientId=client)[:3]
+        assert mass == 2.5
+        assert inertia[0] == pytest.approx(BULLET_MAXIMAL_INERTIA_RATIO * 2.5 * 0.7**2)
+        constraint = p.getConstraintUniqueId(0, physicsClientId=client)
+        p.stepSimulation(physicsClientId=client)
+        if coordinates == "maximal":
+            with pytest.raises(p.error):
+                p.getConstraintState(constraint, physicsClientId=client)
+        else:
+            assert len(p.getConstraintState(constraint, physicsClientId=client)) == 3  # a force
+    finally:
+        p.disconnect(client)
