@@ -5,9 +5,11 @@ conformance tests pick it up by themselves.
 """
 
 from mechval.scenarios.base import Comparison, Scenario, ScenarioParams, Trajectory
+from mechval.scenarios.incline import Incline
 from mechval.scenarios.pendulum import Pendulum
+from mechval.scenarios.slide import Slide
 
-SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(),)}
+SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(), Incline(), Slide())}
 """Every scenario, by name."""
 
 

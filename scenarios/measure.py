@@ -277,3 +277,63 @@ def rest_time(times, speed, threshold: float) -> float | None:
     s0, s1 = speed[last], speed[last + 1]
     fraction = (s0 - threshold) / (s0 - s1) if s0 != s1 else 1.0
     return float(times[last] + fraction * (times[last + 1] - times[last]))
+
+
+# --- sliding and sticking (friction) ---------------------------------------------------
+
+
+def mean_rate(times, values, since: float) -> float:
+    """Mean rate of change of ``values`` from the first sample at or after ``since`` to the
+    last, (y_end − y_start)/(t_end − t_start): a creep speed from a position. Needs two
+    samples in the window."""
+    times, values = np.asarray(times, dtype=float), np.asarray(values, dtype=float)
+    start = int(np.searchsorted(times, since))
+    if start >= len(times) - 1:
+        raise ValueError(f"mean_rate needs two samples at or after t = {since!r}")
+    return float((values[-1] - values[start]) / (times[-1] - times[start]))
+
+
+class LineOffsets(NamedTuple):
+    """Points in a plane measured from a straight line through ``origin``."""
+
+    along: np.ndarray
+    """Signed distance along the line's direction, m."""
+    across: np.ndarray
+    """Distance from the line, ≥ 0, m."""
+
+
+def line_offsets(x, y, origin: tuple[float, float], heading: float) -> LineOffsets:
+    """Where points (x, y) lie relative to the line through ``origin`` at angle ``heading``
+    (rad, from the x axis): how far along it, and how far off it."""
+    dx = np.asarray(x, dtype=float) - origin[0]
+    dy = np.asarray(y, dtype=float) - origin[1]
+    cos, sin = math.cos(heading), math.sin(heading)
+    return LineOffsets(dx * cos + dy * sin, np.abs(dy * cos - dx * sin))
+
+
+def stop_time(times, speed, threshold: float) -> float | None:
+    """When a body decelerating to rest stops: where the line fitted to its speed on the
+    last samples above ``threshold`` (those within 3 ``threshold``, two at least) reaches
+    zero; where there are fewer, the time from which the speed stays at or below
+    ``threshold`` (:func:`rest_time`). None if the body never rests.
+
+    ``threshold`` must sit above any jitter of the body at rest (a first-order integrator
+    chatters at up to one step's speed change there). The fit carries the speed on to
+    zero, exact for a constant deceleration, where :func:`rest_time` alone would be early
+    by threshold/deceleration; the first sample at rest is left out of it, since an
+    integrator that overshoots zero speed reflects that sample off the line.
+    """
+    times, speed = np.asarray(times, dtype=float), np.asarray(speed, dtype=float)
+    rest = rest_time(times, speed, threshold)
+    above = np.flatnonzero(speed > threshold)
+    if rest is None or above.size == 0:
+        return rest
+    last = first = int(above[-1])
+    while first > 0 and threshold < speed[first - 1] <= 3 * threshold:
+        first -= 1
+    if last == first:
+        return rest
+    line = fit_line(times[first : last + 1], speed[first : last + 1])
+    if not line.slope < 0:
+        return rest
+    return -line.intercept / line.slope

@@ -1,0 +1,644 @@
+"""A block released on an incline under Coulomb friction (PHYSICS.md §2).
+
+A flat box lies on a level plane under tilted gravity g(sin α, 0, −cos α) (ENGINE_NOTES:
+the same physics as a tilted plane, with exact contact geometry), so +x points down the
+slope and s is the box's x. From speed v0 down the slope (negative: thrown up it) the
+exact motion runs through sliding up, stopping, sticking or sliding down
+(:func:`mechval.analytic.friction.incline_motion`), static and dynamic coefficient both μ.
+
+Models: MuJoCo, a box geom on a free joint (what users build; up to four contact points,
+each with its own friction pyramid); Bullet, a box on three prismatic links (reduced
+coordinates: no rotation) or a free box (floating-base multibody, or pybullet's
+maximal-coordinate body); pymunk, a box polygon on a segment, in the x–y plane; textbook,
+s̈ = g sin α − μ g cos α sign(ṡ) with the stick rule at ṡ = 0 exactly. The box builders
+here serve the level slide too (:mod:`mechval.scenarios.slide`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from mechval.analytic import friction as exact
+from mechval.engines import contact
+from mechval.engines.bullet_engine import BulletModel, free_multibody
+from mechval.engines.mujoco_engine import MujocoModel
+from mechval.engines.pymunk_engine import PymunkModel
+from mechval.engines.textbook import METHODS, SecondOrderODE
+from mechval.scenarios import measure
+from mechval.scenarios.base import (
+    ChannelSpec,
+    Comparison,
+    Kind,
+    Measurement,
+    ObservableSpec,
+    Scenario,
+    ScenarioParams,
+    Trajectory,
+    param,
+)
+from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
+
+HALF_SIZE = (0.1, 0.1, 0.05)
+"""Half extents of the box, m: flat (10 cm high, 20 cm square), so that it would tip only
+for μ > 2 (the friction at its base against its weight's lever)."""
+
+PLANE_HALF_LENGTH = 1000.0
+"""Half length of pymunk's ground segment, m: far beyond any run's travel."""
+
+# --- the box on a level plane, in each engine ---------------------------------------------
+
+
+@dataclass(frozen=True)
+class Block:
+    """A box resting on a level plane (normal +z) from (0, 0), as both friction scenarios
+    lay it; ``columns`` says which row index each quantity goes to (the others are not
+    read)."""
+
+    gravity: tuple[float, float, float]
+    """Gravity in the plane's frame, m/s² (x, y along the plane)."""
+    velocity: tuple[float, float]
+    """Initial velocity along the plane, m/s."""
+    friction: float
+    """Coulomb coefficient μ of the box on the plane."""
+    mass: float
+    """Mass of the box, kg."""
+    columns: Mapping[str, int]
+    """Row index of each of x, y, vx, vy (the box's centre, m and m/s) and normal_force
+    (the plane's normal force on the box, N) that the scenario samples."""
+
+
+def block_mujoco(block: Block, options) -> MujocoModel:
+    """A box geom on a free joint over a plane; the normal force from a touch sensor whose
+    site box encloses the geom, the sum of its contacts' normal forces (mj_contactForce)."""
+    hx, hy, hz = HALF_SIZE
+    moving, ground = contact.mujoco_sliding_friction_pair(block.friction)
+    solref = contact.mujoco_resting_solref(
+        options["contact_timeconst"], options["contact_stiffness"]
+    )
+    solref_text = f"{solref[0]!r} {solref[1]!r}"
+    gx, gy, gz = block.gravity
+    xml = f"""
+<mujoco model="block">
+  <option gravity="{gx!r} {gy!r} {gz!r}"/>
+  <worldbody>
+    <geom name="ground" type="plane" size="0 0 1" friction="{ground!r} 0.005 0.0001"
+          solref="{solref_text}"/>
+    <body name="block" pos="0 0 {hz!r}">
+      <freejoint/>
+      <geom name="box" type="box" size="{hx!r} {hy!r} {hz!r}" mass="{block.mass!r}"
+            friction="{moving!r} 0.005 0.0001" solref="{solref_text}"/>
+      <site name="touch" type="box" size="{1.1 * hx!r} {1.1 * hy!r} {1.2 * hz!r}"/>
+    </body>
+  </worldbody>
+  <sensor>
+    <touch name="normal_force" site="touch"/>
+  </sensor>
+</mujoco>"""
+    columns = dict(block.columns)
+    state_columns = [(columns[name], i) for i, name in ((0, "x"), (1, "y")) if name in columns]
+    # qvel of a free joint: linear velocity (world frame) first.
+    state_columns += [
+        (columns[name], 7 + i) for i, name in ((0, "vx"), (1, "vy")) if name in columns
+    ]
+    normal = columns.get("normal_force")
+
+    def initialise(model, data):
+        data.qvel[0], data.qvel[1] = block.velocity
+
+    def read_state(model, data, row):
+        state = (*data.qpos, *data.qvel)
+        for column, index in state_columns:
+            row[column] = state[index]
+
+    def read_sensors(model, data, row):
+        if normal is not None:
+            row[normal] = data.sensordata[0]
+
+    def read_rollout(model, states, sensordata, values):
+        # Full-physics state: [time, qpos (7), qvel (6), ...].
+        for column, index in state_columns:
+            values[:, column] = states[:, 1 + index]
+        if normal is not None:
+            values[:, normal] = sensordata[:, 0]
+
+    return MujocoModel(
+        xml=xml,
+        initialise=initialise,
+        read_state=read_state,
+        read_sensors=read_sensors,
+        read_rollout=read_rollout,
+    )
+
+
+def block_bullet(p, client, block: Block, options) -> BulletModel:
+    """A box on a static plane: on three prismatic links x, y, z (``coordinates=reduced``,
+    it cannot turn), else a free box (floating-base multibody or maximal-coordinate body).
+    The normal force is the sum of ``getContactPoints`` normalForce after the step."""
+    p.setGravity(*block.gravity, physicsClientId=client)
+    moving, fixed = contact.product_pair(block.friction)
+    plane_shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=client)
+    ground = p.createMultiBody(0, plane_shape, physicsClientId=client)
+    box_shape = p.createCollisionShape(
+        p.GEOM_BOX, halfExtents=list(HALF_SIZE), physicsClientId=client
+    )
+    hz = HALF_SIZE[2]
+    vx, vy = block.velocity
+    reduced = options["coordinates"] == "reduced"
+    if reduced:
+        # Massless x and y links carry the massive z link and the box: the joints' values
+        # are the box's displacement, their velocities its velocity.
+        body = p.createMultiBody(
+            baseMass=0,
+            basePosition=[0, 0, hz],
+            linkMasses=[0, 0, block.mass],
+            linkCollisionShapeIndices=[-1, -1, box_shape],
+            linkVisualShapeIndices=[-1, -1, -1],
+            linkPositions=[[0, 0, 0]] * 3,
+            linkOrientations=[[0, 0, 0, 1]] * 3,
+            linkInertialFramePositions=[[0, 0, 0]] * 3,
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * 3,
+            linkParentIndices=[0, 1, 2],
+            linkJointTypes=[p.JOINT_PRISMATIC] * 3,
+            linkJointAxis=[[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+            physicsClientId=client,
+        )
+        box_link = 2
+        p.resetJointState(body, 0, 0.0, vx, physicsClientId=client)
+        p.resetJointState(body, 1, 0.0, vy, physicsClientId=client)
+    else:
+        flag = {"useMaximalCoordinates": 1} if options["coordinates"] == "maximal" else {}
+        body = p.createMultiBody(
+            baseMass=block.mass,
+            baseCollisionShapeIndex=box_shape,
+            basePosition=[0, 0, hz],
+            physicsClientId=client,
+            **flag,
+        )
+        box_link = -1
+        p.resetBaseVelocity(body, [vx, vy, 0.0], [0.0, 0.0, 0.0], physicsClientId=client)
+    free_multibody(p, client, body)
+    p.changeDynamics(body, box_link, lateralFriction=moving, physicsClientId=client)
+    p.changeDynamics(ground, -1, lateralFriction=fixed, physicsClientId=client)
+    if options["contact_processing_threshold"] is not None:
+        for each, link in ((body, box_link), (ground, -1)):
+            p.changeDynamics(
+                each,
+                link,
+                contactProcessingThreshold=options["contact_processing_threshold"],
+                physicsClientId=client,
+            )
+    columns = dict(block.columns)
+    normal = columns.get("normal_force")
+
+    def read_state(row):
+        if reduced:
+            (x, vx), (y, vy) = (
+                state[:2] for state in p.getJointStates(body, [0, 1], physicsClientId=client)
+            )
+        else:
+            (x, y, _), _ = p.getBasePositionAndOrientation(body, physicsClientId=client)
+            (vx, vy, _), _ = p.getBaseVelocity(body, physicsClientId=client)
+        for name, value in (("x", x), ("y", y), ("vx", vx), ("vy", vy)):
+            if name in columns:
+                row[columns[name]] = value
+
+    def read_forces(row, dt):
+        if normal is not None:
+            points = p.getContactPoints(body, ground, physicsClientId=client)
+            row[normal] = sum(point[9] for point in points)
+
+    return BulletModel(read_state, read_forces)
+
+
+def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
+    """A box polygon (it may turn) on a long static segment, in pymunk's x–y plane: the
+    plane's x axis only, y up. The normal force is the vertical part of the arbiters'
+    ``total_impulse`` over dt (normal and friction impulses together; the ground is level)."""
+    gx, _, gz = block.gravity
+    space.gravity = (gx, gz)
+    hx, _, hz = HALF_SIZE
+    moving, fixed = contact.product_pair(block.friction)
+    body = pymunk.Body(block.mass, pymunk.moment_for_box(block.mass, (2 * hx, 2 * hz)))
+    body.position = (0.0, hz)
+    body.velocity = (block.velocity[0], 0.0)
+    box = pymunk.Poly.create_box(body, (2 * hx, 2 * hz))
+    box.friction = moving
+    ground = pymunk.Segment(
+        space.static_body, (-PLANE_HALF_LENGTH, 0.0), (PLANE_HALF_LENGTH, 0.0), 0.0
+    )
+    ground.friction = fixed
+    space.add(body, box, ground)
+    columns = dict(block.columns)
+    normal = columns.get("normal_force")
+
+    def read_state(row):
+        for name, value in (("x", body.position.x), ("vx", body.velocity.x)):
+            if name in columns:
+                row[columns[name]] = value
+
+    def read_forces(row, dt):
+        if normal is not None:
+            impulses = []
+            body.each_arbiter(lambda arbiter: impulses.append(abs(arbiter.total_impulse.y)))
+            row[normal] = sum(impulses) / dt
+
+    return PymunkModel(read_state, read_forces)
+
+
+# --- the incline ------------------------------------------------------------------------
+
+S, V, NORMAL = range(3)
+
+STICK_SPEED = 0.05
+"""m/s: the block sticks if its speed stays at or below this over the run's second half.
+A block sliding 1° past the friction angle (μ = 0.5) gains 0.19 m/s each second; a stuck
+one creeps in a soft contact or chatters in a first-order integrator (up to one step's
+speed change, g(sin α + μ cos α) dt ≈ 0.011 m/s at dt = 1 ms): 0.05 m/s lies between.
+How fast a stuck block creeps is the creep_speed observable's to say."""
+
+
+@dataclass(frozen=True)
+class InclineParams(ScenarioParams):
+    """Parameters of the block on an incline."""
+
+    angle: float = param(0.5, "rad", "incline angle α, in [0, π/2)")
+    friction: float = param(0.5, "1", "Coulomb coefficient μ >= 0, static = dynamic")
+    speed: float = param(0.0, "m/s", "initial speed down the slope (negative: up it)")
+    mass: float = param(1.0, "kg", "block mass (> 0)")
+    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+
+    def __post_init__(self):
+        self.require_between("angle", self.angle, 0.0, math.pi / 2, open_high=True)
+        self.require_nonnegative("friction", self.friction)
+        self.require_positive("mass", self.mass)
+        self.require_positive("g", self.g)
+
+
+def _block(params: InclineParams) -> Block:
+    return Block(
+        gravity=contact.incline_gravity(params.angle, params.g),
+        velocity=(params.speed, 0.0),
+        friction=params.friction,
+        mass=params.mass,
+        columns={"x": S, "vx": V, "normal_force": NORMAL},
+    )
+
+
+def build_mujoco(params: InclineParams, options) -> MujocoModel:
+    """The box on a free joint under tilted gravity."""
+    return block_mujoco(_block(params), options)
+
+
+def build_bullet(p, client, params: InclineParams, options) -> BulletModel:
+    """The box under tilted gravity, in the coordinates of ``options["coordinates"]``."""
+    return block_bullet(p, client, _block(params), options)
+
+
+def build_pymunk(pymunk, space, params: InclineParams, options) -> PymunkModel:
+    """The box on a segment under tilted gravity, in the slope's vertical plane."""
+    return block_pymunk(pymunk, space, _block(params), options)
+
+
+def build_textbook(params: InclineParams, options) -> SecondOrderODE:
+    """s̈ = g sin α − μ g cos α sign(ṡ); at ṡ = 0 exactly it stays at rest where static
+    friction can hold it (tan α <= μ), else it starts down at g(sin α − μ cos α). The
+    right-hand side jumps at ṡ = 0, which a step almost never lands on: how each method
+    chatters or creeps there is what it shows."""
+    pull = params.g * math.sin(params.angle)
+    grip = params.friction * params.g * math.cos(params.angle)
+
+    def acceleration(q, v):
+        if v[0] == 0.0:
+            return np.array([max(pull - grip, 0.0)])
+        return np.array([pull - math.copysign(grip, v[0])])
+
+    def write_channels(q, v, row):
+        row[S] = q[0]
+        row[V] = v[0]
+        row[NORMAL] = math.nan
+
+    return SecondOrderODE(
+        q0=np.array([0.0]),
+        v0=np.array([params.speed]),
+        acceleration=acceleration,
+        write_channels=write_channels,
+    )
+
+
+# --- observables ------------------------------------------------------------------------
+
+
+def incline_motion(params: InclineParams, times) -> exact.InclineMotion:
+    """The exact motion at ``times`` (static = dynamic coefficient μ)."""
+    return exact.incline_motion(
+        times,
+        params.angle,
+        params.speed,
+        static_friction=params.friction,
+        dynamic_friction=params.friction,
+        g=params.g,
+    )
+
+
+def _second_half(run: Measurement) -> tuple[float, str | None]:
+    """Half the run's time, and what the exact block does over the second half: "rest",
+    "slides" (down the slope, at g(sin α − μ cos α)), or None (still in its first phase)."""
+    params, times = run.params, run.trajectory.times
+    half = 0.5 * times[-1]
+    motion = run.reference(times[-1])
+    if motion.stop_time <= half:
+        return half, "rest" if motion.sticks else "slides"
+    if not exact.sticks_on_incline(params.angle, params.friction) and params.speed >= 0:
+        return half, "slides"  # from the start, never stopping
+    return half, None
+
+
+def _sticks(run: Measurement) -> Comparison:
+    half, phase = _second_half(run)
+    if phase is None:
+        return Comparison.unavailable("the exact block is still in its first phase at half time")
+    speeds = np.abs(run.trajectory["v"][run.trajectory.times >= half])
+    fastest = float(np.max(speeds))
+    return measure.flag(
+        float(fastest <= STICK_SPEED),
+        float(phase == "rest"),
+        note=f"largest speed over the second half {fastest:.3g} m/s (sticks at or below "
+        f"{STICK_SPEED:g} m/s)",
+    )
+
+
+def _creep_speed(run: Measurement) -> Comparison:
+    half, phase = _second_half(run)
+    if phase != "rest":
+        return Comparison.unavailable("the exact block is not at rest over the second half")
+    creep = measure.mean_rate(run.trajectory.times, run.trajectory["s"], half)
+    where = "down" if creep >= 0 else "up"
+    return Comparison.of(abs(creep), 0.0, kind=Kind.DEVIATION, note=f"creeps {where} the slope")
+
+
+def _acceleration(run: Measurement) -> Comparison:
+    half, phase = _second_half(run)
+    if phase != "slides":
+        return Comparison.unavailable("the exact block does not slide over the second half")
+    params, times = run.params, run.trajectory.times
+    window = times >= half
+    line = measure.fit_line(times[window], run.trajectory["v"][window])
+    exact_acceleration = exact.incline_acceleration(params.angle, params.friction, g=params.g)
+    return measure.relative(
+        line.slope, exact_acceleration, note=f"largest residual of the fit {line.residual:.3g} m/s"
+    )
+
+
+def _displacement(run: Measurement) -> Comparison:
+    s = run.trajectory["s"]
+    return measure.relative(s[-1] - s[0], run.reference(run.trajectory.times[-1]).s)
+
+
+def _normal_force(run: Measurement) -> Comparison:
+    params, times = run.params, run.trajectory.times
+    force = run.trajectory["normal_force"]
+    weight = params.mass * params.g * math.cos(params.angle)
+    late = force[times >= 0.5 * times[-1]]
+    worst = int(np.argmax(np.abs(force - weight)))
+    return measure.relative(
+        float(np.mean(late)),
+        weight,
+        note=f"mean over the second half; largest |N − m g cos α| {abs(force[worst] - weight):.3g} "
+        f"N at t = {times[worst]:.4g} s",
+    )
+
+
+# --- the report's plan --------------------------------------------------------------------
+
+FRICTION = 0.5
+"""μ of every case of the report: friction angle atan 0.5 = 26.57°."""
+
+FRICTION_ANGLE = math.atan(FRICTION)
+
+DEGREE = math.pi / 180
+
+
+def _case(label: str, angle: float, speed: float = 0.0) -> Case:
+    return Case(label, {"angle": angle, "friction": FRICTION, "speed": speed})
+
+
+BELOW = _case("from rest 1° below the friction angle", FRICTION_ANGLE - DEGREE)
+"""Must stick: static friction holds with 1.7 % to spare, where soft contacts creep."""
+ABOVE = _case("from rest 1° above the friction angle", FRICTION_ANGLE + DEGREE)
+"""Must slide, slowly: a = 0.19 m/s²."""
+STEEP = _case("from rest at α = 0.8 rad", 0.8)
+"""Slides at a = 3.6 m/s²."""
+THROWN_DOWN = _case("thrown down at 1 m/s, α = 0.3 rad: slows and sticks", 0.3, 1.0)
+"""Decelerates at 1.8 m/s², stops after 0.56 s, then must stick."""
+THROWN_UP_STICKS = _case("thrown up at 2 m/s, α = 0.3 rad: stops and sticks", 0.3, -2.0)
+"""Decelerates at 7.6 m/s², stops after 0.26 s, 0.26 m up, then must stick."""
+THROWN_UP_RETURNS = _case("thrown up at 2 m/s, α = 0.8 rad: stops and slides back", 0.8, -2.0)
+"""Decelerates at 10.5 m/s², stops after 0.19 s, then slides back down at 3.6 m/s²."""
+
+OPTION_SETS = (
+    ("mujoco", {}),
+    ("mujoco", {"noslip_iterations": 10}),
+    ("mujoco", {"cone": "elliptic"}),
+    ("mujoco", {"cone": "elliptic", "impratio": 10}),
+    ("mujoco", {"cone": "elliptic", "noslip_iterations": 10}),
+    ("bullet", {}),
+    ("bullet", {"cone_friction": "off"}),
+    ("bullet", {"coordinates": "floating_base"}),
+    ("bullet", {"coordinates": "maximal"}),
+    ("pymunk", {}),
+    ("pymunk", {"iterations": 50}),
+    ("textbook", {}),
+    *(("textbook", {"method": method}) for method in METHODS),
+)
+"""Default profiles first; then MuJoCo's friction options (no-slip on the pyramid, the
+elliptic cone, its impratio, no-slip on it), Bullet's two-direction pyramid and its free
+boxes, pymunk's iterations, the four textbook methods."""
+
+
+def _exact_displacement(params: InclineParams, duration: float) -> float:
+    return float(incline_motion(params, duration).s)
+
+
+class Incline(Scenario):
+    """A block on an incline: sticks below the friction angle, slides above it."""
+
+    name = "incline"
+    version = "1"
+    summary = "block on an incline with Coulomb friction: sticks iff tan α <= μ, else slides (§2)"
+    params_type = InclineParams
+    default_duration = 2.0
+    channels = (
+        ChannelSpec("s", "m", "position of the block's centre down the slope (x)"),
+        ChannelSpec("v", "m/s", "velocity down the slope"),
+        ChannelSpec(
+            "normal_force",
+            "N",
+            "the plane's normal force on the block, summed over contact points (MuJoCo: "
+            "touch sensor around the box; Bullet: getContactPoints normalForce after the "
+            "step; pymunk: vertical part of the arbiters' total_impulse/dt after the step)",
+            absent="no contact force in this model (the textbook ODE is in s alone)",
+        ),
+    )
+    observables = (
+        ObservableSpec(
+            "sticks",
+            "1",
+            f"1 if the block's speed stays at or below {STICK_SPEED:g} m/s over the run's "
+            "second half, else 0; exact: 1 iff tan α <= μ",
+            _sticks,
+            kind=Kind.FLAG,
+            requires=("v",),
+        ),
+        ObservableSpec(
+            "creep_speed",
+            "m/s",
+            "mean speed over the run's second half where the exact block is at rest there: "
+            "(s(T) − s(T/2))/(T/2), exact 0",
+            _creep_speed,
+            kind=Kind.DEVIATION,
+            requires=("s",),
+        ),
+        ObservableSpec(
+            "acceleration",
+            "m/s²",
+            "slope of a line fitted to v over the second half where the exact block slides "
+            "down there, against g(sin α − μ cos α)",
+            _acceleration,
+            requires=("v",),
+            # Round-off of a fit to exact samples of a line.
+            convergence_floor=1e-12,
+        ),
+        ObservableSpec(
+            "displacement",
+            "m",
+            "s(T) − s(0) through every phase, against the exact phases",
+            _displacement,
+            requires=("s",),
+            # ~10⁴ steps of rounding of a position of a few metres.
+            convergence_floor=1e-11,
+            saturation=0.1,
+        ),
+        ObservableSpec(
+            "normal_force",
+            "N",
+            "mean normal force over the second half, against m g cos α",
+            _normal_force,
+            requires=("normal_force",),
+        ),
+    )
+    builders = {
+        "mujoco": build_mujoco,
+        "bullet": build_bullet,
+        "pymunk": build_pymunk,
+        "textbook": build_textbook,
+    }
+
+    def reference(self, params: InclineParams, model_info: Mapping[str, float]):
+        """The exact motion as a function of time."""
+        return functools.partial(incline_motion, params)
+
+    def initial_channels(self, params: InclineParams) -> Mapping[str, float]:
+        return {"s": 0.0, "v": params.speed}
+
+    def energy(self, params: InclineParams, trajectory: Trajectory) -> np.ndarray:
+        """Kinetic energy along the slope less the work gravity did, J (friction takes it)."""
+        s, v = trajectory["s"], trajectory["v"]
+        return params.mass * (0.5 * v**2 - params.g * math.sin(params.angle) * s)
+
+    def energy_scale(self, params: InclineParams) -> float:
+        return params.mass * (0.5 * params.speed**2 + params.g * 2 * HALF_SIZE[0])
+
+    def report_plan(self, *, quick: bool = False) -> ReportPlan:
+        """Full: six cases, displacement against angle (8 angles) and creep against angle
+        below the friction angle (5), dt from 4 to 1 ms for two cases, 2 s each, dt 1 ms.
+        Quick: two cases and three angles, 0.5 s each."""
+        if quick:
+            angles: tuple[float, ...] = (0.3, FRICTION_ANGLE - DEGREE, 0.8)
+            below: tuple[float, ...] = (FRICTION_ANGLE - 2 * DEGREE,)
+            cases: tuple[Case, ...] = (BELOW, THROWN_UP_RETURNS)
+            dts: tuple[float, ...] = (0.002, 0.001)
+            duration = 0.5
+        else:
+            angles = (0.2, 0.35, 0.42, FRICTION_ANGLE - DEGREE, FRICTION_ANGLE + DEGREE)
+            angles += (0.55, 0.7, 0.9)
+            below = tuple(FRICTION_ANGLE - d * DEGREE for d in (8, 4, 2, 1, 0.5))
+            cases = (BELOW, ABOVE, STEEP, THROWN_DOWN, THROWN_UP_STICKS, THROWN_UP_RETURNS)
+            dts = (0.004, 0.002, 0.001)
+            duration = 2.0
+        base = {"friction": FRICTION, "speed": 0.0}
+        return ReportPlan(
+            option_sets=OPTION_SETS,
+            dt=min(dts),
+            duration=duration,
+            cases=cases,
+            figure_case=THROWN_UP_RETURNS,
+            sweeps=(
+                Sweep(
+                    "displacement",
+                    "angle",
+                    angles,
+                    title="Displacement against incline angle",
+                    caption=(
+                        f"From rest, μ = {FRICTION:g}: nothing moves up to the friction angle "
+                        f"atan μ = {FRICTION_ANGLE / DEGREE:.2f}°, beyond it the block slides "
+                        "½ g(sin α − μ cos α) T². A model that creeps shows a displacement "
+                        "below the kink, one that holds too hard shows none above it."
+                    ),
+                    base=base,
+                    exact=functools.partial(_exact_displacement, duration=duration),
+                ),
+                Sweep(
+                    "creep_speed",
+                    "angle",
+                    below,
+                    title="Creep below the friction angle",
+                    caption=(
+                        "Mean speed over the second half of blocks that must stick, from 8° "
+                        "to 0.5° below the friction angle: 0 exactly. Soft contacts let a "
+                        "held block slip at a speed that grows with the tangential load; "
+                        "MuJoCo's no-slip post-solver and impratio exist to remove it."
+                    ),
+                    base=base,
+                    exact=lambda params: 0.0,
+                ),
+            ),
+            time_series=(
+                TimeSeries(
+                    "v",
+                    "Velocity of a block thrown up a steep slope",
+                    (
+                        "Thrown up at 2 m/s on α = 0.8 rad: friction and gravity together "
+                        "stop it, then it slides back at g(sin α − μ cos α). The kink at the "
+                        "stop is where the friction force flips."
+                    ),
+                    exact=lambda params, times: incline_motion(params, times).v,
+                ),
+            ),
+            dts=dts,
+            convergence_cases=(STEEP, THROWN_UP_RETURNS),
+            notes=(
+                "Gravity is tilted over a level plane (+x down the slope), the same physics "
+                "as a tilted plane with exact contact geometry. Static and dynamic "
+                "coefficients are one μ, set by each engine's own rule: MuJoCo takes the "
+                "max of the two geoms' (both carry μ), Bullet and pymunk the product (the "
+                "plane carries 1).",
+                "MuJoCo's block is a box on a free joint, as users build it: four contact "
+                "points, each with its own pyramid (or elliptic cone). Its contacts are "
+                "soft: a held block slips slowly under a tangential load (creep_speed), "
+                "which the elliptic cone with a large impratio shrinks and the no-slip "
+                "post-solver removes. Bullet's default block moves on prismatic joints "
+                "(it cannot turn); floating_base and maximal are free boxes. pymunk's box "
+                "slides in the slope's vertical plane.",
+                f"A block sticks when its speed stays at or below {STICK_SPEED:g} m/s over "
+                "the second half; creep_speed says how fast a stuck one still moves. The "
+                "textbook ODE's friction jumps at ṡ = 0, which a step almost never lands "
+                "on: a block that comes to rest chatters about ṡ = 0 with a speed of order "
+                "g dt, and its mean drift is its creep speed; from rest it stays exactly "
+                "at rest.",
+            ),
+        )
