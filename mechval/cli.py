@@ -280,25 +280,30 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    """Run the default suite and write the HTML and Markdown report."""
+    """Run every selected scenario's report plan and write the HTML and Markdown pages."""
     from mechval.report import build_report
+
+    for name in args.scenario:
+        get_scenario(name)
 
     def progress(done: int, planned: int, record: RunRecord) -> None:
         spec = record.spec
         options = ",".join(f"{k}={v}" for k, v in spec.options.items())
-        params = ",".join(f"{k}={v:g}" for k, v in spec.params.items() if k in ("theta0", "omega0"))
         print(
-            f"[{done}/{planned}] {spec.engine} {options} {params} dt={spec.dt:g} {record.status}",
+            f"[{done}/{planned}] {spec.scenario} {spec.engine} {options} dt={spec.dt:g} "
+            f"{record.status}",
             file=sys.stderr,
             flush=True,
         )
 
     started = time.perf_counter()
     directory = build_report(
-        args.name,
+        args.scenario or None,
+        name=args.name,
         db=args.db,
         out_dir=args.out,
         jobs=args.jobs,
+        quick=args.quick,
         progress=None if args.quiet else progress,
     )
     elapsed = time.perf_counter() - started
@@ -351,9 +356,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     run.set_defaults(handler=cmd_run)
 
-    report = commands.add_parser("report", help="run the default suite and write the report")
-    report.add_argument("--name", default="pendulum", help="report folder under --out")
-    report.add_argument("--out", default="reports", help="parent folder of the report")
+    report = commands.add_parser(
+        "report", help="run every scenario's report plan and write one page per scenario"
+    )
+    report.add_argument(
+        "--scenario", action="append", default=[], help="scenario (repeatable; default: all)"
+    )
+    report.add_argument("--name", default="all", help="name of the sweep in the results file")
+    report.add_argument(
+        "--out", default="reports", help="parent folder: OUT/<scenario>/ and the OUT/index"
+    )
+    report.add_argument("--quick", action="store_true", help="the plans' small versions")
     report.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
     report.add_argument("--jobs", type=int, default=2, help="worker processes")
     report.add_argument("--quiet", action="store_true", help="no progress lines on stderr")

@@ -1,35 +1,132 @@
-"""The report: a quick suite through the real engines, checked against the store it wrote.
+"""The report: the quick plans of the pendulum and of a small test scenario through the
+real engines, checked against the store they wrote.
 
-One report is built per module (about 10 s on two cores); every test reads it or
-the results database back, so a number that differs between them fails here.
+One report is built per module (about 15 s on two cores); every test reads it or the
+results database back, so a number that differs between them fails here. The test
+scenario is the pendulum with a flag observable, pymunk unsupported, a sweep without an
+exact curve, a companion sweep and a time series without an exact channel: what the
+pendulum's plan does not exercise.
 """
 
 from __future__ import annotations
 
 import base64
+import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from mechval.analytic.pendulum import PendulumRegime
+from mechval.cli import main
 from mechval.engines import ENGINES
-from mechval.report import build_report, default_suite
-from mechval.report.sections import NOT_AVAILABLE, format_error, format_value
-from mechval.report.suite import Case, OptionSet, option_sets
-from mechval.scenarios import SCENARIOS
+from mechval.report import build_report, plan_suites
+from mechval.report.data import error_name
+from mechval.report.sections import (
+    NOT_AVAILABLE,
+    error_cell,
+    format_error,
+    format_value,
+    observable_cells,
+)
+from mechval.report.suite import OptionSet, Suite, params_key
+from mechval.runner import OK, UNSUPPORTED
+from mechval.scenarios import SCENARIOS, measure
+from mechval.scenarios.base import Comparison, Kind, Measurement, ObservableSpec
+from mechval.scenarios.pendulum import Pendulum
+from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 from mechval.store import ResultsStore
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+TEST_SCENARIO = "test_swing"
+NOT_IN_PYMUNK = "test scenario: not built in pymunk"
+
+
+def _turns_over(run: Measurement) -> Comparison:
+    over = float(np.max(np.abs(run.trajectory["theta"])) > math.pi)
+    return measure.flag(over, float(run.reference.regime is PendulumRegime.ROTATION))
+
+
+SWING = Case("swing θ0 = 1 rad", {"theta0": 1.0})
+TURN = Case("turn θ̇0 = 10 rad/s", {"theta0": 0.0, "omega0": 10.0})
+
+
+class _Swing(Pendulum):
+    """The pendulum with a flag first (the index's headline), pymunk unsupported."""
+
+    name = TEST_SCENARIO
+    version = "t1"
+    summary = "test: the pendulum with a flag observable"
+    unsupported = {"pymunk": NOT_IN_PYMUNK}
+    observables = (
+        ObservableSpec(
+            "turns_over",
+            "1",
+            "whether |θ| passes π (1) or not (0)",
+            _turns_over,
+            kind=Kind.FLAG,
+            requires=("theta",),
+        ),
+        *(spec for spec in Pendulum.observables if spec.name in ("period", "phase")),
+    )
+
+    def report_plan(self, *, quick: bool = False) -> ReportPlan:
+        return ReportPlan(
+            option_sets=(
+                ("mujoco", {}),
+                ("pymunk", {}),
+                ("textbook", {}),
+                ("textbook", {"method": "rk4"}),
+            ),
+            dt=0.01,
+            duration=5.0,
+            cases=(SWING, TURN),
+            figure_case=SWING,
+            sweeps=(
+                Sweep(
+                    "period",
+                    "theta0",
+                    (0.5, 1.0),
+                    title="Period against theta0 (test)",
+                    caption="The test scenario's period beside the pendulum's.",
+                    companion=("pendulum", "theta0"),
+                ),
+                Sweep(
+                    "turns_over",
+                    "omega0",
+                    (2.0, 10.0),
+                    title="Turning over (test)",
+                    caption="A flag against the initial rate, no exact curve.",
+                    base={"theta0": 0.0},
+                    option_sets=(("textbook", {"method": "rk4"}), ("pymunk", {})),
+                ),
+            ),
+            time_series=(TimeSeries("theta", "Angle over time (test)", "θ, no exact curve."),),
+            dts=(0.02, 0.01, 0.005),
+            convergence_cases=(SWING,),
+            notes=("A test scenario: the pendulum with a flag observable.",),
+        )
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    """A quick report: its directory, its database, its sweep name and the progress calls."""
+def registry():
+    """The registry with the test scenario in it (worker processes fork with it)."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(SCENARIOS, TEST_SCENARIO, _Swing())
+        yield SCENARIOS
+
+
+@pytest.fixture(scope="module")
+def report(registry, tmp_path_factory):
+    """A quick report of the pendulum and the test scenario: its directory, its database,
+    its sweep name and the progress calls."""
     root = tmp_path_factory.mktemp("report")
     db = root / "results.sqlite"
     calls = []
     directory = build_report(
-        "quick",
+        ["pendulum", TEST_SCENARIO],
+        name="quick",
         db=db,
         out_dir=root / "reports",
         jobs=2,
@@ -38,7 +135,17 @@ def report(tmp_path_factory):
     )
     with ResultsStore(db) as store:
         (sweep,) = store.sweeps()
-    return {"dir": Path(directory), "db": db, "sweep": sweep, "calls": calls}
+    suites, _ = plan_suites(["pendulum", TEST_SCENARIO], quick=True)
+    return {
+        "dir": Path(directory),
+        "db": db,
+        "sweep": sweep,
+        "calls": calls,
+        "suites": {suite.name: suite for suite in suites},
+    }
+
+
+SCENARIO_NAMES = ("pendulum", TEST_SCENARIO)
 
 
 @pytest.fixture(scope="module")
@@ -48,17 +155,14 @@ def stored(report):
         return store.runs(sweep=report["sweep"]), store.convergence(sweep=report["sweep"])
 
 
-def _html(report) -> str:
-    return (report["dir"] / "index.html").read_text(encoding="utf-8")
+def _page(report, scenario: str | None, name: str = "README.md") -> str:
+    folder = report["dir"] if scenario is None else report["dir"] / scenario
+    return (folder / name).read_text(encoding="utf-8")
 
 
-def _markdown(report) -> str:
-    return (report["dir"] / "README.md").read_text(encoding="utf-8")
-
-
-def _section(markdown: str, number: int) -> str:
-    """The text of Markdown section ``number`` (up to the next ``## ``)."""
-    start = markdown.index(f"\n## {number}. ")
+def _section(markdown: str, title: str) -> str:
+    """The text of the Markdown section titled ``title`` (up to the next ``## ``)."""
+    start = re.search(rf"\n## \d+\. {re.escape(title)}\n", markdown).start()
     end = markdown.find("\n## ", start + 1)
     return markdown[start : end if end >= 0 else None]
 
@@ -77,107 +181,143 @@ def _tables(text: str) -> dict[str, list[list[str]]]:
     return {name: rows[2:] for name, rows in tables.items()}
 
 
-def _run(runs, label: str, case: Case, dt: float):
+def _run(runs, scenario: str, label: str, params: dict, dt: float):
     (match,) = [
         run
         for run in runs
-        if OptionSet(run.record.spec.engine, run.record.spec.options).label == label
-        and case.matches(run.record.spec.params)
+        if run.record.spec.scenario == scenario
+        and OptionSet.of(run.record.spec).label == label
+        and run.record.spec.params_key() == params_key(params)
         and run.record.spec.dt == dt
     ]
     return match
 
 
-def test_suite_deduplicates_option_sets_and_reuses_finest_runs():
-    # The textbook default is symplectic Euler, requested twice; the dt sweep's finest
-    # step is the amplitude sweep's, so those runs are not planned twice.
-    sets = option_sets()
-    assert len({s.key for s in sets}) == len(sets) == 9
-    suite = default_suite()
+def test_suite_deduplicates_option_sets_and_plans_each_run_once(registry):
+    # The textbook default is symplectic Euler, requested twice; a sweep value that is a
+    # table case (θ0 = 1) and the dt sweep's step equal to plan.dt are planned once.
+    suite = Suite.of(SCENARIOS["pendulum"])
+    assert len({s.key for s in suite.option_sets}) == len(suite.option_sets)
+    assert len(suite.option_sets) == len(suite.plan.option_sets) - 1
     specs = suite.specs()
-    cases = len(suite.amplitude_cases) + len(suite.convergence_cases) * (len(suite.dts) - 1)
-    assert len(specs) == len(sets) * cases == 162
     keys = {(s.engine, s.options_key(), s.params_key(), s.dt) for s in specs}
     assert len(keys) == len(specs)
-    assert sum(suite.keeps_trajectory(s) for s in specs) == len(sets)
+    plan = suite.plan
+    at_dt = {suite.key(c.params) for c in (*plan.cases, plan.figure_case)}
+    for sweep in plan.sweeps:
+        at_dt |= {suite.key(suite.sweep_overrides(sweep, v)) for v in sweep.values}
+    extra = {(suite.key(c.params), dt) for c in plan.convergence_cases for dt in plan.dts}
+    extra -= {(key, plan.dt) for key in at_dt}
+    assert len(specs) == len(suite.option_sets) * (len(at_dt) + len(extra))
+    assert sum(suite.keeps_trajectory(s) for s in specs) == len(suite.option_sets)
+    # A run's params are the defaults overridden by the case's.
+    (swing,) = [s for s in Suite.of(SCENARIOS[TEST_SCENARIO]).specs() if s.dt == 0.02][:1]
+    assert swing.params == {**SCENARIOS["pendulum"].make_params().as_dict(), "theta0": 1.0}
 
 
-def test_directory_holds_both_reports(report):
-    assert report["dir"].name == "quick"
-    assert (report["dir"] / "index.html").is_file()
-    assert (report["dir"] / "README.md").is_file()
+def test_pages_are_written_per_scenario_and_an_index(report):
+    root = report["dir"]
+    for folder in (root, *(root / name for name in SCENARIO_NAMES)):
+        assert (folder / "index.html").is_file()
+        assert (folder / "README.md").is_file()
     assert report["sweep"].startswith("report-quick-")
 
 
-def test_progress_reports_every_run(report, stored):
+def test_progress_reports_every_run_of_one_sweep(report, stored):
     runs, _ = stored
     calls = report["calls"]
-    assert len(calls) == len(runs) == len(default_suite(quick=True).specs())
+    planned = sum(len(suite.specs()) for suite in report["suites"].values())
+    assert len(calls) == len(runs) == planned
     assert [done for done, _, _ in calls] == list(range(1, len(runs) + 1))
-    assert {planned for _, planned, _ in calls} == {len(runs)}
+    assert {run.record.spec.scenario for run in runs} == set(SCENARIO_NAMES)
 
 
-def test_html_is_self_contained(report):
-    html = _html(report)
+@pytest.mark.parametrize("scenario", [None, *SCENARIO_NAMES])
+def test_html_is_self_contained(report, scenario):
+    html = _page(report, scenario, "index.html")
     assert not re.search(r"""(src|href)\s*=\s*["']?\s*(https?:)?//""", html, re.IGNORECASE)
     assert "<link" not in html and "<script" not in html
     images = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', html)
-    pngs = sorted(report["dir"].glob("*.png"))
-    assert len(images) == len(pngs) >= 6
+    folder = report["dir"] if scenario is None else report["dir"] / scenario
+    assert len(images) == len(list(folder.glob("*.png")))
     for encoded in images:
         assert base64.b64decode(encoded)[:8] == PNG_SIGNATURE
 
 
-def test_reports_name_every_engine_version(report, stored):
+@pytest.mark.parametrize("scenario", SCENARIO_NAMES)
+def test_every_section_and_every_png(report, scenario):
+    plan = report["suites"][scenario].plan
+    markdown = _page(report, scenario)
+    titles = [
+        "What was run",
+        "Observables per engine and option set",
+        *(sweep.title for sweep in plan.sweeps),
+        "Error against time step",
+        "Energy over time",
+        *(series.title for series in plan.time_series),
+        "Unsupported and failed runs",
+    ]
+    found = re.findall(r"^## \d+\. (.+)$", markdown, re.MULTILINE)
+    assert found == titles
+    referenced = re.findall(r"!\[[^\]]*\]\(\./([^)]+\.png)\)", markdown)
+    # One per sweep, one per convergence case, energy and drift, one per time series.
+    expected = len(plan.sweeps) + len(plan.convergence_cases) + 2 + len(plan.time_series)
+    assert len(referenced) == len(set(referenced)) == expected
+    folder = report["dir"] / scenario
+    assert sorted(referenced) == sorted(p.name for p in folder.glob("*.png"))
+    for name in referenced:
+        assert (folder / name).read_bytes()[:8] == PNG_SIGNATURE
+
+
+@pytest.mark.parametrize("scenario", SCENARIO_NAMES)
+def test_pages_name_every_engine_version(report, stored, scenario):
     runs, _ = stored
-    html, markdown = _html(report), _markdown(report)
-    engines = {run.record.spec.engine for run in runs}
-    assert engines == set(ENGINES)
+    html, markdown = _page(report, scenario, "index.html"), _page(report, scenario)
+    engines = {run.record.spec.engine for run in runs if run.record.spec.scenario == scenario}
     for name in engines:
         version = ENGINES[name].version()
         assert version in html and version in markdown
         assert f"{name} {version}" in html  # the figures' captions name "engine version"
 
 
-def test_markdown_references_valid_pngs(report):
-    markdown = _markdown(report)
-    referenced = re.findall(r"!\[[^\]]*\]\(\./([^)]+\.png)\)", markdown)
-    assert len(referenced) >= 6
-    for name in referenced:
-        path = report["dir"] / name
-        assert path.is_file(), name
-        assert path.read_bytes()[:8] == PNG_SIGNATURE
-
-
-def test_observable_tables_match_the_store(report, stored):
+@pytest.mark.parametrize("scenario", SCENARIO_NAMES)
+def test_observable_tables_match_the_store(report, stored, scenario):
     runs, _ = stored
-    suite = default_suite(quick=True)
-    tables = _tables(_section(_markdown(report), 2))
-    checked = 0
-    for case in suite.table_cases:
+    suite = report["suites"][scenario]
+    observables = {spec.name: spec for spec in suite.scenario.observables}
+    tables = _tables(_section(_page(report, scenario), "Observables per engine and option set"))
+    rows_seen = 0
+    for case in suite.plan.cases:
         (caption,) = [c for c in tables if c.startswith(case.label + ",")]
-        for label, status, observable, measured, reference, abs_error, rel_error, _ in tables[
-            caption
-        ]:
-            run = _run(runs, label, case, suite.amplitude_dt)
+        for label, status, observable, *cells in tables[caption]:
+            run = _run(runs, scenario, label, suite.params(case.params), suite.plan.dt)
             assert status == run.record.status
-            name = observable.split(" (")[0]
-            comparison = run.record.observables[name]
-            assert measured == format_value(comparison.measured)
-            assert reference == format_value(comparison.reference)
-            assert abs_error == format_error(comparison.abs_error)
-            assert rel_error == format_error(comparison.rel_error)
-            checked += 1
-    observables = len(SCENARIOS["pendulum"].observables)
-    assert checked == len(suite.table_cases) * len(suite.option_sets) * observables
+            rows_seen += 1
+            if run.record.status != OK:
+                assert run.record.message in cells[-1]
+                continue
+            spec = observables[observable.split(" (")[0]]
+            comparison = run.record.observables[spec.name]
+            if comparison.measured is None:
+                assert cells[:4] == [NOT_AVAILABLE] * 4 and cells[4] == comparison.note
+            else:
+                assert tuple(cells) == observable_cells(spec, comparison)
+                assert cells[0] == format_value(comparison.measured)
+    ok_sets = {
+        OptionSet.of(run.record.spec).key
+        for run in runs
+        if run.record.spec.scenario == scenario and run.record.status == OK
+    }
+    assert rows_seen >= len(suite.plan.cases) * len(ok_sets) * len(observables)
 
 
 def test_observable_table_spot_values(report, stored):
     # Two values looked up by hand: MuJoCo's default period at θ0 = 1, and RK4's phase error.
     runs, _ = stored
-    suite = default_suite(quick=True)
-    markdown = _markdown(report)
-    mujoco = _run(runs, "mujoco Euler", Case(1.0), suite.amplitude_dt).record
+    suite = report["suites"]["pendulum"]
+    markdown = _page(report, "pendulum")
+    oscillation = suite.params({"theta0": 1.0, "omega0": 0.0})
+    mujoco = _run(runs, "pendulum", "mujoco Euler", oscillation, suite.plan.dt).record
     period = mujoco.observables["period"]
     row = (
         f"| mujoco Euler | ok | period (s) | {format_value(period.measured)} | "
@@ -186,12 +326,27 @@ def test_observable_table_spot_values(report, stored):
     assert row in markdown
     # T(θ0 = 1) = 2.139137600558689 s (PHYSICS.md §6); ρ = 2e-15 lengthens it by 1e-15.
     assert period.reference == pytest.approx(2.139137600558689, rel=1e-14)
-    rk4 = _run(runs, "textbook rk4", Case(1.0), suite.amplitude_dt).record
+    rk4 = _run(runs, "pendulum", "textbook rk4", oscillation, suite.plan.dt).record
     assert format_error(rk4.observables["phase"].abs_error) in markdown
 
 
+def test_kinds_read_as_declared(report):
+    pendulum = _section(_page(report, "pendulum"), "Observables per engine and option set")
+    assert "angle: absolute (wrapped) error only" in pendulum
+    assert "deviation: reference 0, measured is the error" in pendulum
+    flags = _tables(_section(_page(report, TEST_SCENARIO), "Observables per engine and option set"))
+    turns = {
+        caption.split(",")[0]: {row[0]: row for row in rows if row[2] == "turns_over (1)"}
+        for caption, rows in flags.items()
+    }
+    # RK4 turns over on the rotation and not on the swing, as the exact motion does.
+    assert turns[TURN.label]["textbook rk4"][5] == "match"
+    assert turns[SWING.label]["textbook rk4"][5] == "match"
+    assert turns[SWING.label]["textbook rk4"][7] == "flag: match or mismatch"
+
+
 def test_unavailable_observables_say_why(report):
-    section = _section(_markdown(report), 2)
+    section = _section(_page(report, "pendulum"), "Observables per engine and option set")
     assert "no constraint force in this model (the textbook ODE is in θ alone)" in section
     assert "no rod in this model (the textbook ODE is in θ alone)" in section
     assert "undefined on the separatrix" in section
@@ -201,14 +356,97 @@ def test_unavailable_observables_say_why(report):
     assert all(row[3] == NOT_AVAILABLE for row in separatrix if row[2] == "period (s)")
 
 
+@pytest.mark.parametrize("scenario", SCENARIO_NAMES)
+def test_sweep_tables_match_the_store(report, stored, scenario):
+    runs, _ = stored
+    suite = report["suites"][scenario]
+    markdown = _page(report, scenario)
+    for sweep in suite.plan.sweeps:
+        spec = suite.scenario.observable(sweep.observable)
+        (rows,) = _tables(_section(markdown, sweep.title)).values()
+        labels = [s.label for s in suite.sweep_option_sets(sweep)]
+        assert [row[0] for row in rows] == labels
+        for row in rows:
+            for value, cell in zip(sweep.values, row[1:-1], strict=True):
+                params = suite.params(suite.sweep_overrides(sweep, value))
+                record = _run(runs, scenario, row[0], params, suite.plan.dt).record
+                if record.status != OK:
+                    assert cell == record.status
+                    assert record.message in row[-1]
+                else:
+                    assert cell == error_cell(spec, record.observables[sweep.observable])
+        assert error_name(spec) in markdown
+
+
+def test_unsupported_reasons_stand_where_the_results_would(report, stored):
+    runs, _ = stored
+    unsupported = [
+        r for r in runs if r.record.spec.scenario == TEST_SCENARIO and r.record.status != OK
+    ]
+    assert unsupported and {r.record.status for r in unsupported} == {UNSUPPORTED}
+    assert {r.record.message for r in unsupported} == {NOT_IN_PYMUNK}
+    markdown = _page(report, TEST_SCENARIO)
+    observables = _tables(_section(markdown, "Observables per engine and option set"))
+    for rows in observables.values():
+        (pymunk,) = [row for row in rows if row[0] == "pymunk"]
+        assert pymunk[1] == UNSUPPORTED and NOT_IN_PYMUNK in pymunk[-1]
+    for title in ("Period against theta0 (test)", "Turning over (test)"):
+        (rows,) = _tables(_section(markdown, title)).values()
+        (pymunk,) = [row for row in rows if row[0] == "pymunk"]
+        assert pymunk[1:-1] == [UNSUPPORTED] * (len(pymunk) - 2)
+        assert NOT_IN_PYMUNK in pymunk[-1]
+    (convergence,) = _tables(_section(markdown, "Error against time step")).values()
+    assert all(NOT_IN_PYMUNK in row[-1] for row in convergence if row[0] == "pymunk")
+    failures = _section(markdown, "Unsupported and failed runs")
+    assert failures.count(NOT_IN_PYMUNK) == len(unsupported)
+    assert f"unsupported: {NOT_IN_PYMUNK}" in _page(report, None)
+
+
+def test_index_has_a_cell_per_scenario_and_engine(report, stored):
+    runs, _ = stored
+    index = _page(report, None)
+    (rows,) = _tables(index).values()
+    assert [row[0] for row in rows] == [f"[{name}]({name}/README.md)" for name in SCENARIO_NAMES]
+    header = re.search(r"^\| scenario \|.*$", index, re.MULTILINE).group(0)
+    assert header.split("|")[5:-1] == [f" {name} " for name in ENGINES]
+    for row in rows:
+        assert len(row) == 4 + len(ENGINES) and all(row[4:])
+        scenario = row[0][1:].split("]")[0]
+        for engine, cell in zip(ENGINES, row[4:], strict=True):
+            mine = [
+                r
+                for r in runs
+                if r.record.spec.scenario == scenario and r.record.spec.engine == engine
+            ]
+            ok = sum(r.record.status == OK for r in mine)
+            if not mine:
+                assert cell == "not in the plan"
+            elif ok:
+                assert cell.startswith(f"{ok} ok")
+            else:
+                assert cell.startswith("unsupported: ")
+    suite = report["suites"]["pendulum"]
+    case = suite.plan.cases[0]
+    mujoco = _run(runs, "pendulum", "mujoco Euler", suite.params(case.params), suite.plan.dt)
+    first = suite.scenario.observables[0]
+    assert (
+        f"headline (mujoco Euler) {error_cell(first, mujoco.record.observables[first.name])}"
+        in index
+    )
+    html = _page(report, None, "index.html")
+    assert all(f'href="{name}/index.html"' in html for name in SCENARIO_NAMES)
+
+
 def test_convergence_shows_fitted_orders(report, stored):
     _, fits = stored
-    assert fits, "the quick suite's three time steps must give order fits"
-    (rows,) = _tables(_section(_markdown(report), 4)).values()
+    fits = [fit for fit in fits if fit.scenario == "pendulum"]
+    assert fits, "the quick plan's three time steps must give order fits"
+    suite = report["suites"]["pendulum"]
+    (rows,) = _tables(_section(_page(report, "pendulum"), "Error against time step")).values()
     shown = {(row[0], row[1], row[2]): row for row in rows}
     for fit in fits:
         label = OptionSet(fit.engine, fit.options).label
-        case = Case(fit.params["theta0"], fit.params["omega0"])
+        (case,) = [c for c in suite.plan.convergence_cases if suite.params(c.params) == fit.params]
         row = shown[(label, case.label, fit.observable)]
         assert row[3] == f"{fit.order:.2f}"
         assert row[5] == str(fit.n_points)
@@ -222,21 +460,66 @@ def test_convergence_shows_fitted_orders(report, stored):
     assert 1.8 < orders[("textbook velocity_verlet", "phase", 0.0)] < 2.2
     assert 1.8 < orders[("textbook symplectic_euler", "period", 0.0)] < 2.2
     assert 0.8 < orders[("textbook symplectic_euler", "phase", 0.0)] < 1.3
-    assert "convergence_1.png" in _markdown(report)
 
 
-def test_header_and_failures(report, stored):
+def test_header_notes_model_info_and_coincidences(report, stored):
     runs, _ = stored
-    markdown = _markdown(report)
-    header = _section(markdown, 1)
-    assert f"{len(runs)} runs: " in header
+    markdown = _page(report, "pendulum")
+    header = _section(markdown, "What was run")
+    mine = [r for r in runs if r.record.spec.scenario == "pendulum"]
+    assert f"{len(mine)} runs: " in header
     assert ENGINES["bullet"].profile_doc in header
-    # Bullet's maximal-coordinates bob has ρ = 1e-3: √(1.001) − 1 = 4.999e-04.
-    assert "| 0.001 | 4.999e-04 |" in header
-    failures = _section(markdown, 7)
-    failed = [run for run in runs if run.record.status != "ok"]
-    if failed:
-        for run in failed:
-            assert run.record.message.split("\n")[0][:40] in failures
-    else:
-        assert f"None: all {len(runs)} runs ended ok." in failures
+    for note in report["suites"]["pendulum"].plan.notes:
+        assert note in header
+    options = next(rows for c, rows in _tables(header).items() if c.startswith("Option sets"))
+    ratio = {row[0]: row[-1] for row in options}
+    assert ratio["bullet maximal"] == "0.001"  # Bullet's free bob has ρ = 1e-3
+    # MuJoCo's Euler and Bullet's reduced coordinates are the same symplectic Euler.
+    coincide = [line for line in markdown.splitlines() if "coincide" in line]
+    assert any("mujoco Euler" in line and "bullet reduced" in line for line in coincide)
+
+
+def test_companion_is_drawn_and_missing_channels_say_why(report):
+    markdown = _page(report, TEST_SCENARIO)
+    sweep = _section(markdown, "Period against theta0 (test)")
+    assert "scenario pendulum against theta0" in sweep
+    series = _section(markdown, "Angle over time (test)")
+    assert "Not shown: pymunk: unsupported: " + NOT_IN_PYMUNK in series
+
+
+def test_failures_list_every_run_that_did_not_end_ok(report, stored):
+    runs, _ = stored
+    for scenario in SCENARIO_NAMES:
+        failures = _section(_page(report, scenario), "Unsupported and failed runs")
+        failed = [r for r in runs if r.record.spec.scenario == scenario and r.record.status != OK]
+        if failed:
+            for run in failed:
+                assert run.record.message.split("\n")[0][:40] in failures
+        else:
+            mine = sum(r.record.spec.scenario == scenario for r in runs)
+            assert f"None: all {mine} runs ended ok." in failures
+
+
+def test_cli_scenario_selects(registry, tmp_path, capsys):
+    out = tmp_path / "reports"
+    status = main(
+        [
+            "report",
+            "--quick",
+            "--quiet",
+            "--scenario",
+            TEST_SCENARIO,
+            "--db",
+            str(tmp_path / "r.sqlite"),
+            "--out",
+            str(out),
+        ]
+    )
+    assert status == 0
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == [TEST_SCENARIO]
+    (rows,) = _tables((out / "README.md").read_text(encoding="utf-8")).values()
+    assert [row[0] for row in rows] == [f"[{TEST_SCENARIO}]({TEST_SCENARIO}/README.md)"]
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        assert {run.record.spec.scenario for run in store.runs()} == {TEST_SCENARIO}
+    assert main(["report", "--scenario", "no_such_scenario"]) == 2
+    assert "unknown scenario 'no_such_scenario'" in capsys.readouterr().err

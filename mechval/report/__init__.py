@@ -1,96 +1,114 @@
-"""The accuracy report: run the default suite, store it, write HTML and Markdown.
+"""The accuracy report: run every scenario's report plan, store it, write HTML and Markdown.
 
-:func:`build_report` is what ``mechval report`` calls. The report is assembled
-from sections (:mod:`mechval.report.sections`), each built from the runs read
-back from the results store (:class:`mechval.report.data.ReportData`), and
-rendered by :mod:`mechval.report.render`.
+:func:`build_report` is what ``mechval report`` calls: one sweep over every
+selected scenario's plan (:mod:`mechval.report.suite`), stored in the results
+store, then :func:`render_sweep` writes one page per scenario, assembled from
+sections (:mod:`mechval.report.sections`) built from the runs read back from the
+store (:class:`mechval.report.data.ReportData`), and an index page over them
+(:mod:`mechval.report.index`), rendered by :mod:`mechval.report.render`.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 
 from mechval.report.data import ReportData, sweep_name
-from mechval.report.render import Figure, Section, Table, write_report
-from mechval.report.sections import build_sections
-from mechval.report.suite import Suite, default_suite
+from mechval.report.index import index_sections
+from mechval.report.render import Figure, Link, Section, Table, write_report
+from mechval.report.sections import Companions, build_sections
+from mechval.report.suite import Suite, Unplanned, all_specs, plan_suites, trajectory_keeper
 from mechval.runner import RunRecord
 from mechval.store import ResultsStore
 from mechval.sweep import fit_orders, run_sweep
 
 
 def build_report(
-    name: str = "pendulum",
+    scenarios: Sequence[str] | None = None,
     *,
+    name: str = "all",
     db: str | Path = "mechval-results.sqlite",
     out_dir: str | Path = "reports",
     jobs: int = 2,
     quick: bool = False,
     progress: Callable[[int, int, RunRecord], None] | None = None,
 ) -> Path:
-    """Run the default suite, store it under sweep name f"report-{name}-<UTC timestamp>", fit
-    orders (store them), write out_dir/name/index.html (self-contained: PNGs embedded as
-    base64) and out_dir/name/README.md with the PNGs beside it; return the directory.
+    """Run the report plans of ``scenarios`` (every registered scenario if None) as one
+    sweep named f"report-{name}-<UTC timestamp>", store it, fit orders (store them), and
+    write out_dir/<scenario>/ per scenario and the index out_dir/index.html and
+    out_dir/README.md; return ``out_dir``.
 
     Args:
-        name: report name: the sweep's name part and the output folder's name.
+        scenarios: scenario names; a scenario without a usable plan is listed on the index
+            page with the reason.
+        name: the sweep's name part.
         db: the results database; the sweep is added to whatever it holds.
-        out_dir: folder under which ``name/`` is written (created if missing).
-        jobs: worker processes for the sweep; 1 runs in this process.
-        quick: a much smaller suite with short runs (for tests).
+        out_dir: parent folder of the pages (created if missing).
+        jobs: worker processes for the whole sweep; 1 runs in this process.
+        quick: the plans' small versions with short runs (for tests).
         progress: called as progress(done, planned, record) after each run.
     """
-    suite = default_suite(quick=quick)
+    suites, unplanned = plan_suites(scenarios, quick=quick)
     sweep = sweep_name(name, datetime.now(UTC))
     with ResultsStore(db) as store:
         started = time.perf_counter()
         run_sweep(
-            suite.specs(),
+            all_specs(suites),
             store=store,
             sweep=sweep,
             jobs=jobs,
-            keep_trajectory=suite.keeps_trajectory,
+            keep_trajectory=trajectory_keeper(suites),
             progress=progress,
         )
         wall_time = time.perf_counter() - started
         stored = [run.record for run in store.runs(sweep=sweep)]
         store.add_convergence(fit_orders(stored), sweep)
         return render_sweep(
-            store,
-            sweep,
-            suite,
-            Path(out_dir) / name,
-            title=f"mechval report: {name}",
-            wall_time=wall_time,
-            jobs=jobs,
+            store, sweep, suites, out_dir, unplanned=unplanned, wall_time=wall_time, jobs=jobs
         )
 
 
 def render_sweep(
     store: ResultsStore,
     sweep: str,
-    suite: Suite,
-    directory: str | Path,
+    suites: Sequence[Suite],
+    out_dir: str | Path,
     *,
-    title: str,
+    unplanned: Sequence[Unplanned] = (),
     wall_time: float | None = None,
     jobs: int | None = None,
 ) -> Path:
-    """Write the report of a stored sweep into ``directory`` (no engine is run)."""
-    data = ReportData.load(store, sweep, suite, wall_time=wall_time, jobs=jobs)
-    return write_report(directory, title, build_sections(data))
+    """Write the pages of a stored sweep under ``out_dir`` (no engine is run): one folder
+    per suite's scenario and the index; return ``out_dir``."""
+    out_dir = Path(out_dir)
+    datas = {
+        suite.name: ReportData.load(store, sweep, suite, wall_time=wall_time, jobs=jobs)
+        for suite in suites
+    }
+    companions = Companions(datas)
+    for scenario, data in datas.items():
+        write_report(
+            out_dir / scenario,
+            f"mechval report: {scenario}",
+            build_sections(data, companions),
+        )
+    sections = index_sections(
+        list(datas.values()), unplanned, sweep=sweep, wall_time=wall_time, jobs=jobs
+    )
+    write_report(out_dir, "mechval report", sections)
+    return out_dir
 
 
 __all__ = [
     "Figure",
+    "Link",
     "ReportData",
     "Section",
     "Suite",
     "Table",
     "build_report",
-    "default_suite",
+    "plan_suites",
     "render_sweep",
 ]

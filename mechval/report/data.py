@@ -2,7 +2,8 @@
 
 Every number a report prints or plots comes through :class:`ReportData`, which
 is built from :class:`~mechval.store.ResultsStore` alone; the suite only says
-which stored run belongs to which table or figure.
+which stored run belongs to which table or figure. One :class:`ReportData` holds
+one scenario's part of the sweep.
 """
 
 from __future__ import annotations
@@ -10,12 +11,14 @@ from __future__ import annotations
 import re
 from collections import Counter
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from typing import Any
 
 from mechval.engines import ENGINES
-from mechval.report.suite import Case, OptionSet, Suite
+from mechval.report.suite import OptionSet, Suite
 from mechval.scenarios import Trajectory
+from mechval.scenarios.base import Comparison, Kind, ObservableSpec
 from mechval.store import ConvergenceFit, ResultsStore, StoredRun
 
 STAMP_FORMAT = "%Y%m%dT%H%M%SZ"
@@ -35,24 +38,52 @@ def sweep_time(sweep: str) -> datetime | None:
     return datetime.strptime(match.group(1), STAMP_FORMAT).replace(tzinfo=UTC)
 
 
+def error_of(spec: ObservableSpec, comparison: Comparison | None) -> float | None:
+    """The error an observable's kind reads: relative for RELATIVE (absolute where the
+    reference is 0), absolute (wrapped for angles, 0/1 for flags) otherwise."""
+    if comparison is None or comparison.measured is None:
+        return None
+    if spec.kind is Kind.RELATIVE and comparison.rel_error is not None:
+        return comparison.rel_error
+    return comparison.abs_error
+
+
+def error_name(spec: ObservableSpec) -> str:
+    """What :func:`error_of` gives for ``spec``, in words."""
+    return {
+        Kind.RELATIVE: "relative error",
+        Kind.DEVIATION: "deviation (reference 0)",
+        Kind.ANGLE: "wrapped absolute error",
+        Kind.FLAG: "mismatch (0 match, 1 mismatch)",
+    }[spec.kind]
+
+
 @dataclass(frozen=True)
 class ReportData:
-    """One sweep as stored, with lookups by option set, case and time step."""
+    """One scenario's runs of a sweep as stored, with lookups by option set, params and dt."""
 
     sweep: str
     """Name of the sweep in the store."""
     suite: Suite
-    """The plan the sweep ran (which runs feed which table or figure)."""
+    """The scenario's plan (which runs feed which table or figure)."""
     runs: tuple[StoredRun, ...]
-    """Every stored run of the sweep, in the order stored."""
+    """Every stored run of the scenario in the sweep, in the order stored."""
     fits: tuple[ConvergenceFit, ...]
-    """The stored order fits of the sweep."""
+    """The stored order fits of the scenario in the sweep."""
     trajectories: Mapping[int, Trajectory]
     """Stored trajectories by run id (only the runs that kept one)."""
     wall_time: float | None = None
-    """Wall-clock seconds of the whole sweep as measured by its caller; None if unknown."""
+    """Wall-clock seconds of the whole sweep (every scenario) as measured by its caller."""
     jobs: int | None = None
     """Worker processes the sweep used; None if unknown."""
+    _index: dict[tuple[str, str, float], StoredRun] = field(
+        default_factory=dict, repr=False, compare=False
+    )
+
+    def __post_init__(self):
+        for run in self.runs:
+            spec = run.record.spec
+            self._index.setdefault((OptionSet.of(spec).key, spec.params_key(), spec.dt), run)
 
     @classmethod
     def load(
@@ -64,22 +95,25 @@ class ReportData:
         wall_time: float | None = None,
         jobs: int | None = None,
     ) -> ReportData:
-        """Read sweep ``sweep`` back from ``store``."""
-        runs = tuple(store.runs(sweep=sweep))
+        """Read ``suite``'s scenario's part of sweep ``sweep`` back from ``store``."""
+        runs = tuple(store.runs(sweep=sweep, scenario=suite.name))
         trajectories = {}
         for run in runs:
             trajectory = store.trajectory(run.id)
             if trajectory is not None:
                 trajectories[run.id] = trajectory
-        return cls(
-            sweep=sweep,
-            suite=suite,
-            runs=runs,
-            fits=tuple(store.convergence(sweep=sweep)),
-            trajectories=trajectories,
-            wall_time=wall_time,
-            jobs=jobs,
-        )
+        fits = tuple(fit for fit in store.convergence(sweep=sweep) if fit.scenario == suite.name)
+        return cls(sweep, suite, runs, fits, trajectories, wall_time=wall_time, jobs=jobs)
+
+    @property
+    def scenario(self):
+        """The scenario."""
+        return self.suite.scenario
+
+    @property
+    def plan(self):
+        """The scenario's report plan."""
+        return self.suite.plan
 
     @property
     def started(self) -> datetime | None:
@@ -88,29 +122,37 @@ class ReportData:
 
     def option_sets(self) -> list[OptionSet]:
         """The suite's option sets that have at least one stored run."""
-        present = {_key(run) for run in self.runs}
+        present = {key for key, _, _ in self._index}
         return [s for s in self.suite.option_sets if s.key in present]
 
     def runs_of(self, option_set: OptionSet) -> list[StoredRun]:
         """Every stored run of ``option_set``."""
-        return [run for run in self.runs if _key(run) == option_set.key]
+        return [run for run in self.runs if OptionSet.of(run.record.spec).key == option_set.key]
 
-    def run(self, option_set: OptionSet, case: Case, dt: float) -> StoredRun | None:
-        """The stored run of ``option_set`` on ``case`` at ``dt``, or None."""
-        for run in self.runs:
-            spec = run.record.spec
-            if _key(run) == option_set.key and spec.dt == dt and case.matches(spec.params):
-                return run
-        return None
+    def run(
+        self, option_set: OptionSet, overrides: Mapping[str, Any], dt: float
+    ) -> StoredRun | None:
+        """The stored run of ``option_set`` with the params of ``overrides`` at ``dt``."""
+        return self._index.get((option_set.key, self.suite.key(overrides), dt))
 
-    def fit(self, option_set: OptionSet, case: Case, observable: str) -> ConvergenceFit | None:
-        """The stored order fit of ``observable`` for ``option_set`` on ``case``, or None."""
+    def trajectory(self, option_set: OptionSet, overrides: Mapping[str, Any], dt: float):
+        """(stored run, trajectory) of that run if it kept a trajectory, else None."""
+        run = self.run(option_set, overrides, dt)
+        if run is None or run.id not in self.trajectories:
+            return None
+        return run, self.trajectories[run.id]
+
+    def fit(
+        self, option_set: OptionSet, overrides: Mapping[str, Any], observable: str
+    ) -> ConvergenceFit | None:
+        """The stored order fit of ``observable`` for ``option_set`` on those params."""
+        params = self.suite.params(overrides)
         for fit in self.fits:
             if (
                 fit.engine == option_set.engine
                 and fit.options == dict(option_set.options)
                 and fit.observable == observable
-                and case.matches(fit.params)
+                and fit.params == params
             ):
                 return fit
         return None
@@ -121,13 +163,13 @@ class ReportData:
         return {name: stored[name] for name in ENGINES if name in stored}
 
     def versions_text(self) -> str:
-        """The engine versions in one line, for figure titles and captions."""
+        """The engine versions in one line, for figure footers and captions."""
         return ", ".join(f"{name} {version}" for name, version in self.versions().items())
 
-    def status_counts(self) -> Counter:
-        """Number of runs per status."""
-        return Counter(run.record.status for run in self.runs)
-
-
-def _key(run: StoredRun) -> str:
-    return OptionSet(run.record.spec.engine, run.record.spec.options).key
+    def status_counts(self, engine: str | None = None) -> Counter:
+        """Number of runs per status (of one engine if given)."""
+        return Counter(
+            run.record.status
+            for run in self.runs
+            if engine is None or run.record.spec.engine == engine
+        )

@@ -2,11 +2,13 @@
 
 Figures are built as :class:`matplotlib.figure.Figure` objects, never through
 pyplot, so that building a report changes no global matplotlib state (the CLI
-runs it in-process). Every figure names the engine versions in a footer line.
+runs it in-process). Every figure names the engine versions in a footer line, and
+every option set keeps its colour and marker in every figure of its scenario.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 from typing import TYPE_CHECKING
@@ -17,10 +19,12 @@ import PIL.Image
 from matplotlib.figure import Figure as MplFigure
 from matplotlib.lines import Line2D
 
-from mechval.analytic import pendulum as exact
+from mechval.report.data import error_name, error_of
 from mechval.report.render import Figure
-from mechval.report.suite import Case, OptionSet
-from mechval.scenarios import SCENARIOS
+from mechval.report.suite import OptionSet
+from mechval.runner import OK
+from mechval.scenarios.base import Kind
+from mechval.scenarios.plan import Case, Sweep, TimeSeries
 
 if TYPE_CHECKING:
     from mechval.report.data import ReportData
@@ -29,29 +33,40 @@ DPI = 100
 """Resolution of every PNG."""
 
 MARKERS = ("o", "s", "^", "v", "D", "P", "X", "*", "h", "<", ">")
-SETTLE_TIME = 0.05
-"""s: a maximal-coordinates constraint solver's start-up transient is over by then (the
-tension figure quotes the largest residual after it as well)."""
 
 REFERENCE_SLOPES = (1, 2, 4)
 """Orders drawn as grey guide lines on the convergence plots."""
 
-
 COLOURS = tuple(c for i, c in enumerate(matplotlib.colormaps["tab10"].colors) if i != 7)
 """tab10 without its grey, which the reference and guide lines use."""
 
+EXACT_GRID = 400
+"""Points of the exact curve of a sweep."""
 
-def _style(index: int, option_set: OptionSet) -> dict:
-    """Colour, marker and line style of the ``index``-th option set, the same in every figure."""
-    return {
-        "color": COLOURS[index % len(COLOURS)],
-        "marker": MARKERS[index % len(MARKERS)],
-        "linestyle": "--" if option_set.engine == "textbook" else "-",
-    }
-
+SMALLEST_ERROR = 1e-17
+"""Errors of exactly 0 are drawn here on a log axis (below every round-off floor)."""
 
 FOOTER_INCHES = 0.25
 """Height kept free at the bottom of every figure for the engine versions."""
+
+PLOT_POINTS = 2000
+"""Most points a time series is drawn with; more cannot be seen at these sizes."""
+
+
+def styles(data: ReportData) -> dict[str, dict]:
+    """Option set key → colour, marker and line style, fixed by the option set's place in
+    the plan (sweep-only option sets after the plan's), the same in every figure."""
+    ordered = list(data.suite.option_sets)
+    for sweep in data.plan.sweeps:
+        ordered += [s for s in data.suite.sweep_option_sets(sweep) if s not in ordered]
+    return {
+        option_set.key: {
+            "color": COLOURS[i % len(COLOURS)],
+            "marker": MARKERS[i % len(MARKERS)],
+            "linestyle": "--" if option_set.engine == "textbook" else "-",
+        }
+        for i, option_set in enumerate(ordered)
+    }
 
 
 def _png(figure: MplFigure, data: ReportData) -> bytes:
@@ -88,16 +103,13 @@ def _plot_scaled(axis, times, values, label: str, **style) -> None:
     matplotlib's own offset text sits where the panel title is; a ×10ⁿ in the
     label cannot collide with anything.
     """
-    peak = float(np.max(np.abs(values))) if len(values) else 0.0
+    finite = values[np.isfinite(values)]
+    peak = float(np.max(np.abs(finite))) if len(finite) else 0.0
     exponent = math.floor(math.log10(peak)) if peak > 0 else 0
     if -2 <= exponent <= 2:
         exponent = 0
     axis.plot(*_envelope(times, values / 10.0**exponent), **style)
     axis.set_ylabel(label if exponent == 0 else f"{label}  [×10{_superscript(exponent)}]")
-
-
-PLOT_POINTS = 2000
-"""Most points a time series is drawn with; more cannot be seen at these sizes."""
 
 
 def _envelope(times: np.ndarray, values: np.ndarray, limit: int = PLOT_POINTS):
@@ -111,58 +123,87 @@ def _envelope(times: np.ndarray, values: np.ndarray, limit: int = PLOT_POINTS):
     t = times[: buckets * size].reshape(shape)
     v = values[: buckets * size].reshape(shape)
     rows = np.arange(buckets)
-    low, high = np.argmin(v, axis=1), np.argmax(v, axis=1)
+    low, high = np.nanargmin(v, axis=1), np.nanargmax(v, axis=1)
     first, second = np.minimum(low, high), np.maximum(low, high)
     thinned_t = np.column_stack([t[rows, first], t[rows, second]]).ravel()
     thinned_v = np.column_stack([v[rows, first], v[rows, second]]).ravel()
     return thinned_t, thinned_v
 
 
-def _styles(data: ReportData) -> list[tuple[OptionSet, dict]]:
-    return [(s, _style(i, s)) for i, s in enumerate(data.suite.option_sets) if data.runs_of(s)]
+def _log_error(value: float) -> float:
+    return max(value, SMALLEST_ERROR)
 
 
-def period_figure(data: ReportData) -> Figure:
-    """Period against amplitude: exact curve with measured points; relative error on log y."""
-    suite = data.suite
+def sweep_points(data: ReportData, sweep: Sweep, option_set: OptionSet):
+    """(param values, measured, errors, references) of the option set's ok runs of ``sweep``
+    whose observable was measured."""
+    spec = data.scenario.observable(sweep.observable)
+    xs, measured, errors, references = [], [], [], []
+    for value in sweep.values:
+        run = data.run(option_set, data.suite.sweep_overrides(sweep, value), data.plan.dt)
+        if run is None or run.record.status != OK:
+            continue
+        comparison = run.record.observables.get(sweep.observable)
+        error = error_of(spec, comparison)
+        if error is None:
+            continue
+        xs.append(value)
+        measured.append(comparison.measured)
+        errors.append(error)
+        references.append(comparison.reference)
+    return xs, measured, errors, references
+
+
+def exact_curve(data: ReportData, sweep: Sweep) -> tuple[np.ndarray, np.ndarray] | None:
+    """``sweep.exact`` on a fine grid of its param between its smallest and largest value
+    (whole numbers for an integer param); None without an exact function. Params the
+    scenario rejects leave a gap (NaN)."""
+    if sweep.exact is None or len(sweep.values) < 2:
+        return None
+    low, high = min(sweep.values), max(sweep.values)
+    fields = {f.name: f for f in dataclasses.fields(data.scenario.params_type)}
+    if fields[sweep.param].metadata.get("integer"):
+        grid = np.arange(math.ceil(low), math.floor(high) + 1, dtype=float)
+    else:
+        grid = np.linspace(low, high, EXACT_GRID)
+    values = np.full(len(grid), np.nan)
+    for i, x in enumerate(grid):
+        value = int(x) if fields[sweep.param].metadata.get("integer") else float(x)
+        try:
+            params = data.scenario.make_params(data.suite.sweep_overrides(sweep, value))
+            values[i] = float(sweep.exact(params))
+        except (ValueError, ArithmeticError):
+            continue
+    return grid, values
+
+
+def sweep_figure(
+    data: ReportData,
+    sweep: Sweep,
+    filename: str,
+    companion: tuple[ReportData, Sweep] | None = None,
+) -> Figure:
+    """The observable against the param: exact curve (or the stored references) with every
+    option set's measured points; below, the error on a log axis (linear for a flag)."""
+    spec = data.scenario.observable(sweep.observable)
+    style_of = styles(data)
     figure = MplFigure(figsize=(11, 8.6), layout="constrained")
     figure.get_layout_engine().set(h_pad=0.12)
     top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(1, 1))
-    grid = np.linspace(0.005, 3.135, 800)
-    physics = suite.figure_case.params
-    length, g = physics["length"], physics["g"]
-    top.plot(
-        grid,
-        exact.period(grid, length=length, g=g),
-        color="black",
-        linewidth=1.6,
-        label="exact T(θ0) = 4√(l/g) K(sin²(θ0/2))",
-    )
-    top.axhline(
-        2 * math.pi * math.sqrt(length / g),
-        color="0.5",
-        linestyle=":",
-        label="small-angle 2π√(l/g)",
-    )
-    smallest = np.inf
-    for option_set, style in _styles(data):
-        amplitudes, periods, errors = [], [], []
-        for theta0 in suite.amplitudes:
-            run = data.run(option_set, Case(theta0), suite.amplitude_dt)
-            if run is None or run.record.status != "ok":
-                continue
-            period = run.record.observables.get("period")
-            if period is None or period.measured is None:
-                continue
-            amplitudes.append(theta0)
-            periods.append(period.measured)
-            errors.append(max(period.rel_error, 1e-17))
-        if not amplitudes:
+    curve = exact_curve(data, sweep)
+    if curve is not None:
+        top.plot(*curve, color="black", linewidth=1.6, label="exact")
+    drawn = []
+    references: dict[float, float] = {}
+    for option_set in data.suite.sweep_option_sets(sweep):
+        xs, measured, errors, refs = sweep_points(data, sweep, option_set)
+        references.update(zip(xs, refs, strict=True))
+        if not xs:
             continue
-        smallest = min(smallest, min(errors))
+        style = style_of[option_set.key]
         top.plot(
-            amplitudes,
-            periods,
+            xs,
+            measured,
             linestyle="none",
             marker=style["marker"],
             markerfacecolor="none",
@@ -170,65 +211,132 @@ def period_figure(data: ReportData) -> Figure:
             markersize=8,
             label=option_set.label,
         )
-        bottom.plot(amplitudes, errors, **style, markersize=6, label=option_set.label)
-    top.set_ylabel("period T (s)")
+        shown = errors if spec.kind is Kind.FLAG else [_log_error(e) for e in errors]
+        bottom.plot(xs, shown, **style, markersize=6, label=option_set.label)
+        drawn.append(option_set)
+    if curve is None and references:
+        xs = sorted(references)
+        top.plot(
+            xs,
+            [references[x] for x in xs],
+            color="black",
+            linestyle="none",
+            marker="_",
+            markersize=16,
+            label="exact (stored references)",
+        )
+    if companion is not None:
+        _draw_companion(top, bottom, data, companion, style_of)
+    top.set_ylabel(f"{spec.name} ({spec.unit})")
     top.set_title(
-        f"Pendulum period against amplitude (l = {length:g} m, g = {g:g} m/s², "
-        f"dt = {suite.amplitude_dt:g} s, {suite.duration:g} s runs)"
+        f"{data.scenario.name}: {spec.name} against {sweep.param} "
+        f"(dt = {data.plan.dt:g} s, {data.plan.duration:g} s runs)"
     )
-    top.legend(fontsize=8.5, ncols=2, loc="upper left")
+    if top.get_legend_handles_labels()[0]:
+        top.legend(fontsize=8.5, ncols=2, loc="best")
+    if not drawn:
+        top.text(
+            0.5,
+            0.5,
+            "no measured points (see the table)",
+            ha="center",
+            transform=top.transAxes,
+            color="0.35",
+        )
     top.grid(alpha=0.3)
-    bottom.set_yscale("log")
-    bottom.set_xlabel("amplitude θ0 (rad)")
-    bottom.set_ylabel("relative period error |T − T_exact| / T_exact")
-    bottom.set_title("Relative period error (reference includes each model's bob inertia ρ)")
+    bottom.set_xlabel(f"{sweep.param} ({_param_unit(data, sweep.param)})")
+    bottom.set_ylabel(f"{spec.name}: {error_name(spec)}")
+    bottom.set_title(f"{spec.name}: {error_name(spec)}")
+    if spec.kind is not Kind.FLAG:
+        bottom.set_yscale("log")
+        if drawn:
+            low, high = bottom.get_ylim()
+            bottom.set_ylim(low, high * 1e3)  # room for the legend above the data
     bottom.grid(alpha=0.3, which="both")
-    bottom.legend(fontsize=8.5, ncols=3, loc="upper left")
-    if math.isfinite(smallest):
-        low, high = bottom.get_ylim()
-        bottom.set_ylim(low, high * 1e3)  # room for the legend above the data
-    bottom.set_xlim(0, math.pi)
+    if drawn:
+        bottom.legend(fontsize=8.5, ncols=3, loc="upper left")
     return Figure(
-        "period_vs_amplitude.png",
-        "Top: exact period (black) and each option set's measured period at "
-        f"dt = {suite.amplitude_dt:g} s. Bottom: relative error on a log axis; textbook "
-        f"methods dashed. Engine versions: {data.versions_text()}.",
+        filename,
+        f"{sweep.caption} Top: {'exact curve (black) and ' if curve is not None else ''}"
+        f"each option set's measured {spec.name} at dt = {data.plan.dt:g} s. Bottom: its "
+        f"{error_name(spec)}{'' if spec.kind is Kind.FLAG else ' on a log axis'}; textbook "
+        "methods dashed."
+        + (
+            f" Crosses and the grey dashed curve: scenario {companion[0].scenario.name} "
+            f"against {companion[1].param}, for contrast."
+            if companion is not None
+            else ""
+        )
+        + f" Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )
 
 
+def _draw_companion(top, bottom, data, companion, style_of) -> None:
+    """The companion scenario's same observable on the same axes: crosses, grey dashed."""
+    other, sweep = companion
+    spec = other.scenario.observable(sweep.observable)
+    by_label = {s.label: s.key for s in data.suite.option_sets}
+    curve = exact_curve(other, sweep)
+    if curve is not None:
+        top.plot(
+            *curve,
+            color="0.45",
+            linewidth=1.3,
+            linestyle="--",
+            label=f"{other.scenario.name}: exact",
+        )
+    other_styles = styles(other)
+    for option_set in other.suite.sweep_option_sets(sweep):
+        xs, measured, errors, _ = sweep_points(other, sweep, option_set)
+        if not xs:
+            continue
+        style = style_of.get(by_label.get(option_set.label), other_styles[option_set.key])
+        top.plot(xs, measured, linestyle="none", marker="x", color=style["color"], markersize=7)
+        shown = errors if spec.kind is Kind.FLAG else [_log_error(e) for e in errors]
+        bottom.plot(xs, shown, linestyle=":", marker="x", color=style["color"], markersize=6)
+    top.plot([], [], linestyle="none", marker="x", color="0.3", label=f"{other.scenario.name}")
+
+
+def _param_unit(data: ReportData, name: str) -> str:
+    return next(p["unit"] for p in data.scenario.params_type.describe() if p["name"] == name)
+
+
 def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
-    """Error against dt, log-log, for period and phase of ``case``, fitted orders in legends."""
-    suite = data.suite
-    scenario = SCENARIOS["pendulum"]
-    floors = {spec.name: spec.convergence_floor for spec in scenario.observables}
-    figure = MplFigure(figsize=(13, 7.6), layout="constrained")
-    axes = figure.subplots(1, 2)
-    units = {"period": "s", "phase": "rad"}
-    titles = {"period": "period error |T − T_exact|", "phase": "phase error |θ(t_end) − θ_exact|"}
-    for axis, observable in zip(axes, ("period", "phase"), strict=True):
+    """Error against dt, log-log, one panel per fitted observable of ``case``, with the
+    stored fitted orders in the legends."""
+    plan = data.plan
+    fitted = [spec for spec in data.scenario.observables if spec.fitted]
+    style_of = styles(data)
+    figure = MplFigure(figsize=(6.5 * max(2, len(fitted)), 7.6), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, max(1, len(fitted))))
+    dt_range = np.array([min(plan.dts), max(plan.dts)])
+    for axis, spec in zip(axes, fitted, strict=False):
         handles = []
         at_largest = []
-        for option_set, style in _styles(data):
+        for option_set in data.option_sets():
             dts, errors = [], []
-            for dt in suite.dts:
-                run = data.run(option_set, case, dt)
-                if run is None or run.record.status != "ok":
+            for dt in plan.dts:
+                run = data.run(option_set, case.params, dt)
+                if run is None or run.record.status != OK:
                     continue
-                value = run.record.observables.get(observable)
+                value = run.record.observables.get(spec.name)
                 if value is None or value.abs_error is None or not value.abs_error > 0:
                     continue
                 dts.append(dt)
                 errors.append(value.abs_error)
             if not dts:
                 continue
-            if dts[0] == max(suite.dts):
+            if dts[0] == max(plan.dts):
                 at_largest.append(errors[0])
-            fit = data.fit(option_set, case, observable)
+            style = style_of[option_set.key]
+            fit = data.fit(option_set, case.params, spec.name)
             label = f"{option_set.label}: {_order_text(fit)}"
             (line,) = axis.loglog(dts, errors, **style, markersize=6, label=label)
             handles.append(line)
-            below = [(dt, e) for dt, e in zip(dts, errors, strict=True) if e <= floors[observable]]
+            below = [
+                (dt, e) for dt, e in zip(dts, errors, strict=True) if e <= spec.convergence_floor
+            ]
             if below:  # hollow: under the round-off floor, left out of the fit
                 axis.loglog(
                     *zip(*below, strict=True),
@@ -238,7 +346,6 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
                     markerfacecolor="white",
                     markeredgecolor=style["color"],
                 )
-        dt_range = np.array([min(suite.dts), max(suite.dts)])
         if at_largest:
             anchor = math.exp(np.mean(np.log(at_largest)))
             for order in REFERENCE_SLOPES:
@@ -254,7 +361,7 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
                     fontsize=9,
                     color="0.35",
                 )
-        floor = floors[observable]
+        floor = spec.convergence_floor
         axis.axhline(floor, color="0.3", linestyle=":", linewidth=1)
         handles.append(
             Line2D([], [], color="0.55", linestyle=(0, (4, 3)), label="guides ∝ dt¹, dt², dt⁴")
@@ -273,8 +380,8 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
         )
         axis.set_xlim(dt_range[0] / 2.2, dt_range[1] * 1.3)
         axis.set_xlabel("time step dt (s)")
-        axis.set_ylabel(f"{titles[observable]} ({units[observable]})")
-        axis.set_title(f"{observable}: {case.label}, {suite.duration:g} s runs")
+        axis.set_ylabel(f"{spec.name} error |measured − exact| ({spec.unit})")
+        axis.set_title(f"{spec.name}: {case.label}, {plan.duration:g} s runs")
         axis.grid(alpha=0.3, which="both")
         axis.legend(
             handles=handles,
@@ -285,189 +392,191 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
             title="option set: fitted order p ± stderr (points)",
             title_fontsize=8,
         )
-    figure.suptitle(f"Convergence in dt: {case.label}", fontsize=13)
+    for axis in axes[len(fitted) :]:
+        axis.set_visible(False)
+    figure.suptitle(f"{data.scenario.name}: convergence in dt, {case.label}", fontsize=13)
+    names = ", ".join(spec.name for spec in fitted)
     return Figure(
         filename,
-        f"Error against time step on log-log axes for {case.label}: period (left) and phase "
-        "(right). The slope of a line is the observed order of convergence; the legend gives "
-        "the fitted order from the store with its standard error and the number of points "
-        "above the round-off floor. Grey dashed guides have slopes 1, 2 and 4. "
-        f"Engine versions: {data.versions_text()}.",
+        f"Absolute error against time step on log-log axes for {case.label} ({names}, one "
+        "panel each). The slope of a line is the observed order of convergence; the legend "
+        "gives the fitted order from the store with its standard error and the number of "
+        "points fitted (above the round-off floor, dotted; points below it hollow). Grey "
+        f"dashed guides have slopes 1, 2 and 4. Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )
 
 
 def _order_text(fit) -> str:
     if fit is None:
-        return "not fitted (< 3 points above floor)"
+        return "not fitted (< 3 points in range)"
     stderr = "" if fit.order_stderr is None else f" ± {fit.order_stderr:.2f}"
     return f"p = {fit.order:.2f}{stderr} ({fit.n_points})"
 
 
-def _kept(data: ReportData) -> list[tuple[OptionSet, dict, object, object]]:
-    """(option set, style, stored run, trajectory) of each figure-case run with a trajectory."""
-    suite = data.suite
-    kept = []
-    for option_set, style in _styles(data):
-        run = data.run(option_set, suite.figure_case, suite.amplitude_dt)
-        if run is not None and run.id in data.trajectories:
-            kept.append((option_set, style, run, data.trajectories[run.id]))
-    return kept
+def kept(data: ReportData) -> list[tuple[OptionSet, object, object]]:
+    """(option set, stored run, trajectory) of each figure-case run that kept one."""
+    case = data.plan.figure_case
+    if case is None:
+        return []
+    found = []
+    for option_set in data.option_sets():
+        stored = data.trajectory(option_set, case.params, data.plan.dt)
+        if stored is not None:
+            found.append((option_set, *stored))
+    return found
 
 
-def energy_figure(data: ReportData) -> Figure:
-    """(E(t) − E0)/(m g l) per option set, each on its own linear axis."""
-    scenario = SCENARIOS["pendulum"]
-    kept = _kept(data)
+def energy_changes(data: ReportData) -> list[tuple[OptionSet, object, np.ndarray, np.ndarray]]:
+    """(option set, stored run, times, (E − E0)/E_s) of each kept figure-case trajectory,
+    E_s the scenario's energy scale."""
+    scenario = data.scenario
+    changes = []
+    for option_set, run, trajectory in kept(data):
+        params = scenario.make_params(run.record.spec.params)
+        energy = np.asarray(scenario.energy(params, trajectory)) / scenario.energy_scale(params)
+        changes.append((option_set, run, trajectory.times, energy - energy[0]))
+    return changes
+
+
+def energy_figure(data: ReportData) -> Figure | None:
+    """(E(t) − E0)/E_s per option set, each on its own linear axis."""
+    changes = energy_changes(data)
+    if not changes:
+        return None
+    style_of = styles(data)
     columns = 3
-    rows = max(1, math.ceil(len(kept) / columns))
+    rows = max(1, math.ceil(len(changes) / columns))
     figure = MplFigure(figsize=(13, 3.0 * rows + 0.9), layout="constrained")
     axes = np.atleast_1d(figure.subplots(rows, columns, sharex=True, squeeze=False)).ravel()
-    for axis, (option_set, style, run, trajectory) in zip(axes, kept, strict=False):
-        params = scenario.make_params(run.record.spec.params)
-        scale = scenario.energy_scale(params)
-        energy = scenario.energy(params, trajectory) / scale
-        change = energy - energy[0]
+    for axis, (option_set, run, times, change) in zip(axes, changes, strict=False):
         axis.axhline(0, color="0.6", linewidth=0.6)
         _plot_scaled(
-            axis, trajectory.times, change, "(E − E0)/(m g l)", color=style["color"], linewidth=1
+            axis, times, change, "(E − E0)/E_s", color=style_of[option_set.key]["color"], lw=1
         )
-        peak = float(np.max(np.abs(change)))
-        axis.set_title(f"{option_set.label}\nmax |E − E0|/(m g l) = {peak:.2e}", fontsize=10)
+        peak = float(np.nanmax(np.abs(change)))
+        status = "" if run.record.status == OK else f" ({run.record.status})"
+        axis.set_title(f"{option_set.label}{status}\nmax |E − E0|/E_s = {peak:.2e}", fontsize=10)
         axis.grid(alpha=0.3)
-    for axis in axes[len(kept) :]:
+    for axis in axes[len(changes) :]:
         axis.set_visible(False)
-    for axis in axes[: len(kept)][-columns:]:
+    for axis in axes[: len(changes)][-columns:]:
         axis.set_xlabel("time t (s)")
         axis.tick_params(labelbottom=True)
-    case = data.suite.figure_case
+    case = data.plan.figure_case
+    scale = _energy_scale_text(data)
     figure.suptitle(
-        f"Energy error over time, {case.label}, dt = {data.suite.amplitude_dt:g} s "
+        f"{data.scenario.name}: energy error over time, {case.label}, dt = {data.plan.dt:g} s "
         "(each panel has its own y scale: mind the ×10ⁿ in its label)",
         fontsize=13,
     )
     return Figure(
         "energy_vs_time.png",
-        f"Change of total energy (E(t) − E0)/(m g l) along each option set's trajectory for "
-        f"{case.label} at dt = {data.suite.amplitude_dt:g} s. Each panel has its own linear "
-        "y scale (mind the ×10ⁿ factor in its label); the panel title gives the "
-        f"largest excursion. Engine versions: {data.versions_text()}.",
+        f"Change of total energy (E(t) − E0)/E_s along each option set's trajectory for "
+        f"{case.label} at dt = {data.plan.dt:g} s, E_s = {scale} the scenario's energy "
+        "scale. Each panel has its own linear y scale (mind the ×10ⁿ factor in its label); "
+        f"the panel title gives the largest excursion. Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )
 
 
-def drift_figure(data: ReportData) -> Figure:
-    """Largest energy excursion per option set and case: one row each, log x axis."""
-    suite = data.suite
-    cases = list(dict.fromkeys((*suite.table_cases, suite.figure_case)))
-    styles = _styles(data)
-    figure = MplFigure(figsize=(11, 0.42 * len(styles) + 2.0), layout="constrained")
+def _energy_scale_text(data: ReportData) -> str:
+    case = data.plan.figure_case
+    params = data.scenario.make_params(case.params)
+    return f"{data.scenario.energy_scale(params):.4g} J"
+
+
+def drift_figure(data: ReportData) -> Figure | None:
+    """Largest energy excursion of the figure case per option set, on one log axis."""
+    changes = energy_changes(data)
+    if not changes:
+        return None
+    style_of = styles(data)
+    figure = MplFigure(figsize=(11, 0.42 * len(changes) + 2.0), layout="constrained")
     axis = figure.subplots()
-    case_colours = matplotlib.colormaps["Dark2"].colors
-    case_markers = ("o", "s", "D", "^", "v")
-    spread = 0.5 / max(1, len(cases) - 1)
-    for j, case in enumerate(cases):
-        rows, values = [], []
-        for i, (option_set, _) in enumerate(styles):
-            run = data.run(option_set, case, suite.amplitude_dt)
-            if run is None or run.record.status != "ok":
-                continue
-            drift = run.record.observables.get("energy_drift")
-            if drift is None or drift.measured is None:
-                continue
-            rows.append(i + (j - (len(cases) - 1) / 2) * spread)
-            values.append(max(drift.measured, 1e-17))
-        axis.plot(
-            values,
-            rows,
-            linestyle="none",
-            marker=case_markers[j % len(case_markers)],
-            markersize=7,
-            color=case_colours[j % len(case_colours)],
-            label=case.label,
+    for row, (option_set, _, _, change) in enumerate(changes):
+        peak = _log_error(float(np.nanmax(np.abs(change))))
+        axis.barh(row, peak, color=style_of[option_set.key]["color"], height=0.6)
+        axis.annotate(
+            f"{peak:.2e}", (peak, row), xytext=(4, 0), textcoords="offset points", va="center"
         )
-    for i in range(len(styles)):
-        axis.axhline(i, color="0.85", linewidth=0.6, zorder=0)
     axis.set_xscale("log")
-    axis.set_yticks(range(len(styles)), [option_set.label for option_set, _ in styles])
-    axis.set_ylim(len(styles) - 0.5, -0.5)
-    axis.set_xlabel("energy drift max |E(t) − E0| / (m g l)  (dimensionless, log scale)")
+    axis.set_yticks(range(len(changes)), [option_set.label for option_set, *_ in changes])
+    axis.set_ylim(len(changes) - 0.5, -0.5)
+    low, high = axis.get_xlim()
+    axis.set_xlim(low, high * 30)  # room for the value labels
+    axis.set_xlabel("max |E(t) − E0| / E_s  (dimensionless, log scale)")
+    case = data.plan.figure_case
     axis.set_title(
-        f"Largest energy excursion per option set, dt = {suite.amplitude_dt:g} s, "
-        f"{suite.duration:g} s runs"
+        f"{data.scenario.name}: largest energy excursion, {case.label}, "
+        f"dt = {data.plan.dt:g} s, {data.plan.duration:g} s runs"
     )
     axis.grid(alpha=0.3, axis="x", which="major")
-    figure.legend(fontsize=9, loc="outside right center")
     return Figure(
         "energy_drift.png",
-        "Energy drift observable (from the store) per option set and case on a log axis: "
-        "one decade is a factor of ten. "
-        f"Engine versions: {data.versions_text()}.",
+        "The largest excursion of each panel above on one log axis (one decade is a factor "
+        f"of ten), E_s = {_energy_scale_text(data)}. Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )
 
 
-def tension_figure(data: ReportData) -> Figure | None:
-    """Engine T/(m g) against the exact tension at its own state and along the exact motion."""
-    scenario = SCENARIOS["pendulum"]
-    kept = [item for item in _kept(data) if item[3].has("tension")]
-    if not kept:
+def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> Figure | None:
+    """The channel of every option set that measures it over the figure case; beside it,
+    its difference from the exact channel where the plan gives one."""
+    shown = [item for item in kept(data) if item[2].has(series.channel)]
+    if not shown:
         return None
-    figure = MplFigure(figsize=(13, 2.7 * len(kept) + 1.0), layout="constrained")
-    axes = figure.subplots(len(kept), 2, squeeze=False, width_ratios=(1.25, 1))
-    for (left, right), (option_set, style, run, trajectory) in zip(axes, kept, strict=True):
-        params = scenario.make_params(run.record.spec.params)
-        rho = trajectory.model_info.get("inertia_ratio", 0.0)
-        reference = scenario.motion(params, rho)
-        times = trajectory.times
-        window = times <= min(times[-1], 2.25 * reference.period)
-        tension = trajectory["tension"] / (params.mass * params.g)
-        own_state = params.length * trajectory["theta_dot"] ** 2 / params.g + np.cos(
-            trajectory["theta"]
-        )
-        along_exact = reference.tension_over_weight(times[window])
-        left.plot(times[window], tension[window], color=style["color"], linewidth=1.6)
-        left.plot(times[window], own_state[window], color="black", linewidth=0.9, linestyle="--")
-        left.plot(times[window], along_exact, color="0.55", linewidth=0.9, linestyle=":")
-        left.set_ylabel("T / (m g)")
-        left.set_title(f"{option_set.label}: tension, first {times[window][-1]:.1f} s", fontsize=10)
+    scenario = data.scenario
+    unit = scenario.channel(series.channel).unit
+    style_of = styles(data)
+    columns = 2 if series.exact is not None else 1
+    figure = MplFigure(figsize=(13, 2.7 * len(shown) + 1.0), layout="constrained")
+    axes = figure.subplots(len(shown), columns, squeeze=False)
+    for row, (option_set, run, trajectory) in zip(axes, shown, strict=True):
+        times, values = trajectory.times, trajectory[series.channel]
+        colour = style_of[option_set.key]["color"]
+        left = row[0]
+        left.plot(*_envelope(times, values), color=colour, linewidth=1.2)
+        left.set_ylabel(f"{series.channel} ({unit})")
+        left.set_title(f"{option_set.label}: {series.channel}", fontsize=10)
         left.grid(alpha=0.3)
-        residual = tension - own_state
-        right.axhline(0, color="0.6", linewidth=0.6)
-        _plot_scaled(
-            right, times, residual, "(T − T_own)/(m g)", color=style["color"], linewidth=0.8
-        )
-        peak = float(np.max(np.abs(residual)))
-        settle = int(np.searchsorted(times, SETTLE_TIME))
-        later = float(np.max(np.abs(residual[settle:]))) if len(residual) > settle else peak
-        first_step = f"\n({later:.2e} after t = {SETTLE_TIME:g} s)" if later < peak / 3 else ""
-        right.set_title(
-            f"{option_set.label}: engine − exact at own state, max {peak:.2e}{first_step}",
-            fontsize=10,
-        )
-        right.grid(alpha=0.3)
-    axes[-1][0].set_xlabel("time t (s)")
-    axes[-1][1].set_xlabel("time t (s)")
+        if series.exact is not None:
+            params = scenario.make_params(run.record.spec.params)
+            exact = np.asarray(series.exact(params, times), dtype=float)
+            left.plot(*_envelope(times, exact), color="0.4", linewidth=0.9, linestyle=":")
+            difference = values - exact
+            right = row[1]
+            right.axhline(0, color="0.6", linewidth=0.6)
+            _plot_scaled(
+                right, times, difference, f"engine − exact ({unit})", color=colour, linewidth=0.8
+            )
+            peak = float(np.nanmax(np.abs(difference)))
+            right.set_title(
+                f"{option_set.label}: engine − exact, max {peak:.2e} {unit}", fontsize=10
+            )
+            right.grid(alpha=0.3)
+    for axis in axes[-1]:
+        axis.set_xlabel("time t (s)")
     first = axes[0][0]
     low, high = first.get_ylim()
     first.set_ylim(low, high + 0.3 * (high - low))  # headroom for the legend
-    first.legend(
-        handles=[
-            Line2D([], [], color="0.2", linewidth=1.6, label="engine"),
-            Line2D([], [], color="black", linestyle="--", label="exact at engine's own state"),
-            Line2D([], [], color="0.55", linestyle=":", label="exact solution T(t)"),
-        ],
-        fontsize=8,
-        loc="upper center",
-        ncols=3,
+    handles = [Line2D([], [], color="0.2", linewidth=1.2, label="engine")]
+    if series.exact is not None:
+        handles.append(Line2D([], [], color="0.4", linestyle=":", label="exact"))
+    first.legend(handles=handles, fontsize=8, loc="upper center", ncols=2)
+    case = data.plan.figure_case
+    figure.suptitle(
+        f"{data.scenario.name}: {series.title}, {case.label}, dt = {data.plan.dt:g} s",
+        fontsize=13,
     )
-    case = data.suite.figure_case
-    figure.suptitle(f"Rod tension, {case.label}, dt = {data.suite.amplitude_dt:g} s", fontsize=13)
     return Figure(
-        "tension_vs_time.png",
-        "Left: the engine's rod tension T/(m g) (colour), the exact tension "
-        "m(l θ̇² + g cos θ)/(m g) at the engine's own state (black dashed) and the exact "
-        "solution's tension over time (grey dotted). Right: engine minus own-state exact, "
-        f"over the whole run. Engine versions: {data.versions_text()}.",
+        filename,
+        f"{series.caption} Left: each option set's {series.channel} over time"
+        + (
+            " with the exact solution's (grey dotted); right: engine minus exact."
+            if series.exact is not None
+            else "."
+        )
+        + f" Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )

@@ -19,6 +19,17 @@ TEMPLATES = Path(__file__).parent / "templates"
 
 
 @dataclass(frozen=True)
+class Link:
+    """A table cell that links to another report page: ``folder/index.html`` from the HTML,
+    ``folder/README.md`` from the Markdown."""
+
+    text: str
+    """What the cell shows."""
+    folder: str
+    """The linked page's folder, relative to the page that links to it."""
+
+
+@dataclass(frozen=True)
 class Table:
     """A table of already formatted cells."""
 
@@ -26,7 +37,7 @@ class Table:
     """One line above the table."""
     headers: tuple[str, ...]
     """Column titles."""
-    rows: tuple[tuple[str, ...], ...]
+    rows: tuple[tuple[str | Link, ...], ...]
     """Cells, one tuple per row, as many as :attr:`headers`."""
 
 
@@ -64,7 +75,7 @@ class Section:
 
 
 def _environment() -> jinja2.Environment:
-    return jinja2.Environment(
+    environment = jinja2.Environment(
         loader=jinja2.FileSystemLoader(TEMPLATES),
         autoescape=jinja2.select_autoescape(["html.j2"]),
         undefined=jinja2.StrictUndefined,
@@ -72,10 +83,20 @@ def _environment() -> jinja2.Environment:
         lstrip_blocks=True,
         keep_trailing_newline=True,
     )
+    environment.tests["link"] = lambda cell: isinstance(cell, Link)
+    environment.tests["number"] = lambda cell: isinstance(cell, str) and cell[:1] in NUMERIC
+    return environment
 
 
-def markdown_cell(text: str) -> str:
-    """A table cell safe for GitHub Markdown: pipes escaped, line breaks flattened."""
+NUMERIC = tuple("0123456789-+.")
+"""First characters of a cell the HTML aligns as a number."""
+
+
+def markdown_cell(text: str | Link) -> str:
+    """A table cell safe for GitHub Markdown: pipes escaped, line breaks flattened; a
+    link to a page's README.md."""
+    if isinstance(text, Link):
+        return f"[{markdown_cell(text.text)}]({text.folder}/README.md)"
     return " ".join(str(text).split()).replace("|", "\\|")
 
 

@@ -1,4 +1,9 @@
-"""The report's sections, each built from :class:`~mechval.report.data.ReportData` alone."""
+"""The report's sections, each built from :class:`~mechval.report.data.ReportData` alone.
+
+Every section works for any scenario from its declarations (channels, observables
+with their kinds and fit limits) and its report plan (cases, sweeps, time series);
+nothing here knows a scenario by name.
+"""
 
 from __future__ import annotations
 
@@ -7,18 +12,24 @@ import math
 import os
 import platform
 import sys
-from collections.abc import Callable
+from collections.abc import Mapping
+from dataclasses import dataclass
 
 from mechval.engines import ENGINES
 from mechval.report import figures
-from mechval.report.data import ReportData
+from mechval.report.data import ReportData, error_name, error_of
 from mechval.report.render import Section, Table
-from mechval.report.suite import Case, OptionSet
-from mechval.runner import OK, STATUSES, RunRecord
-from mechval.scenarios import SCENARIOS, Comparison
+from mechval.report.suite import OptionSet
+from mechval.runner import DIVERGED, OK, STATUSES, RunRecord
+from mechval.scenarios.base import Comparison, Kind, ObservableSpec
+from mechval.scenarios.plan import Case, Sweep
+from mechval.store import StoredRun
 
 NOT_AVAILABLE = "n/a"
 """Printed where an observable does not exist for a run; the note says why."""
+
+NOT_RUN = "not run"
+"""Printed where the plan has no such run."""
 
 NOMINAL_ORDERS = {
     ("textbook", "explicit_euler"): 1,
@@ -28,7 +39,19 @@ NOMINAL_ORDERS = {
     ("mujoco", "Euler"): 1,
     ("mujoco", "RK4"): 4,
 }
-"""Global order of the integrator as its textbook states it (the phase error's order)."""
+"""Global order of the integrator as its textbook states it (of a state's error at a
+fixed time)."""
+
+AGREEMENT_DIGITS = 8
+"""Digits to which two engines' results must agree in every run to be called the same
+method (MuJoCo's Euler and Bullet's reduced coordinates agree to 2e-10 on the pendulum)."""
+
+KIND_NOTES = {
+    Kind.DEVIATION: "deviation: reference 0, measured is the error",
+    Kind.ANGLE: "angle: absolute (wrapped) error only",
+    Kind.FLAG: "flag: match or mismatch",
+}
+"""What the note column says of an observable of each kind without a relative error."""
 
 
 def format_value(value: float | None) -> str:
@@ -41,6 +64,20 @@ def format_error(value: float | None) -> str:
     return NOT_AVAILABLE if value is None else f"{value:.3e}"
 
 
+def format_flag(abs_error: float | None) -> str:
+    """A flag's error as the tables print it."""
+    if abs_error is None:
+        return NOT_AVAILABLE
+    return "match" if abs_error == 0 else "mismatch"
+
+
+def error_cell(spec: ObservableSpec, comparison: Comparison | None) -> str:
+    """The error an observable's kind reads (:func:`error_of`), formatted."""
+    if spec.kind is Kind.FLAG:
+        return format_flag(None if comparison is None else comparison.abs_error)
+    return format_error(error_of(spec, comparison))
+
+
 def unavailable_reason(observable: str, record: RunRecord) -> str:
     """Why ``observable`` is None in ``record``: the scenario's own note on it."""
     comparison = record.observables.get(observable)
@@ -49,56 +86,90 @@ def unavailable_reason(observable: str, record: RunRecord) -> str:
     return "the engine gives no channel this observable needs"
 
 
-def _relative_note(observable: str, comparison: Comparison) -> str:
-    if comparison.rel_error is not None:
-        return ""
-    if observable == "phase":
-        return "angle: absolute (wrapped) error only"
-    if comparison.reference == 0:
-        return "reference 0: measured is the error"
-    return ""
+def run_failure(record: RunRecord) -> str:
+    """A run that did not end ok: its status, message and where it diverged."""
+    where = (
+        f" (diverged at t = {record.diverged_at:.6g} s)" if record.diverged_at is not None else ""
+    )
+    return f"{record.status}: {record.message}{where}"
+
+
+def missing_reason(run: StoredRun | None, observable: str) -> str | None:
+    """Why a run gives no value of ``observable``: not run, its failure, or the observable's
+    note; None if it has one."""
+    if run is None:
+        return NOT_RUN
+    if run.record.status != OK:
+        return run_failure(run.record)
+    comparison = run.record.observables.get(observable)
+    if comparison is None or comparison.measured is None:
+        return unavailable_reason(observable, run.record)
+    return None
+
+
+def _wall_text(data: ReportData) -> str:
+    stored = sum(run.record.wall_time for run in data.runs)
+    if data.wall_time is None:
+        return f"sum of this scenario's stored per-run times: {stored:.1f} s"
+    workers = f" with {data.jobs} worker processes" if data.jobs else ""
+    return (
+        f"the whole report's sweep took {data.wall_time:.1f} s wall clock{workers}; the sum "
+        f"of this scenario's stored per-run times is {stored:.1f} s"
+    )
+
+
+def machine_text() -> str:
+    """The machine and Python the report ran on."""
+    return (
+        f"{platform.platform()}, {platform.machine() or 'unknown CPU'}, {os.cpu_count()} CPUs; "
+        f"Python {sys.version.split()[0]} ({platform.python_implementation()})"
+    )
+
+
+def _overrides(params: Mapping[str, float]) -> str:
+    return ", ".join(f"{name} = {value:g}" for name, value in params.items()) or "defaults"
 
 
 def header_section(data: ReportData) -> Section:
-    """What was run, when, with which engines and options, on which machine."""
-    suite = data.suite
-    scenario = SCENARIOS["pendulum"]
+    """What was run: scenario, plan, engines and option sets, counts, machine, time."""
+    scenario, plan = data.scenario, data.plan
     counts = data.status_counts()
     started = data.started
-    physics = suite.figure_case.params
-    stored_time = sum(run.record.wall_time for run in data.runs)
-    wall = (
-        f"{data.wall_time:.1f} s wall clock"
-        + (f" with {data.jobs} worker processes" if data.jobs else "")
-        + f" (sum of the stored per-run times: {stored_time:.1f} s)"
-        if data.wall_time is not None
-        else f"sum of the stored per-run times: {stored_time:.1f} s"
-    )
-    amplitudes = ", ".join(f"{a:g}" for a in suite.amplitudes)
-    items = (
-        f"Scenario: {scenario.name} (version {_scenario_versions(data)}): {scenario.summary}; "
-        f"l = {physics['length']:g} m, m = {physics['mass']:g} kg, g = {physics['g']:g} m/s².",
+    versions = sorted({run.record.scenario_version for run in data.runs}) or [NOT_AVAILABLE]
+    items = [
+        f"Scenario: {scenario.name} (version {', '.join(versions)}): {scenario.summary}.",
         f"Sweep {data.sweep!r}, started "
         + (started.strftime("%Y-%m-%d %H:%M:%S UTC") if started else "at an unknown time")
         + ".",
-        f"Amplitude sweep at dt = {suite.amplitude_dt:g} s: θ0 = {amplitudes} rad from rest, "
-        + ", ".join(case.label for case in suite.extra_cases)
-        + ".",
-        "dt sweep: dt = "
-        + ", ".join(f"{dt:g}" for dt in suite.dts)
-        + " s for "
-        + " and ".join(case.label for case in suite.convergence_cases)
-        + f" (the dt = {suite.amplitude_dt:g} s runs are the amplitude sweep's).",
-        f"Every run simulates {suite.duration:g} s; trajectories are kept for "
-        f"{suite.figure_case.label} at dt = {suite.amplitude_dt:g} s only.",
+        f"Table cases at dt = {plan.dt:g} s: " + "; ".join(c.label for c in plan.cases) + ".",
+        *(
+            f"Sweep '{sweep.title}': {sweep.observable} against {sweep.param} = "
+            + ", ".join(f"{v:g}" for v in sweep.values)
+            + f" at dt = {plan.dt:g} s."
+            for sweep in plan.sweeps
+        ),
+    ]
+    if plan.dts:
+        items.append(
+            "dt sweep: dt = "
+            + ", ".join(f"{dt:g}" for dt in plan.dts)
+            + " s for "
+            + "; ".join(case.label for case in plan.convergence_cases)
+            + "."
+        )
+    kept = (
+        f"trajectories are kept for {plan.figure_case.label} at dt = {plan.dt:g} s only"
+        if plan.figure_case is not None
+        else "no trajectory is kept"
+    )
+    items += [
+        f"Every run simulates {plan.duration:g} s; {kept}.",
         f"{len(data.runs)} runs: "
         + ", ".join(f"{counts.get(status, 0)} {status}" for status in STATUSES)
         + ".",
-        f"Suite time: {wall}.",
-        f"Machine: {platform.platform()}, {platform.machine() or 'unknown CPU'}, "
-        f"{os.cpu_count()} CPUs; Python {sys.version.split()[0]} "
-        f"({platform.python_implementation()}).",
-    )
+        f"Time: {_wall_text(data)}.",
+        f"Machine: {machine_text()}.",
+    ]
     engines_table = Table(
         "Engines, their versions (as stored with the runs) and default profiles",
         ("engine", "version", "default profile", "option sets run"),
@@ -116,82 +187,127 @@ def header_section(data: ReportData) -> Section:
             for name, version in data.versions().items()
         ),
     )
-    inertia_rows = []
+    info_keys = sorted({key for run in data.runs for key in run.record.model_info})
+    option_rows = []
     for option_set in data.option_sets():
-        ratios = sorted(
-            {
-                run.record.model_info["inertia_ratio"]
-                for run in data.runs_of(option_set)
-                if "inertia_ratio" in run.record.model_info
-            }
-        )
-        ratio_text = ", ".join(f"{rho:.3g}" for rho in ratios) or NOT_AVAILABLE
-        shift_text = ", ".join(f"{math.sqrt(1 + rho) - 1:.3e}" for rho in ratios) or NOT_AVAILABLE
-        inertia_rows.append(
+        runs = data.runs_of(option_set)
+        info = [
+            ", ".join(
+                f"{value:.3g}"
+                for value in sorted(
+                    {run.record.model_info[key] for run in runs if key in run.record.model_info}
+                )
+            )
+            or NOT_AVAILABLE
+            for key in info_keys
+        ]
+        option_rows.append(
             (
                 option_set.label,
                 json.dumps(dict(option_set.options), sort_keys=True),
                 "yes" if option_set.is_default else "no",
-                str(len(data.runs_of(option_set))),
-                ratio_text,
-                shift_text,
+                str(len(runs)),
+                *info,
             )
         )
     options_table = Table(
-        "Option sets: options, runs, and the bob's inertia ratio ρ = I/(m l²) of each model",
-        (
-            "option set",
-            "options",
-            "default profile",
-            "runs",
-            "inertia ratio ρ",
-            "period shift √(1+ρ) − 1",
+        "Option sets: options, runs, and the facts each built model reports (model_info)",
+        ("option set", "options", "default profile", "runs", *info_keys),
+        tuple(option_rows),
+    )
+    cases = list(plan.cases) + [c for c in plan.convergence_cases if c not in plan.cases]
+    if plan.figure_case is not None and plan.figure_case not in cases:
+        cases.append(plan.figure_case)
+    cases_table = Table(
+        "Cases and their parameters (overrides of the defaults below)",
+        ("case", "parameters", "in"),
+        tuple(
+            (
+                case.label,
+                _overrides(case.params),
+                ", ".join(
+                    role
+                    for role, member in (
+                        ("tables", case in plan.cases),
+                        ("dt sweep", case in plan.convergence_cases),
+                        ("figures over time", case == plan.figure_case),
+                    )
+                    if member
+                ),
+            )
+            for case in cases
         ),
-        tuple(inertia_rows),
+    )
+    params_table = Table(
+        "Parameters of the scenario: defaults, units, meaning",
+        ("parameter", "default", "unit", "meaning"),
+        tuple(
+            (p["name"], f"{p['default']:g}", p["unit"], p["doc"])
+            for p in scenario.params_type.describe()
+        ),
     )
     return Section(
         "What was run",
         (
-            "One sweep of the simple pendulum (PHYSICS.md §6) through every engine and option "
-            "set below; every number in this report is read back from the results store "
+            f"One sweep of the scenario {scenario.name} through every engine and option set "
+            "below; every number in this report is read back from the results store "
             f"({data.sweep!r}), with the engine version stored beside each run.",
-            "Where a model's bob turns with the rod (MuJoCo's and Bullet's bodies), its own "
-            "moment of inertia I makes it a compound pendulum of equivalent length l(1 + ρ), "
-            "whose period is longer by the factor √(1 + ρ). The reference of every run already "
-            "uses the model's own ρ exactly, so this shift is not counted as an error; the "
-            "column shows how large it would be if it were ignored.",
+            *plan.notes,
         ),
-        tables=(engines_table, options_table),
-        items=items,
+        tables=(engines_table, options_table, cases_table, params_table),
+        items=tuple(items),
     )
 
 
-def _scenario_versions(data: ReportData) -> str:
-    versions = sorted({run.record.scenario_version for run in data.runs})
-    return ", ".join(versions) or NOT_AVAILABLE
+OBSERVABLE_HEADERS = (
+    "option set",
+    "status",
+    "observable (unit)",
+    "measured",
+    "reference",
+    "abs error",
+    "rel error",
+    "note",
+)
+"""Columns of an observable table."""
+
+
+def observable_cells(spec: ObservableSpec, comparison: Comparison) -> tuple[str, ...]:
+    """measured, reference, abs error, rel error, note of one observable, as its kind reads:
+    a flag's error is match or mismatch; an observable without a relative error says why."""
+    if spec.kind is Kind.FLAG:
+        abs_error = format_flag(comparison.abs_error)
+    else:
+        abs_error = format_error(comparison.abs_error)
+    notes = [comparison.note] if comparison.note else []
+    if comparison.rel_error is None:
+        if spec.kind in KIND_NOTES:
+            notes.append(KIND_NOTES[spec.kind])
+        elif comparison.reference == 0:
+            notes.append("reference 0: no relative error")
+    return (
+        format_value(comparison.measured),
+        format_value(comparison.reference),
+        abs_error,
+        format_error(comparison.rel_error),
+        "; ".join(notes),
+    )
 
 
 def observable_rows(data: ReportData, case: Case) -> list[tuple[str, ...]]:
-    """Rows of the observable table of ``case`` at the amplitude sweep's dt."""
-    scenario = SCENARIOS["pendulum"]
+    """Rows of the observable table of ``case`` at the plan's dt."""
     rows = []
+    blank = ("—",) * 5
     for option_set in data.option_sets():
-        run = data.run(option_set, case, data.suite.amplitude_dt)
+        run = data.run(option_set, case.params, data.plan.dt)
         if run is None:
-            rows.append((option_set.label, "not run", "—", "—", "—", "—", "—", ""))
+            rows.append((option_set.label, NOT_RUN, *blank, ""))
             continue
         record = run.record
         if record.status != OK:
-            where = (
-                f" (diverged at t = {record.diverged_at:.6g} s)"
-                if record.diverged_at is not None
-                else ""
-            )
-            rows.append(
-                (option_set.label, record.status, "—", "—", "—", "—", "—", record.message + where)
-            )
+            rows.append((option_set.label, record.status, *blank, run_failure(record)))
             continue
-        for spec in scenario.observables:
+        for spec in data.scenario.observables:
             comparison = record.observables.get(
                 spec.name, Comparison.unavailable("not recorded for this run")
             )
@@ -201,164 +317,207 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str, ...]]:
                 rows.append((option_set.label, record.status, label, *[NOT_AVAILABLE] * 4, reason))
                 continue
             rows.append(
-                (
-                    option_set.label,
-                    record.status,
-                    label,
-                    format_value(comparison.measured),
-                    format_value(comparison.reference),
-                    format_error(comparison.abs_error),
-                    format_error(comparison.rel_error),
-                    "; ".join(
-                        n for n in (comparison.note, _relative_note(spec.name, comparison)) if n
-                    ),
-                )
+                (option_set.label, record.status, label, *observable_cells(spec, comparison))
             )
     return rows
 
 
 def observables_section(data: ReportData) -> Section:
-    """Every observable per option set for the table cases, at the finest dt."""
-    scenario = SCENARIOS["pendulum"]
-    suite = data.suite
+    """Every observable per option set for the table cases, at the plan's dt."""
+    plan = data.plan
     tables = tuple(
         Table(
-            f"{case.label}, dt = {suite.amplitude_dt:g} s, {suite.duration:g} s",
-            (
-                "option set",
-                "status",
-                "observable (unit)",
-                "measured",
-                "reference",
-                "abs error",
-                "rel error",
-                "note",
-            ),
+            f"{case.label}, dt = {plan.dt:g} s, {plan.duration:g} s",
+            OBSERVABLE_HEADERS,
             tuple(observable_rows(data, case)),
         )
-        for case in suite.table_cases
+        for case in plan.cases
     )
     return Section(
         "Observables per engine and option set",
         (
-            "Each observable measured from the engine's trajectory beside the exact value from "
-            "analytic/, with the absolute and relative error. Errors that are already "
-            "differences (energy drift, tension error, constraint violation) have reference 0 "
-            f"and no relative error. '{NOT_AVAILABLE}' marks an observable that does not exist "
-            "for that run, with the reason; a run that did not end ok shows its status and "
-            "message instead.",
+            "Each observable measured from the engine's trajectory beside the exact value "
+            "from analytic/, with the absolute and relative error. A deviation (an error "
+            "already, such as a largest drift) has reference 0 and no relative error; an "
+            "angle's error is wrapped to [0, π]; a flag matches or does not. "
+            f"'{NOT_AVAILABLE}' marks an observable that does not exist for that run, with the "
+            "reason; a run that did not end ok (unsupported, diverged, error) shows its "
+            "status and its reason instead.",
+            *coincidences(data),
         ),
         tables=tables,
-        items=tuple(f"{spec.name} ({spec.unit}): {spec.doc}." for spec in scenario.observables),
+        items=tuple(
+            f"{spec.name} ({spec.unit}, {spec.kind.value}): {spec.doc}."
+            for spec in data.scenario.observables
+        ),
     )
 
 
-def period_section(data: ReportData) -> Section:
-    """Period against amplitude, with the relative errors as a table."""
-    suite = data.suite
-    rows = []
+def coincidences(data: ReportData) -> list[str]:
+    """Sentences naming option sets of different engines whose relative and angle
+    observables agree to :data:`AGREEMENT_DIGITS` digits in every common run, one sentence
+    per group of option sets that agree with each other."""
+    compared = [s.name for s in data.scenario.observables if s.kind in (Kind.RELATIVE, Kind.ANGLE)]
+    if not compared:
+        return []
+    groups: list[list[OptionSet]] = []
     for option_set in data.option_sets():
+        group = next(
+            (
+                g
+                for g in groups
+                if all(
+                    member.engine != option_set.engine
+                    and _same_results(data, member, option_set, compared)
+                    for member in g
+                )
+            ),
+            None,
+        )
+        if group is None:
+            groups.append([option_set])
+        else:
+            group.append(option_set)
+    return [
+        f"{', '.join(s.label for s in group[:-1])} and {group[-1].label} give the same "
+        f"{', '.join(compared)} to {AGREEMENT_DIGITS} significant digits in every run: their "
+        "points and lines coincide in every figure."
+        for group in groups
+        if len(group) > 1
+    ]
+
+
+def _same_results(
+    data: ReportData, first: OptionSet, second: OptionSet, observables: list[str]
+) -> bool:
+    compared = 0
+    tolerance = 10.0**-AGREEMENT_DIGITS
+    for run in data.runs_of(first):
+        spec = run.record.spec
+        other = data.run(second, spec.params, spec.dt)
+        if other is None or run.record.status != OK or other.record.status != OK:
+            continue
+        for name in observables:
+            a = run.record.observables.get(name)
+            b = other.record.observables.get(name)
+            if a is None or b is None or (a.measured is None) != (b.measured is None):
+                return False
+            if a.measured is not None and not math.isclose(
+                a.measured, b.measured, rel_tol=tolerance, abs_tol=tolerance
+            ):
+                return False
+        compared += 1
+    return compared > 0
+
+
+def sweep_section(
+    data: ReportData, sweep: Sweep, filename: str, companion: tuple[ReportData, Sweep] | None
+) -> Section:
+    """One observable against one parameter: the figure and a table of errors, with the
+    reason for every missing point."""
+    spec = data.scenario.observable(sweep.observable)
+    rows = []
+    missing = []
+    notes = []
+    for option_set in data.suite.sweep_option_sets(sweep):
         cells = [option_set.label]
-        for theta0 in suite.amplitudes:
-            run = data.run(option_set, Case(theta0), suite.amplitude_dt)
-            ok = run is not None and run.record.status == OK
-            period = run.record.observables.get("period") if ok else None
-            cells.append(format_error(period.rel_error) if period else NOT_AVAILABLE)
-        rows.append(tuple(cells))
+        reasons = {}
+        for value in sweep.values:
+            run = data.run(option_set, data.suite.sweep_overrides(sweep, value), data.plan.dt)
+            reason = missing_reason(run, sweep.observable)
+            if reason is None:
+                comparison = run.record.observables[sweep.observable]
+                cells.append(error_cell(spec, comparison))
+                if comparison.note:
+                    notes.append(
+                        f"{option_set.label} at {sweep.param} = {value:g}: {comparison.note}"
+                    )
+                continue
+            cells.append(
+                run.record.status if run is not None and run.record.status != OK else NOT_AVAILABLE
+            )
+            reasons[value] = reason
+        if reasons:
+            distinct = set(reasons.values())
+            why = (
+                distinct.pop()
+                if len(distinct) == 1 and len(reasons) == len(sweep.values)
+                else "; ".join(f"{sweep.param} = {v:g}: {r}" for v, r in reasons.items())
+            )
+            missing += [
+                f"{option_set.label} at {sweep.param} = {v:g}: {r}" for v, r in reasons.items()
+            ]
+        else:
+            why = ""
+        rows.append((*cells, why))
     table = Table(
-        f"Relative period error |T − T_exact|/T_exact at dt = {suite.amplitude_dt:g} s",
-        ("option set", *(f"θ0 = {a:g}" for a in suite.amplitudes)),
+        f"{spec.name}: {error_name(spec)} at dt = {data.plan.dt:g} s",
+        ("option set", *(f"{sweep.param} = {v:g}" for v in sweep.values), "why missing"),
         tuple(rows),
     )
-    missing = [
-        f"{option_set.label} at θ0 = {theta0:g}: {reason}"
-        for option_set in data.option_sets()
-        for theta0 in suite.amplitudes
-        if (reason := _missing_period(data, option_set, Case(theta0))) is not None
-    ]
+    text = [sweep.caption]
+    if companion is not None:
+        text.append(
+            f"The same observable of scenario {companion[0].scenario.name} against "
+            f"{companion[1].param} is drawn on the same axes for contrast (crosses, grey "
+            "dashed exact curve); its own page has its table."
+        )
     return Section(
-        "Period against amplitude",
-        (
-            "The pendulum's period grows with amplitude, from 2π√(l/g) at small swings to "
-            "infinity at θ0 = π (the separatrix), as 4√(l/g) K(sin²(θ0/2)). The top panel shows "
-            "the exact curve with every option set's measured periods; at this scale they lie "
-            "on it. The bottom panel shows what the top cannot: the relative error on a log "
-            "axis, where each decade is a factor of ten. Larger amplitudes are harder: the "
-            "motion lingers near the top, where the nonlinearity is strongest.",
-        ),
+        sweep.title,
+        tuple(text),
         tables=(table,),
-        figures=(figures.period_figure(data),),
+        figures=(figures.sweep_figure(data, sweep, filename, companion),),
         items=(
             *(f"No point: {line}." for line in missing),
-            *(f"Note: {line}." for line in _period_notes(data)),
+            *(f"Note: {line}." for line in notes),
         ),
     )
 
 
-def _period_notes(data: ReportData) -> list[str]:
-    """The scenario's notes on measured periods of the amplitude sweep (a run that went
-    over the top and was measured per turn, say), round-off floor remarks left out."""
-    notes = []
-    for option_set in data.option_sets():
-        for theta0 in data.suite.amplitudes:
-            run = data.run(option_set, Case(theta0), data.suite.amplitude_dt)
-            period = run.record.observables.get("period") if run is not None else None
-            if period is None or period.measured is None or not period.note:
-                continue
-            kept = [n for n in period.note.split("; ") if "round-off floor" not in n]
-            if kept:
-                notes.append(f"{option_set.label} at θ0 = {theta0:g}: {'; '.join(kept)}")
-    return notes
-
-
-def _missing_period(data: ReportData, option_set: OptionSet, case: Case) -> str | None:
-    """Why the period figure has no point for ``option_set`` on ``case``; None if it has one."""
-    run = data.run(option_set, case, data.suite.amplitude_dt)
-    if run is None:
-        return "not run"
-    if run.record.status != OK:
-        return f"{run.record.status}: {run.record.message}"
-    period = run.record.observables.get("period")
-    if period is None or period.measured is None:
-        return unavailable_reason("period", run.record)
-    return None
-
-
-SATURATED = {"phase": 0.3, "period": 0.01}
-"""Largest error (phase in rad, period relative) below which a fit is taken as asymptotic:
-a phase error is wrapped to [0, π] and saturates; a period off by percents is not yet in
-the range where the leading error term dominates."""
-
-
-def _saturation_note(data: ReportData, option_set: OptionSet, case: Case, observable: str) -> str:
-    """A warning where the errors of a fit are too large for its slope to be the order."""
-    worst = 0.0
-    for dt in data.suite.dts:
-        run = data.run(option_set, case, dt)
-        value = run.record.observables.get(observable) if run and run.record.status == OK else None
-        if value is None:
-            continue
-        error = value.abs_error if observable == "phase" else value.rel_error
-        if error is not None:
-            worst = max(worst, error)
-    if worst <= SATURATED[observable]:
+def _saturation_note(
+    data: ReportData, option_set: OptionSet, case: Case, spec: ObservableSpec
+) -> str:
+    """A warning where the errors of a fit exceed the observable's ``saturation``: out of
+    the asymptotic range, the slope is not an order."""
+    if spec.saturation is None:
         return ""
-    if observable == "phase":
-        return f"phase errors up to {worst:.2g} rad: wrapped and saturated, slope is not an order"
-    return f"relative errors up to {worst:.2g}: not in the asymptotic range"
+    errors = [
+        error
+        for dt in data.plan.dts
+        if (run := data.run(option_set, case.params, dt)) is not None
+        and run.record.status == OK
+        and (error := error_of(spec, run.record.observables.get(spec.name))) is not None
+    ]
+    worst = max(errors, default=0.0)
+    if worst <= spec.saturation:
+        return ""
+    return (
+        f"{error_name(spec)} up to {worst:.2g} (above {spec.saturation:g}): not in the "
+        "asymptotic range, the slope is not an order"
+    )
 
 
-def convergence_section(data: ReportData) -> Section:
-    """Error against dt, with fitted orders."""
-    suite = data.suite
+def convergence_section(data: ReportData) -> Section | None:
+    """Error against dt, with the stored fitted orders, of every observable with a
+    convergence floor; None if the plan has no dt sweep or no such observable."""
+    plan = data.plan
+    fitted = [spec for spec in data.scenario.observables if spec.fitted]
+    if not plan.dts or not plan.convergence_cases or not fitted:
+        return None
     rows = []
-    for case in suite.convergence_cases:
+    for case in plan.convergence_cases:
         for option_set in data.option_sets():
             choice = next(iter(option_set.options.values()), None)
             nominal = NOMINAL_ORDERS.get((option_set.engine, choice))
-            for observable in ("period", "phase"):
-                fit = data.fit(option_set, case, observable)
-                fitted = (
+            failed = [
+                run.record
+                for dt in plan.dts
+                if (run := data.run(option_set, case.params, dt)) is not None
+                and run.record.status != OK
+            ]
+            for spec in fitted:
+                fit = data.fit(option_set, case.params, spec.name)
+                fitted_cells = (
                     ("not fitted", "—", "< 3", "—")
                     if fit is None
                     else (
@@ -368,14 +527,19 @@ def convergence_section(data: ReportData) -> Section:
                         f"{fit.dt_min:g} – {fit.dt_max:g}",
                     )
                 )
+                notes = [_saturation_note(data, option_set, case, spec)]
+                if fit is None and failed:
+                    notes.append(
+                        "; ".join(sorted({f"dt = {r.spec.dt:g}: {run_failure(r)}" for r in failed}))
+                    )
                 rows.append(
                     (
                         option_set.label,
                         case.label,
-                        observable,
-                        *fitted,
+                        spec.name,
+                        *fitted_cells,
                         "—" if nominal is None else str(nominal),
-                        _saturation_note(data, option_set, case, observable),
+                        "; ".join(n for n in notes if n),
                     )
                 )
     table = Table(
@@ -399,122 +563,98 @@ def convergence_section(data: ReportData) -> Section:
             "Halving dt divides the error of an order-p method by 2^p, so on log-log axes its "
             "errors fall on a line of slope p. The grey guides show slopes 1, 2 and 4. Orders "
             "are fitted by least squares over the points above the observable's round-off "
-            "floor (dotted); below it the error is floating-point noise, not the method's, and "
-            "those points are drawn hollow.",
-            "Symplectic (semi-implicit) Euler, which MuJoCo's Euler and Bullet's multibody "
-            "integrator also are for this undamped system, is conjugate to velocity Verlet by "
-            "a half kick: its period, which conjugation does not change, converges at order 2, "
-            "while its phase at a fixed time converges at order 1, the size of that half kick "
-            "(h/2)θ̈(0). A run started at θ0 = 0, as the rotation is, has θ̈(0) = 0: the kick "
-            "vanishes and its phase converges at order 2 as well. The nominal order "
-            "column is the method's global order as its textbook states it (the phase's).",
-            "A slope is an order only in the asymptotic range. Where the phase error is a "
-            "sizeable fraction of a radian the wrapped error saturates, and the fitted slope "
-            "(even a negative one) means nothing; the note column flags those fits.",
-            *_coincidences(data),
+            "floor (dotted) and below its ceiling; below the floor the error is "
+            "floating-point noise, not the method's, and those points are drawn hollow.",
+            "The nominal order column is the method's global order as its textbook states "
+            "it. A slope is an order only in the asymptotic range: where the errors exceed "
+            "the observable's saturation limit the note column flags the fit.",
         ),
         tables=(table,),
         figures=tuple(
             figures.convergence_figure(data, case, f"convergence_{i + 1}.png")
-            for i, case in enumerate(suite.convergence_cases)
+            for i, case in enumerate(plan.convergence_cases)
         ),
     )
 
 
-AGREEMENT_DIGITS = 8
-"""Digits to which two engines' periods and phases must agree to be called the same method
-(MuJoCo's Euler and Bullet's multibody agree to 2e-10 even on the separatrix)."""
-
-
-def _coincidences(data: ReportData) -> list[str]:
-    """Sentences naming option sets of two engines whose results agree on every common run."""
-    sets = data.option_sets()
-    notes = []
-    for i, first in enumerate(sets):
-        for second in sets[i + 1 :]:
-            if first.engine == second.engine:
-                continue
-            if _same_results(data, first, second):
-                notes.append(
-                    f"{first.label} and {second.label} give the same period and phase to "
-                    f"{AGREEMENT_DIGITS} significant digits in every run: their lines coincide."
-                )
-    return notes
-
-
-def _same_results(data: ReportData, first: OptionSet, second: OptionSet) -> bool:
-    compared = 0
-    for run in data.runs_of(first):
-        spec = run.record.spec
-        other = data.run(second, _case_of(spec.params), spec.dt)
-        if other is None or run.record.status != OK or other.record.status != OK:
-            continue
-        for name in ("period", "phase"):
-            a = run.record.observables.get(name)
-            b = other.record.observables.get(name)
-            if a is None or b is None or (a.measured is None) != (b.measured is None):
-                return False
-            if a.measured is not None and not math.isclose(
-                a.measured,
-                b.measured,
-                rel_tol=10.0**-AGREEMENT_DIGITS,
-                abs_tol=10.0**-AGREEMENT_DIGITS,
-            ):
-                return False
-        compared += 1
-    return compared > 0
-
-
-def _case_of(params) -> Case:
-    return Case(params["theta0"], params["omega0"])
-
-
-def energy_section(data: ReportData) -> Section:
-    """Energy error over time from the stored trajectories, and the drift per case."""
+def energy_section(data: ReportData) -> Section | None:
+    """Energy error over time of the figure case, and its largest excursion per option set."""
+    plan = data.plan
+    if plan.figure_case is None:
+        return None
+    shown = [
+        figure for figure in (figures.energy_figure(data), figures.drift_figure(data)) if figure
+    ]
+    missing = [
+        f"{option_set.label}: {reason}"
+        for option_set in data.option_sets()
+        if data.trajectory(option_set, plan.figure_case.params, plan.dt) is None
+        and (reason := _no_trajectory(data, option_set)) is not None
+    ]
     return Section(
         "Energy over time",
         (
-            "Total energy should be constant. Explicit Euler gains energy every step (the "
-            "numerical orbit spirals outwards) and RK4 loses a little; symplectic methods "
-            "(symplectic Euler, Verlet, MuJoCo's and Bullet's semi-implicit Euler) keep the "
-            "error bounded and oscillating at the step's frequency, without drift. Because the "
-            "errors span ten decades, each option set has its own panel and y scale; the bar "
-            "chart compares their largest excursions on one log axis.",
+            "Total energy (in units of the scenario's energy scale E_s) along the figure "
+            f"case, {plan.figure_case.label}. Explicit Euler gains energy every step and RK4 "
+            "loses a little; symplectic methods keep the error bounded and oscillating "
+            "without drift; dissipation in the model shows as a steady loss. Because the "
+            "errors span many decades, each option set has its own panel and y scale; the "
+            "bar chart compares their largest excursions on one log axis.",
         ),
-        figures=(figures.energy_figure(data), figures.drift_figure(data)),
+        figures=tuple(shown),
+        items=tuple(f"No trajectory: {line}." for line in missing),
     )
 
 
-def tension_section(data: ReportData) -> Section:
-    """Rod tension of the engines that measure a constraint force."""
-    figure = figures.tension_figure(data)
-    missing = [s.label for s in data.option_sets() if not _has_tension(data, s)]
-    text = [
-        "The rod's tension is the constraint force that keeps the bob on its circle: "
-        "T = m(l θ̇² + g cos θ) exactly. Comparing the engine's own constraint force with "
-        "this formula evaluated at the engine's own state (θ, θ̇) tests the force solver "
-        "independently of the trajectory's accumulated error, which the exact solution's "
-        "tension over time (grey) also shows: the difference between the grey and dashed "
-        "curves is the phase error, not the force error.",
-    ]
-    if missing:
-        text.append(
-            "No tension is shown for "
-            + ", ".join(missing)
-            + ": the textbook integrators integrate θ̈ = −(g/l) sin θ in generalised "
-            "coordinates, where the rod and its force do not exist."
+def _no_trajectory(data: ReportData, option_set: OptionSet) -> str | None:
+    run = data.run(option_set, data.plan.figure_case.params, data.plan.dt)
+    if run is None:
+        return NOT_RUN
+    if run.record.status not in (OK, DIVERGED):
+        return run_failure(run.record)
+    return "no trajectory stored"
+
+
+def time_series_sections(data: ReportData) -> list[Section]:
+    """One section per time series of the plan."""
+    plan = data.plan
+    sections = []
+    for i, series in enumerate(plan.time_series):
+        filename = _unique(
+            f"{series.channel}_vs_time.png", i, [s.channel for s in plan.time_series]
         )
-    return Section(
-        "Rod tension over time",
-        tuple(text),
-        figures=() if figure is None else (figure,),
-    )
+        figure = figures.time_series_figure(data, series, filename)
+        missing = []
+        for option_set in data.option_sets():
+            stored = (
+                data.trajectory(option_set, plan.figure_case.params, plan.dt)
+                if plan.figure_case is not None
+                else None
+            )
+            if stored is None:
+                missing.append(f"{option_set.label}: {_no_trajectory(data, option_set)}")
+            elif not stored[1].has(series.channel):
+                channel = data.scenario.channel(series.channel)
+                missing.append(
+                    f"{option_set.label}: {channel.absent or f'no {series.channel} channel'}"
+                )
+        sections.append(
+            Section(
+                series.title,
+                (series.caption,),
+                figures=() if figure is None else (figure,),
+                items=tuple(f"Not shown: {line}." for line in missing),
+            )
+        )
+    return sections
 
 
-def _has_tension(data: ReportData, option_set: OptionSet) -> bool:
-    run = data.run(option_set, data.suite.figure_case, data.suite.amplitude_dt)
-    trajectory = data.trajectories.get(run.id) if run is not None else None
-    return trajectory is not None and trajectory.has("tension")
+def _unique(filename: str, index: int, names: list[str]) -> str:
+    """``filename``, numbered where two figures of one kind would share it."""
+    if len(set(names)) == len(names):
+        return filename
+    stem, dot, ext = filename.rpartition(".")
+    return f"{stem}_{index + 1}{dot}{ext}"
 
 
 def failures_section(data: ReportData) -> Section:
@@ -527,8 +667,8 @@ def failures_section(data: ReportData) -> Section:
         )
     rows = tuple(
         (
-            OptionSet(run.record.spec.engine, run.record.spec.options).label,
-            _case_of(run.record.spec.params).label,
+            OptionSet.of(run.record.spec).label,
+            data.suite.label_of(run.record.spec.params),
             f"{run.record.spec.dt:g}",
             run.record.status,
             NOT_AVAILABLE if run.record.diverged_at is None else f"{run.record.diverged_at:.6g}",
@@ -553,18 +693,39 @@ def failures_section(data: ReportData) -> Section:
     )
 
 
-SECTIONS: tuple[Callable[[ReportData], Section], ...] = (
-    header_section,
-    observables_section,
-    period_section,
-    convergence_section,
-    energy_section,
-    tension_section,
-    failures_section,
-)
-"""The report's sections, in order."""
+@dataclass(frozen=True)
+class Companions:
+    """Other scenarios of the same report, for the sweeps that draw a companion."""
+
+    data: Mapping[str, ReportData]
+    """Scenario name → its data, for every scenario in the report."""
+
+    def of(self, sweep: Sweep) -> tuple[ReportData, Sweep] | None:
+        """The companion's data and same-observable sweep of ``sweep``, if in the report."""
+        if sweep.companion is None:
+            return None
+        name, param = sweep.companion
+        other = self.data.get(name)
+        if other is None:
+            return None
+        match = next(
+            (s for s in other.plan.sweeps if s.observable == sweep.observable and s.param == param),
+            None,
+        )
+        return None if match is None else (other, match)
 
 
-def build_sections(data: ReportData) -> list[Section]:
-    """Every section of the report of ``data``."""
-    return [make(data) for make in SECTIONS]
+def build_sections(data: ReportData, companions: Companions | None = None) -> list[Section]:
+    """Every section of one scenario's page, in order."""
+    companions = companions or Companions({})
+    sweeps = data.plan.sweeps
+    names = [f"{s.observable}_vs_{s.param}.png" for s in sweeps]
+    sections: list[Section | None] = [header_section(data), observables_section(data)]
+    sections += [
+        sweep_section(data, sweep, _unique(names[i], i, names), companions.of(sweep))
+        for i, sweep in enumerate(sweeps)
+    ]
+    sections += [convergence_section(data), energy_section(data)]
+    sections += time_series_sections(data)
+    sections.append(failures_section(data))
+    return [section for section in sections if section is not None]

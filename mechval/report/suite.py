@@ -1,42 +1,24 @@
-"""The report's default suite: which pendulum runs it makes, and which keep trajectories.
+"""The report's suite: which runs each scenario's report plan asks for.
 
-The suite is a plan, not results: the report reads every number back from the
-results store and uses the plan only to know which stored runs belong to which
-table or figure (the amplitude sweep, the dt sweeps, the figure case).
+A suite is a plan, not results: the report reads every number back from the
+results store and uses the suite only to know which stored run belongs to which
+table or figure. Each scenario's :meth:`~mechval.scenarios.base.Scenario.report_plan`
+says what to run (:mod:`mechval.scenarios.plan`); :func:`plan_suites` turns the
+plans into one list of runs, each once, for one sweep over every scenario.
 """
 
 from __future__ import annotations
 
 import json
-import math
-from collections.abc import Mapping, Sequence
+import numbers
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from mechval.engines import ENGINES
-from mechval.engines.textbook import METHODS
 from mechval.runner import RunSpec, make_spec
-
-SCENARIO = "pendulum"
-"""The one scenario the report covers for now."""
-
-PHYSICS = {"length": 1.0, "mass": 1.0, "g": 9.81}
-"""l = 1 m, m = 1 kg, g = 9.81 m/s² for every run."""
-
-ROTATION_OMEGA0 = 10.0
-"""θ̇0 of the rotation case, rad/s (from θ0 = 0): e ≈ 4.1, well above the separatrix."""
-
-REQUESTED_OPTION_SETS: tuple[tuple[str, dict[str, Any]], ...] = (
-    ("mujoco", {}),
-    ("mujoco", {"integrator": "RK4"}),
-    ("bullet", {}),
-    ("bullet", {"coordinates": "maximal"}),
-    ("pymunk", {}),
-    ("textbook", {}),
-    *(("textbook", {"method": method}) for method in METHODS),
-)
-"""Each engine's default profile, then the variants the report compares; duplicates
-(the textbook default is symplectic Euler) are dropped once resolved."""
+from mechval.scenarios import SCENARIOS, Scenario, get_scenario
+from mechval.scenarios.plan import Case, ReportPlan, Sweep
 
 
 @dataclass(frozen=True)
@@ -63,6 +45,11 @@ class OptionSet:
         """Whether these are the engine's default profile."""
         return dict(self.options) == ENGINES[self.engine].default_options()
 
+    @classmethod
+    def of(cls, spec: RunSpec) -> OptionSet:
+        """The option set of a run."""
+        return cls(spec.engine, dict(spec.options))
+
 
 def option_label(engine: str, options: Mapping[str, Any]) -> str:
     """``engine``, the value of its first choice option (the integrator, the coordinates),
@@ -74,14 +61,15 @@ def option_label(engine: str, options: Mapping[str, Any]) -> str:
         if spec is first_choice:
             parts.append(str(value))
         elif value != spec.default:
-            parts.append(str(value) if spec.choices else f"{spec.name}={value:g}")
+            shown = f"{value:g}" if isinstance(value, numbers.Real) else str(value)
+            parts.append(shown if spec.choices else f"{spec.name}={shown}")
     return " ".join(parts)
 
 
-def option_sets(
-    requested: Sequence[tuple[str, Mapping[str, Any]]] = REQUESTED_OPTION_SETS,
-) -> list[OptionSet]:
-    """The requested option sets, resolved and without duplicates, in the order given."""
+def resolve_option_sets(requested: Iterable[tuple[str, Mapping[str, Any]]]) -> list[OptionSet]:
+    """The requested (engine, options) pairs resolved with each engine's ``check_options``,
+    without duplicates, in the order given (the textbook default is symplectic Euler, so
+    ``("textbook", {})`` and ``("textbook", {"method": "symplectic_euler"})`` are one)."""
     unique: dict[str, OptionSet] = {}
     for engine, options in requested:
         option_set = OptionSet(engine, ENGINES[engine].check_options(options))
@@ -89,123 +77,164 @@ def option_sets(
     return list(unique.values())
 
 
-@dataclass(frozen=True)
-class Case:
-    """One physical case: the initial conditions, with l, m, g from :data:`PHYSICS`."""
-
-    theta0: float
-    """Initial angle from the downward vertical, rad."""
-    omega0: float = 0.0
-    """Initial angular velocity, rad/s."""
-
-    @property
-    def params(self) -> dict[str, float]:
-        """Every scenario parameter of the case."""
-        return {**PHYSICS, "theta0": self.theta0, "omega0": self.omega0}
-
-    @property
-    def label(self) -> str:
-        """Which regime and initial conditions, as the report names the case."""
-        if self.omega0 == 0.0:
-            return f"oscillation θ0 = {self.theta0:g} rad"
-        separatrix = 2 * math.sqrt(PHYSICS["g"] / PHYSICS["length"])
-        if self.theta0 == 0.0 and self.omega0 == separatrix:
-            return "separatrix θ̇0 = 2√(g/l)"
-        return f"rotation θ0 = {self.theta0:g}, θ̇0 = {self.omega0:g} rad/s"
-
-    def matches(self, params: Mapping[str, float]) -> bool:
-        """Whether stored ``params`` are this case's (JSON keeps floats exactly)."""
-        return all(params.get(name) == value for name, value in self.params.items())
-
-
-SEPARATRIX = Case(0.0, 2 * math.sqrt(PHYSICS["g"] / PHYSICS["length"]))
-"""θ0 = 0 with exactly the energy of the upright position: θ → π only as t → ∞."""
-
-ROTATION = Case(0.0, ROTATION_OMEGA0)
-"""A full rotation, one turn every 0.709 s."""
+def params_key(params: Mapping[str, Any]) -> str:
+    """Canonical JSON of resolved params, as :meth:`RunSpec.params_key` forms it."""
+    return json.dumps(dict(params), sort_keys=True)
 
 
 @dataclass(frozen=True)
 class Suite:
-    """The runs of one report and what each table and figure takes from them."""
+    """The runs of one scenario's report and what each table and figure takes from them."""
 
+    scenario: Scenario
+    """The scenario."""
+    plan: ReportPlan
+    """Its report plan."""
     option_sets: tuple[OptionSet, ...]
-    """Engines and their options, in report order."""
-    amplitudes: tuple[float, ...]
-    """θ0 of the oscillation cases of the amplitude sweep, rad."""
-    extra_cases: tuple[Case, ...]
-    """The rotation and the separatrix, run beside the amplitude sweep."""
-    amplitude_dt: float
-    """Time step of the amplitude sweep (the finest of the dt sweep), s."""
-    dts: tuple[float, ...]
-    """Time steps of the convergence sweep, s, largest first."""
-    convergence_cases: tuple[Case, ...]
-    """The cases swept in dt."""
-    table_cases: tuple[Case, ...]
-    """The cases of the observable table."""
-    figure_case: Case
-    """The case whose trajectories the energy and tension figures plot."""
-    duration: float
-    """Simulated time of every run, s."""
+    """The plan's option sets, resolved and deduplicated, in report order."""
+
+    @classmethod
+    def of(cls, scenario: Scenario, *, quick: bool = False) -> Suite:
+        """The suite of ``scenario``'s report plan."""
+        plan = scenario.report_plan(quick=quick)
+        return cls(scenario, plan, tuple(resolve_option_sets(plan.option_sets)))
 
     @property
-    def amplitude_cases(self) -> tuple[Case, ...]:
-        """Every case run at :attr:`amplitude_dt`."""
-        return tuple(Case(theta0) for theta0 in self.amplitudes) + self.extra_cases
+    def name(self) -> str:
+        """The scenario's name."""
+        return self.scenario.name
+
+    def params(self, overrides: Mapping[str, Any]) -> dict[str, Any]:
+        """A run's params: the scenario's defaults overridden by ``overrides``."""
+        return self.scenario.make_params(overrides).as_dict()
+
+    def key(self, overrides: Mapping[str, Any]) -> str:
+        """The canonical key of the run params of ``overrides``."""
+        return params_key(self.params(overrides))
+
+    def sweep_overrides(self, sweep: Sweep, value: float) -> dict[str, Any]:
+        """The params of the sweep's run at ``value`` (overrides of the defaults)."""
+        return {**sweep.base, sweep.param: value}
+
+    def sweep_option_sets(self, sweep: Sweep) -> tuple[OptionSet, ...]:
+        """The option sets of ``sweep``: its own, or every option set of the plan."""
+        if sweep.option_sets is None:
+            return self.option_sets
+        return tuple(resolve_option_sets(sweep.option_sets))
+
+    def figure_cases(self) -> tuple[Case, ...]:
+        """The cases whose energy drift is charted: the table cases and the figure case."""
+        cases = list(self.plan.cases)
+        figure = self.plan.figure_case
+        if figure is not None and all(self.key(c.params) != self.key(figure.params) for c in cases):
+            cases.append(figure)
+        return tuple(cases)
 
     def specs(self) -> list[RunSpec]:
-        """Every run, each once: the dt sweeps reuse the amplitude sweep's finest runs."""
+        """Every run of the plan, each once: table cases, the figure case and every sweep's
+        values at ``plan.dt``, the convergence cases at every ``plan.dts``."""
+        plan = self.plan
         planned: dict[tuple, RunSpec] = {}
+        at_dt = [case.params for case in plan.cases]
+        if plan.figure_case is not None:
+            at_dt.append(plan.figure_case.params)
         for option_set in self.option_sets:
-            for case in self.amplitude_cases:
-                self._add(planned, option_set, case, self.amplitude_dt)
-            for case in self.convergence_cases:
-                for dt in self.dts:
-                    self._add(planned, option_set, case, dt)
+            for overrides in at_dt:
+                self._add(planned, option_set, overrides, plan.dt)
+            for case in plan.convergence_cases:
+                for dt in plan.dts:
+                    self._add(planned, option_set, case.params, dt)
+        for sweep in plan.sweeps:
+            for option_set in self.sweep_option_sets(sweep):
+                for value in sweep.values:
+                    self._add(planned, option_set, self.sweep_overrides(sweep, value), plan.dt)
         return list(planned.values())
 
-    def _add(self, planned: dict, option_set: OptionSet, case: Case, dt: float) -> None:
-        key = (option_set.key, case, dt)
+    def _add(
+        self, planned: dict, option_set: OptionSet, overrides: Mapping[str, Any], dt: float
+    ) -> None:
+        key = (option_set.key, self.key(overrides), dt)
         if key not in planned:
             planned[key] = make_spec(
-                SCENARIO,
+                self.name,
                 option_set.engine,
                 dt=dt,
-                duration=self.duration,
-                params=case.params,
+                duration=self.plan.duration,
+                params=overrides,
                 options=option_set.options,
             )
 
     def keeps_trajectory(self, spec: RunSpec) -> bool:
-        """Whether ``spec`` is a run the figures plot over time (the figure case, finest dt)."""
-        return spec.dt == self.amplitude_dt and self.figure_case.matches(spec.params)
+        """Whether ``spec`` is a run the figures plot over time (the figure case at plan.dt)."""
+        figure = self.plan.figure_case
+        return (
+            figure is not None
+            and spec.scenario == self.name
+            and spec.dt == self.plan.dt
+            and spec.params_key() == self.key(figure.params)
+        )
+
+    def label_of(self, params: Mapping[str, Any]) -> str:
+        """How the report names a run's params: its case's label, or the sweep point."""
+        key = params_key(params)
+        plan = self.plan
+        cases = (*plan.cases, *plan.convergence_cases)
+        if plan.figure_case is not None:
+            cases += (plan.figure_case,)
+        for case in cases:
+            if self.key(case.params) == key:
+                return case.label
+        for sweep in plan.sweeps:
+            for value in sweep.values:
+                if self.key(self.sweep_overrides(sweep, value)) == key:
+                    return f"{sweep.title}: {sweep.param} = {value:g}"
+        return ", ".join(f"{name} = {value:g}" for name, value in params.items())
 
 
-def default_suite(*, quick: bool = False) -> Suite:
-    """The report's suite; ``quick`` is a small one with short runs, for tests.
+@dataclass(frozen=True)
+class Unplanned:
+    """A selected scenario the report could not plan, and why."""
 
-    Full: 8 amplitudes from 0.1 to 3.1 rad, the rotation and the separatrix at
-    dt = 0.001 s, and dt in (0.02, 0.01, 0.005, 0.002, 0.001) s for θ0 = 1 and the
-    rotation, 20 s each, for every option set. Quick: 3 amplitudes at dt = 0.005 s,
-    dt in (0.02, 0.01, 0.005) s, 5 s each.
-    """
-    if quick:
-        amplitudes: tuple[float, ...] = (0.5, 1.0, 2.0)
-        dts: tuple[float, ...] = (0.02, 0.01, 0.005)
-        duration = 5.0
-    else:
-        amplitudes = (0.1, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.1)
-        dts = (0.02, 0.01, 0.005, 0.002, 0.001)
-        duration = 20.0
-    oscillation = Case(1.0)
-    return Suite(
-        option_sets=tuple(option_sets()),
-        amplitudes=amplitudes,
-        extra_cases=(ROTATION, SEPARATRIX),
-        amplitude_dt=min(dts),
-        dts=dts,
-        convergence_cases=(oscillation, ROTATION),
-        table_cases=(oscillation, ROTATION, SEPARATRIX),
-        figure_case=Case(2.0),
-        duration=duration,
-    )
+    name: str
+    """The scenario's name."""
+    reason: str
+    """Why it has no suite (no report plan, or the plan failed)."""
+
+
+def plan_suites(
+    names: Sequence[str] | None = None, *, quick: bool = False
+) -> tuple[list[Suite], list[Unplanned]]:
+    """The suites of the scenarios ``names`` (every registered scenario if None), and the
+    scenarios that could not be planned with the reason (a scenario may be mid-change)."""
+    suites, unplanned = [], []
+    for name in names or list(SCENARIOS):
+        scenario = get_scenario(name)
+        try:
+            suite = Suite.of(scenario, quick=quick)
+            suite.specs()  # a case the scenario rejects fails here, not in the sweep
+        except NotImplementedError as error:
+            unplanned.append(Unplanned(name, str(error)))
+            continue
+        except Exception as error:  # a broken plan must not take the other scenarios down
+            unplanned.append(
+                Unplanned(name, f"its report plan failed: {type(error).__name__}: {error}")
+            )
+            continue
+        suites.append(suite)
+    return suites, unplanned
+
+
+def all_specs(suites: Sequence[Suite]) -> list[RunSpec]:
+    """Every run of every suite, for one sweep."""
+    return [spec for suite in suites for spec in suite.specs()]
+
+
+def trajectory_keeper(suites: Sequence[Suite]) -> Callable[[RunSpec], bool]:
+    """Whether a run of any of ``suites`` keeps its trajectory."""
+    by_name = {suite.name: suite for suite in suites}
+
+    def keeps(spec: RunSpec) -> bool:
+        suite = by_name.get(spec.scenario)
+        return suite is not None and suite.keeps_trajectory(spec)
+
+    return keeps
