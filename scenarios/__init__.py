@@ -5,11 +5,13 @@ conformance tests pick it up by themselves.
 """
 
 from mechval.scenarios.base import Comparison, Scenario, ScenarioParams, Trajectory
+from mechval.scenarios.circle_track import CircleTrack
+from mechval.scenarios.cycloid import Cycloid
 from mechval.scenarios.incline import Incline
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.slide import Slide
 
-SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(), Incline(), Slide())}
+SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(), Incline(), Slide(), Cycloid(), CircleTrack())}
 """Every scenario, by name."""
 
 

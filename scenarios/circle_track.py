@@ -1,0 +1,123 @@
+"""A frictionless ball in a circular valley of flat pieces: a pendulum on a contact track
+(PHYSICS.md §5, §6).
+
+The pieces are laid (:mod:`mechval.scenarios.tracks`) so that the ball's centre runs on
+the polygon inscribed in the circle x = ρ sin θ, z = ρ(1 − cos θ) over the lower half,
+|θ| <= π/2, its vertices equally spaced in θ (every junction turns the track by π/N).
+On the smooth circle the centre is the pendulum of length ρ: its period is the
+elliptic 4√(ρ/g) K(sin²(θ0/2)) (analytic/pendulum.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mechval.analytic import pendulum
+from mechval.engines.textbook import SecondOrderODE
+from mechval.scenarios import tracks
+from mechval.scenarios.base import ScenarioParams, param
+
+HALF_ARC = math.pi / 2
+"""The pieces cover |θ| <= π/2, the lower half of the circle: beyond it the track
+would overhang and no longer be a valley."""
+
+
+@dataclass(frozen=True)
+class CircleTrackParams(ScenarioParams):
+    """Parameters of the ball in the circular valley."""
+
+    radius: float = param(1.0, "m", "radius ρ of the circle the ball's centre runs on (> 0)")
+    theta0: float = param(0.75, "rad", "release angle from the bottom, 0 < |θ0| < π/2")
+    ball_radius: float = param(0.02, "m", "radius of the ball (> 0)")
+    pieces: int = param(101, "1", "number of flat pieces over the half circle (>= 3)", integer=True)
+    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+
+    def __post_init__(self):
+        for name in ("radius", "ball_radius", "g"):
+            self.require_positive(name, getattr(self, name))
+        self.require_at_least("pieces", self.pieces, 3)
+        if not 0 < abs(self.theta0) < HALF_ARC:
+            raise ValueError(
+                f"parameter theta0 must satisfy 0 < |theta0| < pi/2 (the track covers the "
+                f"lower half circle), got {self.theta0!r}"
+            )
+
+
+def _point(params: CircleTrackParams, theta: float) -> tuple[float, float]:
+    return params.radius * math.sin(theta), params.radius * (1.0 - math.cos(theta))
+
+
+def _period(params: CircleTrackParams) -> float:
+    return float(pendulum.period(params.theta0, length=params.radius, g=params.g))
+
+
+def _ode(params: CircleTrackParams) -> SecondOrderODE:
+    """θ̈ = −(g/ρ) sin θ: the pendulum of length ρ on the smooth circle."""
+    rho, stiffness = params.radius, params.g / params.radius
+
+    def position_velocity(theta, theta_dot):
+        x, z = _point(params, theta)
+        return x, z, rho * theta_dot * math.cos(theta), rho * theta_dot * math.sin(theta)
+
+    return tracks.smooth_ode(params.theta0, lambda q: -stiffness * math.sin(q), position_velocity)
+
+
+class CircleTrack(tracks.TrackScenario):
+    """A frictionless ball in a circular valley of flat pieces."""
+
+    name = "circle_track"
+    version = "1"
+    summary = "ball sliding in a circular valley of flat pieces; the pendulum's period (§6)"
+    params_type = CircleTrackParams
+    default_duration = 6.0
+
+    def curve_point(self, params, p):
+        return _point(params, p)
+
+    def parameter_range(self, params):
+        return -HALF_ARC, HALF_ARC
+
+    def release_parameter(self, params):
+        return params.theta0
+
+    def smooth_period(self, params):
+        return _period(params)
+
+    def smooth_ode(self, params):
+        return _ode(params)
+
+    def report_plan(self, *, quick: bool = False):
+        """Periods at θ0 from 0.3 to 1.5 rad against the pendulum's, the energy lost
+        against the number of pieces (see :func:`tracks.track_plan`)."""
+        return tracks.track_plan(PLAN, quick=quick)
+
+
+# The slowest swing of the plan, θ0 = 1.5 rad, has T = 2.331 s (pendulum.period):
+# crossings of the bottom at 0.75 T and 1.75 T = 4.1 s; 4.4 s leaves a margin.
+DURATION = 4.4
+
+PLAN = tracks.PlanSpec(
+    amplitude="theta0",
+    symbol="θ0",
+    # ρ = 1 m = 4R of the cycloid scenario: the same small-swing period, 2.006 s.
+    physics={"radius": 1.0, "ball_radius": 0.02, "g": 9.81},
+    figure=0.75,
+    small=0.3,
+    amplitudes=(0.3, 0.75, 1.1, 1.5),
+    period=_period,
+    duration=DURATION,
+    title="Period against amplitude on the circle",
+    caption=(
+        "The circle is not isochronous: its period rises with the release angle θ0 as "
+        "the pendulum's, 4√(ρ/g) K(sin²(θ0/2)). Each engine's points follow the curve "
+        "within the faceting, which grows at small amplitudes, where the ball crosses few "
+        "pieces."
+    ),
+    companion=None,
+    notes=(
+        "The circle's pieces are equally spaced in θ over the lower half circle "
+        "|θ| <= π/2; releases beyond it are refused. The textbook models integrate the "
+        "pendulum θ̈ = −(g/ρ) sin θ on the smooth circle.",
+    ),
+)
