@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+from mechval.analytic.contact import damping_ratio_from_restitution
+
 
 def product_pair(value: float) -> tuple[float, float]:
     """Per-body coefficients whose product is ``value`` (Bullet, pymunk): the moving body
@@ -46,3 +48,62 @@ def mujoco_resting_solref(timeconst: float, stiffness: float | None) -> tuple[fl
     if stiffness is None:
         return (timeconst, 1.0)
     return (-stiffness, -2.0 * math.sqrt(stiffness))
+
+
+def mujoco_restitution_solref(
+    restitution: float, *, timeconst: float, stiffness: float | None = None
+) -> tuple[float, float]:
+    """MuJoCo ``solref`` of a contact with restitution e, for both geoms of the contact.
+
+    MuJoCo has no restitution: its contact is the reference acceleration −b v − k x of a
+    unit-mass spring-damper (x the penetration), whose restitution is
+    e = exp(−ζπ/√(1−ζ²)) (PHYSICS.md §3) with ζ = −ln e/√(π² + ln² e)
+    (:func:`~mechval.analytic.contact.damping_ratio_from_restitution`); e = 0 is ζ = 1, the
+    critical damping that first stops the ball.
+
+    - Positive form (``stiffness`` None): (timeconst, ζ). MuJoCo makes it
+      b = 2/(d_max timeconst), k = 1/(d_max² timeconst² ζ²), so at the impedance d = d_max
+      the contact's own damping ratio is ζ exactly and its natural frequency 1/(timeconst ζ):
+      the smaller ζ (the nearer e to 1), the stiffer, and the smaller the time step it needs.
+      e = 1 is ζ = 0, which this form cannot carry: a dampratio of exactly 0 is MuJoCo's
+      "mixed format", silently replaced by its default (0.02, 1) (a critically damped
+      contact: the ball stops dead) with a warning at every step. For e = 1 the mapping
+      returns the negative form (−1/timeconst², 0) instead: no damping, and the stiffness
+      that the positive form has at dampratio 1 (natural frequency 1/timeconst).
+    - Negative form (``stiffness`` k, in 1/s² per metre of penetration): (−k, −2ζ√k), the
+      damping b = 2ζ√k of the unit-mass spring-damper; MuJoCo divides k by d_max² and b by
+      d_max, so at d = d_max the contact is this k and b exactly; (−k, 0) for e = 1 is
+      valid (both parts ≤ 0) and is MuJoCo's undamped contact.
+
+    Both geoms carry the same solref so that MuJoCo's mix of the two (weighted by solmix)
+    is this one whatever their weights.
+
+    Args:
+        restitution: e in [0, 1].
+        timeconst: time constant of the positive form, s (> 0).
+        stiffness: k of the negative form; None for the positive form.
+
+    Returns:
+        The two numbers of ``solref``.
+    """
+    if not 0 <= restitution <= 1:
+        raise ValueError(f"restitution must be in [0, 1], got {restitution!r}")
+    # −ln 1 is −0.0: write ζ = 0 for e = 1 exactly, and ζ = 1 (critical) for e = 0.
+    if restitution == 1:
+        damping_ratio = 0.0
+    elif restitution == 0:
+        damping_ratio = 1.0
+    else:
+        damping_ratio = float(damping_ratio_from_restitution(restitution))
+    if stiffness is not None:
+        # 0.0 − b rather than −b: no negative zero in the XML for e = 1.
+        return (-stiffness, 0.0 - 2.0 * damping_ratio * math.sqrt(stiffness))
+    if damping_ratio == 0.0:
+        return (-1.0 / timeconst**2, 0.0)
+    return (timeconst, damping_ratio)
+
+
+def mujoco_condim(friction: float) -> int:
+    """MuJoCo contact dimensionality for sliding friction μ: 3 (normal and two tangents),
+    or 1 (frictionless) at μ = 0, which MuJoCo's cone would otherwise floor at mjMINMU."""
+    return 3 if friction > 0 else 1

@@ -5,13 +5,14 @@ conformance tests pick it up by themselves.
 """
 
 from mechval.scenarios.base import Comparison, Scenario, ScenarioParams, Trajectory
+from mechval.scenarios.bounce import Bounce
 from mechval.scenarios.circle_track import CircleTrack
 from mechval.scenarios.cycloid import Cycloid
 from mechval.scenarios.incline import Incline
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.slide import Slide
 
-SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(), Incline(), Slide(), Cycloid(), CircleTrack())}
+SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(), Incline(), Slide(), Cycloid(), CircleTrack(), Bounce())}
 """Every scenario, by name."""
 
 

@@ -337,3 +337,50 @@ def stop_time(times, speed, threshold: float) -> float | None:
     if not line.slope < 0:
         return rest
     return -line.intercept / line.slope
+
+
+# --- bounces ---------------------------------------------------------------------------
+
+
+FREE_FLIGHT_TOLERANCE = 1e-3
+"""A step is free flight where its velocity change is −g dt to this fraction of g dt: far
+above the rounding of any engine's integration (float32 included), far below any contact
+impulse that stops a fall."""
+
+
+def landing_times(times, height, vertical_velocity, g: float) -> np.ndarray:
+    """Times a falling body reaches a surface at height 0, one per landing.
+
+    A flight is a run of free-flight steps: the body at or above the surface, and its
+    vertical velocity changing by −g dt (to :data:`FREE_FLIGHT_TOLERANCE`). A landing is
+    the first step of a descending flight that is not free, whatever stopped it (a rigid
+    impulse, a soft contact, a speculative contact before touching). Its time is where
+    the flight's parabola z + v s − ½ g s², through its last sample at or above the
+    surface, meets the surface: exact for ballistic flight sampled at any step, and the
+    start of the contact for a soft contact (whose reversal comes later) and for an engine
+    that finds the contact a step late. The body flies again once a step is free with the
+    body rising or above the surface; a body that rests never does.
+    """
+    t = np.asarray(times, dtype=float)
+    z = np.asarray(height, dtype=float)
+    v = np.asarray(vertical_velocity, dtype=float)
+    step = np.diff(t)
+    free = (z[:-1] >= 0) & (np.abs(np.diff(v) + g * step) <= FREE_FLIGHT_TOLERANCE * g * step)
+    landings = []
+    flying, last_above = False, 0  # last_above: the flight's last sample at or above 0
+    for k in range(len(free)):
+        if not flying and free[k] and (k == 0 or v[k] > 0):  # released, or rising again
+            flying, last_above = True, k
+        elif flying and not free[k]:
+            flying = False
+            if v[k] < 0:
+                j = last_above
+                root = math.sqrt(v[j] * v[j] + 2 * g * z[j])
+                # The later root of ½ g s² − v s − z = 0; for v < 0 in the form without
+                # cancellation, which a sample just above the surface would suffer.
+                s = 2 * z[j] / (root - v[j]) if v[j] < 0 else (v[j] + root) / g
+                landings.append(t[j] + s)
+            continue
+        if flying and z[k + 1] >= 0:
+            last_above = k + 1
+    return np.array(landings)

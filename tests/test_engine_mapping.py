@@ -4,11 +4,12 @@ import math
 
 import mujoco
 import pybullet as p
+import pymunk
 import pytest
 
 from mechval.engines import ENGINES
 from mechval.runner import execute, make_spec
-from mechval.scenarios import SCENARIOS
+from mechval.scenarios import SCENARIOS, bounce
 from mechval.scenarios.pendulum import (
     BULLET_MAXIMAL_INERTIA_RATIO,
     build_bullet,
@@ -155,3 +156,153 @@ def test_bullet_free_bob_variants_are_what_they_say(coordinates):
             assert len(p.getConstraintState(constraint, physicsClientId=client)) == 3  # a force
     finally:
         p.disconnect(client)
+
+
+# --- incline and slide: tilted gravity, friction by each engine's rule, resting solref ---
+
+
+def _friction_scene(scenario: str, engine: str, options=None):
+    params = {"incline": {"angle": 0.45, "friction": 0.35}, "slide": {"friction": 0.35}}
+    chosen = SCENARIOS[scenario]
+    return chosen, chosen.make_params(params[scenario]), ENGINES[engine].check_options(options)
+
+
+@pytest.mark.parametrize("scenario", ["incline", "slide"])
+@pytest.mark.parametrize(
+    ("options", "solref"),
+    [({}, (0.02, 1.0)), ({"contact_stiffness": 1e4}, (-1e4, -200.0))],
+    ids=["timeconst", "stiffness"],
+)
+def test_mujoco_block_carries_gravity_friction_and_solref(scenario, options, solref):
+    from mechval.engines.contact import incline_gravity
+
+    chosen, params, resolved = _friction_scene(scenario, "mujoco", options)
+    with ENGINES["mujoco"].open(chosen, params, 1e-3, resolved) as simulation:
+        model = simulation.model
+        angle = getattr(params, "angle", 0.0)
+        assert tuple(model.opt.gravity) == incline_gravity(angle, 9.81)
+        # MuJoCo takes the max of the two geoms' sliding friction: both carry μ.
+        assert list(model.geom_friction[:, 0]) == [0.35, 0.35]
+        assert [tuple(row) for row in model.geom_solref] == [solref, solref]
+        assert model.body_mass[1] == 1.0
+
+
+@pytest.mark.parametrize("scenario", ["incline", "slide"])
+@pytest.mark.parametrize("coordinates", ["reduced", "floating_base", "maximal"])
+def test_bullet_block_carries_gravity_and_friction(scenario, coordinates):
+    from mechval.engines.contact import incline_gravity
+    from mechval.scenarios import incline, slide
+
+    chosen, params, options = _friction_scene(scenario, "bullet", {"coordinates": coordinates})
+    builder = {"incline": incline.build_bullet, "slide": slide.build_bullet}[scenario]
+    client = p.connect(p.DIRECT)
+    try:
+        builder(p, client, params, options)
+        engine = p.getPhysicsEngineParameters(physicsClientId=client)
+        gravity = tuple(engine[f"gravityAcceleration{axis}"] for axis in "XYZ")
+        assert gravity == pytest.approx(incline_gravity(getattr(params, "angle", 0.0), 9.81))
+        ground, block = (p.getBodyUniqueId(i, physicsClientId=client) for i in range(2))
+        link = 2 if coordinates == "reduced" else -1
+        # Bullet multiplies the two bodies' lateral friction: the plane carries 1.
+        assert p.getDynamicsInfo(block, link, physicsClientId=client)[1] == pytest.approx(0.35)
+        assert p.getDynamicsInfo(ground, -1, physicsClientId=client)[1] == 1.0
+        assert p.getDynamicsInfo(block, link, physicsClientId=client)[0] == 1.0
+    finally:
+        p.disconnect(physicsClientId=client)
+
+
+@pytest.mark.parametrize("scenario", ["incline", "slide"])
+def test_pymunk_block_carries_gravity_and_friction(scenario):
+    from mechval.engines.contact import incline_gravity
+
+    chosen, params, options = _friction_scene(scenario, "pymunk")
+    simulation = ENGINES["pymunk"].open(chosen, params, 1e-3, options)
+    gx, _, gz = incline_gravity(getattr(params, "angle", 0.0), 9.81)
+    assert tuple(simulation.space.gravity) == (gx, gz)
+    # pymunk multiplies the two shapes' friction: the ground segment carries 1.
+    assert sorted(shape.friction for shape in simulation.space.shapes) == [0.35, 1.0]
+
+
+# --- bounce: restitution e → each engine's contact --------------------------------------
+
+BOUNCE_ZETA_08 = 0.07085030019536805
+"""ζ(0.8) = −ln 0.8/√(π² + ln² 0.8), evaluated in float64 (mpmath at 30 digits agrees to
+the last digit: 0.0708503001953680...)."""
+
+
+@pytest.mark.parametrize(
+    ("restitution", "options", "solref"),
+    [
+        (0.8, {}, (0.02, BOUNCE_ZETA_08)),
+        (0.8, {"contact_timeconst": 0.005}, (0.005, BOUNCE_ZETA_08)),
+        # e = 1: dampratio 0 would be MuJoCo's mixed format; the negative form, k = 1/tc².
+        (1.0, {}, (-2500.0, 0.0)),
+        (0.0, {}, (0.02, 1.0)),
+        (0.8, {"contact_stiffness": 1e5}, (-1e5, -2 * BOUNCE_ZETA_08 * math.sqrt(1e5))),
+        (1.0, {"contact_stiffness": 1e5}, (-1e5, 0.0)),
+    ],
+    ids=["positive", "positive-stiff", "elastic-positive", "plastic", "negative", "elastic"],
+)
+def test_mujoco_bounce_solref_from_restitution(restitution, options, solref):
+    params = SCENARIOS["bounce"].make_params({"restitution": restitution})
+    simulation = ENGINES["mujoco"].open(
+        SCENARIOS["bounce"], params, 2.5e-4, ENGINES["mujoco"].check_options(options)
+    )
+    model, data = simulation.model, simulation.data
+    for geom in ("plane", "ball"):  # both carry it: MuJoCo's solmix average is this one
+        geom_solref = model.geom_solref[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)]
+        assert tuple(geom_solref) == pytest.approx(solref, rel=1e-15, abs=0)
+        assert model.geom_condim[0] == 1  # frictionless
+    # Push the ball 2 mm into the plane (past solimp's 1 mm ramp, so d = d_max) and read
+    # the spring-damper MuJoCo builds: its reference acceleration −b v − k d x, where
+    # efc_KBIP holds k and b and the impedance d; d k · d and d b are the contact's own
+    # stiffness and damping.
+    data.qpos[1] = params.radius - 2e-3
+    mujoco.mj_forward(model, data)
+    k, b, d, _ = data.efc_KBIP[0]
+    stiffness, damping = k * d * d, b * d
+    if solref[0] > 0:  # ω = 1/(timeconst ζ), damping ratio ζ
+        timeconst, zeta = solref
+        assert math.sqrt(stiffness) == pytest.approx(1 / (timeconst * zeta), rel=1e-12)
+        assert damping / (2 * math.sqrt(stiffness)) == pytest.approx(zeta, rel=1e-12)
+    else:
+        assert stiffness == pytest.approx(-solref[0], rel=1e-12)
+        assert damping == pytest.approx(-solref[1], rel=1e-12, abs=0)
+
+
+@pytest.mark.parametrize("coordinates", ["reduced", "floating_base", "maximal"])
+def test_bullet_bounce_restitution_and_friction_by_product(coordinates):
+    client = p.connect(p.DIRECT)
+    try:
+        params = SCENARIOS["bounce"].make_params({"restitution": 0.7, "mass": 2.0})
+        options = ENGINES["bullet"].check_options(
+            {"coordinates": coordinates, "contact_processing_threshold": 0.0}
+        )
+        bounce.build_bullet(p, client, params, options)
+        plane, ball = (p.getBodyUniqueId(i, physicsClientId=client) for i in range(2))
+        link = 1 if coordinates == "reduced" else -1
+        mass, friction, _, _, _, restitution, *_ = p.getDynamicsInfo(
+            ball, link, physicsClientId=client
+        )
+        if coordinates == "maximal":
+            # pybullet 3.2.7's getDynamicsInfo reports 0 for a rigid body's restitution even
+            # after changeDynamics set it; that it is in effect is measured instead
+            # (tests/scenarios/test_bounce.py: e = 0.8 gives 0.8007 in this body).
+            assert (mass, friction, restitution) == (2.0, 0.0, 0.0)
+        else:
+            assert (mass, friction, restitution) == (2.0, 0.0, pytest.approx(0.7, rel=1e-15))
+        _, friction, _, _, _, restitution, *_ = p.getDynamicsInfo(plane, -1, physicsClientId=client)
+        assert (friction, restitution) == (1.0, 1.0)  # products: 0 and 0.7
+    finally:
+        p.disconnect(client)
+
+
+def test_pymunk_bounce_elasticity_and_friction_by_product():
+    space = pymunk.Space()
+    params = SCENARIOS["bounce"].make_params({"restitution": 0.7})
+    bounce.build_pymunk(pymunk, space, params, ENGINES["pymunk"].check_options({}))
+    circle = next(s for s in space.shapes if isinstance(s, pymunk.Circle))
+    segment = next(s for s in space.shapes if isinstance(s, pymunk.Segment))
+    assert circle.elasticity * segment.elasticity == 0.7
+    assert circle.friction * segment.friction == 0.0
+    assert circle.body.moment == math.inf  # a sliding point: no spin
