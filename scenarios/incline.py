@@ -460,6 +460,24 @@ elliptic cone, its impratio, no-slip on it), Bullet's two-direction pyramid and 
 boxes, pymunk's iterations, the four textbook methods."""
 
 
+QUICK_OPTION_SETS = (
+    ("mujoco", {}),
+    ("mujoco", {"cone": "elliptic", "noslip_iterations": 10}),
+    ("bullet", {}),
+    ("pymunk", {}),
+    ("textbook", {}),
+)
+"""The quick plan's: each default profile, and MuJoCo's best."""
+
+CREEP_OPTION_SETS = tuple(
+    (engine, options)
+    for engine, options in OPTION_SETS
+    if engine == "mujoco" or options.get("coordinates") == "floating_base" or not options
+)
+"""The creep sweep's: the models that creep (MuJoCo's, Bullet's free box) beside each
+default profile."""
+
+
 def _exact_displacement(params: InclineParams, duration: float) -> float:
     return float(incline_motion(params, duration).s)
 
@@ -555,14 +573,16 @@ class Incline(Scenario):
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: six cases, displacement against angle (8 angles) and creep against angle
-        below the friction angle (5), dt from 4 to 1 ms for two cases, 2 s each, dt 1 ms.
-        Quick: two cases and three angles, 0.5 s each."""
+        below the friction angle (5, for the models that creep), dt from 4 to 1 ms for two
+        cases, 2 s each, dt 1 ms, 15 option sets. Quick: the default profiles and MuJoCo's
+        best, one case, a few angles, one case in dt, 0.5 s each."""
         if quick:
-            angles: tuple[float, ...] = (0.3, FRICTION_ANGLE - DEGREE, 0.8)
+            angles: tuple[float, ...] = (0.3, 0.8)
             below: tuple[float, ...] = (FRICTION_ANGLE - 2 * DEGREE,)
-            cases: tuple[Case, ...] = (BELOW, THROWN_UP_RETURNS)
+            cases: tuple[Case, ...] = (BELOW,)
             dts: tuple[float, ...] = (0.002, 0.001)
             duration = 0.5
+            option_sets, creep_sets = QUICK_OPTION_SETS, QUICK_OPTION_SETS
         else:
             angles = (0.2, 0.35, 0.42, FRICTION_ANGLE - DEGREE, FRICTION_ANGLE + DEGREE)
             angles += (0.55, 0.7, 0.9)
@@ -570,9 +590,10 @@ class Incline(Scenario):
             cases = (BELOW, ABOVE, STEEP, THROWN_DOWN, THROWN_UP_STICKS, THROWN_UP_RETURNS)
             dts = (0.004, 0.002, 0.001)
             duration = 2.0
+            option_sets, creep_sets = OPTION_SETS, CREEP_OPTION_SETS
         base = {"friction": FRICTION, "speed": 0.0}
         return ReportPlan(
-            option_sets=OPTION_SETS,
+            option_sets=option_sets,
             dt=min(dts),
             duration=duration,
             cases=cases,
@@ -605,6 +626,7 @@ class Incline(Scenario):
                     ),
                     base=base,
                     exact=lambda params: 0.0,
+                    option_sets=creep_sets,
                 ),
             ),
             time_series=(
@@ -620,7 +642,7 @@ class Incline(Scenario):
                 ),
             ),
             dts=dts,
-            convergence_cases=(STEEP, THROWN_UP_RETURNS),
+            convergence_cases=(THROWN_UP_RETURNS,) if quick else (STEEP, THROWN_UP_RETURNS),
             notes=(
                 "Gravity is tilted over a level plane (+x down the slope), the same physics "
                 "as a tilted plane with exact contact geometry. Static and dynamic "

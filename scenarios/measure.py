@@ -311,11 +311,11 @@ def line_offsets(x, y, origin: tuple[float, float], heading: float) -> LineOffse
     return LineOffsets(dx * cos + dy * sin, np.abs(dy * cos - dx * sin))
 
 
-def stop_time(times, speed, threshold: float) -> float | None:
+def stop_time(times, speed, threshold: float, samples: int = 5) -> float | None:
     """When a body decelerating to rest stops: where the line fitted to its speed on the
-    last samples above ``threshold`` (those within 3 ``threshold``, two at least) reaches
-    zero; where there are fewer, the time from which the speed stays at or below
-    ``threshold`` (:func:`rest_time`). None if the body never rests.
+    last ``samples`` samples above ``threshold`` (two at least) reaches zero; with fewer,
+    the time from which the speed stays at or below ``threshold`` (:func:`rest_time`).
+    None if the body never rests.
 
     ``threshold`` must sit above any jitter of the body at rest (a first-order integrator
     chatters at up to one step's speed change there). The fit carries the speed on to
@@ -329,7 +329,7 @@ def stop_time(times, speed, threshold: float) -> float | None:
     if rest is None or above.size == 0:
         return rest
     last = first = int(above[-1])
-    while first > 0 and threshold < speed[first - 1] <= 3 * threshold:
+    while first > 0 and last - first + 1 < samples and speed[first - 1] > threshold:
         first -= 1
     if last == first:
         return rest

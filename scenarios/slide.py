@@ -176,6 +176,16 @@ OPTION_SETS = (
 """Default profiles first; MuJoCo's elliptic cone (isotropic) and no-slip on it, Bullet's
 two-direction pyramid and its free boxes, the four textbook methods."""
 
+QUICK_OPTION_SETS = (
+    ("mujoco", {}),
+    ("mujoco", {"cone": "elliptic"}),
+    ("bullet", {}),
+    ("bullet", {"cone_friction": "off"}),
+    ("pymunk", {}),
+    ("textbook", {}),
+)
+"""The quick plan's: each default profile, and the isotropic and anisotropic variants."""
+
 
 class Slide(Scenario):
     """A block sliding to rest on the level: the same stop whatever the heading."""
@@ -257,20 +267,23 @@ class Slide(Scenario):
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: headings 0, π/4 and π, stop distance against heading (5, over [0, π/2]) and
-        against v0 (4), dt from 4 to 1 ms at φ = 0, 1 s each, dt 1 ms. Quick: fewer."""
+        against v0 (4), dt from 4 to 1 ms at φ = 0, 1 s each, dt 1 ms, 12 option sets.
+        Quick: six option sets, headings 0 and π/4, 0.6 s each."""
         if quick:
             directions: tuple[float, ...] = (0.0, math.pi / 4)
-            speeds: tuple[float, ...] = (1.0, 2.0)
+            speeds: tuple[float, ...] = (1.0,)
             dts: tuple[float, ...] = (0.002, 0.001)
             duration = 0.6
+            option_sets = QUICK_OPTION_SETS
         else:
             directions = tuple(k * math.pi / 8 for k in range(5))
             speeds = (0.5, 1.0, 2.0, 3.0)
             dts = (0.004, 0.002, 0.001)
             duration = 1.0
+            option_sets = OPTION_SETS
         along_x, diagonal = _case(0.0, "0"), _case(math.pi / 4, "π/4")
         return ReportPlan(
-            option_sets=OPTION_SETS,
+            option_sets=option_sets,
             dt=min(dts),
             duration=duration,
             cases=(along_x, diagonal) if quick else (along_x, diagonal, _case(math.pi, "π")),

@@ -1,0 +1,187 @@
+"""The level slide: measurement on exact samples, then each engine's stop and isotropy.
+
+Runs are 1 s at dt = 1 ms (the report's), v0 = 2 m/s, μ = 0.5. Bands are written beside
+each test with their reason; anisotropic friction is asserted to be measured, not hidden.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from mechval.analytic import friction as exact
+from mechval.runner import OK, UNSUPPORTED, execute, make_spec
+from mechval.scenarios import SCENARIOS
+from mechval.scenarios.base import Trajectory
+
+SLIDE = SCENARIOS["slide"]
+DT, DURATION = 1e-3, 1.0
+ALONG_X = {"speed": 2.0, "direction": 0.0, "friction": 0.5}
+DIAGONAL = {"speed": 2.0, "direction": math.pi / 4, "friction": 0.5}
+
+# v0/(μ g) and v0²/(2 μ g) for v0 = 2, μ = 0.5, g = 9.81, equal in value here: mpmath at 30
+# digits. The default case of the report (stop between samples: 0.4077 s).
+STOP_TIME = 0.407747196738022426095820591233
+STOP_DISTANCE = 0.407747196738022426095820591233
+
+
+def _run(engine, params, options=None, dt=DT):
+    record = execute(
+        make_spec("slide", engine, dt=dt, duration=DURATION, params=params, options=options)
+    )
+    assert record.status == OK, record.message
+    return record.observables
+
+
+def _exact_trajectory(params_values) -> Trajectory:
+    params = SLIDE.make_params(params_values)
+    times = DT * np.arange(round(DURATION / DT) + 1)
+    slide = exact.slide_to_stop(times, np.array(params.velocity), dynamic_friction=params.friction)
+    values = np.column_stack([slide.position, slide.velocity])
+    return Trajectory(times, values, SLIDE.channel_names)
+
+
+# --- (1) exact samples, reference values --------------------------------------------------
+
+
+@pytest.mark.parametrize("direction", [0.0, math.pi / 4, 2.0, math.pi])
+def test_exact_samples_give_exact_observables(direction):
+    params = {**ALONG_X, "direction": direction}
+    compared = SLIDE.compare(SLIDE.make_params(params), _exact_trajectory(params))
+    # The fitted line's root and the sampled closed form: rounding.
+    assert compared["stop_time"].rel_error < 1e-12
+    assert compared["stop_distance"].rel_error < 1e-14
+    assert compared["path_deviation"].measured < 1e-15
+
+
+def test_reference_values():
+    reference = SLIDE.reference(SLIDE.make_params(ALONG_X), {})
+    assert reference.stop_time == pytest.approx(STOP_TIME, rel=1e-15)
+    assert reference.stop_distance == pytest.approx(STOP_DISTANCE, rel=1e-15)
+
+
+# --- (2) physics per engine ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("engine", "options", "band", "time_band"),
+    [
+        # Bullet moves a body with the velocity at the step's end (semi-implicit Euler):
+        # it stops ½ v0 dt = 1e-3 m short (measured 9.9e-4 m, 2.4e-3), on time to 1e-14
+        # (1e-5 for the free box, which turns a little).
+        ("bullet", {}, 5e-3, 1e-12),
+        ("bullet", {"coordinates": "maximal"}, 5e-3, 1e-4),
+        # MuJoCo's soft friction fades as the speed goes to zero, so the last approach to
+        # rest is slower than μ g: 1.9e-3 short, yet 1.2 % (pyramid) and 1.4 % (elliptic)
+        # late in stop time (measured).
+        ("mujoco", {}, 5e-3, 2e-2),
+        ("mujoco", {"cone": "elliptic"}, 5e-3, 2e-2),
+        # pymunk moves with the velocity before the friction impulse: ½ v0 dt too far
+        # (measured +1.0e-3 m, 2.5e-3), on time to rounding.
+        ("pymunk", {}, 5e-3, 1e-12),
+        # Symplectic Euler, with the chatter about v = 0 after the stop: measured 6.9e-4.
+        ("textbook", {}, 2e-3, 1e-12),
+    ],
+)
+def test_stop_along_x(engine, options, band, time_band):
+    observables = _run(engine, ALONG_X, options)
+    assert observables["stop_distance"].rel_error < band
+    assert observables["stop_time"].rel_error < time_band
+
+
+def test_mujoco_pyramid_is_anisotropic_and_the_elliptic_cone_is_not():
+    # The default pyramid's edges lie along x and y: on the diagonal each edge carries
+    # μN/√2 of the friction, so the block slides √2 times as far (measured 0.5759 m against
+    # 0.4077, ratio 1.412). The elliptic cone stops within 0.2 % at every heading.
+    pyramid = _run("mujoco", DIAGONAL)["stop_distance"]
+    assert pyramid.measured / pyramid.reference == pytest.approx(math.sqrt(2), rel=0.01)
+    assert _run("mujoco", DIAGONAL, {"cone": "elliptic"})["stop_distance"].rel_error < 5e-3
+
+
+def test_bullet_two_direction_friction_is_anisotropic():
+    # With cone_friction off Bullet applies μN along each of two directions: on the
+    # diagonal the friction is √2 μN and the block stops at 1/√2 of the distance (measured
+    # 0.2873 m, ratio 0.705). The default implicit cone stops within 0.3 %.
+    pyramid = _run("bullet", DIAGONAL, {"cone_friction": "off"})["stop_distance"]
+    assert pyramid.measured / pyramid.reference == pytest.approx(1 / math.sqrt(2), rel=0.01)
+    assert _run("bullet", DIAGONAL)["stop_distance"].rel_error < 5e-3
+
+
+@pytest.mark.parametrize(
+    ("engine", "options", "band"),
+    [
+        # A block on joints or a point ODE cannot leave the line but by rounding.
+        ("bullet", {}, 1e-12),
+        ("textbook", {}, 1e-12),
+        # MuJoCo's free box, even on the pyramid's diagonal: symmetric, so straight.
+        ("mujoco", {}, 1e-12),
+        # Bullet's free box turns a little on its one-point manifold: 6e-5 m off the line
+        # along x (measured); on the diagonal, 7e-15.
+        ("bullet", {"coordinates": "floating_base"}, 1e-4),
+    ],
+)
+def test_path_stays_straight(engine, options, band):
+    assert _run(engine, ALONG_X, options)["path_deviation"].measured < band
+    assert _run(engine, DIAGONAL, options)["path_deviation"].measured < band
+
+
+def test_pymunk_slides_along_its_axis_only():
+    record = execute(make_spec("slide", "pymunk", dt=DT, duration=DURATION, params=DIAGONAL))
+    assert record.status == UNSUPPORTED and "one horizontal axis" in record.message
+    backwards = _run("pymunk", {**ALONG_X, "direction": math.pi})
+    assert backwards["stop_distance"].rel_error < 5e-3
+    assert "2-D" in backwards["path_deviation"].note
+
+
+@pytest.mark.parametrize("method", ["explicit_euler", "velocity_verlet"])
+def test_textbook_methods_that_stop_late_converge_to_first_order(method):
+    # Explicit Euler moves with the velocity before each kick, Verlet's predicted velocity
+    # overshoots the stop: both slide O(dt) too far, and halving dt halves it (measured
+    # ratios 2.4 and 2.3).
+    coarse = _run("textbook", ALONG_X, {"method": method}, dt=2e-3)["stop_distance"].abs_error
+    fine = _run("textbook", ALONG_X, {"method": method})["stop_distance"].abs_error
+    assert 1.8 < coarse / fine < 2.6
+
+
+@pytest.mark.parametrize("method", ["symplectic_euler", "rk4"])
+def test_textbook_stop_error_is_within_a_step_of_travel(method):
+    # Where the stop falls inside the step decides the error of these two (measured at
+    # dt = 2 and 1 ms: symplectic Euler 1.7e-4 and 2.8e-4, RK4 2.3e-4 and 2.5e-4 m): it
+    # does not shrink monotonically with dt, but stays below a step's travel v0 dt.
+    for dt in (2e-3, 1e-3):
+        error = _run("textbook", ALONG_X, {"method": method}, dt=dt)["stop_distance"].abs_error
+        assert error < ALONG_X["speed"] * dt
+
+
+# --- (3) bad parameters ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("name", "value"), [("speed", 0.0), ("friction", 0.0), ("mass", -1.0), ("g", 0.0)]
+)
+def test_bad_params_name_the_field(name, value):
+    with pytest.raises(ValueError, match=name):
+        SLIDE.make_params({name: value})
+
+
+# --- MuJoCo's rollout path -------------------------------------------------------------
+
+
+def test_mujoco_rollout_is_bit_identical_to_the_step_loop():
+    records = [
+        execute(
+            make_spec(
+                "slide",
+                "mujoco",
+                dt=DT,
+                duration=0.5,
+                params=DIAGONAL,
+                options={"stepping": stepping},
+            ),
+            keep_trajectory=True,
+        )
+        for stepping in ("mj_step", "rollout")
+    ]
+    loop, rollout = (r.trajectory.values for r in records)
+    assert np.array_equal(loop, rollout, equal_nan=True)
+    assert records[0].observables == records[1].observables
