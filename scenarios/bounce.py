@@ -496,11 +496,11 @@ class Bounce(Scenario):
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: e = 1 and 0.8, and e in (0.5, 0.8, 1) against e, dt = 0.25 ms, 3 s each
-        (five bounces at e = 0.8, ending before its t_∞ = 4.06 s). Quick: the default and
-        best option set per engine, dt = 1 ms, 1.5 s."""
+        (five bounces at e = 0.8, ending before its t_∞ = 4.06 s). Quick: each engine's
+        default profile and Bullet's elastic one, dt = 1 ms, 1 s (one bounce at e = 0.8)."""
         if quick:
-            option_sets = (OPTION_SETS[0], OPTION_SETS[1], *OPTION_SETS[3:5], OPTION_SETS[8])
-            dt, duration = 1e-3, 1.5
+            option_sets = (OPTION_SETS[0], *OPTION_SETS[3:5], OPTION_SETS[8])
+            dt, duration = 1e-3, 1.0
         else:
             option_sets, dt, duration = OPTION_SETS, 2.5e-4, 3.0
         return ReportPlan(
@@ -554,10 +554,20 @@ NOTES = (
     "t_∞ where the exact series accumulates. Every note says how many bounces counted.",
     "Impact times are landings: where the flight before a bounce meets the plane, "
     "extrapolated along the free-flight parabola from the last sample above it. A soft "
-    "contact holds the ball for its contact time, which every later landing inherits.",
+    "contact holds the ball for its contact time, which every later landing inherits. The "
+    "first landing of every engine is off by half a step: semi-implicit Euler's free fall "
+    "runs half a step ahead of the parabola.",
     "MuJoCo: e = 1 cannot be given in the positive solref form (a dampratio of 0 is its "
     "mixed format, replaced by the critically damped default); it is given as the negative "
-    "form with zero damping and stiffness 1/timeconst². Bullet's defaults drop restitution "
-    "below 0.2 m/s, and its default contact processing threshold and contact ERP take "
-    "energy from every bounce.",
+    "form with zero damping and stiffness 1/timeconst², whose soft contact sinks deep. For "
+    "e < 1 both forms give the contact the damping ratio ζ(e) of §3, but §3's e(ζ) counts "
+    "the contact until the penetration returns to 0, with the damper pulling at the end; "
+    "MuJoCo's contact force cannot pull, so its contact ends earlier and loses less, and "
+    "its measured e lies above the nominal one (the clipped spring-damper's, "
+    "tests/scenarios/test_bounce.py).",
+    "Bullet: with pybullet's defaults the ball does not rebound at this step, and "
+    "restitution threshold 0 alone does not change that: it is the default contact "
+    "processing threshold (contacts processed before the bodies touch) that takes the "
+    "bounce. With the processing threshold 0 as well, the contact ERP pushes the ball out "
+    "of its penetration and every bounce gains energy; with contact ERP 0 too it follows e.",
 )
