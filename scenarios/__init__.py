@@ -9,10 +9,11 @@ from mechval.scenarios.bounce import Bounce
 from mechval.scenarios.circle_track import CircleTrack
 from mechval.scenarios.cycloid import Cycloid
 from mechval.scenarios.incline import Incline
+from mechval.scenarios.loop import Loop
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.slide import Slide
 
-SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(), Incline(), Slide(), Cycloid(), CircleTrack(), Bounce())}
+SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(), Incline(), Slide(), Loop(), Cycloid(), CircleTrack(), Bounce())}
 """Every scenario, by name."""
 
 

@@ -339,6 +339,59 @@ def stop_time(times, speed, threshold: float, samples: int = 5) -> float | None:
     return -line.intercept / line.slope
 
 
+# --- events located from the samples before them, and means by bins (loop) ---------------
+
+
+def first_fall(values, level: float = 0.0) -> int | None:
+    """Index k of the first sample with values[k] > level >= values[k + 1] (where the values
+    first fall through ``level``), or None if they never do."""
+    values = np.asarray(values, dtype=float)
+    hits = np.flatnonzero((values[:-1] > level) & (values[1:] <= level))
+    return int(hits[0]) if hits.size else None
+
+
+def extrapolated_fall_time(times, values, k: int, level: float = 0.0) -> float:
+    """When ``values`` reaches ``level`` in (t_k, t_{k+1}], the step where it falls
+    (:func:`first_fall`), on the parabola through samples k−2, k−1, k (fewer at the start).
+
+    Only samples up to k are used: after an event (a stop that reverses friction, a body
+    that leaves its track) the samples belong to other motion. Where the parabola has no
+    root in the step (noisy samples), the chord from sample k to k + 1 is used.
+    """
+    times, values = np.asarray(times, dtype=float), np.asarray(values, dtype=float)
+    t0, t1 = times[k], times[k + 1]
+    chord = t0 + (t1 - t0) * (values[k] - level) / (values[k] - values[k + 1])
+    first = max(0, k - 2)
+    if k - first < 1:
+        return float(chord)
+    # Polynomial in s = t − t_k, so that the root is not lost to cancellation.
+    coefficients = np.polyfit(times[first : k + 1] - t0, values[first : k + 1] - level, k - first)
+    roots = np.roots(coefficients)
+    inside = [r.real for r in roots if abs(r.imag) < 1e-12 and 0 < r.real <= t1 - t0]
+    return float(t0 + min(inside)) if inside else float(chord)
+
+
+def advanced_value(times, values, rates, k: int, t: float) -> float:
+    """values at t in [t_k, t_{k+1}] from samples up to k only: values_k + rates_k τ + ½ a τ²,
+    τ = t − t_k, a the backward difference of ``rates`` at k (0 at k = 0)."""
+    times = np.asarray(times, dtype=float)
+    values, rates = np.asarray(values, dtype=float), np.asarray(rates, dtype=float)
+    tau = t - times[k]
+    slope = (rates[k] - rates[k - 1]) / (times[k] - times[k - 1]) if k > 0 else 0.0
+    return float(values[k] + rates[k] * tau + 0.5 * slope * tau * tau)
+
+
+def binned_means(positions, values, width: float, offset: float = 0.0):
+    """Mean of ``values`` in each bin floor((position − offset)/width) that holds samples:
+    (bin indices, means), in increasing bin order (the pieces of a faceted track, say)."""
+    positions, values = np.asarray(positions, dtype=float), np.asarray(values, dtype=float)
+    bins = np.floor((positions - offset) / width).astype(np.int64)
+    keys, inverse = np.unique(bins, return_inverse=True)
+    sums = np.bincount(inverse, weights=values, minlength=len(keys))
+    counts = np.bincount(inverse, minlength=len(keys))
+    return keys, sums / counts
+
+
 # --- bounces ---------------------------------------------------------------------------
 
 

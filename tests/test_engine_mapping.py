@@ -306,3 +306,80 @@ def test_pymunk_bounce_elasticity_and_friction_by_product():
     assert circle.elasticity * segment.elasticity == 0.7
     assert circle.friction * segment.friction == 0.0
     assert circle.body.moment == math.inf  # a sliding point: no spin
+
+
+# --- loop: μ by each engine's rule, restitution 0, read back from the built engines ------
+
+LOOP_PARAMS = {"friction": 0.3, "pieces": 8}
+
+
+@pytest.mark.parametrize(
+    ("options", "solref"),
+    [({}, (0.02, 1.0)), ({"contact_stiffness": 4e4}, (-4e4, -400.0))],
+    ids=["timeconst", "stiffness"],
+)
+def test_mujoco_loop_friction_max_and_critical_damping(options, solref):
+    params = SCENARIOS["loop"].make_params(LOOP_PARAMS)
+    simulation = ENGINES["mujoco"].open(
+        SCENARIOS["loop"], params, 1e-3, ENGINES["mujoco"].check_options(options)
+    )
+    model = simulation.model
+    assert model.ngeom == 8 + 1
+    # Every geom, pieces and body, carries μ: MuJoCo's max of the two is μ.
+    assert model.geom_friction[:, 0].tolist() == [0.3] * 9
+    assert model.geom_condim.tolist() == [3] * 9
+    # Restitution 0: critically damped (dampratio 1, or b = 2√k in the negative form).
+    for geom_solref in model.geom_solref:
+        assert tuple(geom_solref) == pytest.approx(solref, rel=1e-15)
+    # Slide joints x and z only: the body cannot turn.
+    assert model.jnt_type.tolist() == [mujoco.mjtJoint.mjJNT_SLIDE] * 2
+    assert model.body_mass[1] == 1.0
+
+
+def test_mujoco_loop_without_friction_is_frictionless_contact():
+    params = SCENARIOS["loop"].make_params({**LOOP_PARAMS, "friction": 0.0})
+    simulation = ENGINES["mujoco"].open(
+        SCENARIOS["loop"], params, 1e-3, ENGINES["mujoco"].check_options({})
+    )
+    assert simulation.model.geom_condim.tolist() == [1] * 9
+
+
+def test_bullet_loop_friction_and_restitution_by_product():
+    client = p.connect(p.DIRECT)
+    try:
+        params = SCENARIOS["loop"].make_params(LOOP_PARAMS)
+        options = ENGINES["bullet"].check_options({"contact_processing_threshold": 0.0})
+        SCENARIOS["loop"].builders["bullet"](p, client, params, options)
+        bodies = [
+            p.getBodyUniqueId(i, physicsClientId=client)
+            for i in range(p.getNumBodies(physicsClientId=client))
+        ]
+        *pieces, slider = bodies
+        assert len(pieces) == 1  # 8 pieces: one compound static body of 8 capsules
+        for piece in pieces:
+            _, friction, _, _, _, restitution, *_ = p.getDynamicsInfo(
+                piece, -1, physicsClientId=client
+            )
+            assert (friction, restitution) == (1.0, 1.0)  # neutral in both products
+        mass, friction, _, _, _, restitution, *_ = p.getDynamicsInfo(
+            slider, 1, physicsClientId=client
+        )
+        assert (mass, friction, restitution) == (1.0, pytest.approx(0.3, rel=1e-15), 0.0)
+        assert p.getDynamicsInfo(slider, 0, physicsClientId=client)[0] == 0.0  # massless x link
+        kinds = [p.getJointInfo(slider, j, physicsClientId=client)[2] for j in range(2)]
+        assert kinds == [p.JOINT_PRISMATIC, p.JOINT_PRISMATIC]
+    finally:
+        p.disconnect(client)
+
+
+def test_pymunk_loop_friction_and_elasticity_by_product():
+    space = pymunk.Space()
+    params = SCENARIOS["loop"].make_params(LOOP_PARAMS)
+    SCENARIOS["loop"].builders["pymunk"](pymunk, space, params, ENGINES["pymunk"].check_options({}))
+    circle = next(s for s in space.shapes if isinstance(s, pymunk.Circle))
+    segments = [s for s in space.shapes if isinstance(s, pymunk.Segment)]
+    assert len(segments) == 8
+    for segment in segments:
+        assert circle.friction * segment.friction == 0.3
+        assert circle.elasticity * segment.elasticity == 0.0
+    assert circle.body.moment == math.inf  # a sliding point: no spin

@@ -1,0 +1,254 @@
+"""The loop scenario: its measurements on exact samples, each engine's physics in written
+bands, and its parameter checks.
+
+Engine numbers below were measured at the scenario's defaults (R = 1 m, n = 256 pieces,
+dt = 1 ms) with mujoco 4.0.1, pybullet 3.2.7, pymunk 7.4.0. The exact values come from
+analytic/friction.py (closed form u(θ), brentq end, quad time) and, for the sampled
+trajectories, from an independent DOP853 solve of m R θ̈ = −m g sin θ − μ N at
+rtol = atol = 1e-12 with the stop (θ̇ = 0) and the leaving (N = 0) as terminal events.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from mechval.runner import OK, execute, make_spec
+from mechval.scenarios import SCENARIOS
+from mechval.scenarios import loop as L
+from mechval.scenarios.base import Trajectory
+
+LOOP = SCENARIOS["loop"]
+DT = 1e-3
+STOPS = {"friction": 0.2, "speed": 4.0}  # stops at θ = 1.009 rad, t = 0.47 s
+LEAVES = {"friction": 0.2, "speed": 7.0}  # leaves at θ = 1.822 rad, t = 0.44 s
+LOOPS = {"friction": 0.0, "speed": 9.0}  # v0² > 5 g R: loops for ever, 0.818 s a turn
+
+
+def _exact_samples(values: dict, duration: float = 1.0) -> Trajectory:
+    """The exact motion sampled every DT like an engine run: DOP853 on the smooth circle to
+    the stop or the leaving, then at rest (stop) or in free flight (leaving)."""
+    params = LOOP.make_params(values)
+    R, g, mu = params.radius, params.g, params.friction
+
+    def rhs(t, y):
+        normal = R * y[1] ** 2 + g * math.cos(y[0])
+        return [y[1], (-g * math.sin(y[0]) - mu * normal) / R]
+
+    def stops(t, y):
+        return y[1]
+
+    def leaves(t, y):
+        return R * y[1] ** 2 + g * math.cos(y[0])
+
+    stops.terminal = leaves.terminal = True
+    times = DT * np.arange(round(duration / DT) + 1)
+    solution = solve_ivp(
+        rhs,
+        (0.0, duration),
+        [0.0, params.speed / R],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        events=(stops, leaves),
+        dense_output=True,
+    )
+    t_end = solution.t[-1]
+    values_out = np.zeros((len(times), len(LOOP.channels)))
+    on = times <= t_end
+    theta, theta_dot = solution.sol(times[on])
+    values_out[on, L.THETA], values_out[on, L.THETA_DOT] = theta, theta_dot
+    values_out[on, L.SPEED_SQUARED] = (R * theta_dot) ** 2
+    values_out[on, L.RADIUS] = R
+    values_out[on, L.NORMAL_FORCE] = L.MASS * (R * theta_dot**2 + g * np.cos(theta))
+    after = times[~on] - t_end
+    theta_e, rate_e = solution.y[:, -1]
+    if len(solution.t_events[1]):  # left the track: free flight from the leaving state
+        x0, z0 = R * math.sin(theta_e), -R * math.cos(theta_e)
+        vx, vz = R * rate_e * math.cos(theta_e), R * rate_e * math.sin(theta_e)
+        x, z = x0 + vx * after, z0 + vz * after - 0.5 * g * after**2
+        wz = vz - g * after
+        r2 = x * x + z * z
+        values_out[~on, L.THETA] = np.arctan2(x, -z)
+        values_out[~on, L.THETA_DOT] = (x * wz - z * vx) / r2
+        values_out[~on, L.SPEED_SQUARED] = vx * vx + wz * wz
+        values_out[~on, L.RADIUS] = np.sqrt(r2)
+    else:  # stopped (held there: these samples are after the end and unused)
+        values_out[~on, L.THETA] = theta_e
+        values_out[~on, L.RADIUS] = R
+    return Trajectory(times, values_out, LOOP.channel_names)
+
+
+@pytest.mark.parametrize(
+    ("values", "kind"),
+    [(STOPS, L.STOP), (LEAVES, L.LEAVE), (LOOPS, L.LOOPS)],
+    ids=["stops", "leaves", "loops"],
+)
+def test_observables_of_exact_samples_are_exact(values, kind):
+    params = LOOP.make_params(values)
+    observables = LOOP.compare(params, _exact_samples(values))
+    assert observables["end_kind"].measured == kind and observables["end_kind"].abs_error == 0
+    if kind == L.LOOPS:
+        assert observables["end_angle"].measured is None
+        assert "loops for ever" in observables["end_angle"].note
+    else:
+        # The end is extrapolated from the three samples before it: O(dt³) ≈ 1e-9 rad.
+        assert observables["end_angle"].rel_error < 1e-8
+    # DOP853's v² against the closed form u(θ) at the same θ: its tolerance, 1e-12.
+    assert observables["speed_profile"].measured < 1e-10
+    # DOP853's m(Rθ̇² + g cos θ) against the closed form's at the same θ, in m g.
+    assert observables["normal_force"].measured < 1e-10
+
+
+def test_an_end_after_the_run_is_not_counted_as_an_end():
+    # 0.3 s of a slide that stops at 0.47 s: the run shows no end, and neither does the
+    # exact motion within it; the end angle is not measurable.
+    params = LOOP.make_params(STOPS)
+    observables = LOOP.compare(params, _exact_samples(STOPS, duration=0.3))
+    assert observables["end_kind"].measured == observables["end_kind"].reference == L.LOOPS
+    assert "after the run" in observables["end_kind"].note
+    assert observables["end_angle"].measured is None
+
+
+def _run(engine, values, options=None, duration=1.0, **run):
+    spec = make_spec("loop", engine, dt=DT, duration=duration, params=values, options=options)
+    record = execute(spec, **run)
+    assert record.status == OK, record.message
+    return record
+
+
+# Bands. Every engine runs on the faceted track, whose junctions each take the fraction
+# sin²(2π/n) of the kinetic energy (restitution 0): about 2π/n = 2.5% of it per radian at
+# n = 256, which the smooth reference does not have. The rigid solvers (Bullet, pymunk)
+# show just that: their end-angle error halves with each doubling of n at a fixed number
+# of steps per piece (test_faceting_error_falls_as_one_over_pieces).
+@pytest.mark.parametrize(
+    ("engine", "options", "values", "low", "high"),
+    [
+        # Faceting: θ_end 1.2% (stops) and 1.8% (leaves) early, measured 0.0117 / 0.0177.
+        ("bullet", {}, STOPS, 0.005, 0.02),
+        ("bullet", {}, LEAVES, 0.01, 0.03),
+        # Faceting as Bullet's: measured 0.0099 / 0.0148.
+        ("pymunk", {"collision_slop": 0.0}, STOPS, 0.005, 0.02),
+        ("pymunk", {"collision_slop": 0.0}, LEAVES, 0.007, 0.025),
+        # Faceting, less its soft contact's rounding of the junctions (timeconst 0.02 s
+        # spans 3 pieces): measured 0.0045 / 0.0049.
+        ("mujoco", {}, STOPS, 0.001, 0.01),
+        ("mujoco", {}, LEAVES, 0.001, 0.01),
+        # First order at dt = 1 ms on the smooth circle: measured 1.1e-3 / 1.0e-3.
+        ("textbook", {}, STOPS, 2e-4, 3e-3),
+        ("textbook", {}, LEAVES, 2e-4, 3e-3),
+        # RK4: the rest is the end's extrapolation, O(dt³): measured 5.0e-9 / 3.5e-9.
+        ("textbook", {"method": "rk4"}, STOPS, 0, 2e-8),
+        ("textbook", {"method": "rk4"}, LEAVES, 0, 2e-8),
+    ],
+    ids=lambda value: (
+        str(value) if not isinstance(value, dict) else "-".join(map(str, value.values()))
+    ),
+)
+def test_end_angle_in_band(engine, options, values, low, high):
+    record = _run(engine, values, options)
+    end_angle, end_kind = record.observables["end_angle"], record.observables["end_kind"]
+    assert end_kind.abs_error == 0, end_kind.note
+    assert low <= end_angle.rel_error <= high
+    if engine != "textbook":
+        # The junctions only take energy: every engine ends early.
+        assert end_angle.measured < end_angle.reference
+
+
+@pytest.mark.parametrize(
+    ("engine", "options"),
+    [("pymunk", {"collision_slop": 0.0}), ("bullet", {})],
+)
+def test_faceting_error_falls_as_one_over_pieces(engine, options):
+    # n = 64 at dt = 4 ms and n = 256 at dt = 1 ms: the same steps per piece. Measured
+    # errors 0.0384 → 0.0099 (pymunk), 0.0401 → 0.0118 (Bullet): 1/n within 20%.
+    errors = []
+    for pieces, dt in ((64, 4e-3), (256, 1e-3)):
+        values = {**STOPS, "pieces": pieces}
+        spec = make_spec("loop", engine, dt=dt, duration=0.6, params=values, options=options)
+        errors.append(execute(spec).observables["end_angle"].rel_error)
+    assert 3.0 <= errors[0] / errors[1] <= 5.0
+
+
+def test_mujoco_default_contact_loses_a_loop():
+    # Without friction the exact body loops for ever. MuJoCo's default contact (timeconst
+    # 0.02 s, critically damped) lets the body hop off each junction and land again
+    # ahead: it loses far more than the rigid faceting's 15% of v0² per turn (Bullet and
+    # pymunk lose 23–29% in 2 s), falls from the top in its second turn, and end_kind
+    # says so. Measured: leaves at θ = 8.38 rad, speed_profile 0.575.
+    record = _run("mujoco", LOOPS, duration=2.0)
+    end_kind = record.observables["end_kind"]
+    assert (end_kind.measured, end_kind.reference, end_kind.abs_error) == (L.LEAVE, L.LOOPS, 1)
+    assert record.observables["speed_profile"].measured > 0.4
+
+
+@pytest.mark.parametrize(
+    ("engine", "options", "high"),
+    [
+        # Per window of 1/32 turn the junction impulses average to the centripetal force;
+        # what is left is the speed's faceting error (2.5% of v² per radian, ~0.05 m g
+        # at the end) and one step's rounding of the window's time. Measured 0.029.
+        ("bullet", {}, 0.1),
+        # Measured 0.143: one window where the contact caught two junction impulses at
+        # once (the body overlapped both pieces).
+        ("pymunk", {"collision_slop": 0.0}, 0.3),
+        # The soft contact's force lags the junctions by its time constant: measured 0.149.
+        ("mujoco", {}, 0.3),
+    ],
+)
+def test_normal_force_per_window_in_band(engine, options, high):
+    record = _run(engine, STOPS, options)
+    assert record.observables["normal_force"].measured <= high
+    # The single samples are the junction impulses: many m g (the note says how many).
+    assert "largest single sample" in record.observables["normal_force"].note
+
+
+def test_mujoco_rollout_is_bit_identical_to_the_step_loop():
+    loop, rollout = (
+        _run("mujoco", LEAVES, {"stepping": stepping}, keep_trajectory=True)
+        for stepping in ("mj_step", "rollout")
+    )
+    assert np.array_equal(loop.trajectory.values, rollout.trajectory.values, equal_nan=True)
+    assert loop.observables == rollout.observables
+
+
+def test_textbook_has_no_contact_force():
+    observables = _run("textbook", STOPS).observables
+    assert observables["normal_force"].measured is None
+    assert "textbook" in observables["normal_force"].note
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [
+        ("radius", 0.0),
+        ("radius", -1.0),
+        ("friction", -0.1),
+        ("speed", 0.0),
+        ("pieces", 2),
+        ("g", 0.0),
+    ],
+)
+def test_bad_params_name_the_field(name, value):
+    with pytest.raises(ValueError, match=name):
+        LOOP.make_params({name: value})
+
+
+def test_pieces_must_be_whole():
+    with pytest.raises(ValueError, match="pieces must be a whole number"):
+        LOOP.make_params({"pieces": 12.5})
+
+
+def test_track_lays_the_centre_on_the_polygon_of_apothem_r():
+    params = LOOP.make_params({"radius": 0.7, "pieces": 12})
+    r, pieces = L.body_radius(params), L.track(params)
+    assert len(pieces) == 12 and pieces[0].angle == 0.0
+    for piece in pieces:
+        # The inner face is the axis moved inward by the capsule's radius: at R + r.
+        assert math.hypot(*piece.centre) - piece.radius == pytest.approx(0.7 + r, rel=1e-14)
+    # Neighbouring axes meet at their ends.
+    first_end = L._axis_ends(pieces[0])[1]
+    second_start = L._axis_ends(pieces[1])[0]
+    assert first_end == pytest.approx(second_start, abs=1e-14)
