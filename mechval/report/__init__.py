@@ -10,8 +10,10 @@ store (:class:`mechval.report.data.ReportData`), and an index page over them
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -81,24 +83,48 @@ def render_sweep(
     jobs: int | None = None,
 ) -> Path:
     """Write the pages of a stored sweep under ``out_dir`` (no engine is run): one folder
-    per suite's scenario and the index; return ``out_dir``."""
+    per suite's scenario and the index; return ``out_dir``.
+
+    ``jobs`` (the sweep's worker processes, printed on the pages) also draws the pages in
+    that many forked processes: drawing the figures takes longer than a quick sweep.
+    """
     out_dir = Path(out_dir)
     datas = {
         suite.name: ReportData.load(store, sweep, suite, wall_time=wall_time, jobs=jobs)
         for suite in suites
     }
-    companions = Companions(datas)
-    for scenario, data in datas.items():
-        write_report(
-            out_dir / scenario,
-            f"mechval report: {scenario}",
-            build_sections(data, companions),
-        )
+    global _PAGES
+    _PAGES = (datas, out_dir)
+    try:
+        if jobs and jobs > 1 and len(datas) > 1 and "fork" in mp.get_all_start_methods():
+            # Forked workers inherit the loaded data (nothing is pickled but the names).
+            context = mp.get_context("fork")
+            with ProcessPoolExecutor(min(jobs, len(datas)), mp_context=context) as pool:
+                list(pool.map(_write_page, datas))
+        else:
+            for scenario in datas:
+                _write_page(scenario)
+    finally:
+        _PAGES = None
     sections = index_sections(
         list(datas.values()), unplanned, sweep=sweep, wall_time=wall_time, jobs=jobs
     )
     write_report(out_dir, "mechval report", sections)
     return out_dir
+
+
+_PAGES: tuple[dict[str, ReportData], Path] | None = None
+"""The data of the pages being written, for :func:`_write_page` in forked workers."""
+
+
+def _write_page(scenario: str) -> None:
+    """Write one scenario's page from :data:`_PAGES`."""
+    datas, out_dir = _PAGES
+    write_report(
+        out_dir / scenario,
+        f"mechval report: {scenario}",
+        build_sections(datas[scenario], Companions(datas)),
+    )
 
 
 __all__ = [
