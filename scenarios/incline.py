@@ -377,8 +377,8 @@ def _creep_speed(run: Measurement) -> Comparison:
     if phase != "rest":
         return Comparison.unavailable("the exact block is not at rest over the second half")
     creep = measure.mean_rate(run.trajectory.times, run.trajectory["s"], half)
-    where = "down" if creep >= 0 else "up"
-    return Comparison.of(abs(creep), 0.0, kind=Kind.DEVIATION, note=f"creeps {where} the slope")
+    where = "down the slope" if creep > 0 else "up the slope" if creep < 0 else "not at all"
+    return Comparison.of(abs(creep), 0.0, kind=Kind.DEVIATION, note=f"creeps {where}")
 
 
 def _acceleration(run: Measurement) -> Comparison:
