@@ -20,7 +20,7 @@ import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy import interpolate
@@ -563,7 +563,7 @@ class Loop(Scenario):
     version = "1"
     summary = "point body sliding with friction inside a vertical circle: stop or leave angle (§2)"
     params_type = LoopParams
-    default_duration = 2.0
+    default_duration = 1.5
     channels = (
         ChannelSpec("theta", "rad", "angle of the body's centre from the bottom, unwrapped"),
         ChannelSpec("theta_dot", "rad/s", "angular velocity (x ż − z ẋ)/r² about the centre"),
@@ -647,19 +647,18 @@ class Loop(Scenario):
         return 0.5 * MASS * params.speed**2
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
-        """Full: the three cases and end_angle against v0 from 2 to 9 m/s at μ = 0.2,
-        dt = 1 ms, 2 s each. Quick: two option sets a engine, the three cases, 1 s."""
-        option_sets = OPTION_SETS
+        """Full: every option set of OPTION_SETS, the three cases and end_angle against v0
+        from 2 to 9 m/s at μ = 0.2, dt = 1 ms, 1.5 s each (every end but the loop's comes
+        before 0.52 s; the loop's turn takes 0.82 s). Quick: each engine's default
+        profile, the three cases and v0 = 3 m/s, 0.6 s each."""
+        option_sets: tuple[tuple[str, Mapping[str, Any]], ...] = OPTION_SETS
         speeds: tuple[float, ...] = (2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0)
-        duration = 2.0
+        duration = 1.5
         if quick:
-            option_sets = (
-                ("mujoco", {}),
-                ("bullet", {}),
-                ("pymunk", {"collision_slop": 0.0}),
-                ("textbook", {}),
+            option_sets = tuple(
+                (engine, {}) for engine in ("mujoco", "bullet", "pymunk", "textbook")
             )
-            speeds, duration = (3.0, 7.0), 1.0
+            speeds, duration = (3.0, 7.0), 0.6
         return ReportPlan(
             option_sets=option_sets,
             dt=1e-3,
@@ -725,6 +724,7 @@ NOTES = (
     "The end is found the same way in every model: the stop where θ̇ falls to 0, the "
     "leaving where v² + g r cos θ falls to 0 (the normal force the state needs on a circle "
     "of its own radius r would pull). Speed and normal force are compared before the end "
-    "only. The normal force is compared piece by piece (the mean over the samples on a "
-    "piece), since on flat pieces the exact force itself is a train of junction impulses.",
+    "only. The normal force is compared over windows of 1/32 turn (whole pieces; the mean "
+    "of the samples in a window), since on flat pieces the force itself is a train of "
+    "junction impulses, one step long in the stiff engines.",
 )
