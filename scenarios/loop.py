@@ -221,7 +221,7 @@ def build_mujoco(params: LoopParams, options) -> MujocoModel:
     )
 
 
-# --- Bullet: a multibody of two prismatic links, one static body per piece --------------
+# --- Bullet: a multibody of two prismatic links; compound static bodies of 16 pieces ----
 
 
 def build_bullet(p, client, params: LoopParams, options) -> BulletModel:

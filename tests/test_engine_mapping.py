@@ -9,7 +9,7 @@ import pytest
 
 from mechval.engines import ENGINES
 from mechval.runner import execute, make_spec
-from mechval.scenarios import SCENARIOS, bounce
+from mechval.scenarios import SCENARIOS, bounce, loop
 from mechval.scenarios.pendulum import (
     BULLET_MAXIMAL_INERTIA_RATIO,
     build_bullet,
@@ -347,15 +347,23 @@ def test_mujoco_loop_without_friction_is_frictionless_contact():
 def test_bullet_loop_friction_and_restitution_by_product():
     client = p.connect(p.DIRECT)
     try:
-        params = SCENARIOS["loop"].make_params(LOOP_PARAMS)
+        params = SCENARIOS["loop"].make_params({**LOOP_PARAMS, "pieces": 40})
         options = ENGINES["bullet"].check_options({"contact_processing_threshold": 0.0})
-        SCENARIOS["loop"].builders["bullet"](p, client, params, options)
+        loop.build_bullet(p, client, params, options)
         bodies = [
             p.getBodyUniqueId(i, physicsClientId=client)
             for i in range(p.getNumBodies(physicsClientId=client))
         ]
         *pieces, slider = bodies
-        assert len(pieces) == 1  # 8 pieces: one compound static body of 8 capsules
+        # 40 capsules in compound static bodies of at most 16 (createCollisionShapeArray
+        # keeps no more): all of them are there, where the track lays them.
+        children = [p.getCollisionShapeData(b, -1, physicsClientId=client) for b in pieces]
+        assert [len(shapes) for shapes in children] == [16, 16, 8]
+        shapes = [shape for group in children for shape in group]
+        for shape, piece in zip(shapes, loop.track(params), strict=True):
+            assert shape[2] == p.GEOM_CAPSULE
+            assert shape[3][:2] == pytest.approx((2 * piece.half_length, piece.radius), rel=1e-12)
+            assert (shape[5][0], shape[5][2]) == pytest.approx(piece.centre, abs=1e-12)
         for piece in pieces:
             _, friction, _, _, _, restitution, *_ = p.getDynamicsInfo(
                 piece, -1, physicsClientId=client
@@ -375,7 +383,7 @@ def test_bullet_loop_friction_and_restitution_by_product():
 def test_pymunk_loop_friction_and_elasticity_by_product():
     space = pymunk.Space()
     params = SCENARIOS["loop"].make_params(LOOP_PARAMS)
-    SCENARIOS["loop"].builders["pymunk"](pymunk, space, params, ENGINES["pymunk"].check_options({}))
+    loop.build_pymunk(pymunk, space, params, ENGINES["pymunk"].check_options({}))
     circle = next(s for s in space.shapes if isinstance(s, pymunk.Circle))
     segments = [s for s in space.shapes if isinstance(s, pymunk.Segment)]
     assert len(segments) == 8
