@@ -68,8 +68,10 @@ class Block:
     mass: float
     """Mass of the box, kg."""
     columns: Mapping[str, int]
-    """Row index of each of x, y, vx, vy (the box's centre, m and m/s) and normal_force
-    (the plane's normal force on the box, N) that the scenario samples."""
+    """Row index of each of x, y, vx, vy (the box's centre, m and m/s), lift (the height of
+    its centre above where it rests on the rigid plane, m: negative in a soft contact's
+    penetration, positive where it rocks or hops) and normal_force (the plane's normal force
+    on the box, N) that the scenario samples."""
 
 
 def block_mujoco(block: Block, options) -> MujocoModel:
@@ -105,7 +107,7 @@ def block_mujoco(block: Block, options) -> MujocoModel:
     state_columns += [
         (columns[name], 7 + i) for i, name in ((0, "vx"), (1, "vy")) if name in columns
     ]
-    normal = columns.get("normal_force")
+    normal, lift = columns.get("normal_force"), columns.get("lift")
 
     def initialise(model, data):
         data.qvel[0], data.qvel[1] = block.velocity
@@ -114,6 +116,8 @@ def block_mujoco(block: Block, options) -> MujocoModel:
         state = (*data.qpos, *data.qvel)
         for column, index in state_columns:
             row[column] = state[index]
+        if lift is not None:
+            row[lift] = data.qpos[2] - hz
 
     def read_sensors(model, data, row):
         if normal is not None:
@@ -123,6 +127,8 @@ def block_mujoco(block: Block, options) -> MujocoModel:
         # Full-physics state: [time, qpos (7), qvel (6), ...].
         for column, index in state_columns:
             values[:, column] = states[:, 1 + index]
+        if lift is not None:
+            values[:, lift] = states[:, 3] - hz
         if normal is not None:
             values[:, normal] = sensordata[:, 0]
 
@@ -197,13 +203,13 @@ def block_bullet(p, client, block: Block, options) -> BulletModel:
 
     def read_state(row):
         if reduced:
-            (x, vx), (y, vy) = (
-                state[:2] for state in p.getJointStates(body, [0, 1], physicsClientId=client)
-            )
+            joints = p.getJointStates(body, [0, 1, 2], physicsClientId=client)
+            (x, vx), (y, vy), (lift, _) = (state[:2] for state in joints)
         else:
-            (x, y, _), _ = p.getBasePositionAndOrientation(body, physicsClientId=client)
+            (x, y, z), _ = p.getBasePositionAndOrientation(body, physicsClientId=client)
             (vx, vy, _), _ = p.getBaseVelocity(body, physicsClientId=client)
-        for name, value in (("x", x), ("y", y), ("vx", vx), ("vy", vy)):
+            lift = z - hz
+        for name, value in (("x", x), ("y", y), ("vx", vx), ("vy", vy), ("lift", lift)):
             if name in columns:
                 row[columns[name]] = value
 
@@ -237,7 +243,8 @@ def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
     normal = columns.get("normal_force")
 
     def read_state(row):
-        for name, value in (("x", body.position.x), ("vx", body.velocity.x)):
+        (x, y), vx = body.position, body.velocity.x
+        for name, value in (("x", x), ("vx", vx), ("lift", y - hz)):
             if name in columns:
                 row[columns[name]] = value
 
@@ -252,7 +259,7 @@ def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
 
 # --- the incline ------------------------------------------------------------------------
 
-S, V, NORMAL = range(3)
+S, V, LIFT, NORMAL = range(4)
 
 STICK_SPEED = 0.05
 """m/s: the block sticks if its speed stays at or below this over the run's second half.
@@ -285,7 +292,7 @@ def _block(params: InclineParams) -> Block:
         velocity=(params.speed, 0.0),
         friction=params.friction,
         mass=params.mass,
-        columns={"x": S, "vx": V, "normal_force": NORMAL},
+        columns={"x": S, "vx": V, "lift": LIFT, "normal_force": NORMAL},
     )
 
 
@@ -320,6 +327,7 @@ def build_textbook(params: InclineParams, options) -> SecondOrderODE:
     def write_channels(q, v, row):
         row[S] = q[0]
         row[V] = v[0]
+        row[LIFT] = math.nan
         row[NORMAL] = math.nan
 
     return SecondOrderODE(
@@ -331,6 +339,15 @@ def build_textbook(params: InclineParams, options) -> SecondOrderODE:
 
 
 # --- observables ------------------------------------------------------------------------
+
+LIFT_CHANNEL = ChannelSpec(
+    "lift",
+    "m",
+    "height of the block's centre above where it rests on the rigid plane (negative: a soft "
+    "contact's penetration; positive: rocking or hopping)",
+    absent="the textbook ODE is in the plane alone",
+)
+"""Shared with the level slide, as is :data:`LIFT_OBSERVABLE`."""
 
 
 def incline_motion(params: InclineParams, times) -> exact.InclineMotion:
@@ -397,6 +414,21 @@ def _acceleration(run: Measurement) -> Comparison:
 def _displacement(run: Measurement) -> Comparison:
     s = run.trajectory["s"]
     return measure.relative(s[-1] - s[0], run.reference(run.trajectory.times[-1]).s)
+
+
+def _lift(run: Measurement) -> Comparison:
+    return measure.deviation(run.trajectory.times, np.abs(run.trajectory["lift"]))
+
+
+LIFT_OBSERVABLE = ObservableSpec(
+    "lift",
+    "m",
+    "largest |lift| over the run: how far the block's centre left the height at which it "
+    "rests on the rigid plane (soft penetration, rocking, hopping); exact 0",
+    _lift,
+    kind=Kind.DEVIATION,
+    requires=("lift",),
+)
 
 
 def _normal_force(run: Measurement) -> Comparison:
@@ -493,6 +525,7 @@ class Incline(Scenario):
     channels = (
         ChannelSpec("s", "m", "position of the block's centre down the slope (x)"),
         ChannelSpec("v", "m/s", "velocity down the slope"),
+        LIFT_CHANNEL,
         ChannelSpec(
             "normal_force",
             "N",
@@ -541,6 +574,7 @@ class Incline(Scenario):
             convergence_floor=1e-11,
             saturation=0.1,
         ),
+        LIFT_OBSERVABLE,
         ObservableSpec(
             "normal_force",
             "N",
@@ -561,7 +595,7 @@ class Incline(Scenario):
         return functools.partial(incline_motion, params)
 
     def initial_channels(self, params: InclineParams) -> Mapping[str, float]:
-        return {"s": 0.0, "v": params.speed}
+        return {"s": 0.0, "v": params.speed, "lift": 0.0}
 
     def energy(self, params: InclineParams, trajectory: Trajectory) -> np.ndarray:
         """Kinetic energy along the slope less the work gravity did, J (friction takes it)."""
@@ -653,9 +687,11 @@ class Incline(Scenario):
                 "points, each with its own pyramid (or elliptic cone). Its contacts are "
                 "soft: a held block slips slowly under a tangential load (creep_speed), "
                 "which the elliptic cone with a large impratio shrinks and the no-slip "
-                "post-solver removes. Bullet's default block moves on prismatic joints "
-                "(it cannot turn); floating_base and maximal are free boxes. pymunk's box "
-                "slides in the slope's vertical plane.",
+                "post-solver removes. Sliding fast, the free box rocks about its leading "
+                "edge and hops (the lift observable), which a rigid box would not. "
+                "Bullet's default block moves on prismatic joints (it cannot turn) and its "
+                "contact manifold holds one point; floating_base and maximal are free "
+                "boxes, on three. pymunk's box slides in the slope's vertical plane.",
                 f"A block sticks when its speed stays at or below {STICK_SPEED:g} m/s over "
                 "the second half; creep_speed says how fast a stuck one still moves. The "
                 "textbook ODE's friction jumps at ṡ = 0, which a step almost never lands "

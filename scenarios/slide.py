@@ -30,10 +30,17 @@ from mechval.scenarios.base import (
     Trajectory,
     param,
 )
-from mechval.scenarios.incline import Block, block_bullet, block_mujoco, block_pymunk
+from mechval.scenarios.incline import (
+    LIFT_CHANNEL,
+    LIFT_OBSERVABLE,
+    Block,
+    block_bullet,
+    block_mujoco,
+    block_pymunk,
+)
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
-X, Y, VX, VY = range(4)
+X, Y, VX, VY, LIFT = range(5)
 
 REST_FRACTION = 0.01
 """The block is at rest once its speed stays below this fraction of v0 (or below two steps'
@@ -68,7 +75,7 @@ def _block(params: SlideParams) -> Block:
         velocity=params.velocity,
         friction=params.friction,
         mass=params.mass,
-        columns={"x": X, "y": Y, "vx": VX, "vy": VY},
+        columns={"x": X, "y": Y, "vx": VX, "vy": VY, "lift": LIFT},
     )
 
 
@@ -97,7 +104,7 @@ def build_textbook(params: SlideParams, options) -> SecondOrderODE:
         return np.zeros(2) if speed == 0.0 else -deceleration / speed * v
 
     def write_channels(q, v, row):
-        row[X], row[Y], row[VX], row[VY] = q[0], q[1], v[0], v[1]
+        row[X], row[Y], row[VX], row[VY], row[LIFT] = q[0], q[1], v[0], v[1], math.nan
 
     return SecondOrderODE(
         q0=np.zeros(2),
@@ -200,6 +207,7 @@ class Slide(Scenario):
         ChannelSpec("y", "m", "position along the plane's y axis", absent=NO_LATERAL),
         ChannelSpec("vx", "m/s", "velocity along x"),
         ChannelSpec("vy", "m/s", "velocity along y", absent=NO_LATERAL),
+        LIFT_CHANNEL,
     )
     observables = (
         ObservableSpec(
@@ -230,6 +238,7 @@ class Slide(Scenario):
             kind=Kind.DEVIATION,
             requires=("x", "y"),
         ),
+        LIFT_OBSERVABLE,
     )
     builders = {
         "mujoco": build_mujoco,
@@ -255,7 +264,7 @@ class Slide(Scenario):
 
     def initial_channels(self, params: SlideParams) -> Mapping[str, float]:
         vx, vy = params.velocity
-        return {"x": 0.0, "y": 0.0, "vx": vx, "vy": vy}
+        return {"x": 0.0, "y": 0.0, "vx": vx, "vy": vy, "lift": 0.0}
 
     def energy(self, params: SlideParams, trajectory: Trajectory) -> np.ndarray:
         """Kinetic energy of the block's centre, J."""

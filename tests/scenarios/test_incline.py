@@ -44,12 +44,13 @@ def _run(engine, params, options=None, dt=DT, duration=DURATION):
 
 
 def _exact_trajectory(params_values, dt=DT, duration=DURATION) -> Trajectory:
-    """The exact motion sampled as an engine run is, with the exact normal force."""
+    """The exact motion sampled as an engine run is, with the exact lift and normal force."""
     params = INCLINE.make_params(params_values)
     times = dt * np.arange(round(duration / dt) + 1)
     motion = incline_motion(params, times)
     weight = params.mass * params.g * math.cos(params.angle)
-    values = np.column_stack([motion.s, motion.v, np.full_like(times, weight)])
+    rest = np.zeros_like(times)  # a rigid block neither sinks nor lifts
+    values = np.column_stack([motion.s, motion.v, rest, np.full_like(times, weight)])
     return Trajectory(times, values, INCLINE.channel_names)
 
 
@@ -64,7 +65,7 @@ def _exact_trajectory(params_values, dt=DT, duration=DURATION) -> Trajectory:
 def test_exact_samples_give_exact_observables(params):
     compared = INCLINE.compare(INCLINE.make_params(params), _exact_trajectory(params))
     assert compared["sticks"].abs_error in (0.0, None)
-    for name in ("creep_speed", "acceleration", "displacement", "normal_force"):
+    for name in ("creep_speed", "acceleration", "displacement", "lift", "normal_force"):
         comparison = compared[name]
         if comparison.measured is None:
             assert comparison.note, name
@@ -139,11 +140,12 @@ def test_mujoco_noslip_does_not_help_the_pyramid():
 @pytest.mark.parametrize(
     ("engine", "options", "creep_band"),
     [
-        # Bullet's prismatic block: its contact holds exactly once at rest.
+        # Bullet's prismatic block (one contact point) holds: 0 m/s measured.
         ("bullet", {}, 1e-12),
-        # A free Bullet box rocks on its single-point manifold: 2e-5 m/s measured.
+        # A free Bullet box rests on three contact points (its manifold, counted) and
+        # creeps: 2e-5 m/s measured.
         ("bullet", {"coordinates": "floating_base"}, 1e-4),
-        # pymunk's contact holds exactly (its friction impulse is clamped at rest).
+        # pymunk's contact holds: 0 m/s measured.
         ("pymunk", {}, 1e-9),
         # From rest the textbook stick rule holds exactly: ṡ = 0 is never left.
         ("textbook", {}, 0.0),
@@ -189,12 +191,19 @@ def test_normal_force_is_the_weight_normal_part(engine, options, band):
     assert _run(engine, BELOW, options)["normal_force"].rel_error < band
 
 
-def test_sliding_normal_force_of_mujoco_is_off_by_its_rocking():
-    # Sliding at 3.6 m/s², MuJoCo's free box tips onto its leading edge a little and its
-    # four contacts share the load unevenly: the mean normal force is off by 0.3 % with the
-    # pyramid and by 5 % with the elliptic cone (measured 0.25 % and 5.0 %).
-    assert 1e-3 < _run("mujoco", STEEP)["normal_force"].rel_error < 1e-2
-    assert 1e-2 < _run("mujoco", STEEP, {"cone": "elliptic"})["normal_force"].rel_error < 0.1
+def test_sliding_mujoco_box_rocks_and_hops_and_the_report_says_so():
+    # Sliding at up to 7 m/s on α = 0.8, MuJoCo's free box rocks about its leading edge and
+    # leaves the plane at times (a rigid box does neither: friction's tipping moment μ N h
+    # is far below its weight's m g cos α · half-width): its centre rises 7.6 mm with the
+    # pyramid and 11.3 mm with the elliptic cone (measured), and the normal force averaged
+    # over the second half is off by 0.25 % and 5.0 %. Bullet's prismatic block and pymunk
+    # stay within their contact's 1e-5 m.
+    pyramid, elliptic = _run("mujoco", STEEP), _run("mujoco", STEEP, {"cone": "elliptic"})
+    assert pyramid["lift"].measured > 5e-3 and elliptic["lift"].measured > 5e-3
+    assert 1e-3 < pyramid["normal_force"].rel_error < 1e-2
+    assert 1e-2 < elliptic["normal_force"].rel_error < 0.1
+    assert _run("bullet", STEEP)["lift"].measured < 2e-5
+    assert _run("pymunk", STEEP)["lift"].measured < 2e-5
 
 
 @pytest.mark.parametrize(

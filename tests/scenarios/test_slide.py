@@ -37,7 +37,7 @@ def _exact_trajectory(params_values) -> Trajectory:
     params = SLIDE.make_params(params_values)
     times = DT * np.arange(round(DURATION / DT) + 1)
     slide = exact.slide_to_stop(times, np.array(params.velocity), dynamic_friction=params.friction)
-    values = np.column_stack([slide.position, slide.velocity])
+    values = np.column_stack([slide.position, slide.velocity, np.zeros_like(times)])
     return Trajectory(times, values, SLIDE.channel_names)
 
 
@@ -52,6 +52,7 @@ def test_exact_samples_give_exact_observables(direction):
     assert compared["stop_time"].rel_error < 1e-12
     assert compared["stop_distance"].rel_error < 1e-14
     assert compared["path_deviation"].measured < 1e-15
+    assert compared["lift"].measured == 0.0
 
 
 def test_reference_values():
@@ -115,7 +116,7 @@ def test_bullet_two_direction_friction_is_anisotropic():
         ("textbook", {}, 1e-12),
         # MuJoCo's free box, even on the pyramid's diagonal: symmetric, so straight.
         ("mujoco", {}, 1e-12),
-        # Bullet's free box turns a little on its one-point manifold: 6e-5 m off the line
+        # Bullet's free box (three contact points, counted) turns a little: 6e-5 m off the line
         # along x (measured); on the diagonal, 7e-15.
         ("bullet", {"coordinates": "floating_base"}, 1e-4),
     ],
