@@ -501,9 +501,16 @@ QUICK_OPTION_SETS = (
 )
 """The quick plan's: each default profile, and MuJoCo's best."""
 
+NO_EFFECT = (("mujoco", {"noslip_iterations": 10}), ("pymunk", {"iterations": 50}))
+"""Option sets that change little here (no-slip leaves MuJoCo's pyramid as it is; 50
+pymunk iterations only its 1e-5 m lift): in the tables, left out of the sweeps."""
+
+SWEEP_OPTION_SETS = tuple(pair for pair in OPTION_SETS if pair not in NO_EFFECT)
+"""The displacement sweep's."""
+
 CREEP_OPTION_SETS = tuple(
     (engine, options)
-    for engine, options in OPTION_SETS
+    for engine, options in SWEEP_OPTION_SETS
     if engine == "mujoco" or options.get("coordinates") == "floating_base" or not options
 )
 """The creep sweep's: the models that creep (MuJoCo's, Bullet's free box) beside each
@@ -616,7 +623,7 @@ class Incline(Scenario):
             cases: tuple[Case, ...] = (BELOW,)
             dts: tuple[float, ...] = (0.002, 0.001)
             duration = 0.5
-            option_sets, creep_sets = QUICK_OPTION_SETS, QUICK_OPTION_SETS
+            option_sets = sweep_sets = creep_sets = QUICK_OPTION_SETS
         else:
             angles = (0.2, 0.35, 0.42, FRICTION_ANGLE - DEGREE, FRICTION_ANGLE + DEGREE)
             angles += (0.55, 0.7, 0.9)
@@ -624,7 +631,7 @@ class Incline(Scenario):
             cases = (BELOW, ABOVE, STEEP, THROWN_DOWN, THROWN_UP_STICKS, THROWN_UP_RETURNS)
             dts = (0.004, 0.002, 0.001)
             duration = 2.0
-            option_sets, creep_sets = OPTION_SETS, CREEP_OPTION_SETS
+            option_sets, sweep_sets, creep_sets = OPTION_SETS, SWEEP_OPTION_SETS, CREEP_OPTION_SETS
         base = {"friction": FRICTION, "speed": 0.0}
         return ReportPlan(
             option_sets=option_sets,
@@ -646,6 +653,7 @@ class Incline(Scenario):
                     ),
                     base=base,
                     exact=functools.partial(_exact_displacement, duration=duration),
+                    option_sets=sweep_sets,
                 ),
                 Sweep(
                     "creep_speed",
