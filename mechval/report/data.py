@@ -121,9 +121,9 @@ class ReportData:
         return sweep_time(self.sweep)
 
     def option_sets(self) -> list[OptionSet]:
-        """The suite's option sets that have at least one stored run."""
+        """The suite's option sets (sweep-only ones last) that have at least one stored run."""
         present = {key for key, _, _ in self._index}
-        return [s for s in self.suite.option_sets if s.key in present]
+        return [s for s in self.suite.all_option_sets() if s.key in present]
 
     def runs_of(self, option_set: OptionSet) -> list[StoredRun]:
         """Every stored run of ``option_set``."""

@@ -56,16 +56,13 @@ PLOT_POINTS = 2000
 def styles(data: ReportData) -> dict[str, dict]:
     """Option set key → colour, marker and line style, fixed by the option set's place in
     the plan (sweep-only option sets after the plan's), the same in every figure."""
-    ordered = list(data.suite.option_sets)
-    for sweep in data.plan.sweeps:
-        ordered += [s for s in data.suite.sweep_option_sets(sweep) if s not in ordered]
     return {
         option_set.key: {
             "color": COLOURS[i % len(COLOURS)],
             "marker": MARKERS[i % len(MARKERS)],
             "linestyle": "--" if option_set.engine == "textbook" else "-",
         }
-        for i, option_set in enumerate(ordered)
+        for i, option_set in enumerate(data.suite.all_option_sets())
     }
 
 

@@ -618,6 +618,8 @@ def _no_trajectory(data: ReportData, option_set: OptionSet) -> str | None:
 def time_series_sections(data: ReportData) -> list[Section]:
     """One section per time series of the plan."""
     plan = data.plan
+    if plan.figure_case is None:  # a time series is of the figure case: nothing to draw
+        return []
     sections = []
     for i, series in enumerate(plan.time_series):
         filename = _unique(
@@ -626,11 +628,7 @@ def time_series_sections(data: ReportData) -> list[Section]:
         figure = figures.time_series_figure(data, series, filename)
         missing = []
         for option_set in data.option_sets():
-            stored = (
-                data.trajectory(option_set, plan.figure_case.params, plan.dt)
-                if plan.figure_case is not None
-                else None
-            )
+            stored = data.trajectory(option_set, plan.figure_case.params, plan.dt)
             if stored is None:
                 missing.append(f"{option_set.label}: {_no_trajectory(data, option_set)}")
             elif not stored[1].has(series.channel):

@@ -18,7 +18,7 @@ from typing import Any
 from mechval.engines import ENGINES
 from mechval.runner import RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, Scenario, get_scenario
-from mechval.scenarios.plan import Case, ReportPlan, Sweep
+from mechval.scenarios.plan import ReportPlan, Sweep
 
 
 @dataclass(frozen=True)
@@ -122,13 +122,12 @@ class Suite:
             return self.option_sets
         return tuple(resolve_option_sets(sweep.option_sets))
 
-    def figure_cases(self) -> tuple[Case, ...]:
-        """The cases whose energy drift is charted: the table cases and the figure case."""
-        cases = list(self.plan.cases)
-        figure = self.plan.figure_case
-        if figure is not None and all(self.key(c.params) != self.key(figure.params) for c in cases):
-            cases.append(figure)
-        return tuple(cases)
+    def all_option_sets(self) -> tuple[OptionSet, ...]:
+        """The plan's option sets, then those that only a sweep runs, in report order."""
+        ordered = list(self.option_sets)
+        for sweep in self.plan.sweeps:
+            ordered += [s for s in self.sweep_option_sets(sweep) if s not in ordered]
+        return tuple(ordered)
 
     def specs(self) -> list[RunSpec]:
         """Every run of the plan, each once: table cases, the figure case and every sweep's
