@@ -615,7 +615,7 @@ class Incline(Scenario):
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: six cases, displacement against angle (8 angles) and creep against angle
         below the friction angle (5, for the models that creep), dt from 4 to 1 ms for two
-        cases, 2 s each, dt 1 ms, 15 option sets. Quick: the default profiles and MuJoCo's
+        cases, 1.5 s each, dt 1 ms, 15 option sets. Quick: the default profiles and MuJoCo's
         best, one case, a few angles, one case in dt, 0.5 s each."""
         if quick:
             angles: tuple[float, ...] = (0.3, 0.8)
@@ -630,7 +630,7 @@ class Incline(Scenario):
             below = tuple(FRICTION_ANGLE - d * DEGREE for d in (8, 4, 2, 1, 0.5))
             cases = (BELOW, ABOVE, STEEP, THROWN_DOWN, THROWN_UP_STICKS, THROWN_UP_RETURNS)
             dts = (0.004, 0.002, 0.001)
-            duration = 2.0
+            duration = 1.5
             option_sets, sweep_sets, creep_sets = OPTION_SETS, SWEEP_OPTION_SETS, CREEP_OPTION_SETS
         base = {"friction": FRICTION, "speed": 0.0}
         return ReportPlan(
