@@ -189,6 +189,10 @@ def lay_track(point: Point, p_start: float, p_end: float, pieces: int, ball_radi
 # --- the rigid faceted model, solved exactly ------------------------------------------------
 
 
+SPENT = 1e-12
+"""A faceted swing with less than this fraction of its release energy left is over."""
+
+
 class FacetedMotion(NamedTuple):
     """The rigid ball on the rigid pieces, sliding, with restitution 0 at the corners."""
 
@@ -223,6 +227,7 @@ def faceted_motion(track: Track, x0: float, g: float, duration: float) -> Facete
     piece = int(np.clip(np.searchsorted(vertices[:, 0], x0) - 1, 0, track.pieces - 1))
     u = (x0 - vertices[piece, 0]) / directions[piece, 0]  # distance along the chord
     v, t = 0.0, 0.0
+    z0 = track.centre_height(x0)
     turn_times, turn_energies, crossings = [], [], []
     while t < duration:
         a = -g * directions[piece, 1]
@@ -261,6 +266,10 @@ def faceted_motion(track: Track, x0: float, g: float, duration: float) -> Facete
         v = 0.0
         turn_times.append(t)
         turn_energies.append(g * (vertices[piece, 1] + u * directions[piece, 1]))
+        # With a corner at the bottom the swings die out in finitely many seconds through
+        # infinitely many turns: stop once the swing is spent.
+        if turn_energies[-1] - g * track.lowest_height <= SPENT * g * (z0 - track.lowest_height):
+            break
     return FacetedMotion(np.array(turn_times), np.array(turn_energies), np.array(crossings))
 
 
@@ -582,7 +591,9 @@ def _period(run: Measurement) -> Comparison:
     if faceted is not None:
         rigid = measure.mean_period(faceted.crossings[faceted.crossings <= times[-1]])
         if rigid is not None:
-            note = f"rigid faceted track: T = {rigid:.6g} s (its faceting and junction losses alone)"
+            note = (
+                f"rigid faceted track: T = {rigid:.6g} s (its faceting and junction losses alone)"
+            )
     return measure.relative(period, run.reference.period, note=note)
 
 

@@ -391,3 +391,55 @@ def test_pymunk_loop_friction_and_elasticity_by_product():
         assert circle.friction * segment.friction == 0.3
         assert circle.elasticity * segment.elasticity == 0.0
     assert circle.body.moment == math.inf  # a sliding point: no spin
+
+
+@pytest.mark.parametrize(
+    ("options", "solref"),
+    [({}, (0.02, 1.0)), ({"contact_stiffness": 1e4}, (-1e4, -200.0))],
+    ids=["timeconst", "stiffness"],
+)
+def test_track_contacts_do_not_bounce_in_mujoco(options, solref):
+    # Restitution 0 on a segmented track: critically damped solref on every geom, condim 1.
+    scenario = SCENARIOS["cycloid"]
+    params = scenario.make_params({"pieces": 5})
+    simulation = ENGINES["mujoco"].open(
+        scenario, params, 1e-3, ENGINES["mujoco"].check_options(options)
+    )
+    model = simulation.model
+    assert model.ngeom == 6  # five pieces and the ball
+    assert (model.geom_solref == solref).all()
+    assert (model.geom_condim == 1).all()
+
+
+@pytest.mark.parametrize("coordinates", ["reduced", "floating_base", "maximal"])
+def test_track_contacts_are_frictionless_and_inelastic_in_bullet(coordinates):
+    from mechval.scenarios.tracks import build_bullet_ball
+
+    scenario = SCENARIOS["cycloid"]
+    client = p.connect(p.DIRECT)
+    try:
+        options = ENGINES["bullet"].check_options({"coordinates": coordinates})
+        build_bullet_ball(p, client, scenario.release(scenario.make_params()), options)
+        ball = p.getBodyUniqueId(p.getNumBodies(physicsClientId=client) - 1, physicsClientId=client)
+        link = 1 if coordinates == "reduced" else -1
+        ball_info = p.getDynamicsInfo(ball, link, physicsClientId=client)
+        piece_info = p.getDynamicsInfo(0, -1, physicsClientId=client)
+        assert ball_info[0] == 1.0  # the ball's mass
+        assert ball_info[1] * piece_info[1] == 0.0  # lateral friction, by product
+        assert ball_info[5] * piece_info[5] == 0.0  # restitution, by product
+    finally:
+        p.disconnect(physicsClientId=client)
+
+
+def test_track_contacts_are_frictionless_and_inelastic_in_pymunk():
+    import pymunk
+
+    from mechval.scenarios.tracks import build_pymunk_ball
+
+    scenario = SCENARIOS["circle_track"]
+    space = pymunk.Space()
+    build_pymunk_ball(pymunk, space, scenario.release(scenario.make_params()), {})
+    ball = next(s for s in space.shapes if isinstance(s, pymunk.Circle))
+    piece = next(s for s in space.shapes if isinstance(s, pymunk.Segment))
+    assert ball.friction * piece.friction == 0.0 and ball.elasticity * piece.elasticity == 0.0
+    assert ball.body.moment == math.inf  # it slides, never turns
