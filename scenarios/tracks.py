@@ -839,7 +839,9 @@ def track_plan(spec: PlanSpec, *, quick: bool = False) -> ReportPlan:
             physics | {spec.amplitude: release, "pieces": pieces},
         )
 
-    main = case(spec.figure, 101)
+    # Quick: 41 pieces, the cost of MuJoCo's and Bullet's collision search falls with them.
+    pieces_main = 41 if quick else 101
+    main = case(spec.figure, pieces_main)
     if quick:  # the default profiles; the sweep's second release is the figure case's
         option_sets = tuple(s for s in OPTION_SETS if not s[1])
         cases: tuple[Case, ...] = (main,)
@@ -855,7 +857,7 @@ def track_plan(spec: PlanSpec, *, quick: bool = False) -> ReportPlan:
         amplitudes,
         title=spec.title,
         caption=spec.caption,
-        base=physics | {"pieces": 101},
+        base=physics | {"pieces": pieces_main},
         exact=spec.period,
         companion=spec.companion,
     )
