@@ -57,6 +57,8 @@ class OptionSpec:
     """Allowed values of a string option; None for a number."""
     minimum: float | None = None
     """Smallest allowed value of a numeric option."""
+    maximum: float | None = None
+    """Largest allowed value of a numeric option."""
     integer: bool = False
     """Whether a numeric option must be a whole number."""
 
@@ -86,6 +88,8 @@ class OptionSpec:
             number = int(number)
         if self.minimum is not None and number < self.minimum:
             raise ValueError(f"{label} must be >= {self.minimum}, got {raw!r}")
+        if self.maximum is not None and number > self.maximum:
+            raise ValueError(f"{label} must be <= {self.maximum}, got {raw!r}")
         return number
 
 

@@ -148,7 +148,15 @@ class BulletEngine(Engine):
             minimum=1,
             integer=True,
         ),
-        OptionSpec("erp", 0.2, "error reduction parameter of non-contact constraints", minimum=0.0),
+        # An ERP is the fraction of the position error corrected per step: outside [0, 1]
+        # Bullet overshoots the constraint instead of reducing its error.
+        OptionSpec(
+            "erp",
+            0.2,
+            "error reduction parameter of non-contact constraints",
+            minimum=0.0,
+            maximum=1.0,
+        ),
         OptionSpec(
             "restitution_threshold",
             0.2,
@@ -162,6 +170,7 @@ class BulletEngine(Engine):
             "error reduction parameter of contacts (penetration recovery); default: "
             "Bullet's own, which pybullet does not report",
             minimum=0.0,
+            maximum=1.0,
         ),
         OptionSpec(
             "contact_processing_threshold",
