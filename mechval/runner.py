@@ -2,15 +2,18 @@
 
 Every input is checked by :func:`make_spec` before any engine is built. A run
 never raises for what happens inside the engine: it ends ``ok``, ``diverged``
-(non-finite values, an energy blow-up or the engine's own divergence report,
-with the time it happened), ``error`` (the engine failed; the message says how)
-or ``unsupported`` (the engine cannot express the scenario; the reason).
+(a non-finite state, a state the scenario flags as no longer physical, an energy
+blow-up or the engine's own divergence report, with the time it happened),
+``error`` (the engine failed; the message says how) or ``unsupported`` (the
+engine cannot express the scenario; the reason). A sweep records a fifth,
+``crashed``: the worker process running the run died (a segfault in an engine).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import signal
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -22,8 +25,8 @@ from mechval.engines import ENGINES, EngineNotInstalled, ScenarioUnsupported, Si
 from mechval.engines import get_engine as _get_engine
 from mechval.scenarios import SCENARIOS, Comparison, Trajectory, get_scenario
 
-OK, DIVERGED, ERROR, UNSUPPORTED = "ok", "diverged", "error", "unsupported"
-STATUSES = (OK, DIVERGED, ERROR, UNSUPPORTED)
+OK, DIVERGED, ERROR, UNSUPPORTED, CRASHED = "ok", "diverged", "error", "unsupported", "crashed"
+STATUSES = (OK, DIVERGED, ERROR, UNSUPPORTED, CRASHED)
 
 BLOWUP_FACTOR = 1e3
 """A run has diverged once |E − E0| exceeds this many times the scenario's energy scale:
@@ -32,6 +35,11 @@ no integrator error worth measuring is that large, and beyond it values soon ove
 MAX_STEPS = 10_000_000
 """Most steps in one run: its channels are held in memory (10⁷ rows of a few floats is a
 few hundred MB); a longer run is almost always a mistyped dt."""
+
+WHOLE_STEPS_TOLERANCE = 1e-9
+"""Largest relative difference between the duration asked for and the whole number of steps
+of dt that make up a run: beyond it dt does not divide the duration and the run is refused
+(rounding it silently would simulate, and store, a duration nobody asked for)."""
 
 CHECK_EVERY = 512
 """Steps between divergence checks: often enough to stop a blow-up before it overflows,
@@ -79,6 +87,24 @@ def _check_time(name: str, value: Any) -> float:
     return number
 
 
+def _check_steps(dt: float, duration: float) -> int:
+    """The whole number of steps of ``dt`` in ``duration``; ValueError if too many or not whole."""
+    ratio = duration / dt  # a float first: inf for a subnormal dt, where round() would raise
+    if not ratio <= MAX_STEPS:
+        raise ValueError(
+            f"dt = {dt!r} and duration = {duration!r} give {ratio:.3g} steps; "
+            f"at most {MAX_STEPS:.0e} are allowed"
+        )
+    n_steps = round(ratio)
+    if abs(n_steps * dt - duration) > WHOLE_STEPS_TOLERANCE * duration:
+        shorter, longer = math.floor(ratio) * dt, math.ceil(ratio) * dt
+        raise ValueError(
+            f"dt = {dt!r} does not divide duration = {duration!r} ({ratio:.10g} steps): "
+            f"choose a dt that does, or duration = {shorter:.12g} or {longer:.12g}"
+        )
+    return n_steps
+
+
 def make_spec(
     scenario: str,
     engine: str,
@@ -92,8 +118,9 @@ def make_spec(
 
     Raises:
         ValueError: an unknown scenario, engine, parameter or option, a value that is
-            not a number, a time step that is not > 0 or exceeds the duration, or
-            parameters the scenario rejects; the message names the field and value.
+            not a number, a time step that is not > 0, exceeds the duration, does not
+            divide it or makes more than :data:`MAX_STEPS` steps, or parameters the
+            scenario rejects; the message names the field and value.
     """
     chosen = get_scenario(scenario)
     chosen_engine = _get_engine(engine)
@@ -102,12 +129,7 @@ def make_spec(
     duration = chosen.default_duration if duration is None else _check_time("duration", duration)
     if dt > duration:
         raise ValueError(f"dt = {dt!r} is larger than the duration {duration!r}")
-    n_steps = round(duration / dt)
-    if n_steps > MAX_STEPS:
-        raise ValueError(
-            f"dt = {dt!r} and duration = {duration!r} give {n_steps:.3g} steps; "
-            f"at most {MAX_STEPS:.0e} are allowed"
-        )
+    n_steps = _check_steps(dt, duration)
     chosen.check_run(resolved_params, dt, duration)
     return RunSpec(
         scenario=chosen.name,
@@ -130,7 +152,7 @@ class RunRecord:
     engine_version: str
     """Version of the engine package."""
     status: str
-    """One of ok, diverged, error, unsupported."""
+    """One of :data:`STATUSES`: ok, diverged, error, unsupported, crashed."""
     observables: dict[str, Comparison]
     """Every observable of the scenario; unavailable ones are all None."""
     message: str = ""
@@ -179,7 +201,8 @@ def _json_number(value: float | None) -> float | None:
 
 
 class _DivergenceCheck:
-    """Finds the first row that is non-finite or past the energy blow-up, block by block."""
+    """Finds the first row whose state is non-finite, flagged by the scenario's
+    ``state_violation`` or past the energy blow-up, block by block."""
 
     def __init__(self, scenario, params, values: np.ndarray, times: np.ndarray, info: dict):
         self.scenario, self.params, self.times, self.info = scenario, params, times, info
@@ -190,20 +213,34 @@ class _DivergenceCheck:
         self.energy0 = float(scenario.energy(params, first)[0])
         self.limit = BLOWUP_FACTOR * scenario.energy_scale(params)
 
-    def first_bad(self, start: int, stop: int) -> int | None:
-        """Index of the first bad row in rows start..stop-1, or None."""
-        block = Trajectory(
-            self.times[start:stop],
-            self.values[start:stop],
-            self.scenario.channel_names,
-            self.info,
-        )
-        bad = ~np.all(np.isfinite(block.values[:, self.columns]), axis=1)
-        with np.errstate(all="ignore"):
-            energy = self.scenario.energy(self.params, block)
-            bad |= ~np.isfinite(energy) | (np.abs(energy - self.energy0) > self.limit)
-        hits = np.flatnonzero(bad)
-        return start + int(hits[0]) if hits.size else None
+    def first_bad(self, start: int, stop: int) -> tuple[int, str] | None:
+        """The first bad row in rows start..stop-1 and why, or None."""
+        finite = np.all(np.isfinite(self.values[start:stop, self.columns]), axis=1)
+        nonfinite = np.flatnonzero(~finite)
+        # The state is judged first, and energy only where it is finite: the energy of a
+        # non-finite state means nothing, and a scenario's energy may refuse it (ValueError).
+        end = int(nonfinite[0]) if nonfinite.size else stop - start
+        found = [(end, "non-finite state")] if nonfinite.size else []
+        if end > 0:
+            head = Trajectory(
+                self.times[start : start + end],
+                self.values[start : start + end],
+                self.scenario.channel_names,
+                self.info,
+            )
+            violation = self.scenario.state_violation(self.params, head)
+            if violation is not None and np.any(violation):
+                found.append((int(np.argmax(violation)), self.scenario.state_violation_reason))
+            with np.errstate(all="ignore"):
+                energy = self.scenario.energy(self.params, head)
+                blown = ~np.isfinite(energy) | (np.abs(energy - self.energy0) > self.limit)
+            if np.any(blown):
+                why = f"|E - E0| > {BLOWUP_FACTOR:g} x the energy scale"
+                found.append((int(np.argmax(blown)), why))
+        if not found:
+            return None
+        row, reason = min(found, key=lambda hit: hit[0])  # the earliest; ties: listed order
+        return start + row, reason
 
 
 def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
@@ -297,14 +334,42 @@ def _step_all(simulation, scenario, params, values, times, record: RunRecord) ->
     return n_rows
 
 
-def _diverged_at(record: RunRecord, times, bad: int | None, n_rows: int) -> int:
-    """Record a divergence at row ``bad`` (if any) and return the rows kept."""
+def _diverged_at(record: RunRecord, times, bad: tuple[int, str] | None, n_rows: int) -> int:
+    """Record a divergence at the bad row (if any) and why; return the rows kept."""
     if bad is None:
         return n_rows
+    row, reason = bad
     record.status = DIVERGED
-    record.diverged_at = float(times[bad])
-    record.message = (
-        f"non-finite state or |E - E0| > {BLOWUP_FACTOR:g} x the energy scale "
-        f"at t = {record.diverged_at:.6g} s"
+    record.diverged_at = float(times[row])
+    record.message = f"{reason} at t = {record.diverged_at:.6g} s"
+    return row
+
+
+def crashed_record(spec: RunSpec, exitcode: int | None) -> RunRecord:
+    """The record of a run whose worker process died before it reported (a segfault in the
+    engine, say): status ``crashed``, the signal or exit status in the message.
+
+    Args:
+        spec: the run the worker was executing.
+        exitcode: the worker's exit code as :class:`multiprocessing.Process` gives it:
+            -N for death by signal N.
+    """
+    scenario = SCENARIOS[spec.scenario]
+    if exitcode is not None and exitcode < 0:
+        try:
+            how = f"killed by {signal.Signals(-exitcode).name} (signal {-exitcode})"
+        except ValueError:
+            how = f"killed by signal {-exitcode}"
+    else:
+        how = f"exited with status {exitcode}"
+    return RunRecord(
+        spec=spec,
+        scenario_version=scenario.version,
+        engine_version=ENGINES[spec.engine].version(),
+        status=CRASHED,
+        observables={
+            name: Comparison.unavailable("the run did not end ok")
+            for name in scenario.observable_names
+        },
+        message=f"the worker process running it died: {how}",
     )
-    return bad

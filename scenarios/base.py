@@ -370,3 +370,14 @@ class Scenario(ABC):
             else:
                 results[spec.name] = spec.measure(context)
         return results
+
+    state_violation_reason: ClassVar[str] = "the state is no longer physical"
+    """What :meth:`state_violation` flags, in words, for the run's divergence message."""
+
+    def state_violation(self, params: ScenarioParams, trajectory: Trajectory) -> np.ndarray | None:
+        """Per row, whether the state is no longer the scenario's (a rod stretched to many
+        times its length, say), which energy alone can miss; None: no such check (default).
+
+        A run is judged diverged at the first flagged row, with :attr:`state_violation_reason`.
+        """
+        return None

@@ -54,6 +54,13 @@ BULLET_MAXIMAL_INERTIA_RATIO = 1e-3
 
 THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = range(5)
 
+ROD_STRETCH_LIMIT = 0.5
+"""|r − l| beyond this fraction of l means the model is no longer a pendulum, whatever its
+energy says: pymunk at dt = 5 s keeps a bounded energy on a 205 m rod (l = 1 m). Solvers that
+still hold the rod stay well below it (pymunk: 0.11 l, Bullet's point-to-point: 0.40 l in the
+rotation at dt = 0.01 s); Bullet's point-to-point in the rotation at dt = 0.02 s reaches
+0.94 l, and is flagged: its period there is off by 260%."""
+
 
 @dataclass(frozen=True)
 class PendulumParams(ScenarioParams):
@@ -657,3 +664,13 @@ class Pendulum(Scenario):
                 "and its phase converges at order 2 as well.",
             ),
         )
+
+    state_violation_reason = (
+        f"the rod is stretched or compressed by more than {ROD_STRETCH_LIMIT:.0%} of its length"
+    )
+
+    def state_violation(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray | None:
+        """Rows whose pivot–bob distance is off by more than ROD_STRETCH_LIMIT · l."""
+        if not trajectory.has("rod_length"):
+            return None  # the textbook ODE has no rod: θ alone cannot leave the circle
+        return np.abs(trajectory["rod_length"] - params.length) > ROD_STRETCH_LIMIT * params.length

@@ -72,7 +72,8 @@ def test_killed_sweep_keeps_every_finished_run(tmp_path):
     db = tmp_path / "killed.sqlite"
     # Twelve runs of ~0.3 s each; the process is killed (SIGKILL: no cleanup at all)
     # once at least three are stored.
-    dts = [str(0.001 + 1e-6 * i) for i in range(12)]
+    # (each dt a whole number of steps in 20 s, as every run must be).
+    dts = [repr(20 / (20_000 - 20 * i)) for i in range(12)]
     process = subprocess.Popen(
         [
             sys.executable,
