@@ -12,13 +12,23 @@ Tables:
 
 Each run is committed as soon as it is added, so a sweep that is killed keeps
 every run that finished.
+
+The file carries SQLite's ``application_id`` (:data:`APPLICATION_ID`) and its
+schema version in ``user_version`` (:data:`SCHEMA_VERSION`). Opening checks the
+file before anything is run or written: a directory, a missing folder, a file
+that is not SQLite, truncated or corrupted, a read-only or locked file, another
+program's database or an older mechval schema each raise :class:`StoreError`
+with one line naming the file and the problem. The schema without a version
+(mechval before version 2) is upgraded by :func:`migrate` (``mechval migrate``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import sqlite3
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -32,8 +42,20 @@ from mechval.scenarios import Comparison, Trajectory
 
 DEFAULT_PATH = "mechval-results.sqlite"
 
-SCHEMA = """
-CREATE TABLE IF NOT EXISTS runs (
+APPLICATION_ID = 0x6D656376
+"""SQLite ``application_id`` of a mechval store: "mecv" in ASCII."""
+
+SCHEMA_VERSION = 2
+"""``user_version`` of the schema below. 1 is the unversioned schema before it (its
+``runs.status`` did not admit ``crashed``)."""
+
+LOCK_TIMEOUT = 10.0
+"""Seconds a write (and the check at opening) waits for another process's lock."""
+
+SQLITE_HEADER = b"SQLite format 3\x00"
+
+_RUNS_TABLE = """
+CREATE TABLE IF NOT EXISTS {name} (
     id INTEGER PRIMARY KEY,
     sweep TEXT NOT NULL,
     stored_at TEXT NOT NULL,
@@ -46,12 +68,18 @@ CREATE TABLE IF NOT EXISTS runs (
     duration REAL NOT NULL,
     n_steps INTEGER NOT NULL,
     options TEXT NOT NULL,
-    status TEXT NOT NULL CHECK (status IN ('ok', 'diverged', 'error', 'unsupported')),
+    status TEXT NOT NULL
+        CHECK (status IN ('ok', 'diverged', 'error', 'unsupported', 'crashed')),
     message TEXT NOT NULL,
     diverged_at REAL,
     wall_time REAL NOT NULL,
     model_info TEXT NOT NULL
 );
+"""
+
+SCHEMA = (
+    _RUNS_TABLE.format(name="runs")
+    + """
 CREATE TABLE IF NOT EXISTS observables (
     run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
     name TEXT NOT NULL,
@@ -84,6 +112,39 @@ CREATE TABLE IF NOT EXISTS convergence (
 );
 CREATE INDEX IF NOT EXISTS runs_by_sweep ON runs (sweep, scenario, engine);
 """
+)
+
+TABLES = frozenset({"runs", "observables", "trajectories", "convergence"})
+"""The tables of a mechval store, of schema 1 and 2 alike."""
+
+RUN_COLUMNS = (
+    "id",
+    "sweep",
+    "stored_at",
+    "scenario",
+    "scenario_version",
+    "engine",
+    "engine_version",
+    "params",
+    "dt",
+    "duration",
+    "n_steps",
+    "options",
+    "status",
+    "message",
+    "diverged_at",
+    "wall_time",
+    "model_info",
+)
+"""Columns of ``runs``, in order, of schema 1 and 2 alike."""
+
+
+class StoreError(ValueError):
+    """The results file cannot be used; the message names the file and says why (one line)."""
+
+
+class StoreLocked(StoreError):
+    """Another process held the results file's lock for longer than the lock timeout."""
 
 
 @dataclass(frozen=True)
@@ -131,14 +192,29 @@ def _dumps(value: Any) -> str:
 
 
 class ResultsStore:
-    """A results database file; use as a context manager or call :meth:`close`."""
+    """A results database file; use as a context manager or call :meth:`close`.
 
-    def __init__(self, path: str | Path = DEFAULT_PATH):
+    Args:
+        path: the SQLite file; created (with its schema) if it does not exist.
+        lock_timeout: seconds to wait for another process's lock, at opening and on
+            each write.
+
+    Raises:
+        StoreError: the file cannot be used as a mechval store (see the module's
+            docstring); nothing has been written to it.
+    """
+
+    def __init__(self, path: str | Path = DEFAULT_PATH, *, lock_timeout: float = LOCK_TIMEOUT):
         self.path = Path(path)
-        self._connection = sqlite3.connect(self.path)
-        self._connection.execute("PRAGMA foreign_keys = ON")
-        self._connection.executescript(SCHEMA)
-        self._connection.commit()
+        self.lock_timeout = lock_timeout
+        self._connection, version = _open_checked(self.path, lock_timeout)
+        if version != SCHEMA_VERSION:
+            self._connection.close()
+            raise StoreError(
+                f"results file {self.path} has mechval's schema version {version} (this "
+                f"mechval uses {SCHEMA_VERSION}): upgrade it with "
+                f"`mechval migrate --db {self.path}`"
+            )
 
     def close(self) -> None:
         """Close the file."""
@@ -150,11 +226,31 @@ class ResultsStore:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    @contextlib.contextmanager
+    def _writing(self) -> Iterator[sqlite3.Connection]:
+        """One write transaction: committed at the end, rolled back on any failure (a signal
+        included), so that a run is stored whole or not at all."""
+        try:
+            self._connection.execute("BEGIN IMMEDIATE")
+            yield self._connection
+            self._connection.execute("COMMIT")
+        except BaseException as failure:
+            if self._connection.in_transaction:
+                self._connection.execute("ROLLBACK")
+            if isinstance(failure, sqlite3.OperationalError):
+                raise _store_error(self.path, failure, self.lock_timeout) from None
+            raise
+
     def add_run(self, record: RunRecord, sweep: str = "adhoc") -> int:
-        """Store one run (and its trajectory, if it kept one) and commit; return its id."""
+        """Store one run (and its trajectory, if it kept one) and commit; return its id.
+
+        Raises:
+            StoreLocked: another process held the lock past :attr:`lock_timeout`;
+                nothing of the run was written, so the caller may add it again later.
+        """
         spec = record.spec
-        with self._connection:  # one transaction per run: a crash keeps every earlier run
-            cursor = self._connection.execute(
+        with self._writing() as connection:  # one transaction per run: a crash keeps the rest
+            cursor = connection.execute(
                 "INSERT INTO runs (sweep, stored_at, scenario, scenario_version, engine, "
                 "engine_version, params, dt, duration, n_steps, options, status, message, "
                 "diverged_at, wall_time, model_info) "
@@ -179,7 +275,7 @@ class ResultsStore:
                 ),
             )
             run_id = cursor.lastrowid
-            self._connection.executemany(
+            connection.executemany(
                 "INSERT INTO observables VALUES (?, ?, ?, ?, ?, ?, ?)",
                 [
                     (run_id, name, *[_real(v) for v in comparison[:4]], comparison.note)
@@ -187,16 +283,18 @@ class ResultsStore:
                 ],
             )
             if record.trajectory is not None:
-                self._connection.execute(
+                connection.execute(
                     "INSERT INTO trajectories VALUES (?, ?, ?)",
                     (run_id, _dumps(list(record.trajectory.channels)), _pack(record.trajectory)),
                 )
         return run_id
 
     def add_convergence(self, fits: Iterable[ConvergenceFit], sweep: str) -> None:
-        """Store fitted orders of one sweep."""
-        with self._connection:
-            self._connection.executemany(
+        """Store the fitted orders of one sweep, replacing any it had (a resumed sweep is
+        fitted again over all its runs)."""
+        with self._writing() as connection:
+            connection.execute("DELETE FROM convergence WHERE sweep = ?", (sweep,))
+            connection.executemany(
                 "INSERT INTO convergence (sweep, scenario, engine, engine_version, options, "
                 "params, observable, order_, order_stderr, n_points, dt_min, dt_max) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -218,6 +316,13 @@ class ResultsStore:
                     for f in fits
                 ],
             )
+
+    def has_sweep(self, sweep: str) -> bool:
+        """Whether any run of sweep ``sweep`` is stored."""
+        row = self._connection.execute(
+            "SELECT 1 FROM runs WHERE sweep = ? LIMIT 1", (sweep,)
+        ).fetchone()
+        return row is not None
 
     def runs(self, *, sweep: str | None = None, scenario: str | None = None) -> list[StoredRun]:
         """Runs in the order stored, optionally of one sweep and/or scenario."""
@@ -352,3 +457,205 @@ def _pack(trajectory: Trajectory) -> bytes:
     buffer = io.BytesIO()
     np.savez_compressed(buffer, times=trajectory.times, values=trajectory.values)
     return buffer.getvalue()
+
+
+# --- opening: every problem of the file is found here, before anything runs --------------
+
+
+def _open_checked(path: Path, lock_timeout: float) -> tuple[sqlite3.Connection, int]:
+    """A connection to ``path`` checked to be a usable mechval store, and its schema version.
+
+    A missing file is created with the current schema; every other problem raises
+    :class:`StoreError`. Versions other than :data:`SCHEMA_VERSION` are returned, not
+    refused, so that :func:`migrate` can use this too.
+    """
+    _check_file(path)
+    existed = path.exists()
+    try:
+        # isolation_level=None: transactions are explicit (BEGIN ... COMMIT), nothing implicit.
+        connection = sqlite3.connect(
+            str(path.absolute()), timeout=lock_timeout, isolation_level=None
+        )
+    except sqlite3.Error as failure:
+        raise _store_error(path, failure, lock_timeout) from None
+    try:
+        version = _check_contents(path, connection, lock_timeout)
+        connection.execute("PRAGMA foreign_keys = ON")
+    except BaseException:
+        connection.close()
+        if not existed:
+            path.unlink(missing_ok=True)  # leave nothing behind that was not there
+        raise
+    return connection, version
+
+
+def _check_file(path: Path) -> None:
+    """What can be told from the file system and the 100-byte SQLite header alone."""
+    if str(path) == "":
+        raise StoreError("results file name is empty")
+    if path.is_dir():
+        raise StoreError(f"results file {path} is a directory, not a file")
+    folder = path.absolute().parent
+    if not folder.exists():
+        raise StoreError(f"results file {path}: its folder {folder} does not exist")
+    if not folder.is_dir():
+        raise StoreError(f"results file {path}: {folder} is not a folder")
+    if not path.exists():
+        return
+    if not path.is_file():
+        raise StoreError(f"results file {path} is not a regular file")
+    try:
+        size = path.stat().st_size
+        with path.open("rb") as file:
+            header = file.read(100)
+    except OSError as failure:
+        raise StoreError(f"results file {path} cannot be read: {failure.strerror}") from None
+    if size == 0:
+        return  # an empty file is an empty database to SQLite: it gets the schema
+    if not (header.startswith(SQLITE_HEADER) or SQLITE_HEADER.startswith(header)):
+        raise StoreError(
+            f"results file {path} is not an SQLite database (it starts with {header[:16]!r})"
+        )
+    if len(header) < 100:
+        raise StoreError(f"results file {path} is truncated: {size} bytes, less than its header")
+    (page_size,) = struct.unpack(">H", header[16:18])
+    page_size = 65536 if page_size == 1 else page_size
+    change_counter, pages = struct.unpack(">II", header[24:32])
+    (valid_for,) = struct.unpack(">I", header[92:96])
+    # The page count in the header is valid when written by SQLite >= 3.7.0, which also
+    # stores the change counter it belongs to.
+    if valid_for == change_counter and size < pages * page_size:
+        raise StoreError(
+            f"results file {path} is truncated: {size} bytes, its header says "
+            f"{pages * page_size} ({pages} pages of {page_size})"
+        )
+
+
+def _check_contents(path: Path, connection: sqlite3.Connection, lock_timeout: float) -> int:
+    """Integrity, whose database it is, and whether it can be written; return its version."""
+    try:
+        problems = [
+            " ".join(str(row[0]).split())  # SQLite's report spans lines: one line here
+            for row in connection.execute("PRAGMA quick_check").fetchall()
+        ]
+        application_id = connection.execute("PRAGMA application_id").fetchone()[0]
+        version = connection.execute("PRAGMA user_version").fetchone()[0]
+        tables = {
+            row[0]
+            for row in connection.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'"
+            )
+        }
+    except sqlite3.Error as failure:
+        raise _store_error(path, failure, lock_timeout) from None
+    if problems != ["ok"]:
+        raise StoreError(
+            f"results file {path} is corrupted (SQLite's quick_check: {problems[0]}"
+            + (f", and {len(problems) - 1} more problems)" if len(problems) > 1 else ")")
+        )
+    if not tables and application_id == 0 and version == 0:  # new: give it the schema
+        _write(path, connection, lock_timeout, SCHEMA + _STAMP)
+        return SCHEMA_VERSION
+    if application_id == APPLICATION_ID:
+        if version > SCHEMA_VERSION:
+            raise StoreError(
+                f"results file {path} has mechval's schema version {version}, newer than this "
+                f"mechval's {SCHEMA_VERSION}: upgrade mechval to use it"
+            )
+    elif not (application_id == 0 and version == 0 and _is_schema_1(connection, tables)):
+        listed = ", ".join(sorted(tables)) or "none"
+        raise StoreError(
+            f"results file {path} is a database of another program (application_id "
+            f"{application_id:#x}, user_version {version}, tables: {listed}): mechval will not "
+            "add its tables to it; choose another results file"
+        )
+    else:
+        version = 1
+    # A write that changes nothing, rolled back: it needs the lock and a writable file and
+    # folder (for the journal), as every later write will.
+    _write(path, connection, lock_timeout, f"PRAGMA user_version = {version};", commit=False)
+    return version
+
+
+_STAMP = f"PRAGMA application_id = {APPLICATION_ID}; PRAGMA user_version = {SCHEMA_VERSION};"
+
+
+def _is_schema_1(connection: sqlite3.Connection, tables: set[str]) -> bool:
+    """Whether the tables are those of mechval's unversioned schema (version 1)."""
+    if tables != TABLES:
+        return False
+    columns = tuple(row[1] for row in connection.execute("PRAGMA table_info(runs)"))
+    return columns == RUN_COLUMNS
+
+
+def _write(
+    path: Path, connection: sqlite3.Connection, lock_timeout: float, script: str, *, commit=True
+) -> None:
+    """Run ``script`` in one exclusive transaction (rolled back unless ``commit``)."""
+    # BEGIN inside the script: executescript() commits any transaction open before it.
+    # EXCLUSIVE waits for readers too, up to the timeout, as a commit would.
+    end = "COMMIT;" if commit else "ROLLBACK;"
+    try:
+        connection.executescript(f"BEGIN EXCLUSIVE; {script} {end}")
+    except sqlite3.Error as failure:
+        if connection.in_transaction:
+            connection.execute("ROLLBACK")
+        raise _store_error(path, failure, lock_timeout) from None
+
+
+def _store_error(path: Path, failure: sqlite3.Error, lock_timeout: float) -> StoreError:
+    """SQLite's error as one line that names the file and what is wrong."""
+    name = getattr(failure, "sqlite_errorname", "")
+    if name.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")):
+        return StoreLocked(
+            f"results file {path} is locked by another process (waited {lock_timeout:g} s); "
+            "close the program that holds it, or wait for it, and retry"
+        )
+    if name.startswith("SQLITE_READONLY"):
+        return StoreError(f"results file {path} is read-only: mechval must write its runs there")
+    if name.startswith("SQLITE_CANTOPEN"):
+        return StoreError(
+            f"results file {path} cannot be opened for writing (SQLite needs to write the "
+            "file and a journal beside it: is its folder read-only?)"
+        )
+    if name.startswith(("SQLITE_CORRUPT", "SQLITE_NOTADB")):
+        return StoreError(f"results file {path} is corrupted (SQLite: {failure})")
+    if name.startswith("SQLITE_FULL"):
+        return StoreError(f"results file {path}: the disk is full")
+    return StoreError(f"results file {path}: {failure}")
+
+
+def migrate(path: str | Path, *, lock_timeout: float = LOCK_TIMEOUT) -> int:
+    """Upgrade the store at ``path`` to :data:`SCHEMA_VERSION` in place, keeping every row.
+
+    Version 1 to 2 rebuilds ``runs`` so that its status admits ``crashed`` (SQLite cannot
+    alter a CHECK constraint), in one transaction: it happens entirely or not at all.
+
+    Returns:
+        The version the store had (:data:`SCHEMA_VERSION` if there was nothing to do).
+
+    Raises:
+        StoreError: the file is not a mechval store, or cannot be written.
+    """
+    path = Path(path)
+    connection, version = _open_checked(path, lock_timeout)
+    try:
+        if version == SCHEMA_VERSION:
+            return version
+        # Foreign keys off while runs is rebuilt: dropping the old table must not cascade
+        # into observables and trajectories, which point at the new one once it is renamed.
+        connection.execute("PRAGMA foreign_keys = OFF")
+        _write(
+            path,
+            connection,
+            lock_timeout,
+            _RUNS_TABLE.format(name="runs_v2")
+            + "INSERT INTO runs_v2 SELECT * FROM runs;"
+            + "DROP TABLE runs;"
+            + "ALTER TABLE runs_v2 RENAME TO runs;"
+            + "CREATE INDEX IF NOT EXISTS runs_by_sweep ON runs (sweep, scenario, engine);"
+            + _STAMP,
+        )
+        return version
+    finally:
+        connection.close()
