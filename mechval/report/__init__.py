@@ -19,11 +19,19 @@ from pathlib import Path
 
 from mechval.report.data import ReportData, sweep_name
 from mechval.report.index import index_sections
-from mechval.report.render import Figure, Link, Section, Table, write_report
+from mechval.report.render import (
+    Figure,
+    Link,
+    Section,
+    Table,
+    check_report_dir,
+    check_report_name,
+    write_report,
+)
 from mechval.report.sections import Companions, build_sections
 from mechval.report.suite import Suite, Unplanned, all_specs, plan_suites, trajectory_keeper
 from mechval.runner import RunRecord
-from mechval.store import ResultsStore
+from mechval.store import LOCK_TIMEOUT, ResultsStore
 from mechval.sweep import fit_orders, run_sweep
 
 
@@ -36,6 +44,8 @@ def build_report(
     jobs: int = 2,
     quick: bool = False,
     progress: Callable[[int, int, RunRecord], None] | None = None,
+    force: bool = False,
+    lock_timeout: float = LOCK_TIMEOUT,
 ) -> Path:
     """Run the report plans of ``scenarios`` (every registered scenario if None) as one
     sweep named f"report-{name}-<UTC timestamp>", store it, fit orders (store them), and
@@ -51,10 +61,22 @@ def build_report(
         jobs: worker processes for the whole sweep; 1 runs in this process.
         quick: the plans' small versions with short runs (for tests).
         progress: called as progress(done, planned, record) after each run.
+        force: write into ``out_dir`` and its scenario folders even if they exist and were
+            not written by mechval (see :func:`~mechval.report.render.check_report_dir`).
+        lock_timeout: seconds to wait for another process's lock on ``db``.
+
+    Raises:
+        ValueError: a bad name, a folder mechval may not write into, or a results file it
+            cannot use (:class:`~mechval.store.StoreError`): before any run.
+        mechval.sweep.SweepInterrupted: Ctrl-C; the runs kept are stored, no page written.
     """
+    check_report_name(name)
     suites, unplanned = plan_suites(scenarios, quick=quick)
-    sweep = sweep_name(name, datetime.now(UTC))
-    with ResultsStore(db) as store:
+    report_folders(out_dir, suites, force=force)  # every folder checked before any run
+    with ResultsStore(db, lock_timeout=lock_timeout) as store:
+        sweep = sweep_name(name, datetime.now(UTC))
+        while store.has_sweep(sweep):  # two reports started in the same microsecond
+            sweep = sweep_name(name, datetime.now(UTC))
         started = time.perf_counter()
         run_sweep(
             all_specs(suites),
@@ -68,8 +90,31 @@ def build_report(
         stored = [run.record for run in store.runs(sweep=sweep)]
         store.add_convergence(fit_orders(stored), sweep)
         return render_sweep(
-            store, sweep, suites, out_dir, unplanned=unplanned, wall_time=wall_time, jobs=jobs
+            store,
+            sweep,
+            suites,
+            out_dir,
+            unplanned=unplanned,
+            wall_time=wall_time,
+            jobs=jobs,
+            force=force,
         )
+
+
+def report_folders(
+    out_dir: str | Path, suites: Sequence[Suite], *, force: bool = False
+) -> list[Path]:
+    """``out_dir`` and its scenario folders, each checked to be one mechval may write into
+    (new, empty or marked as mechval's, unless ``force``).
+
+    Raises:
+        ValueError: one of them is a user's folder or not a folder, naming it.
+    """
+    out_dir = Path(out_dir)
+    folders = [out_dir, *(out_dir / suite.name for suite in suites)]
+    for folder in folders:
+        check_report_dir(folder, force=force)
+    return folders
 
 
 def render_sweep(
@@ -81,14 +126,17 @@ def render_sweep(
     unplanned: Sequence[Unplanned] = (),
     wall_time: float | None = None,
     jobs: int | None = None,
+    force: bool = False,
 ) -> Path:
     """Write the pages of a stored sweep under ``out_dir`` (no engine is run): one folder
-    per suite's scenario and the index; return ``out_dir``.
+    per suite's scenario and the index; return ``out_dir``. Nothing is written unless every
+    folder may be (:func:`report_folders`).
 
     ``jobs`` (the sweep's worker processes, printed on the pages) also draws the pages in
     that many forked processes: drawing the figures takes longer than a quick sweep.
     """
     out_dir = Path(out_dir)
+    report_folders(out_dir, suites, force=force)
     datas = {
         suite.name: ReportData.load(store, sweep, suite, wall_time=wall_time, jobs=jobs)
         for suite in suites
@@ -109,7 +157,7 @@ def render_sweep(
     sections = index_sections(
         list(datas.values()), unplanned, sweep=sweep, wall_time=wall_time, jobs=jobs
     )
-    write_report(out_dir, "mechval report", sections)
+    write_report(out_dir, "mechval report", sections, force=True)
     return out_dir
 
 
@@ -124,6 +172,7 @@ def _write_page(scenario: str) -> None:
         out_dir / scenario,
         f"mechval report: {scenario}",
         build_sections(datas[scenario], Companions(datas)),
+        force=True,  # render_sweep checked every folder before anything was written
     )
 
 
@@ -137,4 +186,5 @@ __all__ = [
     "build_report",
     "plan_suites",
     "render_sweep",
+    "report_folders",
 ]

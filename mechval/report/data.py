@@ -21,8 +21,9 @@ from mechval.scenarios import Trajectory
 from mechval.scenarios.base import Comparison, Kind, ObservableSpec
 from mechval.store import ConvergenceFit, ResultsStore, StoredRun
 
-STAMP_FORMAT = "%Y%m%dT%H%M%SZ"
-"""UTC timestamp at the end of a report's sweep name, e.g. ``20250101T120000Z``."""
+STAMP_FORMAT = "%Y%m%dT%H%M%S.%fZ"
+"""UTC timestamp at the end of a report's sweep name, e.g. ``20250101T120000.123456Z``: to
+the microsecond, so that two reports started in the same second get different sweeps."""
 
 
 def sweep_name(name: str, when: datetime) -> str:
@@ -32,10 +33,11 @@ def sweep_name(name: str, when: datetime) -> str:
 
 def sweep_time(sweep: str) -> datetime | None:
     """When a report's sweep started, from the stamp at the end of its name."""
-    match = re.search(r"(\d{8}T\d{6}Z)$", sweep)
+    match = re.search(r"(\d{8}T\d{6})(\.\d{6})?Z$", sweep)  # older names: to the second
     if match is None:
         return None
-    return datetime.strptime(match.group(1), STAMP_FORMAT).replace(tzinfo=UTC)
+    stamp = match.group(1) + (match.group(2) or ".000000") + "Z"
+    return datetime.strptime(stamp, STAMP_FORMAT).replace(tzinfo=UTC)
 
 
 def error_of(spec: ObservableSpec, comparison: Comparison | None) -> float | None:

@@ -4,11 +4,19 @@ As in MuJoCo's ``sysid/report``, each section carries a title, a short text and
 its data (tables and figures); the two renderers only lay them out. The HTML file
 is self-contained (inline CSS, PNGs embedded as base64); the Markdown file
 references the PNGs written beside it.
+
+A report folder is marked as mechval's by a small file, :data:`MARKER`: mechval
+writes into a folder that has it, or that is new or empty, and refuses any other
+(a user's folder is not overwritten) unless forced. Files are written through a
+temporary file and a rename, so an interrupted write leaves the old file whole
+and a symbolic link in the folder is replaced rather than followed out of it.
 """
 
 from __future__ import annotations
 
 import base64
+import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,6 +24,14 @@ import jinja2
 
 TEMPLATES = Path(__file__).parent / "templates"
 """Where ``report.html.j2`` and ``report.md.j2`` live (package data)."""
+
+MARKER = ".mechval-report"
+"""The file that marks a folder as written by ``mechval report``."""
+
+MARKER_TEXT = (
+    "This folder was written by `mechval report`, which rewrites index.html, README.md and\n"
+    "the PNGs here on each run. Without this file mechval refuses to write into the folder.\n"
+)
 
 
 @dataclass(frozen=True)
@@ -112,13 +128,76 @@ def render_markdown(title: str, sections: list[Section]) -> str:
     return environment.get_template("report.md.j2").render(title=title, sections=sections)
 
 
-def write_report(directory: str | Path, title: str, sections: list[Section]) -> Path:
-    """Write ``index.html``, ``README.md`` and every figure's PNG into ``directory``."""
+def check_report_name(name: str) -> None:
+    """Raise ValueError unless ``name`` is one plain name: the report's name goes into its
+    sweep's name and one-line messages, and was its folder's name (mechval < 0.2 wrote
+    ``--out/--name``), so it stays one that can name a folder safely."""
+    if (
+        not isinstance(name, str)
+        or name.strip() in ("", ".", "..")
+        or "/" in name
+        or os.sep in name
+        or (os.altsep is not None and os.altsep in name)
+        or any(ord(c) < 32 for c in name)
+    ):
+        raise ValueError(
+            "report name must be one folder name (not empty, '.' or '..', no path separator "
+            f"or control character), got {name!r}"
+        )
+
+
+def check_report_dir(directory: str | Path, *, force: bool = False) -> None:
+    """Raise ValueError unless mechval may write a report into ``directory``: it is new,
+    empty or marked with :data:`MARKER` (or ``force`` is set), and it is a folder."""
     directory = Path(directory)
+    parent = directory.parent
+    if parent.exists() and not parent.is_dir():
+        raise ValueError(f"report output folder {str(parent)!r} is not a folder")
+    if not directory.exists() and not directory.is_symlink():
+        return
+    if not directory.is_dir():
+        raise ValueError(f"report folder {str(directory)!r} exists and is not a folder")
+    if force or (directory / MARKER).is_file() or not any(directory.iterdir()):
+        return
+    raise ValueError(
+        f"report folder {str(directory)!r} exists and was not written by mechval (it has no "
+        f"{MARKER} file): choose another --name or --out, or pass --force to write into it"
+    )
+
+
+def _write_file(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(handle, "wb") as file:
+            file.write(data)
+        os.chmod(temporary, 0o644)  # mkstemp makes it private; a report is for reading
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def write_report(
+    directory: str | Path, title: str, sections: list[Section], *, force: bool = False
+) -> Path:
+    """Write ``index.html``, ``README.md`` and every figure's PNG into ``directory``, and the
+    marker file :data:`MARKER`; nothing outside ``directory``.
+
+    Raises:
+        ValueError: ``directory`` may not be written (see :func:`check_report_dir`), or a
+            figure's file name is not a plain name.
+    """
+    directory = Path(directory)
+    check_report_dir(directory, force=force)
+    figures = [figure for section in sections for figure in section.figures]
+    for figure in figures:
+        if Path(figure.filename).name != figure.filename or figure.filename in ("", ".", ".."):
+            raise ValueError(f"figure file name must be a plain name, got {figure.filename!r}")
     directory.mkdir(parents=True, exist_ok=True)
-    for section in sections:
-        for figure in section.figures:
-            (directory / figure.filename).write_bytes(figure.png)
-    (directory / "index.html").write_text(render_html(title, sections), encoding="utf-8")
-    (directory / "README.md").write_text(render_markdown(title, sections), encoding="utf-8")
+    _write_file(directory / MARKER, MARKER_TEXT.encode("utf-8"))
+    for figure in figures:
+        _write_file(directory / figure.filename, figure.png)
+    _write_file(directory / "index.html", render_html(title, sections).encode("utf-8"))
+    _write_file(directory / "README.md", render_markdown(title, sections).encode("utf-8"))
     return directory
