@@ -1,25 +1,36 @@
-"""The ``mechval`` command: list, run, report.
+"""The ``mechval`` command: list, run, report, migrate.
 
-Every input is validated before any engine is built; a bad one ends the command
-with exit status 2 and one line on stderr that names the field and the value.
+Every input is validated before any engine is built, and the results file before
+the first run; a bad one ends the command with exit status 2 and one line on
+stderr that names the field and the value. Exit statuses: 0 done; 1 ``run``
+finished but no run ended ok; 2 bad input or an unusable results file; 128 + N
+stopped by signal N (130 Ctrl-C, 143 SIGTERM), every finished run kept.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
+import signal
 import sys
 import time
-from collections.abc import Sequence
+from collections import Counter
+from collections.abc import Iterator, Sequence
+from pathlib import Path
 
 from mechval.engines import ENGINES, get_engine
-from mechval.runner import RunRecord, RunSpec, make_spec
+from mechval.runner import OK, RunRecord, RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, get_scenario
-from mechval.store import DEFAULT_PATH, ResultsStore
-from mechval.sweep import fit_orders, run_sweep
+from mechval.store import DEFAULT_PATH, LOCK_TIMEOUT, ResultsStore, StoreError, migrate
+from mechval.sweep import SweepInterrupted, fit_orders, held_runs, new_sweep_name, run_sweep
 
 DEFAULT_DT = 0.001
 """Time step of ``mechval run`` without ``--dt``, s."""
+
+MAX_JOBS = 256
+"""Most worker processes: more is a typo, and each holds an engine in memory."""
 
 
 class UsageError(ValueError):
@@ -29,6 +40,86 @@ class UsageError(ValueError):
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, not argparse's usage block
         raise UsageError(message)
+
+
+class Stopped(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived: the sweep stops as on Ctrl-C and keeps what finished."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _raise_stopped(signum: int, frame) -> None:
+    raise Stopped(signum)
+
+
+@contextlib.contextmanager
+def _stop_on_signals() -> Iterator[None]:
+    """SIGINT and SIGTERM both stop a command as Ctrl-C does; the old handlers come back
+    after (main() may be called in-process, by tests)."""
+    previous = {number: signal.signal(number, _raise_stopped) for number in _SIGNALS}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _check_jobs(jobs: int) -> int:
+    if not 1 <= jobs <= MAX_JOBS:
+        raise UsageError(f"--jobs must be between 1 and {MAX_JOBS}, got {jobs}")
+    return jobs
+
+
+def _check_lock_timeout(raw: str) -> float:
+    try:
+        seconds = float(raw)
+    except (TypeError, ValueError):
+        raise UsageError(f"--lock-timeout must be a number of seconds, got {raw!r}") from None
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise UsageError(f"--lock-timeout must be a finite number > 0, got {raw!r}")
+    return seconds
+
+
+def _check_sweep(name: str | None) -> str | None:
+    """A sweep name the store and one-line messages can hold, or None for a new one."""
+    if name is None:
+        return None
+    if not name.strip() or any(ord(c) < 32 for c in name) or len(name) > 200:
+        raise UsageError(
+            f"--sweep must be a name of 1 to 200 characters, no control characters, got {name!r}"
+        )
+    return name
+
+
+def _check_db(raw: str) -> str:
+    if not raw.strip():
+        raise UsageError(f"--db must name a file, got {raw!r}")
+    return raw
+
+
+def _open_store(args: argparse.Namespace) -> ResultsStore:
+    """The results file, checked before any run; a problem is a one-line --db error."""
+    try:
+        return ResultsStore(args.db, lock_timeout=args.lock_timeout)
+    except StoreError as problem:
+        raise UsageError(f"--db: {problem}") from None
+
+
+def _no_duplicates(values: Sequence, flag: str) -> None:
+    seen = set()
+    for value in values:
+        if value in seen:
+            raise UsageError(f"{flag} {value} is given twice")
+        seen.add(value)
 
 
 def _pairs(items: Sequence[str], flag: str) -> list[tuple[str, str]]:
@@ -107,6 +198,8 @@ def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
     """Every (scenario, engine, dt) the filters select, validated; no engine is built."""
     scenarios = args.scenario or list(SCENARIOS)
     engines = args.engine or list(ENGINES)
+    _no_duplicates(scenarios, "--scenario")
+    _no_duplicates(engines, "--engine")
     for name in scenarios:
         get_scenario(name)
     for name in engines:
@@ -134,6 +227,12 @@ def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
                         options=options.get(engine),
                     )
                 )
+    # The same time step twice ("0.01 1e-2") would run, and store, the same run twice.
+    first = specs[0]
+    _no_duplicates(
+        [f"{s.dt!r}" for s in specs if (s.scenario, s.engine) == (first.scenario, first.engine)],
+        "--dt",
+    )
     return specs
 
 
@@ -242,9 +341,22 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _print_stopped(stop: SweepInterrupted, db: str, sweep: str, after: str) -> int:
+    """The one line of a sweep stopped by a signal; return the exit status, 128 + signal."""
+    name = signal.Signals(stop.signum).name
+    print(
+        f"mechval: stopped by {name}: kept {len(stop.records)} of {stop.planned} runs in "
+        f"{db} (sweep {sweep}); {after}",
+        file=sys.stderr,
+        flush=True,
+    )
+    return 128 + stop.signum
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Run the selected cases, store them, print the records."""
     specs = plan_runs(args)
+    sweep_option = _check_sweep(args.sweep)
 
     def progress(done: int, planned: int, record: RunRecord) -> None:
         print(
@@ -253,29 +365,57 @@ def cmd_run(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    sweep = args.sweep or f"run-{time.strftime('%Y%m%dT%H%M%S')}"
-    with ResultsStore(args.db) as store:
-        records = run_sweep(
-            specs,
-            store=store,
-            sweep=sweep,
-            jobs=args.jobs,
-            progress=None if args.quiet else progress,
-        )
+    with _open_store(args) as store:
+        sweep = sweep_option or new_sweep_name(store, "run")
+        held = len(held_runs(store, sweep, specs)) if sweep_option else 0
+        if held:
+            print(
+                f"sweep {sweep}: {held} of {len(specs)} runs already stored, "
+                f"running the other {len(specs) - held}",
+                file=sys.stderr,
+            )
+        try:
+            records = run_sweep(
+                specs,
+                store=store,
+                sweep=sweep,
+                jobs=args.jobs,
+                progress=None if args.quiet else progress,
+            )
+        except SweepInterrupted as stop:
+            return _print_stopped(
+                stop,
+                args.db,
+                sweep,
+                f"`mechval run` with the same options and --sweep {sweep} runs the others",
+            )
         fits = fit_orders(records)
         store.add_convergence(fits, sweep)
     if args.format == "json":
         print(json.dumps([record.to_json() for record in records], indent=2))
-        return 0
-    _print_table(records)
-    for fit in fits:
-        stderr = "" if fit.order_stderr is None else f" ± {fit.order_stderr:.2f}"
-        options = ",".join(f"{k}={v}" for k, v in fit.options.items())
+    else:
+        _print_table(records)
+        for fit in fits:
+            stderr = "" if fit.order_stderr is None else f" ± {fit.order_stderr:.2f}"
+            options = ",".join(f"{k}={v}" for k, v in fit.options.items())
+            print(
+                f"order of {fit.observable} error, {fit.engine} {options}: "
+                f"{fit.order:.2f}{stderr} ({fit.n_points} dt from {fit.dt_min:g} "
+                f"to {fit.dt_max:g})"
+            )
+    new = len(records) - held
+    before = f"; {held} were stored before" if held else ""
+    print(f"stored {new} runs in {args.db} (sweep {sweep}{before})", file=sys.stderr)
+    if not any(record.status == OK for record in records):
+        counts = Counter(record.status for record in records)
+        first = next(record for record in records if record.status != OK)
         print(
-            f"order of {fit.observable} error, {fit.engine} {options}: "
-            f"{fit.order:.2f}{stderr} ({fit.n_points} dt from {fit.dt_min:g} to {fit.dt_max:g})"
+            "mechval: no run ended ok ("
+            + ", ".join(f"{n} {status}" for status, n in counts.items())
+            + f"); first: {first.spec.engine}: {_one_line(first.message)}",
+            file=sys.stderr,
         )
-    print(f"stored {len(records)} runs in {args.db} (sweep {sweep})", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -296,18 +436,56 @@ def cmd_report(args: argparse.Namespace) -> int:
             flush=True,
         )
 
+    from mechval.report import report_folders
+    from mechval.report.render import check_report_name
+    from mechval.report.suite import plan_suites
+
+    if not args.out.strip():
+        raise UsageError(f"--out must name a folder, got {args.out!r}")
+    try:
+        check_report_name(args.name)
+    except ValueError as problem:
+        raise UsageError(f"--name: {problem}") from None
+    try:  # the folders the pages go into, before the store is opened or anything runs
+        report_folders(
+            args.out, plan_suites(args.scenario or None, quick=args.quick)[0], force=args.force
+        )
+    except ValueError as problem:
+        raise UsageError(f"--out: {problem}") from None
     started = time.perf_counter()
-    directory = build_report(
-        args.scenario or None,
-        name=args.name,
-        db=args.db,
-        out_dir=args.out,
-        jobs=args.jobs,
-        quick=args.quick,
-        progress=None if args.quiet else progress,
-    )
+    try:
+        directory = build_report(
+            args.scenario or None,
+            name=args.name,
+            db=args.db,
+            out_dir=args.out,
+            jobs=args.jobs,
+            quick=args.quick,
+            progress=None if args.quiet else progress,
+            force=args.force,
+            lock_timeout=args.lock_timeout,
+        )
+    except SweepInterrupted as stop:
+        return _print_stopped(stop, args.db, stop.sweep, "no report written")
+    except StoreError as problem:
+        raise UsageError(f"--db: {problem}") from None
     elapsed = time.perf_counter() - started
     print(f"wrote {directory / 'index.html'} and {directory / 'README.md'} in {elapsed:.1f} s")
+    return 0
+
+
+def cmd_migrate(args: argparse.Namespace) -> int:
+    """Upgrade a results file of an older mechval to this one's schema."""
+    from mechval.store import SCHEMA_VERSION
+
+    try:
+        version = migrate(args.db, lock_timeout=args.lock_timeout)
+    except StoreError as problem:
+        raise UsageError(f"--db: {problem}") from None
+    if version == SCHEMA_VERSION:
+        print(f"{args.db} already has schema version {SCHEMA_VERSION}: nothing to do")
+    else:
+        print(f"{args.db}: schema version {version} upgraded to {SCHEMA_VERSION}, every run kept")
     return 0
 
 
@@ -315,7 +493,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``mechval``."""
     parser = _Parser(prog="mechval", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(
-        dest="command", required=True, parser_class=_Parser, metavar="{list,run,report}"
+        dest="command", required=True, parser_class=_Parser, metavar="{list,run,report,migrate}"
     )
 
     listing = commands.add_parser("list", help="scenarios and engines with versions")
@@ -349,10 +527,15 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ENGINE.KEY=VALUE",
         help="engine option (repeatable), e.g. mujoco.integrator=RK4; see `mechval list`",
     )
-    run.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
+    _store_arguments(run)
     run.add_argument("--format", choices=("table", "json"), default="table")
     run.add_argument("--jobs", type=int, default=1, help="worker processes")
-    run.add_argument("--sweep", default=None, help="name stored with these runs")
+    run.add_argument(
+        "--sweep",
+        default=None,
+        help="name stored with these runs; a sweep the file holds is resumed: its runs are "
+        "not run again (default: a new name, run-<UTC time>)",
+    )
     run.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     run.set_defaults(handler=cmd_run)
 
@@ -367,23 +550,55 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", default="reports", help="parent folder: OUT/<scenario>/ and the OUT/index"
     )
     report.add_argument("--quick", action="store_true", help="the plans' small versions")
-    report.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
+    report.add_argument(
+        "--force",
+        action="store_true",
+        help="write into --out and its scenario folders even if they exist and were not "
+        "written by mechval",
+    )
+    _store_arguments(report)
     report.add_argument("--jobs", type=int, default=2, help="worker processes")
     report.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     report.set_defaults(handler=cmd_report)
+
+    upgrade = commands.add_parser(
+        "migrate", help="upgrade a results file of an older mechval to this one's schema"
+    )
+    _store_arguments(upgrade)
+    upgrade.set_defaults(handler=cmd_migrate)
     return parser
+
+
+def _store_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
+    parser.add_argument(
+        "--lock-timeout",
+        default=str(LOCK_TIMEOUT),
+        metavar="SECONDS",
+        help=f"how long to wait for another process's lock on --db (default {LOCK_TIMEOUT:g})",
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``mechval`` console script."""
     try:
         args = build_parser().parse_args(argv)
-        if getattr(args, "jobs", 1) < 1:
-            raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+        if hasattr(args, "jobs"):
+            _check_jobs(args.jobs)
+        if hasattr(args, "db"):
+            args.db = _check_db(args.db)
+            args.lock_timeout = _check_lock_timeout(args.lock_timeout)
+        if args.command in ("run", "report"):
+            with _stop_on_signals():
+                return args.handler(args)
         return args.handler(args)
     except ValueError as error:  # UsageError and every validation error of the inputs
-        print(f"mechval: error: {error}", file=sys.stderr)
+        print(f"mechval: error: {_one_line(error)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as interrupt:  # a signal outside a sweep: nothing to keep
+        signum = getattr(interrupt, "signum", signal.SIGINT)
+        print(f"mechval: stopped by {signal.Signals(signum).name}", file=sys.stderr)
+        return 128 + signum
 
 
 if __name__ == "__main__":
