@@ -69,8 +69,9 @@ def _stop_on_signals() -> Iterator[None]:
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
+def _one_line(text) -> str:
+    """``text`` on one line (an engine's message may span several)."""
+    return " ".join(line.strip() for line in str(text).splitlines())
 
 
 def _check_jobs(jobs: int) -> int:

@@ -241,6 +241,13 @@ class ResultsStore:
                 raise _store_error(self.path, failure, self.lock_timeout) from None
             raise
 
+    def _read(self, sql: str, args: Iterable = ()) -> list[tuple]:
+        """Rows of a query; a lock past the timeout is :class:`StoreLocked`, as for writes."""
+        try:
+            return self._connection.execute(sql, tuple(args)).fetchall()
+        except sqlite3.OperationalError as failure:
+            raise _store_error(self.path, failure, self.lock_timeout) from None
+
     def add_run(self, record: RunRecord, sweep: str = "adhoc") -> int:
         """Store one run (and its trajectory, if it kept one) and commit; return its id.
 
@@ -319,10 +326,7 @@ class ResultsStore:
 
     def has_sweep(self, sweep: str) -> bool:
         """Whether any run of sweep ``sweep`` is stored."""
-        row = self._connection.execute(
-            "SELECT 1 FROM runs WHERE sweep = ? LIMIT 1", (sweep,)
-        ).fetchone()
-        return row is not None
+        return bool(self._read("SELECT 1 FROM runs WHERE sweep = ? LIMIT 1", (sweep,)))
 
     def runs(self, *, sweep: str | None = None, scenario: str | None = None) -> list[StoredRun]:
         """Runs in the order stored, optionally of one sweep and/or scenario."""
@@ -334,12 +338,12 @@ class ResultsStore:
             clauses.append("scenario = ?")
             args.append(scenario)
         where = f"WHERE {' AND '.join(clauses)}" if clauses else ""
-        rows = self._connection.execute(
+        rows = self._read(
             "SELECT id, sweep, scenario, scenario_version, engine, engine_version, params, dt, "
             f"duration, options, status, message, diverged_at, wall_time, model_info FROM runs "
             f"{where} ORDER BY id",
             args,
-        ).fetchall()
+        )
         observables: dict[int, dict[str, Comparison]] = {}
         ids = [row[0] for row in rows]
         for run_id, name, *values in self._observable_rows(ids):
@@ -350,7 +354,7 @@ class ResultsStore:
         for start in range(0, len(ids), 500):  # SQLite caps the number of parameters
             chunk = ids[start : start + 500]
             marks = ",".join("?" * len(chunk))
-            yield from self._connection.execute(
+            yield from self._read(
                 "SELECT run_id, name, measured, reference, abs_error, rel_error, note "
                 "FROM observables "
                 f"WHERE run_id IN ({marks})",
@@ -399,14 +403,14 @@ class ResultsStore:
 
     def trajectory(self, run_id: int) -> Trajectory | None:
         """The stored trajectory of run ``run_id``, or None if it kept none."""
-        row = self._connection.execute(
+        rows = self._read(
             "SELECT t.channels, t.data, r.model_info FROM trajectories t "
             "JOIN runs r ON r.id = t.run_id WHERE t.run_id = ?",
             (run_id,),
-        ).fetchone()
-        if row is None:
+        )
+        if not rows:
             return None
-        channels, data, model_info = row
+        ((channels, data, model_info),) = rows
         with np.load(io.BytesIO(data)) as arrays:
             return Trajectory(
                 arrays["times"],
@@ -418,11 +422,11 @@ class ResultsStore:
     def convergence(self, *, sweep: str | None = None) -> list[ConvergenceFit]:
         """Stored order fits, optionally of one sweep."""
         where, args = ("WHERE sweep = ?", [sweep]) if sweep is not None else ("", [])
-        rows = self._connection.execute(
+        rows = self._read(
             "SELECT scenario, engine, engine_version, options, params, observable, order_, "
             f"order_stderr, n_points, dt_min, dt_max FROM convergence {where} ORDER BY id",
             args,
-        ).fetchall()
+        )
         return [
             ConvergenceFit(
                 scenario=r[0],
@@ -442,9 +446,7 @@ class ResultsStore:
 
     def sweeps(self) -> list[str]:
         """Names of the sweeps stored, oldest first."""
-        rows = self._connection.execute(
-            "SELECT sweep FROM runs GROUP BY sweep ORDER BY MIN(id)"
-        ).fetchall()
+        rows = self._read("SELECT sweep FROM runs GROUP BY sweep ORDER BY MIN(id)")
         return [row[0] for row in rows]
 
 
