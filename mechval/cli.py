@@ -18,7 +18,6 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Iterator, Sequence
-from pathlib import Path
 
 from mechval.engines import ENGINES, get_engine
 from mechval.runner import OK, RunRecord, RunSpec, make_spec

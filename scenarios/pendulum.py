@@ -57,9 +57,9 @@ THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = range(5)
 ROD_STRETCH_LIMIT = 0.5
 """|r − l| beyond this fraction of l means the model is no longer a pendulum, whatever its
 energy says: pymunk at dt = 5 s keeps a bounded energy on a 205 m rod (l = 1 m). Solvers that
-still hold the rod stay well below it (pymunk: 0.11 l, Bullet's point-to-point: 0.40 l in the
-rotation at dt = 0.01 s); Bullet's point-to-point in the rotation at dt = 0.02 s reaches
-0.94 l, and is flagged: its period there is off by 260%."""
+still hold the rod stay below it in the rotation (pymunk: 0.11 l at dt = 0.02 s; Bullet's
+point-to-point bodies, floating_base and maximal: up to 0.40 l at dt = 0.01 s); Bullet's
+point-to-point at dt = 0.02 s passes it (0.94 l, its period 260% off) and is flagged."""
 
 
 @dataclass(frozen=True)

@@ -81,9 +81,12 @@ REPORT = [
     (["--name", "/etc"], ("report name", "'/etc'")),
     (["--name", "tab\there"], ("report name", "'tab\\there'")),
     (["--out", ""], ("--out", "''")),
-    (["--out", "a-file.txt"], ("report output folder", "a-file.txt", "not a folder")),
-    (["--out", ".", "--name", "a-file.txt"], ("report folder", "a-file.txt", "not a folder")),
-    (["--out", ".", "--name", "users-folder"], ("users-folder", "not written by mechval")),
+    (["--out", "a-file.txt"], ("--out", "report folder", "a-file.txt", "not a folder")),
+    (["--out", "a-file.txt/sub"], ("--out", "report output folder", "a-file.txt", "not a folder")),
+    (["--out", "users-folder"], ("--out", "users-folder", "not written by mechval", "--force")),
+    (["--out", "."], ("--out", "'.'", "not written by mechval")),  # would write ./README.md
+    (["--out", "with-users-pendulum"], ("with-users-pendulum/pendulum", "not written by")),
+    (["--scenario", "nope"], ("scenario", "'nope'")),
     (["--jobs", "0"], ("--jobs", "0")),
     (["--lock-timeout", "-1"], ("--lock-timeout", "'-1'")),
 ]
@@ -116,6 +119,10 @@ def test_report_refuses(tmp_path, monkeypatch, capsys, args, expected):
     (tmp_path / "a-file.txt").write_text("a user's file\n")
     (tmp_path / "users-folder").mkdir()
     (tmp_path / "users-folder" / "notes.md").write_text("a user's notes\n")
+    # A folder marked as mechval's, holding a user's folder where a scenario's page would go.
+    (tmp_path / "with-users-pendulum" / "pendulum").mkdir(parents=True)
+    (tmp_path / "with-users-pendulum" / ".mechval-report").write_text("marked\n")
+    (tmp_path / "with-users-pendulum" / "pendulum" / "data.csv").write_text("1,2\n")
     before = _snapshot(tmp_path)
     line = _refused(capsys, ["report", "--quiet", *args])
     for piece in expected:
@@ -318,6 +325,8 @@ def test_run_refuses_the_results_file(tmp_path, capsys, make, expected):
             capsys,
             [
                 "run",
+                "--scenario",
+                "pendulum",
                 "--engine",
                 "textbook",
                 "--dt",

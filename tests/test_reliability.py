@@ -99,7 +99,12 @@ def test_a_symlink_in_the_report_folder_is_replaced_not_followed(tmp_path):
 
 
 def test_the_committed_reference_report_is_marked():
-    check_report_dir(ROOT / "reports" / "pendulum")  # raises if mechval could not rewrite it
+    from mechval.report import report_folders
+    from mechval.report.suite import plan_suites
+
+    # Raises if `mechval report` could not rewrite the committed pages in place.
+    report_folders(ROOT / "reports", plan_suites(None, quick=True)[0])
+    check_report_dir(ROOT / "reports" / "pendulum")
 
 
 # --- 2. the store: migration, and no run lost to a lock ---------------------------------
@@ -238,6 +243,8 @@ def _run_command(db: Path, *extra: str) -> list[str]:
     return [
         *MECHVAL,
         "run",
+        "--scenario",
+        "pendulum",
         "--engine",
         "textbook",
         "--option",
@@ -393,6 +400,7 @@ def test_report_stops_on_ctrl_c_and_writes_no_report(tmp_path):
     assert process.returncode == 130, stderr
     (line,) = stderr.strip().splitlines()
     assert "stopped by SIGINT: kept " in line and "no report written" in line
+    assert not (tmp_path / "reports" / "index.html").exists()
     assert not (tmp_path / "reports" / "pendulum" / "index.html").exists()
     with ResultsStore(db) as store:
         assert int(line.split(" kept ")[1].split()[0]) == len(store.runs())
@@ -448,6 +456,8 @@ def test_sweep_names_never_collide(tmp_path):
     command = [
         *MECHVAL,
         "run",
+        "--scenario",
+        "pendulum",
         "--engine",
         "textbook",
         "--dt",
@@ -514,6 +524,8 @@ def test_run_exits_1_when_no_run_ended_ok(tmp_path):
         [
             *MECHVAL,
             "run",
+            "--scenario",
+            "pendulum",
             "--engine",
             "textbook",
             "--option",
@@ -546,6 +558,8 @@ def test_run_exits_1_when_the_only_engine_is_not_installed(tmp_path):
         [
             *MECHVAL,
             "run",
+            "--scenario",
+            "pendulum",
             "--engine",
             "bullet",
             "--dt",

@@ -129,9 +129,9 @@ def render_markdown(title: str, sections: list[Section]) -> str:
 
 
 def check_report_name(name: str) -> None:
-    """Raise ValueError unless ``name`` is one plain name: the report's name goes into its
-    sweep's name and one-line messages, and was its folder's name (mechval < 0.2 wrote
-    ``--out/--name``), so it stays one that can name a folder safely."""
+    """Raise ValueError unless ``name`` is one plain name: it goes into the sweep's name and
+    one-line messages, and was once the report folder's name (``--out/--name``), so it stays
+    one that can safely name a folder."""
     if (
         not isinstance(name, str)
         or name.strip() in ("", ".", "..")
