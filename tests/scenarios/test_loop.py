@@ -191,8 +191,9 @@ def test_mujoco_default_contact_loses_a_loop():
         # what is left is the speed's faceting error (2.5% of v² per radian, ~0.05 m g
         # at the end) and one step's rounding of the window's time. Measured 0.029.
         ("bullet", {}, 0.1),
-        # Measured 0.143: one window where the contact caught two junction impulses at
-        # once (the body overlapped both pieces).
+        # Measured 0.143: one window where, after a junction's impulse (94 N), the contact
+        # let go for a step (0 N) and struck again (112 N): one extra impulse of about
+        # m v 2π/n in 57 samples.
         ("pymunk", {"collision_slop": 0.0}, 0.3),
         # The soft contact's force lags the junctions by its time constant: measured 0.149.
         ("mujoco", {}, 0.3),
