@@ -13,7 +13,10 @@ from mechval.scenarios.loop import Loop
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.slide import Slide
 
-SCENARIOS: dict[str, Scenario] = {scenario.name: scenario for scenario in (Pendulum(), Incline(), Slide(), Loop(), Cycloid(), CircleTrack(), Bounce())}
+SCENARIOS: dict[str, Scenario] = {
+    scenario.name: scenario
+    for scenario in (Pendulum(), Incline(), Slide(), Loop(), Cycloid(), CircleTrack(), Bounce())
+}
 """Every scenario, by name."""
 
 
