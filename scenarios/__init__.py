@@ -15,7 +15,15 @@ from mechval.scenarios.slide import Slide
 
 SCENARIOS: dict[str, Scenario] = {
     scenario.name: scenario
-    for scenario in (Pendulum(), Incline(), Slide(), Loop(), Cycloid(), CircleTrack(), Bounce())
+    for scenario in (
+        Pendulum(),
+        Incline(),
+        Slide(),
+        Loop(),
+        Cycloid(),
+        CircleTrack(),
+        Bounce(),
+    )
 }
 """Every scenario, by name."""
 
