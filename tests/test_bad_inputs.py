@@ -70,6 +70,24 @@ RUN = [
     (["--db", "  "], ("--db", "'  '")),
     (["--format", "xml"], ("--format", "'xml'")),
     (["--frobnicate"], ("--frobnicate",)),
+    # Scoped parameters of the contact and friction scenarios: refused before any engine.
+    (["--param", "bounce.restitution=1.5"], ("parameter restitution", "[0, 1]", "1.5")),
+    (["--param", "bounce.restitution=-0.1"], ("parameter restitution", "-0.1")),
+    (["--param", "bounce.height=-0.5"], ("parameter height", ">= 0", "-0.5")),
+    (["--param", "bounce.radius=0"], ("parameter radius", "> 0", "0.0")),
+    (["--param", "incline.friction=-0.2"], ("parameter friction", ">= 0", "-0.2")),
+    (["--param", "incline.angle=1.6"], ("parameter angle", "1.6")),
+    (["--param", "slide.friction=-1"], ("parameter friction", "-1")),
+    (["--param", "slide.speed=0"], ("parameter speed", "0")),
+    (["--param", "loop.friction=-0.1"], ("parameter friction", "-0.1")),
+    (["--param", "loop.pieces=2"], ("parameter pieces", ">= 3", "2")),
+    (["--param", "cycloid.pieces=2"], ("parameter pieces", ">= 3", "2")),
+    (["--param", "cycloid.pieces=40.5"], ("parameter pieces", "whole number", "'40.5'")),
+    (["--param", "circle_track.pieces=1"], ("parameter pieces", ">= 3", "1")),
+    (["--param", "circle_track.ball_radius=-0.1"], ("parameter ball_radius", "-0.1")),
+    (["--param", "pendulum.bob=1"], ("scenario 'pendulum'", "'bob'")),
+    (["--scenario", "pendulum", "--param", "bounce.height=1"], ("bounce", "not selected")),
+    (["--param", "friction=-1"], ("parameter friction", "-1")),  # unscoped: every scenario with it
 ]
 
 REPORT = [
