@@ -325,7 +325,8 @@ def cmd_list(args: argparse.Namespace) -> int:
     print("scenarios:")
     for s in scenarios:
         params = ", ".join(
-            f"{p['name']}={p['default']:g} {p['unit']}".rstrip() for p in s["params"]
+            f"{p['name']}={p['default']:g}" + ("" if p["unit"] == "1" else f" {p['unit']}")
+            for p in s["params"]
         )
         print(f"  {s['name']} (v{s['version']}): {s['summary']}")
         print(f"      params: {params}")
