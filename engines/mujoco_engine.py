@@ -81,6 +81,11 @@ class MujocoSimulation(Simulation):
         self.model.opt.cone = getattr(mujoco.mjtCone, f"mjCONE_{options['cone'].upper()}")
         self.model.opt.impratio = options["impratio"]
         self.model.opt.noslip_iterations = options["noslip_iterations"]
+        # Equality constraints are soft (solref, solimp); these options stiffen all of them.
+        if options.get("equality_solref_timeconst") is not None:
+            self.model.eq_solref[:, 0] = options["equality_solref_timeconst"]
+        if options.get("equality_impedance") is not None:
+            self.model.eq_solimp[:, :2] = options["equality_impedance"]
         self.data = mujoco.MjData(self.model)
         if spec.initialise is not None:
             spec.initialise(self.model, self.data)
@@ -160,6 +165,21 @@ class MujocoEngine(Engine):
             "1/s² per metre of penetration, the damping from the restitution; default: "
             "the positive form with contact_timeconst",
             minimum=1e-9,
+        ),
+        OptionSpec(
+            "equality_solref_timeconst",
+            None,
+            "if set, the solref time constant of every equality constraint, s (MuJoCo "
+            "clamps it to at least 2 dt); default: the model's own (0.02 s)",
+            minimum=1e-6,
+        ),
+        OptionSpec(
+            "equality_impedance",
+            None,
+            "if set, the impedance d0 = dwidth of every equality's solimp, in (0, 1): the "
+            "share of the constraint force applied (MuJoCo's default solimp is 0.9 .. 0.95)",
+            minimum=1e-4,
+            maximum=0.9999,
         ),
         OptionSpec(
             "stepping",
