@@ -249,6 +249,22 @@ def sweep_figure(
         if drawn:
             low, high = bottom.get_ylim()
             bottom.set_ylim(low, high * 1e3)  # room for the legend above the data
+        if any(
+            line.get_ydata().size and min(line.get_ydata()) <= SMALLEST_ERROR
+            for line in bottom.lines
+        ):
+            # An error of exactly 0 has no place on a log axis: say where it is drawn.
+            bottom.axhline(SMALLEST_ERROR, color="0.6", linewidth=0.8, linestyle=":")
+            bottom.annotate(
+                f"exactly 0 (drawn at {SMALLEST_ERROR:g})",
+                (1.0, SMALLEST_ERROR),
+                xycoords=("axes fraction", "data"),
+                xytext=(-4, 3),
+                textcoords="offset points",
+                ha="right",
+                fontsize=8,
+                color="0.35",
+            )
     bottom.grid(alpha=0.3, which="both")
     if drawn:
         bottom.legend(fontsize=8.5, ncols=3, loc="upper left")
