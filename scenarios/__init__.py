@@ -11,6 +11,7 @@ from mechval.scenarios.cycloid import Cycloid
 from mechval.scenarios.incline import Incline
 from mechval.scenarios.loop import Loop
 from mechval.scenarios.pendulum import Pendulum
+from mechval.scenarios.rotating_parabola import RotatingParabola
 from mechval.scenarios.slide import Slide
 
 SCENARIOS: dict[str, Scenario] = {
@@ -23,6 +24,7 @@ SCENARIOS: dict[str, Scenario] = {
         Cycloid(),
         CircleTrack(),
         Bounce(),
+        RotatingParabola(),
     )
 }
 """Every scenario, by name."""
