@@ -437,3 +437,24 @@ def landing_times(times, height, vertical_velocity, g: float) -> np.ndarray:
         if flying and z[k + 1] >= 0:
             last_above = k + 1
     return np.array(landings)
+
+
+# --- values between samples (spherical) --------------------------------------------------
+
+
+def hermite_values(times, y, dy, at) -> np.ndarray:
+    """y at the times ``at`` (within [times[0], times[-1]]) by the cubic Hermite interpolant
+    of the samples' values and slopes: error O(dt⁴), as :func:`crossing_times` (the azimuth
+    at the times θ crosses a level, say)."""
+    times, y, dy = (np.asarray(a, dtype=float) for a in (times, y, dy))
+    at = np.asarray(at, dtype=float)
+    k = np.clip(np.searchsorted(times, at, side="right") - 1, 0, len(times) - 2)
+    h = times[k + 1] - times[k]
+    s = (at - times[k]) / h
+    s2, s3 = s * s, s * s * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * y[k]
+        + (s3 - 2 * s2 + s) * h * dy[k]
+        + (3 * s2 - 2 * s3) * y[k + 1]
+        + (s3 - s2) * h * dy[k + 1]
+    )
