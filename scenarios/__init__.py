@@ -13,6 +13,7 @@ from mechval.scenarios.loop import Loop
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.rotating_parabola import RotatingParabola
 from mechval.scenarios.slide import Slide
+from mechval.scenarios.winding import Winding
 
 SCENARIOS: dict[str, Scenario] = {
     scenario.name: scenario
@@ -25,6 +26,7 @@ SCENARIOS: dict[str, Scenario] = {
         CircleTrack(),
         Bounce(),
         RotatingParabola(),
+        Winding(),
     )
 }
 """Every scenario, by name."""

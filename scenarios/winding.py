@@ -1,0 +1,402 @@
+"""A particle on a string winding onto a fixed cylinder, no gravity (PHYSICS.md §10).
+
+The string of free length l leaves the circle of radius R tangentially at the wound
+angle φ; the particle starts at (R, l) moving at v0 along −x, perpendicular to the
+string. The string pulls along itself, perpendicular to the velocity, so the speed stays
+v0 and the free length is L(t) = l − Rφ = √(l² − 2 R v0 t); the tension is m v0²/L
+(analytic/winding.py).
+
+Built in MuJoCo as a particle on two slide joints (x, y) and a spatial tendon from a site
+fixed outside the cylinder, (R, −c), through the cylinder geom (a ``sidesite`` on +y
+chooses the side) to a site at the particle, with a length limit (range 0 .. l + c) as
+the string: the c from the anchor to the tangent point at φ = 0 stays constant, so the
+free length is the rest. MuJoCo's wrap holds only for part of a turn: it flips to the
+other side once the particle's direction from the axis is opposite the sidesite
+(measured, tests/scenarios/test_winding.py), at the wound angle of :func:`flip_angle`.
+The textbook integrators integrate φ̈ = R φ̇²/(l − Rφ), the string taut.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from mechval.analytic import winding as exact
+from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
+from mechval.engines.textbook import METHODS, SecondOrderODE
+from mechval.scenarios import measure
+from mechval.scenarios.base import (
+    ChannelSpec,
+    Comparison,
+    Kind,
+    Measurement,
+    ObservableSpec,
+    Scenario,
+    ScenarioParams,
+    Trajectory,
+    param,
+)
+from mechval.scenarios.plan import Case, ReportPlan, TimeSeries
+
+X, Y, VX, VY, TENSION, STRING_LENGTH = range(6)
+
+SIDESITE_ANGLE = math.pi / 2
+"""Direction of MuJoCo's sidesite from the axis: +y, the side of the string at t = 0.
+The wrap is sound until the particle's direction is opposite it (3π/2); a sidesite at
+135° already wraps the wrong way at t = 0 (measured)."""
+
+
+@dataclass(frozen=True)
+class WindingParams(ScenarioParams):
+    """Parameters of the winding string; every one a finite number."""
+
+    free_length: float = param(1.0, "m", "initial free length l of the string (> 0)")
+    radius: float = param(0.1, "m", "cylinder radius R (> 0)")
+    speed: float = param(1.0, "m/s", "particle speed v0, perpendicular to the string (> 0)")
+    mass: float = param(1.0, "kg", "particle mass m (> 0)")
+
+    def __post_init__(self):
+        for name in ("free_length", "radius", "speed", "mass"):
+            self.require_positive(name, getattr(self, name))
+
+
+def motion(params: WindingParams, times) -> exact.WindingState:
+    """The exact state at ``times`` (within the wind-up time)."""
+    return exact.winding_motion(
+        times, params.free_length, params.radius, params.speed, mass=params.mass
+    )
+
+
+def flip_angle(params: WindingParams) -> float | None:
+    """Wound angle φ at which MuJoCo's wrap flips: where the particle's polar angle
+    φ + atan((l − Rφ)/R) reaches the sidesite's opposite, SIDESITE_ANGLE + π; None if the
+    string winds up first."""
+    l, r = params.free_length, params.radius
+
+    def past(phi):
+        return phi + math.atan2(l - r * phi, r) - (SIDESITE_ANGLE + math.pi)
+
+    full = l / r
+    if past(full) < 0:
+        return None
+    return brentq(past, 0.0, full, xtol=1e-14, rtol=1e-14)
+
+
+def flip_time(params: WindingParams) -> float | None:
+    """When the exact motion reaches :func:`flip_angle`, s (None: never)."""
+    phi = flip_angle(params)
+    if phi is None:
+        return None
+    free = params.free_length - params.radius * phi
+    return (params.free_length**2 - free**2) / (2 * params.radius * params.speed)
+
+
+# --- MuJoCo: a particle on slides x, y, a spatial tendon wrapping a cylinder ---------
+
+
+def build_mujoco(params: WindingParams, options) -> MujocoModel:
+    """Slides x, y (qpos 0, 1); the tendon's length and limit force from sensors."""
+    l, r, m = params.free_length, params.radius, params.mass
+    anchor = r  # c: the anchor's distance below the tangent point (R, 0)
+    inertia = point_mass_inertia(0.0)
+    side = 2.0 * (l + r)
+    side_x, side_y = side * math.cos(SIDESITE_ANGLE), side * math.sin(SIDESITE_ANGLE)
+    xml = f"""
+<mujoco model="winding">
+  <option gravity="0 0 0"/>
+  <worldbody>
+    <geom name="drum" type="cylinder" size="{r!r} {r!r}" contype="0" conaffinity="0"/>
+    <site name="anchor" pos="{r!r} {-anchor!r} 0"/>
+    <site name="side" pos="{side_x!r} {side_y!r} 0"/>
+    <body name="particle">
+      <joint name="x" type="slide" axis="1 0 0"/>
+      <joint name="y" type="slide" axis="0 1 0"/>
+      <inertial pos="0 0 0" mass="{m!r}" diaginertia="{inertia!r} {inertia!r} {inertia!r}"/>
+      <site name="particle"/>
+    </body>
+  </worldbody>
+  <tendon>
+    <spatial name="string" limited="true" range="0 {l + anchor!r}">
+      <site site="anchor"/>
+      <geom geom="drum" sidesite="side"/>
+      <site site="particle"/>
+    </spatial>
+  </tendon>
+  <sensor>
+    <tendonpos tendon="string"/>
+    <tendonlimitfrc tendon="string"/>
+  </sensor>
+</mujoco>"""
+
+    def initialise(model, data):
+        data.qpos[:] = (r, l)
+        data.qvel[:] = (-params.speed, 0.0)
+
+    def read_state(model, data, row):
+        row[X], row[Y] = data.qpos[0], data.qpos[1]
+        row[VX], row[VY] = data.qvel[0], data.qvel[1]
+
+    def read_sensors(model, data, row):
+        row[STRING_LENGTH] = data.sensordata[0] - anchor
+        row[TENSION] = data.sensordata[1]
+
+    def read_rollout(model, states, sensordata, values):
+        # Full-physics state: [time, x, y, vx, vy, ...]; sensors: length, limit force.
+        values[:, X], values[:, Y] = states[:, 1], states[:, 2]
+        values[:, VX], values[:, VY] = states[:, 3], states[:, 4]
+        values[:, STRING_LENGTH] = sensordata[:, 0] - anchor
+        values[:, TENSION] = sensordata[:, 1]
+
+    return MujocoModel(
+        xml=xml,
+        initialise=initialise,
+        read_state=read_state,
+        read_sensors=read_sensors,
+        read_rollout=read_rollout,
+    )
+
+
+# --- textbook: φ̈ = R φ̇²/(l − Rφ) ---------------------------------------------------
+
+
+def build_textbook(params: WindingParams, options) -> SecondOrderODE:
+    """The ODE in φ with the string taut; the particle is on the involute of φ."""
+    l, r = params.free_length, params.radius
+
+    def acceleration(q, v):
+        return r * v * v / (l - r * q)
+
+    def write_channels(q, v, row):
+        phi, phi_dot = q[0], v[0]
+        free = l - r * phi
+        cos, sin = math.cos(phi), math.sin(phi)
+        row[X], row[Y] = r * cos - free * sin, r * sin + free * cos
+        row[VX], row[VY] = -free * phi_dot * cos, -free * phi_dot * sin
+        row[TENSION] = math.nan
+        row[STRING_LENGTH] = math.nan
+
+    return SecondOrderODE(
+        q0=np.array([0.0]),
+        v0=np.array([params.speed / l]),
+        acceleration=acceleration,
+        write_channels=write_channels,
+    )
+
+
+# --- observables -------------------------------------------------------------------
+
+
+def _flip_note(run: Measurement) -> str:
+    flip = run.reference["flip_time"]
+    if flip is not None and run.trajectory.times[-1] >= flip:
+        return (
+            f"the run passes t = {flip:.4g} s (φ = {run.reference['flip_angle']:.4g} rad), "
+            "where MuJoCo's wrap flips"
+        )
+    return ""
+
+
+def _measured_free_length(run: Measurement) -> np.ndarray:
+    """√(x² + y² − R²): the tangent from the particle to the circle, as a taut string."""
+    t = run.trajectory
+    return np.sqrt(np.maximum(t["x"] ** 2 + t["y"] ** 2 - run.params.radius**2, 0.0))
+
+
+def _free_length(run: Measurement) -> Comparison:
+    times = run.trajectory.times
+    error = np.abs(_measured_free_length(run) - motion(run.params, times).free_length)
+    return measure.deviation(times, error, note=_flip_note(run))
+
+
+def _tension(run: Measurement) -> Comparison:
+    params, times = run.params, run.trajectory.times
+    initial = params.mass * params.speed**2 / params.free_length
+    error = np.abs(run.trajectory["tension"] - motion(params, times).tension) / initial
+    return measure.deviation(times, error, note=_flip_note(run))
+
+
+def _speed_drift(run: Measurement) -> Comparison:
+    t = run.trajectory
+    speed = np.hypot(t["vx"], t["vy"])
+    return measure.deviation(t.times, np.abs(speed / run.params.speed - 1.0))
+
+
+def _stretch(run: Measurement) -> Comparison:
+    t = run.trajectory
+    stretch = np.abs(t["string_length"] - run.params.free_length)
+    return measure.deviation(t.times, stretch, note=_flip_note(run))
+
+
+# --- the report's plan -------------------------------------------------------------
+
+SLOW = Case("l = 1 m, R = 0.1 m, v0 = 1 m/s", {})
+FAST = Case("l = 2 m, v0 = 2 m/s", {"free_length": 2.0, "speed": 2.0})
+"""Flip at φ = 3.19 rad, t = 2.95 s; at 2.5 s φ = 2.68 rad."""
+
+DURATION = 2.5
+"""s: at the defaults the exact φ(2.5 s) = 2.93 rad, before the flip at φ = 3.29 rad
+(t = 2.75 s); the string would wind up at l²/(2 R v0) = 5 s."""
+
+OPTION_SETS = (
+    ("mujoco", {}),
+    ("mujoco", {"integrator": "RK4"}),
+    ("textbook", {}),
+    *(("textbook", {"method": method}) for method in METHODS),
+)
+"""MuJoCo's default profile and RK4; the textbook methods."""
+
+NOTES = (
+    "MuJoCo: the string is a spatial tendon from a fixed site through the cylinder (a "
+    "sidesite on +y chooses the side) to the particle, with a length limit as the string. "
+    "The limit is soft (MuJoCo's default solreflimit): the string stretches by a little, "
+    "its force starts at 0 at t = 0 (no violation yet) and rises to the tension over the "
+    "first steps, and its damping costs a little speed.",
+    "The wrap holds for part of a turn only: once the particle's direction from the axis "
+    "is opposite the sidesite, MuJoCo wraps the tendon round the other side and the "
+    "string's length jumps (measured; at the defaults at φ = 3.29 rad, t = 2.75 s). The "
+    "runs stop before it; a run past it says so in its notes.",
+    "The free length is measured as the tangent from the particle to the circle, "
+    "√(x² + y² − R²), and compared with √(l² − 2 R v0 t); the tension error is quoted in "
+    "units of the initial tension m v0²/l. Bullet and pymunk have no model: neither has a "
+    "string that wraps a body; a chain of links is another system (its links' mass and "
+    "their contacts with the cylinder carry energy the massless string has not).",
+)
+
+
+class Winding(Scenario):
+    """A particle on a taut string winding onto a fixed cylinder."""
+
+    name = "winding"
+    version = "1"
+    summary = "particle on a string winding onto a cylinder; L = √(l² − 2Rv0t), τ = m v0²/L (§10)"
+    params_type = WindingParams
+    default_duration = DURATION
+    channels = (
+        ChannelSpec("x", "m", "particle position x (the cylinder's axis at the origin)"),
+        ChannelSpec("y", "m", "particle position y"),
+        ChannelSpec("vx", "m/s", "particle velocity x"),
+        ChannelSpec("vy", "m/s", "particle velocity y"),
+        ChannelSpec(
+            "tension",
+            "N",
+            "string tension: MuJoCo's tendonlimitfrc sensor, of the state at the start of the step",
+            absent="no string force in the textbook ODE in φ",
+        ),
+        ChannelSpec(
+            "string_length",
+            "m",
+            "the tendon's length less the fixed piece from the anchor to the circle "
+            "(MuJoCo's tendonpos sensor): free plus wound length, l while the string holds",
+            absent="the textbook ODE keeps the string's length exactly",
+        ),
+    )
+    observables = (
+        ObservableSpec(
+            "free_length",
+            "m",
+            "max |L(t) − √(l² − 2 R v0 t)|, L = √(x² + y² − R²)",
+            _free_length,
+            kind=Kind.DEVIATION,
+            requires=("x", "y"),
+        ),
+        ObservableSpec(
+            "tension",
+            "1",
+            "max |τ(t) − m v0²/L(t)| / (m v0²/l), relative to the initial tension",
+            _tension,
+            kind=Kind.DEVIATION,
+            requires=("tension",),
+        ),
+        ObservableSpec(
+            "speed_drift",
+            "1",
+            "max |v − v0| / v0",
+            _speed_drift,
+            kind=Kind.DEVIATION,
+            requires=("vx", "vy"),
+        ),
+        ObservableSpec(
+            "stretch",
+            "m",
+            "max |string length − l|: the soft limit's stretch",
+            _stretch,
+            kind=Kind.DEVIATION,
+            requires=("string_length",),
+        ),
+    )
+    builders = {"mujoco": build_mujoco, "textbook": build_textbook}
+    unsupported = {
+        "bullet": "Bullet has no string that wraps a body; a chain of short links would be "
+        "another system (the links' mass and inertia, their contacts with the cylinder), "
+        "not a massless string",
+        "pymunk": "pymunk has no string that wraps a body; a chain of pinned links would be "
+        "another system (the links' mass, their contacts with the circle), and its "
+        "velocity-level joints stretch under the growing tension",
+    }
+
+    def check_run(self, params: WindingParams, dt: float, duration: float) -> None:
+        """Refuse a run that reaches the wind-up time, where the exact tension diverges."""
+        wind_up = exact.wind_up_time(params.free_length, params.radius, params.speed)
+        if duration >= wind_up:
+            raise ValueError(
+                f"duration = {duration!r} reaches the wind-up time l²/(2 R v0) = {wind_up:.6g} "
+                "s, where the string is fully wound and the tension infinite: choose a shorter one"
+            )
+
+    def reference(self, params: WindingParams, model_info: Mapping[str, float]):
+        return {"flip_angle": flip_angle(params), "flip_time": flip_time(params)}
+
+    def initial_channels(self, params: WindingParams) -> Mapping[str, float]:
+        return {
+            "x": params.radius,
+            "y": params.free_length,
+            "vx": -params.speed,
+            "vy": 0.0,
+            "string_length": params.free_length,
+        }
+
+    def energy(self, params: WindingParams, trajectory: Trajectory) -> np.ndarray:
+        """Kinetic energy ½ m v², J (no potential)."""
+        return 0.5 * params.mass * (trajectory["vx"] ** 2 + trajectory["vy"] ** 2)
+
+    def energy_scale(self, params: WindingParams) -> float:
+        """½ m v0², J."""
+        return 0.5 * params.mass * params.speed**2
+
+    def report_plan(self, *, quick: bool = False) -> ReportPlan:
+        """Full: l = 1 m at v0 = 1 m/s and l = 2 m at 2 m/s (R = 0.1 m), dt = 1 ms, 2.5 s;
+        quick: v0 = 1 only, MuJoCo's default and the default textbook method, 1 s."""
+        if quick:
+            option_sets = (OPTION_SETS[0], OPTION_SETS[2])
+            duration = 1.0
+            cases: tuple[Case, ...] = (SLOW,)
+        else:
+            option_sets, duration, cases = OPTION_SETS, DURATION, (SLOW, FAST)
+        return ReportPlan(
+            option_sets=option_sets,
+            dt=1e-3,
+            duration=duration,
+            cases=cases,
+            figure_case=SLOW,
+            time_series=(
+                TimeSeries(
+                    "tension",
+                    "String tension over time",
+                    (
+                        "The tension m v0²/L rises as the string winds on (grey). MuJoCo's "
+                        "soft length limit starts at zero force and catches up within the "
+                        "first steps, then follows the exact curve."
+                    ),
+                    exact=_exact_tension,
+                ),
+            ),
+            notes=NOTES,
+        )
+
+
+def _exact_tension(params: WindingParams, times: np.ndarray) -> np.ndarray:
+    return motion(params, times).tension
