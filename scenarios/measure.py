@@ -458,3 +458,25 @@ def hermite_values(times, y, dy, at) -> np.ndarray:
         + (3 * s2 - 2 * s3) * y[k + 1]
         + (s3 - s2) * h * dy[k + 1]
     )
+
+
+# --- a string wrapping a circle (winding) ------------------------------------------------
+
+
+class Tangent(NamedTuple):
+    """Where a taut string from a point leaves a circle centred at the origin."""
+
+    length: np.ndarray
+    """Length of the straight part, √(x² + y² − R²), m (0 for a point on or inside)."""
+    angle: np.ndarray
+    """Polar angle of the tangent point, rad, unwrapped along the samples: the point's own
+    polar angle less atan(length/R), for a string wound counter-clockwise."""
+
+
+def circle_tangent(x, y, radius: float) -> Tangent:
+    """The tangent from each point (x, y) to the circle of ``radius`` about the origin, on the
+    side of a string wound counter-clockwise (the winding particle's free length and the
+    wound angle φ)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    length = np.sqrt(np.maximum(x * x + y * y - radius * radius, 0.0))
+    return Tangent(length, np.unwrap(np.arctan2(y, x)) - np.arctan2(length, radius))
