@@ -14,6 +14,7 @@ from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.rotating_parabola import RotatingParabola
 from mechval.scenarios.slide import Slide
 from mechval.scenarios.winding import Winding
+from mechval.scenarios.spherical import Spherical
 
 SCENARIOS: dict[str, Scenario] = {
     scenario.name: scenario
@@ -27,6 +28,7 @@ SCENARIOS: dict[str, Scenario] = {
         Bounce(),
         RotatingParabola(),
         Winding(),
+        Spherical(),
     )
 }
 """Every scenario, by name."""
