@@ -13,8 +13,8 @@ from mechval.scenarios.loop import Loop
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.rotating_parabola import RotatingParabola
 from mechval.scenarios.slide import Slide
-from mechval.scenarios.winding import Winding
 from mechval.scenarios.spherical import Spherical
+from mechval.scenarios.winding import Winding
 
 SCENARIOS: dict[str, Scenario] = {
     scenario.name: scenario
