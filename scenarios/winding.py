@@ -200,16 +200,12 @@ def _flip_note(run: Measurement) -> str:
     return ""
 
 
-def _measured_free_length(run: Measurement) -> np.ndarray:
-    """√(x² + y² − R²): the tangent from the particle to the circle, as a taut string."""
-    t = run.trajectory
-    return np.sqrt(np.maximum(t["x"] ** 2 + t["y"] ** 2 - run.params.radius**2, 0.0))
-
-
 def _free_length(run: Measurement) -> Comparison:
-    times = run.trajectory.times
-    error = np.abs(_measured_free_length(run) - motion(run.params, times).free_length)
-    return measure.deviation(times, error, note=_flip_note(run))
+    t = run.trajectory
+    # The tangent from the particle to the circle: the free part of a taut string.
+    free = measure.circle_tangent(t["x"], t["y"], run.params.radius).length
+    error = np.abs(free - motion(run.params, t.times).free_length)
+    return measure.deviation(t.times, error, note=_flip_note(run))
 
 
 def _tension(run: Measurement) -> Comparison:
