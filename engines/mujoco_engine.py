@@ -64,6 +64,16 @@ class MujocoModel:
     of those same states (both arrays of n rows)."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference (the bob's inertia, say)."""
+    control: Callable[[np.ndarray], np.ndarray] | None = None
+    """control(times) → (n, nu) actuator inputs of the steps that start at ``times``
+    (t_k = k dt), set as ``data.ctrl`` before each step (a zero-order hold over the step)
+    and passed to the rollout as its ``control``; None: no actuator input."""
+
+
+CONTROL_BLOCK = 4096
+"""Steps whose controls are computed in one call of :attr:`MujocoModel.control`. The step
+loop and the rollout both compute them in these same blocks, so that a vectorised control
+function (whose SIMD path may depend on the array) gives both the same bits."""
 
 
 class MujocoSimulation(Simulation):
@@ -91,6 +101,9 @@ class MujocoSimulation(Simulation):
             spec.initialise(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self._bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        self._dt = dt
+        self._step_index = 0
+        self._block: tuple[int, np.ndarray] | None = None  # (block number, its controls)
         self.batched = options.get("stepping") == "rollout"
         if self.batched and spec.read_rollout is None:
             raise ScenarioUnsupported("this scenario's MuJoCo model has no rollout reader")
@@ -98,6 +111,9 @@ class MujocoSimulation(Simulation):
     def advance(self, row: np.ndarray) -> None:
         model, data = self.model, self.data
         self._spec.read_state(model, data, row)
+        if self._spec.control is not None:
+            data.ctrl[:] = self._control_row(self._step_index)
+        self._step_index += 1
         self._mujoco.mj_step(model, data)
         # MuJoCo silently resets a state whose acceleration blew up: that is divergence.
         if self._bad_acceleration.number:
@@ -113,9 +129,34 @@ class MujocoSimulation(Simulation):
         mujoco.mj_getState(model, self.data, initial, kind)
         n = len(values)
         # After step k the state is t_{k+1} and the sensors are those of t_k, as in advance.
-        after, sensors = rollout.rollout(model, self.data, initial, nstep=n)
+        if self._spec.control is None:
+            after, sensors = rollout.rollout(model, self.data, initial, nstep=n)
+        else:
+            blocks = range(-(-n // CONTROL_BLOCK))
+            control = np.concatenate([self._control_block(b) for b in blocks])[:n]
+            after, sensors = rollout.rollout(
+                model, self.data, initial, control[np.newaxis], nstep=n
+            )
         states = np.vstack([initial, after[0, :-1]])
         self._spec.read_rollout(model, states, sensors[0], values)
+
+    def _control_block(self, block: int) -> np.ndarray:
+        """Controls of the steps of block ``block`` (CONTROL_BLOCK steps), shape checked."""
+        steps = np.arange(block * CONTROL_BLOCK, (block + 1) * CONTROL_BLOCK)
+        controls = np.asarray(self._spec.control(self._dt * steps), dtype=float)
+        if controls.shape != (len(steps), self.model.nu):
+            raise ValueError(
+                f"the model's control must give ({len(steps)}, {self.model.nu}) controls "
+                f"for {len(steps)} times, got shape {controls.shape}"
+            )
+        return controls
+
+    def _control_row(self, step: int) -> np.ndarray:
+        """Controls of step ``step``, from its block (computed once per block)."""
+        block = step // CONTROL_BLOCK
+        if self._block is None or self._block[0] != block:
+            self._block = (block, self._control_block(block))
+        return self._block[1][step - block * CONTROL_BLOCK]
 
 
 class MujocoEngine(Engine):
