@@ -54,11 +54,16 @@ class Sweep:
     companion: tuple[str, str] | None = None
     """(scenario, param) of another scenario whose same observable is drawn on the same
     axes for contrast (the cycloid's flat period beside the circle's rising one)."""
+    peak: bool = False
+    """Whether the report also gives, per option set, the peak of the measured values (the
+    parabola through the highest point and its neighbours) against the exact curve's peak,
+    with both errors (a resonance curve's Ω_R and B_max)."""
 
 
 @dataclass(frozen=True)
 class TimeSeries:
-    """A figure: one channel of the figure case against time, per option set."""
+    """A figure: one channel against time, per option set, of the figure case or of the
+    series' own cases."""
 
     channel: str
     """The channel drawn."""
@@ -68,6 +73,9 @@ class TimeSeries:
     """What a reader should see."""
     exact: Callable[[Any, np.ndarray], np.ndarray] | None = None
     """The exact channel as a function of (params, times); None if there is none."""
+    cases: tuple[Case, ...] = ()
+    """Cases drawn, each in its own panel against its exact curve (their trajectories are
+    kept); empty: the plan's figure case, one panel per option set."""
 
 
 @dataclass(frozen=True)
