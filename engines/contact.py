@@ -107,3 +107,29 @@ def mujoco_condim(friction: float) -> int:
     """MuJoCo contact dimensionality for sliding friction μ: 3 (normal and two tangents),
     or 1 (frictionless) at μ = 0, which MuJoCo's cone would otherwise floor at mjMINMU."""
     return 3 if friction > 0 else 1
+
+
+# --- a linear spring and a viscous damper (the oscillator) ------------------------------
+
+
+def mujoco_slide_spring(stiffness: float, damping: float) -> str:
+    """MJCF attributes of a slide joint whose own passive force is the spring and damper
+    −k q − c q̇: ``stiffness`` k (N/m) and ``damping`` c (N s/m) act per unit of the slide's
+    coordinate, about ``springref`` 0 (the equilibrium at q = 0)."""
+    return f'stiffness="{stiffness!r}" damping="{damping!r}" springref="0"'
+
+
+def bullet_spring_damper_force(stiffness: float, damping: float, x: float, v: float) -> float:
+    """Force of the spring and damper on the body at (x, v), −k x − c v, N: Bullet has no
+    joint spring, so this is applied each step from the state at the step's start (an
+    explicit force, as users apply it)."""
+    return -stiffness * x - damping * v
+
+
+def pymunk_damped_spring(stiffness: float, damping: float) -> dict[str, float]:
+    """Keyword arguments of ``pymunk.DampedSpring`` for the force −k x − c ẋ on a body whose
+    anchor is at the spring's static anchor at equilibrium: rest length 0, so the spring's
+    force (rest_length − distance) k along the line of the anchors is −k times the
+    displacement vector, linear through x = 0; Chipmunk's damping acts on the relative
+    velocity along that line."""
+    return {"rest_length": 0.0, "stiffness": stiffness, "damping": damping}
