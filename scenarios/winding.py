@@ -249,8 +249,10 @@ NOTES = (
     "MuJoCo: the string is a spatial tendon from a fixed site through the cylinder (a "
     "sidesite on +y chooses the side) to the particle, with a length limit as the string. "
     "The limit is soft (MuJoCo's default solreflimit): the string stretches by a little, "
-    "its force starts at 0 at t = 0 (no violation yet) and rises to the tension over the "
-    "first steps, and its damping costs a little speed.",
+    "its force starts at 0 at t = 0 (no violation yet), reaches the tension at 0.02 s, "
+    "overshoots by 13% and settles by 0.15 s (measured at the defaults): the largest "
+    "tension error is this start, the median the steady error. Its damping costs a little "
+    "speed.",
     "The wrap holds for part of a turn only: once the particle's direction from the axis "
     "is opposite the sidesite, MuJoCo wraps the tendon round the other side and the "
     "string's length jumps (measured; at the defaults at φ = 3.29 rad, t = 2.75 s). The "
@@ -384,8 +386,8 @@ class Winding(Scenario):
                     "String tension over time",
                     (
                         "The tension m v0²/L rises as the string winds on (grey). MuJoCo's "
-                        "soft length limit starts at zero force and catches up within the "
-                        "first steps, then follows the exact curve."
+                        "soft length limit starts at zero force, overshoots and settles "
+                        "within 0.15 s, then follows the exact curve."
                     ),
                     exact=_exact_tension,
                 ),
