@@ -480,3 +480,91 @@ def circle_tangent(x, y, radius: float) -> Tangent:
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     length = np.sqrt(np.maximum(x * x + y * y - radius * radius, 0.0))
     return Tangent(length, np.unwrap(np.arctan2(y, x)) - np.arctan2(length, radius))
+
+
+# --- steady windows and energy balances (oscillator) -----------------------------------
+
+
+def whole_periods(times, since: float, period: float) -> tuple[int, int]:
+    """The window of the largest whole number of ``period`` that ends at the last sample
+    and starts at or after ``since``: (index of its first sample, number of periods), the
+    first sample the one nearest to where the periods start; (len(times) − 1, 0) if not one
+    period fits. Equally spaced samples."""
+    times = np.asarray(times, dtype=float)
+    if not period > 0:
+        raise ValueError(f"period must be > 0, got {period!r}")
+    count = max(0, math.floor((times[-1] - since) / period))
+    if count == 0 or len(times) < 2:
+        return len(times) - 1, 0
+    step = (times[-1] - times[0]) / (len(times) - 1)
+    start = round((times[-1] - count * period - times[0]) / step)
+    if times[start] < since:  # rounding to the nearest sample must not reach before since
+        start += 1
+    return int(start), int(count)
+
+
+class EnergyBalance(NamedTuple):
+    """Cumulative energy bookkeeping along a run, each entry from t_0 to every sample."""
+
+    supplied: np.ndarray
+    """∫ P_in dt: the work done on the system (a drive's F ẋ), J."""
+    dissipated: np.ndarray
+    """∫ P_out dt: the energy taken out (a damper's c ẋ²), J."""
+    change: np.ndarray
+    """E(t) − E(t_0), J."""
+    residual: np.ndarray
+    """supplied − dissipated − change: 0 for an exact motion, J."""
+
+
+def energy_balance(times, power_in, power_out, energy) -> EnergyBalance:
+    """Work in, work out and the change of energy from t_0 to every sample, the powers
+    integrated by the composite Simpson rule (scipy's cumulative_simpson; error O(dt⁴) on
+    smooth samples), so that an exact motion leaves a residual near rounding and an
+    engine's residual is its own inconsistency. Needs three samples or more."""
+    from scipy.integrate import cumulative_simpson
+
+    times = np.asarray(times, dtype=float)
+    if len(times) < 3:
+        raise ValueError(f"an energy balance needs at least 3 samples, got {len(times)}")
+    energy = np.asarray(energy, dtype=float)
+    supplied = cumulative_simpson(np.asarray(power_in, dtype=float), x=times, initial=0.0)
+    dissipated = cumulative_simpson(np.asarray(power_out, dtype=float), x=times, initial=0.0)
+    change = energy - energy[0]
+    return EnergyBalance(supplied, dissipated, change, supplied - dissipated - change)
+
+
+def sample_peak(xs, ys) -> tuple[float, float] | None:
+    """Peak (x, y) of sampled values: the vertex of the parabola through the largest sample
+    and its two neighbours in x (spacing need not be even); None where the largest sample
+    is at either end (no peak inside) or the three do not bend down."""
+    order = np.argsort(np.asarray(xs, dtype=float))
+    x = np.asarray(xs, dtype=float)[order]
+    y = np.asarray(ys, dtype=float)[order]
+    top = int(np.argmax(y))
+    if top == 0 or top == len(y) - 1:
+        return None
+    (x0, x1, x2), (y0, y1, y2) = x[top - 1 : top + 2], y[top - 1 : top + 2]
+    # Newton form y ≈ y0 + d01 (x − x0) + a (x − x0)(x − x1), d01 and a the first and
+    # second divided differences; about x1 it is y1 + b (x − x1) + a (x − x1)².
+    d01, d12 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
+    a = (d12 - d01) / (x2 - x0)
+    if not a < 0:
+        return None
+    b = d01 + a * (x1 - x0)
+    offset = -b / (2 * a)
+    return float(x1 + offset), float(y1 + b * offset + a * offset * offset)
+
+
+def hermite_extrema(times, y, dy, *, maxima: bool = True) -> list[Extremum]:
+    """Local maxima (or minima) of y where its sampled slope dy changes sign: the time from
+    the chord of dy (error O(dt²)), the value from the cubic Hermite interpolant there
+    (error O(dt⁴): y is stationary, so the time's error enters squared). Sharper than
+    :func:`extrema` where y turns fast between samples (a swing past near a pole)."""
+    times, dy = np.asarray(times, dtype=float), np.asarray(dy, dtype=float)
+    if maxima:
+        hits = np.flatnonzero((dy[:-1] > 0) & (dy[1:] <= 0))
+    else:
+        hits = np.flatnonzero((dy[:-1] < 0) & (dy[1:] >= 0))
+    at = times[hits] + (times[hits + 1] - times[hits]) * dy[hits] / (dy[hits] - dy[hits + 1])
+    values = hermite_values(times, y, dy, at)
+    return [Extremum(float(t), float(v)) for t, v in zip(at, values, strict=True)]
