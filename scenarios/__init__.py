@@ -10,6 +10,7 @@ from mechval.scenarios.circle_track import CircleTrack
 from mechval.scenarios.cycloid import Cycloid
 from mechval.scenarios.incline import Incline
 from mechval.scenarios.loop import Loop
+from mechval.scenarios.oscillator import Oscillator
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.rotating_parabola import RotatingParabola
 from mechval.scenarios.slide import Slide
@@ -29,6 +30,7 @@ SCENARIOS: dict[str, Scenario] = {
         RotatingParabola(),
         Winding(),
         Spherical(),
+        Oscillator(),
     )
 }
 """Every scenario, by name."""
