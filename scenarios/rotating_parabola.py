@@ -246,6 +246,10 @@ OPTION_SETS = (
 """MuJoCo's default profile (its default soft equality), the stiff equality, and
 implicitfast (which damps the soft equality's spring differently); the textbook methods."""
 
+SWEEP_OPTION_SETS = (OPTION_SETS[0], OPTION_SETS[1], OPTION_SETS[3], OPTION_SETS[-1])
+"""The sweeps run MuJoCo's two equalities, symplectic Euler and RK4 (the others lie between
+them), to keep the report's time."""
+
 # The longest period in the plan, A = 0.9 at ω = 2, is 2.49 s: its second upward crossing
 # of x = 0 comes at 7T/4 = 4.36 s.
 DURATION = 4.5
@@ -267,7 +271,7 @@ NOTES = (
     "is an equilibrium, so a bead released at rest stays put).",
     "Bullet and pymunk have no model: pymunk is two-dimensional, with no rotating frame, "
     "and Bullet has neither a joint that follows a curve nor a nonlinear coupling of two "
-    "joints (its gear constraint is linear).",
+    "joints (its gear constraint ties two joints' velocities by a constant ratio).",
 )
 
 
@@ -305,7 +309,8 @@ class RotatingParabola(Scenario):
             "4 E(−4λ²A²)/√(2λg − ω²); only where the vertex is stable",
             _period,
             requires=("x", "x_dot"),
-            convergence_floor=1e-12,
+            # RK4 at dt = 1 ms: 6e-13 relative (1.4e-12 s), at the crossings' rounding.
+            convergence_floor=2e-12,
             saturation=0.01,
         ),
         ObservableSpec(
@@ -332,6 +337,8 @@ class RotatingParabola(Scenario):
             _jacobi_drift,
             kind=Kind.DEVIATION,
             requires=("x", "z", "x_dot", "z_dot"),
+            # RK4 at dt = 1 ms: 4e-12, rounding over 4500 steps; below 1e-11 is round-off.
+            convergence_floor=1e-11,
         ),
         ObservableSpec(
             "rate_variation",
@@ -345,8 +352,9 @@ class RotatingParabola(Scenario):
     builders = {"mujoco": build_mujoco, "textbook": build_textbook}
     unsupported = {
         "bullet": "Bullet has no joint that follows a curve and no nonlinear coupling of two "
-        "joints (its gear constraint is linear); a faceted track in a rotating multibody "
-        "would measure contact on moving pieces, not the bead on z = λx²",
+        "joints (its gear constraint ties two joints' velocities by a constant ratio); a "
+        "faceted track in a rotating multibody would measure contact on moving pieces, not "
+        "the bead on z = λx²",
         "pymunk": "pymunk is 2-D: a plane turning about an axis in itself needs three "
         "dimensions, and pymunk has no rotating frame (no centrifugal or Coriolis force)",
     }
@@ -382,15 +390,17 @@ class RotatingParabola(Scenario):
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: the check point, ω = 0 and an unstable ω, stability across ω_c and the
-        period against A, dt = 1 ms, 4.5 s. Quick: MuJoCo's two profiles and the default
-        textbook method, the check point, 2.5 s at dt = 2 ms."""
+        period against A, dt = 1 ms, 4.5 s; the check point at dt = 4, 2, 1 ms. Quick:
+        MuJoCo's two profiles and the default textbook method, 2.5 s at dt = 2 ms."""
         if quick:
             option_sets = (OPTION_SETS[0], OPTION_SETS[1], OPTION_SETS[3])
             dt, duration = 2e-3, 2.5
             omegas: tuple[float, ...] = (2.0, 5.0)
             amplitudes: tuple[float, ...] = (0.3, 0.7)
+            sweep_option_sets = option_sets
         else:
             option_sets, dt, duration = OPTION_SETS, 1e-3, DURATION
+            sweep_option_sets = SWEEP_OPTION_SETS
             omegas = (0.0, 2.0, 3.5, 4.5, 6.0)
             amplitudes = (0.1, 0.3, 0.5, 0.7, 0.9)
         return ReportPlan(
@@ -412,6 +422,7 @@ class RotatingParabola(Scenario):
                     ),
                     base={**PHYSICS, "amplitude": 0.1},
                     exact=exact_stable,
+                    option_sets=sweep_option_sets,
                 ),
                 Sweep(
                     "period",
@@ -426,6 +437,7 @@ class RotatingParabola(Scenario):
                     ),
                     base={**PHYSICS, "omega": 2.0},
                     exact=exact_period,
+                    option_sets=sweep_option_sets,
                 ),
             ),
             time_series=(
@@ -440,5 +452,7 @@ class RotatingParabola(Scenario):
                     exact=lambda params, times: np.zeros_like(times),
                 ),
             ),
+            dts=() if quick else (0.004, 0.002, 0.001),
+            convergence_cases=() if quick else (CHECK,),
             notes=NOTES,
         )

@@ -300,6 +300,8 @@ class Winding(Scenario):
             _free_length,
             kind=Kind.DEVIATION,
             requires=("x", "y"),
+            # RK4 at dt = 1 ms: 1.4e-15 m, rounding; below 1e-14 m is round-off.
+            convergence_floor=1e-14,
         ),
         ObservableSpec(
             "tension",
@@ -332,8 +334,8 @@ class Winding(Scenario):
         "another system (the links' mass and inertia, their contacts with the cylinder), "
         "not a massless string",
         "pymunk": "pymunk has no string that wraps a body; a chain of pinned links would be "
-        "another system (the links' mass, their contacts with the circle), and its "
-        "velocity-level joints stretch under the growing tension",
+        "another system (the links' mass and inertia, their contacts with the circle), "
+        "not a massless string",
     }
 
     def check_run(self, params: WindingParams, dt: float, duration: float) -> None:
@@ -366,7 +368,8 @@ class Winding(Scenario):
         return 0.5 * params.mass * params.speed**2
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
-        """Full: l = 1 m at v0 = 1 m/s and l = 2 m at 2 m/s (R = 0.1 m), dt = 1 ms, 2.5 s;
+        """Full: l = 1 m at v0 = 1 m/s and l = 2 m at 2 m/s (R = 0.1 m), dt = 1 ms, 2.5 s, and
+        the first at dt = 4, 2, 1 ms;
         quick: v0 = 1 only, MuJoCo's default and the default textbook method, 1 s."""
         if quick:
             option_sets = (OPTION_SETS[0], OPTION_SETS[2])
@@ -392,6 +395,8 @@ class Winding(Scenario):
                     exact=_exact_tension,
                 ),
             ),
+            dts=() if quick else (0.004, 0.002, 0.001),
+            convergence_cases=() if quick else (SLOW,),
             notes=NOTES,
         )
 
