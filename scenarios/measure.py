@@ -556,15 +556,25 @@ def sample_peak(xs, ys) -> tuple[float, float] | None:
 
 
 def hermite_extrema(times, y, dy, *, maxima: bool = True) -> list[Extremum]:
-    """Local maxima (or minima) of y where its sampled slope dy changes sign: the time from
-    the chord of dy (error O(dt²)), the value from the cubic Hermite interpolant there
-    (error O(dt⁴): y is stationary, so the time's error enters squared). Sharper than
-    :func:`extrema` where y turns fast between samples (a swing past near a pole)."""
-    times, dy = np.asarray(times, dtype=float), np.asarray(dy, dtype=float)
+    """Local maxima (or minima) of y where its sampled slope dy changes sign, at the
+    stationary point of the step's cubic Hermite interpolant (values and slopes): the
+    value errs by O(dt⁴). Sharper than :func:`extrema` where y turns fast between samples
+    (a swing past near a pole), since the slopes carry what three samples cannot."""
+    times, y, dy = (np.asarray(a, dtype=float) for a in (times, y, dy))
     if maxima:
         hits = np.flatnonzero((dy[:-1] > 0) & (dy[1:] <= 0))
     else:
         hits = np.flatnonzero((dy[:-1] < 0) & (dy[1:] >= 0))
-    at = times[hits] + (times[hits + 1] - times[hits]) * dy[hits] / (dy[hits] - dy[hits + 1])
-    values = hermite_values(times, y, dy, at)
-    return [Extremum(float(t), float(v)) for t, v in zip(at, values, strict=True)]
+    found = []
+    for k in hits:
+        h = times[k + 1] - times[k]
+        # y(s) = a s³ + b s² + c s + d on s in [0, 1] (as hermite_root); y'(s) = 0 there.
+        a = 2 * y[k] - 2 * y[k + 1] + h * (dy[k] + dy[k + 1])
+        b = -3 * y[k] + 3 * y[k + 1] - h * (2 * dy[k] + dy[k + 1])
+        c = h * dy[k]
+        chord = dy[k] / (dy[k] - dy[k + 1])
+        roots = np.roots([3 * a, 2 * b, c]) if abs(a) > 1e-300 else np.roots([2 * b, c])
+        real = [r.real for r in roots if abs(r.imag) < 1e-9 and -1e-9 <= r.real <= 1 + 1e-9]
+        s = min(real, key=lambda r: abs(r - chord)) if real else chord
+        found.append(Extremum(float(times[k] + s * h), float(((a * s + b) * s + c) * s + y[k])))
+    return found

@@ -32,3 +32,20 @@ def test_hermite_values_hit_the_samples():
     times = np.array([0.0, 0.5, 1.5, 2.0])  # unequal steps
     y, dy = np.array([1.0, -2.0, 0.25, 4.0]), np.array([0.0, 1.0, -3.0, 2.0])
     assert_allclose(measure.hermite_values(times, y, dy, times), y, rtol=0, atol=1e-15)
+
+
+def test_hermite_extrema_converge_at_fourth_order():
+    # cos(5t) sampled on steps h and h/2, turning fast between samples: the values of its
+    # extrema err by O(h⁴) (the time by O(h²) enters squared).
+    errors = []
+    for n in (101, 201):
+        times = np.linspace(0.0, 4.0, n)
+        y, dy = np.cos(5 * times + 0.3), -5 * np.sin(5 * times + 0.3)
+        found = measure.hermite_extrema(times, y, dy, maxima=True)
+        assert len(found) == 3
+        errors.append(max(abs(e.value - 1.0) for e in found))
+        minima = measure.hermite_extrema(times, y, dy, maxima=False)
+        assert len(minima) == 3
+        assert_allclose([e.time for e in minima], (np.pi * np.arange(1, 6, 2) - 0.3) / 5, atol=1e-3)
+    assert errors[1] < errors[0] / 10  # 2⁴ = 16 for the leading term
+    assert errors[1] < 1e-6  # 2.6e-7 at 5h = 0.1 rad of phase per step
