@@ -356,9 +356,11 @@ CONICAL = "the conical motion has no θ oscillation to time (θ stays at θ0): s
 def _turning(run: Measurement, *, lowest: bool) -> Comparison:
     """The run's turning angle (refined local extremum of θ) farthest from the exact root:
     drift shows whichever way it goes."""
-    times, theta = run.trajectory.times, run.trajectory["theta"]
+    trajectory = run.trajectory
+    times, theta = trajectory.times, trajectory["theta"]
     reference = run.reference.theta_max if lowest else run.reference.theta_min
-    turns = [e.value for e in measure.extrema(times, theta, maxima=lowest)]
+    found = measure.hermite_extrema(times, theta, trajectory["theta_dot"], maxima=lowest)
+    turns = [e.value for e in found]
     if not turns:  # a cone held exactly (the textbook ODE's fixed point): its extreme sample
         extreme = float(np.max(theta) if lowest else np.min(theta))
         return measure.relative(extreme, reference, note="θ never turns: its extreme sample")
@@ -543,18 +545,18 @@ class Spherical(Scenario):
         ObservableSpec(
             "theta_min",
             "rad",
-            "highest turning angle θ_min (a refined local minimum of θ), the run's farthest "
-            "from §8's root",
+            "highest turning angle θ_min (where θ̇ turns up, on the Hermite cubic of θ and θ̇), "
+            "the run's farthest from §8's root",
             _theta_min,
-            requires=("theta",),
+            requires=("theta", "theta_dot"),
         ),
         ObservableSpec(
             "theta_max",
             "rad",
-            "lowest turning angle θ_max (a refined local maximum of θ), the run's farthest "
-            "from §8's root",
+            "lowest turning angle θ_max (where θ̇ turns down, on the Hermite cubic of θ and θ̇), "
+            "the run's farthest from §8's root",
             _theta_max,
-            requires=("theta",),
+            requires=("theta", "theta_dot"),
         ),
         ObservableSpec(
             "theta_period",
