@@ -565,6 +565,11 @@ class Spherical(Scenario):
             "of the middle of its exact range over all whole periods; not for the cone",
             _theta_period,
             requires=("theta", "theta_dot"),
+            # The crossings' extraction error on exact samples of the general case: 5e-14 s
+            # at 2 ms, 6e-13 s at 5 ms (tests); 2e-13 s keeps it out of RK4's order fits.
+            convergence_floor=2e-13,
+            # Off by a percent, a period is not where the leading error term dominates.
+            saturation=0.01,
         ),
         ObservableSpec(
             "apsidal_angle",
@@ -573,6 +578,9 @@ class Spherical(Scenario):
             "its mean advance over all whole periods; not for the cone",
             _apsidal_angle,
             requires=("theta", "theta_dot", "phi", "phi_dot"),
+            # Extraction error on exact samples: 1.4e-13 rad at 2 ms, 3e-12 rad at 5 ms.
+            convergence_floor=5e-13,
+            saturation=0.01,
         ),
         ObservableSpec(
             "angular_momentum",
@@ -668,7 +676,9 @@ class Spherical(Scenario):
                         "per θ period grows from π (slow, nearly planar swings through near "
                         "the bottom) through the conical rate √(g/(l cos θ0)) = 4.26 rad/s, "
                         "where θ stops moving, towards 2π (fast, flung up towards the "
-                        "horizontal). The exact curve is the quadrature of §8."
+                        "horizontal). The exact curve is the quadrature of §8. The textbook "
+                        "symplectic Euler in (θ, φ) diverges on the swings that pass nearest "
+                        "the pole (φ̇ = c/sin²θ grows there): see the failures."
                     ),
                     base={**PHYSICS, "theta0": 1.0, "theta_dot0": 0.0},
                     exact=_apsidal_of,
