@@ -246,13 +246,13 @@ OPTION_SETS = (
 """MuJoCo's default profile (its default soft equality), the stiff equality, and
 implicitfast (which damps the soft equality's spring differently); the textbook methods."""
 
-SWEEP_OPTION_SETS = (OPTION_SETS[0], OPTION_SETS[1], OPTION_SETS[3], OPTION_SETS[-1])
-"""The sweeps run MuJoCo's two equalities, symplectic Euler and RK4 (the others lie between
-them), to keep the report's time."""
+SWEEP_OPTION_SETS = (OPTION_SETS[0], OPTION_SETS[1], OPTION_SETS[3])
+"""The sweeps run MuJoCo's two equalities and the default textbook method, to keep the
+report's time (RK4, at round-off in the tables, costs half the plan's time per run)."""
 
-# The longest period in the plan, A = 0.9 at ω = 2, is 2.49 s: its second upward crossing
-# of x = 0 comes at 7T/4 = 4.36 s.
-DURATION = 4.5
+# The longest period in the plan, A = 0.9 at ω = 2, is 2.577 s: its second upward crossing
+# of x = 0 comes at 7T/4 = 4.51 s (4.53 s in MuJoCo's default, 0.4% slower).
+DURATION = 5.0
 
 NOTES = (
     "MuJoCo: the rotor is a hinge about the vertical with a moment of inertia 1e8 m A², "
@@ -337,8 +337,6 @@ class RotatingParabola(Scenario):
             _jacobi_drift,
             kind=Kind.DEVIATION,
             requires=("x", "z", "x_dot", "z_dot"),
-            # RK4 at dt = 1 ms: 4e-12, rounding over 4500 steps; below 1e-11 is round-off.
-            convergence_floor=1e-11,
         ),
         ObservableSpec(
             "rate_variation",
@@ -390,7 +388,7 @@ class RotatingParabola(Scenario):
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: the check point, ω = 0 and an unstable ω, stability across ω_c and the
-        period against A, dt = 1 ms, 4.5 s; the check point at dt = 4, 2, 1 ms. Quick:
+        period against A, dt = 1 ms, 5 s; the check point at dt = 4, 2, 1 ms. Quick:
         MuJoCo's two profiles and the default textbook method, 2.5 s at dt = 2 ms."""
         if quick:
             option_sets = (OPTION_SETS[0], OPTION_SETS[1], OPTION_SETS[3])
@@ -447,7 +445,7 @@ class RotatingParabola(Scenario):
                     (
                         "z − λx² of MuJoCo's bead: its soft equality lets the bead sag below "
                         "the curve where the load is largest (at the vertex, fastest) and "
-                        "the stiff option set holds it a hundred times closer."
+                        "the stiff option set holds it about 200 times closer."
                     ),
                     exact=lambda params, times: np.zeros_like(times),
                 ),
