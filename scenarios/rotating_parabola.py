@@ -263,7 +263,9 @@ NOTES = (
     "by millimetres, the Jacobi integral drifts by about a percent and the period is long "
     "by a few parts in a thousand, set by the impedance below 1 more than by the time "
     "constant. The stiff option set (timeconst 2 dt, impedance 0.9999) is the adapter's "
-    "equality_solref_timeconst and equality_impedance, applied to every equality.",
+    "equality_solref_timeconst and equality_impedance, applied to every equality. "
+    "MuJoCo's period error does not fall with dt: it is the soft equality's, not the "
+    "integrator's.",
     "The Jacobi integral J = ½ m (ẋ² + ż²) + m g z − ½ m ω² x² is the bead's energy in "
     "the rotating frame at the nominal ω; its drift is quoted in units of m g λ A² (the "
     "release height's potential energy). A bead is judged stable if |x| stays within "

@@ -369,7 +369,7 @@ class Winding(Scenario):
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: l = 1 m at v0 = 1 m/s and l = 2 m at 2 m/s (R = 0.1 m), dt = 1 ms, 2.5 s, and
-        the first at dt = 4, 2, 1 ms;
+        the first at dt = 20, 10, 5, 2.5 ms;
         quick: v0 = 1 only, MuJoCo's default and the default textbook method, 1 s."""
         if quick:
             option_sets = (OPTION_SETS[0], OPTION_SETS[2])
@@ -395,7 +395,9 @@ class Winding(Scenario):
                     exact=_exact_tension,
                 ),
             ),
-            dts=() if quick else (0.004, 0.002, 0.001),
+            # RK4's free-length error is 4.6e-12 m at 20 ms and at round-off by 2.5 ms:
+            # these steps show its order as well as the first- and second-order methods'.
+            dts=() if quick else (0.02, 0.01, 0.005, 0.0025),
             convergence_cases=() if quick else (SLOW,),
             notes=NOTES,
         )
