@@ -240,13 +240,16 @@ OPTION_SETS = (
     ("mujoco", {}),
     ("mujoco", STIFF_EQUALITY),
     ("mujoco", {"integrator": "implicitfast"}),
+    ("bullet", {}),
+    ("pymunk", {}),
     ("textbook", {}),
     *(("textbook", {"method": method}) for method in METHODS),
 )
 """MuJoCo's default profile (its default soft equality), the stiff equality, and
-implicitfast (which damps the soft equality's spring differently); the textbook methods."""
+implicitfast (which damps the soft equality's spring differently); Bullet and pymunk, to
+show why they have no model; the textbook methods."""
 
-SWEEP_OPTION_SETS = (OPTION_SETS[0], OPTION_SETS[1], OPTION_SETS[3])
+SWEEP_OPTION_SETS = (("mujoco", {}), ("mujoco", STIFF_EQUALITY), ("textbook", {}))
 """The sweeps run MuJoCo's two equalities and the default textbook method, to keep the
 report's time (RK4, at round-off in the tables, costs half the plan's time per run)."""
 
@@ -393,7 +396,7 @@ class RotatingParabola(Scenario):
         period against A, dt = 1 ms, 5 s; the check point at dt = 4, 2, 1 ms. Quick:
         MuJoCo's two profiles and the default textbook method, 2.5 s at dt = 2 ms."""
         if quick:
-            option_sets = (OPTION_SETS[0], OPTION_SETS[1], OPTION_SETS[3])
+            option_sets = SWEEP_OPTION_SETS
             dt, duration = 2e-3, 2.5
             omegas: tuple[float, ...] = (2.0, 5.0)
             amplitudes: tuple[float, ...] = (0.3, 0.7)

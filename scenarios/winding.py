@@ -240,10 +240,13 @@ DURATION = 2.5
 OPTION_SETS = (
     ("mujoco", {}),
     ("mujoco", {"integrator": "RK4"}),
+    ("bullet", {}),
+    ("pymunk", {}),
     ("textbook", {}),
     *(("textbook", {"method": method}) for method in METHODS),
 )
-"""MuJoCo's default profile and RK4; the textbook methods."""
+"""MuJoCo's default profile and RK4; Bullet and pymunk, to show why they have no model;
+the textbook methods."""
 
 NOTES = (
     "MuJoCo: the string is a spatial tendon from a fixed site through the cylinder (a "
@@ -372,7 +375,7 @@ class Winding(Scenario):
         the first at dt = 20, 10, 5, 2.5 ms;
         quick: v0 = 1 only, MuJoCo's default and the default textbook method, 1 s."""
         if quick:
-            option_sets = (OPTION_SETS[0], OPTION_SETS[2])
+            option_sets = (("mujoco", {}), ("textbook", {}))
             duration = 1.0
             cases: tuple[Case, ...] = (SLOW,)
         else:
