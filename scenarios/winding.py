@@ -256,10 +256,13 @@ NOTES = (
     "overshoots by 13% and settles by 0.15 s (measured at the defaults): the largest "
     "tension error is this start, the median the steady error. Its damping costs a little "
     "speed.",
-    "The wrap holds for part of a turn only: once the particle's direction from the axis "
-    "is opposite the sidesite, MuJoCo wraps the tendon round the other side and the "
-    "string's length jumps (measured; at the defaults at φ = 3.29 rad, t = 2.75 s). The "
-    "runs stop before it; a run past it says so in its notes.",
+    "The wrap holds for part of a turn only. MuJoCo chooses between the two ways round the "
+    "circle by which lies nearer the sidesite (wrap_circle in its engine_util_misc.c), "
+    "not by the string's history: once the particle's direction from the axis is opposite "
+    "the sidesite, the other way wins, the tendon wraps round the other side and the "
+    "string's length jumps (measured: at the defaults at φ = 3.29 rad, t = 2.75 s, where "
+    "φ + atan((l − Rφ)/R) = 3π/2). The runs stop before it; a run past it says so in its "
+    "notes.",
     "The free length is measured as the tangent from the particle to the circle, "
     "√(x² + y² − R²), and compared with √(l² − 2 R v0 t); the tension error is quoted in "
     "units of the initial tension m v0²/l. Bullet and pymunk have no model: neither has a "
