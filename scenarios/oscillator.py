@@ -363,7 +363,8 @@ def _free_oscillation(run: Measurement) -> str | None:
         return FORCED
     regime = run.reference.regime
     if regime is not exact.DampingRegime.UNDERDAMPED:
-        return f"{regime.value} motion: x crosses 0 at most once, there is nothing periodic"
+        named = "critically damped" if regime is exact.DampingRegime.CRITICAL else "overdamped"
+        return f"{named} motion: x crosses 0 at most once, there is nothing periodic"
     if run.params.x0 == 0 and run.params.v0 == 0:
         return "released at rest at equilibrium: no motion"
     return None
@@ -534,19 +535,19 @@ textbook methods."""
 
 SWEEP_OPTION_SETS = (
     ("mujoco", {}),
-    ("mujoco", {"integrator": "implicitfast"}),
     ("mujoco", {"integrator": "RK4"}),
     ("bullet", {}),
     ("pymunk", {}),
     ("textbook", {}),
-    ("textbook", {"method": "rk4"}),
 )
-"""The resonance curve's option sets: the default profiles, MuJoCo's implicit and
-fourth-order integrators, and textbook RK4 (the drive at each stage's own time)."""
+"""The resonance curve's option sets: the default profiles and MuJoCo's RK4 (its drive is
+held over each step as Euler's is). MuJoCo's implicit integrators and Bullet's rigid body
+give the default profiles' numbers here (the tables show it); the textbook's RK4 runs the
+table cases only, its steps cost most."""
 
-DRIVES = (6.0, 8.0, 9.0, 9.5, 9.7, 9.8, 9.9, 10.0, 10.1, 10.3, 11.0, 12.0, 14.0)
-"""Ω of the resonance curve, rad/s: dense (0.1 rad/s, a tenth of β) around Ω_R ≈ 9.90,
-where the peak is fitted; 6 rad/s leaves two whole drive periods after the transient."""
+DRIVES = (6.0, 8.0, 9.0, 9.5, 9.8, 9.9, 10.0, 10.5, 11.0, 12.0, 14.0)
+"""Ω of the resonance curve, rad/s: 0.1 rad/s apart (a tenth of β) about Ω_R ≈ 9.90, where
+the peak is fitted; 6 rad/s leaves two whole drive periods after the transient."""
 
 
 def _amplitude_of(params: OscillatorParams) -> float:
@@ -581,9 +582,9 @@ class Oscillator(Scenario):
             "periods, against √(ω² − β²); free underdamped motion only",
             _frequency,
             requires=("x", "v"),
-            # The Hermite crossings are exact to ~1e-10 rad/s on exact samples at these
-            # steps (tests); RK4's errors fall below that near dt = 2 ms.
-            convergence_floor=1e-9,
+            # The Hermite crossings give 2e-12 rad/s on exact samples at dt = 2 ms and
+            # 2e-10 at 4 ms (tests); RK4's own error at 2 ms is ~1e-8 rad/s.
+            convergence_floor=1e-11,
             saturation=0.05,
         ),
         ObservableSpec(
@@ -593,7 +594,9 @@ class Oscillator(Scenario):
             "C e^(−βt) exactly), against c/(2m); free underdamped motion only",
             _decay_rate,
             requires=("x",),
-            convergence_floor=1e-9,
+            # The extrema's parabolic vertices give 2e-9 /s on exact samples at dt = 2 ms
+            # (2.5e-8 at 4 ms, tests): RK4's 8e-9 at 2 ms is the last point above it.
+            convergence_floor=3e-9,
             saturation=0.05,
         ),
         ObservableSpec(
@@ -612,10 +615,6 @@ class Oscillator(Scenario):
             _phase_lag,
             kind=Kind.ANGLE,
             requires=("x",),
-            # The transient left in the window (below 1e-4 B) moves the fitted lag by up
-            # to ~1e-4 rad: ten times that is the floor of the order fits.
-            convergence_floor=1e-3,
-            saturation=0.3,
         ),
         ObservableSpec(
             "energy_balance",
@@ -662,9 +661,9 @@ class Oscillator(Scenario):
         return max(initial, steady, np.finfo(float).tiny)
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
-        """Full: the free underdamped and the resonant case, the resonance curve through 13
+        """Full: the free underdamped and the resonant case, the resonance curve through 11
         drives, the three free regimes over time, dt = 2 ms, 12 s each (the transient
-        below 1e-4 B by about 9.5 s), and dt from 8 to 2 ms for the two cases. Quick: the
+        below 1e-4 B by about 9.5 s), and dt from 8 to 2 ms for the free case. Quick: the
         default profiles, three drives about the peak, dt = 4 ms."""
         if quick:
             option_sets = tuple(s for s in OPTION_SETS if not s[1])
@@ -728,7 +727,7 @@ class Oscillator(Scenario):
                 ),
             ),
             dts=dts,
-            convergence_cases=(UNDERDAMPED, RESONANT) if dts else (),
+            convergence_cases=(UNDERDAMPED,) if dts else (),
             notes=NOTES,
         )
 
@@ -757,7 +756,8 @@ NOTES = (
     "gives the window and the fit's residual.",
     "Every engine holds the drive over a step at its value at the step's start (a "
     "zero-order hold), which acts like the drive delayed by half a step: a phase-lag error "
-    "of Ω dt/2 ≈ 0.01 rad at dt = 2 ms that no integrator order removes (MuJoCo's RK4 "
+    f"of Ω dt/2 ≈ {RESONANCE_DRIVE * 2e-3 / 2:.2g} rad at Ω_R and dt = 2 ms that no "
+    "integrator order removes (MuJoCo's RK4 "
     "included). The textbook RK4 evaluates the drive at its stages and is fourth order.",
     "The energy balance integrates the drive's power F ẋ and the damper's c ẋ² by "
     "Simpson's rule on the samples (O(dt⁴)) and compares W − D with the change of "
