@@ -443,3 +443,46 @@ def test_track_contacts_are_frictionless_and_inelastic_in_pymunk():
     piece = next(s for s in space.shapes if isinstance(s, pymunk.Segment))
     assert ball.friction * piece.friction == 0.0 and ball.elasticity * piece.elasticity == 0.0
     assert ball.body.moment == math.inf  # it slides, never turns
+
+
+# --- the oscillator's spring and damper ---------------------------------------------------
+
+
+def test_oscillator_spring_and_damper_read_back_from_mujoco():
+    scenario = SCENARIOS["oscillator"]
+    params = scenario.make_params({"stiffness": 30.0, "damping": 0.7})
+    simulation = ENGINES["mujoco"].open(scenario, params, 1e-3, ENGINES["mujoco"].check_options({}))
+    model = simulation.model
+    assert model.jnt_stiffness[0] == 30.0 and model.dof_damping[0] == 0.7
+    assert model.qpos_spring[0] == 0.0  # springref: the equilibrium at x = 0
+    assert model.nu == 1 and model.actuator_gear[0, 0] == 1.0  # the drive's motor
+
+
+@pytest.mark.parametrize("coordinates", ["reduced", "maximal"])
+def test_oscillator_force_in_bullet_is_the_spring_and_damper(coordinates):
+    # One step from (x0, v0) undriven: m Δv/dt is the force applied, −k x0 − c v0.
+    from mechval.engines.contact import bullet_spring_damper_force
+
+    scenario = SCENARIOS["oscillator"]
+    params = scenario.make_params({"x0": 0.2, "v0": -0.5, "stiffness": 30.0, "damping": 0.7})
+    options = ENGINES["bullet"].check_options({"coordinates": coordinates})
+    with ENGINES["bullet"].open(scenario, params, 1e-3, options) as simulation:
+        rows = [[0.0, 0.0], [0.0, 0.0]]
+        simulation.advance(rows[0])
+        simulation.advance(rows[1])
+    force = params.mass * (rows[1][1] - rows[0][1]) / 1e-3
+    assert force == pytest.approx(bullet_spring_damper_force(30.0, 0.7, 0.2, -0.5), rel=1e-9)
+
+
+def test_oscillator_spring_reads_back_from_pymunk():
+    import pymunk
+
+    from mechval.scenarios.oscillator import build_pymunk
+
+    scenario = SCENARIOS["oscillator"]
+    space = pymunk.Space()
+    build_pymunk(pymunk, space, scenario.make_params({"stiffness": 30.0, "damping": 0.7}), {})
+    (spring,) = space.constraints
+    assert (spring.stiffness, spring.damping, spring.rest_length) == (30.0, 0.7, 0.0)
+    assert spring.a is space.static_body and tuple(spring.anchor_a) == (0.0, 0.0)
+    assert spring.b.moment == math.inf  # the body slides, never turns
