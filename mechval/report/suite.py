@@ -18,7 +18,7 @@ from typing import Any
 from mechval.engines import ENGINES
 from mechval.runner import RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, Scenario, get_scenario
-from mechval.scenarios.plan import ReportPlan, Sweep
+from mechval.scenarios.plan import Case, ReportPlan, Sweep
 
 
 @dataclass(frozen=True)
@@ -137,6 +137,7 @@ class Suite:
         at_dt = [case.params for case in plan.cases]
         if plan.figure_case is not None:
             at_dt.append(plan.figure_case.params)
+        at_dt += [case.params for case in self.series_cases()]
         for option_set in self.option_sets:
             for overrides in at_dt:
                 self._add(planned, option_set, overrides, plan.dt)
@@ -163,21 +164,30 @@ class Suite:
                 options=option_set.options,
             )
 
+    def series_cases(self) -> tuple[Case, ...]:
+        """The cases the time series draw in their own panels, each once, in plan order."""
+        found: list[Case] = []
+        for series in self.plan.time_series:
+            found += [case for case in series.cases if case not in found]
+        return tuple(found)
+
     def keeps_trajectory(self, spec: RunSpec) -> bool:
-        """Whether ``spec`` is a run the figures plot over time (the figure case at plan.dt)."""
-        figure = self.plan.figure_case
+        """Whether ``spec`` is a run the figures plot over time: the figure case or a time
+        series' own case, at plan.dt."""
+        kept = list(self.series_cases())
+        if self.plan.figure_case is not None:
+            kept.append(self.plan.figure_case)
         return (
-            figure is not None
-            and spec.scenario == self.name
+            spec.scenario == self.name
             and spec.dt == self.plan.dt
-            and spec.params_key() == self.key(figure.params)
+            and any(spec.params_key() == self.key(case.params) for case in kept)
         )
 
     def label_of(self, params: Mapping[str, Any]) -> str:
         """How the report names a run's params: its case's label, or the sweep point."""
         key = params_key(params)
         plan = self.plan
-        cases = (*plan.cases, *plan.convergence_cases)
+        cases = (*plan.cases, *plan.convergence_cases, *self.series_cases())
         if plan.figure_case is not None:
             cases += (plan.figure_case,)
         for case in cases:
