@@ -174,6 +174,37 @@ def exact_curve(data: ReportData, sweep: Sweep) -> tuple[np.ndarray, np.ndarray]
     return grid, values
 
 
+def exact_at(data: ReportData, sweep: Sweep, value: float) -> float:
+    """``sweep.exact`` at one value of its param."""
+    return float(sweep.exact(data.scenario.make_params(data.suite.sweep_overrides(sweep, value))))
+
+
+def exact_peak(data: ReportData, sweep: Sweep) -> tuple[float, float] | None:
+    """(param, value) of the largest value of ``sweep.exact`` between the sweep's smallest
+    and largest param: the largest on the fine grid of :func:`exact_curve`, refined by a
+    bounded Brent search between its two grid neighbours (an integer param: the grid's).
+    None without an exact curve or where the largest is at an end of the range."""
+    curve = exact_curve(data, sweep)
+    if curve is None or not np.any(np.isfinite(curve[1])):
+        return None
+    grid, values = curve
+    top = int(np.nanargmax(values))
+    if top in (0, len(grid) - 1):
+        return None
+    fields = {f.name: f for f in dataclasses.fields(data.scenario.params_type)}
+    if fields[sweep.param].metadata.get("integer"):
+        return float(grid[top]), float(values[top])
+    from scipy.optimize import minimize_scalar
+
+    found = minimize_scalar(
+        lambda x: -exact_at(data, sweep, float(x)),
+        bounds=(grid[top - 1], grid[top + 1]),
+        method="bounded",
+        options={"xatol": 1e-12 * max(1.0, abs(grid[top]))},
+    )
+    return float(found.x), -float(found.fun)
+
+
 def sweep_figure(
     data: ReportData,
     sweep: Sweep,
@@ -190,6 +221,11 @@ def sweep_figure(
     curve = exact_curve(data, sweep)
     if curve is not None:
         top.plot(*curve, color="black", linewidth=1.6, label="exact")
+    peak = exact_peak(data, sweep) if sweep.peak else None
+    if peak is not None:
+        top.plot(
+            *peak, linestyle="none", marker="*", color="black", markersize=13, label="exact peak"
+        )
     drawn = []
     references: dict[float, float] = {}
     for option_set in data.suite.sweep_option_sets(sweep):
@@ -271,6 +307,7 @@ def sweep_figure(
     return Figure(
         filename,
         f"{sweep.caption} Top: {'exact curve (black) and ' if curve is not None else ''}"
+        f"{'its peak (star) and ' if peak is not None else ''}"
         f"each option set's measured {spec.name} at dt = {data.plan.dt:g} s. Bottom: its "
         f"{error_name(spec)}{'' if spec.kind is Kind.FLAG else ' on a log axis'}; textbook "
         "methods dashed."
@@ -591,5 +628,71 @@ def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
             else "."
         )
         + f" Engine versions: {data.versions_text()}.",
+        _png(figure, data),
+    )
+
+
+def case_series_figure(data: ReportData, series: TimeSeries, filename: str) -> Figure | None:
+    """The channel of every option set over each of ``series.cases``, one column per case:
+    on top the channel with the exact one (black dotted), below |engine − exact| on a log
+    axis where the plan gives the exact channel. None if no option set measured it."""
+    scenario, plan = data.scenario, data.plan
+    unit = scenario.channel(series.channel).unit
+    style_of = styles(data)
+    rows = 2 if series.exact is not None else 1
+    columns = len(series.cases)
+    figure = MplFigure(figsize=(4.8 * columns + 0.8, 3.3 * rows + 1.5), layout="constrained")
+    axes = figure.subplots(rows, columns, squeeze=False, sharex="col")
+    handles: dict[str, Line2D] = {}
+    grid = plan.dt * np.arange(round(plan.duration / plan.dt) + 1)
+    for column, case in enumerate(series.cases):
+        top = axes[0][column]
+        for option_set in data.option_sets():
+            stored = data.trajectory(option_set, case.params, plan.dt)
+            if stored is None or not stored[1].has(series.channel):
+                continue
+            run, trajectory = stored
+            times, values = trajectory.times, trajectory[series.channel]
+            style = style_of[option_set.key]
+            line_style = {"color": style["color"], "linestyle": style["linestyle"]}
+            (line,) = top.plot(*_envelope(times, values), linewidth=1.1, **line_style)
+            handles.setdefault(option_set.label, line)
+            if series.exact is not None:
+                params = scenario.make_params(run.record.spec.params)
+                exact = np.asarray(series.exact(params, times), dtype=float)
+                difference = np.maximum(np.abs(values - exact), SMALLEST_ERROR)
+                axes[1][column].semilogy(*_envelope(times, difference), linewidth=0.9, **line_style)
+        if series.exact is not None:
+            params = scenario.make_params(case.params)
+            exact = np.asarray(series.exact(params, grid), dtype=float)
+            top.plot(*_envelope(grid, exact), color="black", linestyle=":", linewidth=1.6)
+            bottom = axes[1][column]
+            bottom.set_ylabel(f"|engine − exact| ({unit})")
+            bottom.set_title(f"{case.label}: |engine − exact|", fontsize=10)
+            bottom.grid(alpha=0.3, which="both")
+        top.set_ylabel(f"{series.channel} ({unit})")
+        top.set_title(case.label, fontsize=10)
+        top.grid(alpha=0.3)
+        axes[-1][column].set_xlabel("time t (s)")
+    if not handles:
+        return None
+    legend = list(handles.values())
+    if series.exact is not None:
+        legend.append(Line2D([], [], color="black", linestyle=":", label="exact"))
+    # In the last case's top panel, top right: a figure legend below the panels would sit
+    # on the footer with the engine versions.
+    labels = [*handles, *(["exact"] if series.exact is not None else [])]
+    axes[0][-1].legend(legend, labels, loc="upper right", ncols=2, fontsize=7.5)
+    figure.suptitle(f"{scenario.name}: {series.title}, dt = {plan.dt:g} s", fontsize=13)
+    return Figure(
+        filename,
+        f"{series.caption} One column per case: on top each option set's {series.channel} "
+        "over time"
+        + (
+            " with the exact solution (black dotted); below, |engine − exact| on a log axis."
+            if series.exact is not None
+            else "."
+        )
+        + f" Textbook methods dashed. Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )
