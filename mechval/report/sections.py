@@ -21,6 +21,7 @@ from mechval.report.data import ReportData, error_name, error_of
 from mechval.report.render import Section, Table
 from mechval.report.suite import OptionSet
 from mechval.runner import DIVERGED, OK, STATUSES, RunRecord
+from mechval.scenarios import measure
 from mechval.scenarios.base import Comparison, Kind, ObservableSpec
 from mechval.scenarios.plan import Case, Sweep
 from mechval.store import StoredRun
@@ -157,9 +158,11 @@ def header_section(data: ReportData) -> Section:
             + "; ".join(case.label for case in plan.convergence_cases)
             + "."
         )
+    kept_cases = [c.label for c in (plan.figure_case, *data.suite.series_cases()) if c]
     kept = (
-        f"trajectories are kept for {plan.figure_case.label} at dt = {plan.dt:g} s only"
-        if plan.figure_case is not None
+        f"trajectories are kept for {'; '.join(dict.fromkeys(kept_cases))} at dt = "
+        f"{plan.dt:g} s only"
+        if kept_cases
         else "no trajectory is kept"
     )
     items += [
@@ -218,6 +221,8 @@ def header_section(data: ReportData) -> Section:
     cases = list(plan.cases) + [c for c in plan.convergence_cases if c not in plan.cases]
     if plan.figure_case is not None and plan.figure_case not in cases:
         cases.append(plan.figure_case)
+    series_cases = data.suite.series_cases()
+    cases += [c for c in series_cases if c not in cases]
     cases_table = Table(
         "Cases and their parameters (overrides of the defaults below)",
         ("case", "parameters", "in"),
@@ -230,7 +235,10 @@ def header_section(data: ReportData) -> Section:
                     for role, member in (
                         ("tables", case in plan.cases),
                         ("dt sweep", case in plan.convergence_cases),
-                        ("figures over time", case == plan.figure_case),
+                        (
+                            "figures over time",
+                            case == plan.figure_case or case in series_cases,
+                        ),
                     )
                     if member
                 ),
@@ -455,6 +463,7 @@ def sweep_section(
         ("option set", *(f"{sweep.param} = {v:g}" for v in sweep.values), "why missing"),
         tuple(rows),
     )
+    tables = (table, peak_table(data, sweep)) if sweep.peak else (table,)
     text = [sweep.caption]
     if companion is not None:
         text.append(
@@ -465,12 +474,77 @@ def sweep_section(
     return Section(
         sweep.title,
         tuple(text),
-        tables=(table,),
+        tables=tables,
         figures=(figures.sweep_figure(data, sweep, filename, companion),),
         items=(
             *(f"No point: {line}." for line in missing),
             *(f"Note: {line}." for line in notes),
         ),
+    )
+
+
+def peak_table(data: ReportData, sweep: Sweep) -> Table:
+    """Per option set, the peak of its measured points against the exact curve's, with the
+    errors of both coordinates and the bias the sweep's spacing alone gives.
+
+    The measured peak is the vertex of the parabola through the option set's highest point
+    and its two neighbours in the param (:func:`~mechval.scenarios.measure.sample_peak`);
+    the exact peak is the largest value of ``sweep.exact`` on its fine grid, refined
+    (:func:`~mechval.report.figures.exact_peak`). The same vertex through the exact values
+    at the option set's own points is the sampling bias: the part of the error that denser
+    points would remove, not the engine's.
+    """
+    spec = data.scenario.observable(sweep.observable)
+    exact = figures.exact_peak(data, sweep) if sweep.exact is not None else None
+    rows = []
+    for option_set in data.suite.sweep_option_sets(sweep):
+        xs, measured, _, _ = figures.sweep_points(data, sweep, option_set)
+        found = measure.sample_peak(xs, measured) if len(xs) >= 3 else None
+        if found is None or exact is None:
+            why = (
+                "no exact curve, or its largest value is at an end of the range"
+                if exact is None
+                else "no peak inside the measured points (fewer than three, or the largest "
+                "at an end)"
+            )
+            cells = [format_value(found[0]) if found else NOT_AVAILABLE] + [NOT_AVAILABLE] * 3
+            cells += [format_value(found[1]) if found else NOT_AVAILABLE] + [NOT_AVAILABLE] * 3
+            rows.append((option_set.label, *cells, NOT_AVAILABLE, why))
+            continue
+        cells = []
+        for got, want in zip(found, exact, strict=True):
+            error = abs(got - want)
+            relative = error / abs(want) if want != 0 else None
+            cells += [format_value(got), format_value(want), format_error(error)]
+            cells.append(format_error(relative))
+        biased = measure.sample_peak(xs, [figures.exact_at(data, sweep, x) for x in xs])
+        bias = (
+            NOT_AVAILABLE
+            if biased is None
+            else f"{format_error(abs(biased[0] - exact[0]))} in {sweep.param}, "
+            f"{format_error(abs(biased[1] - exact[1]))} in {spec.name}"
+        )
+        rows.append((option_set.label, *cells, bias, ""))
+    unit = next(p["unit"] for p in data.scenario.params_type.describe() if p["name"] == sweep.param)
+    return Table(
+        f"Peak of {spec.name} against {sweep.param}: the vertex of the parabola through each "
+        "option set's highest point and its two neighbours, against the exact curve's "
+        "largest value (fine grid, refined by a bounded Brent search); sampling bias: the "
+        "same vertex through the exact values at the same points, absolute",
+        (
+            "option set",
+            f"{sweep.param} at peak ({unit})",
+            "exact",
+            "abs error",
+            "rel error",
+            f"peak {spec.name} ({spec.unit})",
+            "exact",
+            "abs error",
+            "rel error",
+            "sampling bias",
+            "why missing",
+        ),
+        tuple(rows),
     )
 
 
@@ -606,8 +680,9 @@ def energy_section(data: ReportData) -> Section | None:
     )
 
 
-def _no_trajectory(data: ReportData, option_set: OptionSet) -> str | None:
-    run = data.run(option_set, data.plan.figure_case.params, data.plan.dt)
+def _no_trajectory(data: ReportData, option_set: OptionSet, case: Case | None = None) -> str | None:
+    case = data.plan.figure_case if case is None else case
+    run = data.run(option_set, case.params, data.plan.dt)
     if run is None:
         return NOT_RUN
     if run.record.status not in (OK, DIVERGED):
@@ -616,26 +691,32 @@ def _no_trajectory(data: ReportData, option_set: OptionSet) -> str | None:
 
 
 def time_series_sections(data: ReportData) -> list[Section]:
-    """One section per time series of the plan."""
+    """One section per time series of the plan: of its own cases, one panel each, or of
+    the figure case (a series without cases and a plan without figure case draw nothing)."""
     plan = data.plan
-    if plan.figure_case is None:  # a time series is of the figure case: nothing to draw
-        return []
     sections = []
     for i, series in enumerate(plan.time_series):
+        if not series.cases and plan.figure_case is None:
+            continue
         filename = _unique(
             f"{series.channel}_vs_time.png", i, [s.channel for s in plan.time_series]
         )
-        figure = figures.time_series_figure(data, series, filename)
+        if series.cases:
+            figure = figures.case_series_figure(data, series, filename)
+        else:
+            figure = figures.time_series_figure(data, series, filename)
         missing = []
-        for option_set in data.option_sets():
-            stored = data.trajectory(option_set, plan.figure_case.params, plan.dt)
-            if stored is None:
-                missing.append(f"{option_set.label}: {_no_trajectory(data, option_set)}")
-            elif not stored[1].has(series.channel):
-                channel = data.scenario.channel(series.channel)
-                missing.append(
-                    f"{option_set.label}: {channel.absent or f'no {series.channel} channel'}"
-                )
+        for case in series.cases or (plan.figure_case,):
+            where = f", {case.label}" if series.cases else ""
+            for option_set in data.option_sets():
+                stored = data.trajectory(option_set, case.params, plan.dt)
+                if stored is None:
+                    reason = _no_trajectory(data, option_set, case)
+                    missing.append(f"{option_set.label}{where}: {reason}")
+                elif not stored[1].has(series.channel):
+                    channel = data.scenario.channel(series.channel)
+                    absent = channel.absent or f"no {series.channel} channel"
+                    missing.append(f"{option_set.label}{where}: {absent}")
         sections.append(
             Section(
                 series.title,
