@@ -523,3 +523,57 @@ def test_cli_scenario_selects(registry, tmp_path, capsys):
         assert {run.record.spec.scenario for run in store.runs()} == {TEST_SCENARIO}
     assert main(["report", "--scenario", "no_such_scenario"]) == 2
     assert "unknown scenario 'no_such_scenario'" in capsys.readouterr().err
+
+
+# --- a sweep's peak, and time series of their own cases (the oscillator's quick plan) ---
+
+
+@pytest.fixture(scope="module")
+def resonance_report(tmp_path_factory):
+    """A quick report of the oscillator: a sweep with ``peak`` set, a time series with
+    three cases of its own."""
+    root = tmp_path_factory.mktemp("resonance")
+    directory = build_report(
+        ["oscillator"], name="peak", db=root / "results.sqlite", out_dir=root / "out", quick=True
+    )
+    return Path(directory) / "oscillator", root / "results.sqlite"
+
+
+def test_sweep_peak_table_gives_each_option_set_against_the_exact_peak(resonance_report):
+    folder, _ = resonance_report
+    markdown = (folder / "README.md").read_text(encoding="utf-8")
+    (caption,) = [name for name in _tables(markdown) if name.startswith("Peak of amplitude")]
+    rows = _tables(markdown)[caption]
+    plan = SCENARIOS["oscillator"].report_plan(quick=True)
+    assert [row[0] for row in rows] == [
+        OptionSet(e, ENGINES[e].check_options(o)).label for e, o in plan.option_sets
+    ]
+    # The exact peak is the refined maximum of B(Ω): Ω_R = √(ω² − 2β²) = √98, B_max =
+    # F0/(2mβ√(ω² − β²)) = 10/(2√99) (PHYSICS.md §7), to the 10 digits printed.
+    for row in rows:
+        assert float(row[2]) == pytest.approx(math.sqrt(98), rel=1e-9)
+        assert float(row[6]) == pytest.approx(10 / (2 * math.sqrt(99)), rel=1e-9)
+        measured, error = float(row[1]), float(row[3])
+        assert error == pytest.approx(abs(measured - math.sqrt(98)), rel=1e-3)
+        assert "in drive" in row[9]  # the sampling bias of the three points
+
+
+def test_time_series_cases_are_kept_and_drawn_in_their_own_panels(resonance_report):
+    folder, db = resonance_report
+    assert (folder / "x_vs_time.png").read_bytes().startswith(PNG_SIGNATURE)
+    suite = Suite.of(SCENARIOS["oscillator"], quick=True)
+    (series,) = suite.plan.time_series
+    assert len(series.cases) == 3
+    with ResultsStore(db) as store:
+        runs = store.runs()
+        for case in series.cases:
+            kept = [
+                run
+                for run in runs
+                if run.record.spec.params_key() == suite.key(case.params)
+                and run.record.spec.dt == suite.plan.dt
+            ]
+            assert len(kept) == len(suite.option_sets)
+            assert all(store.trajectory(run.id) is not None for run in kept)
+    markdown = (folder / "README.md").read_text(encoding="utf-8")
+    assert "One column per case" in _section(markdown, series.title)
