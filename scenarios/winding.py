@@ -167,12 +167,18 @@ def build_textbook(params: WindingParams, options) -> SecondOrderODE:
     """The ODE in φ with the string taut; the particle is on the involute of φ."""
     l, r = params.free_length, params.radius
 
+    # At the wind-up time l − Rφ → 0 and the ODE is singular: a run past it overflows to
+    # inf and NaN, which the runner reports as divergence, so numpy's warnings are muted.
     def acceleration(q, v):
-        return r * v * v / (l - r * q)
+        with np.errstate(all="ignore"):
+            return r * v * v / (l - r * q)
 
     def write_channels(q, v, row):
         phi, phi_dot = q[0], v[0]
         free = l - r * phi
+        if not (math.isfinite(phi) and math.isfinite(phi_dot)):
+            row[:] = math.nan
+            return
         cos, sin = math.cos(phi), math.sin(phi)
         row[X], row[Y] = r * cos - free * sin, r * sin + free * cos
         row[VX], row[VY] = -free * phi_dot * cos, -free * phi_dot * sin
@@ -190,41 +196,51 @@ def build_textbook(params: WindingParams, options) -> SecondOrderODE:
 # --- observables -------------------------------------------------------------------
 
 
-def _flip_note(run: Measurement) -> str:
-    flip = run.reference["flip_time"]
-    if flip is not None and run.trajectory.times[-1] >= flip:
-        return (
+def _compared(run: Measurement) -> tuple[np.ndarray, str]:
+    """The rows before the wind-up time (past it there is no string left, and the exact
+    tension is infinite at it) and what a reader must know about the run's span."""
+    times = run.trajectory.times
+    wind_up, flip = run.reference["wind_up_time"], run.reference["flip_time"]
+    notes = []
+    if flip is not None and times[-1] >= flip:
+        notes.append(
             f"the run passes t = {flip:.4g} s (φ = {run.reference['flip_angle']:.4g} rad), "
             "where MuJoCo's wrap flips"
         )
-    return ""
+    if times[-1] >= wind_up:
+        notes.append(f"compared up to the wind-up time l²/(2 R v0) = {wind_up:.4g} s only")
+    return times < wind_up, "; ".join(notes)
 
 
 def _free_length(run: Measurement) -> Comparison:
+    rows, note = _compared(run)
     t = run.trajectory
     # The tangent from the particle to the circle: the free part of a taut string.
-    free = measure.circle_tangent(t["x"], t["y"], run.params.radius).length
-    error = np.abs(free - motion(run.params, t.times).free_length)
-    return measure.deviation(t.times, error, note=_flip_note(run))
+    free = measure.circle_tangent(t["x"][rows], t["y"][rows], run.params.radius).length
+    error = np.abs(free - motion(run.params, t.times[rows]).free_length)
+    return measure.deviation(t.times[rows], error, note=note)
 
 
 def _tension(run: Measurement) -> Comparison:
-    params, times = run.params, run.trajectory.times
+    rows, note = _compared(run)
+    params, times = run.params, run.trajectory.times[rows]
     initial = params.mass * params.speed**2 / params.free_length
-    error = np.abs(run.trajectory["tension"] - motion(params, times).tension) / initial
-    return measure.deviation(times, error, note=_flip_note(run))
+    error = np.abs(run.trajectory["tension"][rows] - motion(params, times).tension) / initial
+    return measure.deviation(times, error, note=note)
 
 
 def _speed_drift(run: Measurement) -> Comparison:
+    rows, note = _compared(run)
     t = run.trajectory
-    speed = np.hypot(t["vx"], t["vy"])
-    return measure.deviation(t.times, np.abs(speed / run.params.speed - 1.0))
+    speed = np.hypot(t["vx"][rows], t["vy"][rows])
+    return measure.deviation(t.times[rows], np.abs(speed / run.params.speed - 1.0), note=note)
 
 
 def _stretch(run: Measurement) -> Comparison:
+    rows, note = _compared(run)
     t = run.trajectory
-    stretch = np.abs(t["string_length"] - run.params.free_length)
-    return measure.deviation(t.times, stretch, note=_flip_note(run))
+    stretch = np.abs(t["string_length"][rows] - run.params.free_length)
+    return measure.deviation(t.times[rows], stretch, note=note)
 
 
 # --- the report's plan -------------------------------------------------------------
@@ -344,17 +360,12 @@ class Winding(Scenario):
         "not a massless string",
     }
 
-    def check_run(self, params: WindingParams, dt: float, duration: float) -> None:
-        """Refuse a run that reaches the wind-up time, where the exact tension diverges."""
-        wind_up = exact.wind_up_time(params.free_length, params.radius, params.speed)
-        if duration >= wind_up:
-            raise ValueError(
-                f"duration = {duration!r} reaches the wind-up time l²/(2 R v0) = {wind_up:.6g} "
-                "s, where the string is fully wound and the tension infinite: choose a shorter one"
-            )
-
     def reference(self, params: WindingParams, model_info: Mapping[str, float]):
-        return {"flip_angle": flip_angle(params), "flip_time": flip_time(params)}
+        return {
+            "flip_angle": flip_angle(params),
+            "flip_time": flip_time(params),
+            "wind_up_time": exact.wind_up_time(params.free_length, params.radius, params.speed),
+        }
 
     def initial_channels(self, params: WindingParams) -> Mapping[str, float]:
         return {

@@ -138,10 +138,23 @@ def test_bad_params_are_refused_naming_the_field(name, value):
         WINDING.make_params({name: value})
 
 
-def test_a_run_to_the_wind_up_time_is_refused():
-    # l²/(2 R v0) = 5 s at the defaults: the exact tension is infinite there.
-    with pytest.raises(ValueError, match="wind-up time"):
-        make_spec("winding", "textbook", dt=DT, duration=5.0)
+def test_a_run_past_the_wind_up_time_is_compared_up_to_it():
+    # l²/(2 R v0) = 5 s at the defaults: there the string is fully wound, the exact tension
+    # infinite and φ̈ = R φ̇²/(l − Rφ) singular. RK4 at 1 ms reaches the singularity's
+    # neighbourhood and is stopped as diverged (non-finite or energy) or ends with every
+    # observable compared before 5 s.
+    record = execute(
+        make_spec("winding", "textbook", dt=DT, duration=6.0, options={"method": "rk4"})
+    )
+    if record.status == OK:
+        assert "wind-up time" in record.observables["free_length"].note
+    else:
+        assert record.status == "diverged" and record.diverged_at <= 5.0 + DT, record.message
+    mujoco = execute(make_spec("winding", "mujoco", dt=DT, duration=6.0))
+    assert mujoco.status in (OK, "diverged"), mujoco.message
+    if mujoco.status == OK:
+        note = mujoco.observables["free_length"].note
+        assert "wind-up time" in note and "wrap flips" in note
 
 
 def test_flip_angle_solves_its_condition():
