@@ -271,7 +271,9 @@ NOTES = (
     "integrator's.",
     "The Jacobi integral J = ½ m (ẋ² + ż²) + m g z − ½ m ω² x² is the bead's energy in "
     "the rotating frame at the nominal ω; its drift is quoted in units of m g λ A² (the "
-    "release height's potential energy). A bead is judged stable if |x| stays within "
+    "release height's potential energy); a bead that runs away reaches energies of order "
+    "(x/A)² times that scale (x/A ≈ 80 in the unstable case), and its drift grows with "
+    "them. A bead is judged stable if |x| stays within "
     f"{STABLE_BOUND:g} |A| over the run; the exact answer is ω² <= 2λg (at equality every x "
     "is an equilibrium, so a bead released at rest stays put).",
     "Bullet and pymunk have no model: pymunk is two-dimensional, with no rotating frame, "
