@@ -272,7 +272,10 @@ def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
         times = spec.dt * np.arange(n + 1)
         with engine.open(scenario, params, spec.dt, spec.options) as simulation:
             record.model_info = dict(simulation.model_info)
-            last = _step_all(simulation, scenario, params, values, times, record)
+            # A run that overflows is recorded as diverged (the state is judged after each
+            # block): numpy's warnings on the way there would only be noise on stderr.
+            with np.errstate(all="ignore"):
+                last = _step_all(simulation, scenario, params, values, times, record)
     except ScenarioUnsupported as reason:
         record.status, record.message = UNSUPPORTED, str(reason)
     except EngineNotInstalled as missing:

@@ -33,7 +33,10 @@ def engine_cell(data: ReportData, engine: str) -> str:
     counts = data.status_counts(engine)
     total = sum(counts.values())
     if total == 0:
-        return "not in the plan"
+        scenario = data.scenario
+        defaults = ENGINES[engine].default_options()
+        reason = scenario.unsupported_reason(engine, scenario.make_params(), defaults)
+        return f"unsupported: {reason}" if reason else "not in the plan"
     unsupported = sorted(
         {
             run.record.message
@@ -41,8 +44,8 @@ def engine_cell(data: ReportData, engine: str) -> str:
             if run.record.spec.engine == engine and run.record.status == UNSUPPORTED
         }
     )
-    if counts[UNSUPPORTED] == total:
-        return f"unsupported: {'; '.join(unsupported)}"
+    if counts[UNSUPPORTED] == total and len(unsupported) == 1:
+        return f"unsupported: {unsupported[0]}"
     parts = [", ".join(f"{counts[status]} {status}" for status in STATUSES if counts[status])]
     option_set = headline_option_set(data, engine)
     if option_set is not None and data.scenario.observables and data.plan.cases:
@@ -55,7 +58,10 @@ def engine_cell(data: ReportData, engine: str) -> str:
         else:
             parts.append(f"headline ({option_set.label}) {NOT_AVAILABLE}: {reason}")
     if unsupported:
-        parts.append(f"unsupported: {'; '.join(unsupported)}")
+        # One reason per distinct case would repeat itself (a heading each, say): the first,
+        # and how many more the scenario's page lists.
+        more = f" (and {len(unsupported) - 1} more on its page)" if len(unsupported) > 1 else ""
+        parts.append(f"unsupported: {unsupported[0]}{more}")
     return "; ".join(parts)
 
 
