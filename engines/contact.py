@@ -40,16 +40,6 @@ def incline_gravity(angle: float, g: float) -> tuple[float, float, float]:
     return (g * math.sin(angle), 0.0, -g * math.cos(angle))
 
 
-def mujoco_resting_solref(timeconst: float, stiffness: float | None) -> tuple[float, float]:
-    """MuJoCo ``solref`` of a contact that does not bounce (a block resting or sliding on a
-    plane): critically damped. Positive form (timeconst, dampratio 1); with ``stiffness``
-    k the negative form (−k, −2√k), the critical damping of MuJoCo's reference
-    acceleration −b v − k x."""
-    if stiffness is None:
-        return (timeconst, 1.0)
-    return (-stiffness, -2.0 * math.sqrt(stiffness))
-
-
 def mujoco_restitution_solref(
     restitution: float, *, timeconst: float, stiffness: float | None = None
 ) -> tuple[float, float]:

@@ -79,8 +79,9 @@ def block_mujoco(block: Block, options) -> MujocoModel:
     site box encloses the geom, the sum of its contacts' normal forces (mj_contactForce)."""
     hx, hy, hz = HALF_SIZE
     moving, ground = contact.mujoco_sliding_friction_pair(block.friction)
-    solref = contact.mujoco_resting_solref(
-        options["contact_timeconst"], options["contact_stiffness"]
+    # A block that must not bounce: restitution 0, the critically damped contact.
+    solref = contact.mujoco_restitution_solref(
+        0.0, timeconst=options["contact_timeconst"], stiffness=options["contact_stiffness"]
     )
     solref_text = f"{solref[0]!r} {solref[1]!r}"
     gx, gy, gz = block.gravity

@@ -379,7 +379,9 @@ def _track_info(track: Track) -> dict[str, float]:
 
 def mujoco_solref(options: Mapping[str, Any]) -> tuple[float, float]:
     """The track's contact solref from the MuJoCo options (restitution 0)."""
-    return contact.mujoco_resting_solref(options["contact_timeconst"], options["contact_stiffness"])
+    return contact.mujoco_restitution_solref(
+        0.0, timeconst=options["contact_timeconst"], stiffness=options["contact_stiffness"]
+    )
 
 
 def build_mujoco_ball(release: Release, options: Mapping[str, Any]) -> MujocoModel:
