@@ -140,6 +140,7 @@ class WorkerPool:
         self._context = multiprocessing.get_context()
         self._queue: deque[tuple[int, tuple]] = deque()
         self._workers: list[_Worker] = []
+        self._submitted = 0
 
     def __enter__(self) -> WorkerPool:
         return self
@@ -154,8 +155,9 @@ class WorkerPool:
 
     def submit(self, tasks: Iterable[tuple]) -> None:
         """Queue tasks (argument tuples); their outcomes carry their index in this order."""
-        start = len(self._queue)
-        self._queue.extend((start + i, args) for i, args in enumerate(tasks))
+        for args in tasks:  # numbered across calls, so that indices never repeat
+            self._queue.append((self._submitted, args))
+            self._submitted += 1
         self._dispatch()
 
     def outcomes(self, timeout: float | None = None) -> list[Outcome]:
