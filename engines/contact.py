@@ -93,6 +93,24 @@ def mujoco_restitution_solref(
     return (timeconst, damping_ratio)
 
 
+DEFAULT_IMPEDANCE = 0.95
+"""d_max of MuJoCo's default solimp (0.9, 0.95, 0.001): the impedance of a contact pressed
+past its width, which every contact here is."""
+
+
+def mujoco_contact_frequency(
+    solref: tuple[float, float], impedance: float = DEFAULT_IMPEDANCE
+) -> float:
+    """Natural angular frequency of a MuJoCo contact with this ``solref``, rad/s: √(d k) of
+    its acceleration d(−b v − k x) at impedance d = d_max. MuJoCo builds k = 1/(d_max²
+    timeconst² ζ²) from the positive form (timeconst, ζ) and k = stiffness/d_max² from the
+    negative form (−stiffness, −damping), so d k is 1/(timeconst ζ)²/d_max or
+    stiffness/d_max (tests/test_engine_mapping.py reads k and d back from MuJoCo)."""
+    first, second = solref
+    nominal = 1.0 / (first * second) if first > 0 else math.sqrt(-first)
+    return nominal / math.sqrt(impedance)
+
+
 def mujoco_condim(friction: float) -> int:
     """MuJoCo contact dimensionality for sliding friction μ: 3 (normal and two tangents),
     or 1 (frictionless) at μ = 0, which MuJoCo's cone would otherwise floor at mjMINMU."""

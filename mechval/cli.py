@@ -213,6 +213,9 @@ def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
                 f"--option {engine}.* is for engine {engine!r}, which is not selected "
                 f"(engines: {', '.join(engines)})"
             )
+    # The same time step twice ("0.01 1e-2") would run, and store, the same run twice:
+    # refused before any run is checked (a bad dt is make_spec's to name).
+    _no_duplicates([repr(_number_or_text(dt)) for dt in args.dt], "--dt")
     specs = []
     for scenario in scenarios:
         for engine in engines:
@@ -227,13 +230,14 @@ def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
                         options=options.get(engine),
                     )
                 )
-    # The same time step twice ("0.01 1e-2") would run, and store, the same run twice.
-    first = specs[0]
-    _no_duplicates(
-        [f"{s.dt!r}" for s in specs if (s.scenario, s.engine) == (first.scenario, first.engine)],
-        "--dt",
-    )
     return specs
+
+
+def _number_or_text(value: str) -> float | str:
+    try:
+        return float(value)
+    except ValueError:
+        return value
 
 
 def _format_error(value: float | None) -> str:

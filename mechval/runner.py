@@ -130,14 +130,15 @@ def make_spec(
     if dt > duration:
         raise ValueError(f"dt = {dt!r} is larger than the duration {duration!r}")
     n_steps = _check_steps(dt, duration)
-    chosen.check_run(resolved_params, dt, duration)
+    resolved_options = chosen_engine.check_options(options)
+    chosen.check_run(resolved_params, dt, duration, chosen_engine.name, resolved_options)
     return RunSpec(
         scenario=chosen.name,
         engine=chosen_engine.name,
         params=resolved_params.as_dict(),
         dt=dt,
         duration=n_steps * dt,  # what the run simulates: a whole number of steps
-        options=chosen_engine.check_options(options),
+        options=resolved_options,
     )
 
 

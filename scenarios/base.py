@@ -326,8 +326,17 @@ class Scenario(ABC):
             raise ScenarioUnsupported(f"scenario {self.name!r} has no model for engine {engine!r}")
         return self.builders[engine]
 
-    def check_run(self, params: ScenarioParams, dt: float, duration: float) -> None:
-        """Scenario-specific checks of a run's time step and duration (none by default)."""
+    def check_run(
+        self,
+        params: ScenarioParams,
+        dt: float,
+        duration: float,
+        engine: str,
+        options: Mapping[str, Any],
+    ) -> None:
+        """Scenario-specific checks of a run before any engine is built (none by default):
+        raise ValueError naming the field and value where ``dt`` cannot resolve what the
+        model with these options must resolve (a contact's oscillation, say)."""
         return None
 
     @abstractmethod

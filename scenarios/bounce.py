@@ -26,6 +26,7 @@ import numpy as np
 
 from mechval.analytic import contact as exact
 from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
+from mechval.engines.contact import mujoco_contact_frequency as contact_frequency
 from mechval.engines.contact import mujoco_restitution_solref, product_pair
 from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
@@ -276,6 +277,11 @@ class ExactBounce:
         return np.asarray(exact.bounce_trajectory(times, p.height, p.restitution, g=p.g).z)
 
 
+MIN_CONTACT_STEPS = 4
+"""Steps a MuJoCo contact's half period π/ω must span for semi-implicit Euler to resolve
+it (ω dt ≤ π/4; its stability limit is ω dt < 2, its accuracy goes well before that)."""
+
+
 class Bounces(NamedTuple):
     """The bounces of a run that are compared: those well above the contact's own size."""
 
@@ -321,9 +327,16 @@ def _restitution(run: Measurement) -> Comparison:
     if len(counted.landings) == 0:
         return Comparison.unavailable("the run ends before the first impact")
     if not counted.apexes:
-        return measure.relative(
-            0.0, params.restitution, note=f"no rebound rose to {counted.floor:.3g} m"
+        # No apex to count: the highest the ball rose after its first impact still bounds
+        # what its restitution can be, e ≤ √(h_after/h).
+        times, height = run.trajectory.times, run.trajectory["height"]
+        after = height[times > counted.landings[0]]
+        highest = max(0.0, float(np.max(after))) if after.size else 0.0
+        note = (
+            f"no rebound rose to {counted.floor:.3g} m (the counting floor); the highest point "
+            f"after the first impact, {highest:.3g} m, bounds e from above: an upper bound only"
         )
+        return measure.relative(math.sqrt(highest / params.height), params.restitution, note=note)
     heights = np.array([params.height, *(apex.value for apex in counted.apexes)])
     ratios = np.sqrt(heights[1:] / heights[:-1])
     note = (
@@ -477,6 +490,27 @@ class Bounce(Scenario):
         "textbook": "an impact is no smooth ODE in generalised coordinates: the velocity "
         "jumps at each bounce (a penalty spring would be a different, soft model)"
     }
+
+    def check_run(self, params, dt, duration, engine, options) -> None:
+        """Refuse a MuJoCo contact the step cannot resolve: the positive solref form's
+        stiffness grows as 1/ζ², so e near 1 makes a contact of a few steps or less, which
+        semi-implicit Euler gets wrong or blows up with (e = 0.99 at dt = 0.25 ms measured
+        e = 4.8): the contact's half period π/ω must span MIN_CONTACT_STEPS steps."""
+        if engine != "mujoco":
+            return
+        solref = mujoco_restitution_solref(
+            params.restitution,
+            timeconst=options["contact_timeconst"],
+            stiffness=options["contact_stiffness"],
+        )
+        steps = math.pi / (contact_frequency(solref) * dt)
+        if steps < MIN_CONTACT_STEPS:
+            raise ValueError(
+                f"dt = {dt!r} resolves MuJoCo's contact at restitution = {params.restitution!r} "
+                f"in {steps:.2g} steps (solref {solref[0]:.4g} {solref[1]:.4g}; at least "
+                f"{MIN_CONTACT_STEPS} needed): take a smaller dt, a larger "
+                "mujoco.contact_timeconst or set mujoco.contact_stiffness"
+            )
 
     def reference(self, params: BounceParams, model_info: Mapping[str, float]) -> ExactBounce:
         return ExactBounce(params)

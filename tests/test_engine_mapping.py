@@ -7,7 +7,7 @@ import pybullet as p
 import pymunk
 import pytest
 
-from mechval.engines import ENGINES
+from mechval.engines import ENGINES, contact
 from mechval.runner import execute, make_spec
 from mechval.scenarios import SCENARIOS, bounce, loop
 from mechval.scenarios.pendulum import (
@@ -486,3 +486,28 @@ def test_oscillator_spring_reads_back_from_pymunk():
     assert (spring.stiffness, spring.damping, spring.rest_length) == (30.0, 0.7, 0.0)
     assert spring.a is space.static_body and tuple(spring.anchor_a) == (0.0, 0.0)
     assert spring.b.moment == math.inf  # the body slides, never turns
+
+
+@pytest.mark.parametrize(
+    ("restitution", "stiffness"), [(0.8, None), (0.0, None), (0.8, 1e5), (1.0, None)]
+)
+def test_mujoco_contact_frequency_is_the_built_contacts(restitution, stiffness):
+    # The frequency the bounce's step check uses, against MuJoCo's own stiffness K of the
+    # built contact (efc_KBIP at full impedance: d = d_max, here solimp's default 0.95).
+    solref = contact.mujoco_restitution_solref(restitution, timeconst=0.02, stiffness=stiffness)
+    xml = f"""
+<mujoco><worldbody>
+  <geom type="plane" size="1 1 1" solref="{solref[0]!r} {solref[1]!r}" solimp="0.95 0.95 0.001"/>
+  <body pos="0 0 0.099"><joint type="slide" axis="0 0 1"/>
+    <geom type="sphere" size="0.1" mass="1" solref="{solref[0]!r} {solref[1]!r}"
+          solimp="0.95 0.95 0.001"/></body>
+</worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    k_built, _, impedance, _ = data.efc_KBIP[0]
+    # MuJoCo's contact accelerates at d·(−b v − k x): its stiffness is d·k.
+    assert impedance == pytest.approx(0.95, rel=1e-12)
+    assert math.sqrt(impedance * k_built) == pytest.approx(
+        contact.mujoco_contact_frequency(solref), rel=1e-9
+    )

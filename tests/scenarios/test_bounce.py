@@ -43,7 +43,7 @@ def test_observables_of_exact_samples_are_exact(restitution, dt):
     if restitution > 0:
         assert observables["restitution"].rel_error < 1e-12
         assert observables["rebound_height"].rel_error < 1e-11
-    else:  # no rebound: measured 0 against 0; no apex to compare
+    else:  # no rebound: it never rises again, e ≤ √(0/h) = 0 measured; no apex to compare
         assert observables["restitution"].measured == 0.0
         assert observables["rebound_height"].measured is None
     assert observables["impact_times"].measured < 1e-12
@@ -185,7 +185,12 @@ def test_bullet_defaults_lose_the_bounce():
     # contact ERP its own): the speculative contact stops the ball before it touches, and
     # no restitution is applied to it: the ball does not rebound measurably even at e = 1.
     observables = run("bullet", 1.0)
-    assert observables["restitution"].measured < 0.5
+    # No apex clears the counting floor: the ball ends resting 0.66 mm above the plane
+    # (Bullet's speculative contact holds it off) and never rises again, so the highest
+    # point after the impact bounds e by √(0.66e-3 m / 1 m) ≈ 0.026; 0.05 leaves room for
+    # that resting gap to double, far below any rebound.
+    assert observables["restitution"].measured < 0.05
+    assert "upper bound" in observables["restitution"].note
 
 
 def test_bullet_contact_erp_adds_energy():
@@ -233,3 +238,22 @@ def test_bad_params_are_refused_naming_the_field(name, value):
 def test_textbook_is_unsupported_with_a_reason():
     record = execute(make_spec("bounce", "textbook", dt=1e-3, duration=0.1))
     assert record.status == "unsupported" and "impact" in record.message
+
+
+def test_a_mujoco_contact_the_step_cannot_resolve_is_refused():
+    # e = 0.99 in the positive solref form at timeconst 0.02 s: ζ = 0.0032, ω = 1/(tc ζ √d_max)
+    # ≈ 1.6e4 rad/s, a half period of 0.78 steps at dt = 0.25 ms (it ran "ok" at e = 4.8).
+    with pytest.raises(ValueError, match=r"dt = 0.00025 .* restitution = 0.99 .* 0.78 steps"):
+        make_spec("bounce", "mujoco", dt=DT, duration=1.0, params={"restitution": 0.99})
+    # e = 0.9: ζ = 0.034, ω ≈ 1.5e3 rad/s, 8.2 steps: accepted (it measures 0.908).
+    make_spec("bounce", "mujoco", dt=DT, duration=1.0, params={"restitution": 0.9})
+    # The other engines and the stiffness form (ω = √(k/d_max) = 324 rad/s) are not refused.
+    make_spec("bounce", "bullet", dt=DT, duration=1.0, params={"restitution": 0.99})
+    make_spec(
+        "bounce",
+        "mujoco",
+        dt=DT,
+        duration=1.0,
+        params={"restitution": 0.99},
+        options={"contact_stiffness": 1e5},
+    )
