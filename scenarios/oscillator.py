@@ -705,9 +705,13 @@ class Oscillator(Scenario):
                     title="Resonance curve: phase lag against drive frequency",
                     caption=(
                         "The lag δ(Ω) of the response behind the drive rises from 0 through "
-                        "π/2 at Ω = ω to π. A drive held constant over each step at its "
-                        "value at the step's start acts half a step late: a lag of Ω dt/2 "
-                        "in every engine, whatever its integrator's order."
+                        "π/2 at Ω = ω to π. Each engine's lag error is that of its "
+                        "one-step map (measured at Ω_R, dt = 2 ms, Ω dt/2 = 0.0099): the "
+                        "drive held over each step at its value at the step's start lags "
+                        "by +Ω dt/2 (MuJoCo RK4 +0.0099, Euler +0.0097, its implicit "
+                        "damper); the symplectic-Euler position update after the kick "
+                        "adds −Ω dt (Bullet, textbook: −0.0099); Chipmunk moves before it "
+                        "kicks: +3Ω dt/2 (pymunk +0.0297)."
                     ),
                     exact=_phase_lag_of,
                     **sweep,
@@ -755,10 +759,17 @@ NOTES = (
     "9.5 s here); errors in B or δ below about that fraction are not resolved. Every note "
     "gives the window and the fit's residual.",
     "Every engine holds the drive over a step at its value at the step's start (a "
-    "zero-order hold), which acts like the drive delayed by half a step: a phase-lag error "
-    f"of Ω dt/2 ≈ {RESONANCE_DRIVE * 2e-3 / 2:.2g} rad at Ω_R and dt = 2 ms that no "
-    "integrator order removes (MuJoCo's RK4 "
-    "included). The textbook RK4 evaluates the drive at its stages and is fourth order.",
+    "zero-order hold), which acts like the drive delayed by half a step: +Ω dt/2 "
+    f"≈ {RESONANCE_DRIVE * 2e-3 / 2:.2g} rad at Ω_R and dt = 2 ms that no integrator "
+    "order removes. Only MuJoCo's RK4 shows the pure hold (measured +0.00991); its Euler "
+    "adds the implicit damper's small shift (+0.00966). A symplectic-Euler step moves the "
+    "position with the new velocity, which leads by a further Ω dt: Bullet and the "
+    "textbook symplectic Euler lag by −Ω dt/2 in all (measured −0.00994). Chipmunk moves "
+    "the body first and then kicks it at the new position, a further +Ω dt: +3Ω dt/2 in "
+    "all (measured +0.0297). Each of these is the lag of the engine's one-step map, "
+    "derived from its step as written and checked against the runs (the test's _map); "
+    "the measured values are those of the resonant case at 12 s. The textbook RK4 "
+    "evaluates the drive at its stages and is fourth order.",
     "The energy balance integrates the drive's power F ẋ and the damper's c ẋ² by "
     "Simpson's rule on the samples (O(dt⁴)) and compares W − D with the change of "
     "½mẋ² + ½kx²: an engine whose own dissipation or work differs from the damper's and "

@@ -146,7 +146,15 @@ def test_free_frequency_and_decay_are_those_of_the_engine_map(engine, options):
     if engine in ("bullet", "textbook", "mujoco"):
         # First order: the effective β is β(1 ± βh), 2e-3 off, and reported as such.
         assert observables["decay_rate"].rel_error == pytest.approx(2e-3, rel=0.01)
-        assert observables["frequency"].rel_error > 5e-4
+        # The frequency's signed error is the map's: +1.009e-3 (Bullet, textbook), −0.971e-3
+        # (MuJoCo), to 1% of itself (the error, not the frequency).
+        frequency = observables["frequency"]
+        signed = (frequency.measured - frequency.reference) / frequency.reference
+        expected = {"bullet": 1.009e-3, "textbook": 1.009e-3, "mujoco": -0.971e-3}[engine]
+        assert signed == pytest.approx(expected, rel=0.01)
+        assert signed == pytest.approx(
+            (predicted_frequency - frequency.reference) / frequency.reference, rel=0.01
+        )
 
 
 @pytest.mark.parametrize(("engine", "options"), ENGINES, ids=[e for e, _ in ENGINES])
@@ -164,9 +172,19 @@ def test_steady_amplitude_and_lag_are_those_of_the_engine_map(engine, options):
     assert observables["phase_lag"].measured == pytest.approx(
         -np.angle(response), abs=2 * STEADY_RESOLUTION
     )
-    # The held drive lags by about Ω h/2 ≈ 0.0099 rad whatever the order: measured.
-    if engine != "pymunk":
-        assert observables["phase_lag"].abs_error == pytest.approx(params.drive * DT / 2, rel=0.05)
+    # The signed lag error (measured − exact) is the map's, in multiples of Ω h: the held
+    # drive +1/2 (MuJoCo RK4 exactly; MuJoCo Euler's implicit damper moves it to 0.487);
+    # the symplectic-Euler position update after the kick −1 more (Bullet, textbook);
+    # Chipmunk's move-first step +1 more (pymunk, +3/2). Measured at 2 ms: +0.00966,
+    # +0.00991, −0.00994, +0.0297, −0.00994. The map's signed prediction to the fit's
+    # resolution; the multiple to 5% (MuJoCo Euler's 0.487 is 2.6% off 1/2).
+    lag = observables["phase_lag"]
+    predicted = -np.angle(response) - lag.reference
+    assert lag.measured - lag.reference == pytest.approx(predicted, abs=2 * STEADY_RESOLUTION)
+    multiple = {"mujoco": 0.5, "mujoco RK4": 0.5, "bullet": -0.5, "textbook": -0.5, "pymunk": 1.5}
+    assert lag.measured - lag.reference == pytest.approx(
+        multiple[engine] * params.drive * DT, rel=0.05
+    )
 
 
 def test_textbook_rk4_is_fourth_order_through_the_drive():
