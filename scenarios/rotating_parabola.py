@@ -43,8 +43,9 @@ X, Z, X_DOT, Z_DOT, OFF_CURVE, RATE = range(6)
 
 ROTOR_INERTIA_RATIO = 1e8
 """The rotor's moment of inertia over m A²: the bead's angular momentum m x² ω changes
-the rate by this ratio's inverse, 1e-8 of ω (measured: 1.1e-8 at the check point), far
-below every error here, while the mass matrix (1e8 against 1) stays well conditioned."""
+the rate by this ratio's inverse, 1e-8 of ω (measured at the check point over a 5 s run at
+dt = 1 ms: 9.90e-9 with the default equality, 9.98e-9 with the stiff one), far below every
+error here, while the mass matrix (1e8 against 1) stays well conditioned."""
 
 STABLE_BOUND = 2.0
 """A run counts as stable if |x| stays within this many amplitudes: the exact stable
@@ -208,14 +209,14 @@ def _constraint_violation(run: Measurement) -> Comparison:
 def _jacobi_drift(run: Measurement) -> Comparison:
     t = run.trajectory
     j = jacobi(run.params, t["x"], t["z"], t["x_dot"], t["z_dot"])
-    drift = measure.largest_drift(j, run.reference["jacobi"], run.scenario.energy_scale(run.params))
-    return Comparison.of(drift, 0.0, kind=Kind.DEVIATION)
+    scale = run.scenario.energy_scale(run.params)
+    return measure.deviation(t.times, np.abs(j - run.reference["jacobi"]) / scale)
 
 
 def _rate_variation(run: Measurement) -> Comparison:
     rate = run.trajectory["rate"]
     if run.params.omega == 0:
-        return Comparison.of(float(np.max(np.abs(rate))), 0.0, kind=Kind.DEVIATION)
+        return measure.deviation(run.trajectory.times, np.abs(rate))
     return measure.deviation(run.trajectory.times, np.abs(rate / run.params.omega - 1.0))
 
 
@@ -234,7 +235,10 @@ UNSTABLE = Case("ω = 5 > ω_c, A = 0.1", {**PHYSICS, "omega": 5.0, "amplitude":
 STIFF_EQUALITY = {"equality_solref_timeconst": 0.002, "equality_impedance": 0.9999}
 """MuJoCo's equality at 2 dt (1 ms steps) and an impedance of 0.9999: at the check point
 the period error falls from 4.3e-3 to 6e-5 (the impedance, not the time constant, sets
-it: timeconst 5 ms alone doubled the error) and |z − λx²| from 4e-3 m to 2e-5 m."""
+it: timeconst 5 ms alone doubled the error) and |z − λx²| from 4e-3 m to 2e-5 m. With the
+default equality the integrator matters too: implicitfast at 1 ms gives 1.6e-5, below
+the stiff equality's 6.4e-5 (under Euler), though its bead still leaves the curve by
+3.9 mm."""
 
 OPTION_SETS = (
     ("mujoco", {}),
@@ -267,8 +271,13 @@ NOTES = (
     "by a few parts in a thousand, set by the impedance below 1 more than by the time "
     "constant. The stiff option set (timeconst 2 dt, impedance 0.9999) is the adapter's "
     "equality_solref_timeconst and equality_impedance, applied to every equality. "
-    "MuJoCo's period error does not fall with dt: it is the soft equality's, not the "
-    "integrator's.",
+    "MuJoCo's period error depends on the integrator as well as on the soft equality "
+    "(measured at the check point, default solref, dt = 4 / 2 / 1 ms): Euler 1.8e-3 / "
+    "2.8e-3 / 4.3e-3 and RK4 3.5e-3 / 4.6e-3 / 5.0e-3, growing as dt falls; implicit and "
+    "implicitfast 1.3e-4 / 1.1e-4 / 1.6e-5, which at 1 ms is below the stiff equality's "
+    "6.4e-5. The bead leaves the curve by 3.4 to 4.3 mm in every one of these runs: the "
+    "soft equality's violation barely depends on the integrator, its effect on the "
+    "period does.",
     "The Jacobi integral J = ½ m (ẋ² + ż²) + m g z − ½ m ω² x² is the bead's energy in "
     "the rotating frame at the nominal ω; its drift is quoted in units of m g λ A² (the "
     "release height's potential energy); a bead that runs away reaches energies of order "

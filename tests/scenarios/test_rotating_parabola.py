@@ -122,7 +122,7 @@ def _run(engine, options=None, dt=DT, **params):
 
 
 # Bands per model at the check point, dt = 1 ms (measured: see the comment of each).
-# MuJoCo default: the soft equality (solref 0.02 s, solimp 0.9 .. 0.95) applies only part
+# MuJoCo default (Euler): the soft equality (solref 0.02 s, solimp 0.9 .. 0.95) applies part
 # of the constraint force, so the bead lags: period long by 4.3e-3, |z − λx²| up to 4.0e-3
 # m, Jacobi integral up 1.7e-2 m g λ A². Stiff equality: 6.4e-5, 1.8e-5 m, 1.3e-3.
 # The bands bracket each measured value within a factor 2 either way: the inaccuracy of
@@ -144,6 +144,16 @@ def test_mujoco_bead_within_its_measured_band(engine, options, period, violation
     # The rotor (1e8 m A²) holds ω to the ratio of the bead's m x² to its inertia: 1e-8.
     assert observables["rate_variation"].measured < 3e-8
     assert observables["stable"].abs_error == 0.0
+
+
+def test_mujoco_implicitfast_period_error_at_its_measured_band():
+    # Default (soft) equality, implicitfast at 1 ms: period error 1.6e-5 (1.595e-5), below
+    # the stiff equality's 6.4e-5 under Euler, while the bead still leaves the curve by
+    # 3.9 mm. Band: within a factor 2 of the measured value either way, as the others, so
+    # that the integrator's share of the soft equality's error stays measured.
+    observables = _run("mujoco", {"integrator": "implicitfast"}).observables
+    assert 8e-6 < observables["period"].rel_error < 3.2e-5
+    assert 2e-3 < observables["constraint_violation"].measured < 8e-3
 
 
 # Textbook at dt = 1 ms, measured period errors (and at 2 ms, for the order): symplectic
