@@ -3,7 +3,8 @@
 The pieces are laid (:mod:`mechval.scenarios.tracks`) so that the ball's centre runs on
 the polygon inscribed in the cycloid x = R(ψ + sin ψ), z = R(1 − cos ψ), |ψ| < π, its
 vertices equally spaced in ψ over the whole arch (so every junction turns the tangent
-by the same π/N). On the smooth cycloid s = 4R sin(ψ/2), s̈ = −(g/4R) s and the period
+by about π/N: 0.889 π/N at the end corners, 0.9999 π/N in the middle at N = 101; exactly
+π/N only for the circle). On the smooth cycloid s = 4R sin(ψ/2), s̈ = −(g/4R) s and the period
 is 4π√(R/g) for every amplitude: what an engine's period differs by is the faceting
 and its contact handling.
 """

@@ -388,15 +388,16 @@ def build_mujoco_ball(release: Release, options: Mapping[str, Any]) -> MujocoMod
     """A sphere on slide joints x and z among the box pieces; contact force from a touch
     sensor on a site enclosing the ball (the sum of its contacts' normal forces)."""
     track, r = release.track, release.track.ball_radius
+    solref = mujoco_solref(options)
     xml = f"""<mujoco model="ball_on_track">
   <option gravity="0 0 {-release.g!r}"/>
   <worldbody>
-    {mujoco_track_geoms(track, mujoco_solref(options))}
+    {mujoco_track_geoms(track, solref)}
     <body name="ball">
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="z" type="slide" axis="0 0 1"/>
       <geom type="sphere" size="{r!r}" mass="{MASS!r}" condim="1"
-            solref="{mujoco_solref(options)[0]!r} {mujoco_solref(options)[1]!r}"/>
+            solref="{solref[0]!r} {solref[1]!r}"/>
       <site name="ball" size="{1.5 * r!r}"/>
     </body>
   </worldbody>
@@ -643,7 +644,8 @@ CHANNELS = (
         "total normal force of the track on the ball, from the engine's own contacts "
         "(MuJoCo: a touch sensor on a site enclosing the ball, of the state before the "
         "step; Bullet: getContactPoints' normalForce summed after the step; pymunk: the "
-        "ball's arbiters' total_impulse summed after the step, over dt)",
+        "magnitude of the ball's arbiters' total_impulse vectors summed after the step, "
+        "over dt: the resultant of normal and friction parts, not a sum of normal forces)",
         absent="the textbook ODE is on the smooth curve in its own coordinate: no contact",
     ),
 )
@@ -816,16 +818,19 @@ NOTES = (
     "the ball's radius. The period's reference is the smooth curve's; the note beside "
     "each period gives the rigid faceted track's exact period, which shows how much of "
     "the error is the faceting and how much the engine's contact.",
-    "Every junction turns the track by δ = π/N. A rigid ball that keeps sliding "
+    "Every junction turns the track by about δ = π/N (exactly for the circle; the "
+    "cycloid's vertices, equally spaced in ψ, turn it by 0.889 π/N at the end corners "
+    "and 0.9999 π/N in the middle at N = 101). A rigid ball that keeps sliding "
     "(restitution 0, each engine's default) loses the velocity component normal to the "
     "new piece there, the fraction sin²δ of its kinetic energy; the energy_loss "
     "reference is this rigid faceted model solved exactly (uniform acceleration on each "
     "chord, v → v cos δ at each corner). It falls as 1/N. With restitution 1 the ball "
     "would hop at every corner instead: no longer a ball on a curve.",
-    "MuJoCo's soft contact lets the ball sink into the pieces (about g·timeconst² at "
-    "its default timeconst 0.02 s) and rounds each corner; pymunk's default collision "
-    "slop lets it sink up to 0.1 m; the textbook integrators solve the ODE on the "
-    "smooth curve, not the pieces: their loss is their own drift.",
+    "MuJoCo's soft contact lets the ball sink into the pieces (0.37 mm at its default "
+    "timeconst 0.02 s, 4.4 µm at 0.002 s: measured, the 1 kg ball of radius 0.02 m at rest "
+    "on a box, solref (timeconst, 1), the same at dt 1 and 2 ms) and rounds each corner; "
+    "pymunk's default collision slop lets it sink up to 0.1 m; the textbook integrators "
+    "solve the ODE on the smooth curve, not the pieces: their loss is their own drift.",
 )
 
 
@@ -869,7 +874,7 @@ def track_plan(spec: PlanSpec, *, quick: bool = False) -> ReportPlan:
         pieces,
         title="Energy lost per period against the number of pieces",
         caption=(
-            "Each junction costs the sliding ball the fraction sin²(π/N) of its kinetic "
+            "Each junction costs the sliding ball about the fraction sin²(π/N) of its kinetic "
             "energy, so the loss per period falls as 1/N; the points without error bars "
             "are the rigid faceted track's exact loss. Soft contacts (MuJoCo's default) "
             "lose more at the corners than the rigid model, stiffer ones approach it."

@@ -46,26 +46,28 @@ def test_observables_of_exact_samples_are_exact(theta0):
     assert abs(result["energy_loss"].measured) < 1e-13
 
 
-# (options, period band, energy-loss band relative to the rigid faceted track), at the
-# plan's main case and dt = 1 ms. The rigid faceted track itself is 2.6e-3 short of the
-# pendulum (its junction losses shrink the swing, and a smaller swing is quicker):
-# that is in every engine's period error.
+# (options, period band, band of the energy loss over the rigid faceted track's, signed:
+# measured / reference), at the plan's main case and dt = 1 ms. Every engine loses at
+# least the rigid loss (measured: every ratio above 1), so the bands start at 1: an engine
+# that gained energy, or lost less, would fail. The rigid faceted track itself is 2.6e-3
+# short of the pendulum (its junction losses shrink the swing, and a smaller swing is
+# quicker): that is in every engine's period error.
 BANDS = [
-    # Soft contact (timeconst 0.02 s): 3.2x the rigid loss (3.18), so the swing shrinks
-    # faster and the period is 1.3e-2 short.
-    pytest.param("mujoco", {}, 2e-2, (2.0, 5.0), id="mujoco-default"),
-    # Stiff contact: the rigid loss to 1% (7.6e-3), period 2.7e-3.
-    pytest.param("mujoco", {"contact_timeconst": 0.002}, 4e-3, (0.0, 0.05), id="mujoco-stiff"),
-    # Speculative contacts with the next piece: 27% more loss (0.27), period 3.7e-3.
-    pytest.param("bullet", {}, 5e-3, (0.15, 0.6), id="bullet-default"),
-    # Touching contacts only: 5% (0.053), period 2.9e-3.
+    # Soft contact (timeconst 0.02 s): 4.18x the rigid loss (rel_error 3.18), so the swing
+    # shrinks faster and the period is 1.3e-2 short. Band (3, 6): within ~1.4x.
+    pytest.param("mujoco", {}, 2e-2, (3.0, 6.0), id="mujoco-default"),
+    # Stiff contact: the rigid loss to 1% (ratio 1.0076), period 2.7e-3.
+    pytest.param("mujoco", {"contact_timeconst": 0.002}, 4e-3, (1.0, 1.05), id="mujoco-stiff"),
+    # Speculative contacts with the next piece: 27% more loss (ratio 1.27), period 3.7e-3.
+    pytest.param("bullet", {}, 5e-3, (1.15, 1.6), id="bullet-default"),
+    # Touching contacts only: 5% (ratio 1.053), period 2.9e-3.
     pytest.param(
-        "bullet", {"contact_processing_threshold": 0.0}, 4e-3, (0.0, 0.1), id="bullet-cpt0"
+        "bullet", {"contact_processing_threshold": 0.0}, 4e-3, (1.0, 1.1), id="bullet-cpt0"
     ),
-    # Collision slop 0.1 m: 15% (0.15) more loss, period 2.1e-3.
-    pytest.param("pymunk", {}, 4e-3, (0.05, 0.3), id="pymunk-default"),
-    # Exact contact geometry: 4.6% (0.046), period 2.8e-3.
-    pytest.param("pymunk", {"collision_slop": 0.0}, 4e-3, (0.0, 0.1), id="pymunk-slop0"),
+    # Collision slop 0.1 m: 15% more loss (ratio 1.15), period 2.1e-3.
+    pytest.param("pymunk", {}, 4e-3, (1.05, 1.3), id="pymunk-default"),
+    # Exact contact geometry: 4.6% (ratio 1.046), period 2.8e-3.
+    pytest.param("pymunk", {"collision_slop": 0.0}, 4e-3, (1.0, 1.1), id="pymunk-slop0"),
 ]
 
 
@@ -78,11 +80,13 @@ def test_engines_on_the_pieces(engine, options, period_band, loss_band):
     assert record.status == "ok", record.message
     period, loss = record.observables["period"], record.observables["energy_loss"]
     assert period.rel_error < period_band
-    assert loss_band[0] <= loss.rel_error <= loss_band[1], loss
+    assert loss_band[0] <= loss.measured / loss.reference <= loss_band[1], loss
 
 
 def test_textbook_integrates_the_smooth_circle():
-    # Symplectic Euler at ω dt = 3.1e-3: period error ~ (ω dt)²/24 (measured 2.99e-7).
+    # Symplectic Euler at ω dt = 3.1e-3: a regression pin of the measured 2.99e-7, not a
+    # derived value. It differs from the linear estimate (ω dt)²/24 = 4.09e-7 (ρ = 1 m,
+    # dt = 1 ms) because the swing's amplitude enters the nonlinear pendulum's error.
     record = execute(make_spec("circle_track", "textbook", dt=PLAN.dt, duration=PLAN.duration))
     assert record.observables["period"].rel_error == pytest.approx(2.99e-7, rel=0.01)
     assert abs(record.observables["energy_loss"].measured) < 1e-5

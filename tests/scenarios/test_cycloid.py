@@ -7,7 +7,7 @@ import pytest
 
 from mechval.analytic import curves
 from mechval.runner import execute, make_spec
-from mechval.scenarios import SCENARIOS, tracks
+from mechval.scenarios import SCENARIOS, measure, tracks
 from mechval.scenarios.base import Trajectory
 
 SCENARIO = SCENARIOS["cycloid"]
@@ -47,31 +47,34 @@ def test_faceting_error_grows_as_the_amplitude_shrinks():
     for psi0 in (0.3, 1.5):
         params = SCENARIO.make_params(MAIN | {"psi0": psi0})
         faceted = SCENARIO.reference(params, {"pieces": 101.0}).faceted
-        period = np.diff(faceted.crossings[:3]).mean()
+        period = measure.mean_period(np.asarray(faceted.crossings[:3]))
         errors[psi0] = abs(period / SCENARIO.smooth_period(params) - 1)
     assert errors[0.3] > 10 * errors[1.5]
     assert 1e-3 < errors[0.3] < 1e-2  # within a percent at 101 pieces even there
 
 
-# (options, period band, energy-loss band relative to the rigid faceted track), at the
-# plan's main case and dt = 1 ms. Measured values beside each.
+# (options, period band, band of the energy loss over the rigid faceted track's, signed:
+# measured / reference), at the plan's main case and dt = 1 ms. Measured values beside
+# each. Every engine loses at least the rigid loss (measured: every ratio above 1), so
+# the bands start at 1: an engine that gained energy, or lost less, would fail.
 BANDS = [
-    # Soft contact (timeconst 0.02 s sinks the ball ~4 mm and rounds each corner): the
-    # period is close (8e-5), but it loses ~3.3x the rigid track's energy per period.
-    pytest.param("mujoco", {}, 1e-3, (2.0, 5.0), id="mujoco-default"),
-    # Stiff contact (timeconst 2 dt): the rigid model to 2% (1.9e-2), period 1.6e-4.
-    pytest.param("mujoco", {"contact_timeconst": 0.002}, 1e-3, (0.0, 0.05), id="mujoco-stiff"),
+    # Soft contact (timeconst 0.02 s sinks the resting ball 0.37 mm and rounds each
+    # corner): the period is close (8e-5), but it loses 4.34x the rigid track's energy per
+    # period (rel_error 3.34). Band (3, 6): the soft contact's excess, within ~1.4x.
+    pytest.param("mujoco", {}, 1e-3, (3.0, 6.0), id="mujoco-default"),
+    # Stiff contact (timeconst 2 dt): the rigid model to 2% (ratio 1.019), period 1.6e-4.
+    pytest.param("mujoco", {"contact_timeconst": 0.002}, 1e-3, (1.0, 1.05), id="mujoco-stiff"),
     # Bullet's default processing threshold takes in the next piece's contact early:
-    # 31% more loss (0.31), period 4.5e-4.
-    pytest.param("bullet", {}, 2e-3, (0.15, 0.6), id="bullet-default"),
-    # Only touching contacts: 5% (0.054) above the rigid loss, period 1.5e-4.
+    # 31% more loss (ratio 1.31), period 4.5e-4.
+    pytest.param("bullet", {}, 2e-3, (1.15, 1.6), id="bullet-default"),
+    # Only touching contacts: 5% (ratio 1.054) above the rigid loss, period 1.5e-4.
     pytest.param(
-        "bullet", {"contact_processing_threshold": 0.0}, 1e-3, (0.0, 0.1), id="bullet-cpt0"
+        "bullet", {"contact_processing_threshold": 0.0}, 1e-3, (1.0, 1.1), id="bullet-cpt0"
     ),
-    # Collision slop 0.1 m (5 ball radii) lets the ball sink: loss 0.16, period 5.4e-4.
-    pytest.param("pymunk", {}, 2e-3, (0.05, 0.3), id="pymunk-default"),
-    # Exact contact geometry: loss 0.065, period 1.3e-4.
-    pytest.param("pymunk", {"collision_slop": 0.0}, 1e-3, (0.0, 0.12), id="pymunk-slop0"),
+    # Collision slop 0.1 m (5 ball radii) lets the ball sink: ratio 1.16, period 5.4e-4.
+    pytest.param("pymunk", {}, 2e-3, (1.05, 1.3), id="pymunk-default"),
+    # Exact contact geometry: ratio 1.065, period 1.3e-4.
+    pytest.param("pymunk", {"collision_slop": 0.0}, 1e-3, (1.0, 1.12), id="pymunk-slop0"),
 ]
 
 
@@ -84,7 +87,7 @@ def test_engines_on_the_pieces(engine, options, period_band, loss_band):
     assert record.status == "ok", record.message
     period, loss = record.observables["period"], record.observables["energy_loss"]
     assert period.rel_error < period_band
-    assert loss_band[0] <= loss.rel_error <= loss_band[1], loss
+    assert loss_band[0] <= loss.measured / loss.reference <= loss_band[1], loss
     assert "rigid faceted track" in period.note and "rigid faceted track" in loss.note
 
 
