@@ -44,6 +44,17 @@ from mechval.scenarios.plan import Case, ReportPlan, TimeSeries
 
 X, Y, VX, VY, TENSION, STRING_LENGTH = range(6)
 
+LIMIT_TIMECONST = 0.02
+"""s: the string's length limit's solref time constant in MuJoCo (its default solreflimit
+(0.02, 1), written into the model so that the settling time below is derived from it)."""
+
+SETTLING_TIMECONSTS = 10.0
+"""The tension is compared from this many limit time constants on (0.2 s at the
+default): the soft limit's force starts at 0 at t = 0 (no violation yet), so before it
+settles the tension error is the whole initial tension in every MuJoCo run, an artefact
+of the start rather than of the string (measured at the defaults: the force reaches the
+tension at 0.02 s, overshoots by 13% at 0.05 s and settles by 0.15 s)."""
+
 SIDESITE_ANGLE = math.pi / 2
 """Direction of MuJoCo's sidesite from the axis: +y, the side of the string at t = 0.
 The wrap is sound until the particle's direction is opposite it (3π/2); a sidesite at
@@ -120,7 +131,8 @@ def build_mujoco(params: WindingParams, options) -> MujocoModel:
     </body>
   </worldbody>
   <tendon>
-    <spatial name="string" limited="true" range="0 {l + anchor!r}">
+    <spatial name="string" limited="true" range="0 {l + anchor!r}"
+             solreflimit="{LIMIT_TIMECONST!r} 1">
       <site site="anchor"/>
       <geom geom="drum" sidesite="side"/>
       <site site="particle"/>
@@ -157,6 +169,7 @@ def build_mujoco(params: WindingParams, options) -> MujocoModel:
         read_state=read_state,
         read_sensors=read_sensors,
         read_rollout=read_rollout,
+        model_info={"limit_timeconst": LIMIT_TIMECONST},
     )
 
 
@@ -223,6 +236,16 @@ def _free_length(run: Measurement) -> Comparison:
 
 def _tension(run: Measurement) -> Comparison:
     rows, note = _compared(run)
+    settle = run.reference["settling_time"]
+    if settle > 0:
+        rows = rows & (run.trajectory.times >= settle)
+        settled = (
+            f"compared from t = {settle:.3g} s, {SETTLING_TIMECONSTS:g} time constants of the "
+            "soft limit (its force starts at 0)"
+        )
+        note = "; ".join(filter(None, [settled, note]))
+        if not rows.any():
+            return Comparison.unavailable(f"the run ends before t = {settle:.3g} s: {settled}")
     params, times = run.params, run.trajectory.times[rows]
     initial = params.mass * params.speed**2 / params.free_length
     error = np.abs(run.trajectory["tension"][rows] - motion(params, times).tension) / initial
@@ -247,7 +270,7 @@ def _stretch(run: Measurement) -> Comparison:
 
 SLOW = Case("l = 1 m, R = 0.1 m, v0 = 1 m/s", {})
 FAST = Case("l = 2 m, v0 = 2 m/s", {"free_length": 2.0, "speed": 2.0})
-"""Flip at φ = 3.19 rad, t = 2.95 s; at 2.5 s φ = 2.68 rad."""
+"""Flip at φ = 3.20 rad, t = 2.95 s; at 2.5 s φ = 2.68 rad."""
 
 DURATION = 2.5
 """s: at the defaults the exact φ(2.5 s) = 2.93 rad, before the flip at φ = 3.29 rad
@@ -269,8 +292,10 @@ NOTES = (
     "sidesite on +y chooses the side) to the particle, with a length limit as the string. "
     "The limit is soft (MuJoCo's default solreflimit): the string stretches by a little, "
     "its force starts at 0 at t = 0 (no violation yet), reaches the tension at 0.02 s, "
-    "overshoots by 13% and settles by 0.15 s (measured at the defaults): the largest "
-    "tension error is this start, the median the steady error. Its damping costs a little "
+    "overshoots by 13% and settles by 0.15 s (measured at the defaults). The tension is "
+    f"therefore compared from {SETTLING_TIMECONSTS:g} time constants of the limit's solref "
+    f"on ({SETTLING_TIMECONSTS * LIMIT_TIMECONST:g} s): before that its error is the whole "
+    "initial tension in every run, the start's artefact. Its damping costs a little "
     "speed.",
     "The wrap holds for part of a turn only. MuJoCo chooses between the two ways round the "
     "circle by which lies nearer the sidesite (wrap_circle in its engine_util_misc.c), "
@@ -328,7 +353,8 @@ class Winding(Scenario):
         ObservableSpec(
             "tension",
             "1",
-            "max |τ(t) − m v0²/L(t)| / (m v0²/l), relative to the initial tension",
+            "max |τ(t) − m v0²/L(t)| / (m v0²/l), relative to the initial tension; in MuJoCo "
+            "from 10 time constants of the soft limit on (its force starts at 0)",
             _tension,
             kind=Kind.DEVIATION,
             requires=("tension",),
@@ -365,6 +391,7 @@ class Winding(Scenario):
             "flip_angle": flip_angle(params),
             "flip_time": flip_time(params),
             "wind_up_time": exact.wind_up_time(params.free_length, params.radius, params.speed),
+            "settling_time": SETTLING_TIMECONSTS * model_info.get("limit_timeconst", 0.0),
         }
 
     def initial_channels(self, params: WindingParams) -> Mapping[str, float]:

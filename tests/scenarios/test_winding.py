@@ -9,7 +9,7 @@ from mechval.analytic import winding as exact
 from mechval.runner import OK, UNSUPPORTED, execute, make_spec
 from mechval.scenarios import SCENARIOS, measure
 from mechval.scenarios.base import Trajectory
-from mechval.scenarios.winding import DURATION, flip_angle, flip_time
+from mechval.scenarios.winding import DURATION, LIMIT_TIMECONST, flip_angle, flip_time
 
 WINDING = SCENARIOS["winding"]
 DT = 1e-3  # the report's step
@@ -39,7 +39,7 @@ def exact_trajectory(params, dt=DT, duration=DURATION) -> Trajectory:
 def test_observables_of_exact_samples_are_exact(params):
     chosen = WINDING.make_params(params)
     duration = min(
-        DURATION, 0.9 * exact.wind_up_time(1.0 * chosen.free_length, chosen.radius, chosen.speed)
+        DURATION, 0.9 * exact.wind_up_time(chosen.free_length, chosen.radius, chosen.speed)
     )
     observables = WINDING.compare(chosen, exact_trajectory(chosen, duration=duration))
     # The tangent from the involute's points gives L back to rounding (1e-15 m).
@@ -65,19 +65,22 @@ def test_mujoco_string_within_its_measured_band():
     # stretches the string by 0.56 mm and its damping costs 5.9e-4 of the speed, so the free
     # length is off by 0.92 mm at the end. Its force starts at 0 (no violation at t = 0),
     # reaches the tension at 0.02 s, overshoots by 13% at 0.05 s and settles by 0.15 s: the
-    # largest tension error is the whole initial tension, at t = 0; from 0.2 s on it is at
+    # tension error is the whole initial tension at t = 0, so the observable compares from
+    # 10 limit time constants on (10 × 0.02 s = 0.2 s, past the settling), where it is at
     # most 3.5e-3 m v0²/l (at the end, as the tension grows). Bands: a factor 2 either way.
     record = _run("mujoco")
     observables = record.observables
     assert 4.5e-4 < observables["free_length"].measured < 2e-3
     assert 2.5e-4 < observables["stretch"].measured < 1.2e-3
     assert 2.5e-4 < observables["speed_drift"].measured < 1.2e-3
-    assert observables["tension"].measured == pytest.approx(1.0, abs=1e-6)
-    assert "t = 0 s" in observables["tension"].note
+    assert 1.7e-3 < observables["tension"].measured < 7e-3
+    assert "compared from t = 0.2 s" in observables["tension"].note
     times, tension = record.trajectory.times, record.trajectory["tension"]
     expected = exact.winding_motion(times, 1.0, 0.1, 1.0, mass=1.0).tension
-    settled = times >= 0.2
-    assert 1.7e-3 < np.max(np.abs(tension - expected)[settled]) < 7e-3
+    settled = times >= 10 * LIMIT_TIMECONST  # 0.2 s: the observable's settling time
+    assert observables["tension"].measured == np.max(np.abs(tension - expected)[settled])
+    # Before it the start's artefact: the limit force is 0 at t = 0, the whole tension.
+    assert np.abs(tension - expected)[0] == pytest.approx(1.0, abs=1e-6)
 
 
 def test_mujoco_wrap_flips_where_the_particle_faces_away_from_the_sidesite():
@@ -141,20 +144,19 @@ def test_bad_params_are_refused_naming_the_field(name, value):
 def test_a_run_past_the_wind_up_time_is_compared_up_to_it():
     # l²/(2 R v0) = 5 s at the defaults: there the string is fully wound, the exact tension
     # infinite and φ̈ = R φ̇²/(l − Rφ) singular. RK4 at 1 ms reaches the singularity's
-    # neighbourhood and is stopped as diverged (non-finite or energy) or ends with every
-    # observable compared before 5 s.
+    # neighbourhood and is stopped as diverged (measured: at t = 5.001 s, the step after
+    # the singularity). MuJoCo's soft limit has no singularity: the run ends ok, its
+    # observables compared up to 5 s, and says it passed the wrap's flip (2.75 s).
+    # Both deterministic.
     record = execute(
         make_spec("winding", "textbook", dt=DT, duration=6.0, options={"method": "rk4"})
     )
-    if record.status == OK:
-        assert "wind-up time" in record.observables["free_length"].note
-    else:
-        assert record.status == "diverged" and record.diverged_at <= 5.0 + DT, record.message
+    assert record.status == "diverged", record.message
+    assert 5.0 < record.diverged_at <= 5.0 + 2 * DT, record.message
     mujoco = execute(make_spec("winding", "mujoco", dt=DT, duration=6.0))
-    assert mujoco.status in (OK, "diverged"), mujoco.message
-    if mujoco.status == OK:
-        note = mujoco.observables["free_length"].note
-        assert "wind-up time" in note and "wrap flips" in note
+    assert mujoco.status == OK, mujoco.message
+    note = mujoco.observables["free_length"].note
+    assert "wind-up time" in note and "wrap flips" in note
 
 
 def test_flip_angle_solves_its_condition():
