@@ -140,6 +140,12 @@ def _stop_time(run: Measurement) -> Comparison:
 
 def _stop_distance(run: Measurement) -> Comparison:
     trajectory = run.trajectory
+    stop, end = run.reference.stop_time, trajectory.times[-1]
+    if stop > end:
+        # The distance at the end is not the stop distance while the block still slides.
+        return Comparison.unavailable(
+            f"the exact stop v0/(μ g) = {stop:.4g} s is after the run's end at {end:.4g} s"
+        )
     x, y = trajectory["x"], _plane(trajectory, "y")
     along = measure.line_offsets(x, y, (x[0], y[0]), run.params.direction).along
     return measure.relative(along[-1], run.reference.stop_distance)
@@ -223,7 +229,8 @@ class Slide(Scenario):
         ObservableSpec(
             "stop_distance",
             "m",
-            "distance slid along the heading of v0 by the end of the run; exact v0²/(2 μ g)",
+            "distance slid along the heading of v0 by the end of the run, once the exact "
+            "stop v0/(μ g) is within it; exact v0²/(2 μ g)",
             _stop_distance,
             requires=("x",),
             # ~10³ steps of rounding of a position under a metre.

@@ -5,6 +5,7 @@ each test with their reason; anisotropic friction is asserted to be measured, no
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -19,10 +20,12 @@ DT, DURATION = 1e-3, 1.0
 ALONG_X = {"speed": 2.0, "direction": 0.0, "friction": 0.5}
 DIAGONAL = {"speed": 2.0, "direction": math.pi / 4, "friction": 0.5}
 
-# v0/(μ g) and v0²/(2 μ g) for v0 = 2, μ = 0.5, g = 9.81, equal in value here: mpmath at 30
-# digits. The default case of the report (stop between samples: 0.4077 s).
-STOP_TIME = 0.407747196738022426095820591233
-STOP_DISTANCE = 0.407747196738022426095820591233
+# v0/(μ g) and v0²/(2 μ g) for v0 = 3 m/s, μ = 0.5, g = 9.81: mpmath at 30 digits. Not the
+# report's v0 = 2, where the two are equal in value (v0/(μ g) = v0²/(2 μ g) only at v0 = 2
+# m/s), so swapping the formulas would pass there; at 3 m/s time and distance differ.
+REFERENCE_CASE = {**ALONG_X, "speed": 3.0}
+STOP_TIME = 0.61162079510703363914373088685
+STOP_DISTANCE = 0.917431192660550458715596330275
 
 
 def _run(engine, params, options=None, dt=DT):
@@ -56,9 +59,20 @@ def test_exact_samples_give_exact_observables(direction):
 
 
 def test_reference_values():
-    reference = SLIDE.reference(SLIDE.make_params(ALONG_X), {})
+    reference = SLIDE.reference(SLIDE.make_params(REFERENCE_CASE), {})
     assert reference.stop_time == pytest.approx(STOP_TIME, rel=1e-15)
     assert reference.stop_distance == pytest.approx(STOP_DISTANCE, rel=1e-15)
+
+
+def test_stop_distance_is_unavailable_while_the_block_still_slides():
+    # v0 = 5 m/s stops after 5/(0.5 · 9.81) = 1.019 s, after the 1 s run: the exact distance
+    # at the end (2.5475 m) is not the stop distance (2.5484 m), so nothing is compared.
+    params = {**ALONG_X, "speed": 5.0}
+    compared = SLIDE.compare(SLIDE.make_params(params), _exact_trajectory(params))
+    stop_distance = compared["stop_distance"]
+    assert stop_distance.measured is None and stop_distance.rel_error is None
+    assert "after the run's end" in stop_distance.note
+    assert "still faster" in compared["stop_time"].note
 
 
 # --- (2) physics per engine ----------------------------------------------------------------
@@ -161,7 +175,7 @@ def test_textbook_stop_error_is_within_a_step_of_travel(method):
     ("name", "value"), [("speed", 0.0), ("friction", 0.0), ("mass", -1.0), ("g", 0.0)]
 )
 def test_bad_params_name_the_field(name, value):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=rf"parameter {name} .*{re.escape(repr(value))}"):
         SLIDE.make_params({name: value})
 
 
