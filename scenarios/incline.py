@@ -437,12 +437,19 @@ def _normal_force(run: Measurement) -> Comparison:
     force = run.trajectory["normal_force"]
     weight = params.mass * params.g * math.cos(params.angle)
     late = force[times >= 0.5 * times[-1]]
-    worst = int(np.argmax(np.abs(force - weight)))
+    # Row k holds the force of the step from row k, so row 0 holds the first step's. The box
+    # starts exactly touching the plane (distance 0), and MuJoCo and Bullet apply no contact
+    # force in that step (measured: N = 0 in row 0 for each of their option sets in the
+    # report, at α = 0.3, 0.8 and 1° below the friction angle), so over every row the largest
+    # deviation would always be the whole weight at t = 0. It is taken from row 1 on, the
+    # contact's response once it carries the block (pymunk's row 0 is a force, 9.3688 N at
+    # α = 0.3, left out alike).
+    worst = 1 + int(np.argmax(np.abs(force[1:] - weight)))
     return measure.relative(
         float(np.mean(late)),
         weight,
-        note=f"mean over the second half; largest |N − m g cos α| {abs(force[worst] - weight):.3g} "
-        f"N at t = {times[worst]:.4g} s",
+        note=f"mean over the second half; largest |N − m g cos α| after the first step "
+        f"{abs(force[worst] - weight):.3g} N at t = {times[worst]:.4g} s",
     )
 
 
@@ -461,7 +468,8 @@ def _case(label: str, angle: float, speed: float = 0.0) -> Case:
 
 
 BELOW = _case("from rest 1° below the friction angle", FRICTION_ANGLE - DEGREE)
-"""Must stick: static friction holds with 1.7 % to spare, where soft contacts creep."""
+"""Must stick: tan α/μ = 0.9567, so static friction holds with 4.3 % of its limit to spare,
+where soft contacts creep."""
 ABOVE = _case("from rest 1° above the friction angle", FRICTION_ANGLE + DEGREE)
 """Must slide, slowly: a = 0.19 m/s²."""
 STEEP = _case("from rest at α = 0.8 rad", 0.8)

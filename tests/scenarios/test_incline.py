@@ -6,6 +6,7 @@ measured and reported, not hidden.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -23,7 +24,8 @@ from mechval.scenarios.incline import (
 INCLINE = SCENARIOS["incline"]
 DT, DURATION = 1e-3, 2.0
 DEGREE = math.pi / 180
-BELOW = {"angle": FRICTION_ANGLE - DEGREE, "friction": 0.5}  # must stick, 1.7 % to spare
+# Must stick: tan α/μ = 0.9567, 4.3 % of the friction limit to spare.
+BELOW = {"angle": FRICTION_ANGLE - DEGREE, "friction": 0.5}
 STEEP = {"angle": 0.8, "friction": 0.5}
 THROWN_DOWN = {"angle": 0.3, "friction": 0.5, "speed": 1.0}  # stops after 0.56 s
 
@@ -58,16 +60,25 @@ def _exact_trajectory(params_values, dt=DT, duration=DURATION) -> Trajectory:
 
 
 @pytest.mark.parametrize(
-    "params",
-    [BELOW, STEEP, THROWN_DOWN, dict(THROWN_UP_RETURNS.params)],
+    ("params", "unavailable"),
+    [
+        # At rest over the second half: no acceleration to fit.
+        (BELOW, {"acceleration"}),
+        # Sliding down over the second half: no creep to measure.
+        (STEEP, {"creep_speed"}),
+        (THROWN_DOWN, {"acceleration"}),
+        (dict(THROWN_UP_RETURNS.params), {"creep_speed"}),
+    ],
     ids=["sticks", "slides", "slows-and-sticks", "up-and-back"],
 )
-def test_exact_samples_give_exact_observables(params):
+def test_exact_samples_give_exact_observables(params, unavailable):
     compared = INCLINE.compare(INCLINE.make_params(params), _exact_trajectory(params))
-    assert compared["sticks"].abs_error in (0.0, None)
+    # Every case has a defined phase over the second half: the flag is always compared.
+    assert compared["sticks"].abs_error == 0.0
+    assert {name for name, c in compared.items() if c.measured is None} == unavailable
     for name in ("creep_speed", "acceleration", "displacement", "lift", "normal_force"):
         comparison = compared[name]
-        if comparison.measured is None:
+        if name in unavailable:
             assert comparison.note, name
             continue
         # Rounding of the sampled closed form; the line fit to exact v is exact.
@@ -82,11 +93,17 @@ def test_reference_values_match_independent_closed_forms():
 
 
 def test_which_observables_apply_in_which_phase():
+    # The textbook ODE is in s alone: no lift and no normal force, whatever the phase.
+    no_contact = {"lift", "normal_force"}
     sticking = _run("textbook", BELOW)
+    unavailable = {name for name, c in sticking.items() if c.measured is None}
+    assert unavailable == {"acceleration"} | no_contact
     assert sticking["acceleration"].measured is None and "does not slide" in (
         sticking["acceleration"].note
     )
     sliding = _run("textbook", STEEP)
+    unavailable = {name for name, c in sliding.items() if c.measured is None}
+    assert unavailable == {"creep_speed"} | no_contact
     assert sliding["creep_speed"].measured is None and "not at rest" in sliding["creep_speed"].note
     assert sliding["normal_force"].measured is None and "textbook" in sliding["normal_force"].note
 
@@ -234,7 +251,7 @@ def test_displacement_through_every_phase(engine, band):
     [("angle", -0.1), ("angle", math.pi / 2), ("friction", -0.2), ("mass", 0.0), ("g", -9.81)],
 )
 def test_bad_params_name_the_field(name, value):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=rf"parameter {name} .*{re.escape(repr(value))}"):
         INCLINE.make_params({name: value})
 
 
