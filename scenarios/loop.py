@@ -493,11 +493,18 @@ def _normal_force(run: Measurement) -> Comparison:
     times, engine_means, exact_means = times[:-1], engine_means[:-1], exact_means[:-1]
     if not len(times):
         return Comparison.unavailable("the motion before the end fills no whole window")
-    instantaneous = float(np.max(np.abs(force - expected))) / weight
+    # Row k holds the force of the step from row k, so row 0 holds the first step's, and
+    # MuJoCo, Bullet and pymunk all apply none in it (the body starts exactly on the track,
+    # at distance 0; measured: N = 0 in row 0 for every option set of the report in the three
+    # cases): the largest single sample is taken from row 1 on, else it could be the whole
+    # m (v0²/R + g) at t = 0, which is no contact's response.
+    measured = rows >= 1
+    instantaneous = float(np.max(np.abs(force - expected)[measured], initial=0.0)) / weight
     return measure.deviation(
         times,
         np.abs(engine_means - exact_means) / weight,
-        note=f"per 1/{FORCE_WINDOWS} turn; largest single sample {instantaneous:.3g}",
+        note=f"per 1/{FORCE_WINDOWS} turn; largest single sample after the first step "
+        f"{instantaneous:.3g}",
     )
 
 
@@ -538,7 +545,7 @@ STOPS = Case("stops μ = 0.2, v0 = 4 m/s", {"friction": 0.2, "speed": 4.0})
 LEAVES = Case("leaves μ = 0.2, v0 = 7 m/s", {"friction": 0.2, "speed": 7.0})
 """Leaves the track at θ = 1.822 rad after 0.44 s."""
 LOOPING = Case("loops μ = 0, v0 = 9 m/s", {"friction": 0.0, "speed": 9.0})
-"""Without friction and with v0² > 5 g R it loops for ever (a turn in about 0.9 s)."""
+"""Without friction and with v0² > 5 g R it loops for ever (a turn in 0.82 s)."""
 
 OPTION_SETS = (
     ("mujoco", {}),

@@ -9,6 +9,7 @@ rtol = atol = 1e-12 with the stop (θ̇ = 0) and the leaving (N = 0) as terminal
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -163,13 +164,14 @@ def test_end_angle_in_band(engine, options, values, low, high):
 )
 def test_faceting_error_falls_as_one_over_pieces(engine, options):
     # n = 64 at dt = 4 ms and n = 256 at dt = 1 ms: the same steps per piece. Measured
-    # errors 0.0384 → 0.0099 (pymunk), 0.0401 → 0.0118 (Bullet): 1/n within 20%.
+    # errors 0.0381 → 0.0098 (pymunk), 0.0398 → 0.0117 (Bullet), ratios 3.87 and 3.39: 1/n
+    # would give 4, and the band is 4 within 20%.
     errors = []
     for pieces, dt in ((64, 4e-3), (256, 1e-3)):
         values = {**STOPS, "pieces": pieces}
         spec = make_spec("loop", engine, dt=dt, duration=0.6, params=values, options=options)
         errors.append(execute(spec).observables["end_angle"].rel_error)
-    assert 3.0 <= errors[0] / errors[1] <= 5.0
+    assert 3.2 <= errors[0] / errors[1] <= 4.8
 
 
 def test_mujoco_default_contact_loses_a_loop():
@@ -233,7 +235,7 @@ def test_textbook_has_no_contact_force():
     ],
 )
 def test_bad_params_name_the_field(name, value):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=rf"parameter {name} .*{re.escape(repr(value))}"):
         LOOP.make_params({name: value})
 
 
