@@ -26,8 +26,8 @@ import numpy as np
 
 from mechval.analytic import contact as exact
 from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
+from mechval.engines.contact import mujoco_condim, mujoco_restitution_solref, product_pair
 from mechval.engines.contact import mujoco_contact_frequency as contact_frequency
-from mechval.engines.contact import mujoco_restitution_solref, product_pair
 from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.scenarios import measure
@@ -90,7 +90,8 @@ def build_mujoco(params: BounceParams, options) -> MujocoModel:
         timeconst=options["contact_timeconst"],
         stiffness=options["contact_stiffness"],
     )
-    contact = f'condim="1" solref="{solref[0]!r} {solref[1]!r}"'
+    # The plane is frictionless: condim 1, as mujoco_condim gives it for μ = 0.
+    contact = f'condim="{mujoco_condim(0.0)}" solref="{solref[0]!r} {solref[1]!r}"'
     # The touch site is larger than the ball so that the contact point (midway into the
     # penetration, inside the ball) is always in it.
     xml = f"""
@@ -406,6 +407,14 @@ MuJoCo's negative solref form (k = 1e5 /s²: a contact of ~10 ms, 40 steps) and 
 positive form (timeconst 5 ms: a contact of a few steps); Bullet elastic in its multibody
 and its rigid body, and each of the three settings' share; pymunk without its slop."""
 
+QUICK_OPTION_SETS = (
+    ("mujoco", {}),
+    ("bullet", {}),
+    ("bullet", ELASTIC_BULLET),
+    ("pymunk", {}),
+)
+"""The quick plan's: each engine's default profile, and Bullet's elastic one."""
+
 ELASTIC = Case("elastic e = 1", {"restitution": 1.0})
 INELASTIC = Case("e = 0.8", {"restitution": 0.8})
 
@@ -448,7 +457,8 @@ class Bounce(Scenario):
             "1",
             "mean of e_i = √(h_(i+1)/h_i) over successive apexes (h_0 the release gap), "
             f"counting apexes above {APEX_OVER_PENETRATION:g}× the run's deepest penetration "
-            "(and a flight of 20 steps), up to the first below; against the nominal e",
+            f"(and a flight of {APEX_FLIGHT_STEPS} steps), up to the first below; against the "
+            "nominal e",
             _restitution,
             requires=("height", "vz"),
         ),
@@ -533,7 +543,7 @@ class Bounce(Scenario):
         (five bounces at e = 0.8, ending before its t_∞ = 4.06 s). Quick: each engine's
         default profile and Bullet's elastic one, dt = 1 ms, 1 s (one bounce at e = 0.8)."""
         if quick:
-            option_sets = (OPTION_SETS[0], *OPTION_SETS[3:5], OPTION_SETS[8])
+            option_sets = QUICK_OPTION_SETS
             dt, duration = 1e-3, 1.0
         else:
             option_sets, dt, duration = OPTION_SETS, 2.5e-4, 3.0
@@ -583,9 +593,10 @@ NOTES = (
     "a contact one step late, so the ball is one step of travel into the plane when its "
     "velocity is reversed.",
     f"Only bounces whose apex is at least {APEX_OVER_PENETRATION:g} times the run's deepest "
-    "penetration (and whose flight spans 20 steps) are compared, up to the first that is "
-    "not: lower ones are of the contact's own size, and for e < 1 they are the tail before "
-    "t_∞ where the exact series accumulates. Every note says how many bounces counted.",
+    f"penetration (and whose flight spans {APEX_FLIGHT_STEPS} steps) are compared, up to the "
+    "first that is not: lower ones are of the contact's own size, and for e < 1 they are the "
+    "tail before t_∞ where the exact series accumulates. Every note says how many bounces "
+    "counted.",
     "Impact times are landings: where the flight before a bounce meets the plane, "
     "extrapolated along the free-flight parabola from the last sample above it. A soft "
     "contact holds the ball for its contact time, which every later landing inherits. The "

@@ -250,9 +250,10 @@ def test_mujoco_bounce_solref_from_restitution(restitution, options, solref):
     )
     model, data = simulation.model, simulation.data
     for geom in ("plane", "ball"):  # both carry it: MuJoCo's solmix average is this one
-        geom_solref = model.geom_solref[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)]
-        assert tuple(geom_solref) == pytest.approx(solref, rel=1e-15, abs=0)
-        assert model.geom_condim[0] == 1  # frictionless
+        geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
+        assert geom_id >= 0, geom  # -1 would index the last geom
+        assert tuple(model.geom_solref[geom_id]) == pytest.approx(solref, rel=1e-15, abs=0)
+        assert model.geom_condim[geom_id] == 1  # frictionless
     # Push the ball 2 mm into the plane (past solimp's 1 mm ramp, so d = d_max) and read
     # the spring-damper MuJoCo builds: its reference acceleration −b v − k d x, where
     # efc_KBIP holds k and b and the impedance d; d k · d and d b are the contact's own

@@ -138,10 +138,16 @@ def test_mujoco_elastic_contact_is_undamped(options, stiffness):
 
 
 def test_mujoco_soft_contact_delays_every_landing():
-    # Each bounce holds the ball for the contact time π/ω (63 ms at k = 1/0.02²): the
-    # landings fall behind the rigid series by about that much per bounce, measured.
-    observables = run("mujoco", 1.0)
-    assert observables["impact_times"].measured > 0.1
+    # Each bounce holds the ball for the contact time π/ω of the undamped spring (ω = √k =
+    # 1/0.02 = 50 rad/s: 62.8 ms), which every later landing inherits, on top of the first
+    # landing's half step (semi-implicit Euler's free fall): landing n is (n − 1) π/ω + dt/2
+    # late. Measured 0.000125, 0.0629, 0.1258 s for the three landings in 3 s; the largest
+    # is the third's, 2π/ω + dt/2 = 0.1258 s (measured 1.4e-4 of it off). Band 5 %: gravity's
+    # share of the contact and the impedance ramp may move the contact time off π/ω.
+    impact_times = run("mujoco", 1.0)["impact_times"]
+    assert impact_times.note.startswith("3 landings")
+    omega = 1 / 0.02
+    assert impact_times.measured == pytest.approx(2 * math.pi / omega + DT / 2, rel=0.05)
 
 
 @pytest.mark.parametrize("integrator", ["Euler", "implicitfast"])
@@ -207,8 +213,15 @@ def test_bullet_contact_erp_adds_energy():
 @pytest.mark.parametrize("restitution", [1.0, 0.8])
 def test_pymunk_gives_the_restitution(restitution, slop):
     # Rigid impulses at the step after contact: e to 1e-3 (measured 1.0000 and 0.7997; the
-    # late reversal's O(dt)). The slop changes nothing here: the one-step penetration
-    # (v dt ≤ 1.1 mm) is below both slops' correction, and the bounce leaves at once.
+    # late reversal's O(dt)). The slop changes little here (e and impact times agree to
+    # 1e-5 and 3e-6 s between slop 0.1 and 0): the one-step penetration (at most v dt =
+    # 1.1 mm, measured 0.45 and 0.80 mm) lasts a step, as the bounce leaves at once, so
+    # whether Chipmunk pushes it out (slop 0) or leaves it (slop 0.1 m, far above it) hardly
+    # matters. Impact times: the first landing is dt/2 late (semi-implicit Euler's free
+    # fall) and each bounce, reversed at the step after contact, adds up to one step's
+    # delay that every later landing inherits: measured 5.3e-4 s over 3 landings at e = 1,
+    # 9.6e-4 s over 6 at e = 0.8. Band 2e-3 s: above dt/2 + 5 dt = 1.4e-3 s, six landings
+    # with a full step of delay at each bounce.
     observables = run("pymunk", restitution, {"collision_slop": slop})
     assert observables["restitution"].measured == pytest.approx(restitution, abs=1e-3)
     assert observables["impact_times"].measured < 2e-3
