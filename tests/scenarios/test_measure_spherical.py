@@ -25,7 +25,9 @@ def test_hermite_values_converge_at_fourth_order():
         values = measure.hermite_values(times, np.sin(times), np.cos(times), at)
         errors.append(np.max(np.abs(values - np.sin(at))))
     assert errors[0] / errors[1] == pytest.approx(16, rel=0.1)
-    assert errors[1] < 1e-6  # h = 0.05: h⁴/384 ≈ 1.6e-8 times the bound's constant
+    # h = 0.05: 1.63e-8 measured (h⁴/384 ≈ 1.6e-8 times sin's fourth derivative, at most
+    # 1); the band is 2x the measured value.
+    assert errors[1] < 3.2e-8
 
 
 def test_hermite_values_hit_the_samples():

@@ -127,9 +127,9 @@ def test_mujoco_default_profile_against_section_8():
     # The force sensor is the §8 reaction at the state it belongs to, to rounding.
     assert general.observables["tension"].measured < 1e-12
     # The cone is not held: the first-order step nutates about it by ~1e-3 rad over 20 s
-    # (1.4e-3 measured), and the report must show it.
+    # (1.418e-3 measured), and the report must show it. Band: a factor 2 either way.
     drift = conical.observables["cone_drift"].measured
-    assert 1e-4 < drift < 1e-2
+    assert 7e-4 < drift < 3e-3
 
 
 def test_mujoco_rk4_holds_the_cone_and_the_apsides():
@@ -158,12 +158,13 @@ def test_bullet_solver_iterations_do_not_enter():
 
 def test_bullet_default_profile_against_section_8():
     general, conical = run("bullet"), run("bullet", CONICAL)
-    # As MuJoCo's Euler (the same step): 1.1e-7 apsidal, 1.4e-3 rad cone drift measured.
+    # As MuJoCo's Euler (the same step): 1.1e-7 apsidal, 1.418e-3 rad cone drift measured
+    # (the cone band: a factor 2 either way).
     assert general.observables["apsidal_angle"].rel_error < 3e-7
     assert general.observables["angular_momentum"].measured < 1e-12
     # The spherical joint's reaction is the §8 tension at the start state, to rounding.
     assert general.observables["tension"].measured < 1e-12
-    assert 1e-4 < conical.observables["cone_drift"].measured < 1e-2
+    assert 7e-4 < conical.observables["cone_drift"].measured < 3e-3
 
 
 def test_textbook_methods_in_theta_phi():
