@@ -131,6 +131,26 @@ def _log_error(value: float) -> float:
     return max(value, SMALLEST_ERROR)
 
 
+def _mark_smallest(axis) -> None:
+    """Where a log axis holds errors at or below SMALLEST_ERROR (exact zeros among them,
+    which a log axis cannot show), draw that level and say what it is."""
+    if not any(
+        line.get_ydata().size and np.min(line.get_ydata()) <= SMALLEST_ERROR for line in axis.lines
+    ):
+        return
+    axis.axhline(SMALLEST_ERROR, color="0.6", linewidth=0.8, linestyle=":")
+    axis.annotate(
+        f"≤ {SMALLEST_ERROR:g}, exact 0 included (drawn here)",
+        (1.0, SMALLEST_ERROR),
+        xycoords=("axes fraction", "data"),
+        xytext=(-4, 3),
+        textcoords="offset points",
+        ha="right",
+        fontsize=8,
+        color="0.35",
+    )
+
+
 def sweep_points(data: ReportData, sweep: Sweep, option_set: OptionSet):
     """(param values, measured, errors, references) of the option set's ok runs of ``sweep``
     whose observable was measured."""
@@ -285,22 +305,7 @@ def sweep_figure(
         if drawn:
             low, high = bottom.get_ylim()
             bottom.set_ylim(low, high * 1e3)  # room for the legend above the data
-        if any(
-            line.get_ydata().size and min(line.get_ydata()) <= SMALLEST_ERROR
-            for line in bottom.lines
-        ):
-            # An error of exactly 0 has no place on a log axis: say where it is drawn.
-            bottom.axhline(SMALLEST_ERROR, color="0.6", linewidth=0.8, linestyle=":")
-            bottom.annotate(
-                f"exactly 0 (drawn at {SMALLEST_ERROR:g})",
-                (1.0, SMALLEST_ERROR),
-                xycoords=("axes fraction", "data"),
-                xytext=(-4, 3),
-                textcoords="offset points",
-                ha="right",
-                fontsize=8,
-                color="0.35",
-            )
+        _mark_smallest(bottom)
     bottom.grid(alpha=0.3, which="both")
     if drawn:
         bottom.legend(fontsize=8.5, ncols=3, loc="upper left")
@@ -670,6 +675,7 @@ def case_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
             bottom.set_ylabel(f"|engine − exact| ({unit})")
             bottom.set_title(f"{case.label}: |engine − exact|", fontsize=10)
             bottom.grid(alpha=0.3, which="both")
+            _mark_smallest(bottom)
         top.set_ylabel(f"{series.channel} ({unit})")
         top.set_title(case.label, fontsize=10)
         top.grid(alpha=0.3)
