@@ -72,6 +72,12 @@ def set_inertia(p, client: int, body: int, link: int, mass: float, inertia) -> N
         )
 
 
+def normal_force(points) -> float:
+    """Sum of the normal forces of ``getContactPoints`` results (field 9, normalForce, N):
+    after stepSimulation, those the solver applied during that step."""
+    return sum(point[9] for point in points)
+
+
 @dataclass(frozen=True)
 class BulletModel:
     """What a scenario gives Bullet."""

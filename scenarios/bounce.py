@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mechval.analytic import contact as exact
-from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
+from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force, set_inertia
 from mechval.engines.contact import mujoco_condim, mujoco_restitution_solref, product_pair
 from mechval.engines.contact import mujoco_contact_frequency as contact_frequency
 from mechval.engines.mujoco_engine import MujocoModel
@@ -214,7 +214,7 @@ def build_bullet(p, client, params: BounceParams, options) -> BulletModel:
     def read_forces(row, dt):
         # normalForce of the contact points found in the step just taken.
         points = p.getContactPoints(ball, plane, link, -1, physicsClientId=client)
-        row[NORMAL_FORCE] = sum(point[9] for point in points)
+        row[NORMAL_FORCE] = normal_force(points)
 
     return BulletModel(read_joints if link == 1 else read_base, read_forces)
 

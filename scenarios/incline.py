@@ -25,7 +25,7 @@ import numpy as np
 
 from mechval.analytic import friction as exact
 from mechval.engines import contact
-from mechval.engines.bullet_engine import BulletModel, free_multibody
+from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force
 from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
@@ -217,7 +217,7 @@ def block_bullet(p, client, block: Block, options) -> BulletModel:
     def read_forces(row, dt):
         if normal is not None:
             points = p.getContactPoints(body, ground, physicsClientId=client)
-            row[normal] = sum(point[9] for point in points)
+            row[normal] = normal_force(points)
 
     return BulletModel(read_state, read_forces)
 

@@ -27,7 +27,7 @@ from scipy import interpolate
 
 from mechval.analytic import friction as exact
 from mechval.engines import contact
-from mechval.engines.bullet_engine import BulletModel, free_multibody
+from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
@@ -144,7 +144,7 @@ class _Polar:
     def write(self, row, x, z, vx, vz) -> None:
         r2 = x * x + z * z
         angle = math.atan2(x, -z)
-        self.theta += (angle - self.theta + math.pi) % (2 * math.pi) - math.pi
+        self.theta = measure.unwrapped(self.theta, angle)
         row[THETA] = self.theta
         row[THETA_DOT] = (x * vz - z * vx) / r2
         row[SPEED_SQUARED] = vx * vx + vz * vz
@@ -299,7 +299,7 @@ def build_bullet(p, client, params: LoopParams, options) -> BulletModel:
     def read_forces(row, dt):
         # Every contact point of the sphere after the step: the impulses of that step.
         points = p.getContactPoints(bodyA=body, linkIndexA=1, physicsClientId=client)
-        row[NORMAL_FORCE] = sum(point[9] for point in points)
+        row[NORMAL_FORCE] = normal_force(points)
 
     return BulletModel(read_state, read_forces)
 

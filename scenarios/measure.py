@@ -54,6 +54,12 @@ def flag(measured: float, reference: float, note: str = "") -> Comparison:
     return Comparison.of(measured, reference, kind=Kind.FLAG, note=note)
 
 
+def unwrapped(previous: float, angle: float) -> float:
+    """``angle`` shifted by a multiple of 2π to lie within π of ``previous``: an angle read
+    from atan2 each step, kept continuous through its turns."""
+    return previous + (angle - previous + math.pi) % (2 * math.pi) - math.pi
+
+
 def wrapped_angle_error(measured, reference):
     """|measured − reference| wrapped to [0, π] (element-wise)."""
     return np.abs((np.asarray(measured) - reference + np.pi) % (2 * np.pi) - np.pi)

@@ -82,11 +82,6 @@ class PendulumParams(ScenarioParams):
             )
 
 
-def _unwrapped(previous: float, angle: float) -> float:
-    """``angle`` shifted by a multiple of 2π to lie within π of ``previous``."""
-    return previous + (angle - previous + math.pi) % (2 * math.pi) - math.pi
-
-
 def _point_inertia(params: PendulumParams) -> float:
     """The bob's own moment of inertia in the reduced-coordinate models, kg m²."""
     return point_mass_inertia(POINT_INERTIA_RATIO * params.mass * params.length**2)
@@ -229,7 +224,7 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
         (x, y, z), _ = p.getBasePositionAndOrientation(bob, physicsClientId=client)
         (vx, vy, vz), (wx, wy, wz) = p.getBaseVelocity(bob, physicsClientId=client)
         r2 = x * x + z * z
-        state["theta"] = _unwrapped(state["theta"], math.atan2(x, -z))
+        state["theta"] = measure.unwrapped(state["theta"], math.atan2(x, -z))
         state.update(x=x, z=z, r=math.sqrt(r2 + y * y), vx=vx, vz=vz)
         row[THETA] = state["theta"]
         row[THETA_DOT] = (-z * vx + x * vz) / r2
@@ -278,7 +273,7 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
         x, y = bob.position
         vx, vy = bob.velocity
         r2 = x * x + y * y
-        before["theta"] = _unwrapped(before["theta"], math.atan2(x, -y))
+        before["theta"] = measure.unwrapped(before["theta"], math.atan2(x, -y))
         before.update(x=x, y=y, vx=vx, vy=vy, r=math.sqrt(r2))
         row[THETA] = before["theta"]
         row[THETA_DOT] = (-y * vx + x * vy) / r2

@@ -160,11 +160,6 @@ def energy_of(params: SphericalParams, theta, theta_dot, phi_dot, inertia_ratio:
     return 0.5 * m * l * l * (1 + inertia_ratio) * spin2 - m * params.g * l * np.cos(theta)
 
 
-def _unwrapped(previous: float, angle: float) -> float:
-    """``angle`` + 2πn, the n that puts it within π of ``previous`` (n integer: exact)."""
-    return angle + 2 * math.pi * round((previous - angle) / (2 * math.pi))
-
-
 def _polar(position, velocity, previous_phi: float, row) -> float:
     """θ, θ̇, φ (unwrapped against ``previous_phi``), φ̇ of the bob into ``row``; returns φ.
 
@@ -175,7 +170,7 @@ def _polar(position, velocity, previous_phi: float, row) -> float:
     vx, vy, vz = velocity[0], velocity[1], velocity[2]
     rho2 = x * x + y * y
     rho = math.sqrt(rho2)
-    phi = _unwrapped(previous_phi, math.atan2(y, x))
+    phi = measure.unwrapped(previous_phi, math.atan2(y, x))
     row[THETA] = math.atan2(rho, -z)
     row[THETA_DOT] = (rho * vz - z * (x * vx + y * vy) / rho) / (rho2 + z * z)
     row[PHI] = phi

@@ -47,7 +47,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mechval.engines import contact
-from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
+from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force, set_inertia
 from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import SecondOrderODE
@@ -508,7 +508,7 @@ def build_bullet_ball(p, client: int, release: Release, options: Mapping[str, An
 
     def read_forces(row, dt):
         points = p.getContactPoints(bodyA=ball, linkIndexA=link, physicsClientId=client)
-        row[CONTACT_FORCE] = sum(point[9] for point in points)
+        row[CONTACT_FORCE] = normal_force(points)
 
     return BulletModel(read_state, read_forces, model_info=_track_info(track))
 

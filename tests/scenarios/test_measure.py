@@ -133,3 +133,13 @@ def test_comparisons_are_formed_by_kind():
     largest = measure.deviation(times, np.array([0.1, 0.3, 0.2]))
     assert (largest.measured, largest.reference, largest.rel_error) == (0.3, 0.0, None)
     assert "largest at t = 1 s" in largest.note and "median 0.2" in largest.note
+
+
+def test_unwrapped_keeps_an_angle_continuous_through_its_turns():
+    # atan2 of a uniform rotation jumps by 2π each turn; unwrapped step by step it is the
+    # rotation itself, to rounding.
+    angles = 0.3 + 0.9 * np.arange(40)
+    continuous = [angles[0]]
+    for angle in np.arctan2(np.sin(angles[1:]), np.cos(angles[1:])):
+        continuous.append(measure.unwrapped(continuous[-1], angle))
+    assert_allclose(continuous, angles, rtol=0, atol=1e-12)
