@@ -1,4 +1,4 @@
-"""The ``mechval`` command: list, run, report, migrate.
+"""The ``mechval`` command: list, run, report, teach, migrate.
 
 Every input is validated before any engine is built, and the results file before
 the first run; a bad one ends the command with exit status 2 and one line on
@@ -494,11 +494,37 @@ def cmd_migrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_teach(args: argparse.Namespace) -> int:
+    """Compute and write the lesson on integrator error (and, if asked, its notebook)."""
+    from mechval import teach
+    from mechval.report.render import check_report_dir
+
+    if not args.out.strip():
+        raise UsageError(f"--out must name a folder, got {args.out!r}")
+    try:  # before anything runs
+        check_report_dir(args.out, force=args.force)
+    except ValueError as problem:
+        raise UsageError(f"--out: {problem}") from None
+    if args.notebook is not None and not args.notebook.endswith(".ipynb"):
+        raise UsageError(f"--notebook must name an .ipynb file, got {args.notebook!r}")
+    started = time.perf_counter()
+    directory = teach.write_lesson(args.out, force=args.force)
+    print(f"lesson written to {directory}/index.html and README.md", end="")
+    if args.notebook is not None:
+        teach.write_notebook(args.notebook)
+        print(f"; notebook to {args.notebook}", end="")
+    print(f" ({time.perf_counter() - started:.1f} s)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``mechval``."""
     parser = _Parser(prog="mechval", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(
-        dest="command", required=True, parser_class=_Parser, metavar="{list,run,report,migrate}"
+        dest="command",
+        required=True,
+        parser_class=_Parser,
+        metavar="{list,run,report,teach,migrate}",
     )
 
     listing = commands.add_parser("list", help="scenarios and engines with versions")
@@ -565,6 +591,21 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("--jobs", type=int, default=2, help="worker processes")
     report.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     report.set_defaults(handler=cmd_report)
+
+    lesson = commands.add_parser(
+        "teach", help="write the lesson on integrator error, computed from pendulum runs"
+    )
+    lesson.add_argument("--out", default="docs/lesson", help="folder of the lesson's pages")
+    lesson.add_argument(
+        "--notebook",
+        default=None,
+        metavar="PATH",
+        help="also write the lesson's notebook there (docs/integrator_error.ipynb)",
+    )
+    lesson.add_argument(
+        "--force", action="store_true", help="write into --out even if mechval did not write it"
+    )
+    lesson.set_defaults(handler=cmd_teach)
 
     upgrade = commands.add_parser(
         "migrate", help="upgrade a results file of an older mechval to this one's schema"

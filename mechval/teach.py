@@ -1,0 +1,1140 @@
+"""A lesson on integrator error, computed from real mechval runs of the pendulum.
+
+Each part of the lesson is a study (a dataclass of measured data, computed by one
+function from runs through :func:`mechval.runner.execute`), a drawing of it (a
+matplotlib figure, never through pyplot) and a caption whose every number is taken
+from the study. ``mechval teach`` writes the parts as a report page (HTML, Markdown,
+PNGs); :func:`notebook` writes the same parts, with the same prose, as a Jupyter
+notebook that calls these functions (docs/integrator_error.ipynb).
+
+Units: g = l = 1 (and m = 1), so that the pendulum's energy is H = p²/2 − cos q with
+q = θ and p = θ̇, its small-swing angular frequency is 1 rad/s and the period of
+small swings is 2π s.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import PIL.Image
+from matplotlib.figure import Figure as MplFigure
+from matplotlib.ticker import NullFormatter
+
+from mechval import __version__
+from mechval.analytic import pendulum as exact
+from mechval.engines import ENGINES
+from mechval.engines.textbook import METHODS
+from mechval.report.render import Figure, Section, Table, markdown_cell, write_report
+from mechval.runner import OK, RunRecord, execute, make_spec
+from mechval.scenarios import SCENARIOS
+from mechval.sweep import fit_orders
+
+UNITS = {"length": 1.0, "mass": 1.0, "g": 1.0}
+"""g = l = m = 1: H = p²/2 − cos q, small swings at 1 rad/s."""
+
+NAMES = {
+    "explicit_euler": "explicit Euler",
+    "symplectic_euler": "symplectic Euler",
+    "velocity_verlet": "velocity Verlet",
+    "rk4": "RK4",
+}
+COLOURS = {
+    "explicit_euler": "tab:red",
+    "symplectic_euler": "tab:blue",
+    "velocity_verlet": "tab:green",
+    "rk4": "tab:purple",
+}
+TEXTBOOK_ORDER = {"explicit_euler": 1, "symplectic_euler": 1, "velocity_verlet": 2, "rk4": 4}
+"""The orders the textbooks state (the theory the measured slopes are read against)."""
+
+DPI = 100
+EXACT_ZERO = 1e-17
+"""Where a log axis draws a difference that is exactly zero (bit for bit)."""
+
+
+def run(engine: str, dt: float, duration: float, theta0: float, omega0: float = 0.0, **options):
+    """One pendulum run in units g = l = 1, its trajectory kept; RuntimeError unless ok."""
+    spec = make_spec(
+        "pendulum",
+        engine,
+        dt=dt,
+        duration=duration,
+        params={**UNITS, "theta0": theta0, "omega0": omega0},
+        options=options,
+    )
+    record = execute(spec, keep_trajectory=True)
+    if record.status != OK:
+        raise RuntimeError(f"{engine} {options} at dt = {dt}: {record.status}: {record.message}")
+    return record
+
+
+def textbook(method: str, dt: float, duration: float, theta0: float, omega0: float = 0.0):
+    """One run of a textbook integrator."""
+    return run("textbook", dt, duration, theta0, omega0, method=method)
+
+
+def exact_period(theta0: float) -> float:
+    """The exact period from rest at ``theta0``, 4 K(k) in these units, s."""
+    return float(exact.period(theta0, length=UNITS["length"], g=UNITS["g"]))
+
+
+def whole_steps(duration: float, dt: float) -> float:
+    """``duration`` rounded up to a whole number of steps of ``dt``."""
+    return dt * math.ceil(duration / dt - 1e-9)
+
+
+def energy(theta, theta_dot) -> np.ndarray:
+    """H = p²/2 − cos q, in units of m g l."""
+    return 0.5 * np.asarray(theta_dot) ** 2 - np.cos(theta)
+
+
+def modified_energy(theta, theta_dot, h: float) -> np.ndarray:
+    """H̃ = H − (h/2) p sin q: what symplectic Euler (kick, then drift) conserves to O(h²).
+
+    Derivation: with p' = p − h sin q, q' = q + h p', Taylor expansion gives
+    H(q', p') − H(q, p) = (h²/2)(p² cos q − sin² q) + O(h³), and for C = p sin q,
+    C(q', p') − C(q, p) = h (p² cos q − sin² q) + O(h²). So H − (h/2) C changes by
+    O(h³) per step: over a bounded time, and (by backward error analysis) for
+    exponentially long times, it stays within O(h²) of its start.
+    """
+    p = np.asarray(theta_dot)
+    return energy(theta, p) - 0.5 * h * p * np.sin(theta)
+
+
+def fitted_slope(dts, values) -> float:
+    """Least-squares slope of log(values) against log(dts)."""
+    return float(np.polyfit(np.log(dts), np.log(values), 1)[0])
+
+
+def png(figure: MplFigure) -> bytes:
+    """The figure as PNG bytes, with mechval's and the engines' versions as a footer."""
+    versions = ", ".join(f"{name} {ENGINES[name].version()}" for name in ("mujoco", "bullet"))
+    figure.text(
+        0.5,
+        0.005,
+        f"mechval {__version__}; {versions}, pymunk {ENGINES['pymunk'].version()}",
+        ha="center",
+        va="bottom",
+        fontsize=7,
+        color="0.4",
+    )
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=DPI)
+    # 256 colours look the same for line plots at a third of the size (as the report's).
+    with PIL.Image.open(io.BytesIO(buffer.getvalue())) as image:
+        palette = image.convert("RGB").quantize(colors=256, method=PIL.Image.Quantize.MEDIANCUT)
+        compact = io.BytesIO()
+        palette.save(compact, format="png", optimize=True)
+    return compact.getvalue()
+
+
+def _label_steps(axis, dts) -> None:
+    """Ticks at the steps used, labelled plainly (log axes crowd their own labels)."""
+    axis.set_xticks(dts, [f"{dt:g}" for dt in dts])
+    axis.xaxis.set_minor_formatter(NullFormatter())
+    axis.set_xlabel("step h, s")
+
+
+def _figure(width: float, height: float, columns: int = 1, rows: int = 1, top: float = 0.92):
+    """A figure of ``rows`` × ``columns`` axes with fixed margins: constrained layout
+    measures every label's extent and took most of the lesson's build time."""
+    figure = MplFigure(figsize=(width, height))
+    axes = figure.subplots(rows, columns, squeeze=False)
+    figure.subplots_adjust(
+        left=0.75 / width,
+        right=1 - 0.2 / width,
+        bottom=0.75 / height,
+        top=top,
+        wspace=0.25,
+        hspace=0.35,
+    )
+    return figure, axes
+
+
+# --- 1. local and global error: the orders -------------------------------------------------
+
+
+@dataclass(frozen=True)
+class OrderStudy:
+    """Errors of the four methods against the step h: one step, and a fixed time."""
+
+    local_start: tuple[float, float]
+    """(θ, θ̇) the single step starts from, on an exact trajectory (rad, rad/s)."""
+    local_dts: tuple[float, ...]
+    """Steps h of the one-step runs, s."""
+    local_errors: dict[str, np.ndarray]
+    """|θ₁ − θ(h)| after one step, per method, rad."""
+    local_orders: dict[str, float]
+    """Slope of the local error against h from mechval.sweep.fit_orders, per method."""
+    global_time: float
+    """The fixed time T at which the global error is read, s."""
+    global_dts: tuple[float, ...]
+    """Steps h of the runs to T, s."""
+    global_errors: dict[str, np.ndarray]
+    """|θ(T) − θ_exact(T)| per method, rad."""
+    global_fitted: dict[str, np.ndarray]
+    """Which global points the fit used (above the round-off floor), per method."""
+    global_orders: dict[str, float]
+    """Slope of the global error against h from fit_orders, per method."""
+    floor: float
+    """Round-off floor of the phase observable, rad: errors below it are not fitted."""
+    speed_at_t: float
+    """|θ̇_exact(T)|, rad/s: a phase error shows fully where the bob moves fast."""
+
+
+def _phase_errors(records: list[RunRecord]) -> tuple[np.ndarray, float]:
+    """The phase errors of ``records`` and the one fitted order of the phase."""
+    errors = np.array([record.observables["phase"].abs_error for record in records])
+    (fit,) = [fit for fit in fit_orders(records) if fit.observable == "phase"]
+    return errors, fit.order
+
+
+def order_study(
+    local_dts=(0.2, 0.1, 0.05, 0.025),
+    global_dts=(0.04, 0.02, 0.01, 0.005, 0.0025),
+    global_time=8.0,
+    theta0=1.0,
+) -> OrderStudy:
+    """Local error from one step, global error at ``global_time`` from rest at ``theta0``.
+
+    The single step starts at (2, 0.5), a generic state: from rest the first step of
+    Verlet and RK4 is one order better than their rule, because θ̇ = 0 kills the leading
+    term. T = 8 s is about 1.2 periods, when the bob is near the bottom and fast.
+    """
+    local_start = (2.0, 0.5)
+    floor = SCENARIOS["pendulum"].observable("phase").convergence_floor
+    local_errors, local_orders, global_errors, global_orders, fitted = {}, {}, {}, {}, {}
+    for method in METHODS:
+        one_step = [textbook(method, dt, dt, *local_start) for dt in local_dts]
+        local_errors[method], local_orders[method] = _phase_errors(one_step)
+        to_t = [textbook(method, dt, global_time, theta0) for dt in global_dts]
+        global_errors[method], global_orders[method] = _phase_errors(to_t)
+        fitted[method] = global_errors[method] > floor
+    reference = exact.motion(theta0, length=UNITS["length"], g=UNITS["g"])
+    return OrderStudy(
+        local_start=local_start,
+        local_dts=tuple(local_dts),
+        local_errors=local_errors,
+        local_orders=local_orders,
+        global_time=global_time,
+        global_dts=tuple(global_dts),
+        global_errors=global_errors,
+        global_fitted=fitted,
+        global_orders=global_orders,
+        floor=floor,
+        speed_at_t=abs(float(reference.theta_dot(global_time))),
+    )
+
+
+def draw_orders(study: OrderStudy) -> MplFigure:
+    """Local (left) and global (right) error against h, log-log, fitted slopes in the legend."""
+    figure, axes = _figure(11, 4.6, columns=2)
+    left, right = axes[0]
+    for method in METHODS:
+        style = {"color": COLOURS[method], "marker": "o"}
+        left.loglog(
+            study.local_dts,
+            study.local_errors[method],
+            label=f"{NAMES[method]}: slope {study.local_orders[method]:.2f}",
+            **style,
+        )
+        used = study.global_fitted[method]
+        dts = np.array(study.global_dts)
+        right.loglog(
+            dts[used],
+            study.global_errors[method][used],
+            label=f"{NAMES[method]}: slope {study.global_orders[method]:.2f}",
+            **style,
+        )
+        if not used.all():
+            right.loglog(
+                dts[~used],
+                study.global_errors[method][~used],
+                linestyle="none",
+                marker="o",
+                markerfacecolor="none",
+                color=COLOURS[method],
+            )
+    right.axhline(study.floor, color="0.6", linestyle=":", label="round-off floor (not fitted)")
+    right.set_ylim(bottom=study.floor / 30)  # room for the legend below the lines
+    q, p = study.local_start
+    left.set_title(f"local error: one step from (θ, θ̇) = ({q:g}, {p:g})")
+    right.set_title(f"global error at t = {study.global_time:g} s, from rest at θ0 = 1")
+    left.set_ylabel("|θ₁ − θ(h)|, rad")
+    right.set_ylabel("|θ(T) − θ_exact(T)|, rad")
+    for axis, dts in ((left, study.local_dts), (right, study.global_dts)):
+        _label_steps(axis, dts)
+        axis.grid(True, which="major", alpha=0.3)
+        axis.legend(fontsize=8, loc="lower right")
+    return figure
+
+
+def orders_caption(study: OrderStudy) -> str:
+    """What to see in :func:`draw_orders`, with the measured slopes."""
+    local = ", ".join(f"{NAMES[m]} {study.local_orders[m]:.2f}" for m in METHODS)
+    global_ = ", ".join(f"{NAMES[m]} {study.global_orders[m]:.2f}" for m in METHODS)
+    return (
+        f"On log-log axes an error C hⁿ is a straight line of slope n. Left, the error of a "
+        f"single step: slopes {local}, that is p + 1 for methods of order p. Right, the error "
+        f"at t = {study.global_time:g} s, after {study.global_time / study.global_dts[-1]:.0f} "
+        f"steps at the smallest h: slopes {global_}, the orders p = 1, 1, 2, 4. About T/h "
+        f"local errors add up, so the global error is one power of h larger than the local "
+        f"one. Hollow points are below the round-off floor ({study.floor:g} rad) and are not "
+        f"fitted."
+    )
+
+
+# --- 2. energy: growth, bounded oscillation, the modified energy ---------------------------
+
+
+@dataclass(frozen=True)
+class EnergyStudy:
+    """E(t) of explicit and symplectic Euler at one h, H̃(t), and their ranges against h."""
+
+    h: float
+    """Step of the time series, s."""
+    theta0: float
+    """Start, from rest, rad."""
+    times: np.ndarray
+    """Sample times, s."""
+    explicit_energy: np.ndarray
+    """E(t) of explicit Euler, m g l."""
+    symplectic_energy: np.ndarray
+    """E(t) of symplectic Euler, m g l."""
+    symplectic_modified: np.ndarray
+    """H̃(t) = H − (h/2) p sin q of symplectic Euler, m g l."""
+    explicit_cycle_energy: np.ndarray
+    """Explicit Euler's mean E over each whole swing (between upward crossings of θ = 0)."""
+    periods: float
+    """How many exact periods the run lasts."""
+    dts: tuple[float, ...]
+    """Steps of the range study, s."""
+    energy_ranges: np.ndarray
+    """max E − min E of symplectic Euler over the run, per h."""
+    modified_ranges: np.ndarray
+    """max H̃ − min H̃ over the run, per h."""
+    energy_slope: float
+    """Fitted slope of energy_ranges against h (1 expected)."""
+    modified_slope: float
+    """Fitted slope of modified_ranges against h (2 expected)."""
+
+
+def _spread(values: np.ndarray) -> float:
+    return float(np.max(values) - np.min(values))
+
+
+def _cycle_means(times, theta, values) -> np.ndarray:
+    """Mean of ``values`` over each whole swing, swings split at upward crossings of θ = 0."""
+    ups = np.flatnonzero((theta[:-1] < 0) & (theta[1:] >= 0)) + 1
+    return np.array([np.mean(values[a:b]) for a, b in zip(ups[:-1], ups[1:], strict=True)])
+
+
+def energy_study(h=0.02, theta0=1.0, periods=8, dts=(0.1, 0.05, 0.025, 0.0125)) -> EnergyStudy:
+    """Both Euler methods from rest at ``theta0`` for ``periods`` exact periods."""
+    duration = whole_steps(periods * exact_period(theta0), h)
+    explicit = textbook("explicit_euler", h, duration, theta0).trajectory
+    symplectic = textbook("symplectic_euler", h, duration, theta0).trajectory
+    explicit_energy = energy(explicit["theta"], explicit["theta_dot"])
+    energy_ranges, modified_ranges = [], []
+    for dt in dts:
+        trajectory = textbook("symplectic_euler", dt, whole_steps(duration, dt), theta0).trajectory
+        q, p = trajectory["theta"], trajectory["theta_dot"]
+        energy_ranges.append(_spread(energy(q, p)))
+        modified_ranges.append(_spread(modified_energy(q, p, dt)))
+    q, p = symplectic["theta"], symplectic["theta_dot"]
+    return EnergyStudy(
+        h=h,
+        theta0=theta0,
+        times=symplectic.times,
+        explicit_energy=explicit_energy,
+        symplectic_energy=energy(q, p),
+        symplectic_modified=modified_energy(q, p, h),
+        explicit_cycle_energy=_cycle_means(explicit.times, explicit["theta"], explicit_energy),
+        periods=duration / exact_period(theta0),
+        dts=tuple(dts),
+        energy_ranges=np.array(energy_ranges),
+        modified_ranges=np.array(modified_ranges),
+        energy_slope=fitted_slope(dts, energy_ranges),
+        modified_slope=fitted_slope(dts, modified_ranges),
+    )
+
+
+def draw_energy_growth(study: EnergyStudy) -> MplFigure:
+    """E(t) − E0 of explicit and symplectic Euler at the same h."""
+    figure, axes = _figure(9, 4.2)
+    axis = axes[0][0]
+    e0 = study.symplectic_energy[0]
+    axis.plot(
+        study.times,
+        study.explicit_energy - e0,
+        color=COLOURS["explicit_euler"],
+        label="explicit Euler",
+    )
+    axis.plot(
+        study.times,
+        study.symplectic_energy - e0,
+        color=COLOURS["symplectic_euler"],
+        label="symplectic Euler",
+    )
+    axis.axhline(0, color="0.5", linewidth=0.8)
+    axis.set_xlabel("t, s")
+    axis.set_ylabel("E(t) − E(0), m g l")
+    axis.set_title(f"energy at h = {study.h:g} s, from rest at θ0 = {study.theta0:g} rad")
+    axis.legend()
+    axis.grid(True, alpha=0.3)
+    return figure
+
+
+def energy_growth_caption(study: EnergyStudy) -> str:
+    """What to see in :func:`draw_energy_growth`."""
+    cycles = study.explicit_cycle_energy
+    e0 = study.symplectic_energy[0]
+    every = ", every swing above the one before" if np.all(np.diff(cycles) > 0) else ""
+    return (
+        f"Explicit Euler's energy grows swing after swing: averaged over each of its "
+        f"{len(cycles)} whole swings it rises from {cycles[0] - e0:+.3g} to "
+        f"{cycles[-1] - e0:+.3g} m g l{every}, and it ends "
+        f"{study.explicit_energy[-1] - e0:+.3g} m g l above the start. Symplectic Euler, "
+        f"with the same h and the same cost per step, only oscillates: its energy stays "
+        f"within {study.symplectic_energy.min() - e0:+.3g} to "
+        f"{study.symplectic_energy.max() - e0:+.3g} m g l for all "
+        f"{study.periods:.1f} periods, with no drift."
+    )
+
+
+def draw_modified_energy(study: EnergyStudy) -> MplFigure:
+    """Left: E and H̃ of symplectic Euler over time; right: their ranges against h."""
+    figure, axes = _figure(11, 4.4, columns=2)
+    left, right = axes[0]
+    left.plot(
+        study.times,
+        study.symplectic_energy - study.symplectic_energy[0],
+        color=COLOURS["symplectic_euler"],
+        label="E − E(0)",
+    )
+    left.plot(
+        study.times,
+        study.symplectic_modified - study.symplectic_modified[0],
+        color="black",
+        label="H̃ − H̃(0),  H̃ = H − (h/2) p sin q",
+    )
+    left.set_xlabel("t, s")
+    left.set_ylabel("m g l")
+    left.set_title(f"symplectic Euler at h = {study.h:g} s")
+    left.legend(fontsize=8, loc="lower right")
+    right.loglog(
+        study.dts,
+        study.energy_ranges,
+        "o-",
+        color=COLOURS["symplectic_euler"],
+        label=f"range of E: slope {study.energy_slope:.2f}",
+    )
+    right.loglog(
+        study.dts,
+        study.modified_ranges,
+        "s-",
+        color="black",
+        label=f"range of H̃: slope {study.modified_slope:.2f}",
+    )
+    _label_steps(right, study.dts)
+    right.set_ylabel("max − min over the run, m g l")
+    right.set_title("how the ranges shrink with h")
+    right.legend(fontsize=8)
+    for axis in (left, right):
+        axis.grid(True, alpha=0.3)
+    return figure
+
+
+def modified_energy_caption(study: EnergyStudy) -> str:
+    """What to see in :func:`draw_modified_energy`."""
+    ratio = _spread(study.symplectic_energy) / _spread(study.symplectic_modified)
+    return (
+        f"Symplectic Euler does not conserve E, but it nearly conserves a modified energy "
+        f"H̃ = H − (h/2) p sin q. Left, at h = {study.h:g} s: E oscillates with a range of "
+        f"{_spread(study.symplectic_energy):.3g} m g l while H̃ stays flat, its range "
+        f"{_spread(study.symplectic_modified):.3g} m g l, {ratio:.0f} times smaller. Right, "
+        f"the ranges against h: E's shrinks as h¹ (fitted slope {study.energy_slope:.2f}), "
+        f"H̃'s as h² (slope {study.modified_slope:.2f}): H̃ is conserved to O(h²), and E "
+        f"differs from it by the O(h) term (h/2) p sin q, which goes up and down with the "
+        f"swing."
+    )
+
+
+# --- 3. the phase portrait ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PortraitStudy:
+    """Orbits (θ, θ̇) of the four methods from one start at a large h."""
+
+    h: float
+    """Step, s."""
+    theta0: float
+    """Start, from rest, rad."""
+    duration: float
+    """Simulated time, s."""
+    periods: float
+    """Exact periods in the run."""
+    orbits: dict[str, tuple[np.ndarray, np.ndarray]]
+    """(θ, θ̇) per method, cut where an orbit first reaches the separatrix's energy."""
+    crossed_at: dict[str, float | None]
+    """Time an orbit reached H = 1 (the separatrix), s, or None."""
+    energies: dict[str, np.ndarray]
+    """H(t) per method over the kept part of the orbit, m g l."""
+    swing_energies: dict[str, np.ndarray]
+    """Mean H over each whole swing of the kept orbit, per method: a drift shows here."""
+    exact_orbit: tuple[np.ndarray, np.ndarray]
+    """One period of the exact motion from the same start."""
+    separatrix: tuple[np.ndarray, np.ndarray]
+    """The upper branch of the separatrix from the exact separatrix motion; the lower
+    branch is its mirror θ̇ → −θ̇."""
+
+
+def _separatrix_curve(points: int = 801) -> tuple[np.ndarray, np.ndarray]:
+    """θ(t), θ̇(t) of the exact motion with the separatrix's energy, started at the bottom."""
+    speed = 2 * math.sqrt(UNITS["g"] / UNITS["length"])  # H = 1 from θ = 0: θ̇ = 2√(g/l)
+    motion = exact.motion(0.0, speed, length=UNITS["length"], g=UNITS["g"])
+    times = np.linspace(-12, 12, points)  # θ within 1e-4 rad of ±π at the ends
+    return np.asarray(motion.theta(times)), np.asarray(motion.theta_dot(times))
+
+
+def portrait_study(h=0.15, theta0=1.2, periods=12) -> PortraitStudy:
+    """All four methods from rest at ``theta0`` at the large step ``h``."""
+    period = exact_period(theta0)
+    duration = whole_steps(periods * period, h)
+    orbits, crossed, energies, swings = {}, {}, {}, {}
+    for method in METHODS:
+        trajectory = textbook(method, h, duration, theta0).trajectory
+        q, p = trajectory["theta"], trajectory["theta_dot"]
+        e = energy(q, p)
+        over = np.flatnonzero(e >= 1.0)
+        end = int(over[0]) + 1 if over.size else len(q)
+        crossed[method] = float(trajectory.times[over[0]]) if over.size else None
+        orbits[method] = (q[:end], p[:end])
+        energies[method] = e[:end]
+        swings[method] = _cycle_means(trajectory.times, q[:end], e[:end])
+    motion = exact.motion(theta0, length=UNITS["length"], g=UNITS["g"])
+    one_period = np.linspace(0, period, 600)
+    return PortraitStudy(
+        h=h,
+        theta0=theta0,
+        duration=duration,
+        periods=duration / period,
+        orbits=orbits,
+        crossed_at=crossed,
+        energies=energies,
+        swing_energies=swings,
+        exact_orbit=(
+            np.asarray(motion.theta(one_period)),
+            np.asarray(motion.theta_dot(one_period)),
+        ),
+        separatrix=_separatrix_curve(),
+    )
+
+
+def draw_portrait(study: PortraitStudy) -> MplFigure:
+    """One panel per method: its orbit, the exact orbit and the separatrix."""
+    figure, axes = _figure(10, 7.5, columns=2, rows=2)
+    sq, sp = study.separatrix
+    for axis, method in zip(axes.flat, METHODS, strict=True):
+        axis.plot(sq, sp, color="0.3", linewidth=1.0, label="separatrix (exact)")
+        axis.plot(sq, -sp, color="0.3", linewidth=1.0)
+        axis.plot(
+            *study.exact_orbit, color="0.5", linestyle="--", linewidth=1.2, label="exact orbit"
+        )
+        q, p = study.orbits[method]
+        axis.plot(
+            q,
+            p,
+            color=COLOURS[method],
+            linewidth=0.6,
+            marker=".",
+            markersize=1.5,
+            label=NAMES[method],
+        )
+        axis.plot(q[:1], p[:1], "ko", markersize=4)
+        axis.set_xlim(-math.pi, math.pi)
+        axis.set_ylim(-2.3, 2.3)
+        axis.set_xlabel("θ, rad")
+        axis.set_ylabel("θ̇, rad/s")
+        crossed = study.crossed_at[method]
+        when = f", reaches the separatrix at t = {crossed:.3g} s" if crossed else ""
+        axis.set_title(f"{NAMES[method]}{when}", fontsize=10)
+        axis.legend(fontsize=7, loc="upper right")
+        axis.grid(True, alpha=0.3)
+    figure.suptitle(
+        f"phase portrait: h = {study.h:g} s, from rest at θ0 = {study.theta0:g} rad, "
+        f"{study.periods:.1f} exact periods"
+    )
+    return figure
+
+
+def portrait_caption(study: PortraitStudy) -> str:
+    """What to see in :func:`draw_portrait`."""
+    e0 = study.energies["rk4"][0]
+    q, _ = study.orbits["explicit_euler"]
+    ups = np.flatnonzero((q[:-1] < 0) & (q[1:] >= 0)) + 1
+    passes = ", then ".join(f"{study.energies['explicit_euler'][i]:.3f}" for i in ups)
+    crossed = study.crossed_at["explicit_euler"]
+    outwards = (
+        f"Explicit Euler spirals outwards: from H = {e0:.3f} at the start, each time it swings "
+        f"up through the bottom its energy is higher ({passes})"
+        + (
+            f"; at t = {crossed:.3g} s it has passed the separatrix's energy H = 1 and would "
+            f"turn over the top (its curve stops there)."
+            if crossed is not None
+            else "."
+        )
+    )
+    rk4 = study.swing_energies["rk4"]
+    rk4_text = (
+        "RK4 is not symplectic: its mean energy falls swing after swing, a slow drift "
+        "inwards that a longer run would show."
+        if np.all(np.diff(rk4) < 0)
+        else "RK4 is not symplectic, though no drift shows in this run."
+    )
+    drifts = "; ".join(
+        f"{NAMES[m]} {study.swing_energies[m][-1] - study.swing_energies[m][0]:+.1e} "
+        f"(the range of its H {_spread(study.energies[m]):.2g})"
+        for m in ("symplectic_euler", "velocity_verlet", "rk4")
+    )
+    return (
+        f"Each method's orbit in the phase plane (θ, θ̇), from rest at θ0 = {study.theta0:g} "
+        f"rad (H = {e0:.4f}) at the large step h = {study.h:g} s, one dot per step, for "
+        f"{study.periods:.1f} exact periods; dashed, the exact orbit; solid grey, the exact "
+        f"separatrix H = 1 between swinging and turning over. {outwards} The other three "
+        f"stay on one closed curve period after period: from their first whole swing to "
+        f"their last the mean energy changes by {drifts}. Symplectic Euler's curve differs "
+        f"from the exact one by its O(h) energy swing about the conserved H̃, but does not "
+        f"drift; Verlet's and RK4's lie on the exact one at this scale. {rk4_text}"
+    )
+
+
+# --- 4. the period against amplitude --------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PeriodStudy:
+    """Each method's period against the amplitude at one h, and the exact period."""
+
+    h: float
+    """Step, s."""
+    amplitudes: np.ndarray
+    """θ0, from rest, rad."""
+    exact_periods: np.ndarray
+    """4 K(k), s."""
+    periods: dict[str, np.ndarray]
+    """Measured period per method (crossings over whole periods of the run), s."""
+    errors: dict[str, np.ndarray]
+    """Signed relative error (measured − exact)/exact per method."""
+    went_over: dict[str, np.ndarray]
+    """Which runs gained enough energy to turn over the top (measured per turn)."""
+    harmonic_error: float
+    """Symplectic Euler's and Verlet's relative period error on the harmonic oscillator,
+    h/arccos(1 − h²/2) − 1 ≈ −h²/24: their small-swing limit."""
+
+
+def period_study(h=0.05, amplitudes=(0.1, 0.5, 1.0, 1.5, 2.0, 2.5, 2.8, 3.0, 3.1)) -> PeriodStudy:
+    """Runs of 2.2 exact periods (two whole measured periods) per amplitude and method."""
+    exact_periods = np.array([exact_period(theta0) for theta0 in amplitudes])
+    periods, errors, went_over = {}, {}, {}
+    for method in METHODS:
+        measured, over = [], []
+        for theta0, period in zip(amplitudes, exact_periods, strict=True):
+            record = textbook(method, h, whole_steps(2.2 * period, h), theta0)
+            comparison = record.observables["period"]
+            measured.append(comparison.measured)
+            over.append("over the top" in comparison.note)
+        periods[method] = np.array(measured)
+        errors[method] = periods[method] / exact_periods - 1
+        went_over[method] = np.array(over)
+    return PeriodStudy(
+        h=h,
+        amplitudes=np.array(amplitudes),
+        exact_periods=exact_periods,
+        periods=periods,
+        errors=errors,
+        went_over=went_over,
+        harmonic_error=h / math.acos(1 - h * h / 2) - 1,
+    )
+
+
+def draw_periods(study: PeriodStudy) -> MplFigure:
+    """Top: the exact period and the measured ones; bottom: |relative error|, log scale."""
+    figure, axes = _figure(9, 7.5, rows=2)
+    top, bottom = axes[:, 0]
+    fine = np.linspace(study.amplitudes[0], study.amplitudes[-1], 300)
+    top.plot(fine, [exact_period(a) for a in fine], color="0.3", label="exact 4K(k), k = sin(θ0/2)")
+    for method in METHODS:
+        over = study.went_over[method]
+        style = {"color": COLOURS[method], "linestyle": "none"}
+        top.plot(
+            study.amplitudes[~over],
+            study.periods[method][~over],
+            marker="o",
+            markerfacecolor="none",
+            label=NAMES[method],
+            **style,
+        )
+        magnitude = np.abs(study.errors[method])
+        bottom.semilogy(
+            study.amplitudes, magnitude, color=COLOURS[method], marker="o", label=NAMES[method]
+        )
+        if over.any():
+            top.plot(
+                study.amplitudes[over],
+                study.periods[method][over],
+                marker="x",
+                label=f"{NAMES[method]}: went over the top (time per turn)",
+                **style,
+            )
+            bottom.semilogy(study.amplitudes[over], magnitude[over], "kx", markersize=9)
+    bottom.axhline(
+        abs(study.harmonic_error),
+        color="0.5",
+        linestyle=":",
+        label=f"|h/arccos(1 − h²/2) − 1| = {abs(study.harmonic_error):.3g}",
+    )
+    top.set_ylabel("period, s")
+    top.set_title(f"period against amplitude, h = {study.h:g} s")
+    bottom.set_ylabel("|T − T_exact| / T_exact")
+    bottom.set_xlabel("amplitude θ0, rad")
+    for axis in (top, bottom):
+        axis.legend(fontsize=7)
+        axis.grid(True, alpha=0.3)
+    return figure
+
+
+def _sign_changes(values: np.ndarray, amplitudes: np.ndarray) -> str:
+    flips = np.flatnonzero(np.sign(values[:-1]) != np.sign(values[1:]))
+    return " and ".join(f"{amplitudes[i]:g}–{amplitudes[i + 1]:g}" for i in flips)
+
+
+def periods_caption(study: PeriodStudy) -> str:
+    """What to see in :func:`draw_periods`."""
+    a = study.amplitudes
+    se, vv, rk = (study.errors[m] for m in ("symplectic_euler", "velocity_verlet", "rk4"))
+    ee_over = a[study.went_over["explicit_euler"]]
+    over_text = (
+        f"from θ0 = {ee_over.min():g} rad it gains enough energy within two swings to go "
+        f"over the top (×: its time per turn is what is measured then)"
+        if ee_over.size
+        else "it never goes over the top here"
+    )
+    flips = {m: _sign_changes(study.errors[m], a) for m in ("symplectic_euler", "velocity_verlet")}
+    flip_text = "; ".join(
+        f"{NAMES[m]}'s changes sign between θ0 = {where} rad (the dip)"
+        for m, where in flips.items()
+        if where
+    )
+    return (
+        f"The exact period grows from {study.exact_periods[0]:.4g} s at θ0 = {a[0]:g} rad to "
+        f"{study.exact_periods[-1]:.4g} s at {a[-1]:g} rad and is infinite at π. At h = "
+        f"{study.h:g} s, small swings: symplectic Euler's relative error {se[0]:+.3g} and "
+        f"Verlet's {vv[0]:+.3g} are both close to the harmonic oscillator's "
+        f"{study.harmonic_error:+.3g} (≈ −h²/24: both methods run fast); {flip_text}. RK4's "
+        f"error, {abs(rk[0]):.2g} at θ0 = {a[0]:g}, is {abs(rk[-1]) / abs(rk[0]):.0f} times "
+        f"larger at θ0 = {a[-1]:g}, where the bob lingers near the top. Explicit Euler is "
+        f"worse by orders of magnitude ({abs(study.errors['explicit_euler'][0]):.2g} "
+        f"already at θ0 = {a[0]:g}) and {over_text}."
+    )
+
+
+# --- 5. where the engines' integrators sit ---------------------------------------------------
+
+
+@dataclass(frozen=True)
+class EngineStudy:
+    """θ(t) of the engines against the four textbook methods at one h."""
+
+    h: float
+    """Step, s."""
+    duration: float
+    """Simulated time, s."""
+    theta0: float
+    """Start, from rest, rad."""
+    times: np.ndarray
+    """Sample times, s."""
+    engines: dict[str, np.ndarray]
+    """θ(t) per engine configuration, by label."""
+    methods: dict[str, np.ndarray]
+    """θ(t) per textbook method (point mass, the scenario's g/l)."""
+    differences: dict[str, dict[str, float]]
+    """max |θ_engine − θ_method| over the run, rad, by engine label then method."""
+    inertia_ratio: float
+    """ρ = I/(m l²) of the bob in MuJoCo and Bullet (MuJoCo's smallest inertia)."""
+    compound_differences: dict[str, np.ndarray]
+    """|θ_engine − θ_method|(t) with the method run on the engines' own compound pendulum,
+    length l(1 + ρ): symplectic Euler for MuJoCo Euler and Bullet, RK4 for MuJoCo RK4."""
+    versions: dict[str, str]
+    """Engine versions."""
+
+
+MUJOCO_EULER, MUJOCO_RK4, BULLET, PYMUNK = (
+    "MuJoCo Euler",
+    "MuJoCo RK4",
+    "Bullet multibody",
+    "pymunk",
+)
+ENGINE_RUNS = {
+    MUJOCO_EULER: ("mujoco", {"integrator": "Euler"}),
+    MUJOCO_RK4: ("mujoco", {"integrator": "RK4"}),
+    BULLET: ("bullet", {"coordinates": "reduced"}),
+    PYMUNK: ("pymunk", {}),
+}
+COMPOUND_METHOD = {MUJOCO_EULER: "symplectic_euler", BULLET: "symplectic_euler", MUJOCO_RK4: "rk4"}
+"""The method each engine configuration is compared with on its own compound pendulum."""
+
+
+def engine_study(h=0.01, duration=20.0, theta0=1.0) -> EngineStudy:
+    """The engines and the four methods, all from rest at ``theta0`` at step ``h``."""
+    engines, infos = {}, {}
+    for label, (engine, options) in ENGINE_RUNS.items():
+        record = run(engine, h, duration, theta0, **options)
+        engines[label] = record.trajectory["theta"]
+        infos[label] = record.model_info
+        times = record.trajectory.times
+    methods = {m: textbook(m, h, duration, theta0).trajectory["theta"] for m in METHODS}
+    rho = infos[MUJOCO_EULER]["inertia_ratio"]
+    if infos[BULLET]["inertia_ratio"] != rho:
+        raise RuntimeError(f"MuJoCo's ρ {rho} and Bullet's {infos[BULLET]['inertia_ratio']}")
+    # The same equation as the engines' models: θ̈ = −g/(l(1 + ρ)) sin θ.
+    compound = {
+        method: execute(
+            make_spec(
+                "pendulum",
+                "textbook",
+                dt=h,
+                duration=duration,
+                params={**UNITS, "length": UNITS["length"] * (1 + rho), "theta0": theta0},
+                options={"method": method},
+            ),
+            keep_trajectory=True,
+        ).trajectory["theta"]
+        for method in COMPOUND_METHOD.values()
+    }
+    return EngineStudy(
+        h=h,
+        duration=duration,
+        theta0=theta0,
+        times=times,
+        engines=engines,
+        methods=methods,
+        differences={
+            label: {m: float(np.max(np.abs(theta - methods[m]))) for m in METHODS}
+            for label, theta in engines.items()
+        },
+        inertia_ratio=rho,
+        compound_differences={
+            label: np.abs(engines[label] - compound[method])
+            for label, method in COMPOUND_METHOD.items()
+        },
+        versions={name: ENGINES[name].version() for name in ("mujoco", "bullet", "pymunk")},
+    )
+
+
+def identical_steps(differences: np.ndarray) -> int:
+    """How many samples from the start are equal bit for bit."""
+    nonzero = np.flatnonzero(differences)
+    return int(nonzero[0]) if nonzero.size else len(differences)
+
+
+def engine_table(study: EngineStudy) -> Table:
+    """max |θ_engine − θ_method| for each engine and method; the nearest one marked."""
+    rows = []
+    for label, row in study.differences.items():
+        nearest = min(row, key=row.get)
+        cells = [f"{row[m]:.2e}" + (" (nearest)" if m == nearest else "") for m in METHODS]
+        rows.append((label, *cells))
+    return Table(
+        caption=(
+            f"max |θ_engine(t) − θ_method(t)| in rad over {study.duration:g} s at h = "
+            f"{study.h:g} s, from rest at θ0 = {study.theta0:g} rad"
+        ),
+        headers=("engine", *(NAMES[m] for m in METHODS)),
+        rows=tuple(rows),
+    )
+
+
+def draw_engines(study: EngineStudy) -> MplFigure:
+    """|θ_engine − θ_method|(t) against each method, log scale, one panel per engine."""
+    figure, axes = _figure(11, 7.2, columns=2, rows=2)
+    for axis, (label, theta) in zip(axes.flat, study.engines.items(), strict=True):
+        for method in METHODS:
+            difference = np.abs(theta - study.methods[method])
+            axis.semilogy(
+                study.times,
+                np.maximum(difference, EXACT_ZERO),
+                color=COLOURS[method],
+                linewidth=1,
+                label=f"− {NAMES[method]}",
+            )
+        if label in study.compound_differences:
+            difference = study.compound_differences[label]
+            axis.semilogy(
+                study.times,
+                np.maximum(difference, EXACT_ZERO),
+                color="black",
+                linewidth=1,
+                label=f"− {NAMES[COMPOUND_METHOD[label]]} on l(1 + ρ)",
+            )
+        axis.axhline(EXACT_ZERO, color="0.6", linestyle=":")
+        axis.set_ylim(EXACT_ZERO / 3, 3)
+        axis.set_title(f"{label} (θ_engine − θ_method)", fontsize=10)
+        axis.set_xlabel("t, s")
+        axis.set_ylabel("|Δθ|, rad; 0 drawn at 1e-17")
+        axis.legend(fontsize=7, loc="center right")
+        axis.grid(True, alpha=0.3)
+    figure.suptitle(f"each engine against the four methods, h = {study.h:g} s")
+    return figure
+
+
+def _second_nearest(row: dict[str, float]) -> tuple[str, float]:
+    """The method second nearest to an engine, and its distance."""
+    method = sorted(row, key=row.get)[1]
+    return NAMES[method], row[method]
+
+
+def engines_caption(study: EngineStudy) -> str:
+    """What to see in :func:`draw_engines`, with the measured differences."""
+    d = study.differences
+    steps = {label: identical_steps(diff) for label, diff in study.compound_differences.items()}
+    largest = {label: float(diff.max()) for label, diff in study.compound_differences.items()}
+    ulps = max(largest.values()) / float(np.spacing(1.0))
+    mujoco_bullet = float(np.max(np.abs(study.engines[MUJOCO_EULER] - study.engines[BULLET])))
+    n = len(study.times)
+    next_name, next_distance = _second_nearest(d[MUJOCO_EULER])
+    rk4_next_name, rk4_next_distance = _second_nearest(d[MUJOCO_RK4])
+    pymunk_nearest = min(d[PYMUNK], key=d[PYMUNK].get)
+    return (
+        f"Each panel is one engine, each line its distance from one textbook method, "
+        f"sample by sample; an exact zero is drawn at {EXACT_ZERO:g}. MuJoCo's Euler and "
+        f"Bullet's multibody are symplectic Euler: at most "
+        f"{d[MUJOCO_EULER]['symplectic_euler']:.2g} and {d[BULLET]['symplectic_euler']:.2g} "
+        f"rad from it, against {next_distance:.2g} rad from the next nearest method "
+        f"({next_name}). What is left is the engines' bob: MuJoCo accepts no body inertia "
+        f"below a floor, so the bob has ρ = I/(m l²) = {study.inertia_ratio:.2g} (Bullet's "
+        f"model takes the same), its period is √(1 + ρ) longer and the phase difference "
+        f"grows with time. Run on that same compound pendulum, length l(1 + ρ) (black), "
+        f"symplectic Euler agrees with MuJoCo and with Bullet bit for bit for the first "
+        f"{steps[MUJOCO_EULER]} and {steps[BULLET]} of {n} samples, and after that differs "
+        f"by at most {largest[MUJOCO_EULER]:.2g} and {largest[BULLET]:.2g} rad: "
+        f"{ulps:.0f} units in the last place of 1 or fewer, the size of rounding, not of a "
+        f"different method. MuJoCo and Bullet differ from each other by at most "
+        f"{mujoco_bullet:.2g} rad. MuJoCo's RK4 is the classical RK4: "
+        f"{d[MUJOCO_RK4]['rk4']:.2g} rad from the textbook's ({rk4_next_distance:.2g} from "
+        f"{rk4_next_name}), and {largest[MUJOCO_RK4]:.2g} rad on the compound pendulum, "
+        f"bit for bit for the first {steps[MUJOCO_RK4]} samples. pymunk, a free 2-D body held "
+        f"on a pin joint by an iterative impulse solver, is none of the four: "
+        f"{d[PYMUNK][pymunk_nearest]:.2g} rad from the nearest ({NAMES[pymunk_nearest]})."
+    )
+
+
+# --- the lesson ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Part:
+    """One part of the lesson: prose, a study, its figures and tables."""
+
+    title: str
+    """Heading."""
+    text: tuple[str, ...]
+    """Paragraphs for the student, before the figures."""
+    study: Callable[[], object]
+    """Computes the part's data from runs."""
+    figures: tuple[tuple[str, Callable, Callable], ...]
+    """(file name, draw, caption) per figure; draw and caption take the study."""
+    tables: tuple[Callable, ...] = ()
+    """Functions of the study returning a :class:`Table`."""
+
+
+PARTS = (
+    Part(
+        "Local and global error: the orders 1, 1, 2, 4",
+        (
+            "An integrator replaces the motion by steps of size h. The error of one step "
+            "started on the exact solution is the local error; the error after many steps, "
+            "at a fixed time T, is the global error. A method of order p has a local error "
+            "O(h^(p+1)) and, because about T/h local errors add up, a global error O(h^p).",
+            "We measure both on the pendulum θ̈ = −sin θ (g = l = 1) with mechval's textbook "
+            "engine, each point one run of `mechval run --engine textbook`, and fit the slope "
+            "of log(error) against log(h) with mechval.sweep.fit_orders, as the report does.",
+        ),
+        order_study,
+        (("orders.png", draw_orders, orders_caption),),
+    ),
+    Part(
+        "Energy: growth, bounded oscillation, and the modified energy",
+        (
+            "Explicit Euler moves q with the old velocity and p with the old force. For the "
+            "pendulum each step adds about (h²/2)(sin²q + p² cos q) to the energy, positive on "
+            "average over a swing: the energy grows swing after swing. Symplectic Euler "
+            "kicks first (p ← p − h sin q) and then drifts with the new velocity "
+            "(q ← q + h p); it preserves phase-space area, and its energy error stays bounded "
+            "for all time.",
+            "Why bounded? Backward error analysis: symplectic Euler is, up to O(h²), the exact "
+            "flow of a modified Hamiltonian H̃ = H + h H₁. Expanding one step, "
+            "H(q', p') − H(q, p) = (h²/2)(p² cos q − sin² q) + O(h³) and, for C = p sin q, "
+            "C(q', p') − C(q, p) = h(p² cos q − sin² q) + O(h²); so H₁ = −C/2 and "
+            "H̃ = p²/2 − cos q − (h/2) p sin q changes by O(h³) a step. (For the other "
+            "variant, drift first and then kick, the sign of H₁ flips.) E = H̃ + (h/2) p sin q "
+            "therefore oscillates at O(h) around a value that does not drift.",
+        ),
+        energy_study,
+        (
+            ("energy_growth.png", draw_energy_growth, energy_growth_caption),
+            ("modified_energy.png", draw_modified_energy, modified_energy_caption),
+        ),
+    ),
+    Part(
+        "The phase portrait",
+        (
+            "The phase plane (θ, θ̇) shows the whole motion at once: an exact swing is a "
+            "closed curve H = const, and the separatrix H = 1 divides swinging from turning "
+            "over the top. A step that is large compared with the period makes each method's "
+            "character visible.",
+        ),
+        portrait_study,
+        (("phase_portrait.png", draw_portrait, portrait_caption),),
+    ),
+    Part(
+        "The period against amplitude",
+        (
+            "The exact period from rest at θ0 is 4K(k), k = sin(θ0/2) in these units: 2π for "
+            "small swings, and infinite at θ0 = π. Each method's period is measured from its "
+            "crossings of θ = 0 over two whole periods, at one h.",
+        ),
+        period_study,
+        (("period_vs_amplitude.png", draw_periods, periods_caption),),
+    ),
+    Part(
+        "Where the engines' integrators sit",
+        (
+            "The same pendulum in MuJoCo (integrator Euler, and RK4), in Bullet as a "
+            "reduced-coordinate multibody, and in pymunk (a 2-D body on a pin joint), at the "
+            "same h and from the same start, compared sample by sample with the four textbook "
+            "methods.",
+        ),
+        engine_study,
+        (("engines.png", draw_engines, engines_caption),),
+        (engine_table,),
+    ),
+)
+
+
+def sections(parts=PARTS) -> list[Section]:
+    """Every part computed and drawn, as report sections."""
+    result = []
+    for part in parts:
+        study = part.study()
+        result.append(
+            Section(
+                title=part.title,
+                text=part.text,
+                tables=tuple(table(study) for table in part.tables),
+                figures=tuple(
+                    Figure(filename, caption(study), png(draw(study)))
+                    for filename, draw, caption in part.figures
+                ),
+            )
+        )
+    return result
+
+
+TITLE = "A lesson on integrator error: the pendulum"
+INTRO = (
+    "How four textbook integrators (explicit Euler, symplectic Euler, velocity Verlet, "
+    "RK4) err on the pendulum, measured against its exact solution, and where the engines' "
+    "own integrators sit among them. Units g = l = m = 1: H = p²/2 − cos q, small swings "
+    "take 2π s. Every number here was computed when the lesson was built "
+    "(`mechval teach`); the notebook docs/integrator_error.ipynb runs the same functions "
+    "of mechval.teach."
+)
+
+
+def write_lesson(out: str | Path, *, force: bool = False) -> Path:
+    """Compute every part and write index.html, README.md and the PNGs into ``out``."""
+    intro = Section(title="About this lesson", text=(INTRO,))
+    return write_report(out, TITLE, [intro, *sections()], force=force)
+
+
+# --- the notebook ------------------------------------------------------------------------------
+
+
+def show(figure: MplFigure, caption: str) -> None:
+    """Display a figure and its caption in a notebook."""
+    from IPython.display import Image, Markdown, display
+
+    display(Image(png(figure)), Markdown(f"*{caption}*"))
+
+
+def show_table(table: Table) -> None:
+    """Display a table in a notebook, as Markdown."""
+    from IPython.display import Markdown, display
+
+    lines = [
+        f"**{table.caption}**",
+        "",
+        "| " + " | ".join(markdown_cell(h) for h in table.headers) + " |",
+        "|" + " --- |" * len(table.headers),
+        *("| " + " | ".join(markdown_cell(c) for c in row) + " |" for row in table.rows),
+    ]
+    display(Markdown("\n".join(lines)))
+
+
+def _cell(kind: str, source: str) -> dict:
+    cell = {"cell_type": kind, "metadata": {}, "source": source.splitlines(keepends=True)}
+    if kind == "code":
+        cell.update(execution_count=None, outputs=[])
+    return cell
+
+
+def notebook() -> dict:
+    """The lesson as a Jupyter notebook (nbformat 4, no outputs): the same prose, and code
+    cells that call this module's functions."""
+    cells = [
+        _cell("markdown", f"# {TITLE}\n\n{INTRO}"),
+        _cell("code", "from mechval import teach"),
+    ]
+    for index, part in enumerate(PARTS, start=1):
+        name = part.study.__name__
+        cells.append(_cell("markdown", f"## {index}. {part.title}\n\n" + "\n\n".join(part.text)))
+        code = [f"{name.removesuffix('_study')} = teach.{name}()"]
+        variable = name.removesuffix("_study")
+        for _, draw, caption in part.figures:
+            code.append(
+                f"teach.show(teach.{draw.__name__}({variable}), "
+                f"teach.{caption.__name__}({variable}))"
+            )
+        for table in part.tables:
+            code.append(f"teach.show_table(teach.{table.__name__}({variable}))")
+        cells.append(_cell("code", "\n".join(code)))
+    return {
+        "cells": cells,
+        "metadata": {
+            "kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"},
+            "language_info": {"name": "python"},
+        },
+        "nbformat": 4,
+        "nbformat_minor": 4,
+    }
+
+
+def notebook_text() -> str:
+    """:func:`notebook` as the JSON text of an .ipynb file."""
+    return json.dumps(notebook(), indent=1, ensure_ascii=False) + "\n"
+
+
+def write_notebook(path: str | Path) -> Path:
+    """Write :func:`notebook_text` to ``path`` (its folder made if missing)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(notebook_text(), encoding="utf-8")
+    return path
