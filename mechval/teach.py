@@ -329,8 +329,8 @@ def _spread(values: np.ndarray) -> float:
     return float(np.max(values) - np.min(values))
 
 
-def _cycle_means(times, theta, values) -> np.ndarray:
-    """Mean of ``values`` over each whole swing, swings split at upward crossings of θ = 0."""
+def swing_means(theta, values) -> np.ndarray:
+    """Mean of ``values`` over each whole swing (between upward crossings of θ = 0)."""
     ups = np.flatnonzero((theta[:-1] < 0) & (theta[1:] >= 0)) + 1
     return np.array([np.mean(values[a:b]) for a, b in zip(ups[:-1], ups[1:], strict=True)])
 
@@ -355,7 +355,7 @@ def energy_study(h=0.02, theta0=1.0, periods=8, dts=(0.1, 0.05, 0.025, 0.0125)) 
         explicit_energy=explicit_energy,
         symplectic_energy=energy(q, p),
         symplectic_modified=modified_energy(q, p, h),
-        explicit_cycle_energy=_cycle_means(explicit.times, explicit["theta"], explicit_energy),
+        explicit_cycle_energy=swing_means(explicit["theta"], explicit_energy),
         periods=duration / exact_period(theta0),
         dts=tuple(dts),
         energy_ranges=np.array(energy_ranges),
@@ -518,7 +518,7 @@ def portrait_study(h=0.15, theta0=1.2, periods=12) -> PortraitStudy:
         crossed[method] = float(trajectory.times[over[0]]) if over.size else None
         orbits[method] = (q[:end], p[:end])
         energies[method] = e[:end]
-        swings[method] = _cycle_means(trajectory.times, q[:end], e[:end])
+        swings[method] = swing_means(q[:end], e[:end])
     motion = exact.motion(theta0, length=UNITS["length"], g=UNITS["g"])
     one_period = np.linspace(0, period, 600)
     return PortraitStudy(
@@ -1015,7 +1015,7 @@ PARTS = (
         (("period_vs_amplitude.png", draw_periods, periods_caption),),
     ),
     Part(
-        "Where the engines' integrators sit",
+        "The engines among the four methods",
         (
             "The same pendulum in MuJoCo (integrator Euler, and RK4), in Bullet as a "
             "reduced-coordinate multibody, and in pymunk (a 2-D body on a pin joint), at the "
