@@ -147,7 +147,7 @@ def _figure(width: float, height: float, columns: int = 1, rows: int = 1, top: f
     figure = MplFigure(figsize=(width, height))
     axes = figure.subplots(rows, columns, squeeze=False)
     figure.subplots_adjust(
-        left=0.75 / width,
+        left=0.95 / width,
         right=1 - 0.2 / width,
         bottom=0.75 / height,
         top=top,
@@ -427,7 +427,9 @@ def draw_modified_energy(study: EnergyStudy) -> MplFigure:
     left.set_xlabel("t, s")
     left.set_ylabel("m g l")
     left.set_title(f"symplectic Euler at h = {study.h:g} s")
-    left.legend(fontsize=8, loc="lower right")
+    swing = np.max(np.abs(study.symplectic_energy - study.symplectic_energy[0]))
+    left.set_ylim(-1.2 * swing, 1.9 * swing)  # room for the legend above the curves
+    left.legend(fontsize=8, loc="upper center", ncol=2)
     right.loglog(
         study.dts,
         study.energy_ranges,
@@ -741,8 +743,9 @@ def periods_caption(study: PeriodStudy) -> str:
         f"{study.harmonic_error:+.3g} (≈ −h²/24: both methods run fast); {flip_text}. RK4's "
         f"error, {abs(rk[0]):.2g} at θ0 = {a[0]:g}, is {abs(rk[-1]) / abs(rk[0]):.0f} times "
         f"larger at θ0 = {a[-1]:g}, where the bob lingers near the top. Explicit Euler is "
-        f"worse by orders of magnitude ({abs(study.errors['explicit_euler'][0]):.2g} "
-        f"already at θ0 = {a[0]:g}) and {over_text}."
+        f"far worse ({abs(study.errors['explicit_euler'][0]):.2g} already at θ0 = {a[0]:g}, "
+        f"{abs(study.errors['explicit_euler'][0] / se[0]):.0f} times symplectic Euler's) and "
+        f"{over_text}."
     )
 
 
@@ -964,8 +967,9 @@ PARTS = (
             "at a fixed time T, is the global error. A method of order p has a local error "
             "O(h^(p+1)) and, because about T/h local errors add up, a global error O(h^p).",
             "We measure both on the pendulum θ̈ = −sin θ (g = l = 1) with mechval's textbook "
-            "engine, each point one run of `mechval run --engine textbook`, and fit the slope "
-            "of log(error) against log(h) with mechval.sweep.fit_orders, as the report does.",
+            "engine, each point one run through mechval's runner (as `mechval run --engine "
+            "textbook` makes them), and fit the slope of log(error) against log(h) with "
+            "mechval.sweep.fit_orders, as the report does.",
         ),
         order_study,
         (("orders.png", draw_orders, orders_caption),),
