@@ -650,9 +650,9 @@ def period_study(h=0.05, amplitudes=(0.1, 0.5, 1.0, 1.5, 2.0, 2.5, 2.8, 3.0, 3.1
         measured, over = [], []
         for theta0, period in zip(amplitudes, exact_periods, strict=True):
             record = textbook(method, h, whole_steps(2.2 * period, h), theta0)
-            comparison = record.observables["period"]
-            measured.append(comparison.measured)
-            over.append("over the top" in comparison.note)
+            measured.append(record.observables["period"].measured)
+            # Past ±π it turns over: the period observable then measures the time per turn.
+            over.append(bool(np.max(np.abs(record.trajectory["theta"])) >= math.pi))
         periods[method] = np.array(measured)
         errors[method] = periods[method] / exact_periods - 1
         went_over[method] = np.array(over)
@@ -858,7 +858,9 @@ def engine_table(study: EngineStudy) -> Table:
     return Table(
         caption=(
             f"max |θ_engine(t) − θ_method(t)| in rad over {study.duration:g} s at h = "
-            f"{study.h:g} s, from rest at θ0 = {study.theta0:g} rad"
+            f"{study.h:g} s, from rest at θ0 = {study.theta0:g} rad (mujoco "
+            f"{study.versions['mujoco']}, pybullet {study.versions['bullet']}, pymunk "
+            f"{study.versions['pymunk']})"
         ),
         headers=("engine", *(NAMES[m] for m in METHODS)),
         rows=tuple(rows),
@@ -1053,6 +1055,7 @@ def sections(parts=PARTS) -> list[Section]:
 
 
 TITLE = "A lesson on integrator error: the pendulum"
+INTRO_TITLE = "About this lesson"
 INTRO = (
     "How four textbook integrators (explicit Euler, symplectic Euler, velocity Verlet, "
     "RK4) err on the pendulum, measured against its exact solution, and where the engines' "
@@ -1065,7 +1068,7 @@ INTRO = (
 
 def write_lesson(out: str | Path, *, force: bool = False) -> Path:
     """Compute every part and write index.html, README.md and the PNGs into ``out``."""
-    intro = Section(title="About this lesson", text=(INTRO,))
+    intro = Section(title=INTRO_TITLE, text=(INTRO,))
     return write_report(out, TITLE, [intro, *sections()], force=force)
 
 
@@ -1104,10 +1107,10 @@ def notebook() -> dict:
     """The lesson as a Jupyter notebook (nbformat 4, no outputs): the same prose, and code
     cells that call this module's functions."""
     cells = [
-        _cell("markdown", f"# {TITLE}\n\n{INTRO}"),
+        _cell("markdown", f"# {TITLE}\n\n## 1. {INTRO_TITLE}\n\n{INTRO}"),
         _cell("code", "from mechval import teach"),
     ]
-    for index, part in enumerate(PARTS, start=1):
+    for index, part in enumerate(PARTS, start=2):  # as numbered in the lesson's pages
         name = part.study.__name__
         cells.append(_cell("markdown", f"## {index}. {part.title}\n\n" + "\n\n".join(part.text)))
         code = [f"{name.removesuffix('_study')} = teach.{name}()"]

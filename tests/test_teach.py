@@ -43,6 +43,15 @@ def test_local_error_is_one_order_higher(studies, method):
     assert abs(order - (teach.TEXTBOOK_ORDER[method] + 1)) < ORDER_BAND
 
 
+@pytest.mark.parametrize("method, order", [("velocity_verlet", 4), ("rk4", 6)])
+def test_first_step_from_rest_is_one_order_better(method, order):
+    """Why order_study starts its single step away from rest: at θ̇ = 0 the leading local
+    error term of Verlet and RK4 vanishes (measured slopes 4.00 and 6.00)."""
+    records = [teach.textbook(method, dt, dt, 1.0) for dt in (0.2, 0.1, 0.05, 0.025)]
+    (fit,) = [fit for fit in teach.fit_orders(records) if fit.observable == "phase"]
+    assert abs(fit.order - order) < ORDER_BAND
+
+
 def test_only_points_below_the_floor_are_left_out(studies):
     study = studies["order_study"]
     for method in teach.METHODS:
