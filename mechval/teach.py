@@ -85,7 +85,8 @@ def exact_period(theta0: float) -> float:
 
 
 def whole_steps(duration: float, dt: float) -> float:
-    """``duration`` rounded up to a whole number of steps of ``dt``."""
+    """``duration`` rounded up to a whole number of steps of ``dt`` (one that is already
+    whole, to rounding, stays as it is)."""
     return dt * math.ceil(duration / dt - 1e-9)
 
 
@@ -113,12 +114,15 @@ def fitted_slope(dts, values) -> float:
 
 
 def png(figure: MplFigure) -> bytes:
-    """The figure as PNG bytes, with mechval's and the engines' versions as a footer."""
-    versions = ", ".join(f"{name} {ENGINES[name].version()}" for name in ("mujoco", "bullet"))
+    """The figure as PNG bytes, with mechval's and the engines' versions added as a footer."""
+    versions = ", ".join(
+        f"{ENGINES[name].distribution} {ENGINES[name].version()}"
+        for name in ("mujoco", "bullet", "pymunk")
+    )
     figure.text(
         0.5,
         0.005,
-        f"mechval {__version__}; {versions}, pymunk {ENGINES['pymunk'].version()}",
+        f"mechval {__version__}; {versions}",
         ha="center",
         va="bottom",
         fontsize=7,
@@ -179,7 +183,8 @@ class OrderStudy:
     global_errors: dict[str, np.ndarray]
     """|θ(T) − θ_exact(T)| per method, rad."""
     global_fitted: dict[str, np.ndarray]
-    """Which global points the fit used (above the round-off floor), per method."""
+    """Which global points the fit used (above the round-off floor and below the phase's
+    saturation ceiling, as fit_orders takes them), per method."""
     global_orders: dict[str, float]
     """Slope of the global error against h from fit_orders, per method."""
     floor: float
@@ -208,14 +213,15 @@ def order_study(
     term. T = 8 s is about 1.2 periods, when the bob is near the bottom and fast.
     """
     local_start = (2.0, 0.5)
-    floor = SCENARIOS["pendulum"].observable("phase").convergence_floor
+    phase = SCENARIOS["pendulum"].observable("phase")
+    floor, ceiling = phase.convergence_floor, phase.convergence_ceiling or math.inf
     local_errors, local_orders, global_errors, global_orders, fitted = {}, {}, {}, {}, {}
     for method in METHODS:
         one_step = [textbook(method, dt, dt, *local_start) for dt in local_dts]
         local_errors[method], local_orders[method] = _phase_errors(one_step)
         to_t = [textbook(method, dt, global_time, theta0) for dt in global_dts]
         global_errors[method], global_orders[method] = _phase_errors(to_t)
-        fitted[method] = global_errors[method] > floor
+        fitted[method] = (global_errors[method] > floor) & (global_errors[method] < ceiling)
     reference = exact.motion(theta0, length=UNITS["length"], g=UNITS["g"])
     return OrderStudy(
         local_start=local_start,
@@ -285,8 +291,13 @@ def orders_caption(study: OrderStudy) -> str:
         f"at t = {study.global_time:g} s, after {study.global_time / study.global_dts[-1]:.0f} "
         f"steps at the smallest h: slopes {global_}, the orders p = 1, 1, 2, 4. About T/h "
         f"local errors add up, so the global error is one power of h larger than the local "
-        f"one. Hollow points are below the round-off floor ({study.floor:g} rad) and are not "
-        f"fitted."
+        f"one."
+        + (
+            f" Hollow points are below the round-off floor ({study.floor:g} rad) and are not "
+            f"fitted."
+            if not all(used.all() for used in study.global_fitted.values())
+            else ""
+        )
     )
 
 
