@@ -996,7 +996,7 @@ PARTS = (
             "average over a swing: the energy grows swing after swing. Symplectic Euler "
             "kicks first (p ← p − h sin q) and then drifts with the new velocity "
             "(q ← q + h p); it preserves phase-space area, and its energy error stays bounded "
-            "for all time.",
+            "over exponentially long times.",
             "Why bounded? Backward error analysis: symplectic Euler is, up to O(h²), the exact "
             "flow of a modified Hamiltonian H̃ = H + h H₁. Expanding one step, "
             "H(q', p') − H(q, p) = (h²/2)(p² cos q − sin² q) + O(h³) and, for C = p sin q, "
@@ -1016,8 +1016,8 @@ PARTS = (
         (
             "The phase plane (θ, θ̇) shows the whole motion at once: an exact swing is a "
             "closed curve H = const, and the separatrix H = 1 divides swinging from turning "
-            "over the top. A step that is large compared with the period makes each method's "
-            "character visible.",
+            "over the top. A large step makes each method's character visible within a few "
+            "periods.",
         ),
         portrait_study,
         (("phase_portrait.png", draw_portrait, portrait_caption),),
