@@ -323,6 +323,8 @@ class EnergyStudy:
     """H̃(t) = H − (h/2) p sin q of symplectic Euler, m g l."""
     explicit_cycle_energy: np.ndarray
     """Explicit Euler's mean E over each whole swing (between upward crossings of θ = 0)."""
+    symplectic_cycle_energy: np.ndarray
+    """Symplectic Euler's mean E over each whole swing."""
     periods: float
     """How many exact periods the run lasts."""
     dts: tuple[float, ...]
@@ -368,6 +370,7 @@ def energy_study(h=0.02, theta0=1.0, periods=8, dts=(0.1, 0.05, 0.025, 0.0125)) 
         symplectic_energy=energy(q, p),
         symplectic_modified=modified_energy(q, p, h),
         explicit_cycle_energy=swing_means(explicit["theta"], explicit_energy),
+        symplectic_cycle_energy=swing_means(q, energy(q, p)),
         periods=duration / exact_period(theta0),
         dts=tuple(dts),
         energy_ranges=np.array(energy_ranges),
@@ -416,7 +419,9 @@ def energy_growth_caption(study: EnergyStudy) -> str:
         f"with the same h and the same cost per step, only oscillates: its energy stays "
         f"within {study.symplectic_energy.min() - e0:+.3g} to "
         f"{study.symplectic_energy.max() - e0:+.3g} m g l for all "
-        f"{study.periods:.1f} periods, with no drift."
+        f"{study.periods:.1f} periods, and its mean over a swing does not drift: the "
+        f"{len(study.symplectic_cycle_energy)} swings' means lie within "
+        f"{np.ptp(study.symplectic_cycle_energy):.1g} m g l of each other."
     )
 
 

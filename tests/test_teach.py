@@ -73,12 +73,11 @@ def test_explicit_euler_gains_energy_every_swing(studies):
 
 def test_symplectic_euler_oscillates_without_drift(studies):
     study = studies["energy_study"]
-    q = teach.textbook("symplectic_euler", study.h, study.times[-1], study.theta0).trajectory
-    swings = teach.swing_means(q["theta"], study.symplectic_energy)
-    # Measured: the swing means stay within 1.2e-6 of each other while E itself ranges over
-    # 8.7e-3: no drift; 2.5e-6 is twice that spread.
-    assert np.ptp(swings) < 2.5e-6
-    assert np.ptp(study.symplectic_energy) > 1000 * np.ptp(swings)
+    swings = study.symplectic_cycle_energy
+    # Measured: the means of its 7 whole swings lie within 5.9e-11 of each other while E
+    # itself ranges over 8.7e-3: no drift. Twice the measured spread as band.
+    assert len(swings) >= 5
+    assert np.ptp(swings) < 1.2e-10
 
 
 def test_modified_energy_is_flat_where_energy_oscillates(studies):
@@ -104,11 +103,12 @@ def test_modified_energy_changes_by_h_cubed_per_step(start):
         changes["H~"].append(abs(np.diff(teach.modified_energy(q, p, h))[0]))
         changes["wrong sign"].append(abs(np.diff(teach.modified_energy(q, p, -h))[0]))
     slopes = {name: teach.fitted_slope(steps, values) for name, values in changes.items()}
-    # The higher terms bend the slopes by up to 0.05 at these steps (measured); 0.15 leaves
-    # room for that and still tells 2 from 3.
-    assert slopes["H"] == pytest.approx(2, abs=0.15)
-    assert slopes["H~"] == pytest.approx(3, abs=0.15)
-    assert slopes["wrong sign"] == pytest.approx(2, abs=0.15)
+    # The higher terms bend the slopes by up to 0.057 at these steps (measured: H 2.00, 2.01,
+    # 2.05; H̃ 2.95, 3.00, 2.98; wrong sign 2.00, 2.01, 2.06); 0.12 is twice that and still
+    # tells 2 from 3.
+    assert slopes["H"] == pytest.approx(2, abs=0.12)
+    assert slopes["H~"] == pytest.approx(3, abs=0.12)
+    assert slopes["wrong sign"] == pytest.approx(2, abs=0.12)
 
 
 # --- 3. phase portrait ------------------------------------------------------------------------
