@@ -1,10 +1,10 @@
-"""The ``mechval`` command: list, run, report, teach, migrate.
+"""The ``mechval`` command: list, run, report, teach, compare, migrate.
 
 Every input is validated before any engine is built, and the results file before
 the first run; a bad one ends the command with exit status 2 and one line on
 stderr that names the field and the value. Exit statuses: 0 done; 1 ``run``
-finished but no run ended ok; 2 bad input or an unusable results file; 128 + N
-stopped by signal N (130 Ctrl-C, 143 SIGTERM), every finished run kept.
+finished but no run ended ok, or ``compare`` found something that got worse; 2 bad
+input or an unusable results file; 128 + N stopped by signal N (130 Ctrl-C, 143 SIGTERM), every finished run kept.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import time
 from collections import Counter
 from collections.abc import Iterator, Sequence
 
+from mechval.compare import DEFAULT_FLOOR, DEFAULT_THRESHOLD
 from mechval.engines import ENGINES, get_engine
 from mechval.runner import OK, RunRecord, RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, get_scenario
@@ -426,10 +427,15 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     """Run every selected scenario's report plan and write the HTML and Markdown pages."""
-    from mechval.report import build_report
+    from mechval.report import RenderFailed, build_report
 
     for name in args.scenario:
         get_scenario(name)
+    _no_duplicates(args.engine, "--engine")
+    for name in args.engine:
+        get_engine(name)
+    if args.sweep is not None:
+        return _render_stored(args)
 
     def progress(done: int, planned: int, record: RunRecord) -> None:
         spec = record.spec
@@ -469,14 +475,110 @@ def cmd_report(args: argparse.Namespace) -> int:
             progress=None if args.quiet else progress,
             force=args.force,
             lock_timeout=args.lock_timeout,
+            engines=args.engine or None,
         )
     except SweepInterrupted as stop:
         return _print_stopped(stop, args.db, stop.sweep, "no report written")
+    except RenderFailed as failure:
+        print(
+            f"mechval: error: the runs are stored in {args.db} (sweep {failure.sweep}) but the "
+            f"pages were not written: {_one_line(failure.__cause__)}; render them with "
+            f"`mechval report --db {args.db} --sweep {failure.sweep} --out DIR`",
+            file=sys.stderr,
+        )
+        return 1
     except StoreError as problem:
         raise UsageError(f"--db: {problem}") from None
     elapsed = time.perf_counter() - started
     print(f"wrote {directory / 'index.html'} and {directory / 'README.md'} in {elapsed:.1f} s")
     return 0
+
+
+def _render_stored(args: argparse.Namespace) -> int:
+    """``mechval report --sweep NAME``: write the pages of a stored sweep, running nothing."""
+    from mechval.report import render_sweep, report_folders, stored_suites
+
+    sweep = _check_sweep(args.sweep)
+    if args.engine:
+        raise UsageError("--engine selects what a new report runs; a stored --sweep is drawn as is")
+    if not args.out.strip():
+        raise UsageError(f"--out must name a folder, got {args.out!r}")
+    started = time.perf_counter()
+    with _open_store(args) as store:
+        try:
+            suites, unplanned = stored_suites(store, sweep, args.scenario or None, quick=args.quick)
+        except StoreError as problem:
+            raise UsageError(f"--db: {problem}") from None
+        except ValueError as problem:
+            raise UsageError(f"--sweep: {problem}") from None
+        try:
+            report_folders(args.out, suites, force=args.force)
+        except ValueError as problem:
+            raise UsageError(f"--out: {problem}") from None
+        directory = render_sweep(
+            store, sweep, suites, args.out, unplanned=unplanned, force=args.force
+        )
+    elapsed = time.perf_counter() - started
+    print(f"wrote {directory / 'index.html'} and {directory / 'README.md'} in {elapsed:.1f} s")
+    return 0
+
+
+def _check_threshold(raw: str, flag: str) -> float:
+    try:
+        value = float(raw)
+    except (TypeError, ValueError):
+        raise UsageError(f"{flag} must be a number, got {raw!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise UsageError(f"{flag} must be a finite number >= 0, got {raw!r}")
+    return value
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Compare two stored sweeps; exit 1 if anything got worse."""
+    from mechval.compare import Side, compare_sweeps, summary_text
+
+    threshold = _check_threshold(args.threshold, "--threshold")
+    floor = _check_threshold(args.floor, "--floor")
+    lock_timeout = _check_lock_timeout(args.lock_timeout)
+    dbs = [_check_db(db) for db in args.dbs or [DEFAULT_PATH]]
+    if len(dbs) > 2:
+        raise UsageError(f"--db is given {len(dbs)} times: once (both sweeps) or twice (A, B)")
+    sweeps = [_check_sweep(args.a), _check_sweep(args.b)]
+    if args.out is not None:
+        _check_compare_out(args.out, args.force)
+    sides = []
+    for sweep, db in zip(sweeps, [dbs[0], dbs[-1]], strict=True):
+        try:
+            with ResultsStore(db, lock_timeout=lock_timeout) as store:
+                sides.append(Side.load(store, sweep))
+        except StoreError as problem:
+            raise UsageError(f"--db: {problem}") from None
+        except ValueError as problem:
+            raise UsageError(f"sweep {sweep}: {problem}") from None
+    result = compare_sweeps(*sides, threshold=threshold, floor=floor)
+    if args.format == "json":
+        print(json.dumps(result.to_json(), indent=2))
+    else:
+        print("\n".join(summary_text(result)))
+    if args.out is not None:
+        from mechval.report.comparison import comparison_sections
+        from mechval.report.render import write_report
+
+        title = f"mechval compare: {sides[0].sweep} → {sides[1].sweep}"
+        write_report(args.out, title, comparison_sections(result), force=True)
+        print(f"wrote {args.out}/index.html and {args.out}/README.md", file=sys.stderr)
+    return result.exit_status
+
+
+def _check_compare_out(out: str, force: bool) -> None:
+    from mechval.report.render import check_report_dir
+
+    if not out.strip():
+        raise UsageError(f"--out must name a folder, got {out!r}")
+    try:
+        check_report_dir(out, force=force)
+    except ValueError as problem:
+        raise UsageError(f"--out: {problem}") from None
 
 
 def cmd_migrate(args: argparse.Namespace) -> int:
@@ -524,7 +626,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="command",
         required=True,
         parser_class=_Parser,
-        metavar="{list,run,report,teach,migrate}",
+        metavar="{list,run,report,teach,compare,migrate}",
     )
 
     listing = commands.add_parser("list", help="scenarios and engines with versions")
@@ -578,6 +680,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     report.add_argument("--name", default="all", help="name of the sweep in the results file")
     report.add_argument(
+        "--engine",
+        action="append",
+        default=[],
+        help="run only this engine's part of the plans (repeatable; default: all)",
+    )
+    report.add_argument(
+        "--sweep",
+        default=None,
+        help="render this stored sweep of --db again without running anything",
+    )
+    report.add_argument(
         "--out", default="reports", help="parent folder: OUT/<scenario>/ and the OUT/index"
     )
     report.add_argument("--quick", action="store_true", help="the plans' small versions")
@@ -606,6 +719,42 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="write into --out even if mechval did not write it"
     )
     lesson.set_defaults(handler=cmd_teach)
+
+    compare = commands.add_parser(
+        "compare", help="what got better or worse from sweep A to sweep B (exit 1 if worse)"
+    )
+    compare.add_argument("a", metavar="A", help="the old sweep's name")
+    compare.add_argument("b", metavar="B", help="the new sweep's name")
+    compare.add_argument(
+        "--db",
+        dest="dbs",
+        action="append",
+        default=[],
+        help=f"results file: once for both sweeps, twice for A's then B's (default {DEFAULT_PATH})",
+    )
+    compare.add_argument(
+        "--threshold",
+        default=str(DEFAULT_THRESHOLD),
+        help=f"relative change of an error that counts (default {DEFAULT_THRESHOLD:g})",
+    )
+    compare.add_argument(
+        "--floor",
+        default=str(DEFAULT_FLOOR),
+        help="errors are raised to this (or the observable's convergence floor, if larger) "
+        f"before comparing, so round-off does not count (default {DEFAULT_FLOOR:g})",
+    )
+    compare.add_argument("--out", default=None, help="also write the comparison page here")
+    compare.add_argument(
+        "--force", action="store_true", help="write into --out even if it is not mechval's"
+    )
+    compare.add_argument(
+        "--lock-timeout",
+        default=str(LOCK_TIMEOUT),
+        metavar="SECONDS",
+        help=f"how long to wait for another process's lock on --db (default {LOCK_TIMEOUT:g})",
+    )
+    compare.add_argument("--format", choices=("table", "json"), default="table")
+    compare.set_defaults(handler=cmd_compare)
 
     upgrade = commands.add_parser(
         "migrate", help="upgrade a results file of an older mechval to this one's schema"

@@ -29,8 +29,16 @@ from mechval.report.render import (
     write_report,
 )
 from mechval.report.sections import Companions, build_sections
-from mechval.report.suite import Suite, Unplanned, all_specs, plan_suites, trajectory_keeper
+from mechval.report.suite import (
+    OptionSet,
+    Suite,
+    Unplanned,
+    all_specs,
+    plan_suites,
+    trajectory_keeper,
+)
 from mechval.runner import RunRecord
+from mechval.scenarios import SCENARIOS
 from mechval.store import LOCK_TIMEOUT, ResultsStore
 from mechval.sweep import fit_orders, run_sweep
 
@@ -46,6 +54,7 @@ def build_report(
     progress: Callable[[int, int, RunRecord], None] | None = None,
     force: bool = False,
     lock_timeout: float = LOCK_TIMEOUT,
+    engines: Sequence[str] | None = None,
 ) -> Path:
     """Run the report plans of ``scenarios`` (every registered scenario if None) as one
     sweep named f"report-{name}-<UTC timestamp>", store it, fit orders (store them), and
@@ -64,6 +73,8 @@ def build_report(
         force: write into ``out_dir`` and its scenario folders even if they exist and were
             not written by mechval (see :func:`~mechval.report.render.check_report_dir`).
         lock_timeout: seconds to wait for another process's lock on ``db``.
+        engines: run only the plans' runs of these engines (every engine if None): one
+            engine's part of the suite, for ``mechval compare`` across its versions.
 
     Raises:
         ValueError: a bad name, a folder mechval may not write into, or a results file it
@@ -78,8 +89,9 @@ def build_report(
         while store.has_sweep(sweep):  # two reports started in the same microsecond
             sweep = sweep_name(name, datetime.now(UTC))
         started = time.perf_counter()
+        specs = [s for s in all_specs(suites) if engines is None or s.engine in engines]
         run_sweep(
-            all_specs(suites),
+            specs,
             store=store,
             sweep=sweep,
             jobs=jobs,
@@ -89,16 +101,77 @@ def build_report(
         wall_time = time.perf_counter() - started
         stored = [run.record for run in store.runs(sweep=sweep)]
         store.add_convergence(fit_orders(stored), sweep)
-        return render_sweep(
-            store,
-            sweep,
-            suites,
-            out_dir,
-            unplanned=unplanned,
-            wall_time=wall_time,
-            jobs=jobs,
-            force=force,
+        try:
+            return render_sweep(
+                store,
+                sweep,
+                suites,
+                out_dir,
+                unplanned=unplanned,
+                wall_time=wall_time,
+                jobs=jobs,
+                force=force,
+            )
+        except OSError as failure:  # the runs are stored: say which sweep to render
+            raise RenderFailed(sweep) from failure
+
+
+class RenderFailed(RuntimeError):
+    """A report's runs are stored but its pages could not be written (the cause is chained):
+    ``mechval report --sweep`` renders them later."""
+
+    def __init__(self, sweep: str):
+        super().__init__(f"the pages of sweep {sweep} were not written")
+        self.sweep = sweep
+
+
+def stored_suites(
+    store: ResultsStore, sweep: str, scenarios: Sequence[str] | None = None, *, quick: bool = False
+) -> tuple[list[Suite], list[Unplanned]]:
+    """The suites to draw stored sweep ``sweep`` with: of ``scenarios``, or of every
+    scenario the sweep holds. Each scenario gets the plan, full or quick, that accounts for
+    more of its stored runs (``quick`` decides a tie), so a quick report renders as one.
+
+    Raises:
+        ValueError: the store has no sweep ``sweep`` (the message lists those it has), or
+            a selected scenario has no run in it (the message lists those it has).
+    """
+    if not store.has_sweep(sweep):
+        held = store.sweeps()
+        raise ValueError(
+            f"{store.path} holds no sweep {sweep!r}; it holds "
+            + (", ".join(held) if held else "no sweep at all")
         )
+    runs = store.runs(sweep=sweep)
+    held_scenarios = list(dict.fromkeys(run.record.spec.scenario for run in runs))
+    for name in scenarios or ():
+        if name not in held_scenarios:
+            raise ValueError(
+                f"sweep {sweep!r} has no run of scenario {name!r}; it has runs of "
+                + ", ".join(held_scenarios)
+            )
+    names = list(scenarios or [name for name in SCENARIOS if name in held_scenarios])
+    unknown = [name for name in held_scenarios if name not in SCENARIOS and not scenarios]
+    stored_keys = {_run_key(run.record.spec) for run in runs}
+
+    def covered(suite: Suite) -> int:
+        return len(stored_keys & {_run_key(spec) for spec in suite.specs()})
+
+    suites, unplanned = [], []
+    for name in names:
+        planned, failed = plan_suites([name], quick=quick)
+        other, _ = plan_suites([name], quick=not quick)
+        if not planned + other:
+            unplanned += failed
+            continue
+        # max keeps the first of a tie: the plan ``quick`` names
+        suites.append(max(planned + other, key=covered))
+    unplanned += [Unplanned(name, "not a scenario of this mechval") for name in unknown]
+    return suites, unplanned
+
+
+def _run_key(spec) -> tuple:
+    return (OptionSet.of(spec).key, spec.params_key(), spec.dt, spec.duration)
 
 
 def report_folders(
@@ -179,12 +252,14 @@ def _write_page(scenario: str) -> None:
 __all__ = [
     "Figure",
     "Link",
+    "RenderFailed",
     "ReportData",
     "Section",
     "Suite",
     "Table",
     "build_report",
     "plan_suites",
+    "stored_suites",
     "render_sweep",
     "report_folders",
 ]
