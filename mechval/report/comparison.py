@@ -145,8 +145,10 @@ def _figures(result: SweepComparison) -> Section:
         (id(c.old), c.observable): c.direction for c in result.changes if c.observable is not None
     }
     footer = _Versions(
-        "A " + ", ".join(f"{e} {v}" for e, v in result.a.versions().items())
-        + "; B " + ", ".join(f"{e} {v}" for e, v in result.b.versions().items())
+        "A "
+        + ", ".join(f"{e} {v}" for e, v in result.a.versions().items())
+        + "; B "
+        + ", ".join(f"{e} {v}" for e, v in result.b.versions().items())
     )
     figures = []
     for scenario, pairs in by_scenario.items():
@@ -201,9 +203,7 @@ def _scenario_figure(scenario, pairs, directions, threshold, footer) -> Figure |
         for direction in (None, BETTER, WORSE):  # the changes drawn on top
             chosen = [i for i, p in enumerate(points) if p[2] == direction]
             if chosen:
-                axis.scatter(
-                    old[chosen], new[chosen], s=14, color=COLOURS[direction], zorder=3
-                )
+                axis.scatter(old[chosen], new[chosen], s=14, color=COLOURS[direction], zorder=3)
         axis.set_xscale("log")
         axis.set_yscale("log")
         axis.set_xlim(low, high)
