@@ -295,7 +295,7 @@ def compare_sweeps(
             if old_error is None and new_error is None:
                 continue
             compared += 1
-            observable_floor = max(floor, (spec.convergence_floor if spec else None) or 0.0)
+            observable_floor = floor_of(spec, floor)
             direction = classify(old_error, new_error, threshold=threshold, floor=observable_floor)
             if direction is not None:
                 changes.append(
@@ -313,6 +313,12 @@ def compare_sweeps(
         only_b=tuple(run for key, run in new.items() if key not in old),
         pairs=tuple((old[key], new[key]) for key in keys),
     )
+
+
+def floor_of(spec, floor: float) -> float:
+    """The floor an observable's errors are raised to: ``floor``, or its convergence floor
+    (below which its errors are round-off) where that is larger."""
+    return max(floor, (spec.convergence_floor if spec else None) or 0.0)
 
 
 def error_for(spec, comparison) -> float | None:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.figure import Figure as MplFigure
+from matplotlib.ticker import NullFormatter
 
 from mechval.compare import (
     BETTER,
@@ -14,6 +15,7 @@ from mechval.compare import (
     Change,
     SweepComparison,
     error_for,
+    floor_of,
     format_error,
     observable_spec,
     run_label,
@@ -152,7 +154,7 @@ def _figures(result: SweepComparison) -> Section:
     )
     figures = []
     for scenario, pairs in by_scenario.items():
-        figure = _scenario_figure(scenario, pairs, directions, result.threshold, footer)
+        figure = _scenario_figure(scenario, pairs, directions, result, footer)
         if figure is not None:
             figures.append(figure)
     return Section(
@@ -161,14 +163,15 @@ def _figures(result: SweepComparison) -> Section:
             "One panel per observable, one point per matched run where both ended ok: A's "
             "error across, B's up, on log axes. Points on the diagonal did not change; the "
             f"dotted lines are the ±{result.threshold:g} threshold. Red got worse, green "
-            f"better, grey neither (within the threshold, or both at the floor). Errors of "
-            f"0 are drawn at {SMALLEST_ERROR:g}.",
+            f"better, grey neither (within the threshold, or both at the floor: the grey "
+            f"bands, below which errors count as the floor). Errors of 0 are drawn at "
+            f"{SMALLEST_ERROR:g}.",
         ),
         figures=tuple(figures),
     )
 
 
-def _scenario_figure(scenario, pairs, directions, threshold, footer) -> Figure | None:
+def _scenario_figure(scenario, pairs, directions, result, footer) -> Figure | None:
     names = list(dict.fromkeys(name for before, _ in pairs for name in before.record.observables))
     panels = []
     for name in names:
@@ -183,22 +186,28 @@ def _scenario_figure(scenario, pairs, directions, threshold, footer) -> Figure |
         ]
         points = [p for p in points if p[0] is not None and p[1] is not None]
         if points:
-            panels.append((name, points))
+            panels.append((name, points, floor_of(spec, result.floor)))
     if not panels:
         return None
     columns = min(3, len(panels))
     rows = -(-len(panels) // columns)
     figure = MplFigure(figsize=(3.6 * columns, 3.3 * rows + 0.3), layout="constrained")
-    for index, (name, points) in enumerate(panels):
+    for index, (name, points, floor) in enumerate(panels):
         axis = figure.add_subplot(rows, columns, index + 1)
         old = np.array([max(p[0], SMALLEST_ERROR) for p in points])
         new = np.array([max(p[1], SMALLEST_ERROR) for p in points])
         finite = np.concatenate([old, new])
         finite = finite[np.isfinite(finite)]
         low, high = (finite.min() / 3, finite.max() * 3) if finite.size else (1e-17, 1)
+        if high / low < 1e3:  # at least three decades, so that the threshold lines read
+            middle = np.sqrt(low * high)
+            low, high = middle / np.sqrt(1e3), middle * np.sqrt(1e3)
         line = np.array([low, high])
+        if floor > low:  # where both errors count as the floor: no change is seen there
+            axis.axvspan(low, floor, color="0.92", zorder=0)
+            axis.axhspan(low, floor, color="0.92", zorder=0)
         axis.plot(line, line, color="0.4", linewidth=0.8)
-        for factor in (1 + threshold, 1 / (1 + threshold)):
+        for factor in (1 + result.threshold, 1 / (1 + result.threshold)):
             axis.plot(line, line * factor, color="0.6", linewidth=0.8, linestyle=":")
         for direction in (None, BETTER, WORSE):  # the changes drawn on top
             chosen = [i for i, p in enumerate(points) if p[2] == direction]
@@ -208,6 +217,8 @@ def _scenario_figure(scenario, pairs, directions, threshold, footer) -> Figure |
         axis.set_yscale("log")
         axis.set_xlim(low, high)
         axis.set_ylim(low, high)
+        for which in (axis.xaxis, axis.yaxis):
+            which.set_minor_formatter(NullFormatter())
         axis.set_title(name, fontsize=10)
         axis.set_xlabel("A's error", fontsize=9)
         axis.set_ylabel("B's error", fontsize=9)
