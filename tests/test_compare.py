@@ -1,0 +1,238 @@
+"""``mechval compare``: matching, threshold, floors, exit status, one and two stores, JSON
+and the page, on real runs of the textbook integrators stored in real SQLite files.
+
+Sweep ``rk4`` and its rerun ``rk4-again`` are real runs of the same specs: textbook RK4 is
+deterministic, so they must compare equal. A second engine version cannot be installed
+in a test, so the store ``relabelled.sqlite`` holds sweep ``new``: the real records of
+textbook *explicit Euler* at the same dt, written under RK4's spec with engine version
+``relabelled explicit_euler``. Every error in it was measured; only its label is changed,
+and only here, to test the matching logic on an engine that got worse.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+
+from mechval.cli import main
+from mechval.compare import (
+    BETTER,
+    DEFAULT_FLOOR,
+    WORSE,
+    Side,
+    classify,
+    compare_sweeps,
+    error_for,
+    floor_of,
+    observable_spec,
+    run_key,
+)
+from mechval.runner import OK
+from mechval.store import ResultsStore
+
+RUN = ["run", "--scenario", "pendulum", "--engine", "textbook", "--dt", "0.02", "0.01"]
+RUN += ["--duration", "4", "--quiet", "--format", "json"]
+RELABELLED = "relabelled explicit_euler"
+
+
+@pytest.fixture(scope="module")
+def stores(tmp_path_factory):
+    """``one.sqlite`` (sweeps rk4, rk4-again, euler) and ``relabelled.sqlite`` (sweep new)."""
+    root = tmp_path_factory.mktemp("compare")
+    one, two = root / "one.sqlite", root / "relabelled.sqlite"
+    for sweep, method in (("rk4", "rk4"), ("rk4-again", "rk4"), ("euler", "explicit_euler")):
+        argv = [*RUN, "--option", f"textbook.method={method}", "--db", str(one)]
+        assert main([*argv, "--sweep", sweep]) == 0
+    with ResultsStore(one) as store:
+        rk4 = {run.record.spec.dt: run.record for run in store.runs(sweep="rk4")}
+        euler = {run.record.spec.dt: run.record for run in store.runs(sweep="euler")}
+    with ResultsStore(two) as store:
+        for dt, record in rk4.items():
+            relabelled = dataclasses.replace(euler[dt], spec=record.spec, engine_version=RELABELLED)
+            store.add_run(relabelled, sweep="new")
+    return {"one": str(one), "two": str(two), "rk4": rk4, "euler": euler, "root": root}
+
+
+def _compare(capsys, *argv) -> tuple[int, str, str]:
+    capsys.readouterr()
+    status = main(["compare", *argv])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_classify_threshold_and_floor():
+    # 10 % threshold: 1.05 is within it, 1.2 is beyond, both ways.
+    assert classify(1.0, 1.05, threshold=0.1, floor=0) is None
+    assert classify(1.0, 1.2, threshold=0.1, floor=0) == WORSE
+    assert classify(1.2, 1.0, threshold=0.1, floor=0) == BETTER
+    # Two round-off errors (x3 apart) do not count once raised to the floor...
+    assert classify(1e-16, 3e-16, threshold=0.1, floor=1e-12) is None
+    # ...but a change from the floor to above it does.
+    assert classify(1e-16, 1e-9, threshold=0.1, floor=1e-12) == WORSE
+    assert classify(1e-16, 3e-16, threshold=0.1, floor=0) == WORSE
+    # A flag (0 match, 1 mismatch) going wrong, an error becoming unavailable.
+    assert classify(0.0, 1.0, threshold=0.1, floor=DEFAULT_FLOOR) == WORSE
+    assert classify(0.5, None, threshold=0.1, floor=0) == WORSE
+    assert classify(None, 0.5, threshold=0.1, floor=0) == BETTER
+    assert classify(None, None, threshold=0.1, floor=0) is None
+
+
+def test_floor_is_the_larger_of_the_absolute_and_the_convergence_floor():
+    period = observable_spec("pendulum", "period")  # convergence floor 5e-14
+    drift = observable_spec("pendulum", "energy_drift")  # none
+    assert floor_of(period, 1e-15) == period.convergence_floor
+    assert floor_of(period, 1e-12) == 1e-12
+    assert floor_of(drift, 1e-12) == 1e-12
+
+
+def test_rerun_of_the_same_specs_in_one_store_changes_nothing(stores, capsys):
+    status, out, _ = _compare(capsys, "rk4", "rk4-again", "--db", stores["one"])
+    assert status == 0
+    assert "2 runs matched" in out and "0 worse, 0 better" in out
+    assert "A: sweep rk4 in" in out and "textbook" in out
+
+
+def test_worse_in_a_second_store_exits_1_and_says_what(stores, capsys):
+    status, out, _ = _compare(capsys, "rk4", "new", "--db", stores["one"], "--db", stores["two"])
+    assert status == 1
+    # Explicit Euler's energy drift at dt = 0.02 over 4 s is far above RK4's: listed with
+    # both errors and both versions.
+    spec = observable_spec("pendulum", "energy_drift")
+    old = error_for(spec, stores["rk4"][0.02].observables["energy_drift"])
+    new = error_for(spec, stores["euler"][0.02].observables["energy_drift"])
+    assert new > 10 * old
+    (line,) = [line for line in out.splitlines() if "dt=0.02 " in line and "energy_drift" in line]
+    assert line.startswith("worse")
+    assert f"{old:.3g} -> {new:.3g}" in line
+    assert RELABELLED in line and stores["rk4"][0.02].engine_version in line
+
+
+def test_the_other_way_round_only_got_better_and_exits_0(stores, capsys):
+    status, out, _ = _compare(capsys, "new", "rk4", "--db", stores["two"], "--db", stores["one"])
+    assert status == 0
+    assert out.count("\nbetter") >= 1 and "\nworse" not in out and " 0 worse" in out
+
+
+def test_json_lists_every_change_as_classify_reads_the_stored_errors(stores, capsys):
+    status, out, _ = _compare(
+        capsys, "rk4", "new", "--db", stores["one"], "--db", stores["two"], "--format", "json"
+    )
+    report = json.loads(out)
+    assert status == report["exit_status"] == 1
+    assert report["a"]["engine_versions"] == {"textbook": stores["rk4"][0.02].engine_version}
+    assert report["b"]["engine_versions"] == {"textbook": RELABELLED}
+    expected = {WORSE: set(), BETTER: set()}
+    compared = 0
+    for dt, before in stores["rk4"].items():
+        after = stores["euler"][dt]
+        for name in before.observables:
+            spec = observable_spec("pendulum", name)
+            old, new = (
+                error_for(spec, before.observables[name]),
+                error_for(spec, after.observables[name]),
+            )
+            if old is None and new is None:
+                continue
+            compared += 1
+            direction = classify(old, new, threshold=0.1, floor=floor_of(spec, DEFAULT_FLOOR))
+            if direction:
+                expected[direction].add((dt, name))
+    assert report["compared"] == compared and report["matched"] == 2
+    for direction in (WORSE, BETTER):
+        assert {(c["dt"], c["observable"]) for c in report[direction]} == expected[direction]
+    assert expected[WORSE], "explicit Euler must be worse than RK4 somewhere"
+
+
+def test_threshold_decides_at_the_measured_ratio(stores):
+    with ResultsStore(stores["one"]) as one, ResultsStore(stores["two"]) as two:
+        a, b = Side.load(one, "rk4"), Side.load(two, "new")
+    ratios = [c.ratio for c in compare_sweeps(a, b).worse if c.ratio is not None]
+    largest = max(ratios)
+    # Just below the largest measured ratio that one change still counts, just above none.
+    assert compare_sweeps(a, b, threshold=largest * 0.99 - 1).worse
+    assert not [c for c in compare_sweeps(a, b, threshold=largest * 1.01 - 1).worse if c.ratio]
+
+
+def test_status_change_counts_as_worse(stores, tmp_path):
+    """A run that raised in B where A's was ok: worse, whatever its errors."""
+    path = tmp_path / "errored.sqlite"
+    with ResultsStore(path) as store:
+        for record in stores["rk4"].values():
+            broken = dataclasses.replace(
+                record,
+                status="error",
+                message="relabelled: an engine that raised",
+                observables={
+                    n: type(c)(None, None, None, None) for n, c in record.observables.items()
+                },
+            )
+            store.add_run(broken, sweep="broken")
+        b = Side.load(store, "broken")
+    with ResultsStore(stores["one"]) as one:
+        result = compare_sweeps(Side.load(one, "rk4"), b)
+    assert result.exit_status == 1
+    assert {(c.observable, c.new.record.status) for c in result.worse} == {(None, "error")}
+    assert len(result.worse) == 2 and result.compared == 0
+    assert all(c.old.record.status == OK for c in result.worse)
+
+
+def test_runs_on_one_side_are_listed_not_counted(stores, tmp_path, capsys):
+    db = str(tmp_path / "partial.sqlite")
+    argv = [*RUN, "--option", "textbook.method=rk4", "--db", db, "--sweep", "part"]
+    argv[argv.index("0.02") : argv.index("0.01") + 1] = ["0.01", "0.005"]
+    assert main(argv) == 0
+    status, out, _ = _compare(capsys, "rk4", "part", "--db", stores["one"], "--db", db)
+    assert status == 0
+    assert "1 runs matched" in out and "1 runs only in A, 1 only in B" in out
+    assert "only in A: pendulum [textbook rk4]" in out and "dt=0.02 " in out
+    assert "only in B: " in out and "dt=0.005 " in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["rk4", "nosuch"], "holds no sweep 'nosuch'; it holds rk4, rk4-again, euler"),
+        (["rk4", "euler"], "no run of sweep 'rk4' (2 runs) matches one of sweep 'euler'"),
+        (["rk4", "rk4", "--threshold", "-1"], "--threshold must be a finite number >= 0"),
+        (["rk4", "rk4", "--floor", "x"], "--floor must be a number, got 'x'"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(stores, capsys, argv, message):
+    status, out, err = _compare(capsys, *argv, "--db", stores["one"])
+    assert status == 2
+    assert message in err and len(err.strip().splitlines()) == 1 and not out
+
+
+def test_three_stores_are_refused(stores, capsys):
+    status, _, err = _compare(capsys, "a", "b", *["--db", stores["one"]] * 3)
+    assert status == 2 and "--db is given 3 times" in err
+
+
+def test_page_says_what_got_worse(stores, tmp_path, capsys):
+    out_dir = tmp_path / "page"
+    argv = ["rk4", "new", "--db", stores["one"], "--db", stores["two"], "--out", str(out_dir)]
+    status, _, _ = _compare(capsys, *argv)
+    assert status == 1
+    markdown = (out_dir / "README.md").read_text(encoding="utf-8")
+    assert "changes got worse: `mechval compare` exits with status 1" in markdown
+    worse = markdown.split("## 2. Got worse")[1].split("## 3.")[0]
+    assert "energy_drift (deviation (reference 0))" in worse and RELABELLED in worse
+    assert (out_dir / "compare-pendulum.png").read_bytes().startswith(b"\x89PNG")
+    assert "data:image/png;base64," in (out_dir / "index.html").read_text(encoding="utf-8")
+
+
+def test_user_folder_is_refused_before_reading_anything(stores, tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    status, _, err = _compare(capsys, "rk4", "rk4-again", "--db", stores["one"], "--out", str(mine))
+    assert status == 2 and "--out:" in err and "was not written by mechval" in err
+
+
+def test_run_key_ignores_versions_and_sweep(stores):
+    with ResultsStore(stores["one"]) as one, ResultsStore(stores["two"]) as two:
+        (old, *_), (new, *_) = one.runs(sweep="rk4"), two.runs(sweep="new")
+    assert old.record.engine_version != new.record.engine_version
+    assert run_key(old) == run_key(new)
