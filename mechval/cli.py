@@ -516,8 +516,9 @@ def _render_stored(args: argparse.Namespace) -> int:
             report_folders(args.out, suites, force=args.force)
         except ValueError as problem:
             raise UsageError(f"--out: {problem}") from None
+        # --jobs draws the pages in parallel; no wall time is stored, so none is printed
         directory = render_sweep(
-            store, sweep, suites, args.out, unplanned=unplanned, force=args.force
+            store, sweep, suites, args.out, unplanned=unplanned, jobs=args.jobs, force=args.force
         )
     elapsed = time.perf_counter() - started
     print(f"wrote {directory / 'index.html'} and {directory / 'README.md'} in {elapsed:.1f} s")

@@ -577,3 +577,28 @@ def test_time_series_cases_are_kept_and_drawn_in_their_own_panels(resonance_repo
             assert all(store.trajectory(run.id) is not None for run in kept)
     markdown = (folder / "README.md").read_text(encoding="utf-8")
     assert "One column per case" in _section(markdown, series.title)
+
+
+# --- a stored sweep rendered again (`mechval report --sweep`), running nothing ---
+
+
+def test_a_stored_sweep_renders_again_to_the_same_pages(report, registry, tmp_path, capsys):
+    """The pages of the report's sweep, rendered from its database alone, are the report's
+    pages but for the wall time (measured by the run, not stored). The quick plans are found
+    from the stored runs: no --quick is needed."""
+    again = tmp_path / "again"
+    argv = ["report", "--db", str(report["db"]), "--sweep", report["sweep"], "--out", str(again)]
+    assert main(argv) == 0
+    first = sorted(p.relative_to(report["dir"]) for p in report["dir"].rglob("*") if p.is_file())
+    second = sorted(p.relative_to(again) for p in again.rglob("*") if p.is_file())
+    assert first == second
+    for name in first:
+        old, new = (report["dir"] / name).read_bytes(), (again / name).read_bytes()
+        if name.suffix in (".md", ".html"):
+            old, new = _without_wall_time(old.decode()), _without_wall_time(new.decode())
+        assert old == new, name
+
+
+def _without_wall_time(page: str) -> str:
+    """The page without the lines that give the sweep's wall-clock time (`Time: ...`)."""
+    return "\n".join(line for line in page.splitlines() if "Time: " not in line)
