@@ -602,3 +602,52 @@ def test_a_stored_sweep_renders_again_to_the_same_pages(report, registry, tmp_pa
 def _without_wall_time(page: str) -> str:
     """The page without the lines that give the sweep's wall-clock time (`Time: ...`)."""
     return "\n".join(line for line in page.splitlines() if "Time: " not in line)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--sweep", "nosuch"], "--sweep: {db} holds no sweep 'nosuch'; it holds {sweep}"),
+        (
+            ["--sweep", "{sweep}", "--scenario", "bounce"],
+            "--sweep: sweep '{sweep}' has no run of scenario 'bounce'; it has runs of pendulum, "
+            f"{TEST_SCENARIO}",
+        ),
+        (["--sweep", "{sweep}", "--engine", "mujoco"], "--engine selects what a new report runs"),
+    ],
+)
+def test_rendering_a_stored_sweep_refuses_what_it_does_not_hold(
+    report, registry, tmp_path, capsys, extra, message
+):
+    names = {"db": report["db"], "sweep": report["sweep"]}
+    argv = ["report", "--db", str(report["db"]), "--out", str(tmp_path / "out")]
+    assert main([*argv, *(arg.format(**names) for arg in extra)]) == 2
+    err = capsys.readouterr().err
+    assert message.format(**names) in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_report_whose_pages_fail_renders_afterwards_from_its_stored_runs(tmp_path, capsys):
+    """--out under a file passes the folder checks but cannot be created: the runs are
+    stored, the message names the sweep, and `--sweep` then writes the pages. --engine
+    runs one engine's part of the plan."""
+    db = str(tmp_path / "results.sqlite")
+    (tmp_path / "a-file").write_text("not a folder")
+    bad = str(tmp_path / "a-file" / "sub" / "out")
+    argv = ["report", "--scenario", "pendulum", "--engine", "textbook", "--quick", "--quiet"]
+    assert main([*argv, "--db", db, "--out", bad, "--jobs", "1"]) == 1
+    err = capsys.readouterr().err
+    with ResultsStore(db) as store:
+        (sweep,) = store.sweeps()
+        runs = store.runs(sweep=sweep)
+    assert f"the runs are stored in {db} (sweep {sweep}) but the pages were not written" in err
+    assert f"`mechval report --db {db} --sweep {sweep} --out DIR`" in err
+    plan = [s for s in Suite.of(SCENARIOS["pendulum"], quick=True).specs()]
+    assert len(runs) == sum(spec.engine == "textbook" for spec in plan) > 0
+    assert {run.record.spec.engine for run in runs} == {"textbook"}
+    good = tmp_path / "good"
+    assert main(["report", "--db", db, "--sweep", sweep, "--out", str(good)]) == 0
+    page = (good / "pendulum" / "README.md").read_text(encoding="utf-8")
+    assert f"Sweep {sweep!r}" in page and "textbook" in page
+    with ResultsStore(db) as store:
+        assert len(store.runs()) == len(runs)  # rendering ran nothing
