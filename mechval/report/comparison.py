@@ -163,8 +163,8 @@ def _figures(result: SweepComparison) -> Section:
             "One panel per observable, one point per matched run where both ended ok: A's "
             "error across, B's up, on log axes. Points on the diagonal did not change; the "
             f"dotted lines are the ±{result.threshold:g} threshold. Red got worse, green "
-            f"better, grey neither (within the threshold, or both at the floor: the grey "
-            f"bands, below which errors count as the floor). Errors of 0 are drawn at "
+            f"better, grey neither: within the threshold, or both errors at the floor (the "
+            f"shaded square, where both count as the floor). Errors of 0 are drawn at "
             f"{SMALLEST_ERROR:g}.",
         ),
         figures=tuple(figures),
@@ -204,8 +204,8 @@ def _scenario_figure(scenario, pairs, directions, result, footer) -> Figure | No
             low, high = middle / np.sqrt(1e3), middle * np.sqrt(1e3)
         line = np.array([low, high])
         if floor > low:  # where both errors count as the floor: no change is seen there
-            axis.axvspan(low, floor, color="0.92", zorder=0)
-            axis.axhspan(low, floor, color="0.92", zorder=0)
+            corner = min(floor, high)
+            axis.fill([low, corner, corner, low], [low, low, corner, corner], color="0.9", zorder=0)
         axis.plot(line, line, color="0.4", linewidth=0.8)
         for factor in (1 + result.threshold, 1 / (1 + result.threshold)):
             axis.plot(line, line * factor, color="0.6", linewidth=0.8, linestyle=":")
