@@ -20,7 +20,7 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
-from mechval.report.data import error_name, error_of
+from mechval.report.data import error_name, error_of, sweep_runs
 from mechval.report.suite import option_label
 from mechval.runner import OK
 from mechval.scenarios import SCENARIOS
@@ -73,13 +73,7 @@ class Side:
         Raises:
             ValueError: the store holds no such sweep; the message lists those it holds.
         """
-        if not store.has_sweep(sweep):
-            held = store.sweeps()
-            raise ValueError(
-                f"{store.path} holds no sweep {sweep!r}; it holds "
-                + (", ".join(held) if held else "no sweep at all")
-            )
-        return cls(str(store.path), sweep, tuple(store.runs(sweep=sweep)))
+        return cls(str(store.path), sweep, tuple(sweep_runs(store, sweep)))
 
     def versions(self) -> dict[str, str]:
         """Engine → its stored version(s), comma-separated where a sweep holds several."""

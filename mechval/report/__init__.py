@@ -17,7 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
 
-from mechval.report.data import ReportData, sweep_name
+from mechval.report.data import ReportData, sweep_name, sweep_runs
 from mechval.report.index import index_sections
 from mechval.report.render import (
     Figure,
@@ -136,13 +136,7 @@ def stored_suites(
         ValueError: the store has no sweep ``sweep`` (the message lists those it has), or
             a selected scenario has no run in it (the message lists those it has).
     """
-    if not store.has_sweep(sweep):
-        held = store.sweeps()
-        raise ValueError(
-            f"{store.path} holds no sweep {sweep!r}; it holds "
-            + (", ".join(held) if held else "no sweep at all")
-        )
-    runs = store.runs(sweep=sweep)
+    runs = sweep_runs(store, sweep)
     held_scenarios = list(dict.fromkeys(run.record.spec.scenario for run in runs))
     for name in scenarios or ():
         if name not in held_scenarios:
@@ -259,7 +253,7 @@ __all__ = [
     "Table",
     "build_report",
     "plan_suites",
-    "stored_suites",
     "render_sweep",
     "report_folders",
+    "stored_suites",
 ]

@@ -40,6 +40,22 @@ def sweep_time(sweep: str) -> datetime | None:
     return datetime.strptime(stamp, STAMP_FORMAT).replace(tzinfo=UTC)
 
 
+def sweep_runs(store: ResultsStore, sweep: str) -> list[StoredRun]:
+    """The runs of stored sweep ``sweep``, in the order stored.
+
+    Raises:
+        ValueError: the store holds no such sweep; the message lists those it holds.
+    """
+    runs = store.runs(sweep=sweep)
+    if not runs:
+        held = store.sweeps()
+        raise ValueError(
+            f"{store.path} holds no sweep {sweep!r}; it holds "
+            + (", ".join(held) if held else "no sweep at all")
+        )
+    return runs
+
+
 def error_of(spec: ObservableSpec, comparison: Comparison | None) -> float | None:
     """The error an observable's kind reads: relative for RELATIVE (absolute where the
     reference is 0), absolute (wrapped for angles, 0/1 for flags) otherwise."""
