@@ -163,6 +163,8 @@ class Change:
             "new_message": self.new.record.message,
             "old_engine_version": self.old.record.engine_version,
             "new_engine_version": self.new.record.engine_version,
+            "old_scenario_version": self.old.record.scenario_version,
+            "new_scenario_version": self.new.record.scenario_version,
         }
 
 
@@ -327,15 +329,22 @@ def format_error(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.3g}"
 
 
+def versions_text(change: Change, arrow: str) -> str:
+    """The engine's versions of A and B (one where they agree), and the scenario's where
+    they differ: then the reference may have changed, not the engine."""
+    old, new = change.old.record, change.new.record
+    text = old.engine_version
+    if new.engine_version != old.engine_version:
+        text += f" {arrow} {new.engine_version}"
+    if new.scenario_version != old.scenario_version:
+        text += f", scenario v{old.scenario_version} {arrow} v{new.scenario_version}"
+    return text
+
+
 def change_text(change: Change) -> str:
     """One line of a change, as ``mechval compare`` prints it."""
-    versions = (
-        f"{change.old.record.engine_version} -> {change.new.record.engine_version}"
-        if change.old.record.engine_version != change.new.record.engine_version
-        else change.old.record.engine_version
-    )
     head = f"{change.direction:6}  {run_label(change.old)}, {change.old.record.spec.engine} "
-    head += f"{versions}: "
+    head += versions_text(change, "->") + ": "
     if change.observable is None:
         why = change.new.record.message or change.old.record.message
         text = f"status {change.old.record.status} -> {change.new.record.status}"

@@ -22,6 +22,7 @@ from mechval.compare import (
     DEFAULT_FLOOR,
     WORSE,
     Side,
+    change_text,
     classify,
     compare_sweeps,
     error_for,
@@ -236,3 +237,22 @@ def test_run_key_ignores_versions_and_sweep(stores):
         (old, *_), (new, *_) = one.runs(sweep="rk4"), two.runs(sweep="new")
     assert old.record.engine_version != new.record.engine_version
     assert run_key(old) == run_key(new)
+
+
+def test_a_changed_scenario_version_is_named_beside_the_change(stores, tmp_path):
+    """A reference that changed between the sweeps may explain a change: it is said."""
+    path = tmp_path / "rescenario.sqlite"
+    with ResultsStore(path) as store:
+        for dt, record in stores["rk4"].items():
+            moved = dataclasses.replace(
+                stores["euler"][dt], spec=record.spec, scenario_version="relabelled-2"
+            )
+            store.add_run(moved, sweep="moved")
+        b = Side.load(store, "moved")
+    with ResultsStore(stores["one"]) as one:
+        result = compare_sweeps(Side.load(one, "rk4"), b)
+    old_version = stores["rk4"][0.02].scenario_version
+    assert result.worse
+    for change in result.worse:
+        assert f"scenario v{old_version} -> vrelabelled-2: " in change_text(change)
+        assert change.to_json()["new_scenario_version"] == "relabelled-2"

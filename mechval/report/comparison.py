@@ -19,6 +19,7 @@ from mechval.compare import (
     format_error,
     observable_spec,
     run_label,
+    versions_text,
 )
 from mechval.report.figures import SMALLEST_ERROR, _png
 from mechval.report.render import Figure, Section, Table
@@ -72,17 +73,13 @@ def _summary(result: SweepComparison) -> Section:
     )
 
 
-def _version_cell(change: Change) -> str:
-    return f"{change.old.record.engine_version} → {change.new.record.engine_version}"
-
-
 def _change_row(change: Change) -> tuple[str, ...]:
     if change.observable is None:
         message = change.new.record.message or change.old.record.message
         return (
             run_label(change.old),
             change.old.record.spec.engine,
-            _version_cell(change),
+            versions_text(change, "→"),
             "status",
             change.old.record.status,
             change.new.record.status,
@@ -92,7 +89,7 @@ def _change_row(change: Change) -> tuple[str, ...]:
     return (
         run_label(change.old),
         change.old.record.spec.engine,
-        _version_cell(change),
+        versions_text(change, "→"),
         change.what,
         format_error(change.old_error),
         format_error(change.new_error),
