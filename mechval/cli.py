@@ -690,7 +690,8 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument(
         "--sweep",
         default=None,
-        help="render this stored sweep of --db again without running anything",
+        help="render this stored sweep of --db again without running anything (--name and "
+        "--engine are for new reports)",
     )
     report.add_argument(
         "--out", default="reports", help="parent folder: OUT/<scenario>/ and the OUT/index"
@@ -730,6 +731,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument(
         "--db",
         dest="dbs",
+        metavar="PATH",
         action="append",
         default=[],
         help=f"results file: once for both sweeps, twice for A's then B's (default {DEFAULT_PATH})",
