@@ -1,4 +1,6 @@
-"""Engine adapters behind one surface (see :mod:`mechval.engines.base`)."""
+"""Engine adapters behind one surface (see :mod:`mechval.engines.base`): the built-ins and
+those other distributions register under the entry point group ``mechval.engines``
+(:mod:`mechval.engines.plugins`)."""
 
 from mechval.engines.base import (
     Engine,
@@ -10,6 +12,7 @@ from mechval.engines.base import (
 )
 from mechval.engines.bullet_engine import BulletEngine
 from mechval.engines.mujoco_engine import MujocoEngine
+from mechval.engines.plugins import load_plugins
 from mechval.engines.pymunk_engine import PymunkEngine
 from mechval.engines.textbook import TextbookEngine
 
@@ -17,7 +20,8 @@ ENGINES: dict[str, Engine] = {
     engine.name: engine
     for engine in (MujocoEngine(), BulletEngine(), PymunkEngine(), TextbookEngine())
 }
-"""Every engine, by name, in the order reports list them."""
+ENGINES.update(load_plugins("mechval.engines", Engine, ENGINES))
+"""Every engine, by name, in the order reports list them: the built-ins, then plugins."""
 
 
 def get_engine(name: str) -> Engine:

@@ -1,9 +1,11 @@
 """The physical scenarios, one module each, gathered in one registry.
 
 Adding a scenario is one module plus one line in :data:`SCENARIOS`; the
-conformance tests pick it up by themselves.
+conformance tests pick it up by themselves. Other distributions add theirs under the
+entry point group ``mechval.scenarios`` (:mod:`mechval.engines.plugins`).
 """
 
+from mechval.engines.plugins import load_plugins
 from mechval.scenarios.base import Comparison, Scenario, ScenarioParams, Trajectory
 from mechval.scenarios.bounce import Bounce
 from mechval.scenarios.circle_track import CircleTrack
@@ -33,7 +35,8 @@ SCENARIOS: dict[str, Scenario] = {
         Oscillator(),
     )
 }
-"""Every scenario, by name."""
+SCENARIOS.update(load_plugins("mechval.scenarios", Scenario, SCENARIOS))
+"""Every scenario, by name: the built-ins, then plugins."""
 
 
 def get_scenario(name: str) -> Scenario:

@@ -1,0 +1,1 @@
+"""An example mechval plugin: the scenario ``harmonic`` and the engine ``leapfrog``."""
