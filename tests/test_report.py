@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import base64
 import math
+import os
 import re
 from pathlib import Path
 
@@ -21,10 +22,11 @@ import pytest
 from mechval.analytic.pendulum import PendulumRegime
 from mechval.cli import main
 from mechval.engines import ENGINES
-from mechval.report import build_report, plan_suites
-from mechval.report.data import error_name
+from mechval.report import build_report, figures, plan_suites
+from mechval.report.data import ReportData, error_name, error_of
 from mechval.report.sections import (
     NOT_AVAILABLE,
+    cpu_model,
     error_cell,
     format_error,
     format_value,
@@ -253,6 +255,7 @@ def test_every_section_and_every_png(report, scenario):
         "Observables per engine and option set",
         *(sweep.title for sweep in plan.sweeps),
         "Error against time step",
+        "Cost against accuracy",
         "Energy over time",
         *(series.title for series in plan.time_series),
         "Unsupported and failed runs",
@@ -260,8 +263,8 @@ def test_every_section_and_every_png(report, scenario):
     found = re.findall(r"^## \d+\. (.+)$", markdown, re.MULTILINE)
     assert found == titles
     referenced = re.findall(r"!\[[^\]]*\]\(\./([^)]+\.png)\)", markdown)
-    # One per sweep, one per convergence case, energy and drift, one per time series.
-    expected = len(plan.sweeps) + len(plan.convergence_cases) + 2 + len(plan.time_series)
+    # One per sweep, one per convergence case, cost, energy and drift, one per time series.
+    expected = len(plan.sweeps) + len(plan.convergence_cases) + 3 + len(plan.time_series)
     assert len(referenced) == len(set(referenced)) == expected
     folder = report["dir"] / scenario
     assert sorted(referenced) == sorted(p.name for p in folder.glob("*.png"))
@@ -477,6 +480,80 @@ def test_header_notes_model_info_and_coincidences(report, stored):
     # MuJoCo's Euler and Bullet's reduced coordinates are the same symplectic Euler.
     coincide = [line for line in markdown.splitlines() if "coincide" in line]
     assert any("mujoco Euler" in line and "bullet reduced" in line for line in coincide)
+
+
+def _cost_runs(report, runs, scenario: str):
+    """The stored ok runs the cost figure draws: the first dt-swept case at every dt."""
+    suite = report["suites"][scenario]
+    case = suite.plan.convergence_cases[0]
+    dts = {*suite.plan.dts, suite.plan.dt}
+    return [
+        run
+        for run in runs
+        if run.record.spec.scenario == scenario
+        and run.record.status == OK
+        and run.record.spec.params_key() == suite.key(case.params)
+        and run.record.spec.dt in dts
+    ]
+
+
+@pytest.mark.parametrize("scenario", SCENARIO_NAMES)
+def test_cost_figure_has_a_point_per_ok_run_and_a_falling_frontier(report, stored, scenario):
+    runs, _ = stored
+    with ResultsStore(report["db"]) as store:
+        data = ReportData.load(store, report["sweep"], report["suites"][scenario])
+    headline = figures.headline_observables(data)
+    # The first observable and the sweeps' (period for both), less flags: the test
+    # scenario's first observable and its second sweep's are a flag, which no cost buys.
+    assert [spec.name for spec in headline] == ["period"]
+    case = figures.cost_case(data)
+    for spec in headline:
+        points = figures.cost_points(data, case, spec)
+        expected = {
+            (OptionSet.of(run.record.spec).key, run.record.spec.dt): (
+                run.record.wall_time / run.record.spec.duration
+            )
+            for run in _cost_runs(report, runs, scenario)
+            if error_of(spec, run.record.observables[spec.name]) is not None
+        }
+        assert expected, f"{scenario}: the quick plan must give {spec.name} in some ok run"
+        assert {(p.option_set.key, p.dt): p.cost for p in points} == expected
+        assert len(points) == len(expected)
+        frontier = figures.pareto_frontier(points)
+        costs = [p.cost for p in frontier]
+        errors = [p.error for p in frontier]
+        assert costs == sorted(costs)
+        assert all(later < earlier for earlier, later in zip(errors, errors[1:], strict=False))
+        for point in points:  # every run off the frontier is beaten by one on it in both
+            assert any(f.cost <= point.cost and f.error <= point.error for f in frontier)
+    assert (report["dir"] / scenario / "cost_vs_error.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+@pytest.mark.parametrize("scenario", SCENARIO_NAMES)
+def test_cost_table_names_the_cheapest_run_at_each_error(report, stored, scenario):
+    """Each row of the cheapest-run table against a brute-force search of the stored runs."""
+    runs, _ = stored
+    spec = SCENARIOS[scenario].observable("period")
+    section = _section(_page(report, scenario), "Cost against accuracy")
+    (rows,) = [rows for caption, rows in _tables(section).items() if caption.startswith("period")]
+    assert rows
+    candidates = [
+        (run.record.wall_time / run.record.spec.duration, run)
+        for run in _cost_runs(report, runs, scenario)
+        if error_of(spec, run.record.observables["period"]) is not None
+    ]
+    for level, label, dt, cost, error in rows:
+        within = [
+            (c, run)
+            for c, run in candidates
+            if error_of(spec, run.record.observables["period"]) <= float(level)
+        ]
+        best_cost, best = min(within, key=lambda item: item[0])
+        assert label == OptionSet.of(best.record.spec).label
+        assert float(dt) == best.record.spec.dt
+        assert cost == f"{best_cost:.3g}"
+        assert error == format_error(error_of(spec, best.record.observables["period"]))
+    assert f"{cpu_model()}, {os.cpu_count()} CPUs" in section  # where the times were taken
 
 
 def test_companion_is_drawn_and_missing_channels_say_why(report):

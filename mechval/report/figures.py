@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import matplotlib
 import numpy as np
@@ -23,7 +23,7 @@ from mechval.report.data import error_name, error_of
 from mechval.report.render import Figure
 from mechval.report.suite import OptionSet
 from mechval.runner import OK
-from mechval.scenarios.base import Kind
+from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.scenarios.plan import Case, Sweep, TimeSeries
 
 if TYPE_CHECKING:
@@ -700,5 +700,169 @@ def case_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
             else "."
         )
         + f" Textbook methods dashed. Engine versions: {data.versions_text()}.",
+        _png(figure, data),
+    )
+
+
+# --- cost against accuracy --------------------------------------------------------------
+
+
+class CostPoint(NamedTuple):
+    """One ok run of the cost figure: what it cost and how accurate it was."""
+
+    option_set: OptionSet
+    """The engine and its options."""
+    dt: float
+    """Its time step, s."""
+    cost: float
+    """Wall-clock seconds per simulated second: the stored wall_time (building the model
+    and stepping it) over the run's duration."""
+    error: float
+    """The observable's error as its kind reads it (:func:`error_of`)."""
+
+
+def headline_observables(data: ReportData) -> list[ObservableSpec]:
+    """The observables a reader picks settings by: the scenario's first (the index's
+    headline), then those its sweeps draw, each once; flags left out (a match or mismatch
+    is not an accuracy to buy), and the first other observable if that leaves none."""
+    observables = data.scenario.observables
+    named = [spec.name for spec in observables[:1]] + [s.observable for s in data.plan.sweeps]
+    chosen = [data.scenario.observable(name) for name in dict.fromkeys(named)]
+    chosen = [spec for spec in chosen if spec.kind is not Kind.FLAG]
+    if not chosen:
+        chosen = [spec for spec in observables if spec.kind is not Kind.FLAG][:1]
+    return chosen
+
+
+def cost_case(data: ReportData) -> Case | None:
+    """The case the cost figure draws: the first one swept in dt, else the first table case."""
+    plan = data.plan
+    return next(iter(plan.convergence_cases or plan.cases), None)
+
+
+def cost_dts(data: ReportData) -> list[float]:
+    """Every time step the cost case is run at, largest first."""
+    return sorted({*data.plan.dts, data.plan.dt}, reverse=True)
+
+
+def cost_points(data: ReportData, case: Case, spec: ObservableSpec) -> list[CostPoint]:
+    """One point per option set and dt of ``case``'s ok runs that measured ``spec``."""
+    points = []
+    for option_set in data.option_sets():
+        for dt in cost_dts(data):
+            run = data.run(option_set, case.params, dt)
+            if run is None or run.record.status != OK:
+                continue
+            error = error_of(spec, run.record.observables.get(spec.name))
+            if error is None:
+                continue
+            cost = run.record.wall_time / run.record.spec.duration
+            points.append(CostPoint(option_set, dt, cost, error))
+    return points
+
+
+def pareto_frontier(points: list[CostPoint]) -> list[CostPoint]:
+    """The points no other point beats in both cost and error, cheapest first: along it
+    the error falls strictly as the cost grows."""
+    frontier: list[CostPoint] = []
+    for point in sorted(points, key=lambda p: (p.cost, p.error)):
+        if not frontier or point.error < frontier[-1].error:
+            frontier.append(point)
+    return frontier
+
+
+def cheapest_within(points: list[CostPoint], tolerance: float) -> CostPoint | None:
+    """The cheapest point whose error is at most ``tolerance`` (on the frontier), or None."""
+    return next((p for p in pareto_frontier(points) if p.error <= tolerance), None)
+
+
+def _short_dt(dt: float) -> str:
+    return f"{dt * 1e3:g} ms"
+
+
+def cost_figure(data: ReportData, case: Case, filename: str) -> Figure | None:
+    """Error against wall time per simulated second, log-log, one panel per headline
+    observable: every option set's runs of ``case`` at each dt (joined, smallest dt
+    costliest), the Pareto frontier as a staircase with its points labelled by dt.
+    None if no panel has a point."""
+    panels = [(spec, cost_points(data, case, spec)) for spec in headline_observables(data)]
+    panels = [(spec, points) for spec, points in panels if points]
+    if not panels:
+        return None
+    style_of = styles(data)
+    figure = MplFigure(figsize=(7.2 * len(panels) + 0.6, 7.2), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(panels)))
+    for axis, (spec, points) in zip(axes, panels, strict=True):
+        for option_set in data.option_sets():
+            mine = sorted((p for p in points if p.option_set == option_set), key=lambda p: p.cost)
+            if not mine:
+                continue
+            style = style_of[option_set.key]
+            axis.plot(
+                [p.cost for p in mine],
+                [_log_error(p.error) for p in mine],
+                **{**style, "linewidth": 0.9},
+                markersize=7,
+                alpha=0.85,
+                label=option_set.label,
+            )
+        frontier = pareto_frontier(points)
+        costs = [p.cost for p in frontier]
+        errors = [_log_error(p.error) for p in frontier]
+        # A staircase: at a cost between two frontier points the best error is the cheaper's.
+        axis.plot(
+            [*costs, max(p.cost for p in points) * 1.5],
+            [*errors, errors[-1]],
+            drawstyle="steps-post",
+            color="black",
+            linewidth=1.6,
+            zorder=1,
+            label="Pareto frontier (cheapest at each error)",
+        )
+        axis.plot(
+            costs,
+            errors,
+            linestyle="none",
+            marker="o",
+            markersize=13,
+            markerfacecolor="none",
+            markeredgecolor="black",
+            markeredgewidth=1.2,
+        )
+        for point, error in zip(frontier, errors, strict=True):
+            axis.annotate(
+                f"{point.option_set.label}, dt {_short_dt(point.dt)}",
+                (point.cost, error),
+                xytext=(7, 5),
+                textcoords="offset points",
+                fontsize=7.5,
+                color="0.15",
+            )
+        axis.set_xscale("log")
+        axis.set_yscale("log")
+        _mark_smallest(axis)
+        axis.set_xlabel("cost: wall-clock s per simulated s (build + steps, log)")
+        axis.set_ylabel(f"{spec.name}: {error_name(spec)} (log)")
+        axis.set_title(f"{spec.name}: {case.label}")
+        axis.grid(alpha=0.3, which="both")
+        axis.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.11), ncols=2)
+    figure.suptitle(
+        f"{data.scenario.name}: error against cost, dt = "
+        + ", ".join(f"{dt:g}" for dt in cost_dts(data))
+        + f" s, {data.plan.duration:g} s runs",
+        fontsize=13,
+    )
+    names = ", ".join(spec.name for spec, _ in panels)
+    return Figure(
+        filename,
+        f"Error against cost on log-log axes for {case.label} ({names}, one panel each): one "
+        "point per option set and time step, joined per option set (the smaller dt, the "
+        "costlier). Cost is the run's stored wall-clock time (building the model and "
+        "stepping it) per simulated second. The black staircase is the Pareto frontier: "
+        "no run is both cheaper and more accurate than a circled point (labelled with its "
+        "option set and dt). To reach an error, follow its level from the left to where the "
+        "staircase drops below it: the circled point at the foot of that drop is the "
+        "cheapest run that reaches it. "
+        f"Engine versions: {data.versions_text()}.",
         _png(figure, data),
     )

@@ -11,6 +11,7 @@ import json
 import math
 import os
 import platform
+import subprocess
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -119,11 +120,31 @@ def _wall_text(data: ReportData) -> str:
     )
 
 
+def cpu_model() -> str:
+    """The CPU's model name (Linux's /proc/cpuinfo, macOS's sysctl), else what the platform
+    module knows."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
+            for line in cpuinfo:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    if sys.platform == "darwin":
+        found = subprocess.run(
+            ["sysctl", "-n", "machdep.cpu.brand_string"], capture_output=True, text=True
+        )
+        if found.returncode == 0 and found.stdout.strip():
+            return found.stdout.strip()
+    return platform.processor() or "unknown CPU model"
+
+
 def machine_text() -> str:
     """The machine and Python the report ran on."""
     return (
-        f"{platform.platform()}, {platform.machine() or 'unknown CPU'}, {os.cpu_count()} CPUs; "
-        f"Python {sys.version.split()[0]} ({platform.python_implementation()})"
+        f"{platform.platform()}, {platform.machine() or 'unknown CPU'}, {cpu_model()}, "
+        f"{os.cpu_count()} CPUs; Python {sys.version.split()[0]} "
+        f"({platform.python_implementation()})"
     )
 
 
@@ -651,6 +672,94 @@ def convergence_section(data: ReportData) -> Section | None:
     )
 
 
+def error_levels(points: list[figures.CostPoint]) -> list[float]:
+    """Powers of ten from the one at or above the largest error of ``points`` down to the one
+    at or above the smallest (at most :data:`COST_LEVELS`, the smallest kept), for the
+    cheapest-run table: every level is reached by some run."""
+    errors = [max(p.error, figures.SMALLEST_ERROR) for p in points]
+    top = math.ceil(math.log10(max(errors)))
+    bottom = math.ceil(math.log10(min(errors)))
+    exponents = range(top, bottom - 1, -1)
+    step = max(1, math.ceil(len(exponents) / COST_LEVELS))
+    chosen = list(exponents[::step])
+    if chosen[-1] != bottom:
+        chosen.append(bottom)
+    return [10.0**e for e in chosen]
+
+
+COST_LEVELS = 8
+"""Most error levels the cheapest-run table lists (every other decade beyond that)."""
+
+
+def cost_section(data: ReportData) -> Section | None:
+    """Error against cost per headline observable, its Pareto frontier, and per error level
+    the cheapest run that reaches it; None if the plan has no case or no point."""
+    case = figures.cost_case(data)
+    if case is None:
+        return None
+    figure = figures.cost_figure(data, case, "cost_vs_error.png")
+    if figure is None:
+        return None
+    tables = []
+    for spec in figures.headline_observables(data):
+        points = figures.cost_points(data, case, spec)
+        if not points:
+            continue
+        rows = []
+        for level in error_levels(points):
+            best = figures.cheapest_within(points, level)
+            if best is None:
+                rows.append((f"{level:.0e}", "no run reaches it", "—", "—", "—"))
+                continue
+            rows.append(
+                (
+                    f"{level:.0e}",
+                    best.option_set.label,
+                    f"{best.dt:g}",
+                    f"{best.cost:.3g}",
+                    format_error(best.error),
+                )
+            )
+        tables.append(
+            Table(
+                f"{spec.name}: the cheapest run with {error_name(spec)} at most each level, "
+                f"{case.label}",
+                (
+                    f"{error_name(spec)} at most",
+                    "cheapest option set",
+                    "dt (s)",
+                    "wall s per simulated s",
+                    "its error",
+                ),
+                tuple(rows),
+            )
+        )
+    runs = [
+        data.run(s, case.params, dt) for s in data.option_sets() for dt in figures.cost_dts(data)
+    ]
+    timed = sum(run.record.wall_time for run in runs if run is not None)
+    workers = f"{data.jobs} worker processes" if data.jobs else "an unknown number of processes"
+    return Section(
+        "Cost against accuracy",
+        (
+            "Which engine and settings are cheapest at the accuracy you need: every option "
+            f"set's runs of {case.label} at each time step, their error against their "
+            "cost, with the frontier of runs that nothing beats in both. Cost is the stored "
+            "wall-clock time of the run (building the model and stepping it, measured in this "
+            "sweep) per simulated second. The runs shared the machine with the rest of the "
+            f"sweep ({workers}): close costs may change places from one report to the next.",
+            "An error at the round-off floor is an upper bound only: there every run is "
+            "equally accurate and the cheapest wins.",
+        ),
+        tables=tuple(tables),
+        figures=(figure,),
+        items=(
+            f"Machine: {machine_text()}.",
+            f"Stored wall-clock time of these runs: {timed:.2f} s.",
+        ),
+    )
+
+
 def energy_section(data: ReportData) -> Section | None:
     """Energy error over time of the figure case, and its largest excursion per option set."""
     plan = data.plan
@@ -804,7 +913,7 @@ def build_sections(data: ReportData, companions: Companions | None = None) -> li
         sweep_section(data, sweep, _unique(names[i], i, names), companions.of(sweep))
         for i, sweep in enumerate(sweeps)
     ]
-    sections += [convergence_section(data), energy_section(data)]
+    sections += [convergence_section(data), cost_section(data), energy_section(data)]
     sections += time_series_sections(data)
     sections.append(failures_section(data))
     return [section for section in sections if section is not None]

@@ -171,7 +171,8 @@ class Harmonic(Scenario):
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Every textbook method and leapfrog (1 and 4 substeps), dt from 0.02 to 1.25 ms
-        (quick: 0.02 to 5 ms, and 2 s runs instead of 5 s)."""
+        (quick: 0.02 to 5 ms), 10 s runs (quick: 4 s, 2.8 periods of T = 1.405 s: the
+        period needs two upward crossings, at 0.75 T and 1.75 T)."""
         dts = (0.02, 0.01, 0.005) if quick else (0.02, 0.01, 0.005, 0.0025, 0.00125)
         case = Case("x0 = 0.1 m at rest")
         return ReportPlan(
@@ -184,7 +185,7 @@ class Harmonic(Scenario):
                 ("leapfrog", {"substeps": 4}),
             ),
             dt=min(dts),
-            duration=2.0 if quick else 5.0,
+            duration=4.0 if quick else 10.0,
             cases=(case,),
             figure_case=case,
             dts=dts,
