@@ -263,6 +263,9 @@ def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
     last = 0  # rows filled and valid
     values = np.empty((0, len(scenario.channels)))
     times = np.empty(0)
+    # The engine's package is imported before the clock starts: the first run in a process
+    # would otherwise pay for the import (0.26 s for MuJoCo), which is no cost of the run.
+    engine.available()
     started = time.perf_counter()
     try:
         engine.require()

@@ -829,11 +829,12 @@ def cost_figure(data: ReportData, case: Case, filename: str) -> Figure | None:
             markeredgecolor="black",
             markeredgewidth=1.2,
         )
-        for point, error in zip(frontier, errors, strict=True):
+        for i, (point, error) in enumerate(zip(frontier, errors, strict=True)):
             axis.annotate(
                 f"{point.option_set.label}, dt {_short_dt(point.dt)}",
                 (point.cost, error),
-                xytext=(7, 5),
+                # Above and below in turn: neighbours on the frontier may be close in both.
+                xytext=(8, 6) if i % 2 == 0 else (8, -13),
                 textcoords="offset points",
                 fontsize=7.5,
                 color="0.15",
