@@ -67,7 +67,10 @@ def load_plugins(group: str, kind: type[T], taken: Mapping[str, T]) -> dict[str,
             _skip(entry_point, f"it failed to load: {type(error).__name__}: {error}")
             continue
         if not isinstance(plugin, kind):
-            _skip(entry_point, f"it is a {type(plugin).__name__}, not a {kind.__name__}")
+            named = type(plugin).__name__
+            _skip(
+                entry_point, f"it names a {named}, not an instance or subclass of {kind.__name__}"
+            )
             continue
         name = getattr(plugin, "name", None)
         if name != entry_point.name:

@@ -1,0 +1,1 @@
+"""Broken mechval plugins, for mechval's tests."""
