@@ -69,11 +69,7 @@ def test_list_shows_the_plugin_after_the_built_ins(sites, tmp_path):
     assert [s["name"] for s in listed["scenarios"]] == [*SCENARIOS, "harmonic"]
     assert [e["name"] for e in listed["engines"]] == [*ENGINES, "leapfrog"]
     harmonic = listed["scenarios"][-1]
-    assert [o["name"] for o in harmonic["observables"]] == [
-        "period",
-        "position_error",
-        "energy_drift",
-    ]
+    assert [o["name"] for o in harmonic["observables"]] == ["period", "energy_drift"]
     assert harmonic["engines"] == {
         "mujoco": NO_MODEL,
         "bullet": NO_MODEL,
@@ -104,15 +100,17 @@ def test_run_stores_the_plugin_scenario_in_the_plugin_engine(sites, tmp_path):
         (r["engine"], r["dt"]) for r in records
     )
     assert {r.engine_version for r in stored if r.spec.engine == "leapfrog"} == {"0.1.0"}
-    errors = {
-        r.spec.dt: r.observables["position_error"].measured
-        for r in stored
-        if r.spec.engine == "leapfrog"
-    }
-    # Leapfrog is of order 2: halving dt from 0.01 s quarters the largest position error
-    # over 5 s (measured order 2.00011: the band is about 2x its distance from 2).
-    order = math.log2(errors[0.01] / errors[0.005])
-    assert order == pytest.approx(2.0, abs=2.5e-4)
+    # Kick-drift-kick leapfrog oscillates at exactly ω̃ = (2/h) asin(ωh/2) (ω = √(k/m) =
+    # √20 rad/s by default): its period is πh / asin(ωh/2). The measured periods agree to
+    # 1.32e-8 (h = 0.01 s) and 7.5e-10 (h = 0.005 s) relative, the crossings' interpolation
+    # error; the bands are 2x those.
+    omega = math.sqrt(20.0)
+    bands = {0.01: 2.7e-8, 0.005: 1.5e-9}
+    for record in stored:
+        if record.spec.engine == "leapfrog":
+            h = record.spec.dt
+            exact = math.pi * h / math.asin(omega * h / 2)
+            assert record.observables["period"].measured == pytest.approx(exact, rel=bands[h])
 
 
 def test_report_gives_the_plugin_scenario_a_page(sites, tmp_path):
