@@ -176,3 +176,11 @@ def test_broken_plugins_are_skipped_with_a_warning_naming_each(sites, tmp_path):
     args = ["run", "--scenario", "pendulum", "--engine", "textbook", "--dt", "0.01"]
     run = _mechval(sites, *args, "--duration", "1", "--db", tmp_path / "r.sqlite", plugins=both)
     assert "pendulum" in run.stdout and "ok" in run.stdout
+
+
+@pytest.mark.parametrize(
+    "path", ["pyproject.toml", "mechval_example/scenario.py", "mechval_example/engine.py"]
+)
+def test_readme_shows_the_tested_example_verbatim(path):
+    example = (ROOT / "tests" / "plugin_example" / path).read_text(encoding="utf-8")
+    assert example.strip() in (ROOT / "README.md").read_text(encoding="utf-8"), path
