@@ -502,13 +502,12 @@ def test_cost_figure_has_a_point_per_ok_run_and_a_falling_frontier(report, store
     runs, _ = stored
     with ResultsStore(report["db"]) as store:
         data = ReportData.load(store, report["sweep"], report["suites"][scenario])
-    headline = figures.headline_observables(data)
+    panels = figures.cost_panels(data)
     # The first observable and the sweeps' (period for both), less flags: the test
     # scenario's first observable and its second sweep's are a flag, which no cost buys.
-    assert [spec.name for spec in headline] == ["period"]
-    case = figures.cost_case(data)
-    for spec in headline:
-        points = figures.cost_points(data, case, spec)
+    assert [spec.name for spec, _, _ in panels] == ["period"]
+    for spec, case, points in panels:
+        assert case == report["suites"][scenario].plan.convergence_cases[0]
         expected = {
             (OptionSet.of(run.record.spec).key, run.record.spec.dt): (
                 run.record.wall_time / run.record.spec.duration

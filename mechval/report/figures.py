@@ -18,6 +18,7 @@ import numpy as np
 import PIL.Image
 from matplotlib.figure import Figure as MplFigure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from mechval.report.data import error_name, error_of
 from mechval.report.render import Figure
@@ -734,10 +735,21 @@ def headline_observables(data: ReportData) -> list[ObservableSpec]:
     return chosen
 
 
-def cost_case(data: ReportData) -> Case | None:
-    """The case the cost figure draws: the first one swept in dt, else the first table case."""
+def cost_panels(data: ReportData) -> list[tuple[ObservableSpec, Case, list[CostPoint]]]:
+    """Per headline observable, the case it is drawn for and its points: the first of the
+    plan's dt-swept cases, then of its table cases, in which some ok run measured it (the
+    dt-swept ones give a point per dt); observables no case measured are left out."""
     plan = data.plan
-    return next(iter(plan.convergence_cases or plan.cases), None)
+    cases = list(plan.convergence_cases)
+    cases += [case for case in plan.cases if case not in cases]
+    panels = []
+    for spec in headline_observables(data):
+        for case in cases:
+            points = cost_points(data, case, spec)
+            if points:
+                panels.append((spec, case, points))
+                break
+    return panels
 
 
 def cost_dts(data: ReportData) -> list[float]:
@@ -780,19 +792,28 @@ def _short_dt(dt: float) -> str:
     return f"{dt * 1e3:g} ms"
 
 
-def cost_figure(data: ReportData, case: Case, filename: str) -> Figure | None:
+def _readable_log_ticks(axis) -> None:
+    """Log axes labelled at 1, 2 and 5 × 10ⁿ where they span under two decades (else at
+    the powers of ten), never at every minor tick, whose labels overlap on a short axis."""
+    for scale, (low, high) in ((axis.xaxis, axis.get_xlim()), (axis.yaxis, axis.get_ylim())):
+        if math.log10(high / low) < 2:
+            scale.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+            scale.set_major_formatter(FuncFormatter(lambda value, _: f"{value:.4g}"))
+        scale.set_minor_formatter(NullFormatter())
+
+
+def cost_figure(data: ReportData, filename: str) -> Figure | None:
     """Error against wall time per simulated second, log-log, one panel per headline
-    observable: every option set's runs of ``case`` at each dt (joined, smallest dt
-    costliest), the Pareto frontier as a staircase with its points labelled by dt.
-    None if no panel has a point."""
-    panels = [(spec, cost_points(data, case, spec)) for spec in headline_observables(data)]
-    panels = [(spec, points) for spec, points in panels if points]
+    observable (:func:`cost_panels`): every option set's runs of the panel's case at each
+    dt (joined, smallest dt costliest), the Pareto frontier as a staircase with its points
+    labelled. None if no panel has a point."""
+    panels = cost_panels(data)
     if not panels:
         return None
     style_of = styles(data)
     figure = MplFigure(figsize=(7.2 * len(panels) + 0.6, 7.2), layout="constrained")
     axes = np.atleast_1d(figure.subplots(1, len(panels)))
-    for axis, (spec, points) in zip(axes, panels, strict=True):
+    for axis, (spec, case, points) in zip(axes, panels, strict=True):
         for option_set in data.option_sets():
             mine = sorted((p for p in points if p.option_set == option_set), key=lambda p: p.cost)
             if not mine:
@@ -842,6 +863,7 @@ def cost_figure(data: ReportData, case: Case, filename: str) -> Figure | None:
         axis.set_xscale("log")
         axis.set_yscale("log")
         _mark_smallest(axis)
+        _readable_log_ticks(axis)
         axis.set_xlabel("cost: wall-clock s per simulated s (build + steps, log)")
         axis.set_ylabel(f"{spec.name}: {error_name(spec)} (log)")
         axis.set_title(f"{spec.name}: {case.label}")
@@ -853,10 +875,10 @@ def cost_figure(data: ReportData, case: Case, filename: str) -> Figure | None:
         + f" s, {data.plan.duration:g} s runs",
         fontsize=13,
     )
-    names = ", ".join(spec.name for spec, _ in panels)
+    names = "; ".join(f"{spec.name} for {case.label}" for spec, case, _ in panels)
     return Figure(
         filename,
-        f"Error against cost on log-log axes for {case.label} ({names}, one panel each): one "
+        f"Error against cost on log-log axes, one panel each: {names}. One "
         "point per option set and time step, joined per option set (the smaller dt, the "
         "costlier). Cost is the run's stored wall-clock time (building the model and "
         "stepping it) per simulated second. The black staircase is the Pareto frontier: "

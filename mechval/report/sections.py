@@ -692,23 +692,19 @@ COST_LEVELS = 8
 
 
 def cost_section(data: ReportData) -> Section | None:
-    """Error against cost per headline observable, its Pareto frontier, and per error level
-    the cheapest run that reaches it; None if the plan has no case or no point."""
-    case = figures.cost_case(data)
-    if case is None:
-        return None
-    figure = figures.cost_figure(data, case, "cost_vs_error.png")
+    """Error against cost per headline observable (:func:`~figures.cost_panels`), its
+    Pareto frontier, and per error level the cheapest run that reaches it; None if no
+    case of the plan gives a point."""
+    figure = figures.cost_figure(data, "cost_vs_error.png")
     if figure is None:
         return None
+    panels = figures.cost_panels(data)
     tables = []
-    for spec in figures.headline_observables(data):
-        points = figures.cost_points(data, case, spec)
-        if not points:
-            continue
+    for spec, case, points in panels:
         rows = []
         for level in error_levels(points):
             best = figures.cheapest_within(points, level)
-            if best is None:
+            if best is None:  # only where log10 rounds a smallest error just above a power
                 rows.append((f"{level:.0e}", "no run reaches it", "—", "—", "—"))
                 continue
             rows.append(
@@ -734,20 +730,18 @@ def cost_section(data: ReportData) -> Section | None:
                 tuple(rows),
             )
         )
-    runs = [
-        data.run(s, case.params, dt) for s in data.option_sets() for dt in figures.cost_dts(data)
-    ]
-    timed = sum(run.record.wall_time for run in runs if run is not None)
+    timed = sum(point.cost * data.plan.duration for _, _, points in panels for point in points)
     workers = f"{data.jobs} worker processes" if data.jobs else "an unknown number of processes"
     return Section(
         "Cost against accuracy",
         (
             "Which engine and settings are cheapest at the accuracy you need: every option "
-            f"set's runs of {case.label} at each time step, their error against their "
-            "cost, with the frontier of runs that nothing beats in both. Cost is the stored "
-            "wall-clock time of the run (building the model and stepping it, measured in this "
-            "sweep) per simulated second. The runs shared the machine with the rest of the "
-            f"sweep ({workers}): close costs may change places from one report to the next.",
+            "set's runs of one case at each time step (the first case swept in dt that "
+            "measures the observable), their error against their cost, with the frontier of "
+            "runs that nothing beats in both. Cost is the stored wall-clock time of the run "
+            "(building the model and stepping it, measured in this sweep) per simulated "
+            "second. The runs shared the machine with the rest of the sweep "
+            f"({workers}): close costs may change places from one report to the next.",
             "An error at the round-off floor is an upper bound only: there every run is "
             "equally accurate and the cheapest wins.",
         ),
@@ -755,7 +749,7 @@ def cost_section(data: ReportData) -> Section | None:
         figures=(figure,),
         items=(
             f"Machine: {machine_text()}.",
-            f"Stored wall-clock time of these runs: {timed:.2f} s.",
+            f"Stored wall-clock time of the runs drawn: {timed:.2f} s.",
         ),
     )
 
