@@ -34,13 +34,14 @@ def _install(package: str, root: Path) -> Path:
     folder of its own, and return that folder."""
     source = shutil.copytree(ROOT / "tests" / package, root / "src" / package)
     target = root / f"site-{package}"
-    subprocess.run(
+    installed = subprocess.run(
         [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-index"]
         + ["--no-build-isolation", "--target", str(target), str(source)],
-        check=True,
         capture_output=True,
         text=True,
     )
+    # An old setuptools fails here with "invalid command 'bdist_wheel'": pip install -e '.[test]'.
+    assert installed.returncode == 0, installed.stdout[-2000:] + installed.stderr[-2000:]
     return target
 
 
