@@ -21,8 +21,10 @@ naming the entry point and its distribution. A warning and not an error: the
 registries are built when mechval is imported, so an error would stop every
 command, the built-ins' included, because of one package in the environment; the
 warning goes to stderr (``mechval list --format json`` keeps a clean stdout) and
-says which plugin is missing and why. ``python -W error::mechval.engines.plugins.PluginWarning``
-turns it into an error for those who want one.
+says which plugin is missing and why. A :class:`PluginWarning` is a ``UserWarning``, so
+``python -W error::UserWarning`` makes it an error (the category by its own name cannot
+be given to ``-W``: resolving it imports the registries, which warn before the filter is
+set).
 
 Plugin modules load while ``mechval.engines`` or ``mechval.scenarios`` is being
 imported: an engine module imports from ``mechval.engines.base`` only, a scenario
