@@ -672,6 +672,10 @@ def convergence_section(data: ReportData) -> Section | None:
     )
 
 
+COST_LEVELS = 8
+"""Most error levels the cheapest-run table lists (every other decade beyond that)."""
+
+
 def error_levels(points: list[figures.CostPoint]) -> list[float]:
     """Powers of ten from the one at or above the largest error of ``points`` down to the one
     at or above the smallest (at most :data:`COST_LEVELS`, the smallest kept), for the
@@ -685,10 +689,6 @@ def error_levels(points: list[figures.CostPoint]) -> list[float]:
     if chosen[-1] != bottom:
         chosen.append(bottom)
     return [10.0**e for e in chosen]
-
-
-COST_LEVELS = 8
-"""Most error levels the cheapest-run table lists (every other decade beyond that)."""
 
 
 def cost_section(data: ReportData) -> Section | None:
