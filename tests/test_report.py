@@ -727,3 +727,45 @@ def test_a_report_whose_pages_fail_renders_afterwards_from_its_stored_runs(tmp_p
     assert f"Sweep {sweep!r}" in page and "textbook" in page
     with ResultsStore(db) as store:
         assert len(store.runs()) == len(runs)  # rendering ran nothing
+
+
+def _point(cost: float, error: float, dt: float = 0.01) -> figures.CostPoint:
+    return figures.CostPoint(OptionSet("textbook", {"method": "rk4"}), dt, cost, error)
+
+
+@pytest.mark.parametrize(
+    ("points", "frontier"),
+    [
+        ([(1, 1e-3), (2, 1e-5), (4, 1e-4), (8, 1e-7)], [(1, 1e-3), (2, 1e-5), (8, 1e-7)]),
+        # The same cost: the more accurate one only; the same error: the cheaper one only.
+        ([(1, 1e-3), (1, 1e-4), (3, 1e-4)], [(1, 1e-4)]),
+        # An exact 0 ends the frontier: nothing costlier can beat it.
+        ([(5, 0.0), (1, 1e-2), (9, 1e-9)], [(1, 1e-2), (5, 0.0)]),
+    ],
+    ids=["dominated point dropped", "ties", "exact zero"],
+)
+def test_pareto_frontier_keeps_the_points_nothing_beats(points, frontier):
+    found = figures.pareto_frontier([_point(c, e) for c, e in points])
+    assert [(p.cost, p.error) for p in found] == frontier
+    # Within any error, the cheapest run; within the smallest, the frontier's last point.
+    for tolerance, expected in ((math.inf, frontier[0]), (frontier[-1][1], frontier[-1])):
+        best = figures.cheapest_within([_point(c, e) for c, e in points], tolerance)
+        assert (best.cost, best.error) == expected
+    assert figures.cheapest_within([_point(1, 1e-3)], 1e-4) is None
+
+
+@pytest.mark.parametrize(
+    ("errors", "levels"),
+    [
+        ([3e-2, 4e-5], [1e-1, 1e-2, 1e-3, 1e-4]),  # every level reached by some run
+        ([2e-3, 1e-3], [1e-2, 1e-3]),  # a power of ten itself is reached
+        # 0 is drawn at 1e-17: 18 decades, every third listed (at most 8), and the floor.
+        ([0.5, 0.0], [1.0, 1e-3, 1e-6, 1e-9, 1e-12, 1e-15, 1e-17]),
+    ],
+    ids=["decades", "power of ten", "exact zero: every third decade, down to the floor"],
+)
+def test_error_levels_span_the_errors_by_decades(errors, levels):
+    from mechval.report.sections import error_levels
+
+    found = error_levels([_point(1.0, e) for e in errors])
+    assert found == pytest.approx(levels, rel=1e-12)

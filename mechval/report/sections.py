@@ -673,7 +673,8 @@ def convergence_section(data: ReportData) -> Section | None:
 
 
 COST_LEVELS = 8
-"""Most error levels the cheapest-run table lists (every other decade beyond that)."""
+"""Most error levels the cheapest-run table lists, plus the smallest (beyond that many
+decades, every second or third)."""
 
 
 def error_levels(points: list[figures.CostPoint]) -> list[float]:
