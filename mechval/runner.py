@@ -191,6 +191,7 @@ class RunRecord:
                     "abs_error": _json_number(comparison.abs_error),
                     "rel_error": _json_number(comparison.rel_error),
                     "note": comparison.note,
+                    "reference_bound": _json_number(comparison.reference_bound),
                 }
                 for name, comparison in self.observables.items()
             },

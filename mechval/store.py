@@ -45,9 +45,9 @@ DEFAULT_PATH = "mechval-results.sqlite"
 APPLICATION_ID = 0x6D656376
 """SQLite ``application_id`` of a mechval store: "mecv" in ASCII."""
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 """``user_version`` of the schema below. 1 is the unversioned schema before it (its
-``runs.status`` did not admit ``crashed``)."""
+``runs.status`` did not admit ``crashed``); 2 had no ``observables.reference_bound``."""
 
 LOCK_TIMEOUT = 10.0
 """Seconds a write (and the check at opening) waits for another process's lock."""
@@ -88,6 +88,7 @@ CREATE TABLE IF NOT EXISTS observables (
     abs_error REAL,
     rel_error REAL,
     note TEXT NOT NULL,
+    reference_bound REAL,
     PRIMARY KEY (run_id, name)
 );
 CREATE TABLE IF NOT EXISTS trajectories (
@@ -115,7 +116,7 @@ CREATE INDEX IF NOT EXISTS runs_by_sweep ON runs (sweep, scenario, engine);
 )
 
 TABLES = frozenset({"runs", "observables", "trajectories", "convergence"})
-"""The tables of a mechval store, of schema 1 and 2 alike."""
+"""The tables of a mechval store, of every schema version alike."""
 
 RUN_COLUMNS = (
     "id",
@@ -136,7 +137,7 @@ RUN_COLUMNS = (
     "wall_time",
     "model_info",
 )
-"""Columns of ``runs``, in order, of schema 1 and 2 alike."""
+"""Columns of ``runs``, in order, of every schema version alike."""
 
 
 class StoreError(ValueError):
@@ -283,9 +284,16 @@ class ResultsStore:
             )
             run_id = cursor.lastrowid
             connection.executemany(
-                "INSERT INTO observables VALUES (?, ?, ?, ?, ?, ?, ?)",
+                "INSERT INTO observables (run_id, name, measured, reference, abs_error, "
+                "rel_error, note, reference_bound) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                 [
-                    (run_id, name, *[_real(v) for v in comparison[:4]], comparison.note)
+                    (
+                        run_id,
+                        name,
+                        *[_real(v) for v in comparison[:4]],
+                        comparison.note,
+                        _real(comparison.reference_bound),
+                    )
                     for name, comparison in record.observables.items()
                 ],
             )
@@ -355,8 +363,8 @@ class ResultsStore:
             chunk = ids[start : start + 500]
             marks = ",".join("?" * len(chunk))
             yield from self._read(
-                "SELECT run_id, name, measured, reference, abs_error, rel_error, note "
-                "FROM observables "
+                "SELECT run_id, name, measured, reference, abs_error, rel_error, note, "
+                "reference_bound FROM observables "
                 f"WHERE run_id IN ({marks})",
                 chunk,
             )
@@ -631,7 +639,9 @@ def migrate(path: str | Path, *, lock_timeout: float = LOCK_TIMEOUT) -> int:
     """Upgrade the store at ``path`` to :data:`SCHEMA_VERSION` in place, keeping every row.
 
     Version 1 to 2 rebuilds ``runs`` so that its status admits ``crashed`` (SQLite cannot
-    alter a CHECK constraint), in one transaction: it happens entirely or not at all.
+    alter a CHECK constraint); 2 to 3 adds ``observables.reference_bound`` (NULL for the
+    runs stored before: their references' bounds were not kept, and the verdicts say so).
+    Each file is upgraded in one transaction: it happens entirely or not at all.
 
     Returns:
         The version the store had (:data:`SCHEMA_VERSION` if there was nothing to do).
@@ -647,17 +657,18 @@ def migrate(path: str | Path, *, lock_timeout: float = LOCK_TIMEOUT) -> int:
         # Foreign keys off while runs is rebuilt: dropping the old table must not cascade
         # into observables and trajectories, which point at the new one once it is renamed.
         connection.execute("PRAGMA foreign_keys = OFF")
-        _write(
-            path,
-            connection,
-            lock_timeout,
-            _RUNS_TABLE.format(name="runs_v2")
-            + "INSERT INTO runs_v2 SELECT * FROM runs;"
-            + "DROP TABLE runs;"
-            + "ALTER TABLE runs_v2 RENAME TO runs;"
-            + "CREATE INDEX IF NOT EXISTS runs_by_sweep ON runs (sweep, scenario, engine);"
-            + _STAMP,
-        )
+        script = ""
+        if version < 2:
+            script += (
+                _RUNS_TABLE.format(name="runs_v2")
+                + "INSERT INTO runs_v2 SELECT * FROM runs;"
+                + "DROP TABLE runs;"
+                + "ALTER TABLE runs_v2 RENAME TO runs;"
+                + "CREATE INDEX IF NOT EXISTS runs_by_sweep ON runs (sweep, scenario, engine);"
+            )
+        if version < 3:
+            script += "ALTER TABLE observables ADD COLUMN reference_bound REAL;"
+        _write(path, connection, lock_timeout, script + _STAMP)
         return version
     finally:
         connection.close()

@@ -94,6 +94,10 @@ class ObservableSpec:
     saturation: float | None = None
     """Largest error (relative for RELATIVE, absolute otherwise) for which an order fit is
     taken as asymptotic; the report flags fits above it. None: no such limit."""
+    reference_bound: Callable[[Comparison], float] | None = None
+    """The reference's own error bound, in the observable's unit, from its comparison (a
+    quadrature's tolerance: :func:`quadrature_bound`); None: the reference is a closed form,
+    good to :data:`CLOSED_FORM_ULPS` ulps (:func:`closed_form_bound`)."""
 
     @property
     def fitted(self) -> bool:
@@ -114,6 +118,9 @@ class Comparison(NamedTuple):
     """abs_error/|reference|; None where the reference is 0 or the ratio means nothing."""
     note: str = ""
     """Why a value is missing, or what a reader must know to read it."""
+    reference_bound: float | None = None
+    """Bound on the reference's own error, in the observable's unit (absolute); None where
+    there is no reference (unavailable) or it was stored by a mechval that kept none."""
 
     @classmethod
     def unavailable(cls, why: str) -> Comparison:
@@ -137,6 +144,35 @@ class Comparison(NamedTuple):
         return cls(measured, reference, abs_error, rel_error, note)
 
 
+CLOSED_FORM_ULPS = 8
+"""Ulps of its value a closed-form reference is taken to be good to: a few roundings of
+libm and scipy.special (elliptic integrals, square roots), each within 1-2 ulps."""
+
+
+def closed_form_bound(comparison: Comparison) -> float:
+    """The rounding of a closed-form reference: :data:`CLOSED_FORM_ULPS` ulps of the larger
+    of |reference| and |measured| (a deviation's reference is 0: its compared curve is
+    of the measured deviation's size or smaller, rounded at that size); 0 for a flag."""
+    if comparison.measured is None or comparison.reference is None:
+        return 0.0
+    size = max(abs(comparison.measured), abs(comparison.reference))
+    return CLOSED_FORM_ULPS * math.ulp(size) if math.isfinite(size) else math.inf
+
+
+def quadrature_bound(relative_tolerance: float) -> Callable[[Comparison], float]:
+    """The bound of a reference computed by adaptive quadrature asked for
+    ``relative_tolerance`` (scipy's ``quad`` warns where it cannot reach it): that
+    tolerance times |reference|, and never below :func:`closed_form_bound`."""
+
+    def bound(comparison: Comparison) -> float:
+        if comparison.reference is None:
+            return 0.0
+        quadrature = relative_tolerance * abs(comparison.reference)
+        return max(quadrature, closed_form_bound(comparison))
+
+    return bound
+
+
 @dataclass
 class Trajectory:
     """Channels sampled at times ``t_k = k dt``, k = 0..n_steps (rows aligned in time)."""
@@ -156,6 +192,17 @@ class Trajectory:
     def has(self, name: str) -> bool:
         """Whether the engine measured channel ``name`` (it is present and not all NaN)."""
         return name in self.channels and not np.all(np.isnan(self[name]))
+
+
+def with_reference_bound(spec: ObservableSpec, comparison: Comparison) -> Comparison:
+    """``comparison`` with its reference's error bound filled in from ``spec`` (left as it
+    is where the measure function set one, or where there is no reference)."""
+    if comparison.reference_bound is not None or comparison.reference is None:
+        return comparison
+    if spec.kind is Kind.FLAG:
+        return comparison._replace(reference_bound=0.0)  # a category is exact or not
+    declared = spec.reference_bound or closed_form_bound
+    return comparison._replace(reference_bound=float(declared(comparison)))
 
 
 def param(default: float, unit: str, doc: str, *, integer: bool = False) -> Any:
@@ -377,7 +424,7 @@ class Scenario(ABC):
                 why = self.channel(missing[0]).absent or f"this model has no {missing[0]} channel"
                 results[spec.name] = Comparison.unavailable(why)
             else:
-                results[spec.name] = spec.measure(context)
+                results[spec.name] = with_reference_bound(spec, spec.measure(context))
         return results
 
     state_violation_reason: ClassVar[str] = "the state is no longer physical"

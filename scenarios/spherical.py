@@ -46,6 +46,7 @@ from mechval.scenarios.base import (
     ScenarioParams,
     Trajectory,
     param,
+    quadrature_bound,
 )
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
@@ -565,6 +566,8 @@ class Spherical(Scenario):
             convergence_floor=2e-13,
             # Off by a percent, a period is not where the leading error term dominates.
             saturation=0.01,
+            # The exact period is the §8 quadrature, asked of quad to 1e-13 relative.
+            reference_bound=quadrature_bound(1e-13),
         ),
         ObservableSpec(
             "apsidal_angle",
@@ -576,6 +579,8 @@ class Spherical(Scenario):
             # Extraction error on exact samples: 1.4e-13 rad at 2 ms, 3e-12 rad at 5 ms.
             convergence_floor=5e-13,
             saturation=0.01,
+            # The exact advance is the §8 quadrature, asked of quad to 1e-13 relative.
+            reference_bound=quadrature_bound(1e-13),
         ),
         ObservableSpec(
             "angular_momentum",

@@ -33,7 +33,7 @@ from mechval.report.render import MARKER, Section, check_report_dir, write_repor
 from mechval.runner import CRASHED, DIVERGED, OK, execute, make_spec
 from mechval.scenarios import SCENARIOS
 from mechval.scenarios.pendulum import Pendulum
-from mechval.store import ResultsStore, StoreLocked
+from mechval.store import SCHEMA_VERSION, ResultsStore, StoreLocked
 from mechval.sweep import new_sweep_name, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -128,15 +128,19 @@ def test_schema_1_is_migrated_with_every_row(tmp_path):
             store.add_run(_record(), "s")
     with sqlite3.connect(old) as connection:
         connection.execute("ATTACH ? AS src", (str(current),))
-        for table in ("runs", "observables", "trajectories", "convergence"):
+        for table in ("runs", "trajectories", "convergence"):
             connection.execute(f"INSERT INTO {table} SELECT * FROM src.{table}")
+        connection.execute(  # schema 1 had no reference_bound
+            "INSERT INTO observables SELECT run_id, name, measured, reference, abs_error, "
+            "rel_error, note FROM src.observables"
+        )
     connection.close()
 
     result = subprocess.run(
         [*MECHVAL, "migrate", "--db", str(old)], capture_output=True, text=True, timeout=120
     )
     assert result.returncode == 0, result.stderr
-    assert "schema version 1 upgraded to 2" in result.stdout
+    assert f"schema version 1 upgraded to {SCHEMA_VERSION}" in result.stdout
     with ResultsStore(old) as store:
         runs = store.runs(sweep="s")
         assert len(runs) == 3

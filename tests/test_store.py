@@ -1,16 +1,19 @@
 """The results store on a real SQLite file, including a sweep killed midway."""
 
+import math
+import shutil
 import signal
 import sqlite3
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from mechval.runner import OK, execute, make_spec
-from mechval.store import ResultsStore
+from mechval.store import SCHEMA_VERSION, ResultsStore, StoreError, migrate
 from mechval.sweep import fit_orders, run_sweep
 
 
@@ -126,3 +129,53 @@ def test_killed_sweep_keeps_every_finished_run(tmp_path):
             "phase",
         }
         assert run.record.observables["period"].abs_error is not None
+
+
+# --- the reference's error bound, and the schema 2 -> 3 migration ------------------------
+
+V2_STORE = Path(__file__).parent / "data" / "store_v2.sqlite"
+"""A real store of schema 2, written by mechval at commit 0a80388 (three textbook pendulum
+runs of sweep 'v2-sweep', dt 0.01 and 0.005 s, 2 s; the last keeps its trajectory)."""
+
+
+def test_every_observable_of_a_run_stores_its_reference_bound(tmp_path):
+    record = execute(make_spec("pendulum", "textbook", dt=0.01, duration=10))
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        store.add_run(record)
+        (stored,) = store.runs()
+    period = stored.record.observables["period"]
+    # The exact period is a closed form (K(k)): 8 ulps of it, as base.closed_form_bound says.
+    assert period.reference_bound == 8 * math.ulp(max(period.measured, period.reference))
+    assert stored.record.observables == record.observables
+    assert record.to_json()["observables"]["period"]["reference_bound"] == period.reference_bound
+
+
+def test_a_real_schema_2_file_is_migrated_keeping_every_run(tmp_path):
+    path = tmp_path / "v2.sqlite"
+    shutil.copy(V2_STORE, path)
+    with pytest.raises(StoreError, match="schema version 2.*mechval migrate"):
+        ResultsStore(path)
+    with sqlite3.connect(path) as connection:
+        before = connection.execute(
+            "SELECT run_id, name, measured, reference, abs_error, rel_error, note "
+            "FROM observables ORDER BY run_id, name"
+        ).fetchall()
+    connection.close()
+    assert migrate(path) == 2
+    with ResultsStore(path) as store:
+        runs = store.runs(sweep="v2-sweep")
+        assert [run.record.spec.dt for run in runs] == [0.01, 0.005, 0.01]
+        assert store.trajectory(runs[2].id) is not None
+        # Bounds were not kept before schema 3: NULL, which the verdicts read as unknown.
+        assert all(c.reference_bound is None for c in runs[0].record.observables.values())
+        store.add_run(execute(make_spec("pendulum", "textbook", dt=0.01, duration=2)), "new")
+    with sqlite3.connect(path) as connection:
+        after = connection.execute(
+            "SELECT run_id, name, measured, reference, abs_error, rel_error, note "
+            "FROM observables WHERE run_id <= 3 ORDER BY run_id, name"
+        ).fetchall()
+        assert connection.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+        assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    connection.close()
+    assert after == before
+    assert migrate(path) == SCHEMA_VERSION  # nothing left to do
