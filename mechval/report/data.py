@@ -18,8 +18,9 @@ from typing import Any
 from mechval.engines import ENGINES
 from mechval.report.suite import OptionSet, Suite
 from mechval.scenarios import Trajectory
-from mechval.scenarios.base import Comparison, Kind, ObservableSpec
+from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.store import ConvergenceFit, ResultsStore, StoredRun
+from mechval.verdicts import error_of as error_of  # its home is mechval.verdicts
 
 STAMP_FORMAT = "%Y%m%dT%H%M%S.%fZ"
 """UTC timestamp at the end of a report's sweep name, e.g. ``20250101T120000.123456Z``: to
@@ -54,16 +55,6 @@ def sweep_runs(store: ResultsStore, sweep: str) -> list[StoredRun]:
             + (", ".join(held) if held else "no sweep at all")
         )
     return runs
-
-
-def error_of(spec: ObservableSpec, comparison: Comparison | None) -> float | None:
-    """The error an observable's kind reads: relative for RELATIVE (absolute where the
-    reference is 0), absolute (wrapped for angles, 0/1 for flags) otherwise."""
-    if comparison is None or comparison.measured is None:
-        return None
-    if spec.kind is Kind.RELATIVE and comparison.rel_error is not None:
-        return comparison.rel_error
-    return comparison.abs_error
 
 
 def error_name(spec: ObservableSpec) -> str:

@@ -20,12 +20,13 @@ from matplotlib.figure import Figure as MplFigure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-from mechval.report.data import error_name, error_of
+from mechval.report.data import error_name
 from mechval.report.render import Figure
 from mechval.report.suite import OptionSet
 from mechval.runner import OK
 from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.scenarios.plan import Case, Sweep, TimeSeries
+from mechval.verdicts import error_of
 
 if TYPE_CHECKING:
     from mechval.report.data import ReportData

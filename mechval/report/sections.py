@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from mechval.engines import ENGINES
 from mechval.report import figures
-from mechval.report.data import ReportData, error_name, error_of
+from mechval.report.data import ReportData, error_name
 from mechval.report.render import Section, Table
 from mechval.report.suite import OptionSet
 from mechval.runner import DIVERGED, OK, STATUSES, RunRecord
@@ -26,6 +26,7 @@ from mechval.scenarios import measure
 from mechval.scenarios.base import Comparison, Kind, ObservableSpec
 from mechval.scenarios.plan import Case, Sweep
 from mechval.store import StoredRun
+from mechval.verdicts import error_of
 
 NOT_AVAILABLE = "n/a"
 """Printed where an observable does not exist for a run; the note says why."""

@@ -1,0 +1,135 @@
+"""Verdicts: each record's observable judged against its band (:mod:`mechval.scenarios.bands`).
+
+:func:`verdict` is the one place a verdict is computed; it is computed whenever a
+record is read (the report, the benchmark suite), never stored, so editing a band
+changes the verdicts of every stored sweep re-rendered afterwards.
+
+How every case maps:
+
+============================  ============================================================
+the run / the observable      verdict
+============================  ============================================================
+``unsupported``               ``unsupported`` (the reason: a known limit, not judged)
+``diverged``, ``error``,      ``fail`` where the observable has a band (the engine did not
+``crashed``                   deliver it), else ``no band``
+ok, observable unavailable    ``unavailable`` (the note says why: no such channel, no
+                              period on the separatrix), not judged
+ok, no band matches           ``no band``
+ok, error - bound > band      ``fail`` (outside the band even if the reference were off
+                              by its whole bound)
+ok, bound > band / 100        ``reference too coarse`` (the reference cannot certify the
+                              band; also where its bound was not stored)
+ok, error <= band             ``pass``
+otherwise                     ``fail``
+============================  ============================================================
+
+The bound is the reference's own error bound (``Comparison.reference_bound``), in the
+observable's unit; for a relative band it is divided by |reference|.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from mechval.runner import CRASHED, DIVERGED, ERROR, UNSUPPORTED, RunRecord
+from mechval.scenarios import get_scenario
+from mechval.scenarios.bands import Band, find_band
+from mechval.scenarios.base import Comparison, Kind, ObservableSpec
+
+PASS = "pass"
+FAIL = "fail"
+NO_BAND = "no band"
+COARSE = "reference too coarse"
+UNSUPPORTED_VERDICT = "unsupported"
+UNAVAILABLE = "unavailable"
+
+VERDICTS = (FAIL, COARSE, PASS, UNAVAILABLE, NO_BAND, UNSUPPORTED_VERDICT)
+"""Every verdict, worst first: a summary of several records shows the worst."""
+
+REFERENCE_MARGIN = 100.0
+"""How many times below the band the reference's own bound must be for a pass."""
+
+
+class Verdict(NamedTuple):
+    """One observable of one record, judged."""
+
+    verdict: str
+    """One of :data:`VERDICTS`."""
+    error: float | None
+    """The error the observable's kind reads (:func:`error_of`); None where there is none."""
+    band: Band | None
+    """The band it was judged by; None: none matches."""
+    why: str
+    """What decided it, in one phrase (the failure, the note, the bound)."""
+
+
+def error_of(spec: ObservableSpec, comparison: Comparison | None) -> float | None:
+    """The error an observable's kind reads: relative for RELATIVE (absolute where the
+    reference is 0), absolute (wrapped for angles, 0/1 for flags) otherwise."""
+    if comparison is None or comparison.measured is None:
+        return None
+    if spec.kind is Kind.RELATIVE and comparison.rel_error is not None:
+        return comparison.rel_error
+    return comparison.abs_error
+
+
+def bound_of(spec: ObservableSpec, comparison: Comparison) -> float | None:
+    """The reference's bound on the scale of the error :func:`error_of` reads (relative
+    for a relative error); None where it was not stored."""
+    bound = comparison.reference_bound
+    if bound is None:
+        return None
+    if spec.kind is Kind.RELATIVE and comparison.rel_error is not None:
+        return bound / abs(comparison.reference)
+    return bound
+
+
+def band_of(record: RunRecord, observable: str) -> Band | None:
+    """The band that judges ``observable`` of ``record``, or None."""
+    spec = record.spec
+    return find_band(
+        spec.scenario, observable, spec.engine, spec.options, spec.dt, dict(spec.params)
+    )
+
+
+LOOKUP = object()
+"""``verdict``'s default band: the one the band table gives the record."""
+
+
+def verdict(record: RunRecord, observable: str, *, band: Band | None | object = LOOKUP) -> Verdict:
+    """Judge ``observable`` of ``record`` by its band (looked up in the band table unless
+    ``band`` is given; pass None for "no band"). See the module's docstring for the cases."""
+    if band is LOOKUP:
+        band = band_of(record, observable)
+    if record.status == UNSUPPORTED:
+        return Verdict(UNSUPPORTED_VERDICT, None, band, record.message)
+    if record.status in (DIVERGED, ERROR, CRASHED):
+        failure = f"run {record.status}: {record.message}"
+        return Verdict(FAIL if band is not None else NO_BAND, None, band, failure)
+    spec = get_scenario(record.spec.scenario).observable(observable)
+    comparison = record.observables.get(observable)
+    error = error_of(spec, comparison)
+    if error is None:
+        note = comparison.note if comparison is not None else "not recorded for this run"
+        return Verdict(UNAVAILABLE, None, band, note)
+    if band is None:
+        return Verdict(NO_BAND, error, None, "no band for this engine, option set and dt")
+    bound = bound_of(spec, comparison)
+    if error - (bound or 0.0) > band.tolerance:  # outside even if the reference is that far off
+        return Verdict(FAIL, error, band, f"{error:.3g} > band {band.tolerance:.3g}")
+    if bound is None:
+        return Verdict(COARSE, error, band, "the reference's bound was not stored")
+    if bound * REFERENCE_MARGIN > band.tolerance:
+        why = (
+            f"the reference's bound {bound:.3g} is not {REFERENCE_MARGIN:g} times below the "
+            f"band {band.tolerance:.3g}"
+        )
+        return Verdict(COARSE, error, band, why)
+    if error <= band.tolerance:
+        return Verdict(PASS, error, band, f"{error:.3g} <= band {band.tolerance:.3g}")
+    return Verdict(FAIL, error, band, f"{error:.3g} > band {band.tolerance:.3g}")
+
+
+def worst(verdicts: list[str]) -> str | None:
+    """The worst of ``verdicts`` in the order of :data:`VERDICTS`; None if empty."""
+    return min(verdicts, key=VERDICTS.index, default=None)

@@ -1,0 +1,438 @@
+"""Tolerance bands: what a careful user should expect of each engine, as data, in one place.
+
+A :class:`Band` says, for one (scenario, observable, engine), optionally narrowed to
+option values, a range of dt and ranges of parameters, how large the error may be
+and *why*: the engine's first-order integrator at this dt, its soft contact, its
+solver iterations. The tolerance is on the error the observable's kind reads
+(relative for ``Kind.RELATIVE``, absolute in the observable's unit otherwise; a flag's
+band is 0: it must match). Bands are set from the physics and the engines' documented
+behaviour, then checked against the measured errors of the committed reference report
+(``reports/``), not tuned until every record passes: where an engine is outside a
+reasonable band, its records fail and the report says so.
+
+Why a Python table rather than a TOML file: each band sits beside its reason, the
+estimates behind a tolerance can be written as the arithmetic they are (``(ω h)² / 24``),
+ruff and the integrity tests (``tests/test_bands.py``) check it, and it needs no parser.
+
+The first band in :data:`BANDS` that matches a record is its band: write a narrowed band
+(an option value, a dt range) before the engine-wide one it refines. The verdict itself is
+:func:`mechval.verdicts.verdict`, computed whenever a record is read, so a band edited
+here changes every report re-rendered from the store without re-running anything.
+
+Estimates used below (h = dt, ω the motion's fastest angular rate):
+
+- a first-order method's *secular* errors (explicit Euler's energy growth) are O(ω h) per
+  unit of ω t; symplectic Euler's energy error stays O(ω h) without growing and its period
+  is off by O((ω h)²) (its modified Hamiltonian, Hairer-Lubich-Wanner IX.3);
+- RK4's errors are O((ω h)⁴) per period, far below the crossings' extraction noise
+  (~1e-12 relative) at the report's dt;
+- a contact in MuJoCo is a spring-damper with time constant 0.02 s (its solref default):
+  bodies sink and rebound over a time that no rigid-contact reference has, so contact
+  timing and forces are off by order h_c/T, T the motion's time scale;
+- Bullet and pymunk solve contacts by sequential impulses (iterations 50 and 10) with a
+  position correction (ERP 0.2, pymunk's collision slop 0.1): forces converge only as far
+  as the iterations go, and penetrations sit at the slop or the correction's equilibrium.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Band:
+    """How large an observable's error may be for one engine, and why."""
+
+    scenario: str
+    """Scenario name."""
+    observable: str
+    """Observable name."""
+    engine: str
+    """Engine name."""
+    tolerance: float
+    """Largest error that passes: relative for a RELATIVE observable, absolute in the
+    observable's unit otherwise; 0 for a flag (it must match)."""
+    reason: str
+    """Why this is what a careful user should expect, in words a user can check."""
+    options: Mapping[str, Any] = field(default_factory=dict)
+    """Option values a run must have (after the engine's defaults are filled in); empty:
+    every option set of the engine."""
+    dt_max: float = math.inf
+    """Largest dt it applies to, s (a first-order band holds only for small enough dt)."""
+    dt_min: float = 0.0
+    """Smallest dt it applies to, s."""
+    params: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    """Parameter ranges (inclusive) a run must lie in; empty: every case."""
+
+    def matches(
+        self,
+        scenario: str,
+        observable: str,
+        engine: str,
+        options: Mapping[str, Any],
+        dt: float,
+        params: Mapping[str, float],
+    ) -> bool:
+        """Whether a run of these coordinates is judged by this band."""
+        return (
+            (self.scenario, self.observable, self.engine) == (scenario, observable, engine)
+            and all(options.get(key) == value for key, value in self.options.items())
+            and self.dt_min <= dt <= self.dt_max
+            and all(
+                name in params and low <= params[name] <= high
+                for name, (low, high) in self.params.items()
+            )
+        )
+
+    @property
+    def scope(self) -> str:
+        """Where it applies, in words: its option values, dt range and parameter ranges."""
+        parts = [", ".join(f"{k}={v}" for k, v in self.options.items()) or "every option set"]
+        if self.dt_max < math.inf:
+            parts.append(f"dt <= {self.dt_max:g} s")
+        if self.dt_min > 0:
+            parts.append(f"dt >= {self.dt_min:g} s")
+        parts += [f"{low:g} <= {name} <= {high:g}" for name, (low, high) in self.params.items()]
+        return "; ".join(parts)
+
+
+def find_band(
+    scenario: str,
+    observable: str,
+    engine: str,
+    options: Mapping[str, Any],
+    dt: float,
+    params: Mapping[str, float],
+) -> Band | None:
+    """The first band of :data:`BANDS` that matches, or None (the record has no band)."""
+    return next(
+        (b for b in BANDS if b.matches(scenario, observable, engine, options, dt, params)),
+        None,
+    )
+
+
+# --- the table -------------------------------------------------------------------------
+
+# Option values that name a method. MuJoCo's Euler and Bullet's reduced (multibody)
+# coordinates are symplectic Euler, bit for bit, on smooth scenarios (ENGINE_NOTES.md).
+SYMPLECTIC = {"method": "symplectic_euler"}
+EXPLICIT = {"method": "explicit_euler"}
+VERLET = {"method": "velocity_verlet"}
+RK4 = {"method": "rk4"}
+MUJOCO_EULER = {"integrator": "Euler"}
+MUJOCO_RK4 = {"integrator": "RK4"}
+REDUCED = {"coordinates": "reduced"}
+MAXIMAL = {"coordinates": "maximal"}
+FLOATING = {"coordinates": "floating_base"}
+MS = 1e-3
+"""The report's dt of most scenarios, s: the first-order bands hold up to it."""
+
+
+def _same_method(
+    scenario: str, observable: str, tolerance: float, reason: str, *, dt_max: float = MS, **narrow
+) -> tuple[Band, ...]:
+    """One band for symplectic Euler in its three guises: the textbook method, MuJoCo's
+    Euler and Bullet's reduced coordinates (the same update, bit for bit)."""
+    return tuple(
+        Band(scenario, observable, engine, tolerance, reason, options, dt_max=dt_max, **narrow)
+        for engine, options in (
+            ("textbook", SYMPLECTIC),
+            ("mujoco", MUJOCO_EULER),
+            ("bullet", REDUCED),
+        )
+    )
+
+
+def _flag(scenario: str, observable: str, engines: tuple[str, ...], reason: str):
+    """A flag's band, 0 (it must match), for every option set of ``engines``."""
+    return tuple(Band(scenario, observable, engine, 0.0, reason) for engine in engines)
+
+
+ALL = ("mujoco", "bullet", "pymunk", "textbook")
+FROM_REST = {"omega0": (0.0, 0.0), "theta0": (0.0, 2.0)}
+"""Pendulum swings from rest up to θ0 = 2 rad: far from the separatrix, where every
+trajectory error (rounding of θ0 included) grows exponentially and no phase or tension
+at a fixed time can be asked of any integrator."""
+
+_PENDULUM = (
+    # period
+    *_same_method(
+        "pendulum",
+        "period",
+        4e-6,
+        "symplectic Euler keeps a modified energy, so its period has no secular error and "
+        "is off by O((ω h)²): (ω h)²/24 <= 4e-6 for the fastest rate in the report (the "
+        "rotation's 10 rad/s) at h = 1 ms",
+    ),
+    Band(
+        "pendulum",
+        "period",
+        "textbook",
+        4e-6,
+        "velocity Verlet is second order and symplectic: period error O((ω h)²), <= 4e-6 "
+        "at ω <= 10 rad/s, h = 1 ms",
+        VERLET,
+        dt_max=MS,
+    ),
+    Band(
+        "pendulum",
+        "period",
+        "textbook",
+        1e-2,
+        "explicit Euler multiplies the energy by about (1 + (ω h)²) each step: the swing "
+        "grows and the period lengthens over the run, first order in h: of order ω h "
+        "(3e-3 at θ0 = 1 rad, 1e-2 at 10 rad/s) at h = 1 ms",
+        EXPLICIT,
+        dt_max=MS,
+    ),
+    *(
+        Band(
+            "pendulum",
+            "period",
+            engine,
+            1e-10,
+            "RK4: period error O((ω h)⁴), < 1e-10 at ω <= 10 rad/s, h = 1 ms; the crossings' "
+            "Hermite extraction (1e-13 s) is the floor",
+            options,
+            dt_max=MS,
+        )
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+    *(
+        Band(
+            "pendulum",
+            "period",
+            engine,
+            1e-3,
+            f"{who}: the rod is a constraint between two free bodies, solved by iterated "
+            "impulses with a position correction, so the rod stretches under the "
+            "centripetal load and the period with it; a careful user expects 0.1 % at "
+            "h = 1 ms",
+            options,
+            dt_max=MS,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk (pin joint, 10 iterations)"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates (point-to-point constraint)"),
+            ("bullet", FLOATING, "Bullet's floating-base multibody (point-to-point constraint)"),
+        )
+    ),
+    # energy drift, in units of m g l
+    *_same_method(
+        "pendulum",
+        "energy_drift",
+        1e-2,
+        "symplectic Euler's energy error is bounded, not secular: it oscillates with "
+        "amplitude of order ω h times the kinetic energy, < 1e-2 m g l at h = 1 ms for "
+        "every case of the report",
+    ),
+    Band(
+        "pendulum",
+        "energy_drift",
+        "textbook",
+        1e-4,
+        "velocity Verlet: bounded energy error O((ω h)²), < 1e-4 m g l at h = 1 ms",
+        VERLET,
+        dt_max=MS,
+    ),
+    Band(
+        "pendulum",
+        "energy_drift",
+        "textbook",
+        0.3,
+        "explicit Euler's energy grows by a factor of about (1 + (ω h)²) each step: about "
+        "N (ω h)² = 2e4 x 1e-5 = 0.2 of the energy over 20 s at h = 1 ms",
+        EXPLICIT,
+        dt_max=MS,
+    ),
+    *(
+        Band(
+            "pendulum",
+            "energy_drift",
+            engine,
+            1e-9,
+            "RK4: energy error O((ω h)⁴) per period, slowly secular: < 1e-9 m g l over "
+            "20 s at h = 1 ms",
+            options,
+            dt_max=MS,
+        )
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+    *(
+        Band(
+            "pendulum",
+            "energy_drift",
+            engine,
+            1e-2,
+            f"{who}: the constraint's position correction adds and removes energy; with the "
+            "rod's length good to 1e-3 of l the potential alone is off by 1e-3 m g l, so "
+            "1e-2 m g l at h = 1 ms",
+            options,
+            dt_max=MS,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates"),
+            ("bullet", FLOATING, "Bullet's floating base"),
+        )
+    ),
+    # phase at the final time, swings from rest
+    *_same_method(
+        "pendulum",
+        "phase",
+        5e-3,
+        "symplectic Euler is first order in its state: θ carries an offset of order "
+        "ω h / 2 (1.6e-3 rad at θ0 = 1 rad, h = 1 ms) and no secular drift beyond its "
+        "O((ω h)²) period error (1e-5 rad over 20 s)",
+        params=FROM_REST,
+    ),
+    Band(
+        "pendulum",
+        "phase",
+        "textbook",
+        1e-4,
+        "velocity Verlet: phase error from its O((ω h)²) period error, ω t x 1e-6 <= 1e-4 "
+        "rad over 20 s",
+        VERLET,
+        dt_max=MS,
+        params=FROM_REST,
+    ),
+    Band(
+        "pendulum",
+        "phase",
+        "textbook",
+        0.5,
+        "explicit Euler: the period error of order ω h accumulates over ω t = 60 rad: "
+        "about 0.4 rad over 20 s at θ0 = 1 rad, h = 1 ms",
+        EXPLICIT,
+        dt_max=MS,
+        params=FROM_REST,
+    ),
+    *(
+        Band(
+            "pendulum",
+            "phase",
+            engine,
+            1e-9,
+            "RK4: phase error O((ω h)⁴) ω t, < 1e-9 rad over 20 s at h = 1 ms",
+            options,
+            dt_max=MS,
+            params=FROM_REST,
+        )
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+    *(
+        Band(
+            "pendulum",
+            "phase",
+            engine,
+            5e-2,
+            f"{who}: a period good to 1e-3 (its band) accumulates to 5e-2 rad over the "
+            "ω t = 60 rad of a 20 s run",
+            options,
+            dt_max=MS,
+            params=FROM_REST,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates"),
+            ("bullet", FLOATING, "Bullet's floating base"),
+        )
+    ),
+    # tension against the exact tension at the same time, in units of m g
+    *(
+        Band(
+            "pendulum",
+            "tension",
+            engine,
+            3e-3,
+            "symplectic Euler: the tension m(l θ̇² + g cos θ) follows the state, whose error "
+            "is of order ω h: 3e-3 m g at h = 1 ms",
+            options,
+            dt_max=MS,
+            params=FROM_REST,
+        )
+        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+    Band(
+        "pendulum",
+        "tension",
+        "mujoco",
+        1e-8,
+        "RK4: the state is good to O((ω h)⁴): the tension to 1e-8 m g at h = 1 ms",
+        MUJOCO_RK4,
+        dt_max=MS,
+        params=FROM_REST,
+    ),
+    *(
+        Band(
+            "pendulum",
+            "tension",
+            engine,
+            1e-2,
+            f"{who}: the force is the iterated impulse over the step, converged to about "
+            "1 % with the default iterations",
+            options,
+            dt_max=MS,
+            params=FROM_REST,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk (10 iterations)"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates (50 iterations)"),
+            ("bullet", FLOATING, "Bullet's floating base (50 iterations)"),
+        )
+    ),
+    # the constraint force solve alone and the rod's length
+    *(
+        Band(
+            "pendulum",
+            "tension_residual",
+            engine,
+            1e-12,
+            f"{who}: in reduced coordinates the tension is computed from the joint's exact "
+            "state: only rounding, 1e-12 m g",
+            options,
+        )
+        for engine, options, who in (
+            ("mujoco", {}, "MuJoCo (a hinge joint)"),
+            ("bullet", REDUCED, "Bullet's multibody (a revolute joint)"),
+        )
+    ),
+    *(
+        Band(
+            "pendulum",
+            "constraint_violation",
+            engine,
+            1e-12,
+            f"{who}: a hinge keeps the rod's length by construction: only rounding, 1e-12 m",
+            options,
+        )
+        for engine, options, who in (
+            ("mujoco", {}, "MuJoCo"),
+            ("bullet", REDUCED, "Bullet's reduced coordinates"),
+        )
+    ),
+    *(
+        Band(
+            "pendulum",
+            "constraint_violation",
+            engine,
+            1e-3,
+            f"{who}: the position correction pulls the bob back over several steps: the rod "
+            "should stay within 1e-3 of its 1 m length at h = 1 ms",
+            options,
+            dt_max=MS,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk (pin joint, bias)"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates (ERP 0.2)"),
+            ("bullet", FLOATING, "Bullet's floating base (ERP 0.2)"),
+        )
+    ),
+)
+
+BANDS: tuple[Band, ...] = (*_PENDULUM,)
+"""Every band, first match wins (see the module's docstring)."""
