@@ -43,7 +43,7 @@ COARSE = "reference too coarse"
 UNSUPPORTED_VERDICT = "unsupported"
 UNAVAILABLE = "unavailable"
 
-VERDICTS = (FAIL, COARSE, PASS, UNAVAILABLE, NO_BAND, UNSUPPORTED_VERDICT)
+VERDICTS = (FAIL, COARSE, PASS, NO_BAND, UNAVAILABLE, UNSUPPORTED_VERDICT)
 """Every verdict, worst first: a summary of several records shows the worst."""
 
 REFERENCE_MARGIN = 100.0
@@ -61,6 +61,8 @@ class Verdict(NamedTuple):
     """The band it was judged by; None: none matches."""
     why: str
     """What decided it, in one phrase (the failure, the note, the bound)."""
+    tolerance: float | None = None
+    """The band at the record's dt (:meth:`Band.tolerance_at`); None without a band."""
 
 
 def error_of(spec: ObservableSpec, comparison: Comparison | None) -> float | None:
@@ -105,29 +107,31 @@ def verdict(record: RunRecord, observable: str, *, band: Band | None | object = 
         return Verdict(UNSUPPORTED_VERDICT, None, band, record.message)
     if record.status in (DIVERGED, ERROR, CRASHED):
         failure = f"run {record.status}: {record.message}"
-        return Verdict(FAIL if band is not None else NO_BAND, None, band, failure)
+        tolerance = None if band is None else band.tolerance_at(record.spec.dt)
+        return Verdict(FAIL if band is not None else NO_BAND, None, band, failure, tolerance)
     spec = get_scenario(record.spec.scenario).observable(observable)
     comparison = record.observables.get(observable)
     error = error_of(spec, comparison)
     if error is None:
         note = comparison.note if comparison is not None else "not recorded for this run"
-        return Verdict(UNAVAILABLE, None, band, note)
+        return Verdict(UNAVAILABLE, None, band, note)  # not judged: nothing to compare
     if band is None:
         return Verdict(NO_BAND, error, None, "no band for this engine, option set and dt")
     bound = bound_of(spec, comparison)
-    if error - (bound or 0.0) > band.tolerance:  # outside even if the reference is that far off
-        return Verdict(FAIL, error, band, f"{error:.3g} > band {band.tolerance:.3g}")
+    tolerance = band.tolerance_at(record.spec.dt)
+    if error - (bound or 0.0) > tolerance:  # outside even if the reference is that far off
+        return Verdict(FAIL, error, band, f"{error:.3g} > band {tolerance:.3g}", tolerance)
     if bound is None:
-        return Verdict(COARSE, error, band, "the reference's bound was not stored")
-    if bound * REFERENCE_MARGIN > band.tolerance:
+        return Verdict(COARSE, error, band, "the reference's bound was not stored", tolerance)
+    if bound * REFERENCE_MARGIN > tolerance:
         why = (
             f"the reference's bound {bound:.3g} is not {REFERENCE_MARGIN:g} times below the "
-            f"band {band.tolerance:.3g}"
+            f"band {tolerance:.3g}"
         )
-        return Verdict(COARSE, error, band, why)
-    if error <= band.tolerance:
-        return Verdict(PASS, error, band, f"{error:.3g} <= band {band.tolerance:.3g}")
-    return Verdict(FAIL, error, band, f"{error:.3g} > band {band.tolerance:.3g}")
+        return Verdict(COARSE, error, band, why, tolerance)
+    if error <= tolerance:
+        return Verdict(PASS, error, band, f"{error:.3g} <= band {tolerance:.3g}", tolerance)
+    return Verdict(FAIL, error, band, f"{error:.3g} > band {tolerance:.3g}", tolerance)
 
 
 def worst(verdicts: list[str]) -> str | None:

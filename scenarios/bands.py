@@ -66,6 +66,15 @@ class Band:
     """Smallest dt it applies to, s."""
     params: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     """Parameter ranges (inclusive) a run must lie in; empty: every case."""
+    order: int = 0
+    """How the tolerance scales with dt: ``tolerance`` holds at dt = :attr:`at_dt` and the
+    band at dt is tolerance · (dt / at_dt)^order (a method's order in h); 0: fixed."""
+    at_dt: float = 1e-3
+    """The dt, s, at which :attr:`tolerance` is stated."""
+
+    def tolerance_at(self, dt: float) -> float:
+        """The band at time step ``dt``."""
+        return self.tolerance * (dt / self.at_dt) ** self.order
 
     def matches(
         self,
@@ -91,6 +100,8 @@ class Band:
     def scope(self) -> str:
         """Where it applies, in words: its option values, dt range and parameter ranges."""
         parts = [", ".join(f"{k}={v}" for k, v in self.options.items()) or "every option set"]
+        if self.order:
+            parts.append(f"scaled as (dt / {self.at_dt:g} s)^{self.order}")
         if self.dt_max < math.inf:
             parts.append(f"dt <= {self.dt_max:g} s")
         if self.dt_min > 0:
@@ -134,6 +145,7 @@ MS = 1e-3
 def _same_method(
     scenario: str, observable: str, tolerance: float, reason: str, *, dt_max: float = MS, **narrow
 ) -> tuple[Band, ...]:
+    # dt_max: where the estimate in the reason was made; order (in narrow): how it scales.
     """One band for symplectic Euler in its three guises: the textbook method, MuJoCo's
     Euler and Bullet's reduced coordinates (the same update, bit for bit)."""
     return tuple(
@@ -166,6 +178,8 @@ _PENDULUM = (
         "symplectic Euler keeps a modified energy, so its period has no secular error and "
         "is off by O((ω h)²): (ω h)²/24 <= 4e-6 for the fastest rate in the report (the "
         "rotation's 10 rad/s) at h = 1 ms",
+        dt_max=5 * MS,
+        order=2,
     ),
     Band(
         "pendulum",
@@ -175,7 +189,8 @@ _PENDULUM = (
         "velocity Verlet is second order and symplectic: period error O((ω h)²), <= 4e-6 "
         "at ω <= 10 rad/s, h = 1 ms",
         VERLET,
-        dt_max=MS,
+        dt_max=5 * MS,
+        order=2,
     ),
     Band(
         "pendulum",
@@ -186,7 +201,8 @@ _PENDULUM = (
         "grows and the period lengthens over the run, first order in h: of order ω h "
         "(3e-3 at θ0 = 1 rad, 1e-2 at 10 rad/s) at h = 1 ms",
         EXPLICIT,
-        dt_max=MS,
+        dt_max=5 * MS,
+        order=1,
     ),
     *(
         Band(
@@ -197,7 +213,8 @@ _PENDULUM = (
             "RK4: period error O((ω h)⁴), < 1e-10 at ω <= 10 rad/s, h = 1 ms; the crossings' "
             "Hermite extraction (1e-13 s) is the floor",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=4,
         )
         for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
     ),
@@ -212,7 +229,8 @@ _PENDULUM = (
             "centripetal load and the period with it; a careful user expects 0.1 % at "
             "h = 1 ms",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=1,
         )
         for engine, options, who in (
             ("pymunk", {}, "pymunk (pin joint, 10 iterations)"),
@@ -228,6 +246,8 @@ _PENDULUM = (
         "symplectic Euler's energy error is bounded, not secular: it oscillates with "
         "amplitude of order ω h times the kinetic energy, < 1e-2 m g l at h = 1 ms for "
         "every case of the report",
+        dt_max=5 * MS,
+        order=1,
     ),
     Band(
         "pendulum",
@@ -236,7 +256,8 @@ _PENDULUM = (
         1e-4,
         "velocity Verlet: bounded energy error O((ω h)²), < 1e-4 m g l at h = 1 ms",
         VERLET,
-        dt_max=MS,
+        dt_max=5 * MS,
+        order=2,
     ),
     Band(
         "pendulum",
@@ -246,7 +267,8 @@ _PENDULUM = (
         "explicit Euler's energy grows by a factor of about (1 + (ω h)²) each step: about "
         "N (ω h)² = 2e4 x 1e-5 = 0.2 of the energy over 20 s at h = 1 ms",
         EXPLICIT,
-        dt_max=MS,
+        dt_max=5 * MS,
+        order=1,
     ),
     *(
         Band(
@@ -257,7 +279,8 @@ _PENDULUM = (
             "RK4: energy error O((ω h)⁴) per period, slowly secular: < 1e-9 m g l over "
             "20 s at h = 1 ms",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=4,
         )
         for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
     ),
@@ -271,7 +294,8 @@ _PENDULUM = (
             "rod's length good to 1e-3 of l the potential alone is off by 1e-3 m g l, so "
             "1e-2 m g l at h = 1 ms",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=1,
         )
         for engine, options, who in (
             ("pymunk", {}, "pymunk"),
@@ -288,6 +312,8 @@ _PENDULUM = (
         "ω h / 2 (1.6e-3 rad at θ0 = 1 rad, h = 1 ms) and no secular drift beyond its "
         "O((ω h)²) period error (1e-5 rad over 20 s)",
         params=FROM_REST,
+        dt_max=5 * MS,
+        order=1,
     ),
     Band(
         "pendulum",
@@ -297,7 +323,8 @@ _PENDULUM = (
         "velocity Verlet: phase error from its O((ω h)²) period error, ω t x 1e-6 <= 1e-4 "
         "rad over 20 s",
         VERLET,
-        dt_max=MS,
+        dt_max=5 * MS,
+        order=2,
         params=FROM_REST,
     ),
     Band(
@@ -308,7 +335,8 @@ _PENDULUM = (
         "explicit Euler: the period error of order ω h accumulates over ω t = 60 rad: "
         "about 0.4 rad over 20 s at θ0 = 1 rad, h = 1 ms",
         EXPLICIT,
-        dt_max=MS,
+        dt_max=5 * MS,
+        order=1,
         params=FROM_REST,
     ),
     *(
@@ -319,7 +347,8 @@ _PENDULUM = (
             1e-9,
             "RK4: phase error O((ω h)⁴) ω t, < 1e-9 rad over 20 s at h = 1 ms",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=4,
             params=FROM_REST,
         )
         for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
@@ -333,7 +362,8 @@ _PENDULUM = (
             f"{who}: a period good to 1e-3 (its band) accumulates to 5e-2 rad over the "
             "ω t = 60 rad of a 20 s run",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=1,
             params=FROM_REST,
         )
         for engine, options, who in (
@@ -352,7 +382,8 @@ _PENDULUM = (
             "symplectic Euler: the tension m(l θ̇² + g cos θ) follows the state, whose error "
             "is of order ω h: 3e-3 m g at h = 1 ms",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=1,
             params=FROM_REST,
         )
         for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
@@ -364,7 +395,8 @@ _PENDULUM = (
         1e-8,
         "RK4: the state is good to O((ω h)⁴): the tension to 1e-8 m g at h = 1 ms",
         MUJOCO_RK4,
-        dt_max=MS,
+        dt_max=5 * MS,
+        order=4,
         params=FROM_REST,
     ),
     *(
@@ -376,7 +408,8 @@ _PENDULUM = (
             f"{who}: the force is the iterated impulse over the step, converged to about "
             "1 % with the default iterations",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=1,
             params=FROM_REST,
         )
         for engine, options, who in (
@@ -424,7 +457,8 @@ _PENDULUM = (
             f"{who}: the position correction pulls the bob back over several steps: the rod "
             "should stay within 1e-3 of its 1 m length at h = 1 ms",
             options,
-            dt_max=MS,
+            dt_max=5 * MS,
+            order=1,
         )
         for engine, options, who in (
             ("pymunk", {}, "pymunk (pin joint, bias)"),

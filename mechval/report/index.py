@@ -9,6 +9,7 @@ from mechval.report.data import ReportData, error_name
 from mechval.report.render import Link, Section, Table
 from mechval.report.sections import NOT_AVAILABLE, error_cell, machine_text, missing_reason
 from mechval.report.suite import OptionSet, Unplanned
+from mechval.report.verdict_cells import matrix_section
 from mechval.runner import STATUSES, UNSUPPORTED
 
 
@@ -102,6 +103,7 @@ def index_sections(
         items.append(f"Time: {wall_time:.1f} s wall clock for the whole sweep{workers}.")
     items += [f"Not in this report: {u.name}: {u.reason}." for u in unplanned]
     return [
+        matrix_section(datas),
         Section(
             "Scenarios and engines",
             (
@@ -119,5 +121,5 @@ def index_sections(
                 ),
             ),
             items=tuple(items),
-        )
+        ),
     ]

@@ -46,6 +46,30 @@ class Link:
 
 
 @dataclass(frozen=True)
+class Cell:
+    """A table cell with a style and where it points: a verdict, coloured by its class, with
+    the reason on hover, linking to rows on another page, or an anchor other cells link to."""
+
+    text: str
+    """What the cell shows (the Markdown shows only this, and the link)."""
+    css_class: str = ""
+    """HTML class, e.g. ``verdict-fail`` (the template colours it)."""
+    title: str = ""
+    """Shown on hover in the HTML (the full reason)."""
+    href: str = ""
+    """Where it links, relative to the page: ``pendulum/index.html#rows-...``; empty: none.
+    The Markdown links to the page's README.md instead (it has no row anchors)."""
+    anchor: str = ""
+    """HTML id of the cell, for links to this row; empty: none."""
+
+    @property
+    def markdown_href(self) -> str:
+        """The link from the Markdown: the same page's README.md, without the anchor."""
+        page = self.href.split("#", 1)[0]
+        return page[: -len("index.html")] + "README.md" if page.endswith("index.html") else page
+
+
+@dataclass(frozen=True)
 class Table:
     """A table of already formatted cells."""
 
@@ -53,7 +77,7 @@ class Table:
     """One line above the table."""
     headers: tuple[str, ...]
     """Column titles."""
-    rows: tuple[tuple[str | Link, ...], ...]
+    rows: tuple[tuple[str | Link | Cell, ...], ...]
     """Cells, one tuple per row, as many as :attr:`headers`."""
 
 
@@ -100,6 +124,7 @@ def _environment() -> jinja2.Environment:
         keep_trailing_newline=True,
     )
     environment.tests["link"] = lambda cell: isinstance(cell, Link)
+    environment.tests["styled"] = lambda cell: isinstance(cell, Cell)
     environment.tests["number"] = lambda cell: isinstance(cell, str) and cell[:1] in NUMERIC
     return environment
 
@@ -108,11 +133,14 @@ NUMERIC = tuple("0123456789-+.")
 """First characters of a cell the HTML aligns as a number."""
 
 
-def markdown_cell(text: str | Link) -> str:
+def markdown_cell(text: str | Link | Cell) -> str:
     """A table cell safe for GitHub Markdown: pipes escaped, line breaks flattened; a
     link to a page's README.md."""
     if isinstance(text, Link):
         return f"[{markdown_cell(text.text)}]({text.folder}/README.md)"
+    if isinstance(text, Cell):
+        shown = markdown_cell(text.text)
+        return f"[{shown}]({text.markdown_href})" if text.href else shown
     return " ".join(str(text).split()).replace("|", "\\|")
 
 

@@ -17,9 +17,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from mechval.engines import ENGINES
-from mechval.report import figures
+from mechval.report import figures, verdict_cells
 from mechval.report.data import ReportData, error_name
-from mechval.report.render import Section, Table
+from mechval.report.render import Cell, Section, Table
 from mechval.report.suite import OptionSet
 from mechval.runner import DIVERGED, OK, STATUSES, RunRecord
 from mechval.scenarios import measure
@@ -298,6 +298,8 @@ OBSERVABLE_HEADERS = (
     "abs error",
     "rel error",
     "note",
+    "verdict",
+    "band",
 )
 """Columns of an observable table."""
 
@@ -324,31 +326,35 @@ def observable_cells(spec: ObservableSpec, comparison: Comparison) -> tuple[str,
     )
 
 
-def observable_rows(data: ReportData, case: Case) -> list[tuple[str, ...]]:
-    """Rows of the observable table of ``case`` at the plan's dt."""
+def observable_rows(data: ReportData, case: Case) -> list[tuple[str | Cell, ...]]:
+    """Rows of the observable table of ``case`` at the plan's dt, each with its verdict and
+    band; an option set's first row carries the anchor the index links to."""
     rows = []
     blank = ("—",) * 5
+    case_index = data.plan.cases.index(case)
     for option_set in data.option_sets():
+        anchored = Cell(option_set.label, anchor=verdict_cells.row_anchor(case_index, option_set))
         run = data.run(option_set, case.params, data.plan.dt)
         if run is None:
-            rows.append((option_set.label, NOT_RUN, *blank, ""))
+            rows.append((anchored, NOT_RUN, *blank, "", "—", "—"))
             continue
         record = run.record
         if record.status != OK:
-            rows.append((option_set.label, record.status, *blank, run_failure(record)))
+            judged = verdict_cells.status_verdict_cells(run, data.scenario.observable_names)
+            rows.append((anchored, record.status, *blank, run_failure(record), *judged))
             continue
         for spec in data.scenario.observables:
             comparison = record.observables.get(
                 spec.name, Comparison.unavailable("not recorded for this run")
             )
             label = f"{spec.name} ({spec.unit})"
+            first = anchored if spec is data.scenario.observables[0] else option_set.label
+            judged = verdict_cells.observable_verdict_cells(run, spec.name)
             if comparison.measured is None:
                 reason = unavailable_reason(spec.name, record)
-                rows.append((option_set.label, record.status, label, *[NOT_AVAILABLE] * 4, reason))
+                rows.append((first, record.status, label, *[NOT_AVAILABLE] * 4, reason, *judged))
                 continue
-            rows.append(
-                (option_set.label, record.status, label, *observable_cells(spec, comparison))
-            )
+            rows.append((first, record.status, label, *observable_cells(spec, comparison), *judged))
     return rows
 
 
@@ -905,6 +911,7 @@ def build_sections(data: ReportData, companions: Companions | None = None) -> li
     sweeps = data.plan.sweeps
     names = [f"{s.observable}_vs_{s.param}.png" for s in sweeps]
     sections: list[Section | None] = [header_section(data), observables_section(data)]
+    sections.append(verdict_cells.bands_section(data))
     sections += [
         sweep_section(data, sweep, _unique(names[i], i, names), companions.of(sweep))
         for i, sweep in enumerate(sweeps)
