@@ -39,6 +39,7 @@ from mechval.scenarios.base import Comparison, Kind, Measurement, ObservableSpec
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 from mechval.store import ResultsStore
+from mechval.verdicts import verdict
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 TEST_SCENARIO = "test_swing"
@@ -253,6 +254,7 @@ def test_every_section_and_every_png(report, scenario):
     titles = [
         "What was run",
         "Observables per engine and option set",
+        "Bands and verdicts",
         *(sweep.title for sweep in plan.sweeps),
         "Error against time step",
         "Cost against accuracy",
@@ -296,11 +298,13 @@ def test_observable_tables_match_the_store(report, stored, scenario):
             run = _run(runs, scenario, label, suite.params(case.params), suite.plan.dt)
             assert status == run.record.status
             rows_seen += 1
+            *cells, judged, band = cells  # the verdict and band columns: tests/test_verdicts.py
             if run.record.status != OK:
                 assert run.record.message in cells[-1]
                 continue
             spec = observables[observable.split(" (")[0]]
             comparison = run.record.observables[spec.name]
+            assert judged == verdict(run.record, spec.name).verdict
             if comparison.measured is None:
                 assert cells[:4] == [NOT_AVAILABLE] * 4 and cells[4] == comparison.note
             else:
@@ -392,7 +396,8 @@ def test_unsupported_reasons_stand_where_the_results_would(report, stored):
     observables = _tables(_section(markdown, "Observables per engine and option set"))
     for rows in observables.values():
         (pymunk,) = [row for row in rows if row[0] == "pymunk"]
-        assert pymunk[1] == UNSUPPORTED and NOT_IN_PYMUNK in pymunk[-1]
+        assert pymunk[1] == UNSUPPORTED and NOT_IN_PYMUNK in pymunk[-3]
+        assert pymunk[-2:] == [UNSUPPORTED, "—"]  # verdict unsupported, no band shown
     for title in ("Period against theta0 (test)", "Turning over (test)"):
         (rows,) = _tables(_section(markdown, title)).values()
         (pymunk,) = [row for row in rows if row[0] == "pymunk"]
@@ -408,9 +413,10 @@ def test_unsupported_reasons_stand_where_the_results_would(report, stored):
 def test_index_has_a_cell_per_scenario_and_engine(report, stored):
     runs, _ = stored
     index = _page(report, None)
-    (rows,) = _tables(index).values()
+    (rows,) = _tables(_section(index, "Scenarios and engines")).values()
     assert [row[0] for row in rows] == [f"[{name}]({name}/README.md)" for name in SCENARIO_NAMES]
-    header = re.search(r"^\| scenario \|.*$", index, re.MULTILINE).group(0)
+    summary = _section(index, "Scenarios and engines")
+    header = re.search(r"^\| scenario \|.*$", summary, re.MULTILINE).group(0)
     assert header.split("|")[5:-1] == [f" {name} " for name in ENGINES]
     for row in rows:
         assert len(row) == 4 + len(ENGINES) and all(row[4:])
@@ -593,7 +599,8 @@ def test_cli_scenario_selects(registry, tmp_path, capsys):
     )
     assert status == 0
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == [TEST_SCENARIO]
-    (rows,) = _tables((out / "README.md").read_text(encoding="utf-8")).values()
+    index = (out / "README.md").read_text(encoding="utf-8")
+    (rows,) = _tables(_section(index, "Scenarios and engines")).values()
     assert [row[0] for row in rows] == [f"[{TEST_SCENARIO}]({TEST_SCENARIO}/README.md)"]
     with ResultsStore(tmp_path / "r.sqlite") as store:
         assert {run.record.spec.scenario for run in store.runs()} == {TEST_SCENARIO}
