@@ -1,0 +1,277 @@
+"""Verdicts: the one verdict function on constructed records, the band table's integrity,
+and the index's matrix on a small real sweep."""
+
+from __future__ import annotations
+
+import math
+from html.parser import HTMLParser
+
+import pytest
+
+from mechval.engines import ENGINES
+from mechval.report import build_report
+from mechval.runner import CRASHED, DIVERGED, ERROR, OK, UNSUPPORTED, RunRecord, make_spec
+from mechval.scenarios import SCENARIOS
+from mechval.scenarios.bands import BANDS, Band, find_band
+from mechval.scenarios.base import CLOSED_FORM_ULPS, Comparison, Kind
+from mechval.verdicts import (
+    COARSE,
+    FAIL,
+    NO_BAND,
+    PASS,
+    REFERENCE_MARGIN,
+    UNAVAILABLE,
+    UNSUPPORTED_VERDICT,
+    verdict,
+    worst,
+)
+
+PERIOD = 2.0
+"""A period, s, for the constructed records (any positive value reads the same)."""
+
+
+def _record(status=OK, *, rel_error=1e-7, bound=1e-15, dt=1e-3, options=None, message=""):
+    """A textbook pendulum record whose period has relative error ``rel_error`` and whose
+    reference has absolute bound ``bound`` s (None: not stored)."""
+    spec = make_spec(
+        "pendulum", "textbook", dt=dt, duration=1.0, options=options or {"method": "rk4"}
+    )
+    measured = PERIOD * (1 + rel_error)
+    period = Comparison(measured, PERIOD, abs(measured - PERIOD), rel_error, "", bound)
+    observables = {
+        name: Comparison.unavailable("the textbook ODE has none")
+        for name in SCENARIOS["pendulum"].observable_names
+    }
+    observables["period"] = period
+    return RunRecord(spec, "3", "t", status, observables, message=message)
+
+
+BAND = Band("pendulum", "period", "textbook", 1e-6, "test band", {"method": "rk4"})
+
+
+@pytest.mark.parametrize(
+    "record, band, expected",
+    [
+        (_record(rel_error=5e-7), BAND, PASS),
+        (_record(rel_error=1e-6), BAND, PASS),  # the band's edge is inside
+        (_record(rel_error=3e-6), BAND, FAIL),
+        (_record(rel_error=5e-7), None, NO_BAND),
+        # bound 1e-9 s of 2 s = 5e-10 relative: >= 1e-6 / 100? no: 5e-10 < 1e-8, a pass
+        (_record(rel_error=5e-7, bound=1e-9), BAND, PASS),
+        # bound 1e-7 s = 5e-8 relative, above band / 100 = 1e-8: too coarse to certify
+        (_record(rel_error=5e-7, bound=1e-7), BAND, COARSE),
+        # outside the band by more than the bound: a failure whatever the reference's error
+        (_record(rel_error=3e-6, bound=1e-7), BAND, FAIL),
+        # outside the band, but by less than the coarse bound: cannot tell
+        (_record(rel_error=1.02e-6, bound=1e-7), BAND, COARSE),
+        (_record(rel_error=5e-7, bound=None), BAND, COARSE),  # an older store kept none
+        (_record(rel_error=3e-6, bound=None), BAND, FAIL),
+        (_record(UNSUPPORTED, message="not here"), BAND, UNSUPPORTED_VERDICT),
+        (_record(UNSUPPORTED, message="not here"), None, UNSUPPORTED_VERDICT),
+        (_record(DIVERGED, message="blew up"), BAND, FAIL),
+        (_record(ERROR, message="engine raised"), BAND, FAIL),
+        (_record(CRASHED, message="SIGSEGV"), BAND, FAIL),
+        (_record(DIVERGED, message="blew up"), None, NO_BAND),
+    ],
+    ids=[
+        "inside",
+        "at-the-edge",
+        "outside",
+        "no-band",
+        "fine-reference",
+        "coarse-reference",
+        "fail-beyond-the-bound",
+        "fail-within-the-bound",
+        "bound-not-stored",
+        "fail-bound-not-stored",
+        "unsupported",
+        "unsupported-no-band",
+        "diverged",
+        "error",
+        "crashed",
+        "diverged-no-band",
+    ],
+)
+def test_each_verdict(record, band, expected):
+    judged = verdict(record, "period", band=band)
+    assert judged.verdict == expected
+    if record.status in (DIVERGED, ERROR, CRASHED, UNSUPPORTED):
+        assert record.message in judged.why
+    if expected in (PASS, FAIL) and record.status == OK:
+        assert judged.error == pytest.approx(record.observables["period"].rel_error)
+        assert judged.tolerance == BAND.tolerance
+
+
+def test_an_unavailable_observable_is_not_judged_and_says_why():
+    judged = verdict(_record(), "tension", band=BAND)
+    assert judged.verdict == UNAVAILABLE and judged.why == "the textbook ODE has none"
+
+
+def test_the_band_table_is_looked_up_when_none_is_given():
+    # B: textbook RK4's period band, 1e-10 at dt = 1 ms, scaled as dt^4.
+    record = _record(rel_error=5e-11)
+    band = find_band(
+        "pendulum", "period", "textbook", record.spec.options, 1e-3, record.spec.params
+    )
+    assert band is not None and verdict(record, "period").band == band
+    assert verdict(record, "period").verdict == PASS
+    # At dt = 2 ms the band is 16 times wider: 1.6e-9.
+    wider = verdict(_record(rel_error=1e-9, dt=2e-3), "period")
+    assert wider.verdict == PASS and wider.tolerance == pytest.approx(16 * band.tolerance)
+    # Past its dt range (5 ms) no band is written.
+    assert verdict(_record(dt=1e-2), "period").verdict == NO_BAND
+
+
+def test_worst_puts_a_failure_first():
+    assert worst([PASS, NO_BAND, FAIL, UNAVAILABLE]) == FAIL
+    assert worst([PASS, NO_BAND]) == PASS
+    assert worst([NO_BAND, UNAVAILABLE]) == NO_BAND
+    assert worst([]) is None
+
+
+# --- the band table ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("band", BANDS, ids=lambda b: f"{b.scenario}-{b.observable}-{b.engine}")
+def test_every_band_names_real_things_and_says_why(band):
+    scenario = SCENARIOS[band.scenario]
+    assert band.observable in scenario.observable_names
+    assert band.engine in ENGINES
+    assert band.engine not in scenario.unsupported, "a band for an engine that cannot run it"
+    # Its option values are ones the engine accepts (raises naming the option otherwise).
+    resolved = ENGINES[band.engine].check_options(band.options)
+    assert all(resolved[key] == value for key, value in band.options.items())
+    assert len(band.reason.split()) >= 8, "a reason a user can check, not a label"
+    assert 0 <= band.dt_min < band.dt_max
+    params = scenario.params_type.field_names()
+    assert all(name in params and low <= high for name, (low, high) in band.params.items())
+    kind = scenario.observable(band.observable).kind
+    # Units match the kind: a flag must match; a relative error past 1 and a wrapped angle
+    # past π mean nothing.
+    if kind is Kind.FLAG:
+        assert band.tolerance == 0 and band.order == 0
+    elif kind is Kind.RELATIVE:
+        assert 0 < band.tolerance < 1
+    elif kind is Kind.ANGLE:
+        assert 0 < band.tolerance < math.pi
+    else:
+        assert band.tolerance > 0
+    # A band can certify a pass: a closed-form reference's rounding is far below it.
+    assert band.tolerance == 0 or band.tolerance > REFERENCE_MARGIN * CLOSED_FORM_ULPS * 1e-15
+
+
+def test_no_band_is_written_twice():
+    keys = [
+        (
+            b.scenario,
+            b.observable,
+            b.engine,
+            tuple(sorted(b.options.items())),
+            b.dt_min,
+            b.dt_max,
+            tuple(sorted(b.params.items())),
+        )
+        for b in BANDS
+    ]
+    assert len(keys) == len(set(keys))
+
+
+def test_no_band_is_hidden_behind_an_earlier_one():
+    """First match wins: an earlier band at least as wide in every respect would make a
+    later one dead text."""
+    for later_index, later in enumerate(BANDS):
+        for earlier in BANDS[:later_index]:
+            covers = (
+                (earlier.scenario, earlier.observable, earlier.engine)
+                == (later.scenario, later.observable, later.engine)
+                and all(later.options.get(k) == v for k, v in earlier.options.items())
+                and earlier.dt_min <= later.dt_min
+                and earlier.dt_max >= later.dt_max
+                and all(
+                    name in later.params
+                    and low <= later.params[name][0]
+                    and later.params[name][1] <= high
+                    for name, (low, high) in earlier.params.items()
+                )
+            )
+            assert not covers, f"{later} is hidden behind {earlier}"
+
+
+# --- the index's matrix, on a small real sweep ------------------------------------------
+
+
+class _Cells(HTMLParser):
+    """The <td> cells of an HTML page: their attributes, link and text; and every id."""
+
+    def __init__(self):
+        super().__init__()
+        self.cells: list[dict] = []
+        self.ids: set[str] = set()
+        self._cell: dict | None = None
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if "id" in attrs:
+            self.ids.add(attrs["id"])
+        if tag == "td":
+            self._cell = {
+                "class": attrs.get("class", ""),
+                "title": attrs.get("title", ""),
+                "href": None,
+                "text": "",
+            }
+        elif tag == "a" and self._cell is not None:
+            self._cell["href"] = attrs.get("href")
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell["text"] += data
+
+    def handle_endtag(self, tag):
+        if tag == "td" and self._cell is not None:
+            self.cells.append(self._cell)
+            self._cell = None
+
+
+def _parse(path) -> _Cells:
+    parser = _Cells()
+    parser.feed(path.read_text(encoding="utf-8"))
+    return parser
+
+
+@pytest.fixture(scope="module")
+def quick_pendulum(tmp_path_factory):
+    """The pendulum's quick report (dt = 5 ms, 5 s; about 15 s on two cores)."""
+    root = tmp_path_factory.mktemp("verdicts")
+    out = build_report(
+        ["pendulum"], name="v", db=root / "r.sqlite", out_dir=root / "out", quick=True
+    )
+    return out
+
+
+def test_the_index_matrix_shows_failures_with_number_and_band_and_links_to_rows(quick_pendulum):
+    index = _parse(quick_pendulum / "index.html")
+    page = _parse(quick_pendulum / "pendulum" / "index.html")
+    matrix = [c for c in index.cells if c["class"].startswith("verdict-")]
+    assert len(matrix) == len(ENGINES)  # one scenario, one cell per engine
+    failing = [c for c in matrix if c["class"] == "verdict-fail"]
+    # pymunk's rod stretches on the quick plan's rotation at dt = 5 ms: its period is off by
+    # 8e-2 against a band of 5e-3 (B: the pin joint's 1e-3 at 1 ms, first order in dt).
+    assert failing, "the quick pendulum has a failing engine (pymunk's period)"
+    for cell in failing:
+        assert "> band" in cell["text"]
+        error, band = (
+            cell["text"].split(" > band ")[0].split()[-1],
+            cell["text"].split(" > band ")[1].split()[0],
+        )
+        assert float(error) > float(band)
+    for cell in matrix:
+        page_name, anchor = cell["href"].split("#")
+        assert page_name == "pendulum/index.html"
+        assert anchor in page.ids, f"the matrix links to a row that does not exist: {anchor}"
+    verdict_cells = [c for c in page.cells if c["class"].startswith("verdict-")]
+    assert {c["class"] for c in verdict_cells} >= {"verdict-pass", "verdict-fail"}
+    assert all(c["title"] for c in verdict_cells), "every verdict says on hover what decided it"
+    markdown = (quick_pendulum / "README.md").read_text(encoding="utf-8")
+    assert "| scenario | mujoco | bullet | pymunk | textbook |" in markdown
+    assert "(pendulum/README.md)" in markdown
