@@ -7,7 +7,9 @@ fixtures available in any test suite::
         record = mechval_run("pendulum", "mujoco", dt=1e-3, params={"theta0": 2.0})
         assert record.observables["period"].rel_error < 1e-6
 
-An engine that is not installed turns into a visible skip, not a failure.
+An engine that is not installed turns into a visible skip, not a failure. The option
+``--mechval-engine NAME`` (repeatable) selects the engines of the benchmark suite,
+``pytest --pyargs mechval.suite`` (:mod:`mechval.suite`).
 """
 
 from __future__ import annotations
@@ -17,9 +19,29 @@ from typing import Any
 
 import pytest
 
-from mechval.engines import get_engine
+from mechval.engines import ENGINES, get_engine
 from mechval.runner import RunRecord, execute, make_spec
 from mechval.store import ResultsStore
+
+
+def pytest_addoption(parser):
+    """``--mechval-engine NAME`` (repeatable): the engines the benchmark suite checks."""
+    parser.addoption(
+        "--mechval-engine",
+        action="append",
+        dest="mechval_engine",
+        metavar="NAME",
+        help="engine for `pytest --pyargs mechval.suite` to check (repeatable; default all)",
+    )
+
+
+def pytest_configure(config):
+    """Refuse an unknown ``--mechval-engine`` before anything is collected."""
+    unknown = [name for name in config.getoption("mechval_engine") or () if name not in ENGINES]
+    if unknown:
+        raise pytest.UsageError(
+            f"--mechval-engine: unknown engine {unknown[0]!r} (engines: {', '.join(ENGINES)})"
+        )
 
 
 @pytest.fixture

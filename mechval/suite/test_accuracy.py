@@ -1,0 +1,67 @@
+"""Accuracy of the installed engines against the bands: one test per band (see
+:mod:`mechval.suite`). Run: ``pytest --pyargs mechval.suite [--mechval-engine NAME]``."""
+
+from __future__ import annotations
+
+import pytest
+
+from mechval.engines import ENGINES
+from mechval.runner import OK, UNSUPPORTED
+from mechval.suite import checks, known_limits, run
+from mechval.verdicts import PASS, verdict
+
+
+def _engines(config) -> tuple[str, ...] | None:
+    chosen = config.getoption("mechval_engine", default=None)
+    return tuple(chosen) if chosen else None
+
+
+def pytest_generate_tests(metafunc):
+    engines = _engines(metafunc.config)
+    if "check" in metafunc.fixturenames:
+        selected = checks(engines)
+        metafunc.parametrize("check", selected, ids=[c.id for c in selected])
+    if "limit" in metafunc.fixturenames:
+        params = [
+            pytest.param(
+                (scenario, engine),
+                marks=pytest.mark.xfail(reason=f"{engine}: {reason}", strict=True),
+                id=f"{scenario}-{engine}",
+            )
+            for scenario, engine, reason in known_limits(engines)
+        ]
+        metafunc.parametrize("limit", params)
+
+
+def _require_installed(engine: str) -> None:
+    adapter = ENGINES[engine]
+    if not adapter.available():
+        pytest.skip(f"{engine} is not installed: pip install {adapter.distribution}")
+
+
+def test_within_band(check):
+    """The band's observable of a short real run is within the band (its verdict passes)."""
+    if check.spec is None:
+        pytest.skip(f"B{check.number}: {check.why}")
+    _require_installed(check.spec.engine)
+    record = run(check.spec)
+    if record.status == UNSUPPORTED:
+        pytest.xfail(f"{check.spec.engine} cannot express this case: {record.message}")
+    judged = verdict(record, check.band.observable, band=check.band)
+    assert judged.verdict == PASS, (
+        f"{check.id} {judged.verdict}: {judged.why} (dt = {check.spec.dt:g} s, "
+        f"params {dict(check.spec.params)}, options {dict(check.spec.options)}); "
+        f"band: {check.band.reason}"
+    )
+
+
+def test_known_limit(limit):
+    """A scenario the engine cannot express (xfail, with the reason); the day it can, the
+    test passes unexpectedly and fails strictly: then write its bands."""
+    from mechval.runner import make_spec
+
+    scenario, engine = limit
+    _require_installed(engine)
+    plan_dt = 1e-3
+    record = run(make_spec(scenario, engine, dt=plan_dt, duration=0.1))
+    assert record.status == OK, record.message

@@ -1,0 +1,74 @@
+"""The benchmark suite users run (``pytest --pyargs mechval.suite``): a quick subset of it,
+in a subprocess as a user runs it, so that CI proves it collects, runs and judges."""
+
+import subprocess
+import sys
+
+from mechval.scenarios.bands import BANDS
+from mechval.suite import checks, known_limits
+
+
+def _suite(*args: str, cwd) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "--pyargs",
+            "mechval.suite",
+            "-p",
+            "no:cacheprovider",
+            *args,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=cwd,  # outside the checkout: the installed package is what runs
+    )
+
+
+def test_the_textbook_pendulum_checks_pass_and_known_limits_xfail(tmp_path):
+    result = _suite(
+        "--mechval-engine", "textbook", "-k", "pendulum", "-rA", "--benchmark-disable", cwd=tmp_path
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-2000:]
+    expected = [c for c in checks(("textbook",)) if c.band.scenario == "pendulum"]
+    assert expected, "the band table has textbook pendulum bands"
+    for check in expected:
+        assert f"PASSED test_accuracy.py::test_within_band[{check.id}]" in result.stdout
+    assert "test_pendulum_speed[textbook]" in result.stdout  # the benchmark, run once
+    assert "mujoco" not in result.stdout.split("short test summary info")[-1]
+
+
+def test_known_limits_are_xfails_with_their_reason(tmp_path):
+    result = _suite("--mechval-engine", "pymunk", "-k", "known_limit", "-rA", cwd=tmp_path)
+    assert result.returncode == 0, result.stdout[-3000:]
+    limits = known_limits(("pymunk",))
+    assert limits, "pymunk has scenarios it cannot express (it is 2-D)"
+    for scenario, engine, reason in limits:
+        assert f"XFAIL test_accuracy.py::test_known_limit[{scenario}-{engine}] - {engine}: " in (
+            result.stdout
+        )
+        assert reason[:60] in result.stdout
+
+
+def test_an_engine_outside_its_band_fails(tmp_path):
+    # Bullet's floating-base pendulum stretches its rod by 1.6e-2 m at the quick plan's
+    # dt = 5 ms (measured), outside its band (1e-3 m at 1 ms, first order: 5e-3 m): a FAIL,
+    # with the band's reason in the message.
+    result = _suite(
+        "--mechval-engine", "bullet", "-k", "constraint_violation and floating_base", cwd=tmp_path
+    )
+    assert result.returncode == 1, result.stdout[-3000:]
+    assert "1 failed" in result.stdout
+    assert "the rod should stay within 1e-3 of its 1 m length" in result.stdout
+
+
+def test_an_unknown_engine_is_refused(tmp_path):
+    result = _suite("--mechval-engine", "nosuch", cwd=tmp_path)
+    assert result.returncode != 0
+    assert "--mechval-engine: unknown engine 'nosuch'" in result.stdout + result.stderr
+
+
+def test_every_band_has_a_check():
+    assert len(checks()) == len(BANDS)
