@@ -468,5 +468,531 @@ _PENDULUM = (
     ),
 )
 
-BANDS: tuple[Band, ...] = (*_PENDULUM,)
+HARD_CONTACT = ("bullet", "pymunk")
+"""Engines whose contacts are hard (impulses), for the friction scenarios' exact bands."""
+TEXTBOOK_METHODS = (SYMPLECTIC, EXPLICIT, VERLET, RK4)
+
+_INCLINE = (
+    *_flag(
+        "incline",
+        "sticks",
+        ALL,
+        "whether the block sticks is tan α <= μ; every case of the report is 1° or more "
+        "from the friction angle, far beyond what any integrator or contact error of these "
+        "engines can move",
+    ),
+    *(
+        Band(
+            "incline",
+            "acceleration",
+            "textbook",
+            1e-10,
+            "a block sliding under constant gravity and Coulomb friction has constant "
+            "acceleration g (sin α − μ cos α): every method integrates a constant force "
+            "exactly, and the fitted slope is good to rounding",
+            method,
+        )
+        for method in TEXTBOOK_METHODS
+    ),
+    *(
+        Band(
+            "incline",
+            "acceleration",
+            engine,
+            1e-10,
+            f"{engine}'s contact is hard: while the block slides its friction impulse is "
+            "μ N dt each step exactly, so the acceleration is exact to rounding",
+        )
+        for engine in HARD_CONTACT
+    ),
+    Band(
+        "incline",
+        "acceleration",
+        "mujoco",
+        1e-2,
+        "MuJoCo's friction is a soft, regularised constraint (solref 0.02 s, solimp "
+        "0.9-0.95): the tangential force falls short of μ N by a regularisation share; a "
+        "careful user expects the sliding acceleration within 1 %",
+    ),
+    *(
+        Band(
+            "incline",
+            "normal_force",
+            engine,
+            1e-10,
+            f"{engine}'s hard contact balances m g cos α with its normal impulse each step: "
+            "exact to rounding once the block rests on the plane",
+        )
+        for engine in HARD_CONTACT
+    ),
+    Band(
+        "incline",
+        "normal_force",
+        "mujoco",
+        1e-2,
+        "MuJoCo's soft contact is a spring-damper (time constant 0.02 s): the normal force "
+        "settles to m g cos α after a few time constants; its mean over the run within 1 %",
+    ),
+)
+
+_SLIDE = (
+    *(
+        Band(
+            "slide",
+            observable,
+            engine,
+            tolerance,
+            why,
+            options,
+        )
+        for observable, tolerance, why_hard, why_textbook in (
+            (
+                "stop_time",
+                1e-9,
+                "while it slides its friction impulse is μ m g dt each step exactly: the "
+                "speed falls linearly and the stop, interpolated between samples, is exact "
+                "to rounding",
+                "the speed falls linearly (constant deceleration μ g): every method "
+                "integrates it exactly and the stop is interpolated exactly",
+            ),
+            (
+                "stop_distance",
+                1e-2,
+                "the stop is a jump of the force: the last step is first order across it, "
+                "an error of order v0 h / (2 s) with s = v0²/(2 μ g) = 0.41 m: 2.4e-3 at "
+                "h = 1 ms",
+                "the stop is a jump of the force that every method, RK4 included, crosses "
+                "in one step at first order: of order v0 h / (2 s) = 2.4e-3 at h = 1 ms",
+            ),
+        )
+        for engine, options, why in (
+            *((engine, {}, f"{engine}: {why_hard}") for engine in HARD_CONTACT),
+            *(("textbook", method, why_textbook) for method in TEXTBOOK_METHODS),
+        )
+    ),
+    *(
+        Band(
+            "slide",
+            observable,
+            "mujoco",
+            5e-2,
+            "MuJoCo's friction is soft and regularised: the block decelerates a little less "
+            "than μ g and comes to rest over the contact's time constant (0.02 s), of order "
+            "0.02 s / 0.41 s = 5e-2 of the stop; at headings off the axes the pyramidal cone "
+            "(MuJoCo's default) is not isotropic and brakes differently (ENGINE_NOTES.md): "
+            "that fails here",
+        )
+        for observable in ("stop_time", "stop_distance")
+    ),
+    *(
+        Band(
+            "slide",
+            "path_deviation",
+            engine,
+            1e-12,
+            "friction opposes the velocity, so the block moves on a straight line: only "
+            "rounding moves it off (1e-12 m)",
+        )
+        for engine in ("mujoco", "bullet", "textbook")
+    ),
+)
+
+_LOOP = (
+    *_flag(
+        "loop",
+        "end_kind",
+        ALL,
+        "whether the body stops, leaves the track or loops on is decided by margins of "
+        "many percent of v0 in the report's cases, far beyond any step or contact error",
+    ),
+    *(
+        Band(
+            "loop",
+            "end_angle",
+            "textbook",
+            5e-3,
+            "a first-order method finds the end (the speed or the normal force reaching 0) "
+            "late or early by O(ω h) of the angle: ω h <= 7e-3 rad of end angles of 1-3 rad "
+            "at v0 <= 7 m/s, R = 1 m, h = 1 ms",
+            method,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for method in (SYMPLECTIC, EXPLICIT)
+    ),
+    Band(
+        "loop",
+        "end_angle",
+        "textbook",
+        1e-7,
+        "RK4's states are good to O((ω h)⁴); the end is interpolated between samples, "
+        "good to about 1e-8 of the angle",
+        RK4,
+        dt_max=MS,
+    ),
+)
+
+
+def _track_bands(scenario: str, omega: float) -> tuple[Band, ...]:
+    """The cycloid's and the circle's period bands; ``omega`` = 2π/T, rad/s."""
+    estimate = (omega * MS) ** 2 / 24
+    return (
+        Band(
+            scenario,
+            "period",
+            "textbook",
+            2.5 * estimate,
+            f"symplectic Euler on the smooth curve: period error (ω h)²/24 = {estimate:.1e} "
+            f"(ω = {omega:.2f} rad/s, h = 1 ms), with margin for the amplitude's share",
+            SYMPLECTIC,
+            dt_max=5 * MS,
+            order=2,
+        ),
+        *(
+            Band(
+                scenario,
+                "period",
+                engine,
+                1e-2,
+                f"{engine} rolls on 101 flat pieces, not the smooth curve: the polygon's "
+                "corners turn the velocity by δ = π/100 each, changing the period by "
+                "O(δ²) = 1e-3, and each corner is a contact event the solver resolves over "
+                "a step: 1 % in all",
+            )
+            for engine in ("mujoco", "bullet", "pymunk")
+        ),
+    )
+
+
+_TRACKS = (
+    # T = 4π√(R/g) with R = 0.25 m: ω = 2π/T = 3.13 rad/s.
+    *_track_bands("cycloid", 2 * math.pi / (4 * math.pi * math.sqrt(0.25 / 9.81))),
+    # T ≈ 2π√(R/g) with R = 1 m (the small-angle value; 0.75 rad lengthens it by 4 %).
+    *_track_bands("circle_track", math.sqrt(9.81 / 1.0)),
+)
+
+_BOUNCE = (
+    Band(
+        "bounce",
+        "restitution",
+        "mujoco",
+        2e-2,
+        "MuJoCo has no restitution coefficient: mechval maps e to the contact's damping "
+        "ratio (PHYSICS.md §3), exact for a linear spring-damper; the impedance's "
+        "nonlinearity (solimp) and the contact sampled every step make it approximate, "
+        "a careful user expects e within 2 %",
+    ),
+    *(
+        Band(
+            "bounce",
+            "restitution",
+            engine,
+            1e-3,
+            f"{engine} applies e as a velocity-level impulse at the impact: exact but for "
+            f"{what}, of order 1e-3 of the impact speed",
+        )
+        for engine, what in (
+            ("pymunk", "the collision slop and the impact's place inside a step"),
+            (
+                "bullet",
+                "its restitution threshold (0.2 m/s by default, below which it does not "
+                "bounce at all) and the velocity its position correction (ERP) adds",
+            ),
+        )
+    ),
+    *(
+        Band(
+            "bounce",
+            "impact_times",
+            engine,
+            5e-3,
+            f"{engine}'s hard contact finds each impact within a step (0.25 ms) and its "
+            "restitution error shifts later impacts: a few ms over the run's bounces",
+        )
+        for engine in HARD_CONTACT
+    ),
+    Band(
+        "bounce",
+        "impact_times",
+        "mujoco",
+        0.2,
+        "MuJoCo's soft contact lasts half a period of its spring, about π x 0.02 s = 0.06 s "
+        "per bounce, where the rigid reference's impact is instantaneous: three bounces in "
+        "the elastic case, 0.2 s",
+    ),
+)
+
+_OSCILLATOR_DT = 2e-3
+"""The oscillator's report dt, s: its bands are stated there (ω = 10 rad/s, ζ = 0.1)."""
+
+
+def _oscillator(observable: str, engine: str, options, tolerance, order, reason) -> Band:
+    return Band(
+        "oscillator",
+        observable,
+        engine,
+        tolerance,
+        reason,
+        options,
+        dt_max=2 * _OSCILLATOR_DT,
+        order=order,
+        at_dt=_OSCILLATOR_DT,
+    )
+
+
+_SEMI_IMPLICIT = (
+    ("textbook", SYMPLECTIC),
+    ("mujoco", MUJOCO_EULER),
+    ("bullet", REDUCED),
+    ("pymunk", {}),
+)
+"""Symplectic (semi-implicit) Euler: the textbook method, MuJoCo's Euler, Bullet's
+multibody and pymunk's body update."""
+
+_OSCILLATOR = (
+    *(
+        _oscillator(
+            "frequency",
+            engine,
+            options,
+            3e-3,
+            1,
+            "semi-implicit Euler with damping is first order in the frequency: the damper's "
+            "force at the old velocity shifts ω_d by about ζ ω h / 2 = 1e-3 (ζ = 0.1, "
+            "ω = 10 rad/s, h = 2 ms)",
+        )
+        for engine, options in _SEMI_IMPLICIT
+    ),
+    *(
+        _oscillator(
+            "decay_rate",
+            engine,
+            options,
+            5e-3,
+            1,
+            "semi-implicit Euler's damping at the old velocity is first order: decay rate "
+            "off by about ω h / 2 of ζ ω, 1e-2 at worst; pymunk's damped spring is applied "
+            "implicitly",
+        )
+        for engine, options in _SEMI_IMPLICIT
+    ),
+    _oscillator(
+        "frequency",
+        "textbook",
+        EXPLICIT,
+        5e-3,
+        1,
+        "explicit Euler: first order, frequency off by O(ω h) = 2e-2 of which the symmetric "
+        "part cancels to about 2e-3",
+    ),
+    _oscillator(
+        "decay_rate",
+        "textbook",
+        EXPLICIT,
+        0.15,
+        1,
+        "explicit Euler grows an undamped amplitude by √(1 + (ω h)²) per step, a growth "
+        "rate ω² h / 2 = 0.1 /s that the damping's ζ ω = 1 /s must overcome: a decay rate "
+        "0.1 too slow, relative 0.1",
+    ),
+    *(
+        _oscillator(
+            observable,
+            engine,
+            options,
+            1e-7,
+            4,
+            "RK4: errors O((ω h)⁴) = 1.6e-7 per radian of phase, the frequency and decay "
+            "rate far better than that: 1e-7",
+        )
+        for observable in ("frequency", "decay_rate")
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+)
+
+_SPHERICAL_DT = 2e-3
+"""The spherical pendulum's report dt, s (ω <= 4.3 rad/s, the conical case's rate)."""
+
+_SPHERICAL = (
+    *(
+        Band(
+            "spherical",
+            observable,
+            engine,
+            5e-3,
+            "symplectic Euler in the ball joint's own coordinates (MuJoCo's Euler, Bullet's "
+            "multibody): its state is first order, so the turning angles, the period and "
+            "the apsidal advance are off by up to ω h / 2 = 4e-3 (ω <= 4.3 rad/s, "
+            "h = 2 ms), bounded, without secular drift",
+            options,
+            dt_max=2 * _SPHERICAL_DT,
+            order=1,
+            at_dt=_SPHERICAL_DT,
+        )
+        for observable in ("theta_min", "theta_max", "theta_period", "apsidal_angle")
+        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+    *(
+        Band(
+            "spherical",
+            observable,
+            engine,
+            1e-8,
+            "RK4: errors O((ω h)⁴) = 5e-9 per radian at ω = 4.3 rad/s, h = 2 ms",
+            options,
+            dt_max=2 * _SPHERICAL_DT,
+            order=4,
+            at_dt=_SPHERICAL_DT,
+        )
+        for observable in ("theta_min", "theta_max", "theta_period", "apsidal_angle")
+        for engine, options in (("mujoco", MUJOCO_RK4), ("textbook", RK4))
+    ),
+    *(
+        Band(
+            "spherical",
+            "angular_momentum",
+            engine,
+            1e-12,
+            "gravity has no torque about the vertical and a ball joint's symplectic Euler "
+            "conserves that angular momentum exactly (a linear invariant of its update): "
+            "only rounding",
+            options,
+        )
+        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+)
+
+_ROTATING = (
+    *_flag(
+        "rotating_parabola",
+        "stable",
+        ("mujoco", "textbook"),
+        "the vertex is stable iff ω² < 2 λ g; the report's cases are at ω = 0, 2 and "
+        "5 rad/s against ω_c = 3.96 rad/s, far from the threshold",
+    ),
+    Band(
+        "rotating_parabola",
+        "constraint_violation",
+        "mujoco",
+        1e-4,
+        "a stiff equality (time constant 0.002 s) sags by about g τ² = 4e-5 m",
+        {"equality_solref_timeconst": 0.002},
+    ),
+    Band(
+        "rotating_parabola",
+        "constraint_violation",
+        "mujoco",
+        1e-2,
+        "the bead is held on the curve by MuJoCo's soft equality constraint (time constant "
+        "τ = 0.02 s): it sags off the curve by about g τ² = 4e-3 m",
+    ),
+    Band(
+        "rotating_parabola",
+        "period",
+        "mujoco",
+        1e-2,
+        "the soft equality lets the bead off the curve by g τ² = 4e-3 m (τ = 0.02 s), which "
+        "changes the curve it moves on and its period by a few 1e-3",
+    ),
+    *(
+        Band(
+            "rotating_parabola",
+            "period",
+            "textbook",
+            1e-2,
+            "the bead's ODE has a position-dependent mass, m (1 + 4 λ² x²): there "
+            "symplectic Euler is not symplectic and is first order like explicit Euler: "
+            "period error of order ω h = 3e-3 at h = 1 ms",
+            method,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for method in (SYMPLECTIC, EXPLICIT)
+    ),
+    Band(
+        "rotating_parabola",
+        "period",
+        "textbook",
+        1e-5,
+        "velocity Verlet is second order even with a position-dependent mass: (ω h)² = 1e-5",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+    ),
+    Band(
+        "rotating_parabola",
+        "period",
+        "textbook",
+        1e-10,
+        "RK4: period error O((ω h)⁴) = 1e-10 at ω = 2.7 rad/s, h = 1 ms",
+        RK4,
+        dt_max=5 * MS,
+        order=4,
+    ),
+)
+
+_WINDING = (
+    Band(
+        "winding",
+        "free_length",
+        "mujoco",
+        2e-3,
+        "MuJoCo's string is a tendon with a soft length limit (time constant τ = 0.02 s): "
+        "it stretches under the tension m v0²/L by about (v0²/L) τ² = 4e-4 to 1e-3 m in "
+        "the report's cases, with either integrator",
+    ),
+    *(
+        Band(
+            "winding",
+            "free_length",
+            "textbook",
+            1e-4,
+            "a first-order method's state is off by O(h): the free length by about "
+            "v0 h (R / l) = 1e-4 m at h = 1 ms",
+            method,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for method in (SYMPLECTIC, EXPLICIT)
+    ),
+    Band(
+        "winding",
+        "free_length",
+        "textbook",
+        1e-7,
+        "velocity Verlet: second order, (v0 h / l)² R = 1e-7 m",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+    ),
+    Band(
+        "winding",
+        "free_length",
+        "textbook",
+        1e-12,
+        "RK4: fourth order, far below 1e-12 m at h = 1 ms; rounding of the 1 m length is the floor",
+        RK4,
+        dt_max=MS,
+    ),
+    Band(
+        "winding",
+        "stretch",
+        "mujoco",
+        2e-3,
+        "the soft tendon limit (τ = 0.02 s) stretches by about (v0²/L) τ² = 4e-4 to 1e-3 m",
+    ),
+)
+
+BANDS: tuple[Band, ...] = (
+    *_PENDULUM,
+    *_INCLINE,
+    *_SLIDE,
+    *_LOOP,
+    *_TRACKS,
+    *_BOUNCE,
+    *_OSCILLATOR,
+    *_SPHERICAL,
+    *_ROTATING,
+    *_WINDING,
+)
 """Every band, first match wins (see the module's docstring)."""

@@ -53,15 +53,14 @@ def test_known_limits_are_xfails_with_their_reason(tmp_path):
 
 
 def test_an_engine_outside_its_band_fails(tmp_path):
-    # Bullet's floating-base pendulum stretches its rod by 1.6e-2 m at the quick plan's
-    # dt = 5 ms (measured), outside its band (1e-3 m at 1 ms, first order: 5e-3 m): a FAIL,
-    # with the band's reason in the message.
-    result = _suite(
-        "--mechval-engine", "bullet", "-k", "constraint_violation and floating_base", cwd=tmp_path
-    )
+    # Bullet's default profile barely bounces the elastic ball (restitution error 0.974
+    # measured at the plan's dt = 0.25 ms), far outside its band (1e-3): a FAIL, with the
+    # band's reason in the message.
+    result = _suite("--mechval-engine", "bullet", "-k", "bounce and restitution", cwd=tmp_path)
     assert result.returncode == 1, result.stdout[-3000:]
     assert "1 failed" in result.stdout
-    assert "the rod should stay within 1e-3 of its 1 m length" in result.stdout
+    assert "bounce-restitution-bullet-B" in result.stdout
+    assert "its restitution threshold (0.2 m/s by default" in result.stdout
 
 
 def test_an_unknown_engine_is_refused(tmp_path):

@@ -10,10 +10,11 @@ engines; an engine that is not installed is skipped, saying how to install it.
 
 Speed (``test_speed.py``): one pytest-benchmark per engine on the pendulum.
 
-Each check's run is the scenario's quick report plan (its dt and duration) narrowed to
-the band: the first case of the plan (quick, then full) inside the band's parameter
-ranges, at the quick plan's dt where the band covers it, else the full plan's, else the
-band's own ``at_dt``. Runs are shared between the checks that need the same one.
+Each check's run is one of the scenario's report plan (its dt and duration) narrowed to
+the band: the first case of the plan (then of its quick plan) inside the band's
+parameter ranges for which the observable exists (a block that sticks has no sliding
+acceleration), at the plan's dt where the band covers it, else the quick plan's, else
+the band's own ``at_dt``. Runs are shared between the checks that need the same one.
 """
 
 from __future__ import annotations
@@ -32,14 +33,15 @@ from mechval.scenarios.bands import BANDS, Band
 
 @dataclass(frozen=True)
 class Check:
-    """One accuracy check: a band and the run that tests it."""
+    """One accuracy check: a band and the runs that can test it."""
 
     band: Band
     """The band judged."""
     number: int
     """The band's number in the table (B1 first), as the report names it."""
-    spec: RunSpec | None
-    """The run; None where no case of the plans lies inside the band (see ``why``)."""
+    specs: tuple[RunSpec, ...]
+    """The candidate runs, one per case of the plans inside the band's ranges, in plan
+    order; the first whose observable exists is judged. Empty: see ``why``."""
     why: str = ""
     """Why there is no run."""
 
@@ -56,30 +58,32 @@ def _inside(band: Band, params: Mapping[str, float]) -> bool:
 
 
 def check_of(band: Band, number: int) -> Check:
-    """The run that tests ``band`` (see the module's docstring for how it is chosen)."""
+    """The runs that can test ``band`` (see the module's docstring for how they are
+    chosen)."""
     scenario = SCENARIOS[band.scenario]
-    quick, full = scenario.report_plan(quick=True), scenario.report_plan()
-    cases = [*quick.cases, *full.cases]
-    chosen = next(
-        (c for c in cases if _inside(band, scenario.make_params(c.params).as_dict())), None
-    )
-    if chosen is None:
-        return Check(band, number, None, "no case of the report plans lies in its ranges")
+    full, quick = scenario.report_plan(), scenario.report_plan(quick=True)
     dt = next(
-        (dt for dt in (quick.dt, full.dt, band.at_dt) if band.dt_min <= dt <= band.dt_max),
+        (dt for dt in (full.dt, quick.dt, band.at_dt) if band.dt_min <= dt <= band.dt_max),
         None,
     )
     if dt is None:
-        return Check(band, number, None, "neither plan's dt nor its own lies in its dt range")
-    spec = make_spec(
-        band.scenario,
-        band.engine,
-        dt=dt,
-        duration=quick.duration,
-        params=chosen.params,
-        options=band.options,
-    )
-    return Check(band, number, spec)
+        return Check(band, number, (), "neither plan's dt nor its own lies in its dt range")
+    specs: dict[str, RunSpec] = {}
+    for case in (*full.cases, *quick.cases):
+        if not _inside(band, scenario.make_params(case.params).as_dict()):
+            continue
+        spec = make_spec(
+            band.scenario,
+            band.engine,
+            dt=dt,
+            duration=full.duration,
+            params=case.params,
+            options=band.options,
+        )
+        specs.setdefault(spec.params_key(), spec)
+    if not specs:
+        return Check(band, number, (), "no case of the report plans lies in its ranges")
+    return Check(band, number, tuple(specs.values()))
 
 
 def checks(engines: tuple[str, ...] | None = None) -> list[Check]:

@@ -8,7 +8,7 @@ import pytest
 from mechval.engines import ENGINES
 from mechval.runner import OK, UNSUPPORTED
 from mechval.suite import checks, known_limits, run
-from mechval.verdicts import PASS, verdict
+from mechval.verdicts import PASS, UNAVAILABLE, verdict
 
 
 def _engines(config) -> tuple[str, ...] | None:
@@ -41,16 +41,19 @@ def _require_installed(engine: str) -> None:
 
 def test_within_band(check):
     """The band's observable of a short real run is within the band (its verdict passes)."""
-    if check.spec is None:
+    if not check.specs:
         pytest.skip(f"B{check.number}: {check.why}")
-    _require_installed(check.spec.engine)
-    record = run(check.spec)
+    _require_installed(check.band.engine)
+    for spec in check.specs:  # the first case where the observable exists
+        record = run(spec)
+        judged = verdict(record, check.band.observable, band=check.band)
+        if judged.verdict != UNAVAILABLE:
+            break
     if record.status == UNSUPPORTED:
-        pytest.xfail(f"{check.spec.engine} cannot express this case: {record.message}")
-    judged = verdict(record, check.band.observable, band=check.band)
+        pytest.xfail(f"{spec.engine} cannot express this case: {record.message}")
     assert judged.verdict == PASS, (
-        f"{check.id} {judged.verdict}: {judged.why} (dt = {check.spec.dt:g} s, "
-        f"params {dict(check.spec.params)}, options {dict(check.spec.options)}); "
+        f"{check.id} {judged.verdict}: {judged.why} (dt = {spec.dt:g} s, "
+        f"params {dict(spec.params)}, options {dict(spec.options)}); "
         f"band: {check.band.reason}"
     )
 
