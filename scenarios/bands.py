@@ -36,6 +36,7 @@ Estimates used below (h = dt, ω the motion's fastest angular rate):
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -119,10 +120,21 @@ def find_band(
     params: Mapping[str, float],
 ) -> Band | None:
     """The first band of :data:`BANDS` that matches, or None (the record has no band)."""
+    candidates = _by_coordinates().get((scenario, observable, engine), ())
     return next(
-        (b for b in BANDS if b.matches(scenario, observable, engine, options, dt, params)),
+        (b for b in candidates if b.matches(scenario, observable, engine, options, dt, params)),
         None,
     )
+
+
+@functools.cache
+def _by_coordinates() -> dict[tuple[str, str, str], list[Band]]:
+    """:data:`BANDS` grouped by (scenario, observable, engine), in table order: a report
+    looks up thousands of records."""
+    grouped: dict[tuple[str, str, str], list[Band]] = {}
+    for band in BANDS:
+        grouped.setdefault((band.scenario, band.observable, band.engine), []).append(band)
+    return grouped
 
 
 # --- the table -------------------------------------------------------------------------
