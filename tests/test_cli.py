@@ -66,7 +66,16 @@ def test_run_prints_json_records_and_stores_them(tmp_path):
         "phase",
     }
     period = record["observables"]["period"]
-    assert set(period) == {"measured", "reference", "abs_error", "rel_error", "note"}
+    assert set(period) == {
+        "measured",
+        "reference",
+        "abs_error",
+        "rel_error",
+        "note",
+        "reference_bound",
+    }
+    # A closed form (K(k)): 8 ulps of the larger of measured and reference.
+    assert period["reference_bound"] == 8 * math.ulp(max(period["measured"], period["reference"]))
     assert period["abs_error"] == pytest.approx(abs(period["measured"] - period["reference"]))
     # The exact period at 2 rad: mpmath at 30 digits, 4/sqrt(9.81) ellipk(sin(1)**2)
     # (MuJoCo's bob inertia ratio, 2e-15, shifts it by 1e-15 relative).
