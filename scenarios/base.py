@@ -94,10 +94,11 @@ class ObservableSpec:
     saturation: float | None = None
     """Largest error (relative for RELATIVE, absolute otherwise) for which an order fit is
     taken as asymptotic; the report flags fits above it. None: no such limit."""
-    reference_bound: Callable[[Comparison], float] | None = None
-    """The reference's own error bound, in the observable's unit, from its comparison (a
-    quadrature's tolerance: :func:`quadrature_bound`); None: the reference is a closed form,
-    good to :data:`CLOSED_FORM_ULPS` ulps (:func:`closed_form_bound`)."""
+    reference_bound: Callable[[Measurement, Comparison], float] | None = None
+    """The reference's own error bound, in the observable's unit, from the run and its
+    comparison (a quadrature's tolerance: :func:`quadrature_bound`; a deviation from an
+    exact curve: that curve's rounding, :func:`curve_bound`); None: the reference is a
+    closed form, good to :data:`CLOSED_FORM_ULPS` ulps (:func:`closed_form_bound`)."""
 
     @property
     def fitted(self) -> bool:
@@ -159,16 +160,29 @@ def closed_form_bound(comparison: Comparison) -> float:
     return CLOSED_FORM_ULPS * math.ulp(size) if math.isfinite(size) else math.inf
 
 
-def quadrature_bound(relative_tolerance: float) -> Callable[[Comparison], float]:
+def quadrature_bound(relative_tolerance: float) -> Callable[[Measurement, Comparison], float]:
     """The bound of a reference computed by adaptive quadrature asked for
     ``relative_tolerance`` (scipy's ``quad`` warns where it cannot reach it): that
     tolerance times |reference|, and never below :func:`closed_form_bound`."""
 
-    def bound(comparison: Comparison) -> float:
+    def bound(run: Measurement, comparison: Comparison) -> float:
         if comparison.reference is None:
             return 0.0
         quadrature = relative_tolerance * abs(comparison.reference)
         return max(quadrature, closed_form_bound(comparison))
+
+    return bound
+
+
+def curve_bound(
+    scale: Callable[[Measurement], float],
+) -> Callable[[Measurement, Comparison], float]:
+    """The bound of a deviation from an exact curve (or a conservation law) evaluated in
+    floating point: :data:`CLOSED_FORM_ULPS` ulps of the curve's largest size,
+    ``scale(run)`` in the observable's unit (the deviation itself is far smaller)."""
+
+    def bound(run: Measurement, comparison: Comparison) -> float:
+        return max(CLOSED_FORM_ULPS * math.ulp(abs(scale(run))), closed_form_bound(comparison))
 
     return bound
 
@@ -194,15 +208,18 @@ class Trajectory:
         return name in self.channels and not np.all(np.isnan(self[name]))
 
 
-def with_reference_bound(spec: ObservableSpec, comparison: Comparison) -> Comparison:
+def with_reference_bound(
+    spec: ObservableSpec, run: Measurement, comparison: Comparison
+) -> Comparison:
     """``comparison`` with its reference's error bound filled in from ``spec`` (left as it
     is where the measure function set one, or where there is no reference)."""
     if comparison.reference_bound is not None or comparison.reference is None:
         return comparison
     if spec.kind is Kind.FLAG:
         return comparison._replace(reference_bound=0.0)  # a category is exact or not
-    declared = spec.reference_bound or closed_form_bound
-    return comparison._replace(reference_bound=float(declared(comparison)))
+    if spec.reference_bound is None:
+        return comparison._replace(reference_bound=closed_form_bound(comparison))
+    return comparison._replace(reference_bound=float(spec.reference_bound(run, comparison)))
 
 
 def param(default: float, unit: str, doc: str, *, integer: bool = False) -> Any:
@@ -424,7 +441,7 @@ class Scenario(ABC):
                 why = self.channel(missing[0]).absent or f"this model has no {missing[0]} channel"
                 results[spec.name] = Comparison.unavailable(why)
             else:
-                results[spec.name] = with_reference_bound(spec, spec.measure(context))
+                results[spec.name] = with_reference_bound(spec, context, spec.measure(context))
         return results
 
     state_violation_reason: ClassVar[str] = "the state is no longer physical"

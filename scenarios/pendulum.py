@@ -34,6 +34,7 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    curve_bound,
     param,
 )
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
@@ -393,6 +394,13 @@ def _tension(run: Measurement) -> Comparison:
     return measure.deviation(times, np.abs(_tension_over_weight(run) - exact_tension))
 
 
+def _tension_scale(run: Measurement) -> float:
+    """The largest T/(m g) of the exact motion, from its energy: l θ̇²/g + cos θ <=
+    3 − 2 cos θ0 + l ω0²/g (the size the tension curve is rounded at)."""
+    p = run.params
+    return 3 - 2 * math.cos(p.theta0) + p.length * p.omega0**2 / p.g
+
+
 def _tension_residual(run: Measurement) -> Comparison:
     trajectory, params = run.trajectory, run.params
     theta, theta_dot = trajectory["theta"], trajectory["theta_dot"]
@@ -524,6 +532,8 @@ class Pendulum(Scenario):
             "one, from θ and θ̇ (compound bob included) in reduced coordinates",
             _energy_drift,
             kind=Kind.DEVIATION,
+            # E/(m g l) is evaluated in floats at the size of the largest energy.
+            reference_bound=curve_bound(_tension_scale),
         ),
         ObservableSpec(
             "tension",
@@ -533,6 +543,7 @@ class Pendulum(Scenario):
             _tension,
             kind=Kind.DEVIATION,
             requires=("tension",),
+            reference_bound=curve_bound(_tension_scale),
         ),
         ObservableSpec(
             "tension_residual",
@@ -542,6 +553,7 @@ class Pendulum(Scenario):
             _tension_residual,
             kind=Kind.DEVIATION,
             requires=("tension",),
+            reference_bound=curve_bound(_tension_scale),
         ),
         ObservableSpec(
             "constraint_violation",

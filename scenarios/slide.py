@@ -28,6 +28,7 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    curve_bound,
     param,
 )
 from mechval.scenarios.incline import (
@@ -244,6 +245,10 @@ class Slide(Scenario):
             _path_deviation,
             kind=Kind.DEVIATION,
             requires=("x", "y"),
+            # The line's offsets are rounded at the size of the stop distance v0²/(2 μ g).
+            reference_bound=curve_bound(
+                lambda run: run.params.speed**2 / (2 * run.params.friction * run.params.g)
+            ),
         ),
         LIFT_OBSERVABLE,
     )

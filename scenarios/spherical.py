@@ -45,6 +45,7 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    curve_bound,
     param,
     quadrature_bound,
 )
@@ -589,6 +590,8 @@ class Spherical(Scenario):
             _angular_momentum,
             kind=Kind.DEVIATION,
             requires=("theta", "phi_dot"),
+            # |φ̇ sin²θ − c| / |c| is rounded at size 1.
+            reference_bound=curve_bound(lambda run: 1.0),
         ),
         ObservableSpec(
             "energy_drift",

@@ -38,6 +38,7 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    curve_bound,
     param,
 )
 from mechval.scenarios.plan import Case, ReportPlan, TimeSeries
@@ -349,6 +350,8 @@ class Winding(Scenario):
             requires=("x", "y"),
             # RK4 at dt = 1 ms: 1.4e-15 m, rounding; below 1e-14 m is round-off.
             convergence_floor=1e-14,
+            # √(l² − 2 R v0 t) is rounded at the size of l.
+            reference_bound=curve_bound(lambda run: run.params.free_length),
         ),
         ObservableSpec(
             "tension",
