@@ -463,7 +463,7 @@ def sweep_section(
             reason = missing_reason(run, sweep.observable)
             if reason is None:
                 comparison = run.record.observables[sweep.observable]
-                cells.append(error_cell(spec, comparison))
+                cells.append(verdict_cells.coloured(run, spec.name, error_cell(spec, comparison)))
                 if comparison.note:
                     notes.append(
                         f"{option_set.label} at {sweep.param} = {value:g}: {comparison.note}"
@@ -492,7 +492,11 @@ def sweep_section(
         tuple(rows),
     )
     tables = (table, peak_table(data, sweep)) if sweep.peak else (table,)
-    text = [sweep.caption]
+    text = [
+        sweep.caption,
+        "In the HTML each error is coloured by its verdict against its band (green pass, red "
+        "fail, grey no band); hovering it shows the band and its reason.",
+    ]
     if companion is not None:
         text.append(
             f"The same observable of scenario {companion[0].scenario.name} against "

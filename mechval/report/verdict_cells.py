@@ -63,6 +63,14 @@ def verdict_cell(judged: Verdict) -> Cell:
     return Cell(judged.verdict, css_class(judged.verdict), title)
 
 
+def coloured(run: StoredRun, observable: str, text: str) -> Cell:
+    """``text`` (a formatted error of ``observable`` in ``run``) coloured by its verdict, with
+    the verdict, what decided it and the band's reason on hover."""
+    judged = verdict(run.record, observable)
+    cell = verdict_cell(judged)
+    return Cell(text, cell.css_class, f"{judged.verdict}: {cell.title}")
+
+
 def row_anchor(case_index: int, option_set: OptionSet) -> str:
     """The id of an option set's first row in the observable table of case ``case_index``
     (0-based) on the scenario's page."""
