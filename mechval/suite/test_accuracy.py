@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from mechval.engines import ENGINES
-from mechval.runner import OK, UNSUPPORTED
+from mechval.runner import OK, UNSUPPORTED, make_spec
 from mechval.suite import checks, known_limits, run
 from mechval.verdicts import PASS, UNAVAILABLE, verdict
 
@@ -58,13 +58,14 @@ def test_within_band(check):
     )
 
 
+KNOWN_LIMIT_RUN = {"dt": 1e-3, "duration": 0.1}
+"""A known limit's run: any short run shows whether the engine can build the scenario."""
+
+
 def test_known_limit(limit):
     """A scenario the engine cannot express (xfail, with the reason); the day it can, the
     test passes unexpectedly and fails strictly: then write its bands."""
-    from mechval.runner import make_spec
-
     scenario, engine = limit
     _require_installed(engine)
-    plan_dt = 1e-3
-    record = run(make_spec(scenario, engine, dt=plan_dt, duration=0.1))
+    record = run(make_spec(scenario, engine, **KNOWN_LIMIT_RUN))
     assert record.status == OK, record.message
