@@ -734,6 +734,18 @@ _BOUNCE = (
     ),
 )
 
+_BOUNCE += tuple(
+    Band(
+        "bounce",
+        "tangential_speed",
+        engine,
+        1e-6,
+        "the plane is frictionless: every contact impulse is along the vertical normal, so "
+        "the horizontal speed keeps vx0 up to rounding and the normal's own rounding",
+    )
+    for engine in ("mujoco", *HARD_CONTACT)
+)
+
 _OSCILLATOR_DT = 2e-3
 """The oscillator's report dt, s: its bands are stated there (ω = 10 rad/s, ζ = 0.1)."""
 
@@ -822,6 +834,68 @@ _OSCILLATOR = (
     ),
 )
 
+_OSCILLATOR += (
+    *(
+        _oscillator(
+            "amplitude",
+            engine,
+            options,
+            5e-3,
+            1,
+            "semi-implicit Euler takes the damper's force at the old velocity: the effective "
+            "damping, and the resonant amplitude B ∝ 1/(c Ω), are off at first order, about "
+            "ω h / 2 = 1e-2 at worst, 1e-3 measured in the frequency",
+        )
+        for engine, options in _SEMI_IMPLICIT
+    ),
+    *(
+        _oscillator(
+            "amplitude",
+            engine,
+            options,
+            3e-4,
+            0,
+            "RK4's steady response is exact to O((Ω h)⁴) = 1.6e-7; the steady fit resolves "
+            "B only to 1e-4 (what is left of the transient, STEADY_RESOLUTION): 3e-4",
+        )
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+    _oscillator(
+        "energy_balance",
+        "textbook",
+        RK4,
+        1e-7,
+        4,
+        "work, dissipation and energy balance for the exact motion; RK4's trajectory is off "
+        "by O((ω h)⁴) = 1.6e-7 of a radian's motion, and Simpson's rule on its samples is "
+        "fourth order too",
+    ),
+    *(
+        _oscillator(
+            "energy_balance",
+            "textbook",
+            method,
+            tolerance,
+            1,
+            why,
+        )
+        for method, tolerance, why in (
+            (
+                SYMPLECTIC,
+                5e-3,
+                "symplectic Euler's energy is off by O(ω h) without secular growth: the "
+                "balance is off by about ω h / 2 = 1e-2 of the energy at worst",
+            ),
+            (
+                EXPLICIT,
+                0.2,
+                "explicit Euler gains energy at the rate ω² h / 2 = 0.1 /s of the energy: "
+                "about 10 % of the drive's work over the run",
+            ),
+        )
+    ),
+)
+
 _SPHERICAL_DT = 2e-3
 """The spherical pendulum's report dt, s (ω <= 4.3 rad/s, the conical case's rate)."""
 
@@ -871,6 +945,42 @@ _SPHERICAL = (
             options,
         )
         for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+)
+
+_SPHERICAL += (
+    *(
+        Band(
+            "spherical",
+            observable,
+            engine,
+            5e-3,
+            f"symplectic Euler in the ball joint's coordinates: its {what} is off by a "
+            "bounded O(ω h) share, up to ω h / 2 = 4e-3 at ω <= 4.3 rad/s, h = 2 ms, "
+            "without secular drift",
+            options,
+            dt_max=2 * _SPHERICAL_DT,
+            order=1,
+            at_dt=_SPHERICAL_DT,
+        )
+        for observable, what in (("energy_drift", "energy (in m g l)"), ("cone_drift", "cone"))
+        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+    *(
+        Band(
+            "spherical",
+            observable,
+            engine,
+            1e-8,
+            "RK4: errors O((ω h)⁴) = 5e-9 per radian at ω = 4.3 rad/s, h = 2 ms, slowly "
+            "secular over the 20 s run",
+            options,
+            dt_max=2 * _SPHERICAL_DT,
+            order=4,
+            at_dt=_SPHERICAL_DT,
+        )
+        for observable in ("energy_drift", "cone_drift")
+        for engine, options in (("mujoco", MUJOCO_RK4), ("textbook", RK4))
     ),
 )
 
@@ -943,6 +1053,31 @@ _ROTATING = (
     ),
 )
 
+_ROTATING += (
+    Band(
+        "rotating_parabola",
+        "jacobi_drift",
+        "textbook",
+        1e-9,
+        "the Jacobi integral is conserved in the rotating frame; RK4's error in it is "
+        "O((ω h)⁴) per period, slowly secular: < 1e-9 over 5 s at h = 1 ms",
+        RK4,
+        dt_max=5 * MS,
+        order=4,
+    ),
+    Band(
+        "rotating_parabola",
+        "jacobi_drift",
+        "textbook",
+        1e-3,
+        "velocity Verlet is second order: the Jacobi integral is off by O((ω h)²) = 1e-5, "
+        "more where the unstable case's x grows and the rate with it: 1e-3",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+    ),
+)
+
 _WINDING = (
     Band(
         "winding",
@@ -983,6 +1118,33 @@ _WINDING = (
         "textbook",
         1e-12,
         "RK4: fourth order, far below 1e-12 m at h = 1 ms; rounding of the 1 m length is the floor",
+        RK4,
+        dt_max=MS,
+    ),
+    *(
+        Band(
+            "winding",
+            "speed_drift",
+            "textbook",
+            tolerance,
+            f"the string's pull is normal to the velocity, so the speed is conserved; {why}",
+            method,
+            dt_max=5 * MS,
+            order=order,
+        )
+        for method, tolerance, order, why in (
+            (SYMPLECTIC, 5e-4, 1, "a first-order method drifts by O(v0 h / L) = 1e-3 at worst"),
+            (EXPLICIT, 5e-4, 1, "a first-order method drifts by O(v0 h / L) = 1e-3 at worst"),
+            (VERLET, 1e-7, 2, "velocity Verlet by O((v0 h / L)²) = 1e-6 at worst"),
+        )
+    ),
+    Band(
+        "winding",
+        "speed_drift",
+        "textbook",
+        1e-12,
+        "the string's pull is normal to the velocity, so the speed is conserved; RK4's "
+        "drift is far below rounding's 1e-12 at h = 1 ms",
         RK4,
         dt_max=MS,
     ),
