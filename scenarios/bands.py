@@ -436,9 +436,9 @@ _PENDULUM = (
             "pendulum",
             "tension_residual",
             engine,
-            1e-12,
+            1e-10,
             f"{who}: in reduced coordinates the tension is computed from the joint's exact "
-            "state: only rounding, 1e-12 m g",
+            "state: only rounding, of tensions up to 100 m g (the rotation): 1e-10 m g",
             options,
         )
         for engine, options, who in (
