@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -120,7 +121,7 @@ def test_report_gives_the_plugin_scenario_a_page(sites, tmp_path):
     _mechval(sites, *args, "--db", tmp_path / "report.sqlite", cwd=tmp_path)
     page = (out / "harmonic" / "README.md").read_text(encoding="utf-8")
     assert "leapfrog 0.1.0" in page and "leapfrog substeps=4" in page
-    assert "## 4. Cost against accuracy" in page
+    assert re.search(r"^## \d+\. Cost against accuracy$", page, re.MULTILINE)
     assert (out / "harmonic" / "cost_vs_error.png").is_file()
     assert "[harmonic](harmonic/README.md)" in (out / "README.md").read_text(encoding="utf-8")
 
