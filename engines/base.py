@@ -3,7 +3,9 @@
 An :class:`Engine` knows its name, version, options and how to open a
 :class:`Simulation` of a scenario; the scenario supplies, per engine, a builder
 that lays its bodies into the engine and says how to read its channels. The
-harness then only calls :meth:`Simulation.advance` once per step.
+harness then calls :meth:`Simulation.advance_block` once per block of rows: the step
+loop runs inside the adapter, and channels derived from the raw reads are computed
+vectorised after the block.
 """
 
 from __future__ import annotations
@@ -41,6 +43,11 @@ class ScenarioUnsupported(RuntimeError):
 
 class SimulationDiverged(RuntimeError):
     """The engine itself reported a blow-up (MuJoCo's bad-acceleration reset, say)."""
+
+    def __init__(self, message: str, row: int = 0):
+        super().__init__(message)
+        self.row = row
+        """Row of the block whose step blew up: the rows before it are filled and valid."""
 
 
 @dataclass(frozen=True)
@@ -97,23 +104,28 @@ class Simulation(ABC):
     """One running model of a scenario in an engine. Use it as a context manager."""
 
     channels: tuple[str, ...]
-    """Names of the values :meth:`advance` writes, in row order."""
+    """Names of the values :meth:`advance_block` writes, in row order."""
     model_info: dict[str, float]
     """Facts of the built model the reference must know (the bob's inertia, say)."""
 
     @abstractmethod
-    def advance(self, row: np.ndarray) -> None:
-        """Write every channel at the current time into ``row``, then take one step.
+    def advance_block(self, values: np.ndarray) -> None:
+        """Fill every row of ``values`` (the next ``len(values)`` samples), stepping once per
+        row: row k holds the channels at the current time, then the engine steps.
 
         Constraint forces that an engine only computes while stepping belong to
         the state at the start of that step, so they land in the same row as it.
+
+        Raises:
+            SimulationDiverged: the engine reported a blow-up at the step of row ``row``
+                (its attribute); the rows before it are filled.
         """
 
     batched: bool = False
     """Whether :meth:`advance_all` runs the whole run in the engine's own loop."""
 
     def advance_all(self, values: np.ndarray) -> None:
-        """Fill every row of ``values`` as repeated :meth:`advance` would, in one call.
+        """Fill every row of ``values`` as :meth:`advance_block` would, in one engine call.
 
         Only simulations with :attr:`batched` set implement it (MuJoCo's rollout).
         """

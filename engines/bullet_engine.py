@@ -120,10 +120,13 @@ class BulletSimulation(Simulation):
         self.model_info = dict(self._model.model_info)
         self._dt = dt
 
-    def advance(self, row: np.ndarray) -> None:
-        self._model.read_state(row)
-        self._p.stepSimulation(physicsClientId=self._client)
-        self._model.read_forces(row, self._dt)
+    def advance_block(self, values: np.ndarray) -> None:
+        read_state, read_forces = self._model.read_state, self._model.read_forces
+        step, client, dt = self._p.stepSimulation, self._client, self._dt
+        for row in values:
+            read_state(row)
+            step(physicsClientId=client)
+            read_forces(row, dt)
 
     def close(self) -> None:
         if self._client is not None and self._p.isConnected(physicsClientId=self._client):

@@ -1,19 +1,21 @@
 """MuJoCo behind the common surface.
 
-A scenario's MuJoCo builder returns a :class:`MujocoModel`: MJCF text and two
-readers. After ``mj_step`` ``qpos``/``qvel`` are the new state but sensors and
-constraint forces belong to the state at the start of the step, so the
-simulation reads the state before stepping and the sensors after it, into one
-row. Positions derived by kinematics (``site_xpos``) are not safe to read after
-the step: RK4 leaves them at its last stage. Read them through sensors
-(``framepos``), which ``mj_forward`` evaluates at the start state for every
-integrator.
+A scenario's MuJoCo builder returns a :class:`MujocoModel`: MJCF text and one
+vectorised reader, ``read_rollout``. After ``mj_step`` ``qpos``/``qvel`` are the
+new state but sensors and constraint forces belong to the state at the start of
+the step, so per step the simulation copies the full-physics state before stepping
+(``mj_getState``) and ``sensordata`` after it into two preallocated arrays, and
+``read_rollout`` forms every channel of the block from them afterwards: the same
+arrays MuJoCo's ``rollout`` returns, so one reader serves both steppings and no
+Python per step is spent on channels. Positions derived by kinematics
+(``site_xpos``) are not safe to read after the step: RK4 leaves them at its last
+stage. Read them through sensors (``framepos``), which ``mj_forward`` evaluates at
+the start state for every integrator.
 
 With the option ``stepping=rollout`` the whole run is one call of MuJoCo's
 ``rollout`` (C, no Python per step); it is bit-identical to the ``mj_step`` loop
-(tested), and needs the scenario's vectorised ``read_rollout``. MuJoCo's own
-bad-acceleration signal is not seen inside a rollout: there divergence is caught
-by the harness's finite and energy checks alone.
+(tested). MuJoCo's own bad-acceleration signal is not seen inside a rollout:
+there divergence is caught by the harness's finite and energy checks alone.
 """
 
 from __future__ import annotations
@@ -26,7 +28,6 @@ import numpy as np
 from mechval.engines.base import (
     Engine,
     OptionSpec,
-    ScenarioUnsupported,
     Simulation,
     SimulationDiverged,
 )
@@ -52,16 +53,12 @@ class MujocoModel:
 
     xml: str
     """MJCF of the scene; the timestep and integrator are set by the adapter."""
-    read_state: Callable
-    """read_state(model, data, row): channels of the current state."""
-    read_sensors: Callable
-    """read_sensors(model, data, row) after mj_step: sensors of the state before it."""
+    read_rollout: Callable
+    """read_rollout(model, states, sensordata, values): fill ``values`` (n, channels) from
+    the full-physics states (mjSTATE_FULLPHYSICS) at t_0..t_{n-1} and the sensors of those
+    same states (both arrays of n rows), vectorised."""
     initialise: Callable | None = None
     """initialise(model, data): set qpos/qvel before the first step."""
-    read_rollout: Callable | None = None
-    """read_rollout(model, states, sensordata, values) for ``stepping=rollout``: fill
-    ``values`` (n, channels) from the full-physics states at t_0..t_{n-1} and the sensors
-    of those same states (both arrays of n rows)."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference (the bob's inertia, say)."""
     control: Callable[[np.ndarray], np.ndarray] | None = None
@@ -105,20 +102,33 @@ class MujocoSimulation(Simulation):
         self._step_index = 0
         self._block: tuple[int, np.ndarray] | None = None  # (block number, its controls)
         self.batched = options.get("stepping") == "rollout"
-        if self.batched and spec.read_rollout is None:
-            raise ScenarioUnsupported("this scenario's MuJoCo model has no rollout reader")
+        self._state_kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self._states = np.empty((0, mujoco.mj_stateSize(self.model, self._state_kind)))
+        self._sensors = np.empty((0, self.model.nsensordata))
 
-    def advance(self, row: np.ndarray) -> None:
-        model, data = self.model, self.data
-        self._spec.read_state(model, data, row)
-        if self._spec.control is not None:
-            data.ctrl[:] = self._control_row(self._step_index)
-        self._step_index += 1
-        self._mujoco.mj_step(model, data)
-        # MuJoCo silently resets a state whose acceleration blew up: that is divergence.
-        if self._bad_acceleration.number:
-            raise SimulationDiverged("MuJoCo reset the state after a non-finite acceleration")
-        self._spec.read_sensors(model, data, row)
+    def advance_block(self, values: np.ndarray) -> None:
+        mujoco, model, data, kind = self._mujoco, self.model, self.data, self._state_kind
+        n = len(values)
+        if len(self._states) < n:  # preallocated once per run (every block but the last is full)
+            self._states = np.empty((n, self._states.shape[1]))
+            self._sensors = np.empty((n, self._sensors.shape[1]))
+        states, sensors = self._states[:n], self._sensors[:n]
+        get_state, step, sensordata = mujoco.mj_getState, mujoco.mj_step, data.sensordata
+        bad_acceleration, control = self._bad_acceleration, self._spec.control
+        for k in range(n):
+            get_state(model, data, states[k], kind)
+            if control is not None:
+                data.ctrl[:] = self._control_row(self._step_index + k)
+            step(model, data)
+            # MuJoCo silently resets a state whose acceleration blew up: that is divergence.
+            if bad_acceleration.number:
+                self._spec.read_rollout(model, states[:k], sensors[:k], values[:k])
+                raise SimulationDiverged(
+                    "MuJoCo reset the state after a non-finite acceleration", row=k
+                )
+            sensors[k] = sensordata
+        self._step_index += n
+        self._spec.read_rollout(model, states, sensors, values)
 
     def advance_all(self, values: np.ndarray) -> None:
         from mujoco import rollout  # must be imported explicitly

@@ -54,10 +54,13 @@ class PymunkSimulation(Simulation):
         self._model = builder(pymunk, self.space, params, options)
         self.model_info = dict(self._model.model_info)
 
-    def advance(self, row: np.ndarray) -> None:
-        self._model.read_state(row)
-        self.space.step(self._dt)
-        self._model.read_forces(row, self._dt)
+    def advance_block(self, values: np.ndarray) -> None:
+        read_state, read_forces = self._model.read_state, self._model.read_forces
+        step, dt = self.space.step, self._dt
+        for row in values:
+            read_state(row)
+            step(dt)
+            read_forces(row, dt)
 
 
 class PymunkEngine(Engine):

@@ -37,7 +37,8 @@ class SecondOrderODE:
     acceleration: Callable[[np.ndarray, np.ndarray], np.ndarray]
     """q̈ = a(q, q̇), both arguments and result of shape (n,)."""
     write_channels: Callable[[np.ndarray, np.ndarray, np.ndarray], None]
-    """write_channels(q, q̇, row): fill a trajectory row from the state."""
+    """write_channels(q, q̇, values): fill the trajectory rows ``values`` (n, channels) from
+    the states q, q̇ of shape (n, dof), vectorised (called once per block of steps)."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference (none for an exact point mass)."""
 
@@ -55,9 +56,14 @@ class TextbookSimulation(Simulation):
         self._step = getattr(self, f"_{method}")
         self._cached_acceleration = None  # velocity Verlet reuses a(q_{k+1}) in step k+1
 
-    def advance(self, row: np.ndarray) -> None:
-        self._ode.write_channels(self._q, self._v, row)
-        self._step()
+    def advance_block(self, values: np.ndarray) -> None:
+        n = len(values)
+        q, v = np.empty((n, len(self._q))), np.empty((n, len(self._v)))
+        step = self._step
+        for k in range(n):
+            q[k], v[k] = self._q, self._v
+            step()
+        self._ode.write_channels(q, v, values)
 
     def _explicit_euler(self) -> None:
         a = self._ode.acceleration(self._q, self._v)

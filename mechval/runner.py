@@ -42,8 +42,8 @@ of dt that make up a run: beyond it dt does not divide the duration and the run 
 (rounding it silently would simulate, and store, a duration nobody asked for)."""
 
 CHECK_EVERY = 512
-"""Steps between divergence checks: often enough to stop a blow-up before it overflows,
-rare enough to cost nothing per step."""
+"""Steps between divergence checks, and rows the engine fills in one call: often enough to
+stop a blow-up before it overflows, rare enough to cost nothing per step."""
 
 
 @dataclass(frozen=True)
@@ -325,20 +325,19 @@ def _step_all(simulation, scenario, params, values, times, record: RunRecord) ->
         check = _DivergenceCheck(scenario, params, values, times, info)
         return _diverged_at(record, times, check.first_bad(0, n_rows), n_rows)
     check = None
-    checked = 0
-    for k in range(n_rows):
+    for start in range(0, n_rows, CHECK_EVERY):
+        stop = min(start + CHECK_EVERY, n_rows)
         try:
-            simulation.advance(values[k])
+            simulation.advance_block(values[start:stop])  # the step loop runs in the adapter
         except SimulationDiverged as blowup:
+            row = start + blowup.row
             record.status, record.message = DIVERGED, str(blowup)
-            record.diverged_at = float(times[k])
-            return k
-        if k == n_rows - 1 or (k + 1) % CHECK_EVERY == 0:
-            check = check or _DivergenceCheck(scenario, params, values, times, info)
-            bad = check.first_bad(checked, k + 1)
-            if bad is not None:
-                return _diverged_at(record, times, bad, n_rows)
-            checked = k + 1
+            record.diverged_at = float(times[row])
+            return row
+        check = check or _DivergenceCheck(scenario, params, values, times, info)
+        bad = check.first_bad(start, stop)
+        if bad is not None:
+            return _diverged_at(record, times, bad, n_rows)
     return n_rows
 
 

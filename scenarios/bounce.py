@@ -115,15 +115,6 @@ def build_mujoco(params: BounceParams, options) -> MujocoModel:
         data.qpos[:] = (0.0, r + params.height)
         data.qvel[:] = (params.vx0, 0.0)
 
-    def read_state(model, data, row):
-        row[X] = data.qpos[0]
-        row[HEIGHT] = data.qpos[1] - r
-        row[VX] = data.qvel[0]
-        row[VZ] = data.qvel[1]
-
-    def read_sensors(model, data, row):
-        row[NORMAL_FORCE] = data.sensordata[0]
-
     def read_rollout(model, states, sensordata, values):
         # Full-physics state: [time, x, z, vx, vz, ...].
         values[:, X] = states[:, 1]
@@ -135,8 +126,6 @@ def build_mujoco(params: BounceParams, options) -> MujocoModel:
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
         model_info={"solref_0": solref[0], "solref_1": solref[1]},
     )

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from mechval.analytic import pendulum
 from mechval.engines.textbook import SecondOrderODE
 from mechval.scenarios import tracks
@@ -57,8 +59,10 @@ def _ode(params: CircleTrackParams) -> SecondOrderODE:
     rho, stiffness = params.radius, params.g / params.radius
 
     def position_velocity(theta, theta_dot):
-        x, z = _point(params, theta)
-        return x, z, rho * theta_dot * math.cos(theta), rho * theta_dot * math.sin(theta)
+        # As _point, element-wise (numpy's sin and cos may differ from math's in the last bit).
+        sin, cos = np.sin(theta), np.cos(theta)
+        x, z = rho * sin, rho * (1.0 - cos)
+        return x, z, rho * theta_dot * cos, rho * theta_dot * sin
 
     return tracks.smooth_ode(params.theta0, lambda q: -stiffness * math.sin(q), position_velocity)
 

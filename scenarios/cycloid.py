@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from mechval.analytic import curves
 from mechval.engines.textbook import SecondOrderODE
 from mechval.scenarios import tracks
@@ -53,9 +55,10 @@ def _ode(params: CycloidParams) -> SecondOrderODE:
     r, stiffness = params.radius, params.g / (4.0 * params.radius)
 
     def position_velocity(s, s_dot):
-        psi = 2.0 * math.asin(s / (4.0 * r))
-        x, z = _point(params, psi)
-        return x, z, s_dot * math.cos(psi / 2), s_dot * math.sin(psi / 2)
+        # As _point, element-wise (numpy's sin and cos may differ from math's in the last bit).
+        psi = 2.0 * np.arcsin(s / (4.0 * r))
+        x, z = r * (psi + np.sin(psi)), r * (1.0 - np.cos(psi))
+        return x, z, s_dot * np.cos(psi / 2), s_dot * np.sin(psi / 2)
 
     return tracks.smooth_ode(
         4.0 * r * math.sin(params.psi0 / 2), lambda s: -stiffness * s, position_velocity

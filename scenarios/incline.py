@@ -113,17 +113,6 @@ def block_mujoco(block: Block, options) -> MujocoModel:
     def initialise(model, data):
         data.qvel[0], data.qvel[1] = block.velocity
 
-    def read_state(model, data, row):
-        state = (*data.qpos, *data.qvel)
-        for column, index in state_columns:
-            row[column] = state[index]
-        if lift is not None:
-            row[lift] = data.qpos[2] - hz
-
-    def read_sensors(model, data, row):
-        if normal is not None:
-            row[normal] = data.sensordata[0]
-
     def read_rollout(model, states, sensordata, values):
         # Full-physics state: [time, qpos (7), qvel (6), ...].
         for column, index in state_columns:
@@ -136,8 +125,6 @@ def block_mujoco(block: Block, options) -> MujocoModel:
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
     )
 
@@ -325,11 +312,11 @@ def build_textbook(params: InclineParams, options) -> SecondOrderODE:
             return np.array([max(pull - grip, 0.0)])
         return np.array([pull - math.copysign(grip, v[0])])
 
-    def write_channels(q, v, row):
-        row[S] = q[0]
-        row[V] = v[0]
-        row[LIFT] = math.nan
-        row[NORMAL] = math.nan
+    def write_channels(q, v, values):
+        values[:, S] = q[:, 0]
+        values[:, V] = v[:, 0]
+        values[:, LIFT] = math.nan
+        values[:, NORMAL] = math.nan
 
     return SecondOrderODE(
         q0=np.array([0.0]),

@@ -150,6 +150,21 @@ class _Polar:
         row[SPEED_SQUARED] = vx * vx + vz * vz
         row[RADIUS] = math.sqrt(r2)
 
+    def write_block(self, values, x, z, vx, vz) -> None:
+        """As :meth:`write` for arrays of samples, bit for bit: θ's unwrap is a recurrence,
+        so it (with math.atan2) runs sample by sample; the rest is vectorised."""
+        theta, unwrapped, atan2 = self.theta, measure.unwrapped, math.atan2
+        thetas = []
+        for xk, zk in zip(x.tolist(), z.tolist(), strict=True):
+            theta = unwrapped(theta, atan2(xk, -zk))
+            thetas.append(theta)
+        self.theta = theta
+        r2 = x * x + z * z
+        values[:, THETA] = thetas
+        values[:, THETA_DOT] = (x * vz - z * vx) / r2
+        values[:, SPEED_SQUARED] = vx * vx + vz * vz
+        values[:, RADIUS] = np.sqrt(r2)
+
 
 # --- MuJoCo: slide joints x and z, capsules in the world body, a touch sensor -----------
 
@@ -197,26 +212,15 @@ def build_mujoco(params: LoopParams, options) -> MujocoModel:
     def initialise(model, data):
         data.qvel[0] = params.speed
 
-    def read_state(model, data, row):
-        x, z = data.qpos[0], data.qpos[1] - R
-        polar.write(row, x, z, data.qvel[0], data.qvel[1])
-
-    def read_sensors(model, data, row):
-        row[NORMAL_FORCE] = data.sensordata[0]
-
     def read_rollout(model, states, sensordata, values):
-        # Full-physics state: [time, qpos (2), qvel (2), ...]; as read_state, row by row
-        # (θ is unwrapped sample to sample, so the loop's own arithmetic is reused).
-        rollout_polar = _Polar()
-        for k, state in enumerate(states):
-            rollout_polar.write(values[k], state[1], state[2] - R, state[3], state[4])
+        # Full-physics state: [time, qpos (2), qvel (2), ...]; θ continues from the last
+        # block's (the step loop reads block by block, the rollout all at once).
+        polar.write_block(values, states[:, 1], states[:, 2] - R, states[:, 3], states[:, 4])
         values[:, NORMAL_FORCE] = sensordata[:, 0]
 
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
     )
 
@@ -356,12 +360,12 @@ def build_textbook(params: LoopParams, options) -> SecondOrderODE:
         normal = max(R * v[0] * v[0] + g * math.cos(q[0]), 0.0)
         return np.array([(-g * math.sin(q[0]) - mu * normal * np.sign(v[0])) / R])
 
-    def write_channels(q, v, row):
-        row[THETA] = q[0]
-        row[THETA_DOT] = v[0]
-        row[SPEED_SQUARED] = (R * v[0]) ** 2
-        row[RADIUS] = math.nan
-        row[NORMAL_FORCE] = math.nan
+    def write_channels(q, v, values):
+        values[:, THETA] = q[:, 0]
+        values[:, THETA_DOT] = v[:, 0]
+        values[:, SPEED_SQUARED] = (R * v[:, 0]) ** 2
+        values[:, RADIUS] = math.nan
+        values[:, NORMAL_FORCE] = math.nan
 
     return SecondOrderODE(
         q0=np.array([0.0]),

@@ -134,13 +134,6 @@ def build_mujoco(params: OscillatorParams, options) -> MujocoModel:
         data.qpos[0] = params.x0
         data.qvel[0] = params.v0
 
-    def read_state(model, data, row):
-        row[X] = data.qpos[0]
-        row[V] = data.qvel[0]
-
-    def read_sensors(model, data, row):
-        return None  # no sensors: position and velocity are the state
-
     def read_rollout(model, states, sensordata, values):
         # Full-physics state: [time, qpos, qvel, ...].
         values[:, X] = states[:, 1]
@@ -152,8 +145,6 @@ def build_mujoco(params: OscillatorParams, options) -> MujocoModel:
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
         control=control,
     )
@@ -278,9 +269,9 @@ def build_textbook(params: OscillatorParams, options) -> SecondOrderODE:
         x, t = q
         return np.array([(params.drive_at(t) - c * v[0] - k * x) / m, 0.0])
 
-    def write_channels(q, v, row):
-        row[X] = q[0]
-        row[V] = v[0]
+    def write_channels(q, v, values):
+        values[:, X] = q[:, 0]
+        values[:, V] = v[:, 0]
 
     return SecondOrderODE(
         q0=np.array([params.x0, 0.0]),

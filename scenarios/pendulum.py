@@ -115,18 +115,6 @@ def build_mujoco(params: PendulumParams, options) -> MujocoModel:
         data.qpos[0] = params.theta0
         data.qvel[0] = params.omega0
 
-    def read_state(model, data, row):
-        row[THETA] = data.qpos[0]
-        row[THETA_DOT] = data.qvel[0]
-
-    def read_sensors(model, data, row):
-        # The force sensor gives the parent's force on the bob in the site frame,
-        # which turns with the rod: +z points from the bob to the pivot.
-        sensors = data.sensordata
-        row[TENSION] = sensors[2]
-        x, y, z = sensors[3], sensors[4], sensors[5]
-        row[ROD_LENGTH] = math.sqrt(x * x + y * y + z * z)
-
     def read_rollout(model, states, sensordata, values):
         # Full-physics state: [time, qpos, qvel, ...]; sensors: force (3), position (3).
         values[:, THETA] = states[:, 1]
@@ -138,8 +126,6 @@ def build_mujoco(params: PendulumParams, options) -> MujocoModel:
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
         model_info={"inertia_ratio": inertia / (m * l * l)},
     )
@@ -303,11 +289,11 @@ def build_textbook(params: PendulumParams, options) -> SecondOrderODE:
     def acceleration(q, v):
         return -stiffness * np.sin(q)
 
-    def write_channels(q, v, row):
-        row[THETA] = q[0]
-        row[THETA_DOT] = v[0]
-        row[TENSION] = math.nan
-        row[ROD_LENGTH] = math.nan
+    def write_channels(q, v, values):
+        values[:, THETA] = q[:, 0]
+        values[:, THETA_DOT] = v[:, 0]
+        values[:, TENSION] = math.nan
+        values[:, ROD_LENGTH] = math.nan
 
     return SecondOrderODE(
         q0=np.array([params.theta0]),

@@ -126,16 +126,6 @@ def build_mujoco(params: RotatingParabolaParams, options) -> MujocoModel:
         data.qpos[:] = (0.0, a, lam * a * a)
         data.qvel[:] = (params.omega, 0.0, 0.0)
 
-    def read_state(model, data, row):
-        x, z = data.qpos[1], data.qpos[2]
-        row[X], row[Z] = x, z
-        row[X_DOT], row[Z_DOT] = data.qvel[1], data.qvel[2]
-        row[OFF_CURVE] = z - lam * x * x
-        row[RATE] = data.qvel[0]
-
-    def read_sensors(model, data, row):
-        return None  # no sensors: every channel is of the state
-
     def read_rollout(model, states, sensordata, values):
         # Full-physics state: [time, spin, x, z, spin rate, ẋ, ż, ...].
         x, z = states[:, 2], states[:, 3]
@@ -147,8 +137,6 @@ def build_mujoco(params: RotatingParabolaParams, options) -> MujocoModel:
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
         model_info={"rotor_inertia": rotor},
     )
@@ -165,12 +153,12 @@ def build_textbook(params: RotatingParabolaParams, options) -> SecondOrderODE:
     def acceleration(q, v):
         return (stiffness * q - lam2 * q * v * v) / (1.0 + lam2 * q * q)
 
-    def write_channels(q, v, row):
-        x, x_dot = q[0], v[0]
-        row[X], row[Z] = x, params.lam * x * x
-        row[X_DOT], row[Z_DOT] = x_dot, 2.0 * params.lam * x * x_dot
-        row[OFF_CURVE] = math.nan
-        row[RATE] = math.nan
+    def write_channels(q, v, values):
+        x, x_dot = q[:, 0], v[:, 0]
+        values[:, X], values[:, Z] = x, params.lam * x * x
+        values[:, X_DOT], values[:, Z_DOT] = x_dot, 2.0 * params.lam * x * x_dot
+        values[:, OFF_CURVE] = math.nan
+        values[:, RATE] = math.nan
 
     return SecondOrderODE(
         q0=np.array([params.amplitude]),

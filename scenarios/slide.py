@@ -104,8 +104,10 @@ def build_textbook(params: SlideParams, options) -> SecondOrderODE:
         speed = math.hypot(v[0], v[1])
         return np.zeros(2) if speed == 0.0 else -deceleration / speed * v
 
-    def write_channels(q, v, row):
-        row[X], row[Y], row[VX], row[VY], row[LIFT] = q[0], q[1], v[0], v[1], math.nan
+    def write_channels(q, v, values):
+        values[:, X], values[:, Y] = q[:, 0], q[:, 1]
+        values[:, VX], values[:, VY] = v[:, 0], v[:, 1]
+        values[:, LIFT] = math.nan
 
     return SecondOrderODE(
         q0=np.zeros(2),

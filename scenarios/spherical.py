@@ -180,6 +180,29 @@ def _polar(position, velocity, previous_phi: float, row) -> float:
     return phi
 
 
+def _polar_block(position, velocity, previous_phi: float, values) -> float:
+    """As :func:`_polar` for arrays of samples (n, 3), bit for bit; returns the last φ.
+
+    φ's unwrap is a recurrence, so it (and the atan2s, whose vectorised numpy versions may
+    differ from math's in the last bit) runs sample by sample; the rest is vectorised.
+    """
+    x, y, z = position[:, 0], position[:, 1], position[:, 2]
+    vx, vy, vz = velocity[:, 0], velocity[:, 1], velocity[:, 2]
+    rho2 = x * x + y * y
+    rho = np.sqrt(rho2)
+    phi, unwrapped, atan2 = previous_phi, measure.unwrapped, math.atan2
+    phis, thetas = [], []
+    for xk, yk, zk, rhok in zip(x.tolist(), y.tolist(), z.tolist(), rho.tolist(), strict=True):
+        phi = unwrapped(phi, atan2(yk, xk))
+        phis.append(phi)
+        thetas.append(atan2(rhok, -zk))
+    values[:, THETA] = thetas
+    values[:, THETA_DOT] = (rho * vz - z * (x * vx + y * vy) / rho) / (rho2 + z * z)
+    values[:, PHI] = phis
+    values[:, PHI_DOT] = (x * vy - y * vx) / rho2
+    return phi
+
+
 def _start_rotation(params: SphericalParams) -> tuple[float, float, list[float]]:
     """The joint's start: rotation by θ0 about −y (half-angle cosine and sine) and the
     angular velocity in the rotated (child) frame, perpendicular to the rod.
@@ -230,27 +253,16 @@ def build_mujoco(params: SphericalParams, options) -> MujocoModel:
         data.qpos[:] = [cos_half, 0.0, -sin_half, 0.0]  # w, x, y, z
         data.qvel[:] = spin  # a ball joint's qvel is its angular velocity in the child frame
 
-    def read_state(model, data, row):
-        return None  # everything comes from the sensors, which belong to the start state
-
-    def read_row(sensors, row):
-        # force (3, site frame: +z from the bob to the pivot), position (3), velocity (3)
-        phi["previous"] = _polar(sensors[3:6], sensors[6:9], phi["previous"], row)
-        row[TENSION] = sensors[2]
-
-    def read_sensors(model, data, row):
-        read_row(data.sensordata, row)
-
     def read_rollout(model, states, sensordata, values):
-        phi["previous"] = initial_state(params)[2]
-        for sensors, row in zip(sensordata, values, strict=True):
-            read_row(sensors, row)
+        # force (3, site frame: +z from the bob to the pivot), position (3), velocity (3);
+        # φ continues from the last block's (the step loop reads block by block).
+        position, velocity = sensordata[:, 3:6], sensordata[:, 6:9]
+        phi["previous"] = _polar_block(position, velocity, phi["previous"], values)
+        values[:, TENSION] = sensordata[:, 2]
 
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
         model_info={"inertia_ratio": inertia / (m * l * l)},
     )
@@ -327,10 +339,10 @@ def build_textbook(params: SphericalParams, options) -> SecondOrderODE:
             ]
         )
 
-    def write_channels(q, v, row):
-        row[THETA], row[PHI] = q
-        row[THETA_DOT], row[PHI_DOT] = v
-        row[TENSION] = math.nan
+    def write_channels(q, v, values):
+        values[:, THETA], values[:, PHI] = q[:, 0], q[:, 1]
+        values[:, THETA_DOT], values[:, PHI_DOT] = v[:, 0], v[:, 1]
+        values[:, TENSION] = math.nan
 
     return SecondOrderODE(
         q0=np.array([theta, phi]),

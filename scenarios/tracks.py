@@ -410,13 +410,6 @@ def build_mujoco_ball(release: Release, options: Mapping[str, Any]) -> MujocoMod
         data.qpos[:] = (release.x, release.z)
         data.qvel[:] = 0.0
 
-    def read_state(model, data, row):
-        row[X], row[Z] = data.qpos
-        row[X_DOT], row[Z_DOT] = data.qvel
-
-    def read_sensors(model, data, row):
-        row[CONTACT_FORCE] = data.sensordata[0]
-
     def read_rollout(model, states, sensordata, values):
         # Full-physics state: [time, qpos (x, z), qvel (ẋ, ż), ...].
         values[:, [X, Z, X_DOT, Z_DOT]] = states[:, 1:5]
@@ -425,8 +418,6 @@ def build_mujoco_ball(release: Release, options: Mapping[str, Any]) -> MujocoMod
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
         model_info=_track_info(track),
     )
@@ -547,11 +538,14 @@ def build_pymunk_ball(pymunk, space, release: Release, options: Mapping[str, Any
 
 def smooth_ode(q0: float, acceleration, position_velocity) -> SecondOrderODE:
     """The textbook model: q̈ = a(q) on the smooth curve in its own coordinate q, from
-    rest at q0; ``position_velocity(q, q̇)`` gives (x, z, ẋ, ż) of the centre."""
+    rest at q0; ``position_velocity(q, q̇)`` gives (x, z, ẋ, ż) of the centre, element-wise
+    on arrays of samples."""
 
-    def write_channels(q, v, row):
-        row[X], row[Z], row[X_DOT], row[Z_DOT] = position_velocity(q[0], v[0])
-        row[CONTACT_FORCE] = math.nan
+    def write_channels(q, v, values):
+        values[:, X], values[:, Z], values[:, X_DOT], values[:, Z_DOT] = position_velocity(
+            q[:, 0], v[:, 0]
+        )
+        values[:, CONTACT_FORCE] = math.nan
 
     return SecondOrderODE(
         q0=np.array([q0]),

@@ -149,14 +149,6 @@ def build_mujoco(params: WindingParams, options) -> MujocoModel:
         data.qpos[:] = (r, l)
         data.qvel[:] = (-params.speed, 0.0)
 
-    def read_state(model, data, row):
-        row[X], row[Y] = data.qpos[0], data.qpos[1]
-        row[VX], row[VY] = data.qvel[0], data.qvel[1]
-
-    def read_sensors(model, data, row):
-        row[STRING_LENGTH] = data.sensordata[0] - anchor
-        row[TENSION] = data.sensordata[1]
-
     def read_rollout(model, states, sensordata, values):
         # Full-physics state: [time, x, y, vx, vy, ...]; sensors: length, limit force.
         values[:, X], values[:, Y] = states[:, 1], states[:, 2]
@@ -167,8 +159,6 @@ def build_mujoco(params: WindingParams, options) -> MujocoModel:
     return MujocoModel(
         xml=xml,
         initialise=initialise,
-        read_state=read_state,
-        read_sensors=read_sensors,
         read_rollout=read_rollout,
         model_info={"limit_timeconst": LIMIT_TIMECONST},
     )
@@ -187,17 +177,16 @@ def build_textbook(params: WindingParams, options) -> SecondOrderODE:
         with np.errstate(all="ignore"):
             return r * v * v / (l - r * q)
 
-    def write_channels(q, v, row):
-        phi, phi_dot = q[0], v[0]
+    def write_channels(q, v, values):
+        phi, phi_dot = q[:, 0], v[:, 0]
         free = l - r * phi
-        if not (math.isfinite(phi) and math.isfinite(phi_dot)):
-            row[:] = math.nan
-            return
-        cos, sin = math.cos(phi), math.sin(phi)
-        row[X], row[Y] = r * cos - free * sin, r * sin + free * cos
-        row[VX], row[VY] = -free * phi_dot * cos, -free * phi_dot * sin
-        row[TENSION] = math.nan
-        row[STRING_LENGTH] = math.nan
+        with np.errstate(all="ignore"):  # a non-finite state gives NaN rows (np.cos(inf))
+            cos, sin = np.cos(phi), np.sin(phi)
+        values[:, X], values[:, Y] = r * cos - free * sin, r * sin + free * cos
+        values[:, VX], values[:, VY] = -free * phi_dot * cos, -free * phi_dot * sin
+        values[:, TENSION] = math.nan
+        values[:, STRING_LENGTH] = math.nan
+        values[~(np.isfinite(phi) & np.isfinite(phi_dot))] = math.nan
 
     return SecondOrderODE(
         q0=np.array([0.0]),

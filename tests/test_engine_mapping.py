@@ -3,6 +3,7 @@
 import math
 
 import mujoco
+import numpy as np
 import pybullet as p
 import pymunk
 import pytest
@@ -468,9 +469,8 @@ def test_oscillator_force_in_bullet_is_the_spring_and_damper(coordinates):
     params = scenario.make_params({"x0": 0.2, "v0": -0.5, "stiffness": 30.0, "damping": 0.7})
     options = ENGINES["bullet"].check_options({"coordinates": coordinates})
     with ENGINES["bullet"].open(scenario, params, 1e-3, options) as simulation:
-        rows = [[0.0, 0.0], [0.0, 0.0]]
-        simulation.advance(rows[0])
-        simulation.advance(rows[1])
+        rows = np.zeros((2, 2))
+        simulation.advance_block(rows)
     force = params.mass * (rows[1][1] - rows[0][1]) / 1e-3
     assert force == pytest.approx(bullet_spring_damper_force(30.0, 0.7, 0.2, -0.5), rel=1e-9)
 
