@@ -102,6 +102,7 @@ class MujocoSimulation(Simulation):
         self._step_index = 0
         self._block: tuple[int, np.ndarray] | None = None  # (block number, its controls)
         self.batched = options.get("stepping") == "rollout"
+        self._rolled: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._state_kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self._states = np.empty((0, mujoco.mj_stateSize(self.model, self._state_kind)))
         self._sensors = np.empty((0, self.model.nsensordata))
@@ -131,24 +132,34 @@ class MujocoSimulation(Simulation):
         self._spec.read_rollout(model, states, sensors, values)
 
     def advance_all(self, values: np.ndarray) -> None:
-        from mujoco import rollout  # must be imported explicitly
+        (rolled,) = [self._rolled] if self._rolled else rollout_together([self], len(values))
+        self.read_rolled(rolled, values)
 
-        mujoco, model = self._mujoco, self.model
-        kind = mujoco.mjtState.mjSTATE_FULLPHYSICS
-        initial = np.empty(mujoco.mj_stateSize(model, kind))
-        mujoco.mj_getState(model, self.data, initial, kind)
-        n = len(values)
-        # After step k the state is t_{k+1} and the sensors are those of t_k, as in advance.
+    def use_rolled(self, rolled: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """Take this simulation's share of a batch (:func:`rollout_together`): the run is
+        then read from it by :meth:`advance_all` instead of stepped."""
+        self._rolled, self.batched = rolled, True
+
+    def initial_state(self) -> np.ndarray:
+        """The full-physics state now (before the first step), as the rollout takes it."""
+        state = np.empty(self._states.shape[1])
+        self._mujoco.mj_getState(self.model, self.data, state, self._state_kind)
+        return state
+
+    def controls(self, n: int) -> np.ndarray | None:
+        """Controls of the first ``n`` steps (n, nu), computed in the step loop's blocks."""
         if self._spec.control is None:
-            after, sensors = rollout.rollout(model, self.data, initial, nstep=n)
-        else:
-            blocks = range(-(-n // CONTROL_BLOCK))
-            control = np.concatenate([self._control_block(b) for b in blocks])[:n]
-            after, sensors = rollout.rollout(
-                model, self.data, initial, control[np.newaxis], nstep=n
-            )
-        states = np.vstack([initial, after[0, :-1]])
-        self._spec.read_rollout(model, states, sensors[0], values)
+            return None
+        blocks = range(-(-n // CONTROL_BLOCK))
+        return np.concatenate([self._control_block(b) for b in blocks])[:n]
+
+    def read_rolled(self, rolled: tuple[np.ndarray, np.ndarray, np.ndarray], values) -> None:
+        """Fill ``values`` from this simulation's (initial state, states after each step,
+        sensors) of a rollout, as the step loop would."""
+        initial, after, sensors = rolled
+        # After step k the state is t_{k+1} and the sensors are those of t_k, as in the loop.
+        states = np.vstack([initial, after[:-1]])
+        self._spec.read_rollout(self.model, states, sensors, values)
 
     def _control_block(self, block: int) -> np.ndarray:
         """Controls of the steps of block ``block`` (CONTROL_BLOCK steps), shape checked."""
@@ -167,6 +178,39 @@ class MujocoSimulation(Simulation):
         if self._block is None or self._block[0] != block:
             self._block = (block, self._control_block(block))
         return self._block[1][step - block * CONTROL_BLOCK]
+
+
+def rollout_together(
+    simulations: list[MujocoSimulation], n: int, threads: int = 1
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Step every simulation ``n`` times in ONE call of MuJoCo's ``rollout``.
+
+    The models must share MuJoCo's size signature (one scene whose parameters differ); each
+    trajectory runs on its own model from its own initial state and controls, on up to
+    ``threads`` threads (one MjData each), exactly as it would alone.
+
+    Returns:
+        Per simulation: its initial state (nstate,), the states after each step (n, nstate)
+        and the sensors of the state before each step (n, nsensordata).
+    """
+    from mujoco import rollout  # must be imported explicitly
+
+    first = simulations[0]
+    initial = np.stack([simulation.initial_state() for simulation in simulations])
+    controls = [simulation.controls(n) for simulation in simulations]
+    if all(control is None for control in controls):
+        control = None
+    else:  # a model without a control function holds ctrl at MuJoCo's 0
+        zeros = np.zeros((n, first.model.nu))
+        control = np.stack([zeros if c is None else c for c in controls])
+    if len(simulations) == 1:
+        model, data = first.model, first.data
+    else:
+        model = [simulation.model for simulation in simulations]
+        extra = max(0, min(threads, len(simulations)) - 1)
+        data = [first.data] + [first._mujoco.MjData(first.model) for _ in range(extra)]
+    after, sensors = rollout.rollout(model, data, initial, control, nstep=n)
+    return [(initial[i], after[i], sensors[i]) for i in range(len(simulations))]
 
 
 class MujocoEngine(Engine):

@@ -15,7 +15,7 @@ import json
 import math
 import signal
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -247,6 +247,13 @@ class _DivergenceCheck:
 
 def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
     """Run ``spec`` to its end or its divergence and compare it with the reference."""
+    return _execute(spec, keep_trajectory, None)
+
+
+def _execute(spec: RunSpec, keep_trajectory: bool, opened) -> RunRecord:
+    """:func:`execute`, or with ``opened`` (a simulation already stepped by
+    :func:`execute_batch`, whose advance_all reads its share of the batch) instead of a
+    fresh one."""
     scenario = SCENARIOS[spec.scenario]
     engine = ENGINES[spec.engine]
     params = scenario.make_params(spec.params)
@@ -275,7 +282,7 @@ def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
             raise ScenarioUnsupported(reason)
         values = np.full((n + 1, len(scenario.channels)), np.nan)
         times = spec.dt * np.arange(n + 1)
-        with engine.open(scenario, params, spec.dt, spec.options) as simulation:
+        with opened or engine.open(scenario, params, spec.dt, spec.options) as simulation:
             record.model_info = dict(simulation.model_info)
             # A run that overflows is recorded as diverged (the state is judged after each
             # block): numpy's warnings on the way there would only be noise on stderr.
@@ -298,6 +305,97 @@ def execute(spec: RunSpec, *, keep_trajectory: bool = False) -> RunRecord:
     if keep_trajectory and record.status in (OK, DIVERGED):
         record.trajectory = trajectory
     return record
+
+
+def execute_batch(
+    specs: Sequence[RunSpec], *, keep_trajectory: bool = False, threads: int = 1
+) -> list[RunRecord]:
+    """Execute ``specs``, the MuJoCo runs that can share one ``mujoco.rollout.rollout``
+    call in one call (on up to ``threads`` threads), the rest one by one; records in spec
+    order, each as :func:`execute` gives it.
+
+    Runs batch together when they are MuJoCo runs of one scenario with the same dt, n_steps
+    and options (``stepping`` aside: a rollout is bit-identical to the mj_step loop) and
+    their built models have MuJoCo's same size signature: they differ only in initial
+    state, controls or parameters that change no array size (a stiffness, a mass, a
+    friction). Each run's channels are then bit-identical to its run alone (tested).
+    Inside a rollout MuJoCo's bad-acceleration reset is not seen: such a run is judged by
+    the finite and energy checks alone, as with ``stepping=rollout``. A run's wall_time is
+    its own build, reading and checks plus an equal share of the rollout.
+    """
+    records: list[RunRecord | None] = [None] * len(specs)
+    for group in _batch_groups(specs):
+        batch = _execute_group([specs[i] for i in group], keep_trajectory, threads)
+        for index, record in zip(group, batch, strict=True):
+            records[index] = record
+    return [
+        record if record is not None else execute(spec, keep_trajectory=keep_trajectory)
+        for spec, record in zip(specs, records, strict=True)
+    ]
+
+
+def _batch_key(spec: RunSpec):
+    """What runs must share to go through one rollout, or None for a run that cannot."""
+    if spec.engine != "mujoco":
+        return None
+    options = {k: v for k, v in spec.options.items() if k != "stepping"}
+    return spec.scenario, spec.dt, spec.n_steps, json.dumps(options, sort_keys=True)
+
+
+def _batch_groups(specs: Sequence[RunSpec]) -> list[list[int]]:
+    """Indices of the specs that may share a rollout, groups of two or more."""
+    groups: dict[Any, list[int]] = {}
+    for index, spec in enumerate(specs):
+        key = _batch_key(spec)
+        if key is not None:
+            groups.setdefault(key, []).append(index)
+    return [group for group in groups.values() if len(group) > 1]
+
+
+def _execute_group(
+    specs: list[RunSpec], keep_trajectory: bool, threads: int
+) -> list[RunRecord | None]:
+    """Records of one batch group, None for a run left to :func:`execute` (it does not
+    build, is unsupported, or its model's sizes differ from the first's)."""
+    from mechval.engines.mujoco_engine import rollout_together
+
+    engine, scenario = ENGINES["mujoco"], SCENARIOS[specs[0].scenario]
+    started = time.perf_counter()
+    opened, members = [], []
+    for index, spec in enumerate(specs):
+        params = scenario.make_params(spec.params)
+        if scenario.unsupported_reason(spec.engine, params, spec.options) is not None:
+            continue
+        try:
+            simulation = engine.open(scenario, params, spec.dt, spec.options)
+        except Exception:
+            continue  # execute() records why
+        if opened and _sizes(simulation.model) != _sizes(opened[0].model):
+            simulation.close()
+            continue
+        opened.append(simulation)
+        members.append(index)
+    records: list[RunRecord | None] = [None] * len(specs)
+    if len(opened) < 2:
+        return records
+    n_rows = specs[0].n_steps + 1
+    rolled = rollout_together(opened, n_rows, threads)
+    share = (time.perf_counter() - started) / len(opened)
+    for index, simulation, trajectory in zip(members, opened, rolled, strict=True):
+        simulation.use_rolled(trajectory)
+        record = _execute(specs[index], keep_trajectory, simulation)
+        record.wall_time += share
+        records[index] = record
+    return records
+
+
+def _sizes(model) -> tuple[int, ...]:
+    """MuJoCo's size signature of a model: models that share it can share a rollout."""
+    return tuple(
+        getattr(model, name)
+        for name in dir(model)
+        if name.startswith("n") and isinstance(getattr(model, name), int)
+    )
 
 
 def _flag_unresolved(scenario, observables: dict[str, Comparison]) -> dict[str, Comparison]:
@@ -330,15 +428,20 @@ def _step_all(simulation, scenario, params, values, times, record: RunRecord) ->
         try:
             simulation.advance_block(values[start:stop])  # the step loop runs in the adapter
         except SimulationDiverged as blowup:
-            row = start + blowup.row
-            record.status, record.message = DIVERGED, str(blowup)
-            record.diverged_at = float(times[row])
-            return row
+            return _engine_diverged(record, times, blowup, start)
         check = check or _DivergenceCheck(scenario, params, values, times, info)
         bad = check.first_bad(start, stop)
         if bad is not None:
             return _diverged_at(record, times, bad, n_rows)
     return n_rows
+
+
+def _engine_diverged(record: RunRecord, times, blowup: SimulationDiverged, start: int) -> int:
+    """Record the engine's own divergence report at its row; return the rows kept."""
+    row = start + blowup.row
+    record.status, record.message = DIVERGED, str(blowup)
+    record.diverged_at = float(times[row])
+    return row
 
 
 def _diverged_at(record: RunRecord, times, bad: tuple[int, str] | None, n_rows: int) -> int:
