@@ -621,6 +621,14 @@ def cmd_teach(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``mechval bench``: print the tables of :mod:`mechval.bench`."""
+    from mechval import bench
+
+    bench.main(quick=args.quick, out=lambda line: print(line, flush=True))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``mechval``."""
     parser = _Parser(prog="mechval", description=__doc__.splitlines()[0])
@@ -628,7 +636,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="command",
         required=True,
         parser_class=_Parser,
-        metavar="{list,run,report,teach,compare,migrate}",
+        metavar="{list,run,report,teach,compare,bench,migrate}",
     )
 
     listing = commands.add_parser("list", help="scenarios and engines with versions")
@@ -759,6 +767,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     compare.add_argument("--format", choices=("table", "json"), default="table")
     compare.set_defaults(handler=cmd_compare)
+
+    bench = commands.add_parser(
+        "bench", help="the harness's cost per step and per run on this machine"
+    )
+    bench.add_argument("--quick", action="store_true", help="short runs, one repetition")
+    bench.set_defaults(handler=cmd_bench)
 
     upgrade = commands.add_parser(
         "migrate", help="upgrade a results file of an older mechval to this one's schema"

@@ -1,0 +1,56 @@
+"""Batched MuJoCo (:func:`mechval.runner.execute_batch`): runs of one scene that differ in
+initial state, controls or size-preserving parameters share one rollout call, and every
+run is bit-identical to the same run executed alone."""
+
+import numpy as np
+import pytest
+
+from mechval.engines import ENGINES
+from mechval.runner import OK, _batch_groups, execute, execute_batch, make_spec
+
+pytestmark = pytest.mark.skipif(not ENGINES["mujoco"].available(), reason="needs mujoco")
+
+DT, DURATION = 1e-3, 1.1  # 1101 rows: more than two of the step loop's blocks of 512
+
+# Per scenario, runs that differ in what a batch may vary: initial state, controls (the
+# oscillator's drive) and parameters that change no array size (stiffness, friction).
+VARIANTS = {
+    "pendulum": [{"theta0": 0.3}, {"theta0": 1.0}, {"theta0": 2.5, "omega0": 1.0}],
+    "oscillator": [{}, {"force": 2.0, "drive": 9.0}, {"stiffness": 40.0, "damping": 0.5}],
+    "bounce": [{"height": 0.5}, {"height": 1.0, "vx0": 0.0}],
+    "spherical": [{"theta0": 0.5}, {"theta0": 1.2, "phi_dot0": 1.0}],
+    "incline": [{"friction": 0.3}, {"friction": 0.8, "speed": 1.0}],
+}
+
+
+@pytest.mark.parametrize("scenario", list(VARIANTS))
+def test_a_batch_is_bit_identical_to_its_runs_one_by_one(scenario):
+    specs = [
+        make_spec(scenario, "mujoco", dt=DT, duration=DURATION, params=params)
+        for params in VARIANTS[scenario]
+    ]
+    assert _batch_groups(specs) == [list(range(len(specs)))]  # one rollout for all
+    batched = execute_batch(specs, keep_trajectory=True, threads=2)
+    for spec, record in zip(specs, batched, strict=True):
+        alone = execute(spec, keep_trajectory=True)
+        assert record.status == alone.status == OK, record.message
+        assert record.spec == spec
+        assert record.trajectory.channels == alone.trajectory.channels
+        for name in alone.trajectory.channels:
+            np.testing.assert_array_equal(record.trajectory[name], alone.trajectory[name])
+        assert record.observables == alone.observables
+
+
+def test_what_cannot_batch_runs_one_by_one_in_spec_order():
+    specs = [
+        make_spec("pendulum", "mujoco", dt=DT, duration=0.1, params={"theta0": 0.5}),
+        make_spec("pendulum", "textbook", dt=DT, duration=0.1),
+        make_spec("pendulum", "mujoco", dt=2 * DT, duration=0.1),  # another dt: alone
+        make_spec("pendulum", "mujoco", dt=DT, duration=0.1, params={"theta0": 1.5}),
+    ]
+    assert _batch_groups(specs) == [[0, 3]]
+    records = execute_batch(specs)
+    assert [r.spec for r in records] == specs
+    assert all(r.status == OK and r.trajectory is None for r in records)
+    for spec, record in zip(specs, records, strict=True):
+        assert record.observables == execute(spec).observables
