@@ -108,28 +108,50 @@ class MujocoSimulation(Simulation):
         self._sensors = np.empty((0, self.model.nsensordata))
 
     def advance_block(self, values: np.ndarray) -> None:
-        mujoco, model, data, kind = self._mujoco, self.model, self.data, self._state_kind
+        mujoco, model, data = self._mujoco, self.model, self.data
         n = len(values)
         if len(self._states) < n:  # preallocated once per run (every block but the last is full)
             self._states = np.empty((n, self._states.shape[1]))
             self._sensors = np.empty((n, self._sensors.shape[1]))
         states, sensors = self._states[:n], self._sensors[:n]
+        # MuJoCo silently resets a state whose acceleration blew up: that is divergence. Its
+        # warning counter is read once per block (a read costs as much as a tenth of a
+        # step); if it is set, the block is stepped again from its start (the state and
+        # the counter, 0, as they were), step by step, to find the step that set it.
+        if self._bad_acceleration.number:  # set by the initial mj_forward
+            raise SimulationDiverged(
+                "MuJoCo reset the state after a non-finite acceleration", row=0
+            )
+        start = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
+        mujoco.mj_getState(model, data, start, mujoco.mjtState.mjSTATE_INTEGRATION)
+        self._step_rows(states, sensors, n)
+        if self._bad_acceleration.number:
+            mujoco.mj_setState(model, data, start, mujoco.mjtState.mjSTATE_INTEGRATION)
+            self._bad_acceleration.number = 0
+            row = self._step_rows(states, sensors, n, stop_at_reset=True)
+            self._spec.read_rollout(model, states[:row], sensors[:row], values[:row])
+            raise SimulationDiverged(
+                "MuJoCo reset the state after a non-finite acceleration", row=row
+            )
+        self._step_index += n
+        self._spec.read_rollout(model, states, sensors, values)
+
+    def _step_rows(self, states, sensors, n: int, stop_at_reset: bool = False) -> int:
+        """Step n times from the current state, recording the state before each step and
+        the sensors after it; with ``stop_at_reset``, stop at the first step that sets the
+        bad-acceleration warning and return its row (else n)."""
+        mujoco, model, data, kind = self._mujoco, self.model, self.data, self._state_kind
         get_state, step, sensordata = mujoco.mj_getState, mujoco.mj_step, data.sensordata
-        bad_acceleration, control = self._bad_acceleration, self._spec.control
+        control, first = self._spec.control, self._step_index
         for k in range(n):
             get_state(model, data, states[k], kind)
             if control is not None:
-                data.ctrl[:] = self._control_row(self._step_index + k)
+                data.ctrl[:] = self._control_row(first + k)
             step(model, data)
-            # MuJoCo silently resets a state whose acceleration blew up: that is divergence.
-            if bad_acceleration.number:
-                self._spec.read_rollout(model, states[:k], sensors[:k], values[:k])
-                raise SimulationDiverged(
-                    "MuJoCo reset the state after a non-finite acceleration", row=k
-                )
+            if stop_at_reset and self._bad_acceleration.number:
+                return k
             sensors[k] = sensordata
-        self._step_index += n
-        self._spec.read_rollout(model, states, sensors, values)
+        return n
 
     def advance_all(self, values: np.ndarray) -> None:
         (rolled,) = [self._rolled] if self._rolled else rollout_together([self], len(values))

@@ -116,3 +116,29 @@ def test_errors_at_the_round_off_floor_are_flagged():
     euler = execute(make_spec("pendulum", "textbook", dt=1e-3, duration=20))
     assert "round-off floor" in rk4.observables["period"].note
     assert "round-off floor" not in euler.observables["period"].note
+
+
+@pytest.mark.parametrize("stiffness", [1e7, 1e8])
+def test_mujoco_reset_is_diverged_at_the_step_that_set_its_warning(stiffness):
+    # Semi-implicit Euler with ω dt = 3.2 or 10 grows until MuJoCo's bad-acceleration reset,
+    # a few steps in, inside the harness's first block: the step is found as a plain
+    # mj_step loop finds it, by MuJoCo's warning counter after each step.
+    import mujoco
+
+    from mechval.engines import ENGINES
+
+    spec = make_spec("oscillator", "mujoco", dt=1e-3, duration=1.0, params={"stiffness": stiffness})
+    record = execute(spec, keep_trajectory=True)
+    scenario = SCENARIOS["oscillator"]
+    with ENGINES["mujoco"].open(
+        scenario, scenario.make_params(spec.params), 1e-3, spec.options
+    ) as sim:
+        warning = sim.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        step = 0
+        while not warning.number:
+            mujoco.mj_step(sim.model, sim.data)
+            step += 1
+    assert step > 1  # not the first step: the block's rows before it are kept
+    assert record.status == DIVERGED and record.message.startswith("MuJoCo reset the state")
+    assert record.diverged_at == spec.dt * (step - 1)
+    assert len(record.trajectory.times) == step - 1
