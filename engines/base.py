@@ -50,6 +50,11 @@ class SimulationDiverged(RuntimeError):
         """Row of the block whose step blew up: the rows before it are filled and valid."""
 
 
+def no_forces() -> None:
+    """A Bullet or pymunk model's sample_forces where it has no force to read after a step."""
+    return None
+
+
 @dataclass(frozen=True)
 class OptionSpec:
     """One engine option that a user may set with ``--option ENGINE.NAME=VALUE``."""

@@ -2,14 +2,16 @@
 
 A scenario's Bullet builder is called as ``builder(p, client, params, options)``
 with the pybullet module and a fresh client id, lays its bodies there and returns
-a :class:`BulletModel`. Joint reaction forces read after ``stepSimulation``
-belong to the state at the start of the step, so they share its row.
+a :class:`BulletModel`: raw samplers called per step and a vectorised ``derive`` called
+per block. Joint reaction forces read after ``stepSimulation`` belong to the state at the
+start of the step, so they share its row.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -80,13 +82,23 @@ def normal_force(points) -> float:
 
 @dataclass(frozen=True)
 class BulletModel:
-    """What a scenario gives Bullet."""
+    """What a scenario gives Bullet: raw samplers for the step loop, one vectorised reader.
 
-    read_state: Callable
-    """read_state(row): channels of the current state."""
-    read_forces: Callable
-    """read_forces(row, dt) after stepSimulation: forces of the state before it (dt for
-    forces derived from a velocity change over the step)."""
+    Per step the adapter calls ``sample()`` (the state before the step, as pybullet's
+    getters return it), ``stepSimulation``, then ``sample_forces()`` (forces of the state
+    before the step: joint reactions, contact points); after each block of steps
+    ``derive`` forms every channel from the two lists at once, so no channel is computed
+    in Python per step.
+    """
+
+    sample: Callable[[], Any]
+    """sample(): raw reads of the state before the step (a model that applies a force each
+    step, the oscillator's spring, applies it here)."""
+    sample_forces: Callable[[], Any]
+    """sample_forces() after stepSimulation: raw reads of the forces applied in the step."""
+    derive: Callable[[list, list, float, np.ndarray], None]
+    """derive(samples, force_samples, dt, values): fill the block's rows ``values``
+    (n, channels) from the n samples of each kind; called once per block, in order."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference (the bob's inertia, say)."""
 
@@ -121,12 +133,14 @@ class BulletSimulation(Simulation):
         self._dt = dt
 
     def advance_block(self, values: np.ndarray) -> None:
-        read_state, read_forces = self._model.read_state, self._model.read_forces
-        step, client, dt = self._p.stepSimulation, self._client, self._dt
-        for row in values:
-            read_state(row)
+        sample, sample_forces = self._model.sample, self._model.sample_forces
+        step, client = self._p.stepSimulation, self._client
+        samples, force_samples = [], []
+        for _ in range(len(values)):
+            samples.append(sample())
             step(physicsClientId=client)
-            read_forces(row, dt)
+            force_samples.append(sample_forces())
+        self._model.derive(samples, force_samples, self._dt, values)
 
     def close(self) -> None:
         if self._client is not None and self._p.isConnected(physicsClientId=self._client):

@@ -11,9 +11,9 @@ is within one step's change of the force: tests/test_accuracy.py).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -22,24 +22,33 @@ from mechval.engines.base import Engine, OptionSpec, Simulation
 
 @dataclass(frozen=True)
 class PymunkModel:
-    """What a scenario gives pymunk."""
+    """What a scenario gives pymunk: raw samplers for the step loop, one vectorised reader.
 
-    read_state: Callable
-    """read_state(row): channels of the current state."""
-    read_forces: Callable
-    """read_forces(row, dt) after Space.step: forces applied during the step."""
+    Per step the adapter calls ``sample()`` (the state before the step, as pymunk's
+    properties return it), ``Space.step``, then ``sample_forces()`` (the impulses applied
+    in the step); after each block of steps ``derive`` forms every channel at once.
+    """
+
+    sample: Callable[[], Any]
+    """sample(): raw reads of the state before the step (a model that applies a force each
+    step, the oscillator's drive, applies it here)."""
+    sample_forces: Callable[[], Any]
+    """sample_forces() after Space.step: raw reads of the impulses applied in the step."""
+    derive: Callable[[list, list, float, np.ndarray], None]
+    """derive(samples, force_samples, dt, values): fill the block's rows ``values``
+    (n, channels) from the n samples of each kind; called once per block, in order."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference."""
 
 
-def signed_force(constraint, dt: float, pulling: float) -> float:
-    """The force a pymunk constraint applied during the last step, signed.
+def signed_force(impulse, dt: float, pulling):
+    """The force a pymunk constraint applied during a step, signed (element-wise).
 
     pymunk's ``impulse`` is a magnitude only: a rod in compression reads positive, as in
     tension. ``pulling`` is any quantity whose sign says which way it acted (> 0 pulling
     the bodies together, e.g. the velocity change it caused towards the anchor).
     """
-    return math.copysign(constraint.impulse / dt, pulling)
+    return np.copysign(np.asarray(impulse) / dt, pulling)
 
 
 class PymunkSimulation(Simulation):
@@ -55,12 +64,18 @@ class PymunkSimulation(Simulation):
         self.model_info = dict(self._model.model_info)
 
     def advance_block(self, values: np.ndarray) -> None:
-        read_state, read_forces = self._model.read_state, self._model.read_forces
-        step, dt = self.space.step, self._dt
-        for row in values:
-            read_state(row)
+        sample, sample_forces, step, dt = (
+            self._model.sample,
+            self._model.sample_forces,
+            self.space.step,
+            self._dt,
+        )
+        samples, force_samples = [], []
+        for _ in range(len(values)):
+            samples.append(sample())
             step(dt)
-            read_forces(row, dt)
+            force_samples.append(sample_forces())
+        self._model.derive(samples, force_samples, dt, values)
 
 
 class PymunkEngine(Engine):

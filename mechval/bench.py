@@ -9,13 +9,16 @@ timed against a bare loop of the same engine, alternately, medians of ``repeats`
   comparison with the exact solution is a fixed cost per run, printed apart
   (``compare ms``), and the whole ``execute`` per step as well (``whole/bare``).
 - bare loop: the same adapter's build, then a plain Python loop of the engine's step
-  and the same reads: MuJoCo ``mj_getState`` (full physics) + ``mj_step`` + a copy of
-  ``sensordata`` (and ``data.ctrl`` where the model has a control); Bullet and pymunk
-  the scenario's own read_state / step / read_forces into one preallocated row per
-  step (Bullet's and pymunk's channels are still formed by the scenario's Python
-  readers, in both loops); textbook the integrator's step and copies of q and q̇.
-  The bare loop's values (MuJoCo and textbook: passed through the scenario's reader
-  afterwards) are checked equal to the harness's channels, so both do the same work.
+  and the same raw reads: MuJoCo ``mj_getState`` (full physics) into a preallocated
+  array + ``mj_step`` + a copy of ``sensordata`` (and ``data.ctrl`` where the model has
+  a control); Bullet and pymunk the scenario's raw samplers (its pybullet getters, or
+  pymunk properties and arbiter impulses, as returned; the oscillator's force applied
+  per step) appended to two lists around ``stepSimulation`` / ``Space.step``; textbook
+  the integrator's step and copies of q and q̇. Beyond it the harness checks the inputs,
+  allocates the trajectory, forms the channels per block (the scenario's vectorised
+  reader: ``read_rollout``, ``derive``, ``write_channels``; angle unwraps stay a scalar
+  loop there) and runs the divergence checks. The bare loop's raw reads, passed through
+  the same reader afterwards (untimed), are checked equal to the harness's channels.
 
 Per run. A sweep's wall time with 1 and 2 local workers
 (:func:`mechval.sweep.run_sweep`), and the wall time of 10, 100 and 1000 short runs
@@ -80,10 +83,13 @@ def bare_loop(spec: RunSpec) -> np.ndarray:
     values = np.full((n_rows, len(scenario.channels)), np.nan)
     with engine.open(scenario, params, spec.dt, spec.options) as simulation:
         raw = _BARE[spec.engine](simulation, n_rows, values)
+        # Outside the timed loop's own work: the scenario's reader forms the channels.
         if spec.engine == "mujoco":
             simulation._spec.read_rollout(simulation.model, *raw, values)
         elif spec.engine == "textbook":
             simulation._ode.write_channels(*raw, values)
+        else:
+            simulation._model.derive(*raw, spec.dt, values)
     return values
 
 
@@ -106,21 +112,25 @@ def _bare_mujoco(simulation, n_rows, values):
 
 
 def _bare_bullet(simulation, n_rows, values):
-    model, p, client, dt = simulation._model, simulation._p, simulation._client, simulation._dt
-    read_state, read_forces, step = model.read_state, model.read_forces, p.stepSimulation
-    for row in values:
-        read_state(row)
+    model, p, client = simulation._model, simulation._p, simulation._client
+    sample, sample_forces, step = model.sample, model.sample_forces, p.stepSimulation
+    samples, force_samples = [], []
+    for _ in range(n_rows):
+        samples.append(sample())
         step(physicsClientId=client)
-        read_forces(row, dt)
+        force_samples.append(sample_forces())
+    return samples, force_samples
 
 
 def _bare_pymunk(simulation, n_rows, values):
     model, step, dt = simulation._model, simulation.space.step, simulation._dt
-    read_state, read_forces = model.read_state, model.read_forces
-    for row in values:
-        read_state(row)
+    sample, sample_forces = model.sample, model.sample_forces
+    samples, force_samples = [], []
+    for _ in range(n_rows):
+        samples.append(sample())
         step(dt)
-        read_forces(row, dt)
+        force_samples.append(sample_forces())
+    return samples, force_samples
 
 
 def _bare_textbook(simulation, n_rows, values):

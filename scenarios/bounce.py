@@ -190,22 +190,31 @@ def build_bullet(p, client, params: BounceParams, options) -> BulletModel:
                 body, body_link, contactProcessingThreshold=threshold, physicsClientId=client
             )
 
-    def read_joints(row):
-        x, vx, *_ = p.getJointState(ball, 0, physicsClientId=client)
-        z, vz, *_ = p.getJointState(ball, 1, physicsClientId=client)
-        row[X], row[HEIGHT], row[VX], row[VZ] = x, z - r, vx, vz
+    def sample_joints():
+        return (
+            p.getJointState(ball, 0, physicsClientId=client),
+            p.getJointState(ball, 1, physicsClientId=client),
+        )
 
-    def read_base(row):
-        (x, _, z), _ = p.getBasePositionAndOrientation(ball, physicsClientId=client)
-        (vx, _, vz), _ = p.getBaseVelocity(ball, physicsClientId=client)
-        row[X], row[HEIGHT], row[VX], row[VZ] = x, z - r, vx, vz
+    def sample_base():
+        pose = p.getBasePositionAndOrientation(ball, physicsClientId=client)
+        return pose[0], p.getBaseVelocity(ball, physicsClientId=client)[0]
 
-    def read_forces(row, dt):
-        # normalForce of the contact points found in the step just taken.
-        points = p.getContactPoints(ball, plane, link, -1, physicsClientId=client)
-        row[NORMAL_FORCE] = normal_force(points)
+    def sample_forces():
+        # The contact points found in the step just taken.
+        return p.getContactPoints(ball, plane, link, -1, physicsClientId=client)
 
-    return BulletModel(read_joints if link == 1 else read_base, read_forces)
+    def derive(samples, force_samples, dt, values):
+        if link == 1:
+            x, vx = np.array([joint_x[:2] for joint_x, _ in samples]).reshape(-1, 2).T
+            z, vz = np.array([joint_z[:2] for _, joint_z in samples]).reshape(-1, 2).T
+        else:
+            x, _, z = np.array([position for position, _ in samples]).reshape(-1, 3).T
+            vx, _, vz = np.array([velocity for _, velocity in samples]).reshape(-1, 3).T
+        values[:, X], values[:, HEIGHT], values[:, VX], values[:, VZ] = x, z - r, vx, vz
+        values[:, NORMAL_FORCE] = [normal_force(points) for points in force_samples]
+
+    return BulletModel(sample_joints if link == 1 else sample_base, sample_forces, derive)
 
 
 # --- pymunk: a Circle over a static Segment, y up --------------------------------------
@@ -227,18 +236,24 @@ def build_pymunk(pymunk, space, params: BounceParams, options) -> PymunkModel:
     ball.friction, plane.friction = product_pair(0.0)
     space.add(plane, body, ball)
 
-    def read_state(row):
-        (x, y), (vx, vy) = body.position, body.velocity
-        row[X], row[HEIGHT], row[VX], row[VZ] = x, y - r, vx, vy
+    def sample():
+        return body.position, body.velocity
 
-    def read_forces(row, dt):
+    def sample_forces():
         # total_impulse of the step's contact (frictionless: all normal); its sign
         # depends on the arbiter's shape order, and a contact only pushes.
         impulses = []
         body.each_arbiter(lambda arbiter: impulses.append(arbiter.total_impulse.y))
-        row[NORMAL_FORCE] = sum(abs(j) for j in impulses) / dt
+        return impulses
 
-    return PymunkModel(read_state, read_forces)
+    def derive(samples, force_samples, dt, values):
+        x, y = np.array([position for position, _ in samples]).reshape(-1, 2).T
+        vx, vy = np.array([velocity for _, velocity in samples]).reshape(-1, 2).T
+        values[:, X], values[:, HEIGHT], values[:, VX], values[:, VZ] = x, y - r, vx, vy
+        pushed = np.array([sum(abs(j) for j in impulses) for impulses in force_samples])
+        values[:, NORMAL_FORCE] = pushed / dt
+
+    return PymunkModel(sample, sample_forces, derive)
 
 
 # --- observables -------------------------------------------------------------------

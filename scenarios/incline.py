@@ -189,24 +189,40 @@ def block_bullet(p, client, block: Block, options) -> BulletModel:
     columns = dict(block.columns)
     normal = columns.get("normal_force")
 
-    def read_state(row):
+    def sample():
         if reduced:
-            joints = p.getJointStates(body, [0, 1, 2], physicsClientId=client)
-            (x, vx), (y, vy), (lift, _) = (state[:2] for state in joints)
+            return p.getJointStates(body, [0, 1, 2], physicsClientId=client)
+        pose = p.getBasePositionAndOrientation(body, physicsClientId=client)
+        return pose[0], p.getBaseVelocity(body, physicsClientId=client)[0]
+
+    def sample_forces():
+        if normal is None:
+            return None
+        return p.getContactPoints(body, ground, physicsClientId=client)
+
+    def derive(samples, force_samples, dt, values):
+        if reduced:
+            x, vx, y, vy, lift, _ = (
+                np.array(
+                    [
+                        [*joint_x[:2], *joint_y[:2], *joint_z[:2]]
+                        for joint_x, joint_y, joint_z in samples
+                    ]
+                )
+                .reshape(-1, 6)
+                .T
+            )
         else:
-            (x, y, z), _ = p.getBasePositionAndOrientation(body, physicsClientId=client)
-            (vx, vy, _), _ = p.getBaseVelocity(body, physicsClientId=client)
+            x, y, z = np.array([position for position, _ in samples]).reshape(-1, 3).T
+            vx, vy, _ = np.array([velocity for _, velocity in samples]).reshape(-1, 3).T
             lift = z - hz
         for name, value in (("x", x), ("y", y), ("vx", vx), ("vy", vy), ("lift", lift)):
             if name in columns:
-                row[columns[name]] = value
-
-    def read_forces(row, dt):
+                values[:, columns[name]] = value
         if normal is not None:
-            points = p.getContactPoints(body, ground, physicsClientId=client)
-            row[normal] = normal_force(points)
+            values[:, normal] = [normal_force(points) for points in force_samples]
 
-    return BulletModel(read_state, read_forces)
+    return BulletModel(sample, sample_forces, derive)
 
 
 def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
@@ -230,19 +246,26 @@ def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
     columns = dict(block.columns)
     normal = columns.get("normal_force")
 
-    def read_state(row):
-        (x, y), vx = body.position, body.velocity.x
+    def sample():
+        return body.position, body.velocity.x
+
+    def sample_forces():
+        if normal is None:
+            return None
+        impulses = []
+        body.each_arbiter(lambda arbiter: impulses.append(abs(arbiter.total_impulse.y)))
+        return impulses
+
+    def derive(samples, force_samples, dt, values):
+        x, y = np.array([position for position, _ in samples]).reshape(-1, 2).T
+        vx = np.array([vx for _, vx in samples])
         for name, value in (("x", x), ("vx", vx), ("lift", y - hz)):
             if name in columns:
-                row[columns[name]] = value
-
-    def read_forces(row, dt):
+                values[:, columns[name]] = value
         if normal is not None:
-            impulses = []
-            body.each_arbiter(lambda arbiter: impulses.append(abs(arbiter.total_impulse.y)))
-            row[normal] = sum(impulses) / dt
+            values[:, normal] = np.array([sum(impulses) for impulses in force_samples]) / dt
 
-    return PymunkModel(read_state, read_forces)
+    return PymunkModel(sample, sample_forces, derive)
 
 
 # --- the incline ------------------------------------------------------------------------

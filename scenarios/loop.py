@@ -141,18 +141,10 @@ class _Polar:
     def __init__(self):
         self.theta = 0.0
 
-    def write(self, row, x, z, vx, vz) -> None:
-        r2 = x * x + z * z
-        angle = math.atan2(x, -z)
-        self.theta = measure.unwrapped(self.theta, angle)
-        row[THETA] = self.theta
-        row[THETA_DOT] = (x * vz - z * vx) / r2
-        row[SPEED_SQUARED] = vx * vx + vz * vz
-        row[RADIUS] = math.sqrt(r2)
-
     def write_block(self, values, x, z, vx, vz) -> None:
-        """As :meth:`write` for arrays of samples, bit for bit: θ's unwrap is a recurrence,
-        so it (with math.atan2) runs sample by sample; the rest is vectorised."""
+        """Fill θ, θ̇, v², r of ``values`` from arrays of samples. θ's unwrap is a recurrence,
+        so it (with math.atan2, whose numpy version may differ in the last bit) runs sample by
+        sample, continuing from the last call's θ; the rest is vectorised."""
         theta, unwrapped, atan2 = self.theta, measure.unwrapped, math.atan2
         thetas = []
         for xk, zk in zip(x.tolist(), z.tolist(), strict=True):
@@ -296,16 +288,23 @@ def build_bullet(p, client, params: LoopParams, options) -> BulletModel:
     p.resetJointState(body, 0, 0.0, params.speed, physicsClientId=client)
     polar = _Polar()
 
-    def read_state(row):
-        (x, vx, _, _), (dz, vz, _, _) = p.getJointStates(body, [0, 1], physicsClientId=client)
-        polar.write(row, x, dz - R, vx, vz)
+    def sample():
+        return p.getJointStates(body, [0, 1], physicsClientId=client)
 
-    def read_forces(row, dt):
+    def sample_forces():
         # Every contact point of the sphere after the step: the impulses of that step.
-        points = p.getContactPoints(bodyA=body, linkIndexA=1, physicsClientId=client)
-        row[NORMAL_FORCE] = normal_force(points)
+        return p.getContactPoints(bodyA=body, linkIndexA=1, physicsClientId=client)
 
-    return BulletModel(read_state, read_forces)
+    def derive(samples, force_samples, dt, values):
+        x, vx, dz, vz = (
+            np.array([(*joint_x[:2], *joint_z[:2]) for joint_x, joint_z in samples])
+            .reshape(-1, 4)
+            .T
+        )
+        polar.write_block(values, x, dz - R, vx, vz)
+        values[:, NORMAL_FORCE] = [normal_force(points) for points in force_samples]
+
+    return BulletModel(sample, sample_forces, derive)
 
 
 # --- pymunk: a circle of infinite moment, capsule segments ------------------------------
@@ -329,20 +328,26 @@ def build_pymunk(pymunk, space, params: LoopParams, options) -> PymunkModel:
     space.add(body, shape)
     polar = _Polar()
 
-    def read_state(row):
-        (x, z), (vx, vz) = body.position, body.velocity
-        polar.write(row, x, z, vx, vz)
+    def sample():
+        return body.position, body.velocity
 
-    def read_forces(row, dt):
+    def sample_forces():
         # Each arbiter's impulse of the step (normal and tangential together): its part
-        # along the contact normal, summed over the pieces touched, over dt.
+        # along the contact normal, for every piece touched.
         impulses = []
         body.each_arbiter(
             lambda arbiter: impulses.append(arbiter.total_impulse.dot(arbiter.normal))
         )
-        row[NORMAL_FORCE] = sum(abs(j) for j in impulses) / dt
+        return impulses
 
-    return PymunkModel(read_state, read_forces)
+    def derive(samples, force_samples, dt, values):
+        x, z = np.array([position for position, _ in samples]).reshape(-1, 2).T
+        vx, vz = np.array([velocity for _, velocity in samples]).reshape(-1, 2).T
+        polar.write_block(values, x, z, vx, vz)
+        pushed = np.array([sum(abs(j) for j in impulses) for impulses in force_samples])
+        values[:, NORMAL_FORCE] = pushed / dt
+
+    return PymunkModel(sample, sample_forces, derive)
 
 
 # --- textbook: m R θ̈ = −m g sin θ − μ N sign θ̇ on the smooth circle -----------------

@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mechval.analytic import oscillator as exact
+from mechval.engines.base import no_forces
 from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
 from mechval.engines.contact import (
     bullet_spring_damper_force,
@@ -199,12 +200,11 @@ def build_bullet(p, client, params: OscillatorParams, options) -> BulletModel:
         (v, _, _), _ = p.getBaseVelocity(body, physicsClientId=client)
         return x, v
 
-    def read_state_and_apply_force(row):
+    def sample_and_apply_force():
         # The only hook before stepSimulation: sample the state, then apply the force of
         # this state and of the drive at t_k = k dt for the step about to be taken
         # (Bullet clears applied forces after each step).
         x, v = state()
-        row[X], row[V] = x, v
         force = bullet_spring_damper_force(k, c, x, v) + params.drive_at(clock["step"] * dt)
         clock["step"] += 1
         if coordinates == "reduced":
@@ -213,11 +213,13 @@ def build_bullet(p, client, params: OscillatorParams, options) -> BulletModel:
             p.applyExternalForce(
                 body, -1, [force, 0, 0], [x, 0, 0], p.WORLD_FRAME, physicsClientId=client
             )
+        return x, v
 
-    def read_forces(row, dt):
-        return None  # no constraint or contact force to read
+    def derive(samples, force_samples, dt, values):
+        values[:, [X, V]] = np.array(samples).reshape(-1, 2)
 
-    return BulletModel(read_state_and_apply_force, read_forces)
+    # No constraint or contact force to read.
+    return BulletModel(sample_and_apply_force, no_forces, derive)
 
 
 # --- pymunk: a DampedSpring from a static anchor, the drive applied each step -----------
@@ -241,18 +243,20 @@ def build_pymunk(pymunk, space, params: OscillatorParams, options) -> PymunkMode
         **pymunk_damped_spring(params.stiffness, params.damping),
     )
     space.add(body, spring)
-    clock = {"step": 0, "dt": 0.0}  # dt is known after the first step: t_0 = 0 needs none
+    clock = {"step": 0}
 
-    def read_state_and_apply_force(row):
-        row[X], row[V] = body.position.x, body.velocity.x
-        force = params.drive_at(clock["step"] * clock["dt"])
+    def sample_and_apply_force():
+        x, v = body.position.x, body.velocity.x
+        # The space knows dt after its first step (0 before it: t_0 = 0 needs none).
+        force = params.drive_at(clock["step"] * space.current_time_step)
         clock["step"] += 1
         body.apply_force_at_world_point((force, 0.0), body.position)
+        return x, v
 
-    def read_forces(row, dt):
-        clock["dt"] = dt
+    def derive(samples, force_samples, dt, values):
+        values[:, [X, V]] = np.array(samples).reshape(-1, 2)
 
-    return PymunkModel(read_state_and_apply_force, read_forces)
+    return PymunkModel(sample_and_apply_force, no_forces, derive)
 
 
 # --- textbook: ẍ = (F0 cos Ωt − c ẋ − k x)/m, with t as a coordinate ----------------------

@@ -165,18 +165,25 @@ def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
     p.enableJointForceTorqueSensor(body, 0, True, physicsClientId=client)
     p.resetJointState(body, 0, params.theta0, params.omega0, physicsClientId=client)
 
-    def read_state(row):
-        theta, theta_dot, _, _ = p.getJointState(body, 0, physicsClientId=client)
-        row[THETA] = theta
-        row[THETA_DOT] = theta_dot
-        position = p.getLinkState(body, 0, computeForwardKinematics=1, physicsClientId=client)[0]
-        row[ROD_LENGTH] = math.sqrt(sum(c * c for c in position))
+    def sample():
+        joint = p.getJointState(body, 0, physicsClientId=client)
+        link = p.getLinkState(body, 0, computeForwardKinematics=1, physicsClientId=client)
+        return joint, link
 
-    def read_forces(row, dt):
+    def sample_forces():
+        return p.getJointState(body, 0, physicsClientId=client)
+
+    def derive(samples, force_samples, dt, values):
+        values[:, THETA] = [joint[0] for joint, _ in samples]
+        values[:, THETA_DOT] = [joint[1] for joint, _ in samples]
+        x, y, z = np.array([link[0] for _, link in samples]).reshape(-1, 3).T
+        values[:, ROD_LENGTH] = np.sqrt(x * x + y * y + z * z)
         # Joint reaction in the link frame, which turns with the rod: +z is bob → pivot.
-        row[TENSION] = p.getJointState(body, 0, physicsClientId=client)[2][2]
+        values[:, TENSION] = [joint[2][2] for joint in force_samples]
 
-    return BulletModel(read_state, read_forces, model_info={"inertia_ratio": inertia / (m * l * l)})
+    return BulletModel(
+        sample, sample_forces, derive, model_info={"inertia_ratio": inertia / (m * l * l)}
+    )
 
 
 def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) -> BulletModel:
@@ -205,41 +212,64 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
         pivot_in_bob,
         physicsClientId=client,
     )
-    state = {"theta": theta0, "x": position[0], "z": position[2], "r": l}
+    last = {"theta": theta0}  # θ is unwrapped sample to sample, across blocks
 
-    def read_state(row):
-        (x, y, z), _ = p.getBasePositionAndOrientation(bob, physicsClientId=client)
-        (vx, vy, vz), (wx, wy, wz) = p.getBaseVelocity(bob, physicsClientId=client)
+    def sample():
+        pose = p.getBasePositionAndOrientation(bob, physicsClientId=client)
+        return pose[0], p.getBaseVelocity(bob, physicsClientId=client)
+
+    def sample_constraint_force():
+        return p.getConstraintState(constraint, physicsClientId=client)
+
+    def sample_velocity_after():
+        # getConstraintState fails for maximal-coordinate constraints: the constraint's
+        # force is then the bob's momentum change less gravity's, m (Δv/dt − g), which is
+        # what the velocity-level solver applied during the step.
+        return p.getBaseVelocity(bob, physicsClientId=client)[0]
+
+    def derive(samples, force_samples, dt, values):
+        x, y, z = np.array([position for position, _ in samples]).reshape(-1, 3).T
+        vx, vy, vz = np.array([velocity[0] for _, velocity in samples]).reshape(-1, 3).T
+        wx, wy, wz = np.array([velocity[1] for _, velocity in samples]).reshape(-1, 3).T
         r2 = x * x + z * z
-        state["theta"] = measure.unwrapped(state["theta"], math.atan2(x, -z))
-        state.update(x=x, z=z, r=math.sqrt(r2 + y * y), vx=vx, vz=vz)
-        row[THETA] = state["theta"]
-        row[THETA_DOT] = (-z * vx + x * vz) / r2
-        row[ROD_LENGTH] = state["r"]
+        last["theta"] = _unwrap_atan2(last["theta"], x, -z, values[:, THETA])
+        r = np.sqrt(r2 + y * y)
+        values[:, THETA_DOT] = (-z * vx + x * vz) / r2
+        values[:, ROD_LENGTH] = r
         # The free bob's own energy: a stretched rod or a radial velocity shows here,
         # where E from θ and θ̇ with the nominal l would miss them.
         speed2, spin2 = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz
-        row[ENERGY] = 0.5 * m * speed2 + 0.5 * inertia * spin2 + m * g * z
-
-    def read_constraint_force(row, dt):
+        values[:, ENERGY] = 0.5 * m * speed2 + 0.5 * inertia * spin2 + m * g * z
         # Constraint force on the bob, world frame; tension is its part towards the pivot.
-        fx, _, fz = p.getConstraintState(constraint, physicsClientId=client)
-        row[TENSION] = -(fx * state["x"] + fz * state["z"]) / state["r"]
-
-    def read_momentum_change(row, dt):
-        # getConstraintState fails for maximal-coordinate constraints: the constraint's
-        # force is the bob's momentum change less gravity's, m (Δv/dt − g), which is what
-        # the velocity-level solver applied during the step.
-        (vx, _, vz), _ = p.getBaseVelocity(bob, physicsClientId=client)
-        fx = m * (vx - state["vx"]) / dt
-        fz = m * ((vz - state["vz"]) / dt + g)
-        row[TENSION] = -(fx * state["x"] + fz * state["z"]) / state["r"]
+        if maximal:
+            after = np.array(force_samples).reshape(-1, 3)
+            fx = m * (after[:, 0] - vx) / dt
+            fz = m * ((after[:, 2] - vz) / dt + g)
+        else:
+            fx, _, fz = np.array(force_samples).reshape(-1, 3).T
+        values[:, TENSION] = -(fx * x + fz * z) / r
 
     return BulletModel(
-        read_state,
-        read_momentum_change if maximal else read_constraint_force,
+        sample,
+        sample_velocity_after if maximal else sample_constraint_force,
+        derive,
         model_info={"inertia_ratio": BULLET_MAXIMAL_INERTIA_RATIO},
     )
+
+
+def _unwrap_atan2(previous: float, y, x, out) -> float:
+    """``out`` = atan2(y, x) unwrapped sample to sample from ``previous``; the last angle.
+
+    The unwrap is a recurrence, so it (with math.atan2, whose numpy version may differ in
+    the last bit) runs sample by sample: the only Python per sample in these readers.
+    """
+    angle, unwrapped, atan2 = previous, measure.unwrapped, math.atan2
+    angles = []
+    for yk, xk in zip(y.tolist(), x.tolist(), strict=True):
+        angle = unwrapped(angle, atan2(yk, xk))
+        angles.append(angle)
+    out[:] = angles
+    return angle
 
 
 # --- pymunk: a pin joint from the static body to the bob's centre ------------------
@@ -254,29 +284,33 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
     bob.velocity = (l * omega0 * math.cos(theta0), l * omega0 * math.sin(theta0))
     joint = pymunk.PinJoint(space.static_body, bob, (0, 0), (0, 0))
     space.add(bob, joint)
-    before = {"theta": theta0}
+    last = {"theta": theta0}  # θ is unwrapped sample to sample, across blocks
 
-    def read_state(row):
-        x, y = bob.position
-        vx, vy = bob.velocity
+    def sample():
+        return bob.position, bob.velocity, bob.angular_velocity
+
+    def sample_forces():
+        return joint.impulse, bob.velocity
+
+    def derive(samples, force_samples, dt, values):
+        x, y = np.array([position for position, _, _ in samples]).reshape(-1, 2).T
+        vx, vy = np.array([velocity for _, velocity, _ in samples]).reshape(-1, 2).T
+        spin = np.array([spin for _, _, spin in samples])
         r2 = x * x + y * y
-        before["theta"] = measure.unwrapped(before["theta"], math.atan2(x, -y))
-        before.update(x=x, y=y, vx=vx, vy=vy, r=math.sqrt(r2))
-        row[THETA] = before["theta"]
-        row[THETA_DOT] = (-y * vx + x * vy) / r2
-        row[ROD_LENGTH] = before["r"]
-        spin = bob.angular_velocity
-        row[ENERGY] = 0.5 * m * (vx * vx + vy * vy) + 0.5 * bob.moment * spin * spin + m * g * y
-
-    def read_forces(row, dt):
+        last["theta"] = _unwrap_atan2(last["theta"], x, -y, values[:, THETA])
+        values[:, THETA_DOT] = (-y * vx + x * vy) / r2
+        values[:, ROD_LENGTH] = np.sqrt(r2)
+        energy = 0.5 * m * (vx * vx + vy * vy) + 0.5 * bob.moment * spin * spin + m * g * y
+        values[:, ENERGY] = energy
         # pymunk's impulse is unsigned; the velocity change it caused, less gravity's,
         # points towards the pivot under tension and away from it under compression.
-        vx, vy = bob.velocity
-        outward = (vx - before["vx"]) * before["x"] + (vy - before["vy"] + g * dt) * before["y"]
-        row[TENSION] = signed_force(joint, dt, -outward)
+        impulse = [impulse for impulse, _ in force_samples]
+        vx_after, vy_after = np.array([v for _, v in force_samples]).reshape(-1, 2).T
+        outward = (vx_after - vx) * x + (vy_after - vy + g * dt) * y
+        values[:, TENSION] = signed_force(impulse, dt, -outward)
 
     # The pin acts at the centre of mass: the bob's inertia does not enter the swing.
-    return PymunkModel(read_state, read_forces, model_info={"inertia_ratio": 0.0})
+    return PymunkModel(sample, sample_forces, derive, model_info={"inertia_ratio": 0.0})
 
 
 # --- textbook: θ̈ = −(g/l) sin θ -------------------------------------------------------

@@ -131,7 +131,7 @@ def build_mujoco(params: RotatingParabolaParams, options) -> MujocoModel:
         x, z = states[:, 2], states[:, 3]
         values[:, X], values[:, Z] = x, z
         values[:, X_DOT], values[:, Z_DOT] = states[:, 5], states[:, 6]
-        values[:, OFF_CURVE] = z - lam * x * x  # as read_state, bit for bit
+        values[:, OFF_CURVE] = z - lam * x * x
         values[:, RATE] = states[:, 4]
 
     return MujocoModel(

@@ -162,26 +162,9 @@ def energy_of(params: SphericalParams, theta, theta_dot, phi_dot, inertia_ratio:
     return 0.5 * m * l * l * (1 + inertia_ratio) * spin2 - m * params.g * l * np.cos(theta)
 
 
-def _polar(position, velocity, previous_phi: float, row) -> float:
-    """θ, θ̇, φ (unwrapped against ``previous_phi``), φ̇ of the bob into ``row``; returns φ.
-
-    Scalar math only, one row at a time, so that the step loop and the rollout reader
-    (which both call it) agree to the bit.
-    """
-    x, y, z = position[0], position[1], position[2]
-    vx, vy, vz = velocity[0], velocity[1], velocity[2]
-    rho2 = x * x + y * y
-    rho = math.sqrt(rho2)
-    phi = measure.unwrapped(previous_phi, math.atan2(y, x))
-    row[THETA] = math.atan2(rho, -z)
-    row[THETA_DOT] = (rho * vz - z * (x * vx + y * vy) / rho) / (rho2 + z * z)
-    row[PHI] = phi
-    row[PHI_DOT] = (x * vy - y * vx) / rho2
-    return phi
-
-
 def _polar_block(position, velocity, previous_phi: float, values) -> float:
-    """As :func:`_polar` for arrays of samples (n, 3), bit for bit; returns the last φ.
+    """θ, θ̇, φ (unwrapped from ``previous_phi``), φ̇ of the bob into ``values`` from its
+    positions and velocities (n, 3); returns the last φ.
 
     φ's unwrap is a recurrence, so it (and the atan2s, whose vectorised numpy versions may
     differ from math's in the last bit) runs sample by sample; the rest is vectorised.
@@ -305,17 +288,24 @@ def build_bullet(p, client, params: SphericalParams, options) -> BulletModel:
     )
     phi = {"previous": initial_state(params)[2]}
 
-    def read_state(row):
-        link = p.getLinkState(
+    def sample():
+        return p.getLinkState(
             body, 0, computeLinkVelocity=1, computeForwardKinematics=1, physicsClientId=client
         )
-        phi["previous"] = _polar(link[0], link[6], phi["previous"], row)  # centre of mass
 
-    def read_forces(row, dt):
+    def sample_forces():
+        return p.getJointStateMultiDof(body, 0, physicsClientId=client)
+
+    def derive(samples, force_samples, dt, values):
+        position = np.array([link[0] for link in samples]).reshape(-1, 3)  # centre of mass
+        velocity = np.array([link[6] for link in samples]).reshape(-1, 3)
+        phi["previous"] = _polar_block(position, velocity, phi["previous"], values)
         # The joint reaction in the link frame, which turns with the rod: +z is bob → pivot.
-        row[TENSION] = p.getJointStateMultiDof(body, 0, physicsClientId=client)[2][2]
+        values[:, TENSION] = [joint[2][2] for joint in force_samples]
 
-    return BulletModel(read_state, read_forces, model_info={"inertia_ratio": inertia / (m * l * l)})
+    return BulletModel(
+        sample, sample_forces, derive, model_info={"inertia_ratio": inertia / (m * l * l)}
+    )
 
 
 # --- textbook: the ODE in (θ, φ) --------------------------------------------------------

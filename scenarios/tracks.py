@@ -488,20 +488,29 @@ def build_bullet_ball(p, client: int, release: Release, options: Mapping[str, An
                 physicsClientId=client,
             )
 
-    def read_state(row):
+    def sample():
         if link == 1:
-            row[X], row[X_DOT] = p.getJointState(ball, 0, physicsClientId=client)[:2]
-            row[Z], row[Z_DOT] = p.getJointState(ball, 1, physicsClientId=client)[:2]
-            return
-        (x, _, z), _ = p.getBasePositionAndOrientation(ball, physicsClientId=client)
-        (vx, _, vz), _ = p.getBaseVelocity(ball, physicsClientId=client)
-        row[X], row[Z], row[X_DOT], row[Z_DOT] = x, z, vx, vz
+            return (
+                p.getJointState(ball, 0, physicsClientId=client),
+                p.getJointState(ball, 1, physicsClientId=client),
+            )
+        pose = p.getBasePositionAndOrientation(ball, physicsClientId=client)
+        return pose[0], p.getBaseVelocity(ball, physicsClientId=client)[0]
 
-    def read_forces(row, dt):
-        points = p.getContactPoints(bodyA=ball, linkIndexA=link, physicsClientId=client)
-        row[CONTACT_FORCE] = normal_force(points)
+    def sample_forces():
+        return p.getContactPoints(bodyA=ball, linkIndexA=link, physicsClientId=client)
 
-    return BulletModel(read_state, read_forces, model_info=_track_info(track))
+    def derive(samples, force_samples, dt, values):
+        if link == 1:
+            x, x_dot = np.array([joint_x[:2] for joint_x, _ in samples]).reshape(-1, 2).T
+            z, z_dot = np.array([joint_z[:2] for _, joint_z in samples]).reshape(-1, 2).T
+        else:
+            x, _, z = np.array([position for position, _ in samples]).reshape(-1, 3).T
+            x_dot, _, z_dot = np.array([velocity for _, velocity in samples]).reshape(-1, 3).T
+        values[:, X], values[:, Z], values[:, X_DOT], values[:, Z_DOT] = x, z, x_dot, z_dot
+        values[:, CONTACT_FORCE] = [normal_force(points) for points in force_samples]
+
+    return BulletModel(sample, sample_forces, derive, model_info=_track_info(track))
 
 
 def build_pymunk_ball(pymunk, space, release: Release, options: Mapping[str, Any]):
@@ -522,18 +531,27 @@ def build_pymunk_ball(pymunk, space, release: Release, options: Mapping[str, Any
     circle.elasticity = ball_elasticity
     space.add(body, circle)
 
-    def read_state(row):
-        row[X], row[Z] = body.position
-        row[X_DOT], row[Z_DOT] = body.velocity
+    def sample():
+        return body.position, body.velocity
 
-    def read_forces(row, dt):
+    def sample_forces():
         impulses = []
         body.each_arbiter(lambda arbiter: impulses.append(arbiter.total_impulse))
-        total_x = sum(impulse.x for impulse in impulses)
-        total_y = sum(impulse.y for impulse in impulses)
-        row[CONTACT_FORCE] = math.hypot(total_x, total_y) / dt
+        return impulses
 
-    return PymunkModel(read_state, read_forces, model_info=_track_info(track))
+    def derive(samples, force_samples, dt, values):
+        values[:, [X, Z]] = np.array([position for position, _ in samples]).reshape(-1, 2)
+        values[:, [X_DOT, Z_DOT]] = np.array([velocity for _, velocity in samples]).reshape(-1, 2)
+        # The summed impulse's size, as math.hypot gives it (np.hypot may differ in the
+        # last bit), per sample: one call per step, over the few pieces touched.
+        hypot = math.hypot
+        sizes = [
+            hypot(sum(j.x for j in impulses), sum(j.y for j in impulses))
+            for impulses in force_samples
+        ]
+        values[:, CONTACT_FORCE] = np.array(sizes) / dt
+
+    return PymunkModel(sample, sample_forces, derive, model_info=_track_info(track))
 
 
 def smooth_ode(q0: float, acceleration, position_velocity) -> SecondOrderODE:
