@@ -313,7 +313,7 @@ def main(*, quick: bool, out=print) -> None:
             f"{scenario:<18} {engine:<9} {cost.harness_us:>10.2f} {cost.bare_us:>8.2f} "
             f"{cost.ratio:>6.3f} {cost.whole_ratio:>10.3f} {cost.compare_ms:>10.2f}"
         )
-    sweep_specs = [pair_spec(s, e, 20 if quick else 2000) for s, e in pairs]
+    sweep_specs = [pair_spec(s, e, 20 if quick else 10_000) for s, e in pairs]
     walls = sweep_wall_times(sweep_specs)
     out(f"\n# sweep: {len(sweep_specs)} runs (every pair above), local workers")
     out(f"{'workers':>7} {'wall s':>8} {'speed-up':>8}")
