@@ -31,6 +31,7 @@ without the harness.
 
 from __future__ import annotations
 
+import math
 import statistics
 import tempfile
 import time
@@ -167,6 +168,10 @@ def step_cost(spec: RunSpec, repeats: int) -> StepCost:
         started = time.perf_counter()
         record = execute(spec)
         whole.append(time.perf_counter() - started)
+        if record.status != OK:  # it stopped early: its time per step would mean nothing
+            raise RuntimeError(
+                f"{spec.scenario} in {spec.engine}: {record.status} {record.message}"
+            )
         harness.append(record.wall_time)
         started = time.perf_counter()
         bare_loop(spec)
@@ -197,8 +202,13 @@ def default_pairs() -> list[tuple[str, str]]:
 
 
 def pair_spec(scenario: str, engine: str, n_steps: int) -> RunSpec:
-    """``n_steps`` of ``scenario`` at its report's dt (stiff contact needs its small dt)."""
-    dt = SCENARIOS[scenario].report_plan(quick=True).dt
+    """``n_steps`` of ``scenario`` at its report's dt (stiff contact needs its small dt), or
+    fewer: at most half the scenario's default duration, within which every engine's run
+    ends ok (symplectic Euler's spherical pendulum at dt = 5 ms blows up at 13.6 s of the
+    20 s; a run that diverges stops early and its time per step would mean nothing)."""
+    chosen = SCENARIOS[scenario]
+    dt = chosen.report_plan(quick=True).dt
+    n_steps = min(n_steps, math.floor(0.5 * chosen.default_duration / dt))
     return make_spec(scenario, engine, dt=dt, duration=n_steps * dt)
 
 
@@ -302,15 +312,19 @@ def main(*, quick: bool, out=print) -> None:
     """Measure and print every table of ``mechval bench`` (module docstring)."""
     n_steps, repeats = (200, 1) if quick else (2000, 5)
     pairs = default_pairs()
-    out(f"# per step: {n_steps + 1} rows per run, medians of {repeats} alternate repetitions")
     out(
-        f"{'scenario':<18} {'engine':<9} {'harness us':>10} {'bare us':>8} {'ratio':>6} "
-        f"{'whole/bare':>10} {'compare ms':>10}"
+        f"# per step: up to {n_steps + 1} rows per run (at most half the scenario's default "
+        f"duration), medians of {repeats} alternate repetitions"
+    )
+    out(
+        f"{'scenario':<18} {'engine':<9} {'steps':>6} {'harness us':>10} {'bare us':>8} "
+        f"{'ratio':>6} {'whole/bare':>10} {'compare ms':>10}"
     )
     for scenario, engine in pairs:
         cost = step_cost(pair_spec(scenario, engine, n_steps), repeats)
         out(
-            f"{scenario:<18} {engine:<9} {cost.harness_us:>10.2f} {cost.bare_us:>8.2f} "
+            f"{scenario:<18} {engine:<9} {cost.steps:>6} {cost.harness_us:>10.2f} "
+            f"{cost.bare_us:>8.2f} "
             f"{cost.ratio:>6.3f} {cost.whole_ratio:>10.3f} {cost.compare_ms:>10.2f}"
         )
     sweep_specs = [pair_spec(s, e, 20 if quick else 10_000) for s, e in pairs]
