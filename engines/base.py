@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import importlib
 import importlib.metadata
+import itertools
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -48,6 +49,15 @@ class SimulationDiverged(RuntimeError):
         super().__init__(message)
         self.row = row
         """Row of the block whose step blew up: the rows before it are filled and valid."""
+
+
+def stacked(rows, width: int) -> np.ndarray:
+    """An (n, width) float array of n rows of ``width`` numbers each (pybullet's tuples,
+    pymunk's Vec2d), for a scenario's derive: the values copied as they are, without
+    numpy's probing of each row as a sequence (np.array on such a list is 3 to 8 times
+    slower, a few µs per step of a Bullet or pymunk run)."""
+    flat = np.fromiter(itertools.chain.from_iterable(rows), float, count=len(rows) * width)
+    return flat.reshape(-1, width)
 
 
 def no_forces() -> None:

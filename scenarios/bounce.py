@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mechval.analytic import contact as exact
+from mechval.engines.base import stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force, set_inertia
 from mechval.engines.contact import mujoco_condim, mujoco_restitution_solref, product_pair
 from mechval.engines.contact import mujoco_contact_frequency as contact_frequency
@@ -206,11 +207,11 @@ def build_bullet(p, client, params: BounceParams, options) -> BulletModel:
 
     def derive(samples, force_samples, dt, values):
         if link == 1:
-            x, vx = np.array([joint_x[:2] for joint_x, _ in samples]).reshape(-1, 2).T
-            z, vz = np.array([joint_z[:2] for _, joint_z in samples]).reshape(-1, 2).T
+            x, vx = stacked([joint_x[:2] for joint_x, _ in samples], 2).T
+            z, vz = stacked([joint_z[:2] for _, joint_z in samples], 2).T
         else:
-            x, _, z = np.array([position for position, _ in samples]).reshape(-1, 3).T
-            vx, _, vz = np.array([velocity for _, velocity in samples]).reshape(-1, 3).T
+            x, _, z = stacked([position for position, _ in samples], 3).T
+            vx, _, vz = stacked([velocity for _, velocity in samples], 3).T
         values[:, X], values[:, HEIGHT], values[:, VX], values[:, VZ] = x, z - r, vx, vz
         values[:, NORMAL_FORCE] = [normal_force(points) for points in force_samples]
 
@@ -247,8 +248,8 @@ def build_pymunk(pymunk, space, params: BounceParams, options) -> PymunkModel:
         return impulses
 
     def derive(samples, force_samples, dt, values):
-        x, y = np.array([position for position, _ in samples]).reshape(-1, 2).T
-        vx, vy = np.array([velocity for _, velocity in samples]).reshape(-1, 2).T
+        x, y = stacked([position for position, _ in samples], 2).T
+        vx, vy = stacked([velocity for _, velocity in samples], 2).T
         values[:, X], values[:, HEIGHT], values[:, VX], values[:, VZ] = x, y - r, vx, vy
         pushed = np.array([sum(abs(j) for j in impulses) for impulses in force_samples])
         values[:, NORMAL_FORCE] = pushed / dt

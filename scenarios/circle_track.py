@@ -59,7 +59,7 @@ def _ode(params: CircleTrackParams) -> SecondOrderODE:
     rho, stiffness = params.radius, params.g / params.radius
 
     def position_velocity(theta, theta_dot):
-        # As _point, element-wise (numpy's sin and cos may differ from math's in the last bit).
+        # As _point, element-wise (numpy's sin and cos gave math's bits on every sample compared).
         sin, cos = np.sin(theta), np.cos(theta)
         x, z = rho * sin, rho * (1.0 - cos)
         return x, z, rho * theta_dot * cos, rho * theta_dot * sin

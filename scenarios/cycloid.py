@@ -55,8 +55,9 @@ def _ode(params: CycloidParams) -> SecondOrderODE:
     r, stiffness = params.radius, params.g / (4.0 * params.radius)
 
     def position_velocity(s, s_dot):
-        # As _point, element-wise (numpy's sin and cos may differ from math's in the last bit).
-        psi = 2.0 * np.arcsin(s / (4.0 * r))
+        # As _point, element-wise: numpy's sin and cos give math's bits here, its arcsin
+        # not always (a last-bit difference in 8% of arguments), so math.asin per sample.
+        psi = 2.0 * np.array(list(map(math.asin, (s / (4.0 * r)).tolist())))
         x, z = r * (psi + np.sin(psi)), r * (1.0 - np.cos(psi))
         return x, z, s_dot * np.cos(psi / 2), s_dot * np.sin(psi / 2)
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from mechval.analytic import friction as exact
 from mechval.engines import contact
+from mechval.engines.base import stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force
 from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
@@ -213,8 +214,8 @@ def block_bullet(p, client, block: Block, options) -> BulletModel:
                 .T
             )
         else:
-            x, y, z = np.array([position for position, _ in samples]).reshape(-1, 3).T
-            vx, vy, _ = np.array([velocity for _, velocity in samples]).reshape(-1, 3).T
+            x, y, z = stacked([position for position, _ in samples], 3).T
+            vx, vy, _ = stacked([velocity for _, velocity in samples], 3).T
             lift = z - hz
         for name, value in (("x", x), ("y", y), ("vx", vx), ("vy", vy), ("lift", lift)):
             if name in columns:
@@ -257,7 +258,7 @@ def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
         return impulses
 
     def derive(samples, force_samples, dt, values):
-        x, y = np.array([position for position, _ in samples]).reshape(-1, 2).T
+        x, y = stacked([position for position, _ in samples], 2).T
         vx = np.array([vx for _, vx in samples])
         for name, value in (("x", x), ("vx", vx), ("lift", y - hz)):
             if name in columns:

@@ -27,6 +27,7 @@ from scipy import interpolate
 
 from mechval.analytic import friction as exact
 from mechval.engines import contact
+from mechval.engines.base import stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.pymunk_engine import PymunkModel
@@ -142,15 +143,11 @@ class _Polar:
         self.theta = 0.0
 
     def write_block(self, values, x, z, vx, vz) -> None:
-        """Fill θ, θ̇, v², r of ``values`` from arrays of samples. θ's unwrap is a recurrence,
-        so it (with math.atan2, whose numpy version may differ in the last bit) runs sample by
-        sample, continuing from the last call's θ; the rest is vectorised."""
-        theta, unwrapped, atan2 = self.theta, measure.unwrapped, math.atan2
-        thetas = []
-        for xk, zk in zip(x.tolist(), z.tolist(), strict=True):
-            theta = unwrapped(theta, atan2(xk, -zk))
-            thetas.append(theta)
-        self.theta = theta
+        """Fill θ, θ̇, v², r of ``values`` from arrays of samples, θ continuing from the last
+        call's. θ comes from math.atan2 (numpy's may differ in the last bit) and its unwrap
+        is a recurrence: both per sample; the rest is vectorised."""
+        thetas = measure.unwrapped_series(self.theta, map(math.atan2, x.tolist(), (-z).tolist()))
+        self.theta = thetas[-1] if thetas else self.theta
         r2 = x * x + z * z
         values[:, THETA] = thetas
         values[:, THETA_DOT] = (x * vz - z * vx) / r2
@@ -296,11 +293,7 @@ def build_bullet(p, client, params: LoopParams, options) -> BulletModel:
         return p.getContactPoints(bodyA=body, linkIndexA=1, physicsClientId=client)
 
     def derive(samples, force_samples, dt, values):
-        x, vx, dz, vz = (
-            np.array([(*joint_x[:2], *joint_z[:2]) for joint_x, joint_z in samples])
-            .reshape(-1, 4)
-            .T
-        )
+        x, vx, dz, vz = stacked([(*jx[:2], *jz[:2]) for jx, jz in samples], 4).T
         polar.write_block(values, x, dz - R, vx, vz)
         values[:, NORMAL_FORCE] = [normal_force(points) for points in force_samples]
 
@@ -341,8 +334,8 @@ def build_pymunk(pymunk, space, params: LoopParams, options) -> PymunkModel:
         return impulses
 
     def derive(samples, force_samples, dt, values):
-        x, z = np.array([position for position, _ in samples]).reshape(-1, 2).T
-        vx, vz = np.array([velocity for _, velocity in samples]).reshape(-1, 2).T
+        x, z = stacked([position for position, _ in samples], 2).T
+        vx, vz = stacked([velocity for _, velocity in samples], 2).T
         polar.write_block(values, x, z, vx, vz)
         pushed = np.array([sum(abs(j) for j in impulses) for impulses in force_samples])
         values[:, NORMAL_FORCE] = pushed / dt
@@ -368,7 +361,8 @@ def build_textbook(params: LoopParams, options) -> SecondOrderODE:
     def write_channels(q, v, values):
         values[:, THETA] = q[:, 0]
         values[:, THETA_DOT] = v[:, 0]
-        values[:, SPEED_SQUARED] = (R * v[:, 0]) ** 2
+        # Squared as Python's float ** 2 (libm's pow: numpy's square differs in the last bit).
+        values[:, SPEED_SQUARED] = [speed**2 for speed in (R * v[:, 0]).tolist()]
         values[:, RADIUS] = math.nan
         values[:, NORMAL_FORCE] = math.nan
 

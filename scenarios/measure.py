@@ -60,6 +60,18 @@ def unwrapped(previous: float, angle: float) -> float:
     return previous + (angle - previous + math.pi) % (2 * math.pi) - math.pi
 
 
+def unwrapped_series(previous: float, angles) -> list[float]:
+    """:func:`unwrapped` along a sequence of angles, each kept within π of the one before
+    (the first within π of ``previous``), with its arithmetic bit for bit. A recurrence:
+    no vectorised form gives the same bits, so a plain loop (a third of a µs per angle)."""
+    pi, tau = math.pi, 2 * math.pi
+    series = []
+    for angle in angles:
+        previous = previous + (angle - previous + pi) % tau - pi
+        series.append(previous)
+    return series
+
+
 def wrapped_angle_error(measured, reference):
     """|measured − reference| wrapped to [0, π] (element-wise)."""
     return np.abs((np.asarray(measured) - reference + np.pi) % (2 * np.pi) - np.pi)

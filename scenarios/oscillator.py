@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mechval.analytic import oscillator as exact
-from mechval.engines.base import no_forces
+from mechval.engines.base import no_forces, stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
 from mechval.engines.contact import (
     bullet_spring_damper_force,
@@ -216,7 +216,7 @@ def build_bullet(p, client, params: OscillatorParams, options) -> BulletModel:
         return x, v
 
     def derive(samples, force_samples, dt, values):
-        values[:, [X, V]] = np.array(samples).reshape(-1, 2)
+        values[:, [X, V]] = stacked(samples, 2)
 
     # No constraint or contact force to read.
     return BulletModel(sample_and_apply_force, no_forces, derive)
@@ -254,7 +254,7 @@ def build_pymunk(pymunk, space, params: OscillatorParams, options) -> PymunkMode
         return x, v
 
     def derive(samples, force_samples, dt, values):
-        values[:, [X, V]] = np.array(samples).reshape(-1, 2)
+        values[:, [X, V]] = stacked(samples, 2)
 
     return PymunkModel(sample_and_apply_force, no_forces, derive)
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mechval.analytic import pendulum as exact
+from mechval.engines.base import stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.pymunk_engine import PymunkModel, signed_force
@@ -176,7 +177,7 @@ def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
     def derive(samples, force_samples, dt, values):
         values[:, THETA] = [joint[0] for joint, _ in samples]
         values[:, THETA_DOT] = [joint[1] for joint, _ in samples]
-        x, y, z = np.array([link[0] for _, link in samples]).reshape(-1, 3).T
+        x, y, z = stacked([link[0] for _, link in samples], 3).T
         values[:, ROD_LENGTH] = np.sqrt(x * x + y * y + z * z)
         # Joint reaction in the link frame, which turns with the rod: +z is bob → pivot.
         values[:, TENSION] = [joint[2][2] for joint in force_samples]
@@ -228,11 +229,13 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
         return p.getBaseVelocity(bob, physicsClientId=client)[0]
 
     def derive(samples, force_samples, dt, values):
-        x, y, z = np.array([position for position, _ in samples]).reshape(-1, 3).T
-        vx, vy, vz = np.array([velocity[0] for _, velocity in samples]).reshape(-1, 3).T
-        wx, wy, wz = np.array([velocity[1] for _, velocity in samples]).reshape(-1, 3).T
+        x, y, z = stacked([position for position, _ in samples], 3).T
+        vx, vy, vz = stacked([velocity[0] for _, velocity in samples], 3).T
+        wx, wy, wz = stacked([velocity[1] for _, velocity in samples], 3).T
         r2 = x * x + z * z
-        last["theta"] = _unwrap_atan2(last["theta"], x, -z, values[:, THETA])
+        theta = measure.unwrapped_series(last["theta"], map(math.atan2, x.tolist(), (-z).tolist()))
+        values[:, THETA] = theta
+        last["theta"] = theta[-1]
         r = np.sqrt(r2 + y * y)
         values[:, THETA_DOT] = (-z * vx + x * vz) / r2
         values[:, ROD_LENGTH] = r
@@ -242,11 +245,11 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
         values[:, ENERGY] = 0.5 * m * speed2 + 0.5 * inertia * spin2 + m * g * z
         # Constraint force on the bob, world frame; tension is its part towards the pivot.
         if maximal:
-            after = np.array(force_samples).reshape(-1, 3)
+            after = stacked(force_samples, 3)
             fx = m * (after[:, 0] - vx) / dt
             fz = m * ((after[:, 2] - vz) / dt + g)
         else:
-            fx, _, fz = np.array(force_samples).reshape(-1, 3).T
+            fx, _, fz = stacked(force_samples, 3).T
         values[:, TENSION] = -(fx * x + fz * z) / r
 
     return BulletModel(
@@ -255,21 +258,6 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
         derive,
         model_info={"inertia_ratio": BULLET_MAXIMAL_INERTIA_RATIO},
     )
-
-
-def _unwrap_atan2(previous: float, y, x, out) -> float:
-    """``out`` = atan2(y, x) unwrapped sample to sample from ``previous``; the last angle.
-
-    The unwrap is a recurrence, so it (with math.atan2, whose numpy version may differ in
-    the last bit) runs sample by sample: the only Python per sample in these readers.
-    """
-    angle, unwrapped, atan2 = previous, measure.unwrapped, math.atan2
-    angles = []
-    for yk, xk in zip(y.tolist(), x.tolist(), strict=True):
-        angle = unwrapped(angle, atan2(yk, xk))
-        angles.append(angle)
-    out[:] = angles
-    return angle
 
 
 # --- pymunk: a pin joint from the static body to the bob's centre ------------------
@@ -293,11 +281,13 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
         return joint.impulse, bob.velocity
 
     def derive(samples, force_samples, dt, values):
-        x, y = np.array([position for position, _, _ in samples]).reshape(-1, 2).T
-        vx, vy = np.array([velocity for _, velocity, _ in samples]).reshape(-1, 2).T
+        x, y = stacked([position for position, _, _ in samples], 2).T
+        vx, vy = stacked([velocity for _, velocity, _ in samples], 2).T
         spin = np.array([spin for _, _, spin in samples])
         r2 = x * x + y * y
-        last["theta"] = _unwrap_atan2(last["theta"], x, -y, values[:, THETA])
+        theta = measure.unwrapped_series(last["theta"], map(math.atan2, x.tolist(), (-y).tolist()))
+        values[:, THETA] = theta
+        last["theta"] = theta[-1]
         values[:, THETA_DOT] = (-y * vx + x * vy) / r2
         values[:, ROD_LENGTH] = np.sqrt(r2)
         energy = 0.5 * m * (vx * vx + vy * vy) + 0.5 * bob.moment * spin * spin + m * g * y
@@ -305,7 +295,7 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
         # pymunk's impulse is unsigned; the velocity change it caused, less gravity's,
         # points towards the pivot under tension and away from it under compression.
         impulse = [impulse for impulse, _ in force_samples]
-        vx_after, vy_after = np.array([v for _, v in force_samples]).reshape(-1, 2).T
+        vx_after, vy_after = stacked([v for _, v in force_samples], 2).T
         outward = (vx_after - vx) * x + (vy_after - vy + g * dt) * y
         values[:, TENSION] = signed_force(impulse, dt, -outward)
 

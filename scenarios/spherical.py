@@ -32,6 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mechval.analytic import sphere as exact
+from mechval.engines.base import stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.textbook import METHODS, SecondOrderODE
@@ -173,17 +174,12 @@ def _polar_block(position, velocity, previous_phi: float, values) -> float:
     vx, vy, vz = velocity[:, 0], velocity[:, 1], velocity[:, 2]
     rho2 = x * x + y * y
     rho = np.sqrt(rho2)
-    phi, unwrapped, atan2 = previous_phi, measure.unwrapped, math.atan2
-    phis, thetas = [], []
-    for xk, yk, zk, rhok in zip(x.tolist(), y.tolist(), z.tolist(), rho.tolist(), strict=True):
-        phi = unwrapped(phi, atan2(yk, xk))
-        phis.append(phi)
-        thetas.append(atan2(rhok, -zk))
-    values[:, THETA] = thetas
+    phis = measure.unwrapped_series(previous_phi, map(math.atan2, y.tolist(), x.tolist()))
+    values[:, THETA] = list(map(math.atan2, rho.tolist(), (-z).tolist()))
     values[:, THETA_DOT] = (rho * vz - z * (x * vx + y * vy) / rho) / (rho2 + z * z)
     values[:, PHI] = phis
     values[:, PHI_DOT] = (x * vy - y * vx) / rho2
-    return phi
+    return phis[-1] if phis else previous_phi
 
 
 def _start_rotation(params: SphericalParams) -> tuple[float, float, list[float]]:
@@ -297,8 +293,8 @@ def build_bullet(p, client, params: SphericalParams, options) -> BulletModel:
         return p.getJointStateMultiDof(body, 0, physicsClientId=client)
 
     def derive(samples, force_samples, dt, values):
-        position = np.array([link[0] for link in samples]).reshape(-1, 3)  # centre of mass
-        velocity = np.array([link[6] for link in samples]).reshape(-1, 3)
+        position = stacked([link[0] for link in samples], 3)  # centre of mass
+        velocity = stacked([link[6] for link in samples], 3)
         phi["previous"] = _polar_block(position, velocity, phi["previous"], values)
         # The joint reaction in the link frame, which turns with the rod: +z is bob → pivot.
         values[:, TENSION] = [joint[2][2] for joint in force_samples]

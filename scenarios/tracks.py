@@ -47,6 +47,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mechval.engines import contact
+from mechval.engines.base import stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force, set_inertia
 from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
@@ -502,11 +503,11 @@ def build_bullet_ball(p, client: int, release: Release, options: Mapping[str, An
 
     def derive(samples, force_samples, dt, values):
         if link == 1:
-            x, x_dot = np.array([joint_x[:2] for joint_x, _ in samples]).reshape(-1, 2).T
-            z, z_dot = np.array([joint_z[:2] for _, joint_z in samples]).reshape(-1, 2).T
+            x, x_dot = stacked([joint_x[:2] for joint_x, _ in samples], 2).T
+            z, z_dot = stacked([joint_z[:2] for _, joint_z in samples], 2).T
         else:
-            x, _, z = np.array([position for position, _ in samples]).reshape(-1, 3).T
-            x_dot, _, z_dot = np.array([velocity for _, velocity in samples]).reshape(-1, 3).T
+            x, _, z = stacked([position for position, _ in samples], 3).T
+            x_dot, _, z_dot = stacked([velocity for _, velocity in samples], 3).T
         values[:, X], values[:, Z], values[:, X_DOT], values[:, Z_DOT] = x, z, x_dot, z_dot
         values[:, CONTACT_FORCE] = [normal_force(points) for points in force_samples]
 
@@ -540,8 +541,8 @@ def build_pymunk_ball(pymunk, space, release: Release, options: Mapping[str, Any
         return impulses
 
     def derive(samples, force_samples, dt, values):
-        values[:, [X, Z]] = np.array([position for position, _ in samples]).reshape(-1, 2)
-        values[:, [X_DOT, Z_DOT]] = np.array([velocity for _, velocity in samples]).reshape(-1, 2)
+        values[:, [X, Z]] = stacked([position for position, _ in samples], 2)
+        values[:, [X_DOT, Z_DOT]] = stacked([velocity for _, velocity in samples], 2)
         # The summed impulse's size, as math.hypot gives it (np.hypot may differ in the
         # last bit), per sample: one call per step, over the few pieces touched.
         hypot = math.hypot
