@@ -512,3 +512,11 @@ def test_mujoco_contact_frequency_is_the_built_contacts(restitution, stiffness):
     assert math.sqrt(impedance * k_built) == pytest.approx(
         contact.mujoco_contact_frequency(solref), rel=1e-9
     )
+
+
+def test_stacked_copies_engine_rows_exactly():
+    from mechval.engines.base import stacked
+
+    rows = [pymunk.Vec2d(0.1, -2.5), (3.0, 1e-300), pymunk.Vec2d(math.pi, 7.0)]
+    np.testing.assert_array_equal(stacked(rows, 2), np.array([tuple(r) for r in rows]))
+    assert stacked([], 3).shape == (0, 3)

@@ -143,3 +143,15 @@ def test_unwrapped_keeps_an_angle_continuous_through_its_turns():
     for angle in np.arctan2(np.sin(angles[1:]), np.cos(angles[1:])):
         continuous.append(measure.unwrapped(continuous[-1], angle))
     assert_allclose(continuous, angles, rtol=0, atol=1e-12)
+
+
+def test_unwrapped_series_is_unwrapped_step_by_step_bit_for_bit():
+    # The block readers' unwrap must give the bits the per-row readers gave.
+    angles = 0.3 + 0.9 * np.arange(200)
+    wrapped = np.arctan2(np.sin(angles), np.cos(angles)).tolist()
+    step_by_step, previous = [], 0.1
+    for angle in wrapped:
+        previous = measure.unwrapped(previous, angle)
+        step_by_step.append(previous)
+    assert measure.unwrapped_series(0.1, wrapped) == step_by_step
+    assert measure.unwrapped_series(0.1, []) == []
