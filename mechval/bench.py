@@ -3,11 +3,14 @@
 Per step. For each (scenario, engine) the harness (:func:`mechval.runner.execute`) is
 timed against a bare loop of the same engine, alternately, medians of ``repeats``:
 
-- harness: build (through the engine's adapter), the step loop in blocks of
-  CHECK_EVERY rows with the recording into preallocated arrays, the channels derived
-  after each block, the divergence checks; this is ``RunRecord.wall_time``. The
-  comparison with the exact solution is a fixed cost per run, printed apart
-  (``compare ms``), and the whole ``execute`` per step as well (``whole/bare``).
+- harness: the whole :func:`~mechval.runner.execute` less its comparison with the
+  exact solution: input checks, build (through the engine's adapter), the step loop in
+  blocks of CHECK_EVERY rows with the recording into preallocated arrays, the channels
+  derived after each block, the divergence checks. Its cost per step is the slope
+  between a run and its first half (what a run costs once drops out, and shows in the
+  10/100/1000 runs instead); the comparison, a fixed cost per run, is printed apart
+  (``compare ms``), and the whole ``execute`` of the full run over the whole bare loop
+  as well (``whole/bare``). Times are CPU time of this process (:func:`step_cost`).
 - bare loop: the same adapter's build, then a plain Python loop of the engine's step
   and the same raw reads: MuJoCo ``mj_getState`` (full physics) into a preallocated
   array + ``mj_step`` + a copy of ``sensordata`` (and ``data.ctrl`` where the model has
@@ -57,13 +60,15 @@ class StepCost:
     steps: int
     """Rows of each run (n_steps + 1)."""
     harness_us: float
-    """Median µs per step of the harness: build, stepping, recording, divergence checks."""
+    """µs per step of the harness (slope): stepping, recording, channels, divergence checks."""
     bare_us: float
-    """Median µs per step of the bare loop: build, stepping, the same reads."""
+    """µs per step of the bare loop (slope): stepping and the same reads."""
     whole_us: float
-    """Median µs per step of the whole execute (the comparison with the reference too)."""
+    """µs per row of the whole execute of the full run (build and comparison included)."""
+    whole_bare_us: float
+    """µs per row of the bare loop of the full run (its build included)."""
     compare_ms: float
-    """Median ms per run of everything execute does beyond wall_time (mostly the compare)."""
+    """Median ms per run of the comparison with the reference (a fixed cost per run)."""
 
     @property
     def ratio(self) -> float:
@@ -72,8 +77,8 @@ class StepCost:
 
     @property
     def whole_ratio(self) -> float:
-        """Whole execute over bare loop, per step."""
-        return self.whole_us / self.bare_us
+        """Whole execute over the whole bare loop, of the full run."""
+        return self.whole_us / self.whole_bare_us
 
 
 def bare_loop(spec: RunSpec) -> np.ndarray:
@@ -162,29 +167,61 @@ def check_bare_equals_harness(spec: RunSpec) -> None:
 
 
 def step_cost(spec: RunSpec, repeats: int) -> StepCost:
-    """Harness and bare loop of ``spec``, timed alternately ``repeats`` times; medians."""
-    harness, whole, bare = [], [], []
+    """Harness and bare loop of ``spec`` and of its first half, timed alternately
+    ``repeats`` times; per step is the slope between the two lengths (medians).
+
+    The slope leaves out what a run costs once (input checks, build, allocation): that is
+    the 10/100/1000-runs table's. Timed in this process's CPU time
+    (``time.process_time``), not wall time: on a machine shared with other work, wall
+    time adds whatever the scheduler gave to others (medians of wall time varied by ±20%
+    between runs here; CPU time does not count the waits). The harness's time is the
+    whole ``execute`` less its comparison with the reference, timed by repeating that
+    comparison on the run's trajectory.
+    """
+    scenario = SCENARIOS[spec.scenario]
+    params = scenario.make_params(spec.params)
+    half = make_spec(
+        spec.scenario,
+        spec.engine,
+        dt=spec.dt,
+        duration=(spec.n_steps // 2) * spec.dt,
+        params=spec.params,
+        options=spec.options,
+    )
+    cpu = time.process_time
+    runs = (half, spec)  # RunSpec holds dicts: not hashable, so kept by position
+    samples = [{"harness": [], "whole": [], "bare": [], "compare": []} for _ in runs]
     for _ in range(repeats):
-        started = time.perf_counter()
-        record = execute(spec)
-        whole.append(time.perf_counter() - started)
-        if record.status != OK:  # it stopped early: its time per step would mean nothing
-            raise RuntimeError(
-                f"{spec.scenario} in {spec.engine}: {record.status} {record.message}"
-            )
-        harness.append(record.wall_time)
-        started = time.perf_counter()
-        bare_loop(spec)
-        bare.append(time.perf_counter() - started)
-    steps = spec.n_steps + 1
+        for run, times in zip(runs, samples, strict=True):
+            started = cpu()
+            record = execute(run, keep_trajectory=True)
+            whole = cpu() - started
+            if record.status != OK:  # it stopped early: its time per step would mean nothing
+                raise RuntimeError(f"{run.scenario} in {run.engine}: {record.status}")
+            started = cpu()
+            scenario.compare(params, record.trajectory)
+            compare = cpu() - started
+            started = cpu()
+            bare_loop(run)
+            times["bare"].append(cpu() - started)
+            times["whole"].append(whole)
+            times["compare"].append(compare)
+            times["harness"].append(whole - compare)
+    short, full = ({kind: statistics.median(v) for kind, v in times.items()} for times in samples)
+    extra_steps = spec.n_steps - half.n_steps
+
+    def slope(kind: str) -> float:
+        return 1e6 * (full[kind] - short[kind]) / extra_steps
+
     return StepCost(
         scenario=spec.scenario,
         engine=spec.engine,
-        steps=steps,
-        harness_us=1e6 * statistics.median(harness) / steps,
-        bare_us=1e6 * statistics.median(bare) / steps,
-        whole_us=1e6 * statistics.median(whole) / steps,
-        compare_ms=1e3 * statistics.median(w - h for w, h in zip(whole, harness, strict=True)),
+        steps=spec.n_steps + 1,
+        harness_us=slope("harness"),
+        bare_us=slope("bare"),
+        whole_us=1e6 * full["whole"] / (spec.n_steps + 1),
+        whole_bare_us=1e6 * full["bare"] / (spec.n_steps + 1),
+        compare_ms=1e3 * full["compare"],
     )
 
 

@@ -41,9 +41,12 @@ WHOLE_STEPS_TOLERANCE = 1e-9
 of dt that make up a run: beyond it dt does not divide the duration and the run is refused
 (rounding it silently would simulate, and store, a duration nobody asked for)."""
 
-CHECK_EVERY = 512
-"""Steps between divergence checks, and rows the engine fills in one call: often enough to
-stop a blow-up before it overflows, rare enough to cost nothing per step."""
+CHECK_EVERY = 2048
+"""Steps between divergence checks, and rows the engine fills in one call. The check finds
+the first bad row of its block whatever the block's size, so the size only sets the cost:
+a check costs ~0.2 ms (numpy calls on the block), 0.1 µs per step at 2048 rows, which is
+~1% of the cheapest engine step (512 rows cost 3 to 7%, measured by ``mechval bench``);
+a run that blows up is stepped at most this many steps past it, its overflow ignored."""
 
 
 @dataclass(frozen=True)
@@ -376,7 +379,9 @@ def _execute_group(
         opened.append(simulation)
         members.append(index)
     records: list[RunRecord | None] = [None] * len(specs)
-    if len(opened) < 2:
+    if len(opened) < 2:  # nothing to share: execute() runs them
+        for simulation in opened:
+            simulation.close()
         return records
     n_rows = specs[0].n_steps + 1
     rolled = rollout_together(opened, n_rows, threads)

@@ -10,7 +10,7 @@ from mechval.runner import OK, _batch_groups, execute, execute_batch, make_spec
 
 pytestmark = pytest.mark.skipif(not ENGINES["mujoco"].available(), reason="needs mujoco")
 
-DT, DURATION = 1e-3, 1.1  # 1101 rows: more than two of the step loop's blocks of 512
+DT, DURATION = 1e-3, 4.2  # 4201 rows: more than two of the step loop's blocks (CHECK_EVERY)
 
 # Per scenario, runs that differ in what a batch may vary: initial state, controls (the
 # oscillator's drive) and parameters that change no array size (stiffness, friction).
