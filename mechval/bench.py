@@ -6,11 +6,10 @@ timed against a bare loop of the same engine, alternately, medians of ``repeats`
 - harness: the whole :func:`~mechval.runner.execute` less its comparison with the
   exact solution: input checks, build (through the engine's adapter), the step loop in
   blocks of CHECK_EVERY rows with the recording into preallocated arrays, the channels
-  derived after each block, the divergence checks. Its cost per step is the slope
-  between a run and its first half (what a run costs once drops out, and shows in the
-  10/100/1000 runs instead); the comparison, a fixed cost per run, is printed apart
-  (``compare ms``), and the whole ``execute`` of the full run over the whole bare loop
-  as well (``whole/bare``). Times are CPU time of this process (:func:`step_cost`).
+  derived after each block, the divergence checks. The comparison, a fixed cost per
+  run, is printed apart (``compare ms``), and the whole ``execute`` per step as well
+  (``whole/bare``). Times are CPU time of this process (:func:`step_cost`), per row of
+  runs of up to 5000 steps (:func:`pair_spec`), the build included on both sides.
 - bare loop: the same adapter's build, then a plain Python loop of the engine's step
   and the same raw reads: MuJoCo ``mj_getState`` (full physics) into a preallocated
   array + ``mj_step`` + a copy of ``sensordata`` (and ``data.ctrl`` where the model has
@@ -60,13 +59,11 @@ class StepCost:
     steps: int
     """Rows of each run (n_steps + 1)."""
     harness_us: float
-    """µs per step of the harness (slope): stepping, recording, channels, divergence checks."""
+    """Median µs per step of the harness: build, stepping, recording, channels, checks."""
     bare_us: float
-    """µs per step of the bare loop (slope): stepping and the same reads."""
+    """Median µs per step of the bare loop: build, stepping, the same reads."""
     whole_us: float
-    """µs per row of the whole execute of the full run (build and comparison included)."""
-    whole_bare_us: float
-    """µs per row of the bare loop of the full run (its build included)."""
+    """Median µs per step of the whole execute (the comparison with the reference too)."""
     compare_ms: float
     """Median ms per run of the comparison with the reference (a fixed cost per run)."""
 
@@ -77,8 +74,8 @@ class StepCost:
 
     @property
     def whole_ratio(self) -> float:
-        """Whole execute over the whole bare loop, of the full run."""
-        return self.whole_us / self.whole_bare_us
+        """Whole execute over bare loop, per step."""
+        return self.whole_us / self.bare_us
 
 
 def bare_loop(spec: RunSpec) -> np.ndarray:
@@ -167,61 +164,41 @@ def check_bare_equals_harness(spec: RunSpec) -> None:
 
 
 def step_cost(spec: RunSpec, repeats: int) -> StepCost:
-    """Harness and bare loop of ``spec`` and of its first half, timed alternately
-    ``repeats`` times; per step is the slope between the two lengths (medians).
+    """Harness and bare loop of ``spec``, timed alternately ``repeats`` times; medians.
 
-    The slope leaves out what a run costs once (input checks, build, allocation): that is
-    the 10/100/1000-runs table's. Timed in this process's CPU time
-    (``time.process_time``), not wall time: on a machine shared with other work, wall
-    time adds whatever the scheduler gave to others (medians of wall time varied by ±20%
-    between runs here; CPU time does not count the waits). The harness's time is the
-    whole ``execute`` less its comparison with the reference, timed by repeating that
-    comparison on the run's trajectory.
+    Timed in this process's CPU time (``time.process_time``), not wall time: on a machine
+    shared with other work, wall time adds whatever the scheduler gave to others (medians
+    of wall time varied by ±20% between runs here; CPU time does not count the waits).
+    The harness's time is the whole ``execute`` less its comparison with the reference,
+    timed by repeating that comparison on the run's trajectory; both sides include the
+    build, so the harness's own fixed costs (input checks, allocation) are in its figure.
     """
     scenario = SCENARIOS[spec.scenario]
     params = scenario.make_params(spec.params)
-    half = make_spec(
-        spec.scenario,
-        spec.engine,
-        dt=spec.dt,
-        duration=(spec.n_steps // 2) * spec.dt,
-        params=spec.params,
-        options=spec.options,
-    )
     cpu = time.process_time
-    runs = (half, spec)  # RunSpec holds dicts: not hashable, so kept by position
-    samples = [{"harness": [], "whole": [], "bare": [], "compare": []} for _ in runs]
+    harness, whole, bare, compare = [], [], [], []
     for _ in range(repeats):
-        for run, times in zip(runs, samples, strict=True):
-            started = cpu()
-            record = execute(run, keep_trajectory=True)
-            whole = cpu() - started
-            if record.status != OK:  # it stopped early: its time per step would mean nothing
-                raise RuntimeError(f"{run.scenario} in {run.engine}: {record.status}")
-            started = cpu()
-            scenario.compare(params, record.trajectory)
-            compare = cpu() - started
-            started = cpu()
-            bare_loop(run)
-            times["bare"].append(cpu() - started)
-            times["whole"].append(whole)
-            times["compare"].append(compare)
-            times["harness"].append(whole - compare)
-    short, full = ({kind: statistics.median(v) for kind, v in times.items()} for times in samples)
-    extra_steps = spec.n_steps - half.n_steps
-
-    def slope(kind: str) -> float:
-        return 1e6 * (full[kind] - short[kind]) / extra_steps
-
+        started = cpu()
+        record = execute(spec, keep_trajectory=True)
+        whole.append(cpu() - started)
+        if record.status != OK:  # it stopped early: its time per step would mean nothing
+            raise RuntimeError(f"{spec.scenario} in {spec.engine}: {record.status}")
+        started = cpu()
+        scenario.compare(params, record.trajectory)
+        compare.append(cpu() - started)
+        harness.append(whole[-1] - compare[-1])
+        started = cpu()
+        bare_loop(spec)
+        bare.append(cpu() - started)
+    steps = spec.n_steps + 1
     return StepCost(
         scenario=spec.scenario,
         engine=spec.engine,
-        steps=spec.n_steps + 1,
-        harness_us=slope("harness"),
-        bare_us=slope("bare"),
-        whole_us=1e6 * full["whole"] / (spec.n_steps + 1),
-        whole_bare_us=1e6 * full["bare"] / (spec.n_steps + 1),
-        compare_ms=1e3 * full["compare"],
+        steps=steps,
+        harness_us=1e6 * statistics.median(harness) / steps,
+        bare_us=1e6 * statistics.median(bare) / steps,
+        whole_us=1e6 * statistics.median(whole) / steps,
+        compare_ms=1e3 * statistics.median(compare),
     )
 
 
@@ -240,13 +217,17 @@ def default_pairs() -> list[tuple[str, str]]:
 
 def pair_spec(scenario: str, engine: str, n_steps: int) -> RunSpec:
     """``n_steps`` of ``scenario`` at its report's dt (stiff contact needs its small dt), or
-    fewer: at most half the scenario's default duration, within which every engine's run
-    ends ok (symplectic Euler's spherical pendulum at dt = 5 ms blows up at 13.6 s of the
-    20 s; a run that diverges stops early and its time per step would mean nothing)."""
+    fewer: at most the scenario's default duration, halved until the run ends ok (the
+    spherical pendulum in symplectic Euler at dt = 5 ms blows up at 13.6 s of its 20 s; a
+    run that diverges stops early and its time per step would mean nothing)."""
     chosen = SCENARIOS[scenario]
     dt = chosen.report_plan(quick=True).dt
-    n_steps = min(n_steps, math.floor(0.5 * chosen.default_duration / dt))
-    return make_spec(scenario, engine, dt=dt, duration=n_steps * dt)
+    n_steps = min(n_steps, math.floor(chosen.default_duration / dt))
+    while True:
+        spec = make_spec(scenario, engine, dt=dt, duration=n_steps * dt)
+        if n_steps <= 1 or execute(spec).status == OK:
+            return spec
+        n_steps //= 2
 
 
 def sweep_wall_times(specs: list[RunSpec], jobs: Iterable[int] = (1, 2)) -> dict[int, float]:
@@ -347,11 +328,11 @@ def batch_throughput(runs: int, n_steps: int, threads: int, repeats: int) -> Bat
 
 def main(*, quick: bool, out=print) -> None:
     """Measure and print every table of ``mechval bench`` (module docstring)."""
-    n_steps, repeats = (200, 1) if quick else (2000, 5)
+    n_steps, repeats = (200, 1) if quick else (5000, 5)
     pairs = default_pairs()
     out(
-        f"# per step: up to {n_steps + 1} rows per run (at most half the scenario's default "
-        f"duration), medians of {repeats} alternate repetitions"
+        f"# per step: up to {n_steps} steps per run (at most the scenario's default duration), "
+        f"CPU time, medians of {repeats} alternate repetitions"
     )
     out(
         f"{'scenario':<18} {'engine':<9} {'steps':>6} {'harness us':>10} {'bare us':>8} "
@@ -364,9 +345,10 @@ def main(*, quick: bool, out=print) -> None:
             f"{cost.bare_us:>8.2f} "
             f"{cost.ratio:>6.3f} {cost.whole_ratio:>10.3f} {cost.compare_ms:>10.2f}"
         )
-    sweep_specs = [pair_spec(s, e, 20 if quick else 10_000) for s, e in pairs]
+    copies = 1 if quick else 8  # enough runs that two workers pay for their start
+    sweep_specs = [pair_spec(s, e, 20 if quick else n_steps) for s, e in pairs] * copies
     walls = sweep_wall_times(sweep_specs)
-    out(f"\n# sweep: {len(sweep_specs)} runs (every pair above), local workers")
+    out(f"\n# sweep: {len(sweep_specs)} runs (every pair above x {copies}), local workers")
     out(f"{'workers':>7} {'wall s':>8} {'speed-up':>8}")
     for workers, seconds in walls.items():
         out(f"{workers:>7} {seconds:>8.3f} {walls[1] / seconds:>8.2f}")

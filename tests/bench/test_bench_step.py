@@ -2,9 +2,10 @@
 (scenario, engine) pair; what each loop does is said in :mod:`mechval.bench`.
 
 Every pair's bare loop is first checked to give the harness's channels bit for bit, so
-both do the same work. With ``--benchmark-enable`` each pair is then timed: harness and
-bare loop alternately, medians of REPEATS, the ratio printed (no timing is asserted: the
-machine is shared and noisy).
+both do the same work. With ``--benchmark-enable`` each pair is then timed by
+:func:`mechval.bench.step_cost`: harness and bare loop alternately, in CPU time, per step
+the slope between a run and its first half, medians of REPEATS, the ratio printed (no
+timing is asserted: the machine is shared and noisy).
 
 Run with timings:  python -m pytest tests/bench --benchmark-enable -s
 Without --benchmark-enable (the default) only the equality checks run (short runs).
