@@ -123,18 +123,29 @@ class Simulation(ABC):
     model_info: dict[str, float]
     """Facts of the built model the reference must know (the bob's inertia, say)."""
 
-    @abstractmethod
     def advance_block(self, values: np.ndarray) -> None:
         """Fill every row of ``values`` (the next ``len(values)`` samples), stepping once per
         row: row k holds the channels at the current time, then the engine steps.
 
         Constraint forces that an engine only computes while stepping belong to
-        the state at the start of that step, so they land in the same row as it.
+        the state at the start of that step, so they land in the same row as it. The
+        built-in adapters run their step loop here and form the block's channels at once;
+        by default (a plugin engine's simplest form) it calls :meth:`advance` per row.
 
         Raises:
             SimulationDiverged: the engine reported a blow-up at the step of row ``row``
                 (its attribute); the rows before it are filled.
         """
+        for k, row in enumerate(values):
+            try:
+                self.advance(row)
+            except SimulationDiverged as blowup:
+                raise SimulationDiverged(str(blowup), row=k) from blowup
+
+    def advance(self, row: np.ndarray) -> None:
+        """Write every channel at the current time into ``row``, then take one step: what
+        an engine that does not implement :meth:`advance_block` implements instead."""
+        raise NotImplementedError(f"{type(self).__name__} implements neither advance method")
 
     batched: bool = False
     """Whether :meth:`advance_all` runs the whole run in the engine's own loop."""

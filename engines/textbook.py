@@ -36,11 +36,26 @@ class SecondOrderODE:
     """Initial generalised velocities, shape (n,)."""
     acceleration: Callable[[np.ndarray, np.ndarray], np.ndarray]
     """q̈ = a(q, q̇), both arguments and result of shape (n,)."""
-    write_channels: Callable[[np.ndarray, np.ndarray, np.ndarray], None]
-    """write_channels(q, q̇, values): fill the trajectory rows ``values`` (n, channels) from
-    the states q, q̇ of shape (n, dof), vectorised (called once per block of steps)."""
+    write_channels: Callable[[np.ndarray, np.ndarray, np.ndarray], None] | None = None
+    """write_channels(q, q̇, row): fill one trajectory row from one state. A model gives
+    this or :attr:`channels`; this per-row form costs Python per step."""
     model_info: dict[str, float] = field(default_factory=dict)
     """Facts of the model for the reference (none for an exact point mass)."""
+    channels: Callable[[np.ndarray, np.ndarray, np.ndarray], None] | None = None
+    """channels(q, q̇, values): fill the rows ``values`` (n, channels) from the states q, q̇
+    of shape (n, dof) at once, vectorised; called once per block of steps (preferred)."""
+
+    def __post_init__(self):
+        if (self.write_channels is None) == (self.channels is None):
+            raise ValueError("a SecondOrderODE needs one of write_channels and channels")
+
+    def fill(self, q: np.ndarray, v: np.ndarray, values: np.ndarray) -> None:
+        """Fill ``values`` from the states q, q̇ (n, dof) with whichever form the model has."""
+        if self.channels is not None:
+            self.channels(q, v, values)
+            return
+        for q_row, v_row, row in zip(q, v, values, strict=True):
+            self.write_channels(q_row, v_row, row)
 
 
 class TextbookSimulation(Simulation):
@@ -63,7 +78,7 @@ class TextbookSimulation(Simulation):
         for k in range(n):
             q[k], v[k] = self._q, self._v
             step()
-        self._ode.write_channels(q, v, values)
+        self._ode.fill(q, v, values)
 
     def _explicit_euler(self) -> None:
         a = self._ode.acceleration(self._q, self._v)

@@ -18,7 +18,7 @@ timed against a bare loop of the same engine, alternately, medians of ``repeats`
   per step) appended to two lists around ``stepSimulation`` / ``Space.step``; textbook
   the integrator's step and copies of q and q̇. Beyond it the harness checks the inputs,
   allocates the trajectory, forms the channels per block (the scenario's vectorised
-  reader: ``read_rollout``, ``derive``, ``write_channels``; angle unwraps stay a scalar
+  reader: ``read_rollout``, ``derive``, ``channels``; angle unwraps stay a scalar
   loop there) and runs the divergence checks. The bare loop's raw reads, passed through
   the same reader afterwards (untimed), are checked equal to the harness's channels.
 
@@ -90,7 +90,7 @@ def bare_loop(spec: RunSpec) -> np.ndarray:
         if spec.engine == "mujoco":
             simulation._spec.read_rollout(simulation.model, *raw, values)
         elif spec.engine == "textbook":
-            simulation._ode.write_channels(*raw, values)
+            simulation._ode.fill(*raw, values)
         else:
             simulation._model.derive(*raw, spec.dt, values)
     return values
@@ -203,10 +203,11 @@ def step_cost(spec: RunSpec, repeats: int) -> StepCost:
 
 
 def default_pairs() -> list[tuple[str, str]]:
-    """Every (scenario, engine) pair the engine supports with default parameters."""
+    """Every (scenario, engine) pair the engine supports with default parameters, for the
+    engines that have a bare loop here (the built-in ones)."""
     pairs = []
     for name, scenario in SCENARIOS.items():
-        for engine in ENGINES:
+        for engine in _BARE:
             options = ENGINES[engine].default_options()
             if not ENGINES[engine].available():
                 continue

@@ -336,7 +336,7 @@ def build_textbook(params: InclineParams, options) -> SecondOrderODE:
             return np.array([max(pull - grip, 0.0)])
         return np.array([pull - math.copysign(grip, v[0])])
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         values[:, S] = q[:, 0]
         values[:, V] = v[:, 0]
         values[:, LIFT] = math.nan
@@ -346,7 +346,7 @@ def build_textbook(params: InclineParams, options) -> SecondOrderODE:
         q0=np.array([0.0]),
         v0=np.array([params.speed]),
         acceleration=acceleration,
-        write_channels=write_channels,
+        channels=channels,
     )
 
 

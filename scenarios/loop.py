@@ -358,7 +358,7 @@ def build_textbook(params: LoopParams, options) -> SecondOrderODE:
         normal = max(R * v[0] * v[0] + g * math.cos(q[0]), 0.0)
         return np.array([(-g * math.sin(q[0]) - mu * normal * np.sign(v[0])) / R])
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         values[:, THETA] = q[:, 0]
         values[:, THETA_DOT] = v[:, 0]
         # Squared as Python's float ** 2 (libm's pow: numpy's square differs in the last bit).
@@ -370,7 +370,7 @@ def build_textbook(params: LoopParams, options) -> SecondOrderODE:
         q0=np.array([0.0]),
         v0=np.array([params.speed / R]),
         acceleration=acceleration,
-        write_channels=write_channels,
+        channels=channels,
     )
 
 

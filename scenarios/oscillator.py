@@ -273,7 +273,7 @@ def build_textbook(params: OscillatorParams, options) -> SecondOrderODE:
         x, t = q
         return np.array([(params.drive_at(t) - c * v[0] - k * x) / m, 0.0])
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         values[:, X] = q[:, 0]
         values[:, V] = v[:, 0]
 
@@ -281,7 +281,7 @@ def build_textbook(params: OscillatorParams, options) -> SecondOrderODE:
         q0=np.array([params.x0, 0.0]),
         v0=np.array([params.v0, 1.0]),
         acceleration=acceleration,
-        write_channels=write_channels,
+        channels=channels,
     )
 
 

@@ -313,7 +313,7 @@ def build_textbook(params: PendulumParams, options) -> SecondOrderODE:
     def acceleration(q, v):
         return -stiffness * np.sin(q)
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         values[:, THETA] = q[:, 0]
         values[:, THETA_DOT] = v[:, 0]
         values[:, TENSION] = math.nan
@@ -323,7 +323,7 @@ def build_textbook(params: PendulumParams, options) -> SecondOrderODE:
         q0=np.array([params.theta0]),
         v0=np.array([params.omega0]),
         acceleration=acceleration,
-        write_channels=write_channels,
+        channels=channels,
         model_info={"inertia_ratio": 0.0},
     )
 

@@ -153,7 +153,7 @@ def build_textbook(params: RotatingParabolaParams, options) -> SecondOrderODE:
     def acceleration(q, v):
         return (stiffness * q - lam2 * q * v * v) / (1.0 + lam2 * q * q)
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         x, x_dot = q[:, 0], v[:, 0]
         values[:, X], values[:, Z] = x, params.lam * x * x
         values[:, X_DOT], values[:, Z_DOT] = x_dot, 2.0 * params.lam * x * x_dot
@@ -164,7 +164,7 @@ def build_textbook(params: RotatingParabolaParams, options) -> SecondOrderODE:
         q0=np.array([params.amplitude]),
         v0=np.array([0.0]),
         acceleration=acceleration,
-        write_channels=write_channels,
+        channels=channels,
     )
 
 

@@ -104,7 +104,7 @@ def build_textbook(params: SlideParams, options) -> SecondOrderODE:
         speed = math.hypot(v[0], v[1])
         return np.zeros(2) if speed == 0.0 else -deceleration / speed * v
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         values[:, X], values[:, Y] = q[:, 0], q[:, 1]
         values[:, VX], values[:, VY] = v[:, 0], v[:, 1]
         values[:, LIFT] = math.nan
@@ -113,7 +113,7 @@ def build_textbook(params: SlideParams, options) -> SecondOrderODE:
         q0=np.zeros(2),
         v0=np.array(params.velocity),
         acceleration=acceleration,
-        write_channels=write_channels,
+        channels=channels,
     )
 
 

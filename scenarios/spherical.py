@@ -325,7 +325,7 @@ def build_textbook(params: SphericalParams, options) -> SecondOrderODE:
             ]
         )
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         values[:, THETA], values[:, PHI] = q[:, 0], q[:, 1]
         values[:, THETA_DOT], values[:, PHI_DOT] = v[:, 0], v[:, 1]
         values[:, TENSION] = math.nan
@@ -334,7 +334,7 @@ def build_textbook(params: SphericalParams, options) -> SecondOrderODE:
         q0=np.array([theta, phi]),
         v0=np.array([theta_dot, phi_dot]),
         acceleration=acceleration,
-        write_channels=write_channels,
+        channels=channels,
         model_info={"inertia_ratio": 0.0},
     )
 

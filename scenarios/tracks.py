@@ -560,7 +560,7 @@ def smooth_ode(q0: float, acceleration, position_velocity) -> SecondOrderODE:
     rest at q0; ``position_velocity(q, q̇)`` gives (x, z, ẋ, ż) of the centre, element-wise
     on arrays of samples."""
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         values[:, X], values[:, Z], values[:, X_DOT], values[:, Z_DOT] = position_velocity(
             q[:, 0], v[:, 0]
         )
@@ -570,7 +570,7 @@ def smooth_ode(q0: float, acceleration, position_velocity) -> SecondOrderODE:
         q0=np.array([q0]),
         v0=np.array([0.0]),
         acceleration=lambda q, v: np.array([acceleration(q[0])]),
-        write_channels=write_channels,
+        channels=channels,
         model_info={"pieces": 0.0},
     )
 

@@ -177,7 +177,7 @@ def build_textbook(params: WindingParams, options) -> SecondOrderODE:
         with np.errstate(all="ignore"):
             return r * v * v / (l - r * q)
 
-    def write_channels(q, v, values):
+    def channels(q, v, values):
         phi, phi_dot = q[:, 0], v[:, 0]
         free = l - r * phi
         with np.errstate(all="ignore"):  # a non-finite state gives NaN rows (np.cos(inf))
@@ -192,7 +192,7 @@ def build_textbook(params: WindingParams, options) -> SecondOrderODE:
         q0=np.array([0.0]),
         v0=np.array([params.speed / l]),
         acceleration=acceleration,
-        write_channels=write_channels,
+        channels=channels,
     )
 
 

@@ -11,6 +11,7 @@ see ``pytest -s``).
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import faulthandler
 import json
 import math
@@ -28,7 +29,6 @@ import numpy as np
 import pytest
 
 import mechval.runner
-from mechval.engines.textbook import SecondOrderODE
 from mechval.report.render import MARKER, Section, check_report_dir, write_report
 from mechval.runner import CRASHED, DIVERGED, OK, execute, make_spec
 from mechval.scenarios import SCENARIOS
@@ -507,7 +507,7 @@ class _PendulumTurningNaN(Pendulum):
         def acceleration(q, v):
             return np.full_like(q, math.nan) if abs(q[0]) < 0.2 else ode.acceleration(q, v)
 
-        return SecondOrderODE(ode.q0, ode.v0, acceleration, ode.write_channels, ode.model_info)
+        return dataclasses.replace(ode, acceleration=acceleration)
 
     builders = {**Pendulum.builders, "textbook": _nan_textbook}
 
