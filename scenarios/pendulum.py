@@ -122,7 +122,7 @@ def build_mujoco(params: PendulumParams, options) -> MujocoModel:
         values[:, THETA_DOT] = states[:, 2]
         values[:, TENSION] = sensordata[:, 2]
         x, y, z = sensordata[:, 3], sensordata[:, 4], sensordata[:, 5]
-        values[:, ROD_LENGTH] = np.sqrt(x * x + y * y + z * z)  # as read_sensors, bit for bit
+        values[:, ROD_LENGTH] = np.sqrt(x * x + y * y + z * z)
 
     return MujocoModel(
         xml=xml,
