@@ -14,12 +14,14 @@ import argparse
 import contextlib
 import json
 import math
+import os
 import signal
 import sys
 import time
 from collections import Counter
 from collections.abc import Iterator, Sequence
 
+from mechval.cluster import ClusterError, DaskExecutor
 from mechval.compare import DEFAULT_FLOOR, DEFAULT_THRESHOLD
 from mechval.engines import ENGINES, get_engine
 from mechval.runner import OK, RunRecord, RunSpec, make_spec
@@ -32,6 +34,9 @@ DEFAULT_DT = 0.001
 
 MAX_JOBS = 256
 """Most worker processes: more is a typo, and each holds an engine in memory."""
+
+SCHEDULER_VARIABLE = "MECHVAL_SCHEDULER"
+"""Environment variable with the Dask scheduler's address, for ``--executor dask``."""
 
 
 class UsageError(ValueError):
@@ -79,6 +84,48 @@ def _check_jobs(jobs: int) -> int:
     if not 1 <= jobs <= MAX_JOBS:
         raise UsageError(f"--jobs must be between 1 and {MAX_JOBS}, got {jobs}")
     return jobs
+
+
+def _check_executor(args: argparse.Namespace) -> None:
+    """``--executor`` and ``--scheduler`` agree; with dask, ``args.scheduler`` is the
+    address (the flag, else $MECHVAL_SCHEDULER). Nothing is contacted yet."""
+    if args.executor == "local":
+        if args.scheduler is not None:
+            raise UsageError(
+                f"--scheduler {args.scheduler!r} is for --executor dask, and the executor is "
+                "local (the default): add --executor dask or drop --scheduler"
+            )
+        return
+    if args.scheduler is None:
+        args.scheduler = os.environ.get(SCHEDULER_VARIABLE)
+    if args.scheduler is None or not args.scheduler.strip():
+        raise UsageError(
+            f"--executor dask needs the scheduler's address: --scheduler ADDRESS or "
+            f"{SCHEDULER_VARIABLE}=ADDRESS, got {args.scheduler!r}"
+        )
+
+
+@contextlib.contextmanager
+def _executor(args: argparse.Namespace) -> Iterator[DaskExecutor | None]:
+    """The Dask cluster the runs go to, connected and checked; None for the local pool."""
+    if args.executor == "local":
+        yield None
+        return
+    try:
+        cluster = DaskExecutor(args.scheduler)
+    except ClusterError as problem:
+        raise UsageError(f"--scheduler: {problem}") from None
+    with cluster:
+        failures = cluster.allowed_failures
+        if failures != 1:
+            tries = "as often as it allows" if failures is None else f"{failures + 1} times"
+            print(
+                f"mechval: note: the Dask scheduler at {args.scheduler} tries a run whose "
+                f"worker died {tries} before it is recorded crashed; set "
+                "distributed.scheduler.allowed-failures to 1 there to retry it once",
+                file=sys.stderr,
+            )
+        yield cluster
 
 
 def _check_lock_timeout(raw: str) -> float:
@@ -372,7 +419,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    with _open_store(args) as store:
+    with _open_store(args) as store, _executor(args) as executor:
         sweep = sweep_option or new_sweep_name(store, "run")
         held = len(held_runs(store, sweep, specs)) if sweep_option else 0
         if held:
@@ -388,6 +435,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 sweep=sweep,
                 jobs=args.jobs,
                 progress=None if args.quiet else progress,
+                executor=executor,
             )
         except SweepInterrupted as stop:
             return _print_stopped(
@@ -465,31 +513,33 @@ def cmd_report(args: argparse.Namespace) -> int:
     except ValueError as problem:
         raise UsageError(f"--out: {problem}") from None
     started = time.perf_counter()
-    try:
-        directory = build_report(
-            args.scenario or None,
-            name=args.name,
-            db=args.db,
-            out_dir=args.out,
-            jobs=args.jobs,
-            quick=args.quick,
-            progress=None if args.quiet else progress,
-            force=args.force,
-            lock_timeout=args.lock_timeout,
-            engines=args.engine or None,
-        )
-    except SweepInterrupted as stop:
-        return _print_stopped(stop, args.db, stop.sweep, "no report written")
-    except RenderFailed as failure:
-        print(
-            f"mechval: error: the runs are stored in {args.db} (sweep {failure.sweep}) but the "
-            f"pages were not written: {_one_line(failure.__cause__)}; render them with "
-            f"`mechval report --db {args.db} --sweep {failure.sweep} --out DIR`",
-            file=sys.stderr,
-        )
-        return 1
-    except StoreError as problem:
-        raise UsageError(f"--db: {problem}") from None
+    with _executor(args) as executor:
+        try:
+            directory = build_report(
+                args.scenario or None,
+                name=args.name,
+                db=args.db,
+                out_dir=args.out,
+                jobs=args.jobs,
+                quick=args.quick,
+                progress=None if args.quiet else progress,
+                force=args.force,
+                lock_timeout=args.lock_timeout,
+                engines=args.engine or None,
+                executor=executor,
+            )
+        except SweepInterrupted as stop:
+            return _print_stopped(stop, args.db, stop.sweep, "no report written")
+        except RenderFailed as failure:
+            print(
+                f"mechval: error: the runs are stored in {args.db} (sweep {failure.sweep}) but "
+                f"the pages were not written: {_one_line(failure.__cause__)}; render them with "
+                f"`mechval report --db {args.db} --sweep {failure.sweep} --out DIR`",
+                file=sys.stderr,
+            )
+            return 1
+        except StoreError as problem:
+            raise UsageError(f"--db: {problem}") from None
     elapsed = time.perf_counter() - started
     print(f"wrote {directory / 'index.html'} and {directory / 'README.md'} in {elapsed:.1f} s")
     return 0
@@ -502,6 +552,10 @@ def _render_stored(args: argparse.Namespace) -> int:
     sweep = _check_sweep(args.sweep)
     if args.engine:
         raise UsageError("--engine selects what a new report runs; a stored --sweep is drawn as is")
+    if args.executor != "local":
+        raise UsageError(
+            f"--executor {args.executor} runs a new report's runs; a stored --sweep is drawn here"
+        )
     if not args.out.strip():
         raise UsageError(f"--out must name a folder, got {args.out!r}")
     started = time.perf_counter()
@@ -673,6 +727,7 @@ def build_parser() -> argparse.ArgumentParser:
     _store_arguments(run)
     run.add_argument("--format", choices=("table", "json"), default="table")
     run.add_argument("--jobs", type=int, default=1, help="worker processes")
+    _executor_arguments(run)
     run.add_argument(
         "--sweep",
         default=None,
@@ -713,6 +768,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _store_arguments(report)
     report.add_argument("--jobs", type=int, default=2, help="worker processes")
+    _executor_arguments(report)
     report.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     report.set_defaults(handler=cmd_report)
 
@@ -782,6 +838,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _executor_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--executor",
+        choices=("local", "dask"),
+        default="local",
+        help="where the runs run: local worker processes (--jobs), or the tasks of a Dask "
+        "cluster (--scheduler)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help=f"the Dask scheduler of --executor dask, e.g. tcp://10.0.0.5:8786 "
+        f"(default ${SCHEDULER_VARIABLE})",
+    )
+
+
 def _store_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
     parser.add_argument(
@@ -798,6 +871,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         if hasattr(args, "jobs"):
             _check_jobs(args.jobs)
+        if hasattr(args, "executor"):
+            _check_executor(args)
         if hasattr(args, "db"):
             args.db = _check_db(args.db)
             args.lock_timeout = _check_lock_timeout(args.lock_timeout)

@@ -28,6 +28,7 @@ from collections import defaultdict, deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,6 +37,9 @@ from mechval.pool import Outcome, WorkerPool
 from mechval.runner import OK, RunRecord, RunSpec, crashed_record, execute
 from mechval.scenarios import SCENARIOS
 from mechval.store import ConvergenceFit, ResultsStore, StoreLocked
+
+if TYPE_CHECKING:
+    from mechval.cluster import DaskExecutor
 
 Progress = Callable[[int, int, RunRecord], None]
 Execute = Callable[..., RunRecord]
@@ -117,6 +121,7 @@ def run_sweep(
     keep_trajectory: Callable[[RunSpec], bool] | None = None,
     progress: Progress | None = None,
     execute: Execute = execute,
+    executor: DaskExecutor | None = None,
 ) -> list[RunRecord]:
     """Execute ``specs``, store each record as it completes, return them in spec order.
 
@@ -132,6 +137,8 @@ def run_sweep(
         execute: what runs one spec, called as ``execute(spec, keep_trajectory=...)``;
             :func:`mechval.runner.execute` unless a test needs another. With jobs > 1 it
             must be a module-level function (workers may import it by name).
+        executor: a Dask cluster (:class:`mechval.cluster.DaskExecutor`) to run the runs
+            on instead of ``jobs`` local processes.
 
     Raises:
         SweepInterrupted: a KeyboardInterrupt (Ctrl-C, or a SIGTERM handler raising one)
@@ -158,11 +165,7 @@ def run_sweep(
             progress(sum(r is not None for r in records), len(specs), record)
 
     try:
-        if jobs <= 1:
-            for index in todo:
-                finished(index, execute(specs[index], keep_trajectory=keep(specs[index])))
-        elif todo:
-            _run_in_workers(specs, todo, min(jobs, len(todo)), keep, execute, finished)
+        _run_todo(specs, todo, jobs, executor, keep, execute, finished)
         writer.flush(final=True)
     except KeyboardInterrupt as interrupt:
         writer.flush(final=True)
@@ -170,6 +173,20 @@ def run_sweep(
         signum = getattr(interrupt, "signum", signal.SIGINT)
         raise SweepInterrupted(kept, len(specs), signum, sweep) from interrupt
     return [record for record in records if record is not None]
+
+
+def _run_todo(specs, todo, jobs, executor, keep, execute, finished) -> None:
+    """The one place the executor is chosen: ``specs[todo]`` run on the Dask cluster, in
+    ``jobs`` local worker processes, or here, each record handed to ``finished``."""
+    if not todo:
+        return
+    if executor is not None:
+        executor.run(specs, todo, keep, functools.partial(_execute_one, execute), finished)
+    elif jobs <= 1:
+        for index in todo:
+            finished(index, execute(specs[index], keep_trajectory=keep(specs[index])))
+    else:
+        _run_in_workers(specs, todo, min(jobs, len(todo)), keep, execute, finished)
 
 
 def _execute_one(execute: Execute, spec: RunSpec, keep: bool) -> RunRecord:

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from mechval.report.data import ReportData, sweep_name, sweep_runs
 from mechval.report.index import index_sections
@@ -42,6 +43,9 @@ from mechval.scenarios import SCENARIOS
 from mechval.store import LOCK_TIMEOUT, ResultsStore
 from mechval.sweep import fit_orders, run_sweep
 
+if TYPE_CHECKING:
+    from mechval.cluster import DaskExecutor
+
 
 def build_report(
     scenarios: Sequence[str] | None = None,
@@ -55,6 +59,7 @@ def build_report(
     force: bool = False,
     lock_timeout: float = LOCK_TIMEOUT,
     engines: Sequence[str] | None = None,
+    executor: DaskExecutor | None = None,
 ) -> Path:
     """Run the report plans of ``scenarios`` (every registered scenario if None) as one
     sweep named f"report-{name}-<UTC timestamp>", store it, fit orders (store them), and
@@ -75,6 +80,8 @@ def build_report(
         lock_timeout: seconds to wait for another process's lock on ``db``.
         engines: run only the plans' runs of these engines (every engine if None): one
             engine's part of the suite, for ``mechval compare`` across its versions.
+        executor: a Dask cluster to run the sweep on instead of ``jobs`` local processes
+            (which still draw the pages).
 
     Raises:
         ValueError: a bad name, a folder mechval may not write into, or a results file it
@@ -97,6 +104,7 @@ def build_report(
             jobs=jobs,
             keep_trajectory=trajectory_keeper(suites),
             progress=progress,
+            executor=executor,
         )
         wall_time = time.perf_counter() - started
         stored = [run.record for run in store.runs(sweep=sweep)]

@@ -1,0 +1,274 @@
+"""Sweeps on a real Dask cluster: a `dask scheduler` and two `dask worker` processes started
+on 127.0.0.1 by the tests (killed at the end, however the tests end).
+
+The scheduler runs with ``distributed.scheduler.allowed-failures: 1``, the setting the
+README asks of a user's cluster for "a run whose worker died is retried once".
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import faulthandler
+import functools
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from distributed import Client
+
+from mechval.cluster import CONNECT_TIMEOUT, DaskExecutor
+from mechval.runner import CRASHED, OK, execute, make_spec
+from mechval.store import ResultsStore
+from mechval.sweep import run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+MECHVAL = [sys.executable, "-m", "mechval.cli"]
+DASK = [sys.executable, "-m", "dask"]
+STARTUP = 90
+"""Seconds the scheduler and workers get to come up (importing distributed on a loaded
+two-core machine takes a few seconds each; this only bounds a hung start)."""
+
+
+def _stop(process: subprocess.Popen) -> None:
+    """Stop a process this module started, and every process of its group (a worker's
+    nanny and the worker it forked)."""
+    if process.poll() is None:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGTERM)
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pass
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGKILL)  # the worker of a nanny that exited first
+    process.wait()
+
+
+@pytest.fixture(scope="module")
+def scheduler(tmp_path_factory):
+    """The address of a scheduler with two one-thread workers, each a nanny that restarts
+    its worker process when it dies."""
+    folder = tmp_path_factory.mktemp("dask")
+    scheduler_file = folder / "scheduler.json"
+    environment = {
+        **os.environ,
+        "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
+        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    }
+    processes = []
+
+    def start(*args: str, name: str) -> None:
+        log = (folder / f"{name}.log").open("w")
+        processes.append(
+            subprocess.Popen(
+                [*DASK, *args],
+                cwd=folder,
+                env=environment,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        )
+
+    try:
+        start(
+            "scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",  # a free port, written to the scheduler file
+            "--no-dashboard",
+            "--scheduler-file",
+            str(scheduler_file),
+            "--idle-timeout",
+            "600",  # gone by itself should this module's finalizer never run
+            name="scheduler",
+        )
+        deadline = time.monotonic() + STARTUP
+        while not scheduler_file.exists():
+            assert processes[0].poll() is None, (folder / "scheduler.log").read_text()
+            assert time.monotonic() < deadline, "the scheduler did not start"
+            time.sleep(0.1)
+        time.sleep(0.2)  # the file is written in one go, but let it land
+        address = json.loads(scheduler_file.read_text())["address"]
+        for number in range(2):
+            start(
+                "worker",
+                address,
+                "--nthreads",
+                "1",
+                "--nworkers",
+                "1",
+                "--host",
+                "127.0.0.1",
+                "--no-dashboard",
+                "--death-timeout",
+                "60",
+                "--name",
+                f"worker-{number}",
+                name=f"worker-{number}",
+            )
+        with Client(address, timeout=STARTUP, set_as_default=False) as client:
+            client.wait_for_workers(2, timeout=STARTUP)
+        yield address
+    finally:
+        for process in reversed(processes):
+            _stop(process)
+
+
+def _small_sweep():
+    """Three scenarios in every engine at two steps, short: 24 runs, some unsupported."""
+    return [
+        make_spec(scenario, engine, dt=dt, duration=1.0)
+        for scenario in ("pendulum", "bounce", "oscillator")
+        for engine in ("mujoco", "bullet", "pymunk", "textbook")
+        for dt in (0.002, 0.001)
+    ]
+
+
+def _keeps(spec) -> bool:
+    return spec.engine in ("mujoco", "textbook")  # some runs keep their channels, some not
+
+
+def _stored(store: ResultsStore, sweep: str) -> dict:
+    """Each stored run of ``sweep`` as JSON without its wall time, and its channels."""
+    stored = {}
+    for run in store.runs(sweep=sweep):
+        record = run.record.to_json()
+        del record["wall_time"]  # the one field that is measured, not computed
+        key = (record["scenario"], record["engine"], record["dt"])
+        stored[key] = (record, store.trajectory(run.id))
+    return stored
+
+
+def test_a_dask_sweep_stores_what_the_local_pool_stores(scheduler, tmp_path):
+    specs = _small_sweep()
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        run_sweep(specs, store=store, sweep="local", jobs=2, keep_trajectory=_keeps)
+        with DaskExecutor(scheduler) as cluster:
+            assert cluster.allowed_failures == 1
+            run_sweep(specs, store=store, sweep="dask", keep_trajectory=_keeps, executor=cluster)
+        local, dask = _stored(store, "local"), _stored(store, "dask")
+    assert len(local) == len(specs)
+    assert dask.keys() == local.keys()
+    statuses = {record["status"] for record, _ in local.values()}
+    assert OK in statuses and "unsupported" in statuses  # textbook cannot bounce
+    for key, (record, channels) in local.items():
+        dask_record, dask_channels = dask[key]
+        assert dask_record == record, key  # every observable, status and message, exactly
+        assert (channels is None) == (not _keeps(make_spec(key[0], key[1], dt=key[2])))
+        if channels is not None:
+            assert dask_channels.channels == channels.channels
+            np.testing.assert_array_equal(dask_channels.times, channels.times)
+            np.testing.assert_array_equal(dask_channels.values, channels.values)  # NaN = NaN
+
+
+def segfault_on_coarse_dt(attempts: str, spec, *, keep_trajectory=False):
+    """Execute ``spec``, but where dt >= 0.02 note the attempt in ``attempts`` and die of a
+    real segmentation fault (tests only)."""
+    if spec.dt >= 0.02:
+        with open(attempts, "a") as file:
+            file.write(f"{os.getpid()}\n")
+        faulthandler.disable()  # a traceback dump on SIGSEGV is noise here
+        ctypes.string_at(0)  # reads address 0: SIGSEGV in this worker process
+    return execute(spec, keep_trajectory=keep_trajectory)
+
+
+def test_a_dying_worker_costs_only_its_run_retried_once(scheduler, tmp_path):
+    dts = (0.01, 0.02, 0.005, 0.0025, 0.002)  # 0.02 kills every worker that runs it
+    specs = [make_spec("pendulum", "textbook", dt=dt, duration=2) for dt in dts]
+    attempts = tmp_path / "attempts"
+    crashing = functools.partial(segfault_on_coarse_dt, str(attempts))
+    with ResultsStore(tmp_path / "r.sqlite") as store, DaskExecutor(scheduler) as cluster:
+        records = run_sweep(specs, store=store, sweep="s", execute=crashing, executor=cluster)
+        stored = {run.record.spec.dt: run.record for run in store.runs(sweep="s")}
+    assert [r.status for r in records] == [OK, CRASHED, OK, OK, OK]
+    assert {dt: r.status for dt, r in stored.items()} == {r.spec.dt: r.status for r in records}
+    pids = attempts.read_text().split()
+    assert len(pids) == 2 and pids[0] != pids[1]  # tried, retried once in another process
+    crashed = stored[0.02]
+    assert "died, on each of its 2 tries" in crashed.message
+    assert all(c.measured is None for c in crashed.observables.values())
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def _mechval(*args: str, env: dict | None = None, cwd: Path) -> subprocess.CompletedProcess:
+    environment = {k: v for k, v in os.environ.items() if k != "MECHVAL_SCHEDULER"}
+    return subprocess.run(
+        [*MECHVAL, *args],
+        cwd=cwd,
+        env=environment | (env or {}),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+RUN = ["run", "--scenario", "pendulum", "--engine", "textbook", "--duration", "2", "--dt"]
+
+
+def test_the_command_runs_on_the_cluster_given_by_flag_or_environment(scheduler, tmp_path):
+    flag = _mechval(
+        *RUN, "0.01", "0.005", "--executor", "dask", "--scheduler", scheduler, "--format",
+        "json", "--db", "r.sqlite", cwd=tmp_path,
+    )  # fmt: skip
+    assert flag.returncode == 0, flag.stderr
+    assert [r["status"] for r in json.loads(flag.stdout)] == [OK, OK]
+    assert "allowed-failures" not in flag.stderr  # this scheduler retries once: no note
+    variable = _mechval(
+        *RUN, "0.01", "--executor", "dask", "--sweep", "env", "--db", "r.sqlite",
+        env={"MECHVAL_SCHEDULER": scheduler}, cwd=tmp_path,
+    )  # fmt: skip
+    assert variable.returncode == 0, variable.stderr
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        assert [run.record.status for run in store.runs(sweep="env")] == [OK]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--executor", "dask"], "--executor dask needs the scheduler's address"),
+        (["--scheduler", "tcp://127.0.0.1:8786"], "--scheduler 'tcp://127.0.0.1:8786' is for"),
+        (
+            ["--executor", "local", "--scheduler", "tcp://127.0.0.1:8786"],
+            "and the executor is local",
+        ),
+        (["--executor", "dask", "--scheduler", " "], "needs the scheduler's address"),
+    ],
+    ids=["dask-without-scheduler", "scheduler-without-dask", "scheduler-with-local", "blank"],
+)
+@pytest.mark.parametrize("command", ["run", "report"])
+def test_executor_flags_that_disagree_are_refused(command, args, message, tmp_path):
+    result = _mechval(command, *args, "--db", "r.sqlite", cwd=tmp_path)
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "r.sqlite").exists()
+
+
+def test_an_unreachable_scheduler_is_refused_within_seconds_before_any_run(tmp_path):
+    address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
+    started = time.monotonic()
+    result = _mechval(*RUN, "0.01", "--executor", "dask", "--scheduler", address, cwd=tmp_path)
+    elapsed = time.monotonic() - started
+    print(f"unreachable scheduler refused in {elapsed:.1f} s")
+    assert result.returncode == 2
+    assert f"no Dask scheduler answers at '{address}' within {CONNECT_TIMEOUT:g} s" in (
+        result.stderr
+    )
+    # CONNECT_TIMEOUT plus the command's start (a few seconds on a loaded machine).
+    assert elapsed < CONNECT_TIMEOUT + 15
+    assert list(tmp_path.iterdir()) == []  # no results file, no run
