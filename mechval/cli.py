@@ -419,7 +419,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             flush=True,
         )
 
-    with _open_store(args) as store, _executor(args) as executor:
+    with _executor(args) as executor, _open_store(args) as store:
         sweep = sweep_option or new_sweep_name(store, "run")
         held = len(held_runs(store, sweep, specs)) if sweep_option else 0
         if held:

@@ -162,7 +162,7 @@ class DaskExecutor:
 
         waiting = deque(todo)
         running: dict = {}  # future -> index in specs
-        arrived = as_completed()
+        arrived = as_completed(loop=self.client.loop)
 
         def hand_out() -> None:
             # No more in flight than the cluster has threads: none waits queued on a worker,

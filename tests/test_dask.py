@@ -126,11 +126,13 @@ def scheduler(tmp_path_factory):
 
 def _small_sweep():
     """Three scenarios in every engine at two steps, short: 24 runs, some unsupported."""
+    # MuJoCo's contact of the bounce needs a fine step (bounce.check_run says why).
+    dts = {"pendulum": (0.002, 0.001), "bounce": (5e-4, 2.5e-4), "oscillator": (0.002, 0.001)}
     return [
         make_spec(scenario, engine, dt=dt, duration=1.0)
-        for scenario in ("pendulum", "bounce", "oscillator")
+        for scenario, steps in dts.items()
         for engine in ("mujoco", "bullet", "pymunk", "textbook")
-        for dt in (0.002, 0.001)
+        for dt in steps
     ]
 
 
@@ -164,7 +166,8 @@ def test_a_dask_sweep_stores_what_the_local_pool_stores(scheduler, tmp_path):
     for key, (record, channels) in local.items():
         dask_record, dask_channels = dask[key]
         assert dask_record == record, key  # every observable, status and message, exactly
-        assert (channels is None) == (not _keeps(make_spec(key[0], key[1], dt=key[2])))
+        kept = key[1] in ("mujoco", "textbook") and record["status"] != "unsupported"
+        assert (channels is not None) == kept
         if channels is not None:
             assert dask_channels.channels == channels.channels
             np.testing.assert_array_equal(dask_channels.times, channels.times)
