@@ -24,13 +24,13 @@ import numpy as np
 import pytest
 from distributed import Client
 
+from mechval.cli import main
 from mechval.cluster import CONNECT_TIMEOUT, DaskExecutor
 from mechval.runner import CRASHED, OK, execute, make_spec
 from mechval.store import ResultsStore
 from mechval.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
-MECHVAL = [sys.executable, "-m", "mechval.cli"]
 DASK = [sys.executable, "-m", "dask"]
 STARTUP = 90
 """Seconds the scheduler and workers get to come up (importing distributed on a loaded
@@ -208,35 +208,40 @@ def _free_port() -> int:
         return probe.getsockname()[1]
 
 
-def _mechval(*args: str, env: dict | None = None, cwd: Path) -> subprocess.CompletedProcess:
-    environment = {k: v for k, v in os.environ.items() if k != "MECHVAL_SCHEDULER"}
-    return subprocess.run(
-        [*MECHVAL, *args],
-        cwd=cwd,
-        env=environment | (env or {}),
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+def _mechval(*args: str, capsys, monkeypatch, scheduler: str | None = None):
+    """``mechval ARGS`` in this process (as the console script calls it), with
+    MECHVAL_SCHEDULER set to ``scheduler`` or unset; its exit status, stdout and stderr."""
+    if scheduler is None:
+        monkeypatch.delenv("MECHVAL_SCHEDULER", raising=False)
+    else:
+        monkeypatch.setenv("MECHVAL_SCHEDULER", scheduler)
+    capsys.readouterr()
+    status = main(list(args))
+    out, err = capsys.readouterr()
+    return status, out, err
 
 
 RUN = ["run", "--scenario", "pendulum", "--engine", "textbook", "--duration", "2", "--dt"]
 
 
-def test_the_command_runs_on_the_cluster_given_by_flag_or_environment(scheduler, tmp_path):
-    flag = _mechval(
-        *RUN, "0.01", "0.005", "--executor", "dask", "--scheduler", scheduler, "--format",
-        "json", "--db", "r.sqlite", cwd=tmp_path,
+def test_the_command_runs_on_the_cluster_given_by_flag_or_environment(
+    scheduler, tmp_path, capsys, monkeypatch
+):
+    db = str(tmp_path / "r.sqlite")
+    flags = ["--executor", "dask", "--db", db]
+    status, out, err = _mechval(
+        *RUN, "0.01", "0.005", *flags, "--scheduler", scheduler, "--format", "json",
+        capsys=capsys, monkeypatch=monkeypatch,
     )  # fmt: skip
-    assert flag.returncode == 0, flag.stderr
-    assert [r["status"] for r in json.loads(flag.stdout)] == [OK, OK]
-    assert "allowed-failures" not in flag.stderr  # this scheduler retries once: no note
-    variable = _mechval(
-        *RUN, "0.01", "--executor", "dask", "--sweep", "env", "--db", "r.sqlite",
-        env={"MECHVAL_SCHEDULER": scheduler}, cwd=tmp_path,
+    assert status == 0, err
+    assert [r["status"] for r in json.loads(out)] == [OK, OK]
+    assert "allowed-failures" not in err  # this scheduler retries once: no note
+    status, out, err = _mechval(
+        *RUN, "0.01", *flags, "--sweep", "env", capsys=capsys, monkeypatch=monkeypatch,
+        scheduler=scheduler,
     )  # fmt: skip
-    assert variable.returncode == 0, variable.stderr
-    with ResultsStore(tmp_path / "r.sqlite") as store:
+    assert status == 0, err
+    with ResultsStore(db) as store:
         assert [run.record.status for run in store.runs(sweep="env")] == [OK]
 
 
@@ -254,24 +259,30 @@ def test_the_command_runs_on_the_cluster_given_by_flag_or_environment(scheduler,
     ids=["dask-without-scheduler", "scheduler-without-dask", "scheduler-with-local", "blank"],
 )
 @pytest.mark.parametrize("command", ["run", "report"])
-def test_executor_flags_that_disagree_are_refused(command, args, message, tmp_path):
-    result = _mechval(command, *args, "--db", "r.sqlite", cwd=tmp_path)
-    assert result.returncode == 2
-    assert message in result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1
-    assert not (tmp_path / "r.sqlite").exists()
+def test_executor_flags_that_disagree_are_refused(
+    command, args, message, tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    status, _, err = _mechval(command, *args, capsys=capsys, monkeypatch=monkeypatch)
+    assert status == 2
+    assert message in err
+    assert len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []  # no results file, no report folder
 
 
-def test_an_unreachable_scheduler_is_refused_within_seconds_before_any_run(tmp_path):
+def test_an_unreachable_scheduler_is_refused_within_seconds_before_any_run(
+    tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
     address = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
     started = time.monotonic()
-    result = _mechval(*RUN, "0.01", "--executor", "dask", "--scheduler", address, cwd=tmp_path)
+    status, _, err = _mechval(
+        *RUN, "0.01", "--executor", "dask", "--scheduler", address,
+        capsys=capsys, monkeypatch=monkeypatch,
+    )  # fmt: skip
     elapsed = time.monotonic() - started
     print(f"unreachable scheduler refused in {elapsed:.1f} s")
-    assert result.returncode == 2
-    assert f"no Dask scheduler answers at '{address}' within {CONNECT_TIMEOUT:g} s" in (
-        result.stderr
-    )
-    # CONNECT_TIMEOUT plus the command's start (a few seconds on a loaded machine).
-    assert elapsed < CONNECT_TIMEOUT + 15
+    assert status == 2
+    assert f"no Dask scheduler answers at '{address}' within {CONNECT_TIMEOUT:g} s" in err
+    assert elapsed < 2 * CONNECT_TIMEOUT  # measured: the timeout and a few ms
     assert list(tmp_path.iterdir()) == []  # no results file, no run
