@@ -286,3 +286,29 @@ def test_an_unreachable_scheduler_is_refused_within_seconds_before_any_run(
     assert f"no Dask scheduler answers at '{address}' within {CONNECT_TIMEOUT:g} s" in err
     assert elapsed < 2 * CONNECT_TIMEOUT  # measured: the timeout and a few ms
     assert list(tmp_path.iterdir()) == []  # no results file, no run
+
+
+def test_ctrl_c_stops_a_dask_sweep_keeping_its_runs_and_it_resumes(scheduler, tmp_path):
+    from tests.test_reliability import N_RUNS, _check_store, _run_command, _start_and_signal
+
+    db = tmp_path / "stopped.sqlite"
+    dask = ["--executor", "dask", "--scheduler", scheduler]
+    process, stderr, latency, _ = _start_and_signal(
+        _run_command(db, *dask), db, signal.SIGINT, group=True
+    )
+    print(f"dask sweep stopped {latency:.2f} s after SIGINT")
+    assert process.returncode == 128 + signal.SIGINT, stderr
+    line = stderr.strip().splitlines()[-1]
+    assert line.startswith("mechval: stopped by SIGINT: kept "), stderr
+    kept = int(line.split(" kept ")[1].split()[0])
+    assert kept == len(_check_store(db)) and 1 <= kept < N_RUNS
+    # The grace (0.5 s) and the interpreter's exit; the local pool's bound (test_reliability).
+    assert latency < 5.0
+    sweep = line.split("(sweep ")[1].split(")")[0]
+    resumed = subprocess.run(
+        _run_command(db, *dask, "--sweep", sweep), capture_output=True, text=True, timeout=300
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{kept} of {N_RUNS} runs already stored, running the other" in resumed.stderr
+    runs = _check_store(db)  # every run whole and stored once
+    assert len(runs) == N_RUNS and {run.sweep for run in runs} == {sweep}
