@@ -180,11 +180,16 @@ def _run_todo(specs, todo, jobs, executor, keep, execute, finished) -> None:
     ``jobs`` local worker processes, or here, each record handed to ``finished``."""
     if not todo:
         return
-    if executor is not None:
-        executor.run(specs, todo, keep, functools.partial(_execute_one, execute), finished)
-    elif jobs <= 1:
+    if executor is None and jobs <= 1:
         for index in todo:
             finished(index, execute(specs[index], keep_trajectory=keep(specs[index])))
+        return
+    # In parallel, the longest runs first: a long run handed out last would run alone at
+    # the end while the other workers idle. The number of steps is the estimate (the cost
+    # of a step differs between engines and models too, but less than n_steps does).
+    todo = sorted(todo, key=lambda index: -specs[index].n_steps)
+    if executor is not None:
+        executor.run(specs, todo, keep, functools.partial(_execute_one, execute), finished)
     else:
         _run_in_workers(specs, todo, min(jobs, len(todo)), keep, execute, finished)
 
