@@ -73,12 +73,20 @@ class DaskExecutor:
     def __init__(self, address: str, *, timeout: float = CONNECT_TIMEOUT):
         try:
             from distributed import Client
+            from distributed.comm.addressing import get_address_host_port, normalize_address
         except ImportError:
             raise ClusterError(
                 "--executor dask needs the distributed package: "
                 "python -m pip install 'mechval[dask]'"
             ) from None
         self.address = address
+        try:  # checked first: a Client refused an address lingers 10 s at the exit
+            get_address_host_port(normalize_address(address))
+        except (ValueError, TypeError) as problem:
+            raise ClusterError(
+                f"{address!r} is not a Dask scheduler's address, such as tcp://HOST:8786 "
+                f"({_one_line(problem)})"
+            ) from None
         try:
             self.client = Client(address, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError, ValueError, TypeError) as problem:

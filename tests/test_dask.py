@@ -312,3 +312,15 @@ def test_ctrl_c_stops_a_dask_sweep_keeping_its_runs_and_it_resumes(scheduler, tm
     assert f"{kept} of {N_RUNS} runs already stored, running the other" in resumed.stderr
     runs = _check_store(db)  # every run whole and stored once
     assert len(runs) == N_RUNS and {run.sweep for run in runs} == {sweep}
+
+
+@pytest.mark.parametrize("address", ["nonsense", "foo://host:8786", "host:port"])
+def test_a_malformed_scheduler_address_is_refused_naming_it(address, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    status, _, err = _mechval(
+        *RUN, "0.01", "--executor", "dask", "--scheduler", address,
+        capsys=capsys, monkeypatch=monkeypatch,
+    )  # fmt: skip
+    assert status == 2
+    assert f"--scheduler: {address!r} is not a Dask scheduler's address" in err
+    assert list(tmp_path.iterdir()) == []
