@@ -1,7 +1,7 @@
 """Sweeps on an existing Dask cluster: each run one Dask task, each record stored as it returns.
 
 :class:`DaskExecutor` connects to a running ``dask scheduler`` (checked before any run:
-reachable within :data:`CONNECT_TIMEOUT`, with workers, and workers that import this
+reachable within :data:`CONNECT_TIMEOUT`, with a worker by then, and workers that import this
 mechval with the same engine versions) and is handed the same list of runs as the local
 pool (:func:`mechval.sweep.run_sweep`); the sweep stores each record the moment it returns.
 
@@ -30,8 +30,9 @@ from mechval.runner import RunRecord, RunSpec, crashed_record
 from mechval.sweep import STOP_GRACE
 
 CONNECT_TIMEOUT = 5.0
-"""Seconds to reach the scheduler before the address is refused: a scheduler on a local
-network answers in milliseconds; an address with nothing behind it is refused by then."""
+"""Seconds to reach the scheduler, and then for it to have a worker, before the address is
+refused: a scheduler on a local network answers in milliseconds, and a worker restarted by
+its nanny is back in a second or two."""
 
 STOP_POLL = 0.05
 """Seconds between checks, while stopping, for runs that finished within the grace."""
@@ -80,6 +81,7 @@ class DaskExecutor:
                 "python -m pip install 'mechval[dask]'"
             ) from None
         self.address = address
+        self.timeout = timeout
         try:  # checked first: a Client refused an address lingers 10 s at the exit
             get_address_host_port(normalize_address(address))
         except (ValueError, TypeError) as problem:
@@ -114,11 +116,13 @@ class DaskExecutor:
         self.client.close()
 
     def _check_workers(self) -> None:
-        if not self.client.nthreads():
+        try:  # a worker that is starting, or restarting after a death, gets a moment
+            self.client.wait_for_workers(1, timeout=self.timeout)
+        except TimeoutError:
             raise ClusterError(
-                f"the Dask scheduler at {self.address!r} has no workers "
-                f"(start some with `dask worker {self.address} --nthreads 1`)"
-            )
+                f"the Dask scheduler at {self.address!r} has no workers after "
+                f"{self.timeout:g} s (start some with `dask worker {self.address} --nthreads 1`)"
+            ) from None
         here = _engine_versions()
         try:
             theirs = self.client.run(_engine_versions)

@@ -200,6 +200,8 @@ def test_a_dying_worker_costs_only_its_run_retried_once(scheduler, tmp_path):
     crashed = stored[0.02]
     assert "died, on each of its 2 tries" in crashed.message
     assert all(c.measured is None for c in crashed.observables.values())
+    with Client(scheduler, timeout=STARTUP, set_as_default=False) as client:
+        client.wait_for_workers(2, timeout=STARTUP)  # the nannies restart both workers
 
 
 def _free_port() -> int:
@@ -324,3 +326,29 @@ def test_a_malformed_scheduler_address_is_refused_naming_it(address, tmp_path, c
     assert status == 2
     assert f"--scheduler: {address!r} is not a Dask scheduler's address" in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_drawing_a_stored_sweep_refuses_the_dask_executor(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    status, _, err = _mechval(
+        "report", "--sweep", "s", "--executor", "dask", "--scheduler", "tcp://127.0.0.1:8786",
+        capsys=capsys, monkeypatch=monkeypatch,
+    )  # fmt: skip
+    assert status == 2
+    assert "--executor dask runs a new report's runs; a stored --sweep is drawn here" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_scheduler_without_workers_is_refused_naming_it():
+    from distributed import LocalCluster
+
+    from mechval.cluster import ClusterError
+
+    # A real scheduler, in this process, with no worker at all.
+    with LocalCluster(
+        n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=None
+    ) as empty:
+        address = empty.scheduler_address
+        with pytest.raises(ClusterError, match="has no workers after 0.5 s") as refused:
+            DaskExecutor(address, timeout=0.5)
+    assert repr(address) in str(refused.value)
