@@ -346,7 +346,7 @@ def test_a_scheduler_without_workers_is_refused_naming_it():
 
     # A real scheduler, in this process, with no worker at all.
     with LocalCluster(
-        n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=None
+        n_workers=0, processes=False, protocol="tcp", host="127.0.0.1", dashboard_address=":0"
     ) as empty:
         address = empty.scheduler_address
         with pytest.raises(ClusterError, match="has no workers after 0.5 s") as refused:

@@ -47,11 +47,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=1, help="pairs of commands")
     parser.add_argument("--quick", action="store_true", help="the plans' small versions")
+    parser.add_argument("--first", type=int, choices=(1, 2), default=1, help="jobs of the first")
     args = parser.parse_args()
     extra = ["--quick"] if args.quick else []
     walls: dict[int, list[float]] = {1: [], 2: []}
     for pair in range(args.repeat):
-        order = (1, 2) if pair % 2 == 0 else (2, 1)
+        order = (args.first, 3 - args.first) if pair % 2 == 0 else (3 - args.first, args.first)
         with tempfile.TemporaryDirectory() as folder:
             for jobs in order:
                 wall, sweep, cpu = time_report(jobs, Path(folder), extra)
