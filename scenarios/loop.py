@@ -144,10 +144,9 @@ class _Polar:
 
     def write_block(self, values, x, z, vx, vz) -> None:
         """Fill θ, θ̇, v², r of ``values`` from arrays of samples, θ continuing from the last
-        call's. θ comes from math.atan2 (numpy's may differ in the last bit) and its unwrap
-        is a recurrence: both per sample; the rest is vectorised."""
-        thetas = measure.unwrapped_series(self.theta, map(math.atan2, x.tolist(), (-z).tolist()))
-        self.theta = thetas[-1] if thetas else self.theta
+        call's."""
+        thetas = measure.unwrapped_series(self.theta, np.arctan2(x, -z))
+        self.theta = float(thetas[-1]) if thetas.size else self.theta
         r2 = x * x + z * z
         values[:, THETA] = thetas
         values[:, THETA_DOT] = (x * vz - z * vx) / r2

@@ -60,16 +60,23 @@ def unwrapped(previous: float, angle: float) -> float:
     return previous + (angle - previous + math.pi) % (2 * math.pi) - math.pi
 
 
-def unwrapped_series(previous: float, angles) -> list[float]:
-    """:func:`unwrapped` along a sequence of angles, each kept within π of the one before
-    (the first within π of ``previous``), with its arithmetic bit for bit. A recurrence:
-    no vectorised form gives the same bits, so a plain loop (a third of a µs per angle)."""
-    pi, tau = math.pi, 2 * math.pi
-    series = []
-    for angle in angles:
-        previous = previous + (angle - previous + pi) % tau - pi
-        series.append(previous)
-    return series
+def unwrapped_series(previous: float, angles) -> np.ndarray:
+    """``angles`` (an array of atan2 readings) kept continuous through their turns: each
+    shifted by a multiple of 2π to lie within π of the one before, the first within π of
+    ``previous``, as :func:`unwrapped` applied sample by sample would.
+
+    Vectorised: the k-th result is angle_k + 2π N_k with the whole number of turns N_k
+    counted from the jumps between consecutive readings, so each value carries one
+    rounding rather than the recurrence's accumulated ones (they agree to a few ulps of
+    the unwrapped angle, tests/scenarios/test_measure.py)."""
+    angles = np.asarray(angles, dtype=float)
+    if angles.size == 0:
+        return angles
+    tau = 2 * math.pi
+    first_turns = round((unwrapped(previous, float(angles[0])) - angles[0]) / tau)
+    jumps = np.rint(np.diff(angles) / tau)  # each wrap of atan2 between two readings
+    turns = first_turns - np.concatenate(([0.0], np.cumsum(jumps)))
+    return angles + tau * turns
 
 
 def wrapped_angle_error(measured, reference):

@@ -233,7 +233,7 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
         vx, vy, vz = stacked([velocity[0] for _, velocity in samples], 3).T
         wx, wy, wz = stacked([velocity[1] for _, velocity in samples], 3).T
         r2 = x * x + z * z
-        theta = measure.unwrapped_series(last["theta"], map(math.atan2, x.tolist(), (-z).tolist()))
+        theta = measure.unwrapped_series(last["theta"], np.arctan2(x, -z))
         values[:, THETA] = theta
         last["theta"] = theta[-1]
         r = np.sqrt(r2 + y * y)
@@ -285,7 +285,7 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
         vx, vy = stacked([velocity for _, velocity, _ in samples], 2).T
         spin = np.array([spin for _, _, spin in samples])
         r2 = x * x + y * y
-        theta = measure.unwrapped_series(last["theta"], map(math.atan2, x.tolist(), (-y).tolist()))
+        theta = measure.unwrapped_series(last["theta"], np.arctan2(x, -y))
         values[:, THETA] = theta
         last["theta"] = theta[-1]
         values[:, THETA_DOT] = (-y * vx + x * vy) / r2

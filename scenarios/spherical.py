@@ -167,19 +167,17 @@ def _polar_block(position, velocity, previous_phi: float, values) -> float:
     """θ, θ̇, φ (unwrapped from ``previous_phi``), φ̇ of the bob into ``values`` from its
     positions and velocities (n, 3); returns the last φ.
 
-    φ's unwrap is a recurrence, so it (and the atan2s, whose vectorised numpy versions may
-    differ from math's in the last bit) runs sample by sample; the rest is vectorised.
     """
     x, y, z = position[:, 0], position[:, 1], position[:, 2]
     vx, vy, vz = velocity[:, 0], velocity[:, 1], velocity[:, 2]
     rho2 = x * x + y * y
     rho = np.sqrt(rho2)
-    phis = measure.unwrapped_series(previous_phi, map(math.atan2, y.tolist(), x.tolist()))
-    values[:, THETA] = list(map(math.atan2, rho.tolist(), (-z).tolist()))
+    phis = measure.unwrapped_series(previous_phi, np.arctan2(y, x))
+    values[:, THETA] = np.arctan2(rho, -z)
     values[:, THETA_DOT] = (rho * vz - z * (x * vx + y * vy) / rho) / (rho2 + z * z)
     values[:, PHI] = phis
     values[:, PHI_DOT] = (x * vy - y * vx) / rho2
-    return phis[-1] if phis else previous_phi
+    return float(phis[-1]) if phis.size else previous_phi
 
 
 def _start_rotation(params: SphericalParams) -> tuple[float, float, list[float]]:

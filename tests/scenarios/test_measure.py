@@ -145,13 +145,21 @@ def test_unwrapped_keeps_an_angle_continuous_through_its_turns():
     assert_allclose(continuous, angles, rtol=0, atol=1e-12)
 
 
-def test_unwrapped_series_is_unwrapped_step_by_step_bit_for_bit():
-    # The block readers' unwrap must give the bits the per-row readers gave.
+def test_unwrapped_series_agrees_with_the_step_by_step_unwrap():
+    # 200 readings of an angle turning 0.9 rad a step (about 29 turns), as atan2 gives them:
+    # the vectorised unwrap counts the same turns as the recurrence, and its values agree
+    # with the recurrence's and with the true angle to a few ulps of the largest (~180 rad,
+    # ulp 2.8e-14; the recurrence's accumulated rounding is the larger part).
     angles = 0.3 + 0.9 * np.arange(200)
-    wrapped = np.arctan2(np.sin(angles), np.cos(angles)).tolist()
+    wrapped = np.arctan2(np.sin(angles), np.cos(angles))
     step_by_step, previous = [], 0.1
     for angle in wrapped:
-        previous = measure.unwrapped(previous, angle)
+        previous = measure.unwrapped(previous, float(angle))
         step_by_step.append(previous)
-    assert measure.unwrapped_series(0.1, wrapped) == step_by_step
-    assert measure.unwrapped_series(0.1, []) == []
+    series = measure.unwrapped_series(0.1, wrapped)
+    assert_allclose(series, step_by_step, rtol=0, atol=1e-12)
+    assert_allclose(series, angles, rtol=0, atol=1e-12)
+    # Continuing from an unwrapped angle several turns out, and backwards turns.
+    backwards = measure.unwrapped_series(angles[-1], wrapped[::-1])
+    assert_allclose(backwards, angles[::-1], rtol=0, atol=1e-12)
+    assert measure.unwrapped_series(0.1, []).size == 0
