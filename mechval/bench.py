@@ -66,16 +66,12 @@ class StepCost:
     """Median µs per step of the whole execute (the comparison with the reference too)."""
     compare_ms: float
     """Median ms per run of the comparison with the reference (a fixed cost per run)."""
-
-    @property
-    def ratio(self) -> float:
-        """Harness over bare loop, per step."""
-        return self.harness_us / self.bare_us
-
-    @property
-    def whole_ratio(self) -> float:
-        """Whole execute over bare loop, per step."""
-        return self.whole_us / self.bare_us
+    ratio: float
+    """Harness over bare loop, per step: the median of the ratios of each repetition's
+    harness run and the bare run timed next to it (a drift of the machine's speed between
+    repetitions, which moved both medians by up to 2x here, cancels in each pair)."""
+    whole_ratio: float
+    """Whole execute over bare loop, per step, paired in the same way."""
 
 
 def bare_loop(spec: RunSpec) -> np.ndarray:
@@ -177,7 +173,10 @@ def step_cost(spec: RunSpec, repeats: int) -> StepCost:
     params = scenario.make_params(spec.params)
     cpu = time.process_time
     harness, whole, bare, compare = [], [], [], []
-    for _ in range(repeats):
+    for repetition in range(repeats):
+        # Which side goes first alternates, so that neither always runs on a warmer cache.
+        if repetition % 2:
+            bare.append(_cpu_seconds(bare_loop, spec))
         started = cpu()
         record = execute(spec, keep_trajectory=True)
         whole.append(cpu() - started)
@@ -187,9 +186,8 @@ def step_cost(spec: RunSpec, repeats: int) -> StepCost:
         scenario.compare(params, record.trajectory)
         compare.append(cpu() - started)
         harness.append(whole[-1] - compare[-1])
-        started = cpu()
-        bare_loop(spec)
-        bare.append(cpu() - started)
+        if not repetition % 2:
+            bare.append(_cpu_seconds(bare_loop, spec))
     steps = spec.n_steps + 1
     return StepCost(
         scenario=spec.scenario,
@@ -199,7 +197,16 @@ def step_cost(spec: RunSpec, repeats: int) -> StepCost:
         bare_us=1e6 * statistics.median(bare) / steps,
         whole_us=1e6 * statistics.median(whole) / steps,
         compare_ms=1e3 * statistics.median(compare),
+        ratio=statistics.median(h / b for h, b in zip(harness, bare, strict=True)),
+        whole_ratio=statistics.median(w / b for w, b in zip(whole, bare, strict=True)),
     )
+
+
+def _cpu_seconds(function, *args) -> float:
+    """CPU seconds of this process spent in ``function(*args)``."""
+    started = time.process_time()
+    function(*args)
+    return time.process_time() - started
 
 
 def default_pairs() -> list[tuple[str, str]]:
@@ -329,7 +336,7 @@ def batch_throughput(runs: int, n_steps: int, threads: int, repeats: int) -> Bat
 
 def main(*, quick: bool, out=print) -> None:
     """Measure and print every table of ``mechval bench`` (module docstring)."""
-    n_steps, repeats = (200, 1) if quick else (5000, 5)
+    n_steps, repeats = (200, 1) if quick else (5000, 9)
     pairs = default_pairs()
     out(
         f"# per step: up to {n_steps} steps per run (at most the scenario's default duration), "
