@@ -66,12 +66,16 @@ class StepCost:
     """Median µs per step of the whole execute (the comparison with the reference too)."""
     compare_ms: float
     """Median ms per run of the comparison with the reference (a fixed cost per run)."""
-    ratio: float
-    """Harness over bare loop, per step: the median of the ratios of each repetition's
-    harness run and the bare run timed next to it (a drift of the machine's speed between
-    repetitions, which moved both medians by up to 2x here, cancels in each pair)."""
-    whole_ratio: float
-    """Whole execute over bare loop, per step, paired in the same way."""
+
+    @property
+    def ratio(self) -> float:
+        """Harness over bare loop, per step: the ratio of the medians."""
+        return self.harness_us / self.bare_us
+
+    @property
+    def whole_ratio(self) -> float:
+        """Whole execute over bare loop, per step: the ratio of the medians."""
+        return self.whole_us / self.bare_us
 
 
 def bare_loop(spec: RunSpec) -> np.ndarray:
@@ -197,8 +201,6 @@ def step_cost(spec: RunSpec, repeats: int) -> StepCost:
         bare_us=1e6 * statistics.median(bare) / steps,
         whole_us=1e6 * statistics.median(whole) / steps,
         compare_ms=1e3 * statistics.median(compare),
-        ratio=statistics.median(h / b for h, b in zip(harness, bare, strict=True)),
-        whole_ratio=statistics.median(w / b for w, b in zip(whole, bare, strict=True)),
     )
 
 
