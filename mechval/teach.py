@@ -14,7 +14,6 @@ small swings is 2π s.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 from collections.abc import Callable
@@ -22,7 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import PIL.Image
 from matplotlib.figure import Figure as MplFigure
 from matplotlib.ticker import NullFormatter
 
@@ -30,6 +28,7 @@ from mechval import __version__
 from mechval.analytic import pendulum as exact
 from mechval.engines import ENGINES
 from mechval.engines.textbook import METHODS
+from mechval.report.figures import compact_png
 from mechval.report.render import Figure, Section, Table, markdown_cell, write_report
 from mechval.runner import OK, RunRecord, execute, make_spec
 from mechval.scenarios import SCENARIOS
@@ -53,7 +52,6 @@ COLOURS = {
 TEXTBOOK_ORDER = {"explicit_euler": 1, "symplectic_euler": 1, "velocity_verlet": 2, "rk4": 4}
 """The orders the textbooks state (the theory the measured slopes are read against)."""
 
-DPI = 100
 EXACT_ZERO = 1e-17
 """Where a log axis draws a difference that is exactly zero (bit for bit)."""
 
@@ -128,15 +126,7 @@ def png(figure: MplFigure) -> bytes:
         fontsize=7,
         color="0.4",
     )
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI)
-    # 256 colours look the same for line plots at a third of the size. The fast octree,
-    # unoptimised, takes 0.06 s a figure where the report's median cut took 0.4 s.
-    with PIL.Image.open(io.BytesIO(buffer.getvalue())) as image:
-        palette = image.convert("RGB").quantize(colors=256, method=PIL.Image.Quantize.FASTOCTREE)
-        compact = io.BytesIO()
-        palette.save(compact, format="png")
-    return compact.getvalue()
+    return compact_png(figure)
 
 
 def _label_steps(axis, dts) -> None:
