@@ -84,6 +84,10 @@ def _png(figure: MplFigure, data: ReportData) -> bytes:
     return compact_png(figure)
 
 
+LEGEND_TWO_COLUMN_CHARS = 40
+"""Longest legend label (characters) that two legend columns below a cost panel fit."""
+
+
 def compact_png(figure: MplFigure) -> bytes:
     """The figure as a 256-colour PNG: line plots look the same at a third of the size,
     which keeps the self-contained HTML (base64 PNGs) small enough to commit. The fast
@@ -874,7 +878,11 @@ def cost_figure(data: ReportData, filename: str) -> Figure | None:
         axis.set_ylabel(f"{spec.name}: {error_name(spec)} (log)")
         axis.set_title(f"{spec.name}: {case.label}")
         axis.grid(alpha=0.3, which="both")
-        axis.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.11), ncols=2)
+        # Two columns of long option-set labels are wider than the panel, and constrained
+        # layout would then squeeze the axes to make room: long labels get one column.
+        labels = axis.get_legend_handles_labels()[1]
+        columns = 1 if max(map(len, labels), default=0) > LEGEND_TWO_COLUMN_CHARS else 2
+        axis.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.11), ncols=columns)
     figure.suptitle(
         f"{data.scenario.name}: error against cost, dt = "
         + ", ".join(f"{dt:g}" for dt in cost_dts(data))
