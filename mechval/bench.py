@@ -252,6 +252,21 @@ def sweep_wall_times(specs: list[RunSpec], jobs: Iterable[int] = (1, 2)) -> dict
     return times
 
 
+def pendulum_specs(count: int, n_steps: int, largest: float) -> list[RunSpec]:
+    """``count`` MuJoCo pendulum runs of ``n_steps`` at dt = 1 ms, θ0 spread evenly from
+    0.1 rad to below ``largest``: one model, runs that differ only in their initial state."""
+    return [
+        make_spec(
+            "pendulum",
+            "mujoco",
+            dt=1e-3,
+            duration=n_steps * 1e-3,
+            params={"theta0": 0.1 + (largest - 0.1) * i / count},
+        )
+        for i in range(count)
+    ]
+
+
 def run_count_wall_times(counts: Iterable[int], n_steps: int = 10) -> dict[int, float]:
     """Seconds of ``count`` short pendulum runs (MuJoCo, ``n_steps`` each, θ0 varied) stored
     one by one in a fresh SQLite file: engine start, model compile, compare, store writes."""
@@ -260,16 +275,7 @@ def run_count_wall_times(counts: Iterable[int], n_steps: int = 10) -> dict[int, 
 
     times = {}
     for count in counts:
-        specs = [
-            make_spec(
-                "pendulum",
-                "mujoco",
-                dt=1e-3,
-                duration=n_steps * 1e-3,
-                params={"theta0": 0.1 + 2.0 * i / count},
-            )
-            for i in range(count)
-        ]
+        specs = pendulum_specs(count, n_steps, largest=2.1)
         with tempfile.TemporaryDirectory() as folder:
             with ResultsStore(Path(folder) / "bench.sqlite") as store:
                 started = time.perf_counter()
@@ -298,16 +304,7 @@ def batch_throughput(runs: int, n_steps: int, threads: int, repeats: int) -> Bat
     """The pendulum in MuJoCo at ``runs`` amplitudes: one by one, batched, bare rollout."""
     from mechval.engines.mujoco_engine import rollout_together
 
-    specs = [
-        make_spec(
-            "pendulum",
-            "mujoco",
-            dt=1e-3,
-            duration=n_steps * 1e-3,
-            params={"theta0": 0.1 + 2.5 * i / runs},
-        )
-        for i in range(runs)
-    ]
+    specs = pendulum_specs(runs, n_steps, largest=2.6)
     scenario, engine = SCENARIOS["pendulum"], ENGINES["mujoco"]
 
     def bare_rollout():
