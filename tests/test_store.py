@@ -1,7 +1,6 @@
 """The results store on a real SQLite file, including a sweep killed midway."""
 
 import math
-import shutil
 import signal
 import sqlite3
 import subprocess
@@ -133,9 +132,10 @@ def test_killed_sweep_keeps_every_finished_run(tmp_path):
 
 # --- the reference's error bound, and the schema 2 -> 3 migration ------------------------
 
-V2_STORE = Path(__file__).parent / "data" / "store_v2.sqlite"
+V2_STORE = Path(__file__).parent / "data" / "store_v2.sql"
 """A real store of schema 2, written by mechval at commit 0a80388 (three textbook pendulum
-runs of sweep 'v2-sweep', dt 0.01 and 0.005 s, 2 s; the last keeps its trajectory)."""
+runs of sweep 'v2-sweep', dt 0.01 and 0.005 s, 2 s; the last keeps its trajectory), kept
+as its SQL dump with its PRAGMAs: text in git, the same tables and rows restored."""
 
 
 def test_every_observable_of_a_run_stores_its_reference_bound(tmp_path):
@@ -152,7 +152,9 @@ def test_every_observable_of_a_run_stores_its_reference_bound(tmp_path):
 
 def test_a_real_schema_2_file_is_migrated_keeping_every_run(tmp_path):
     path = tmp_path / "v2.sqlite"
-    shutil.copy(V2_STORE, path)
+    with sqlite3.connect(path) as restoring:
+        restoring.executescript(V2_STORE.read_text(encoding="utf-8"))
+    restoring.close()
     with pytest.raises(StoreError, match="schema version 2.*mechval migrate"):
         ResultsStore(path)
     with sqlite3.connect(path) as connection:
