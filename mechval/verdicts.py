@@ -29,21 +29,23 @@ observable's unit; for a relative band it is divided by |reference|.
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 from mechval.runner import CRASHED, DIVERGED, ERROR, UNSUPPORTED, RunRecord
 from mechval.scenarios import get_scenario
-from mechval.scenarios.bands import Band, find_band
+from mechval.scenarios.bands import PREDICTION_OFF, Band, BandRun, find_band
 from mechval.scenarios.base import Comparison, Kind, ObservableSpec
 
 PASS = "pass"
 FAIL = "fail"
 NO_BAND = "no band"
 COARSE = "reference too coarse"
+OFF = "prediction off"
 UNSUPPORTED_VERDICT = "unsupported"
 UNAVAILABLE = "unavailable"
 
-VERDICTS = (FAIL, COARSE, PASS, NO_BAND, UNAVAILABLE, UNSUPPORTED_VERDICT)
+VERDICTS = (FAIL, OFF, COARSE, PASS, NO_BAND, UNAVAILABLE, UNSUPPORTED_VERDICT)
 """Every verdict, worst first: a summary of several records shows the worst."""
 
 REFERENCE_MARGIN = 100.0
@@ -62,7 +64,9 @@ class Verdict(NamedTuple):
     why: str
     """What decided it, in one phrase (the failure, the note, the bound)."""
     tolerance: float | None = None
-    """The band at the record's dt (:meth:`Band.tolerance_at`); None without a band."""
+    """The band's tolerance for the record (:meth:`Band.tolerance_for`); None without one."""
+    predicted: float | None = None
+    """The band's predicted error for the record; None without a band or for a legacy one."""
 
 
 def error_of(spec: ObservableSpec, comparison: Comparison | None) -> float | None:
@@ -94,6 +98,27 @@ def band_of(record: RunRecord, observable: str) -> Band | None:
     )
 
 
+@functools.lru_cache(maxsize=4096)
+def _params_object(scenario: str, params_key: str):
+    """The validated params dataclass of a record's params (cached: a report judges
+    thousands of records of a few cases)."""
+    import json
+
+    return get_scenario(scenario).make_params(json.loads(params_key))
+
+
+def band_run(record: RunRecord) -> BandRun:
+    """The coordinates a band's error model is given for ``record``."""
+    spec = record.spec
+    return BandRun(
+        _params_object(spec.scenario, spec.params_key()),
+        spec.dt,
+        spec.duration,
+        spec.options,
+        record.model_info,
+    )
+
+
 LOOKUP = object()
 """``verdict``'s default band: the one the band table gives the record."""
 
@@ -107,8 +132,10 @@ def verdict(record: RunRecord, observable: str, *, band: Band | None | object = 
         return Verdict(UNSUPPORTED_VERDICT, None, band, record.message)
     if record.status in (DIVERGED, ERROR, CRASHED):
         failure = f"run {record.status}: {record.message}"
-        tolerance = None if band is None else band.tolerance_at(record.spec.dt)
-        return Verdict(FAIL if band is not None else NO_BAND, None, band, failure, tolerance)
+        if band is None:
+            return Verdict(NO_BAND, None, None, failure)
+        run = band_run(record)
+        return Verdict(FAIL, None, band, failure, band.tolerance_for(run), band.prediction(run))
     spec = get_scenario(record.spec.scenario).observable(observable)
     comparison = record.observables.get(observable)
     error = error_of(spec, comparison)
@@ -118,20 +145,28 @@ def verdict(record: RunRecord, observable: str, *, band: Band | None | object = 
     if band is None:
         return Verdict(NO_BAND, error, None, "no band for this engine, option set and dt")
     bound = bound_of(spec, comparison)
-    tolerance = band.tolerance_at(record.spec.dt)
+    run = band_run(record)
+    tolerance, predicted = band.tolerance_for(run), band.prediction(run)
+
+    def judged(verdict: str, why: str) -> Verdict:
+        return Verdict(verdict, error, band, why, tolerance, predicted)
+
     if error - (bound or 0.0) > tolerance:  # outside even if the reference is that far off
-        return Verdict(FAIL, error, band, f"{error:.3g} > band {tolerance:.3g}", tolerance)
+        return judged(FAIL, f"{error:.3g} > band {tolerance:.3g}")
     if bound is None:
-        return Verdict(COARSE, error, band, "the reference's bound was not stored", tolerance)
+        return judged(COARSE, "the reference's bound was not stored")
     if bound * REFERENCE_MARGIN > tolerance:
         why = (
             f"the reference's bound {bound:.3g} is not {REFERENCE_MARGIN:g} times below the "
             f"band {tolerance:.3g}"
         )
-        return Verdict(COARSE, error, band, why, tolerance)
-    if error <= tolerance:
-        return Verdict(PASS, error, band, f"{error:.3g} <= band {tolerance:.3g}", tolerance)
-    return Verdict(FAIL, error, band, f"{error:.3g} > band {tolerance:.3g}", tolerance)
+        return judged(COARSE, why)
+    if error > tolerance:
+        return judged(FAIL, f"{error:.3g} > band {tolerance:.3g}")
+    if predicted and error < predicted / PREDICTION_OFF:
+        why = f"{error:.3g} is over {PREDICTION_OFF:g} times below the prediction {predicted:.3g}"
+        return judged(OFF, why)
+    return judged(PASS, f"{error:.3g} <= band {tolerance:.3g}")
 
 
 def worst(verdicts: list[str]) -> str | None:

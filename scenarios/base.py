@@ -22,6 +22,8 @@ import numpy as np
 from mechval.engines.base import ScenarioUnsupported
 
 if TYPE_CHECKING:
+    from mechval.scenarios.bands import Band
+    from mechval.scenarios.claims import Claim, Nuisance
     from mechval.scenarios.plan import ReportPlan
 
 
@@ -345,6 +347,22 @@ class Scenario(ABC):
     """Engine name → builder; the builder's type is defined by that engine's adapter."""
     unsupported: ClassVar[Mapping[str, str]] = {}
     """Engine name → why the scenario cannot be expressed there, whatever the params."""
+    bands: ClassVar[tuple[Band, ...]] = ()
+    """Its tolerance bands, first match wins (:mod:`mechval.scenarios.bands`)."""
+    claims: ClassVar[tuple[Claim, ...]] = ()
+    """Its report's explanations as checked claims (:mod:`mechval.scenarios.claims`)."""
+    nuisances: ClassVar[tuple[Nuisance, ...]] = ()
+    """Its modelling choices that are not physics, each held in a parameter."""
+
+    def all_claims(self) -> tuple[Claim, ...]:
+        """Its declared claims, then those generated for its nuisances."""
+        defaults = {row["name"]: row["default"] for row in self.params_type.describe()}
+        generated = tuple(
+            claim
+            for nuisance in self.nuisances
+            for claim in nuisance.claims(defaults[nuisance.param])
+        )
+        return (*self.claims, *generated)
 
     @property
     def channel_names(self) -> tuple[str, ...]:

@@ -32,6 +32,7 @@ from mechval.engines.contact import mujoco_contact_frequency as contact_frequenc
 from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.scenarios import measure
+from mechval.scenarios.bands import HARD_CONTACT, Band
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -432,10 +433,77 @@ def _exact_height(params: BounceParams, times: np.ndarray) -> np.ndarray:
     return ExactBounce(params).height(times)
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+BANDS = (
+    Band(
+        "bounce",
+        "restitution",
+        "mujoco",
+        2e-2,
+        "MuJoCo has no restitution coefficient: mechval maps e to the contact's damping "
+        "ratio (PHYSICS.md §3), exact for a linear spring-damper; the impedance's "
+        "nonlinearity (solimp) and the contact sampled every step make it approximate, "
+        "a careful user expects e within 2 %",
+    ),
+    *(
+        Band(
+            "bounce",
+            "restitution",
+            engine,
+            1e-3,
+            f"{engine} applies e as a velocity-level impulse at the impact: exact but for "
+            f"{what}, of order 1e-3 of the impact speed",
+        )
+        for engine, what in (
+            ("pymunk", "the collision slop and the impact's place inside a step"),
+            (
+                "bullet",
+                "its restitution threshold (0.2 m/s by default, below which it does not "
+                "bounce at all) and the velocity its position correction (ERP) adds",
+            ),
+        )
+    ),
+    *(
+        Band(
+            "bounce",
+            "impact_times",
+            engine,
+            5e-3,
+            f"{engine}'s hard contact finds each impact within a step (0.25 ms) and its "
+            "restitution error shifts later impacts: a few ms over the run's bounces",
+        )
+        for engine in HARD_CONTACT
+    ),
+    Band(
+        "bounce",
+        "impact_times",
+        "mujoco",
+        0.2,
+        "MuJoCo's soft contact lasts half a period of its spring, about π x 0.02 s = 0.06 s "
+        "per bounce, where the rigid reference's impact is instantaneous: three bounces in "
+        "the elastic case, 0.2 s",
+    ),
+)
+
+BANDS += tuple(
+    Band(
+        "bounce",
+        "tangential_speed",
+        engine,
+        1e-6,
+        "the plane is frictionless: every contact impulse is along the vertical normal, so "
+        "the horizontal speed keeps vx0 up to rounding and the normal's own rounding",
+    )
+    for engine in ("mujoco", *HARD_CONTACT)
+)
+
+
 class Bounce(Scenario):
     """A ball dropped on a level plane: rebound heights, impact times, penetration."""
 
     name = "bounce"
+    bands = BANDS
     version = "1"
     summary = "ball dropped on a frictionless plane; rebounds e^{2n} h, impacts in series (§3)"
     params_type = BounceParams

@@ -67,10 +67,15 @@ def _ode(params: CircleTrackParams) -> SecondOrderODE:
     return tracks.smooth_ode(params.theta0, lambda q: -stiffness * math.sin(q), position_velocity)
 
 
+# T ≈ 2π√(R/g) with R = 1 m (the small-angle value; 0.75 rad lengthens it by 4 %).
+BANDS = tracks.track_bands("circle_track", math.sqrt(9.81 / 1.0))
+
+
 class CircleTrack(tracks.TrackScenario):
     """A frictionless ball in a circular valley of flat pieces."""
 
     name = "circle_track"
+    bands = BANDS
     version = "1"
     summary = "ball sliding in a circular valley of flat pieces; the pendulum's period (§6)"
     params_type = CircleTrackParams

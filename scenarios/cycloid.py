@@ -66,10 +66,15 @@ def _ode(params: CycloidParams) -> SecondOrderODE:
     )
 
 
+# T = 4π√(R/g) with R = 0.25 m: ω = 2π/T = 3.13 rad/s.
+BANDS = tracks.track_bands("cycloid", 2 * math.pi / (4 * math.pi * math.sqrt(0.25 / 9.81)))
+
+
 class Cycloid(tracks.TrackScenario):
     """A frictionless ball in a cycloid valley of flat pieces."""
 
     name = "cycloid"
+    bands = BANDS
     version = "1"
     summary = (
         "ball sliding in a cycloid valley of flat pieces; period 4π√(R/g) at every amplitude (§5)"

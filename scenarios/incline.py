@@ -31,6 +31,13 @@ from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import (
+    ALL,
+    HARD_CONTACT,
+    TEXTBOOK_METHODS,
+    Band,
+    flag_band,
+)
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -541,10 +548,77 @@ def _exact_displacement(params: InclineParams, duration: float) -> float:
     return float(incline_motion(params, duration).s)
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+BANDS = (
+    *flag_band(
+        "incline",
+        "sticks",
+        ALL,
+        "whether the block sticks is tan α <= μ; every case of the report is 1° or more "
+        "from the friction angle, far beyond what any integrator or contact error of these "
+        "engines can move",
+    ),
+    *(
+        Band(
+            "incline",
+            "acceleration",
+            "textbook",
+            1e-10,
+            "a block sliding under constant gravity and Coulomb friction has constant "
+            "acceleration g (sin α − μ cos α): every method integrates a constant force "
+            "exactly, and the fitted slope is good to rounding",
+            method,
+        )
+        for method in TEXTBOOK_METHODS
+    ),
+    *(
+        Band(
+            "incline",
+            "acceleration",
+            engine,
+            1e-10,
+            f"{engine}'s contact is hard: while the block slides its friction impulse is "
+            "μ N dt each step exactly, so the acceleration is exact to rounding",
+        )
+        for engine in HARD_CONTACT
+    ),
+    Band(
+        "incline",
+        "acceleration",
+        "mujoco",
+        1e-2,
+        "MuJoCo's friction is a soft, regularised constraint (solref 0.02 s, solimp "
+        "0.9-0.95): the tangential force falls short of μ N by a regularisation share; a "
+        "careful user expects the sliding acceleration within 1 %",
+    ),
+    *(
+        Band(
+            "incline",
+            "normal_force",
+            engine,
+            1e-10,
+            f"{engine}'s hard contact balances m g cos α with its normal impulse each step: "
+            "exact to rounding once the block rests on the plane",
+        )
+        for engine in HARD_CONTACT
+    ),
+    Band(
+        "incline",
+        "normal_force",
+        "mujoco",
+        1e-2,
+        "MuJoCo's soft contact is a spring-damper (time constant 0.02 s): the normal force "
+        "settles to m g cos α after a few time constants; its mean over the run within 1 %",
+    ),
+)
+
+
 class Incline(Scenario):
     """A block on an incline: sticks below the friction angle, slides above it."""
 
     name = "incline"
+    bands = BANDS
     version = "1"
     summary = "block on an incline with Coulomb friction: sticks iff tan α <= μ, else slides (§2)"
     params_type = InclineParams

@@ -33,6 +33,15 @@ from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import (
+    ALL,
+    EXPLICIT,
+    MS,
+    RK4,
+    SYMPLECTIC,
+    Band,
+    flag_band,
+)
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -564,11 +573,50 @@ OPTION_SETS = (
 )
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+BANDS = (
+    *flag_band(
+        "loop",
+        "end_kind",
+        ALL,
+        "whether the body stops, leaves the track or loops on is decided by margins of "
+        "many percent of v0 in the report's cases, far beyond any step or contact error",
+    ),
+    *(
+        Band(
+            "loop",
+            "end_angle",
+            "textbook",
+            5e-3,
+            "a first-order method finds the end (the speed or the normal force reaching 0) "
+            "late or early by O(ω h) of the angle: ω h <= 7e-3 rad of end angles of 1-3 rad "
+            "at v0 <= 7 m/s, R = 1 m, h = 1 ms",
+            method,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for method in (SYMPLECTIC, EXPLICIT)
+    ),
+    Band(
+        "loop",
+        "end_angle",
+        "textbook",
+        1e-7,
+        "RK4's states are good to O((ω h)⁴); the end is interpolated between samples, "
+        "good to about 1e-8 of the angle",
+        RK4,
+        dt_max=MS,
+    ),
+)
+
+
 class Loop(Scenario):
     """A point body sliding with friction inside a vertical circle: it stops, leaves or
     loops."""
 
     name = "loop"
+    bands = BANDS
     version = "1"
     summary = "point body sliding with friction inside a vertical circle: stop or leave angle (§2)"
     params_type = LoopParams

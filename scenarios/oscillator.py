@@ -38,6 +38,15 @@ from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import (
+    EXPLICIT,
+    MUJOCO_EULER,
+    MUJOCO_RK4,
+    REDUCED,
+    RK4,
+    SYMPLECTIC,
+    Band,
+)
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -557,10 +566,164 @@ def _exact_x(params: OscillatorParams, times: np.ndarray) -> np.ndarray:
     return np.asarray(ExactOscillator(params).motion(times).x)
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+_OSCILLATOR_DT = 2e-3
+"""The oscillator's report dt, s: its bands are stated there (ω = 10 rad/s, ζ = 0.1)."""
+
+
+def _oscillator(observable: str, engine: str, options, tolerance, order, reason) -> Band:
+    return Band(
+        "oscillator",
+        observable,
+        engine,
+        tolerance,
+        reason,
+        options,
+        dt_max=2 * _OSCILLATOR_DT,
+        order=order,
+        at_dt=_OSCILLATOR_DT,
+    )
+
+
+_SEMI_IMPLICIT = (
+    ("textbook", SYMPLECTIC),
+    ("mujoco", MUJOCO_EULER),
+    ("bullet", REDUCED),
+    ("pymunk", {}),
+)
+"""Symplectic (semi-implicit) Euler: the textbook method, MuJoCo's Euler, Bullet's
+multibody and pymunk's body update."""
+
+BANDS = (
+    *(
+        _oscillator(
+            "frequency",
+            engine,
+            options,
+            3e-3,
+            1,
+            "semi-implicit Euler with damping is first order in the frequency: the damper's "
+            "force at the old velocity shifts ω_d by about ζ ω h / 2 = 1e-3 (ζ = 0.1, "
+            "ω = 10 rad/s, h = 2 ms)",
+        )
+        for engine, options in _SEMI_IMPLICIT
+    ),
+    *(
+        _oscillator(
+            "decay_rate",
+            engine,
+            options,
+            5e-3,
+            1,
+            "semi-implicit Euler's damping at the old velocity is first order: decay rate "
+            "off by about ω h / 2 of ζ ω, 1e-2 at worst; pymunk's damped spring is applied "
+            "implicitly",
+        )
+        for engine, options in _SEMI_IMPLICIT
+    ),
+    _oscillator(
+        "frequency",
+        "textbook",
+        EXPLICIT,
+        5e-3,
+        1,
+        "explicit Euler: first order, frequency off by O(ω h) = 2e-2 of which the symmetric "
+        "part cancels to about 2e-3",
+    ),
+    _oscillator(
+        "decay_rate",
+        "textbook",
+        EXPLICIT,
+        0.15,
+        1,
+        "explicit Euler grows an undamped amplitude by √(1 + (ω h)²) per step, a growth "
+        "rate ω² h / 2 = 0.1 /s that the damping's ζ ω = 1 /s must overcome: a decay rate "
+        "0.1 too slow, relative 0.1",
+    ),
+    *(
+        _oscillator(
+            observable,
+            engine,
+            options,
+            1e-7,
+            4,
+            "RK4: errors O((ω h)⁴) = 1.6e-7 per radian of phase, the frequency and decay "
+            "rate far better than that: 1e-7",
+        )
+        for observable in ("frequency", "decay_rate")
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+)
+
+BANDS += (
+    *(
+        _oscillator(
+            "amplitude",
+            engine,
+            options,
+            5e-3,
+            1,
+            "semi-implicit Euler takes the damper's force at the old velocity: the effective "
+            "damping, and the resonant amplitude B ∝ 1/(c Ω), are off at first order, about "
+            "ω h / 2 = 1e-2 at worst, 1e-3 measured in the frequency",
+        )
+        for engine, options in _SEMI_IMPLICIT
+    ),
+    *(
+        _oscillator(
+            "amplitude",
+            engine,
+            options,
+            3e-4,
+            0,
+            "RK4's steady response is exact to O((Ω h)⁴) = 1.6e-7; the steady fit resolves "
+            "B only to 1e-4 (what is left of the transient, STEADY_RESOLUTION): 3e-4",
+        )
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+    _oscillator(
+        "energy_balance",
+        "textbook",
+        RK4,
+        1e-7,
+        4,
+        "work, dissipation and energy balance for the exact motion; RK4's trajectory is off "
+        "by O((ω h)⁴) = 1.6e-7 of a radian's motion, and Simpson's rule on its samples is "
+        "fourth order too",
+    ),
+    *(
+        _oscillator(
+            "energy_balance",
+            "textbook",
+            method,
+            tolerance,
+            1,
+            why,
+        )
+        for method, tolerance, why in (
+            (
+                SYMPLECTIC,
+                5e-3,
+                "symplectic Euler's energy is off by O(ω h) without secular growth: the "
+                "balance is off by about ω h / 2 = 1e-2 of the energy at worst",
+            ),
+            (
+                EXPLICIT,
+                0.2,
+                "explicit Euler gains energy at the rate ω² h / 2 = 0.1 /s of the energy: "
+                "about 10 % of the drive's work over the run",
+            ),
+        )
+    ),
+)
+
+
 class Oscillator(Scenario):
     """The damped, driven linear oscillator: free regimes, resonance curve, energy."""
 
     name = "oscillator"
+    bands = BANDS
     version = "1"
     summary = "mass on a spring and damper driven by F0 cos Ωt; free regimes and resonance (§7)"
     params_type = OscillatorParams

@@ -26,6 +26,19 @@ from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.pymunk_engine import PymunkModel, signed_force
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import (
+    EXPLICIT,
+    FLOATING,
+    MAXIMAL,
+    MS,
+    MUJOCO_EULER,
+    MUJOCO_RK4,
+    REDUCED,
+    RK4,
+    VERLET,
+    Band,
+    same_method,
+)
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -484,10 +497,318 @@ def _exact_tension(params: PendulumParams, times: np.ndarray) -> np.ndarray:
     return params.mass * params.g * motion(params).tension_over_weight(times)
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+FROM_REST = {"omega0": (0.0, 0.0), "theta0": (0.0, 2.0)}
+"""Pendulum swings from rest up to θ0 = 2 rad: far from the separatrix, where every
+trajectory error (rounding of θ0 included) grows exponentially and no phase or tension
+at a fixed time can be asked of any integrator."""
+
+BANDS = (
+    # period
+    *same_method(
+        "pendulum",
+        "period",
+        4e-6,
+        "symplectic Euler keeps a modified energy, so its period has no secular error and "
+        "is off by O((ω h)²): (ω h)²/24 <= 4e-6 for the fastest rate in the report (the "
+        "rotation's 10 rad/s) at h = 1 ms",
+        dt_max=5 * MS,
+        order=2,
+    ),
+    Band(
+        "pendulum",
+        "period",
+        "textbook",
+        4e-6,
+        "velocity Verlet is second order and symplectic: period error O((ω h)²), <= 4e-6 "
+        "at ω <= 10 rad/s, h = 1 ms",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+    ),
+    Band(
+        "pendulum",
+        "period",
+        "textbook",
+        1e-2,
+        "explicit Euler multiplies the energy by about (1 + (ω h)²) each step: the swing "
+        "grows and the period lengthens over the run, first order in h: of order ω h "
+        "(3e-3 at θ0 = 1 rad, 1e-2 at 10 rad/s) at h = 1 ms",
+        EXPLICIT,
+        dt_max=5 * MS,
+        order=1,
+    ),
+    *(
+        Band(
+            "pendulum",
+            "period",
+            engine,
+            1e-10,
+            "RK4: period error O((ω h)⁴), < 1e-10 at ω <= 10 rad/s, h = 1 ms; the crossings' "
+            "Hermite extraction (1e-13 s) is the floor",
+            options,
+            dt_max=5 * MS,
+            order=4,
+        )
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+    *(
+        Band(
+            "pendulum",
+            "period",
+            engine,
+            1e-3,
+            f"{who}: the rod is a constraint between two free bodies, solved by iterated "
+            "impulses with a position correction, so the rod stretches under the "
+            "centripetal load and the period with it; a careful user expects 0.1 % at "
+            "h = 1 ms",
+            options,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk (pin joint, 10 iterations)"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates (point-to-point constraint)"),
+            ("bullet", FLOATING, "Bullet's floating-base multibody (point-to-point constraint)"),
+        )
+    ),
+    # energy drift, in units of m g l
+    *same_method(
+        "pendulum",
+        "energy_drift",
+        1e-2,
+        "symplectic Euler's energy error is bounded, not secular: it oscillates with "
+        "amplitude of order ω h times the kinetic energy, < 1e-2 m g l at h = 1 ms for "
+        "every case of the report",
+        dt_max=5 * MS,
+        order=1,
+    ),
+    Band(
+        "pendulum",
+        "energy_drift",
+        "textbook",
+        1e-4,
+        "velocity Verlet: bounded energy error O((ω h)²), < 1e-4 m g l at h = 1 ms",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+    ),
+    Band(
+        "pendulum",
+        "energy_drift",
+        "textbook",
+        0.3,
+        "explicit Euler's energy grows by a factor of about (1 + (ω h)²) each step: about "
+        "N (ω h)² = 2e4 x 1e-5 = 0.2 of the energy over 20 s at h = 1 ms",
+        EXPLICIT,
+        dt_max=5 * MS,
+        order=1,
+    ),
+    *(
+        Band(
+            "pendulum",
+            "energy_drift",
+            engine,
+            1e-9,
+            "RK4: energy error O((ω h)⁴) per period, slowly secular: < 1e-9 m g l over "
+            "20 s at h = 1 ms",
+            options,
+            dt_max=5 * MS,
+            order=4,
+        )
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+    *(
+        Band(
+            "pendulum",
+            "energy_drift",
+            engine,
+            1e-2,
+            f"{who}: the constraint's position correction adds and removes energy; with the "
+            "rod's length good to 1e-3 of l the potential alone is off by 1e-3 m g l, so "
+            "1e-2 m g l at h = 1 ms",
+            options,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates"),
+            ("bullet", FLOATING, "Bullet's floating base"),
+        )
+    ),
+    # phase at the final time, swings from rest
+    *same_method(
+        "pendulum",
+        "phase",
+        5e-3,
+        "symplectic Euler is first order in its state: θ carries an offset of order "
+        "ω h / 2 (1.6e-3 rad at θ0 = 1 rad, h = 1 ms) and no secular drift beyond its "
+        "O((ω h)²) period error (1e-5 rad over 20 s)",
+        params=FROM_REST,
+        dt_max=5 * MS,
+        order=1,
+    ),
+    Band(
+        "pendulum",
+        "phase",
+        "textbook",
+        1e-4,
+        "velocity Verlet: phase error from its O((ω h)²) period error, ω t x 1e-6 <= 1e-4 "
+        "rad over 20 s",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+        params=FROM_REST,
+    ),
+    Band(
+        "pendulum",
+        "phase",
+        "textbook",
+        0.5,
+        "explicit Euler: the period error of order ω h accumulates over ω t = 60 rad: "
+        "about 0.4 rad over 20 s at θ0 = 1 rad, h = 1 ms",
+        EXPLICIT,
+        dt_max=5 * MS,
+        order=1,
+        params=FROM_REST,
+    ),
+    *(
+        Band(
+            "pendulum",
+            "phase",
+            engine,
+            1e-9,
+            "RK4: phase error O((ω h)⁴) ω t, < 1e-9 rad over 20 s at h = 1 ms",
+            options,
+            dt_max=5 * MS,
+            order=4,
+            params=FROM_REST,
+        )
+        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    ),
+    *(
+        Band(
+            "pendulum",
+            "phase",
+            engine,
+            5e-2,
+            f"{who}: a period good to 1e-3 (its band) accumulates to 5e-2 rad over the "
+            "ω t = 60 rad of a 20 s run",
+            options,
+            dt_max=5 * MS,
+            order=1,
+            params=FROM_REST,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates"),
+            ("bullet", FLOATING, "Bullet's floating base"),
+        )
+    ),
+    # tension against the exact tension at the same time, in units of m g
+    *(
+        Band(
+            "pendulum",
+            "tension",
+            engine,
+            3e-3,
+            "symplectic Euler: the tension m(l θ̇² + g cos θ) follows the state, whose error "
+            "is of order ω h: 3e-3 m g at h = 1 ms",
+            options,
+            dt_max=5 * MS,
+            order=1,
+            params=FROM_REST,
+        )
+        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+    Band(
+        "pendulum",
+        "tension",
+        "mujoco",
+        1e-8,
+        "RK4: the state is good to O((ω h)⁴): the tension to 1e-8 m g at h = 1 ms",
+        MUJOCO_RK4,
+        dt_max=5 * MS,
+        order=4,
+        params=FROM_REST,
+    ),
+    *(
+        Band(
+            "pendulum",
+            "tension",
+            engine,
+            1e-2,
+            f"{who}: the force is the iterated impulse over the step, converged to about "
+            "1 % with the default iterations",
+            options,
+            dt_max=5 * MS,
+            order=1,
+            params=FROM_REST,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk (10 iterations)"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates (50 iterations)"),
+            ("bullet", FLOATING, "Bullet's floating base (50 iterations)"),
+        )
+    ),
+    # the constraint force solve alone and the rod's length
+    *(
+        Band(
+            "pendulum",
+            "tension_residual",
+            engine,
+            1e-10,
+            f"{who}: in reduced coordinates the tension is computed from the joint's exact "
+            "state: only rounding, of tensions up to 100 m g (the rotation): 1e-10 m g",
+            options,
+        )
+        for engine, options, who in (
+            ("mujoco", {}, "MuJoCo (a hinge joint)"),
+            ("bullet", REDUCED, "Bullet's multibody (a revolute joint)"),
+        )
+    ),
+    *(
+        Band(
+            "pendulum",
+            "constraint_violation",
+            engine,
+            1e-12,
+            f"{who}: a hinge keeps the rod's length by construction: only rounding, 1e-12 m",
+            options,
+        )
+        for engine, options, who in (
+            ("mujoco", {}, "MuJoCo"),
+            ("bullet", REDUCED, "Bullet's reduced coordinates"),
+        )
+    ),
+    *(
+        Band(
+            "pendulum",
+            "constraint_violation",
+            engine,
+            1e-3,
+            f"{who}: the position correction pulls the bob back over several steps: the rod "
+            "should stay within 1e-3 of its 1 m length at h = 1 ms",
+            options,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for engine, options, who in (
+            ("pymunk", {}, "pymunk (pin joint, bias)"),
+            ("bullet", MAXIMAL, "Bullet's maximal coordinates (ERP 0.2)"),
+            ("bullet", FLOATING, "Bullet's floating base (ERP 0.2)"),
+        )
+    ),
+)
+
+
 class Pendulum(Scenario):
     """The simple pendulum in its three regimes: oscillation, rotation, separatrix."""
 
     name = "pendulum"
+    bands = BANDS
     version = "3"
     summary = "point mass on a massless rod; exact period from K(k), all three regimes (§6)"
     params_type = PendulumParams

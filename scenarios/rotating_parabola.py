@@ -26,6 +26,15 @@ from mechval.analytic import rotating_curve as exact
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import (
+    EXPLICIT,
+    MS,
+    RK4,
+    SYMPLECTIC,
+    VERLET,
+    Band,
+    flag_band,
+)
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -279,10 +288,108 @@ NOTES = (
 )
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+BANDS = (
+    *flag_band(
+        "rotating_parabola",
+        "stable",
+        ("mujoco", "textbook"),
+        "the vertex is stable iff ω² < 2 λ g; the report's cases are at ω = 0, 2 and "
+        "5 rad/s against ω_c = 3.96 rad/s, far from the threshold",
+    ),
+    Band(
+        "rotating_parabola",
+        "constraint_violation",
+        "mujoco",
+        1e-4,
+        "a stiff equality (time constant 0.002 s) sags by about g τ² = 4e-5 m",
+        {"equality_solref_timeconst": 0.002},
+    ),
+    Band(
+        "rotating_parabola",
+        "constraint_violation",
+        "mujoco",
+        1e-2,
+        "the bead is held on the curve by MuJoCo's soft equality constraint (time constant "
+        "τ = 0.02 s): it sags off the curve by about g τ² = 4e-3 m",
+    ),
+    Band(
+        "rotating_parabola",
+        "period",
+        "mujoco",
+        1e-2,
+        "the soft equality lets the bead off the curve by g τ² = 4e-3 m (τ = 0.02 s), which "
+        "changes the curve it moves on and its period by a few 1e-3",
+    ),
+    *(
+        Band(
+            "rotating_parabola",
+            "period",
+            "textbook",
+            1e-2,
+            "the bead's ODE has a position-dependent mass, m (1 + 4 λ² x²): there "
+            "symplectic Euler is not symplectic and is first order like explicit Euler: "
+            "period error of order ω h = 3e-3 at h = 1 ms",
+            method,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for method in (SYMPLECTIC, EXPLICIT)
+    ),
+    Band(
+        "rotating_parabola",
+        "period",
+        "textbook",
+        1e-5,
+        "velocity Verlet is second order even with a position-dependent mass: (ω h)² = 1e-5",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+    ),
+    Band(
+        "rotating_parabola",
+        "period",
+        "textbook",
+        1e-10,
+        "RK4: period error O((ω h)⁴) = 1e-10 at ω = 2.7 rad/s, h = 1 ms",
+        RK4,
+        dt_max=5 * MS,
+        order=4,
+    ),
+)
+
+BANDS += (
+    Band(
+        "rotating_parabola",
+        "jacobi_drift",
+        "textbook",
+        1e-9,
+        "the Jacobi integral is conserved in the rotating frame; RK4's error in it is "
+        "O((ω h)⁴) per period, slowly secular: < 1e-9 over 5 s at h = 1 ms",
+        RK4,
+        dt_max=5 * MS,
+        order=4,
+    ),
+    Band(
+        "rotating_parabola",
+        "jacobi_drift",
+        "textbook",
+        1e-3,
+        "velocity Verlet is second order: the Jacobi integral is off by O((ω h)²) = 1e-5, "
+        "more where the unstable case's x grows and the rate with it: 1e-3",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+    ),
+)
+
+
 class RotatingParabola(Scenario):
     """A bead on a parabola in a plane turning about the vertical: stability and period."""
 
     name = "rotating_parabola"
+    bands = BANDS
     version = "1"
     summary = "bead on z = λx² turning at ω about the vertical; stable iff ω² < 2λg, T from E (§9)"
     params_type = RotatingParabolaParams

@@ -19,6 +19,11 @@ import numpy as np
 from mechval.analytic import friction as exact
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import (
+    HARD_CONTACT,
+    TEXTBOOK_METHODS,
+    Band,
+)
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -203,10 +208,76 @@ QUICK_OPTION_SETS = (
 """The quick plan's: each default profile, and the isotropic and anisotropic variants."""
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+BANDS = (
+    *(
+        Band(
+            "slide",
+            observable,
+            engine,
+            tolerance,
+            why,
+            options,
+        )
+        for observable, tolerance, why_hard, why_textbook in (
+            (
+                "stop_time",
+                1e-9,
+                "while it slides its friction impulse is μ m g dt each step exactly: the "
+                "speed falls linearly and the stop, interpolated between samples, is exact "
+                "to rounding",
+                "the speed falls linearly (constant deceleration μ g): every method "
+                "integrates it exactly and the stop is interpolated exactly",
+            ),
+            (
+                "stop_distance",
+                1e-2,
+                "the stop is a jump of the force: the last step is first order across it, "
+                "an error of order v0 h / (2 s) with s = v0²/(2 μ g) = 0.41 m: 2.4e-3 at "
+                "h = 1 ms",
+                "the stop is a jump of the force that every method, RK4 included, crosses "
+                "in one step at first order: of order v0 h / (2 s) = 2.4e-3 at h = 1 ms",
+            ),
+        )
+        for engine, options, why in (
+            *((engine, {}, f"{engine}: {why_hard}") for engine in HARD_CONTACT),
+            *(("textbook", method, why_textbook) for method in TEXTBOOK_METHODS),
+        )
+    ),
+    *(
+        Band(
+            "slide",
+            observable,
+            "mujoco",
+            5e-2,
+            "MuJoCo's friction is soft and regularised: the block decelerates a little less "
+            "than μ g and comes to rest over the contact's time constant (0.02 s), of order "
+            "0.02 s / 0.41 s = 5e-2 of the stop; at headings off the axes the pyramidal cone "
+            "(MuJoCo's default) is not isotropic and brakes differently (ENGINE_NOTES.md): "
+            "that fails here",
+        )
+        for observable in ("stop_time", "stop_distance")
+    ),
+    *(
+        Band(
+            "slide",
+            "path_deviation",
+            engine,
+            1e-12,
+            "friction opposes the velocity, so the block moves on a straight line: only "
+            "rounding moves it off (1e-12 m)",
+        )
+        for engine in ("mujoco", "bullet", "textbook")
+    ),
+)
+
+
 class Slide(Scenario):
     """A block sliding to rest on the level: the same stop whatever the heading."""
 
     name = "slide"
+    bands = BANDS
     version = "1"
     summary = "block sliding to rest on a level plane: v0/(μg), v0²/(2μg), straight, any heading"
     params_type = SlideParams

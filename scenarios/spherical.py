@@ -37,6 +37,13 @@ from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inert
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import (
+    MUJOCO_EULER,
+    MUJOCO_RK4,
+    REDUCED,
+    RK4,
+    Band,
+)
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -512,10 +519,102 @@ def _exact_theta(params: SphericalParams, times: np.ndarray) -> np.ndarray:
     return np.full_like(times, abs(params.theta0))  # the conical case's constant θ0
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+_SPHERICAL_DT = 2e-3
+"""The spherical pendulum's report dt, s (ω <= 4.3 rad/s, the conical case's rate)."""
+
+BANDS = (
+    *(
+        Band(
+            "spherical",
+            observable,
+            engine,
+            5e-3,
+            "symplectic Euler in the ball joint's own coordinates (MuJoCo's Euler, Bullet's "
+            "multibody): its state is first order, so the turning angles, the period and "
+            "the apsidal advance are off by up to ω h / 2 = 4e-3 (ω <= 4.3 rad/s, "
+            "h = 2 ms), bounded, without secular drift",
+            options,
+            dt_max=2 * _SPHERICAL_DT,
+            order=1,
+            at_dt=_SPHERICAL_DT,
+        )
+        for observable in ("theta_min", "theta_max", "theta_period", "apsidal_angle")
+        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+    *(
+        Band(
+            "spherical",
+            observable,
+            engine,
+            1e-8,
+            "RK4: errors O((ω h)⁴) = 5e-9 per radian at ω = 4.3 rad/s, h = 2 ms",
+            options,
+            dt_max=2 * _SPHERICAL_DT,
+            order=4,
+            at_dt=_SPHERICAL_DT,
+        )
+        for observable in ("theta_min", "theta_max", "theta_period", "apsidal_angle")
+        for engine, options in (("mujoco", MUJOCO_RK4), ("textbook", RK4))
+    ),
+    *(
+        Band(
+            "spherical",
+            "angular_momentum",
+            engine,
+            1e-12,
+            "gravity has no torque about the vertical and a ball joint's symplectic Euler "
+            "conserves that angular momentum exactly (a linear invariant of its update): "
+            "only rounding",
+            options,
+        )
+        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+)
+
+BANDS += (
+    *(
+        Band(
+            "spherical",
+            observable,
+            engine,
+            5e-3,
+            f"symplectic Euler in the ball joint's coordinates: its {what} is off by a "
+            "bounded O(ω h) share, up to ω h / 2 = 4e-3 at ω <= 4.3 rad/s, h = 2 ms, "
+            "without secular drift",
+            options,
+            dt_max=2 * _SPHERICAL_DT,
+            order=1,
+            at_dt=_SPHERICAL_DT,
+        )
+        for observable, what in (("energy_drift", "energy (in m g l)"), ("cone_drift", "cone"))
+        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ),
+    *(
+        Band(
+            "spherical",
+            observable,
+            engine,
+            1e-8,
+            "RK4: errors O((ω h)⁴) = 5e-9 per radian at ω = 4.3 rad/s, h = 2 ms, slowly "
+            "secular over the 20 s run",
+            options,
+            dt_max=2 * _SPHERICAL_DT,
+            order=4,
+            at_dt=_SPHERICAL_DT,
+        )
+        for observable in ("energy_drift", "cone_drift")
+        for engine, options in (("mujoco", MUJOCO_RK4), ("textbook", RK4))
+    ),
+)
+
+
 class Spherical(Scenario):
     """The spherical pendulum: turning angles, θ period, apsidal angle, the conical pendulum."""
 
     name = "spherical"
+    bands = BANDS
     version = "1"
     summary = "point mass on a rod with a ball joint; turning angles, apsides, cone (§8)"
     params_type = SphericalParams

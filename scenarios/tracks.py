@@ -53,6 +53,7 @@ from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import MS, SYMPLECTIC, Band
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -686,6 +687,37 @@ OBSERVABLES = (
         requires=("x", "z", "x_dot", "z_dot"),
     ),
 )
+
+
+def track_bands(scenario: str, omega: float) -> tuple[Band, ...]:
+    """The cycloid's and the circle's period bands; ``omega`` = 2π/T, rad/s."""
+    estimate = (omega * MS) ** 2 / 24
+    return (
+        Band(
+            scenario,
+            "period",
+            "textbook",
+            2.5 * estimate,
+            f"symplectic Euler on the smooth curve: period error (ω h)²/24 = {estimate:.1e} "
+            f"(ω = {omega:.2f} rad/s, h = 1 ms), with margin for the amplitude's share",
+            SYMPLECTIC,
+            dt_max=5 * MS,
+            order=2,
+        ),
+        *(
+            Band(
+                scenario,
+                "period",
+                engine,
+                1e-2,
+                f"{engine} rolls on 101 flat pieces, not the smooth curve: the polygon's "
+                "corners turn the velocity by δ = π/100 each, changing the period by "
+                "O(δ²) = 1e-3, and each corner is a contact event the solver resolves over "
+                "a step: 1 % in all",
+            )
+            for engine in ("mujoco", "bullet", "pymunk")
+        ),
+    )
 
 
 class TrackScenario(Scenario):

@@ -29,6 +29,14 @@ from mechval.analytic import winding as exact
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
+from mechval.scenarios.bands import (
+    EXPLICIT,
+    MS,
+    RK4,
+    SYMPLECTIC,
+    VERLET,
+    Band,
+)
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -302,10 +310,93 @@ NOTES = (
 )
 
 
+# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+
+BANDS = (
+    Band(
+        "winding",
+        "free_length",
+        "mujoco",
+        2e-3,
+        "MuJoCo's string is a tendon with a soft length limit (time constant τ = 0.02 s): "
+        "it stretches under the tension m v0²/L by about (v0²/L) τ² = 4e-4 to 1e-3 m in "
+        "the report's cases, with either integrator",
+    ),
+    *(
+        Band(
+            "winding",
+            "free_length",
+            "textbook",
+            1e-4,
+            "a first-order method's state is off by O(h): the free length by about "
+            "v0 h (R / l) = 1e-4 m at h = 1 ms",
+            method,
+            dt_max=5 * MS,
+            order=1,
+        )
+        for method in (SYMPLECTIC, EXPLICIT)
+    ),
+    Band(
+        "winding",
+        "free_length",
+        "textbook",
+        1e-7,
+        "velocity Verlet: second order, (v0 h / l)² R = 1e-7 m",
+        VERLET,
+        dt_max=5 * MS,
+        order=2,
+    ),
+    Band(
+        "winding",
+        "free_length",
+        "textbook",
+        1e-12,
+        "RK4: fourth order, far below 1e-12 m at h = 1 ms; rounding of the 1 m length is the floor",
+        RK4,
+        dt_max=MS,
+    ),
+    *(
+        Band(
+            "winding",
+            "speed_drift",
+            "textbook",
+            tolerance,
+            f"the string's pull is normal to the velocity, so the speed is conserved; {why}",
+            method,
+            dt_max=5 * MS,
+            order=order,
+        )
+        for method, tolerance, order, why in (
+            (SYMPLECTIC, 5e-4, 1, "a first-order method drifts by O(v0 h / L) = 1e-3 at worst"),
+            (EXPLICIT, 5e-4, 1, "a first-order method drifts by O(v0 h / L) = 1e-3 at worst"),
+            (VERLET, 1e-7, 2, "velocity Verlet by O((v0 h / L)²) = 1e-6 at worst"),
+        )
+    ),
+    Band(
+        "winding",
+        "speed_drift",
+        "textbook",
+        1e-12,
+        "the string's pull is normal to the velocity, so the speed is conserved; RK4's "
+        "drift is far below rounding's 1e-12 at h = 1 ms",
+        RK4,
+        dt_max=MS,
+    ),
+    Band(
+        "winding",
+        "stretch",
+        "mujoco",
+        2e-3,
+        "the soft tendon limit (τ = 0.02 s) stretches by about (v0²/L) τ² = 4e-4 to 1e-3 m",
+    ),
+)
+
+
 class Winding(Scenario):
     """A particle on a taut string winding onto a fixed cylinder."""
 
     name = "winding"
+    bands = BANDS
     version = "1"
     summary = "particle on a string winding onto a cylinder; L = √(l² − 2Rv0t), τ = m v0²/L (§10)"
     params_type = WindingParams

@@ -4,7 +4,7 @@ in a subprocess as a user runs it, so that CI proves it collects, runs and judge
 import subprocess
 import sys
 
-from mechval.scenarios.bands import BANDS
+from mechval.scenarios.bands import all_bands
 from mechval.suite import checks, known_limits
 
 
@@ -70,4 +70,4 @@ def test_an_unknown_engine_is_refused(tmp_path):
 
 
 def test_every_band_has_a_check():
-    assert len(checks()) == len(BANDS)
+    assert len(checks()) == len(all_bands())

@@ -12,7 +12,7 @@ from mechval.engines import ENGINES
 from mechval.report import build_report
 from mechval.runner import CRASHED, DIVERGED, ERROR, OK, UNSUPPORTED, RunRecord, make_spec
 from mechval.scenarios import SCENARIOS
-from mechval.scenarios.bands import BANDS, Band, find_band
+from mechval.scenarios.bands import Band, all_bands, find_band
 from mechval.scenarios.base import CLOSED_FORM_ULPS, Comparison, Kind
 from mechval.verdicts import (
     COARSE,
@@ -132,7 +132,9 @@ def test_worst_puts_a_failure_first():
 # --- the band table ----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("band", BANDS, ids=lambda b: f"{b.scenario}-{b.observable}-{b.engine}")
+@pytest.mark.parametrize(
+    "band", all_bands(), ids=lambda b: f"{b.scenario}-{b.observable}-{b.engine}"
+)
 def test_every_band_names_real_things_and_says_why(band):
     scenario = SCENARIOS[band.scenario]
     assert band.observable in scenario.observable_names
@@ -171,7 +173,7 @@ def test_no_band_is_written_twice():
             b.dt_max,
             tuple(sorted(b.params.items())),
         )
-        for b in BANDS
+        for b in all_bands()
     ]
     assert len(keys) == len(set(keys))
 
@@ -179,8 +181,8 @@ def test_no_band_is_written_twice():
 def test_no_band_is_hidden_behind_an_earlier_one():
     """First match wins: an earlier band at least as wide in every respect would make a
     later one dead text."""
-    for later_index, later in enumerate(BANDS):
-        for earlier in BANDS[:later_index]:
+    for later_index, later in enumerate(all_bands()):
+        for earlier in all_bands()[:later_index]:
             covers = (
                 (earlier.scenario, earlier.observable, earlier.engine)
                 == (later.scenario, later.observable, later.engine)

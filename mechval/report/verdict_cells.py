@@ -16,7 +16,7 @@ from mechval.report.data import ReportData
 from mechval.report.render import Cell, Section, Table
 from mechval.report.suite import OptionSet
 from mechval.runner import UNSUPPORTED
-from mechval.scenarios.bands import BANDS, Band
+from mechval.scenarios.bands import Band, all_bands
 from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.store import StoredRun
 from mechval.verdicts import FAIL, PASS, VERDICTS, Verdict, verdict, worst
@@ -33,8 +33,8 @@ def css_class(name: str) -> str:
 
 
 def band_number(band: Band) -> int:
-    """A band's number, B1 first: its place in :data:`~mechval.scenarios.bands.BANDS`."""
-    return BANDS.index(band) + 1
+    """A band's number, B1 first: its place in :func:`~mechval.scenarios.bands.all_bands`."""
+    return all_bands().index(band) + 1
 
 
 def band_text(judged: Verdict) -> str:
@@ -85,7 +85,7 @@ def judged_run(run: StoredRun, data: ReportData) -> dict[str, Verdict]:
 def bands_section(data: ReportData) -> Section:
     """The bands that judge this scenario's records (every one of the table, the scenario's
     part of it), each with its tolerance, scope and reason."""
-    bands = [band for band in BANDS if band.scenario == data.scenario.name]
+    bands = list(data.scenario.bands)
     rows = tuple(
         (
             f"B{band_number(band)}",
@@ -166,11 +166,7 @@ def summarise(data: ReportData, option_set: OptionSet) -> CellSummary:
             if judged.verdict == FAIL:
                 first_failure = first_failure or row_anchor(index, option_set)
                 if judged.error is not None and judged.band is not None:
-                    excess = (
-                        judged.error / judged.band.tolerance
-                        if judged.band.tolerance
-                        else float("inf")
-                    )
+                    excess = judged.error / judged.tolerance if judged.tolerance else float("inf")
                     failures.append(
                         (excess, data.suite.label_of(run.record.spec.params), name, judged)
                     )

@@ -14,7 +14,7 @@ Each check's run is one of the scenario's report plan (its dt and duration) narr
 the band: the first case of the plan (then of its quick plan) inside the band's
 parameter ranges for which the observable exists (a block that sticks has no sliding
 acceleration), at the plan's dt where the band covers it, else the quick plan's, else
-the band's own ``at_dt``. Runs are shared between the checks that need the same one.
+none (the check says so). Runs are shared between the checks that need the same one.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from typing import Any
 from mechval.engines import ENGINES
 from mechval.runner import RunRecord, RunSpec, execute, make_spec
 from mechval.scenarios import SCENARIOS
-from mechval.scenarios.bands import BANDS, Band
+from mechval.scenarios.bands import Band, all_bands
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,7 @@ def check_of(band: Band, number: int) -> Check:
     scenario = SCENARIOS[band.scenario]
     full, quick = scenario.report_plan(), scenario.report_plan(quick=True)
     dt = next(
-        (dt for dt in (full.dt, quick.dt, band.at_dt) if band.dt_min <= dt <= band.dt_max),
+        (dt for dt in (full.dt, quick.dt) if band.dt_min <= dt <= band.dt_max),
         None,
     )
     if dt is None:
@@ -90,7 +90,7 @@ def checks(engines: tuple[str, ...] | None = None) -> list[Check]:
     """Every band's check, of ``engines`` (all if None), in the band table's order."""
     return [
         check_of(band, number)
-        for number, band in enumerate(BANDS, start=1)
+        for number, band in enumerate(all_bands(), start=1)
         if engines is None or band.engine in engines
     ]
 
