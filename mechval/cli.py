@@ -28,6 +28,7 @@ from mechval.runner import OK, RunRecord, RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, get_scenario
 from mechval.store import DEFAULT_PATH, LOCK_TIMEOUT, ResultsStore, StoreError, migrate
 from mechval.sweep import SweepInterrupted, fit_orders, held_runs, new_sweep_name, run_sweep
+from mechval.verdicts import band_json, judged_json, verdict
 
 DEFAULT_DT = 0.001
 """Time step of ``mechval run`` without ``--dt``, s."""
@@ -344,6 +345,11 @@ def describe_scenario(scenario) -> dict:
             {"name": o.name, "unit": o.unit, "kind": str(o.kind), "doc": o.doc}
             for o in scenario.observables
         ],
+        "bands": [band_json(band) for band in scenario.bands],
+        "claims": [
+            {"name": claim.name, "claim": claim.text, "check": claim.check}
+            for claim in scenario.all_claims()
+        ],
         # With its default parameters and each engine's default profile.
         "engines": {
             engine.name: scenario.unsupported_reason(engine.name, params, engine.default_options())
@@ -407,6 +413,14 @@ def _print_stopped(stop: SweepInterrupted, db: str, sweep: str, after: str) -> i
     return 128 + stop.signum
 
 
+def _judged_record_json(record: RunRecord) -> dict:
+    """A record as ``run --format json`` prints it: each observable with its verdict and band."""
+    data = record.to_json()
+    for name, observable in data["observables"].items():
+        observable.update(judged_json(verdict(record, name)))
+    return data
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Run the selected cases, store them, print the records."""
     specs = plan_runs(args)
@@ -447,7 +461,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         fits = fit_orders(records)
         store.add_convergence(fits, sweep)
     if args.format == "json":
-        print(json.dumps([record.to_json() for record in records], indent=2))
+        print(json.dumps([_judged_record_json(record) for record in records], indent=2))
     else:
         _print_table(records)
         for fit in fits:
@@ -675,6 +689,30 @@ def cmd_teach(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_claims(args: argparse.Namespace) -> int:
+    """Run the scenarios' claims; print each with its status and evidence. Exit 1 if any is
+    refuted or could not be checked."""
+    from mechval.claims import CONFIRMED, FINDING, evaluate
+
+    scenarios = args.scenario or list(SCENARIOS)
+    for name in scenarios:
+        get_scenario(name)  # an unknown name is refused before any run
+    _no_duplicates(scenarios, "--scenario")
+    results = evaluate(scenarios, jobs=args.jobs, names=args.name)
+    if args.name and not results:
+        raise UsageError(f"no claim is named {', '.join(args.name)} in {', '.join(scenarios)}")
+    if args.format == "json":
+        print(json.dumps([result.to_json() for result in results], indent=2))
+    else:
+        for result in results:
+            print(f"{result.status:9}  {result.scenario}/{result.name}: {result.claim}")
+            print(f"           check: {result.check}")
+            print(f"           evidence: {result.evidence}")
+        counts = Counter(result.status for result in results)
+        print(", ".join(f"{n} {status}" for status, n in counts.most_common()), file=sys.stderr)
+    return 0 if all(r.status in (CONFIRMED, FINDING) for r in results) else 1
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     """``mechval bench``: print the tables of :mod:`mechval.bench`."""
     from mechval import bench
@@ -690,7 +728,7 @@ def build_parser() -> argparse.ArgumentParser:
         dest="command",
         required=True,
         parser_class=_Parser,
-        metavar="{list,run,report,teach,compare,bench,migrate}",
+        metavar="{list,run,report,claims,teach,compare,bench,migrate}",
     )
 
     listing = commands.add_parser("list", help="scenarios and engines with versions")
@@ -824,6 +862,15 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--format", choices=("table", "json"), default="table")
     compare.set_defaults(handler=cmd_compare)
 
+    claims = commands.add_parser(
+        "claims", help="check the report's explanations: each claim against the runs it names"
+    )
+    claims.add_argument("--scenario", action="append", help="only this scenario (repeatable)")
+    claims.add_argument("--name", action="append", help="only the claim of this name (repeatable)")
+    claims.add_argument("--format", choices=("table", "json"), default="table")
+    claims.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
+    claims.set_defaults(handler=cmd_claims)
+
     bench = commands.add_parser(
         "bench", help="the harness's cost per step and per run on this machine"
     )
@@ -876,7 +923,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if hasattr(args, "db"):
             args.db = _check_db(args.db)
             args.lock_timeout = _check_lock_timeout(args.lock_timeout)
-        if args.command in ("run", "report"):
+        if args.command in ("run", "report", "claims"):
             with _stop_on_signals():
                 return args.handler(args)
         return args.handler(args)

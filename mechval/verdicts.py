@@ -172,3 +172,44 @@ def verdict(record: RunRecord, observable: str, *, band: Band | None | object = 
 def worst(verdicts: list[str]) -> str | None:
     """The worst of ``verdicts`` in the order of :data:`VERDICTS`; None if empty."""
     return min(verdicts, key=VERDICTS.index, default=None)
+
+
+def band_id(band: Band) -> str:
+    """A band's id as the report and the suite print it: ``B<number>``, its place among
+    every scenario's bands (:func:`~mechval.scenarios.bands.all_bands`), B1 first."""
+    from mechval.scenarios.bands import all_bands
+
+    return f"B{all_bands().index(band) + 1}"
+
+
+def band_json(band: Band) -> dict:
+    """A band as ``mechval list --format json`` prints it (no run: no tolerance yet)."""
+    return {
+        "id": band_id(band),
+        "observable": band.observable,
+        "engine": band.engine,
+        "applies_to": band.scope,
+        "model": band.model or None,
+        "safety": band.safety if band.predicts else None,
+        "legacy_tolerance": band.tolerance,
+        "reason": band.reason,
+        "known_limit": band.known_limit or None,
+        "claim": band.claim or None,
+    }
+
+
+def judged_json(judged: Verdict) -> dict:
+    """A verdict as ``mechval run --format json`` prints it beside an observable: its
+    ``verdict``, ``why`` and ``band`` (None, or the band with its tolerance and prediction
+    for the record)."""
+    band = None
+    if judged.band is not None:
+        band = {
+            "id": band_id(judged.band),
+            "tolerance": judged.tolerance,
+            "predicted": judged.predicted,
+            "model": judged.band.model or None,
+            "reason": judged.band.reason,
+            "known_limit": judged.band.known_limit or None,
+        }
+    return {"verdict": judged.verdict, "why": judged.why, "band": band}

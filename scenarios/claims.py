@@ -85,6 +85,10 @@ class Expectation:
         raise NotImplementedError
 
 
+def _value_text(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def _g(values) -> str:
     return ", ".join(f"{value:.3g}" for value in values)
 
@@ -228,7 +232,7 @@ class Claim:
     def check(self) -> str:
         """What is run and expected, in words."""
         varied = (
-            f"{self.vary.what} over {', '.join(f'{v:g}' if isinstance(v, float) else str(v) for v in self.vary.values)}"
+            f"{self.vary.what} over {', '.join(_value_text(v) for v in self.vary.values)}"
             if self.vary is not None
             else "one run"
         )
