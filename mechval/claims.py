@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 import traceback
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -79,7 +79,8 @@ def _spec(scenario: Scenario, setup: Setup) -> RunSpec:
     )
 
 
-def _key(spec: RunSpec) -> str:
+def run_key(spec: RunSpec) -> str:
+    """A run's identity among a claim plan's runs."""
     return json.dumps(
         [spec.scenario, spec.engine, spec.params_key(), spec.dt, spec.duration, spec.options_key()]
     )
@@ -157,14 +158,26 @@ def evaluate(
     return check_claims(items, jobs=jobs, progress=progress)
 
 
-def check_claims(
-    items: Sequence[tuple[Scenario, Claim]],
-    *,
-    jobs: int = 1,
-    progress: Callable[[int, int, RunRecord], None] | None = None,
-) -> list[ClaimResult]:
-    """Run and judge each (scenario, claim) of ``items``, every distinct run once."""
-    planned: list[tuple[Scenario, Claim, list[str] | str]] = []
+@dataclass(frozen=True)
+class ClaimPlan:
+    """The runs that check a set of claims: every distinct run once."""
+
+    items: tuple[tuple[Scenario, Claim, tuple[str, ...] | str], ...]
+    """(scenario, claim, the keys of its runs in setup order, or why it cannot be run)."""
+    specs: dict[str, RunSpec]
+    """Every distinct run, by key."""
+    keep: frozenset[str]
+    """Keys of the runs whose trajectories a claim's judge reads."""
+
+    def keeps(self, spec: RunSpec) -> bool:
+        """Whether ``spec``'s run keeps its trajectory."""
+        return run_key(spec) in self.keep
+
+
+def plan_claims(items: Iterable[tuple[Scenario, Claim]]) -> ClaimPlan:
+    """The runs of each (scenario, claim); a claim whose setups are refused is planned as
+    an error with the reason (the others still run)."""
+    planned = []
     specs: dict[str, RunSpec] = {}
     keep: set[str] = set()
     for scenario, claim in items:
@@ -173,26 +186,44 @@ def check_claims(
         except ValueError as error:
             planned.append((scenario, claim, f"a run of the claim is refused: {error}"))
             continue
-        keys = [_key(spec) for spec in claim_specs]
+        keys = tuple(run_key(spec) for spec in claim_specs)
         for key, spec in zip(keys, claim_specs, strict=True):
             specs.setdefault(key, spec)
             if claim.keep_trajectory:
                 keep.add(key)
         planned.append((scenario, claim, keys))
-    ordered = list(specs)
+    return ClaimPlan(tuple(planned), specs, frozenset(keep))
+
+
+def judge_plan(plan: ClaimPlan, records: Mapping[str, RunRecord]) -> list[ClaimResult]:
+    """Every claim of ``plan`` judged on ``records`` (by run key); a claim one of whose
+    runs is missing is an error saying so."""
+    results = []
+    for scenario, claim, keys in plan.items:
+        if isinstance(keys, str):
+            why = keys
+        elif any(key not in records for key in keys):
+            why = "its runs are not in this sweep (it was stored before the claim was written)"
+        else:
+            results.append(judge(scenario, claim, [records[key] for key in keys]))
+            continue
+        results.append(ClaimResult(scenario.name, claim.name, claim.text, claim.check, ERROR, why))
+    return results
+
+
+def check_claims(
+    items: Sequence[tuple[Scenario, Claim]],
+    *,
+    jobs: int = 1,
+    progress: Callable[[int, int, RunRecord], None] | None = None,
+) -> list[ClaimResult]:
+    """Run and judge each (scenario, claim) of ``items``, every distinct run once."""
+    plan = plan_claims(items)
+    ordered = list(plan.specs)
     records = run_sweep(
-        [specs[key] for key in ordered],
+        [plan.specs[key] for key in ordered],
         jobs=jobs,
-        keep_trajectory=lambda spec: _key(spec) in keep,
+        keep_trajectory=plan.keeps,
         progress=progress,
     )
-    by_key = dict(zip(ordered, records, strict=True))
-    results = []
-    for scenario, claim, keys in planned:
-        if isinstance(keys, str):
-            results.append(
-                ClaimResult(scenario.name, claim.name, claim.text, claim.check, ERROR, keys)
-            )
-        else:
-            results.append(judge(scenario, claim, [by_key[key] for key in keys]))
-    return results
+    return judge_plan(plan, dict(zip(ordered, records, strict=True)))

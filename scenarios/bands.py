@@ -195,7 +195,12 @@ def all_bands() -> tuple[Band, ...]:
     here. Each scenario keeps its own table beside its physics (``Scenario.bands``)."""
     from mechval.scenarios import SCENARIOS  # the scenarios import this module
 
-    return tuple(band for scenario in SCENARIOS.values() for band in scenario.bands)
+    return tuple(
+        band
+        for scenario in SCENARIOS.values()
+        for band in scenario.bands
+        if band.scenario == scenario.name  # a subclass inherits its parent's table
+    )
 
 
 @functools.cache

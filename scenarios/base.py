@@ -375,12 +375,24 @@ class Scenario(ABC):
         return tuple(spec.name for spec in self.observables)
 
     def channel(self, name: str) -> ChannelSpec:
-        """The channel called ``name``."""
-        return next(spec for spec in self.channels if spec.name == name)
+        """The channel called ``name``; ValueError naming the known ones otherwise."""
+        for spec in self.channels:
+            if spec.name == name:
+                return spec
+        raise ValueError(
+            f"scenario {self.name!r} has no channel {name!r} (channels: "
+            f"{', '.join(self.channel_names)})"
+        )
 
     def observable(self, name: str) -> ObservableSpec:
-        """The observable called ``name``."""
-        return next(spec for spec in self.observables if spec.name == name)
+        """The observable called ``name``; ValueError naming the known ones otherwise."""
+        for spec in self.observables:
+            if spec.name == name:
+                return spec
+        raise ValueError(
+            f"scenario {self.name!r} has no observable {name!r} (observables: "
+            f"{', '.join(self.observable_names)})"
+        )
 
     def make_params(self, values: Mapping[str, Any] | None = None) -> ScenarioParams:
         """Validated parameters from user values, defaults for the rest."""

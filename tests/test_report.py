@@ -255,6 +255,7 @@ def test_every_section_and_every_png(report, scenario):
         "What was run",
         "Observables per engine and option set",
         "Bands and verdicts",
+        "Claims",
         *(sweep.title for sweep in plan.sweeps),
         "Error against time step",
         "Cost against accuracy",

@@ -18,7 +18,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mechval.report.data import ReportData, sweep_name, sweep_runs
+from mechval.claims import claims_of, plan_claims
+from mechval.report.data import ReportData, claims_sweep, sweep_name, sweep_runs
 from mechval.report.index import index_sections
 from mechval.report.render import (
     Figure,
@@ -107,6 +108,23 @@ def build_report(
             executor=executor,
         )
         wall_time = time.perf_counter() - started
+        # The claims' runs, in a sweep of their own: the tables and figures read the
+        # report's sweep alone, the claims section judges these as the page is drawn.
+        claims = plan_claims(
+            (suite.scenario, claim)
+            for suite in suites
+            for claim in claims_of(suite.scenario)
+            if engines is None or all(setup.engine in engines for setup in claim.setups())
+        )
+        run_sweep(
+            list(claims.specs.values()),
+            store=store,
+            sweep=claims_sweep(sweep),
+            jobs=jobs,
+            keep_trajectory=claims.keeps,
+            progress=progress,
+            executor=executor,
+        )
         stored = [run.record for run in store.runs(sweep=sweep)]
         store.add_convergence(fit_orders(stored), sweep)
         try:

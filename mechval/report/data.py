@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Any
 
+from mechval.claims import ClaimResult, claims_of, judge_plan, plan_claims, run_key
 from mechval.engines import ENGINES
 from mechval.report.suite import OptionSet, Suite
 from mechval.scenarios import Trajectory
@@ -39,6 +40,26 @@ def sweep_time(sweep: str) -> datetime | None:
         return None
     stamp = match.group(1) + (match.group(2) or ".000000") + "Z"
     return datetime.strptime(stamp, STAMP_FORMAT).replace(tzinfo=UTC)
+
+
+def claims_sweep(sweep: str) -> str:
+    """The name of the sweep that holds the claims' runs of report sweep ``sweep``."""
+    return f"{sweep}-claims"
+
+
+def load_claims(store: ResultsStore, sweep: str, scenario) -> tuple[ClaimResult, ...] | None:
+    """The scenario's claims judged on the runs stored for report sweep ``sweep``; None if
+    the store holds no claims sweep for it (a sweep stored before claims were run)."""
+    if not store.has_sweep(claims_sweep(sweep)):
+        return None
+    plan = plan_claims((scenario, claim) for claim in claims_of(scenario))
+    records = {}
+    for run in store.runs(sweep=claims_sweep(sweep), scenario=scenario.name):
+        key = run_key(run.record.spec)
+        if key in plan.keep:
+            run.record.trajectory = store.trajectory(run.id)
+        records[key] = run.record
+    return tuple(judge_plan(plan, records))
 
 
 def sweep_runs(store: ResultsStore, sweep: str) -> list[StoredRun]:
@@ -85,6 +106,8 @@ class ReportData:
     """Wall-clock seconds of the whole sweep (every scenario) as measured by its caller."""
     jobs: int | None = None
     """Worker processes the sweep used; None if unknown."""
+    claims: tuple[ClaimResult, ...] | None = None
+    """The scenario's claims judged on their stored runs; None: none were run."""
     _index: dict[tuple[str, str, float], StoredRun] = field(
         default_factory=dict, repr=False, compare=False
     )
@@ -112,7 +135,10 @@ class ReportData:
             if trajectory is not None:
                 trajectories[run.id] = trajectory
         fits = tuple(fit for fit in store.convergence(sweep=sweep) if fit.scenario == suite.name)
-        return cls(sweep, suite, runs, fits, trajectories, wall_time=wall_time, jobs=jobs)
+        claims = load_claims(store, sweep, suite.scenario)
+        return cls(
+            sweep, suite, runs, fits, trajectories, wall_time=wall_time, jobs=jobs, claims=claims
+        )
 
     @property
     def scenario(self):

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 from mechval.engines import ENGINES
 from mechval.report import figures, verdict_cells
+from mechval.report.claims_section import claims_section
 from mechval.report.data import ReportData, error_name
 from mechval.report.render import Cell, Section, Table
 from mechval.report.suite import OptionSet
@@ -916,6 +917,7 @@ def build_sections(data: ReportData, companions: Companions | None = None) -> li
     names = [f"{s.observable}_vs_{s.param}.png" for s in sweeps]
     sections: list[Section | None] = [header_section(data), observables_section(data)]
     sections.append(verdict_cells.bands_section(data))
+    sections.append(claims_section(data))
     sections += [
         sweep_section(data, sweep, _unique(names[i], i, names), companions.of(sweep))
         for i, sweep in enumerate(sweeps)

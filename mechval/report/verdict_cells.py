@@ -45,14 +45,16 @@ def band_text(judged: Verdict) -> str:
     return f"<= {judged.tolerance:.3g} (B{band_number(judged.band)})"
 
 
-def tolerance_text(band: Band, spec: ObservableSpec) -> str:
-    """A band's tolerance with what it is on: ``4e-06 relative``, ``0.01 m``, ``0 (match)``."""
+def value_text(value: float | None, spec: ObservableSpec) -> str:
+    """An error on the scale its kind reads: ``4e-06 rel``, ``0.01 m``, ``0 (match)``."""
+    if value is None:
+        return "—"
     if spec.kind is Kind.FLAG:
-        return "0 (must match)"
+        return "0 (must match)" if value == 0 else f"{value:.3g}"
     if spec.kind is Kind.RELATIVE:
-        return f"{band.tolerance:.3g} relative"
+        return f"{value:.3g} rel"
     unit = "" if spec.unit == "1" else f" {spec.unit}"
-    return f"{band.tolerance:.3g}{unit}"
+    return f"{value:.3g}{unit}"
 
 
 def verdict_cell(judged: Verdict) -> Cell:
@@ -82,41 +84,82 @@ def judged_run(run: StoredRun, data: ReportData) -> dict[str, Verdict]:
     return {spec.name: verdict(run.record, spec.name) for spec in data.scenario.observables}
 
 
+def _judged_by(data: ReportData, band: Band) -> list[Verdict]:
+    """The verdicts of every stored run of the page that ``band`` judges, with an error."""
+    return [
+        judged
+        for run in data.runs
+        if run.record.spec.engine == band.engine
+        for judged in (verdict(run.record, band.observable),)
+        if judged.band is band and judged.error is not None
+    ]
+
+
 def bands_section(data: ReportData) -> Section:
-    """The bands that judge this scenario's records (every one of the table, the scenario's
-    part of it), each with its tolerance, scope and reason."""
-    bands = list(data.scenario.bands)
-    rows = tuple(
-        (
-            f"B{band_number(band)}",
-            band.observable,
-            band.engine,
-            band.scope,
-            tolerance_text(band, data.scenario.observable(band.observable)),
-            band.reason,
+    """The bands that judge this scenario's records, each with its error model and, over
+    the records it judges, the prediction, tolerance and measured error side by side."""
+    rows = []
+    for band in (b for b in data.scenario.bands if b.scenario == data.scenario.name):
+        spec = data.scenario.observable(band.observable)
+        judged = _judged_by(data, band)
+        # The record nearest to failing: the largest error against its tolerance.
+        worst_record = max(
+            judged, key=lambda j: j.error / j.tolerance if j.tolerance else j.error, default=None
         )
-        for band in bands
-    )
+        ratios = [j.error / j.predicted for j in judged if j.predicted]
+        spread = f"{min(ratios):.2g} to {max(ratios):.2g}" if ratios else "—"
+        counts = Counter(j.verdict for j in judged)
+        rows.append(
+            (
+                f"B{band_number(band)}",
+                band.observable,
+                band.engine,
+                band.scope,
+                (band.model or "legacy: a fixed tolerance, no error model")
+                + (f" (safety {band.safety:g})" if band.predicts else ""),
+                value_text(worst_record.predicted if worst_record else None, spec),
+                value_text(worst_record.tolerance if worst_record else None, spec),
+                value_text(worst_record.error if worst_record else None, spec),
+                spread,
+                ", ".join(f"{n} {v}" for v, n in counts.most_common()) or "no record",
+                band.reason
+                + (f" Known limit: {band.known_limit}" if band.known_limit else "")
+                + (f" (claim {band.claim})" if band.claim else ""),
+            )
+        )
     return Section(
         "Bands and verdicts",
         (
-            "Each observable of each run is judged against the band of its engine, option "
-            "set and dt (mechval/scenarios/bands.py, first match wins), when the page is "
-            "drawn: pass (within the band), fail (outside it, or the run diverged, errored "
-            "or crashed where a band expects a value), no band (none is written for it), "
-            "reference too coarse (the reference's own error bound is not at least 100 times "
-            "below the band, so a pass could not be told from the reference's error), "
-            "unsupported (the engine cannot express the case: a known limit) or unavailable "
-            "(the observable does not exist for that run; the note says why). The "
-            "observable tables show each verdict and its band's number; hovering a verdict "
-            "shows what decided it.",
+            "A band is a prediction: an error model (a formula in dt, the parameters and the "
+            "engine's documented settings, or a property of the engine that a claim "
+            "measures), the error it predicts for each run, and a safety factor of at most 3 "
+            "that makes the tolerance. Each observable of each run is judged when the page is "
+            "drawn by the first band of its engine, option set, dt and case: pass (within "
+            "the tolerance), fail (outside it, or the run diverged, errored or crashed where "
+            "a band expects a value), prediction off (over 100 times below the prediction: "
+            "the error model is wrong, and the band could not fail), no band, reference too "
+            "coarse (the reference's own bound is not 100 times below the tolerance), "
+            "unsupported or unavailable (the note says why). Below, each band's prediction, "
+            "tolerance and measured error are those of the record nearest to failing; "
+            "measured / predicted spans every record the band judges.",
         ),
         tables=(
             Table(
-                f"Bands of {data.scenario.name}: tolerance on the error the observable's kind "
-                "reads, and why",
-                ("band", "observable", "engine", "applies to", "tolerance", "reason"),
-                rows,
+                f"Bands of {data.scenario.name}: on the error the observable's kind reads",
+                (
+                    "band",
+                    "observable",
+                    "engine",
+                    "applies to",
+                    "error model",
+                    "predicted",
+                    "tolerance",
+                    "measured",
+                    "measured / predicted",
+                    "verdicts",
+                    "reason",
+                ),
+                tuple(rows),
             ),
         )
         if rows
