@@ -19,8 +19,12 @@ ok, error - bound > band      ``fail`` (outside the band even if the reference w
                               by its whole bound)
 ok, bound > band / 100        ``reference too coarse`` (the reference cannot certify the
                               band; also where its bound was not stored)
+ok, error > band              ``fail``
+ok, error < prediction / 100  ``prediction off`` (the band's error model is wrong: the
+                              engine is far better than predicted, so the band cannot fail)
+ok, error <= band, a band     ``known limit`` (within a prediction that is a measured
+that is a known limit         shortfall of the engine, not an error it should not have)
 ok, error <= band             ``pass``
-otherwise                     ``fail``
 ============================  ============================================================
 
 The bound is the reference's own error bound (``Comparison.reference_bound``), in the
@@ -42,10 +46,11 @@ FAIL = "fail"
 NO_BAND = "no band"
 COARSE = "reference too coarse"
 OFF = "prediction off"
+KNOWN_LIMIT = "known limit"
 UNSUPPORTED_VERDICT = "unsupported"
 UNAVAILABLE = "unavailable"
 
-VERDICTS = (FAIL, OFF, COARSE, PASS, NO_BAND, UNAVAILABLE, UNSUPPORTED_VERDICT)
+VERDICTS = (FAIL, OFF, COARSE, KNOWN_LIMIT, PASS, NO_BAND, UNAVAILABLE, UNSUPPORTED_VERDICT)
 """Every verdict, worst first: a summary of several records shows the worst."""
 
 REFERENCE_MARGIN = 100.0
@@ -166,6 +171,8 @@ def verdict(record: RunRecord, observable: str, *, band: Band | None | object = 
     if predicted and error < predicted / PREDICTION_OFF:
         why = f"{error:.3g} is over {PREDICTION_OFF:g} times below the prediction {predicted:.3g}"
         return judged(OFF, why)
+    if band.known_limit:  # as predicted, but the prediction is the engine's shortfall
+        return judged(KNOWN_LIMIT, f"{error:.3g} <= band {tolerance:.3g}: {band.known_limit}")
     return judged(PASS, f"{error:.3g} <= band {tolerance:.3g}")
 
 

@@ -4,6 +4,7 @@ and the index's matrix on a small real sweep."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from html.parser import HTMLParser
 
 import pytest
@@ -12,14 +13,15 @@ from mechval.engines import ENGINES
 from mechval.report import build_report
 from mechval.runner import CRASHED, DIVERGED, ERROR, OK, UNSUPPORTED, RunRecord, make_spec
 from mechval.scenarios import SCENARIOS
-from mechval.scenarios.bands import Band, all_bands, find_band
-from mechval.scenarios.base import CLOSED_FORM_ULPS, Comparison, Kind
+from mechval.scenarios.bands import Band, BandRun, all_bands, find_band
+from mechval.scenarios.base import Comparison, Kind
 from mechval.verdicts import (
     COARSE,
     FAIL,
+    KNOWN_LIMIT,
     NO_BAND,
+    OFF,
     PASS,
-    REFERENCE_MARGIN,
     UNAVAILABLE,
     UNSUPPORTED_VERDICT,
     verdict,
@@ -46,7 +48,16 @@ def _record(status=OK, *, rel_error=1e-7, bound=1e-15, dt=1e-3, options=None, me
     return RunRecord(spec, "3", "t", status, observables, message=message)
 
 
-BAND = Band("pendulum", "period", "textbook", 1e-6, "test band", {"method": "rk4"})
+BAND = Band(
+    "pendulum",
+    "period",
+    "textbook",
+    reason="a test band",
+    options={"method": "rk4"},
+    predicted=lambda run: 1e-6 / 3 * (run.dt / 1e-3) ** 4,
+    model="(h / 1 ms)⁴ x 3.3e-7",
+)
+"""Predicts 3.3e-7 at dt = 1 ms; tolerance 3 x that = 1e-6."""
 
 
 @pytest.mark.parametrize(
@@ -99,7 +110,8 @@ def test_each_verdict(record, band, expected):
         assert record.message in judged.why
     if expected in (PASS, FAIL) and record.status == OK:
         assert judged.error == pytest.approx(record.observables["period"].rel_error)
-        assert judged.tolerance == BAND.tolerance
+        assert judged.tolerance == pytest.approx(1e-6)
+        assert judged.predicted == pytest.approx(1e-6 / 3)
 
 
 def test_an_unavailable_observable_is_not_judged_and_says_why():
@@ -108,18 +120,53 @@ def test_an_unavailable_observable_is_not_judged_and_says_why():
 
 
 def test_the_band_table_is_looked_up_when_none_is_given():
-    # B: textbook RK4's period band, 1e-10 at dt = 1 ms, scaled as dt^4.
     record = _record(rel_error=5e-11)
     band = find_band(
         "pendulum", "period", "textbook", record.spec.options, 1e-3, record.spec.params
     )
     assert band is not None and verdict(record, "period").band == band
-    assert verdict(record, "period").verdict == PASS
-    # At dt = 2 ms the band is 16 times wider: 1.6e-9.
-    wider = verdict(_record(rel_error=1e-9, dt=2e-3), "period")
-    assert wider.verdict == PASS and wider.tolerance == pytest.approx(16 * band.tolerance)
-    # Past its dt range (5 ms) no band is written.
-    assert verdict(_record(dt=1e-2), "period").verdict == NO_BAND
+    # Past every band's dt range (RK4's are written up to a few ms) none is written.
+    assert verdict(_record(dt=0.1), "period").verdict == NO_BAND
+
+
+@pytest.mark.parametrize(
+    ("rel_error", "expected"),
+    [(5e-7, PASS), (3.4e-9, PASS), (3.2e-9, OFF), (1e-12, OFF), (1.1e-6, FAIL)],
+    ids=["near", "100x-below", "past-100x-below", "far-below", "above"],
+)
+def test_a_prediction_fails_both_ways(rel_error, expected):
+    """Tolerance 1e-6, prediction 3.3e-7: an error over 100 times below the prediction
+    means the error model is wrong (the band could not fail)."""
+    judged = verdict(_record(rel_error=rel_error), "period", band=BAND)
+    assert judged.verdict == expected, judged.why
+
+
+def test_a_prediction_scales_with_the_run():
+    """The model is a formula in dt: at 2 ms it predicts 16 times more."""
+    judged = verdict(_record(rel_error=5e-6, dt=2e-3), "period", band=BAND)
+    assert judged.verdict == PASS
+    assert judged.predicted == pytest.approx(16e-6 / 3) and judged.tolerance == pytest.approx(16e-6)
+
+
+def test_a_known_limit_is_its_own_verdict():
+    limit = replace(BAND, known_limit="the engine's measured shortfall")
+    assert verdict(_record(rel_error=5e-7), "period", band=limit).verdict == KNOWN_LIMIT
+    assert verdict(_record(rel_error=3e-6), "period", band=limit).verdict == FAIL
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"safety": 4.0}, "safety must be in"),
+        ({"safety": 0.5}, "safety must be in"),
+        ({"model": ""}, "needs its model"),
+        ({"reason": ""}, "needs its reason"),
+        ({"tolerance": 1e-6}, "either predicted"),
+    ],
+)
+def test_a_band_refuses_what_is_not_a_prediction(changes, message):
+    with pytest.raises(ValueError, match=message):
+        replace(BAND, **changes)
 
 
 def test_worst_puts_a_failure_first():
@@ -147,19 +194,29 @@ def test_every_band_names_real_things_and_says_why(band):
     assert 0 <= band.dt_min < band.dt_max
     params = scenario.params_type.field_names()
     assert all(name in params and low <= high for name, (low, high) in band.params.items())
+    assert band.claim == "" or band.claim in {c.name for c in scenario.all_claims()}, (
+        "a band cites a claim its scenario declares"
+    )
     kind = scenario.observable(band.observable).kind
-    # Units match the kind: a flag must match; a relative error past 1 and a wrapped angle
-    # past π mean nothing.
+    if not band.predicts:
+        return  # a legacy band (test_every_band_predicts lists them)
+    # Its prediction for the report's own case, on the scale the kind reads: a flag must
+    # match; a relative error past 1 and a wrapped angle past π mean nothing.
+    plan = scenario.report_plan()
+    dt = min(max(plan.dt, band.dt_min), band.dt_max)
+    run = BandRun(scenario.make_params(plan.cases[0].params), dt, plan.duration, resolved, {})
+    try:
+        predicted = band.prediction(run)
+    except (KeyError, ValueError, ZeroDivisionError):
+        return  # a model that needs the built model's facts: judged on real runs only
     if kind is Kind.FLAG:
-        assert band.tolerance == 0 and band.order == 0
+        assert predicted == 0
     elif kind is Kind.RELATIVE:
-        assert 0 < band.tolerance < 1
+        assert 0 < predicted < 1
     elif kind is Kind.ANGLE:
-        assert 0 < band.tolerance < math.pi
+        assert 0 < predicted < math.pi
     else:
-        assert band.tolerance > 0
-    # A band can certify a pass: a closed-form reference's rounding is far below it.
-    assert band.tolerance == 0 or band.tolerance > REFERENCE_MARGIN * CLOSED_FORM_ULPS * 1e-15
+        assert predicted > 0
 
 
 def test_no_band_is_written_twice():

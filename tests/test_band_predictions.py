@@ -1,0 +1,43 @@
+"""Every band is a prediction, checked both ways on a real run of the report's case.
+
+A band states an error model; the run its suite check makes (:mod:`mechval.suite`: the
+report plan's case at the plan's dt) must land within the tolerance (at most 3 times the
+prediction) and not over 100 times below the prediction ("prediction off": the model is
+wrong and the band could not fail). A band that is a known limit of the engine is held to
+its prediction the same way. The full report judges every record again on its pages.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from mechval.runner import UNSUPPORTED
+from mechval.scenarios.bands import all_bands
+from mechval.suite import checks, run
+from mechval.verdicts import KNOWN_LIMIT, PASS, UNAVAILABLE, verdict
+
+CHECKS = checks()
+
+
+def test_every_band_predicts():
+    legacy = [f"{b.scenario}/{b.observable}/{b.engine} {dict(b.options)}" for b in all_bands()]
+    legacy = [name for name, b in zip(legacy, all_bands(), strict=True) if not b.predicts]
+    assert not legacy, f"{len(legacy)} bands state no error model: {legacy}"
+
+
+@pytest.mark.parametrize("check", CHECKS, ids=[c.id for c in CHECKS])
+def test_the_prediction_holds_on_the_report_case(check):
+    if not check.specs:
+        pytest.skip(check.why)
+    for spec in check.specs:  # the first case where the observable exists
+        record = run(spec)
+        judged = verdict(record, check.band.observable, band=check.band)
+        if judged.verdict != UNAVAILABLE:
+            break
+    if record.status == UNSUPPORTED:
+        pytest.skip(f"{spec.engine} cannot express this case: {record.message}")
+    assert judged.verdict in (PASS, KNOWN_LIMIT), (
+        f"{check.id}: {judged.verdict}: {judged.why}; predicted {judged.predicted}, "
+        f"tolerance {judged.tolerance}, measured {judged.error} (dt = {spec.dt:g} s, params "
+        f"{dict(spec.params)}, options {dict(spec.options)}); model: {check.band.model}"
+    )
