@@ -1,37 +1,27 @@
-"""Tolerance bands: what a careful user should expect of each engine, as data, in one place.
+"""Tolerance bands: what a careful user should expect of each engine, as predictions.
 
 A :class:`Band` says, for one (scenario, observable, engine), optionally narrowed to
-option values, a range of dt and ranges of parameters, how large the error may be
-and *why*: the engine's first-order integrator at this dt, its soft contact, its
-solver iterations. The tolerance is on the error the observable's kind reads
-(relative for ``Kind.RELATIVE``, absolute in the observable's unit otherwise; a flag's
-band is 0: it must match). Bands are set from the physics and the engines' documented
-behaviour, then checked against the measured errors of the committed reference report
-(``reports/``), not tuned until every record passes: where an engine is outside a
-reasonable band, its records fail and the report says so.
+option values, a range of dt and ranges of parameters, what error the run should have
+and *why*: an error model (:attr:`Band.predicted`, in words :attr:`Band.model`) from dt,
+the parameters and the engine's documented settings, or from a property of the engine
+that one of the scenario's claims measures (:attr:`Band.claim`); the tolerance is the
+prediction times a safety factor of at most :data:`MAX_SAFETY`. The error is the one the
+observable's kind reads (relative for ``Kind.RELATIVE``, absolute in the observable's
+unit otherwise; a flag's prediction is 0: it must match). A band is checked both ways
+(:mod:`mechval.verdicts`): above the tolerance fails; over :data:`PREDICTION_OFF` times
+below the prediction is "prediction off", a model that is wrong.
 
-Why a Python table rather than a TOML file: each band sits beside its reason, the
-estimates behind a tolerance can be written as the arithmetic they are (``(ω h)² / 24``),
-ruff and the integrity tests (``tests/test_bands.py``) check it, and it needs no parser.
+Each scenario keeps its own table beside its physics (``Scenario.bands``, the module's
+``BANDS``); :func:`all_bands` gathers them in registry order, which numbers them (B1
+first) for the report and the suite. Within a scenario the first band that matches a
+record is its band: write a narrowed band (an option value, a dt range) before the
+engine-wide one it refines. The verdict is computed whenever a record is read, so a band
+edited changes every report re-rendered from the store without re-running anything.
 
-The first band in :data:`BANDS` that matches a record is its band: write a narrowed band
-(an option value, a dt range) before the engine-wide one it refines. The verdict itself is
-:func:`mechval.verdicts.verdict`, computed whenever a record is read, so a band edited
-here changes every report re-rendered from the store without re-running anything.
-
-Estimates used below (h = dt, ω the motion's fastest angular rate):
-
-- a first-order method's *secular* errors (explicit Euler's energy growth) are O(ω h) per
-  unit of ω t; symplectic Euler's energy error stays O(ω h) without growing and its period
-  is off by O((ω h)²) (its modified Hamiltonian, Hairer-Lubich-Wanner IX.3);
-- RK4's errors are O((ω h)⁴) per period, far below the crossings' extraction noise
-  (~1e-12 relative) at the report's dt;
-- a contact in MuJoCo is a spring-damper with time constant 0.02 s (its solref default):
-  bodies sink and rebound over a time that no rigid-contact reference has, so contact
-  timing and forces are off by order h_c/T, T the motion's time scale;
-- Bullet and pymunk solve contacts by sequential impulses (iterations 50 and 10) with a
-  position correction (ERP 0.2, pymunk's collision slop 0.1): forces converge only as far
-  as the iterations go, and penetrations sit at the slop or the correction's equilibrium.
+Why Python rather than a TOML file: each band sits beside its reason, its error model is
+the arithmetic it is (``(ω h)² / 24``), ruff and the integrity tests
+(``tests/test_verdicts.py``, ``tests/test_band_predictions.py``) check it, and it needs
+no parser.
 """
 
 from __future__ import annotations

@@ -275,8 +275,9 @@ def matrix_section(datas: Sequence[ReportData]) -> Section:
             "One row per scenario, one column per engine. A cell judges the engine's default "
             "profile (its first option set in the plan where the default is not run) on the "
             "scenario's table cases at the plan's dt, every observable of every case against "
-            "its band: its colour is the worst verdict among them (fail red, reference too "
-            "coarse amber, pass green, unavailable or no band grey, unsupported hatched), "
+            "its band: its colour is the worst verdict among them (fail red, prediction off "
+            "violet, reference too coarse amber, known limit orange, pass green, unavailable "
+            "or no band grey, unsupported hatched), "
             "so a single failing observable makes the cell red. The cell names that option "
             "set and its worst verdict, then for a failure the observable furthest outside "
             "its band (error > band, and the case), the counts of every verdict, and the "
@@ -284,8 +285,9 @@ def matrix_section(datas: Sequence[ReportData]) -> Section:
             "cell links to the rows it judges on the scenario's page (the first failing "
             "row, if any); that page's 'Bands and verdicts' section gives every band's "
             "reason.",
-            f"'{PASS}' means within a band written from the physics and the engine's "
-            "documented behaviour (mechval/scenarios/bands.py), not tuned to the results.",
+            f"'{PASS}' means within a band whose error model comes from the physics, the "
+            "engine's documented settings or a property a claim measures (each scenario's "
+            "BANDS), and not over 100 times below its prediction.",
         ),
         tables=(
             Table(
