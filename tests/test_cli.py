@@ -73,7 +73,22 @@ def test_run_prints_json_records_and_stores_them(tmp_path):
         "rel_error",
         "note",
         "reference_bound",
+        "verdict",
+        "why",
+        "band",
     }
+    # Judged by its band as the report judges it: the band's id, prediction and tolerance.
+    if period["band"] is not None:
+        assert period["band"]["id"].startswith("B")
+        assert set(period["band"]) == {
+            "id",
+            "tolerance",
+            "predicted",
+            "model",
+            "reason",
+            "known_limit",
+        }
+    assert period["verdict"] in ("pass", "fail", "prediction off", "known limit", "no band")
     # A closed form (K(k)): 8 ulps of the larger of measured and reference.
     assert period["reference_bound"] == 8 * math.ulp(max(period["measured"], period["reference"]))
     assert period["abs_error"] == pytest.approx(abs(period["measured"] - period["reference"]))

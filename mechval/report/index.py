@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from mechval.engines import ENGINES
+from mechval.report.claims_section import counts_text
 from mechval.report.data import ReportData, error_name
 from mechval.report.render import Link, Section, Table
 from mechval.report.sections import NOT_AVAILABLE, error_cell, machine_text, missing_reason
@@ -104,6 +105,7 @@ def index_sections(
     items += [f"Not in this report: {u.name}: {u.reason}." for u in unplanned]
     return [
         matrix_section(datas),
+        claims_index_section(datas),
         Section(
             "Scenarios and engines",
             (
@@ -123,3 +125,36 @@ def index_sections(
             items=tuple(items),
         ),
     ]
+
+
+def claims_index_section(datas: Sequence[ReportData]) -> Section:
+    """Per scenario, how its claims stand, with the refuted ones and the findings named."""
+    rows = []
+    for data in datas:
+        if data.claims is None:
+            rows.append((Link(data.scenario.name, data.scenario.name), "not run", "—"))
+            continue
+        named = [f"{r.status}: {r.name}" for r in data.claims if r.status != "confirmed"]
+        rows.append(
+            (
+                Link(data.scenario.name, data.scenario.name),
+                counts_text(data.claims),
+                "; ".join(named) or "—",
+            )
+        )
+    return Section(
+        "Claims: is each explanation true?",
+        (
+            "Every sentence of the pages that states a cause or a scaling is a claim, checked "
+            "by runs that change one thing (an option, a parameter, dt); modelling choices "
+            "that are not physics are scaled by 10 and 1/10. Each scenario's page prints its "
+            "claims beside their evidence.",
+        ),
+        tables=(
+            Table(
+                "Claims per scenario",
+                ("scenario", "claims", "not confirmed (refuted, error or finding)"),
+                tuple(rows),
+            ),
+        ),
+    )
