@@ -142,3 +142,11 @@ def test_every_declared_claim_holds(name):
     results = evaluate([name], jobs=2)
     bad = [r for r in results if r.status not in (CONFIRMED, FINDING)]
     assert not bad, json.dumps([r.to_json() for r in bad], indent=1)
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_every_scenario_states_its_causes_as_claims(name):
+    """At least two claims a scenario (besides those its nuisances generate): its page's
+    explanations, checked."""
+    declared = get_scenario(name).claims
+    assert len(declared) >= 2, f"{name} declares {len(declared)} claims"

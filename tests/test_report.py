@@ -36,6 +36,7 @@ from mechval.report.suite import OptionSet, Suite, params_key
 from mechval.runner import OK, UNSUPPORTED
 from mechval.scenarios import SCENARIOS, measure
 from mechval.scenarios.base import Comparison, Kind, Measurement, ObservableSpec
+from mechval.scenarios.claims import Between, Claim, Setup
 from mechval.scenarios.pendulum import Pendulum
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 from mechval.store import ResultsStore
@@ -72,6 +73,26 @@ class _Swing(Pendulum):
             requires=("theta",),
         ),
         *(spec for spec in Pendulum.observables if spec.name in ("period", "phase")),
+    )
+
+    # Two claims whose truth does not hang on an engine's details: RK4's period error is
+    # far below 1e-6 at dt = 10 ms (it is O((ω h)⁴) ~ 1e-9), and the same run twice is
+    # unchanged; the third is false (the textbook RK4 period is no 10 % off).
+    claims = (
+        Claim(
+            "rk4-period-small",
+            "RK4's period error is below 1e-6 at dt = 10 ms",
+            Setup("textbook", 0.01, 5.0, {"theta0": 1.0}, {"method": "rk4"}),
+            observable="period",
+            expect=Between(0, 1e-6),
+        ),
+        Claim(
+            "rk4-period-large",
+            "RK4's period is 10 % off (false, for the test)",
+            Setup("textbook", 0.01, 5.0, {"theta0": 1.0}, {"method": "rk4"}),
+            observable="period",
+            expect=Between(0.09, 0.11),
+        ),
     )
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
@@ -137,7 +158,7 @@ def report(registry, tmp_path_factory):
         progress=lambda done, planned, record: calls.append((done, planned, record.status)),
     )
     with ResultsStore(db) as store:
-        (sweep,) = store.sweeps()
+        (sweep,) = [name for name in store.sweeps() if not name.endswith("-claims")]
     suites, _ = plan_suites(["pendulum", TEST_SCENARIO], quick=True)
     return {
         "dir": Path(directory),
@@ -722,7 +743,7 @@ def test_a_report_whose_pages_fail_renders_afterwards_from_its_stored_runs(tmp_p
     assert main([*argv, "--db", db, "--out", bad, "--jobs", "1"]) == 1
     err = capsys.readouterr().err
     with ResultsStore(db) as store:
-        (sweep,) = store.sweeps()
+        (sweep,) = [name for name in store.sweeps() if not name.endswith("-claims")]
         runs = store.runs(sweep=sweep)
     assert f"the runs are stored in {db} (sweep {sweep}) but the pages were not written" in err
     assert f"`mechval report --db {db} --sweep {sweep} --out DIR`" in err
@@ -777,3 +798,19 @@ def test_error_levels_span_the_errors_by_decades(errors, levels):
 
     found = error_levels([_point(1.0, e) for e in errors])
     assert found == pytest.approx(levels, rel=1e-12)
+
+
+def test_claims_are_judged_on_their_stored_runs_and_printed_with_their_evidence(report):
+    """The test scenario's true claim is confirmed and its false one refuted, each with the
+    measured error in its evidence; the index counts them."""
+    section = _section(_page(report, TEST_SCENARIO), "Claims")
+    (rows,) = _tables(section).values()
+    by_name = {row[1]: row for row in rows}
+    assert by_name["rk4-period-small"][0] == "confirmed"
+    assert by_name["rk4-period-large"][0] == "refuted"
+    assert "values " in by_name["rk4-period-small"][4]
+    with ResultsStore(report["db"]) as store:
+        held = store.runs(sweep=f"{report['sweep']}-claims", scenario=TEST_SCENARIO)
+    assert len(held) == 1  # both claims read the one run
+    index = _section(_page(report, None), "Claims: is each explanation true?")
+    assert "1 refuted, 1 confirmed" in index and "refuted: rk4-period-large" in index
