@@ -157,6 +157,13 @@ class Simulation(ABC):
         """
         raise NotImplementedError(f"{type(self).__name__} has no batched path")
 
+    def diagnostics(self) -> dict[str, float]:
+        """What the engine's solver did over the steps taken so far, and the settings it
+        ran with as the engine reads them back: MuJoCo's iterations per step and warning
+        counts, Bullet's and pymunk's iteration settings. The runner copies it into the
+        record after the last step (a diverged run included). Nothing by default."""
+        return {}
+
     def close(self) -> None:
         """Release the engine's resources (a Bullet client, say); nothing by default."""
         return None

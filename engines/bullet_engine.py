@@ -9,6 +9,7 @@ start of the step, so they share its row.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -125,22 +126,75 @@ class BulletSimulation(Simulation):
                 p.setPhysicsEngineParameter(
                     contactERP=options["contact_erp"], physicsClientId=self._client
                 )
+            self._analytics = bool(options.get("solver_analytics", 0))
+            if self._analytics:
+                p.setPhysicsEngineParameter(reportSolverAnalytics=1, physicsClientId=self._client)
             self._model = builder(p, self._client, params, options)
         except BaseException:
             self.close()
             raise
         self.model_info = dict(self._model.model_info)
         self._dt = dt
+        # As set: pybullet does not report its ERPs back.
+        self._settings = {"erp": float(options["erp"])}
+        if options["contact_erp"] is not None:
+            self._settings["contact_erp"] = float(options["contact_erp"])
+        # Per step, with solver_analytics: the most iterations any island used, and the
+        # largest residual left (NaN where Bullet reports none).
+        self._iterations: list[int] = []
+        self._residuals: list[float] = []
 
     def advance_block(self, values: np.ndarray) -> None:
         sample, sample_forces = self._model.sample, self._model.sample_forces
         step, client = self._p.stepSimulation, self._client
         samples, force_samples = [], []
-        for _ in range(len(values)):
-            samples.append(sample())
-            step(physicsClientId=client)
-            force_samples.append(sample_forces())
+        if self._analytics:
+            reports = []
+            for _ in range(len(values)):
+                samples.append(sample())
+                reports.append(step(physicsClientId=client))
+                force_samples.append(sample_forces())
+            self._add_analytics(reports)
+        else:
+            for _ in range(len(values)):
+                samples.append(sample())
+                step(physicsClientId=client)
+                force_samples.append(sample_forces())
         self._model.derive(samples, force_samples, self._dt, values)
+
+    def _add_analytics(self, reports) -> None:
+        """Keep each step's solver analytics (a tuple of one dict per island; an empty one
+        counts as 0 iterations and no residual)."""
+        for islands in reports:
+            used = [island["numIterationsUsed"] for island in islands]
+            self._iterations.append(max(used, default=0))
+            left = [island["remainingResidual"] for island in islands]
+            # NaN wins: Python's max would keep or drop it by position.
+            self._residuals.append(math.nan if any(r != r for r in left) else max(left, default=0))
+
+    def diagnostics(self) -> dict[str, float]:
+        """The solver's settings as Bullet reports them back (``solver_iterations``,
+        ``sub_steps``, ``non_contact_inner_iterations``) or as set (``erp``,
+        ``contact_erp``); with the option ``solver_analytics``, Bullet's own report per
+        step: ``solver_iterations_mean`` and ``solver_iterations_max`` (iterations the
+        sequential-impulse solver used, of its busiest island), ``solver_residual_max``
+        (the largest residual it left, over the steps that report a finite one) and
+        ``solver_residual_nonfinite_steps`` (steps whose residual Bullet gives as NaN)."""
+        found = dict(self._settings)
+        if self._client is not None:
+            engine = self._p.getPhysicsEngineParameters(physicsClientId=self._client)
+            found["solver_iterations"] = float(engine["numSolverIterations"])
+            found["sub_steps"] = float(engine["numSubSteps"])
+            found["non_contact_inner_iterations"] = float(engine["numNonContactInnerIterations"])
+        if self._iterations:
+            iterations = np.array(self._iterations, dtype=float)
+            residuals = np.array(self._residuals, dtype=float)
+            finite = residuals[np.isfinite(residuals)]
+            found["solver_iterations_mean"] = float(iterations.mean())
+            found["solver_iterations_max"] = float(iterations.max())
+            found["solver_residual_max"] = float(finite.max()) if finite.size else math.nan
+            found["solver_residual_nonfinite_steps"] = float(residuals.size - finite.size)
+        return found
 
     def close(self) -> None:
         if self._client is not None and self._p.isConnected(physicsClientId=self._client):
@@ -201,6 +255,16 @@ class BulletEngine(Engine):
             "distance below which Bullet processes a contact, m, set on every body "
             "(0: only touching contacts); default: Bullet's own",
             minimum=0.0,
+        ),
+        OptionSpec(
+            "solver_analytics",
+            0,
+            "1: record Bullet's solver report of every step (iterations used, residual "
+            "left) in the record's diagnostics; 0: off, as pybullet's default (pybullet "
+            "builds a dict per island per step for it)",
+            minimum=0,
+            maximum=1,
+            integer=True,
         ),
         OptionSpec(
             "cone_friction",

@@ -16,10 +16,21 @@ With the option ``stepping=rollout`` the whole run is one call of MuJoCo's
 ``rollout`` (C, no Python per step); it is bit-identical to the ``mj_step`` loop
 (tested). MuJoCo's own bad-acceleration signal is not seen inside a rollout:
 there divergence is caught by the harness's finite and energy checks alone.
+
+Diagnostics (:meth:`MujocoSimulation.diagnostics`): the step loop records each step's
+``d.solver_niter`` (the Newton/CG iterations of the constraint solve; with RK4 those of
+the step's last stage, since each stage's solve starts the count again; with several
+islands the largest island's) and, after the run, every counter of ``d.warning``. A
+rollout returns states and sensors only (mjSTATE_FULLPHYSICS carries no solver count,
+and replaying each step's solve would cost the rollout again), so a rolled-out run has
+no iteration figures; its warning counters are its own when it rolled out alone (the
+rollout clears them at its start and stops at the first warning) and unknown in a batch,
+whose trajectories share each thread's MjData.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -88,6 +99,12 @@ class MujocoSimulation(Simulation):
         self.model.opt.cone = getattr(mujoco.mjtCone, f"mjCONE_{options['cone'].upper()}")
         self.model.opt.impratio = options["impratio"]
         self.model.opt.noslip_iterations = options["noslip_iterations"]
+        # The main solver's stopping test and cap; None (mujoco missing when the options
+        # were declared) leaves the model's own.
+        if options.get("tolerance") is not None:
+            self.model.opt.tolerance = options["tolerance"]
+        if options.get("iterations") is not None:
+            self.model.opt.iterations = options["iterations"]
         # Equality constraints are soft (solref, solimp); these options stiffen all of them.
         if options.get("equality_solref_timeconst") is not None:
             self.model.eq_solref[:, 0] = options["equality_solref_timeconst"]
@@ -98,6 +115,20 @@ class MujocoSimulation(Simulation):
             spec.initialise(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self._bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        # Solver iterations of the steps kept so far (the step loop's), and whether
+        # data.warning counts this run's warnings (not in a batch: see the module's doc).
+        self._iterations_total, self._iterations_max, self._iterations_steps = 0, 0, 0
+        self._warnings_known = True
+        self._warning_counts = self.data.warning.number  # a view: one count per mjtWarning
+        # d.solver_niter (one count per island) is read per step through a memoryview, and
+        # written into a preallocated array through another: cheaper than indexing the
+        # numpy arrays, which makes a numpy scalar per read.
+        self._niter = memoryview(self.data.solver_niter)
+        self._iterations = np.empty(0, dtype=self.data.solver_niter.dtype)
+        # Islands group kinematic trees: with one tree (or islands off) there is at most
+        # one island, and its count is the first entry.
+        island_off = self.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND
+        self._one_island = self.model.ntree <= 1 or bool(island_off)
         self._dt = dt
         self._step_index = 0
         self._block: tuple[int, np.ndarray] | None = None  # (block number, its controls)
@@ -113,6 +144,7 @@ class MujocoSimulation(Simulation):
         if len(self._states) < n:  # preallocated once per run (every block but the last is full)
             self._states = np.empty((n, self._states.shape[1]))
             self._sensors = np.empty((n, self._sensors.shape[1]))
+            self._iterations = np.empty(n, dtype=self._iterations.dtype)
         states, sensors = self._states[:n], self._sensors[:n]
         # MuJoCo silently resets a state whose acceleration blew up: that is divergence. Its
         # warning counter is read once per block (a read costs as much as a tenth of a
@@ -124,33 +156,49 @@ class MujocoSimulation(Simulation):
             )
         start = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
         mujoco.mj_getState(model, data, start, mujoco.mjtState.mjSTATE_INTEGRATION)
+        warned = self._warning_counts.copy()
         self._step_rows(states, sensors, n)
         if self._bad_acceleration.number:
             mujoco.mj_setState(model, data, start, mujoco.mjtState.mjSTATE_INTEGRATION)
-            self._bad_acceleration.number = 0
+            self._warning_counts[:] = warned  # the block's warnings are counted once
             row = self._step_rows(states, sensors, n, stop_at_reset=True)
+            self._count_iterations(row)
             self._spec.read_rollout(model, states[:row], sensors[:row], values[:row])
             raise SimulationDiverged(
                 "MuJoCo reset the state after a non-finite acceleration", row=row
             )
+        self._count_iterations(n)
         self._step_index += n
         self._spec.read_rollout(model, states, sensors, values)
 
+    def _count_iterations(self, rows: int) -> None:
+        """Add the solver iterations of the block's first ``rows`` steps to the run's."""
+        if rows:
+            iterations = self._iterations[:rows]
+            self._iterations_total += int(iterations.sum())
+            self._iterations_max = max(self._iterations_max, int(iterations.max()))
+            self._iterations_steps += rows
+
     def _step_rows(self, states, sensors, n: int, stop_at_reset: bool = False) -> int:
-        """Step n times from the current state, recording the state before each step and
-        the sensors after it; with ``stop_at_reset``, stop at the first step that sets the
-        bad-acceleration warning and return its row (else n)."""
+        """Step n times from the current state, recording the state before each step, the
+        sensors after it and the step's solver iterations (into ``self._iterations``);
+        with ``stop_at_reset``, stop at the first step that sets the bad-acceleration
+        warning and return its row (else n)."""
         mujoco, model, data, kind = self._mujoco, self.model, self.data, self._state_kind
         get_state, step, sensordata = mujoco.mj_getState, mujoco.mj_step, data.sensordata
         control, first = self._spec.control, self._step_index
-        for k in range(n):
-            get_state(model, data, states[k], kind)
+        niter, one_island, iterations = self._niter, self._one_island, memoryview(self._iterations)
+        # Rows by iteration (numpy makes the views in C), not by index: that saves most of
+        # what reading the iterations costs per step.
+        for k, state, sensor in zip(range(n), states, sensors, strict=True):
+            get_state(model, data, state, kind)
             if control is not None:
                 data.ctrl[:] = self._control_row(first + k)
             step(model, data)
             if stop_at_reset and self._bad_acceleration.number:
                 return k
-            sensors[k] = sensordata
+            sensor[...] = sensordata
+            iterations[k] = niter[0] if one_island else max(niter)
         return n
 
     def advance_all(self, values: np.ndarray) -> None:
@@ -161,6 +209,33 @@ class MujocoSimulation(Simulation):
         """Take this simulation's share of a batch (:func:`rollout_together`): the run is
         then read from it by :meth:`advance_all` instead of stepped."""
         self._rolled, self.batched = rolled, True
+        # The batch's trajectories shared the threads' MjData: its counters are not ours.
+        self._warnings_known = False
+
+    def diagnostics(self) -> dict[str, float]:
+        """The solver's settings as applied to the model, ``stat.meaninertia`` (MuJoCo's
+        convergence test divides by it), the mean and largest solver iterations per step
+        of the step loop (none after a rollout), and the count of every MuJoCo warning
+        over the run, every mjtWarning, zeros included: a zero is MuJoCo's own report
+        that it raised none (after a batched rollout, where they are unknown: none).
+
+        Keys: ``solver_tolerance``, ``solver_iteration_limit``, ``meaninertia``,
+        ``solver_iterations_mean``, ``solver_iterations_max``, ``warnings_<name>``
+        (``name`` the mjtWarning's, lower case: ``warnings_badqacc``, ...).
+        """
+        model = self.model
+        found = {
+            "solver_tolerance": float(model.opt.tolerance),
+            "solver_iteration_limit": float(model.opt.iterations),
+            "meaninertia": float(model.stat.meaninertia),
+        }
+        if self._iterations_steps:
+            found["solver_iterations_mean"] = self._iterations_total / self._iterations_steps
+            found["solver_iterations_max"] = float(self._iterations_max)
+        if self._warnings_known:
+            for name, index in _warning_names(self._mujoco):
+                found[f"warnings_{name}"] = float(self._warning_counts[index])
+        return found
 
     def initial_state(self) -> np.ndarray:
         """The full-physics state now (before the first step), as the rollout takes it."""
@@ -202,6 +277,16 @@ class MujocoSimulation(Simulation):
         return self._block[1][step - block * CONTROL_BLOCK]
 
 
+def _warning_names(mujoco) -> list[tuple[str, int]]:
+    """(name, index) of every mjtWarning, in index order: ``("inertia", 0)``, ..."""
+    found = [
+        (name.removeprefix("mjWARN_").lower(), int(value))
+        for name, value in mujoco.mjtWarning.__members__.items()
+        if name.startswith("mjWARN_")  # not mjNWARNING, their count
+    ]
+    return sorted(found, key=lambda item: item[1])
+
+
 def rollout_together(
     simulations: list[MujocoSimulation], n: int, threads: int = 1
 ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -235,13 +320,58 @@ def rollout_together(
     return [(initial[i], after[i], sensors[i]) for i in range(len(simulations))]
 
 
+@functools.cache
+def solver_defaults() -> tuple[float | None, int | None]:
+    """MuJoCo's own tolerance and iteration cap of its constraint solver (the defaults of
+    ``mujoco.MjOption()``), or (None, None) where mujoco is not installed (no MuJoCo run
+    can be made then). Read on first use, so that importing the adapters does not import
+    mujoco: a command refused for a bad input, or one that runs no MuJoCo, does not wait
+    for it."""
+    try:
+        import mujoco
+    except ImportError:
+        return None, None
+    defaults = mujoco.MjOption()
+    return float(defaults.tolerance), int(defaults.iterations)
+
+
+def _solver_options() -> tuple[OptionSpec, ...]:
+    """The options of the constraint solver's stopping rule, MuJoCo's defaults as default."""
+    tolerance, iterations = solver_defaults()
+    return (
+        OptionSpec(
+            "tolerance",
+            tolerance,
+            "the constraint solver stops once an iteration's improvement (or gradient), "
+            "divided by stat.meaninertia x nv, falls below this: one heavy body stops it "
+            "early (0: only where an iteration improves nothing, or at the cap)",
+            minimum=0.0,
+        ),
+        OptionSpec(
+            "iterations",
+            iterations,
+            "most iterations of the constraint solver per step",
+            minimum=1,
+            integer=True,
+        ),
+    )
+
+
 class MujocoEngine(Engine):
     """DeepMind's MuJoCo, stepped by ``mj_step``."""
 
     name = "mujoco"
     module = "mujoco"
     distribution = "mujoco"
-    options = (
+
+    @functools.cached_property
+    def options(self) -> tuple[OptionSpec, ...]:  # type: ignore[override]
+        """The fixed options and the solver's (whose defaults are read from mujoco)."""
+        fixed = self._fixed_options
+        after = 1 + [spec.name for spec in fixed].index("noslip_iterations")
+        return (*fixed[:after], *_solver_options(), *fixed[after:])
+
+    _fixed_options = (
         OptionSpec(
             "integrator",
             "Euler",
@@ -307,7 +437,8 @@ class MujocoEngine(Engine):
     )
     profile_doc = (
         "MuJoCo's own defaults: the semi-implicit Euler integrator, the Newton solver "
-        "with its default iterations and tolerance, the pyramidal friction cone, "
+        "with MuJoCo's default iterations and tolerance (read from mujoco.MjOption()), "
+        "the pyramidal friction cone, "
         "impratio 1, no no-slip iterations, contacts with solref timeconst 0.02 s and the "
         "damping ratio that gives the scenario's restitution."
     )

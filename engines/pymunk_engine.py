@@ -77,6 +77,22 @@ class PymunkSimulation(Simulation):
             force_samples.append(sample_forces())
         self._model.derive(samples, force_samples, dt, values)
 
+    def diagnostics(self) -> dict[str, float]:
+        """The Space's solver settings as pymunk reads them back after the run (Chipmunk
+        keeps some in single precision, the slop among them): ``iterations`` (a fixed
+        count: Chipmunk reports no convergence), ``collision_slop``, ``collision_bias``
+        (the share of overlap left after one second), ``collision_persistence`` (steps a
+        contact's impulse is kept for warm starting) and ``damping`` (velocity kept per
+        second; 1: none)."""
+        space = self.space
+        return {
+            "iterations": float(space.iterations),
+            "collision_slop": float(space.collision_slop),
+            "collision_bias": float(space.collision_bias),
+            "collision_persistence": float(space.collision_persistence),
+            "damping": float(space.damping),
+        }
+
 
 class PymunkEngine(Engine):
     """pymunk, the Python wrapper of Chipmunk2D; scenes are in the x–y plane, y up."""

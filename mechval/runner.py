@@ -169,6 +169,12 @@ class RunRecord:
     """Facts of the built model the reference used (the bob's inertia ratio, say)."""
     trajectory: Trajectory | None = None
     """The sampled channels, kept only when asked for."""
+    diagnostics: dict[str, float] = field(default_factory=dict)
+    """What the engine's solver did and the settings it ran with, as the engine reports
+    them (:meth:`mechval.engines.base.Simulation.diagnostics`): MuJoCo's solver
+    iterations per step (``solver_iterations_mean``, ``solver_iterations_max``) and
+    warning counts, Bullet's and pymunk's iteration settings. Empty for a run that did
+    not step to its end or its divergence (an error, unsupported, crashed)."""
 
     def to_json(self) -> dict[str, Any]:
         """The record as plain JSON types, NaN and inf as null."""
@@ -187,6 +193,7 @@ class RunRecord:
             "diverged_at": self.diverged_at,
             "wall_time": self.wall_time,
             "model_info": dict(self.model_info),
+            "diagnostics": {name: _json_number(v) for name, v in self.diagnostics.items()},
             "observables": {
                 name: {
                     "measured": _json_number(comparison.measured),
@@ -291,6 +298,8 @@ def _execute(spec: RunSpec, keep_trajectory: bool, opened) -> RunRecord:
             # block): numpy's warnings on the way there would only be noise on stderr.
             with np.errstate(all="ignore"):
                 last = _step_all(simulation, scenario, params, values, times, record)
+            # After the last step, before the engine is closed: what its solver did.
+            record.diagnostics = {k: float(v) for k, v in simulation.diagnostics().items()}
     except ScenarioUnsupported as reason:
         record.status, record.message = UNSUPPORTED, str(reason)
     except EngineNotInstalled as missing:
@@ -324,7 +333,9 @@ def execute_batch(
     friction). Each run's channels are then bit-identical to its run alone (tested).
     Inside a rollout MuJoCo's bad-acceleration reset is not seen: such a run is judged by
     the finite and energy checks alone, as with ``stepping=rollout``. A run's wall_time is
-    its own build, reading and checks plus an equal share of the rollout.
+    its own build, reading and checks plus an equal share of the rollout. Its diagnostics
+    have the solver's settings only: a rollout reports no solver iterations, and the
+    warning counters of the threads' MjData are shared by the batch's runs.
     """
     records: list[RunRecord | None] = [None] * len(specs)
     for group in _batch_groups(specs):

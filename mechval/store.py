@@ -7,6 +7,9 @@ Tables:
   time, model facts, the sweep it belonged to and when it was stored;
 - ``observables``: per run and observable, measured, reference, absolute and
   relative error (NULL where not available) and a note (why not, or what to know);
+- ``diagnostics``: per run and name, what the engine's solver reported (MuJoCo's solver
+  iterations per step and warning counts, Bullet's and pymunk's settings: the record's
+  ``diagnostics``); NULL for a value that is not finite;
 - ``trajectories``: the sampled channels of the runs a report plots (npz blob);
 - ``convergence``: fitted orders of convergence per sweep, engine and option set.
 
@@ -27,6 +30,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import math
 import sqlite3
 import struct
 from collections.abc import Iterable, Iterator
@@ -45,9 +49,10 @@ DEFAULT_PATH = "mechval-results.sqlite"
 APPLICATION_ID = 0x6D656376
 """SQLite ``application_id`` of a mechval store: "mecv" in ASCII."""
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 """``user_version`` of the schema below. 1 is the unversioned schema before it (its
-``runs.status`` did not admit ``crashed``); 2 had no ``observables.reference_bound``."""
+``runs.status`` did not admit ``crashed``); 2 had no ``observables.reference_bound``; 3
+had no ``diagnostics`` table."""
 
 LOCK_TIMEOUT = 10.0
 """Seconds a write (and the check at opening) waits for another process's lock."""
@@ -77,6 +82,15 @@ CREATE TABLE IF NOT EXISTS {name} (
 );
 """
 
+_DIAGNOSTICS_TABLE = """
+CREATE TABLE IF NOT EXISTS diagnostics (
+    run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+    name TEXT NOT NULL,
+    value REAL,
+    PRIMARY KEY (run_id, name)
+);
+"""
+
 SCHEMA = (
     _RUNS_TABLE.format(name="runs")
     + """
@@ -91,6 +105,9 @@ CREATE TABLE IF NOT EXISTS observables (
     reference_bound REAL,
     PRIMARY KEY (run_id, name)
 );
+"""
+    + _DIAGNOSTICS_TABLE
+    + """
 CREATE TABLE IF NOT EXISTS trajectories (
     run_id INTEGER PRIMARY KEY REFERENCES runs(id) ON DELETE CASCADE,
     channels TEXT NOT NULL,
@@ -115,8 +132,8 @@ CREATE INDEX IF NOT EXISTS runs_by_sweep ON runs (sweep, scenario, engine);
 """
 )
 
-TABLES = frozenset({"runs", "observables", "trajectories", "convergence"})
-"""The tables of a mechval store, of every schema version alike."""
+SCHEMA_1_TABLES = frozenset({"runs", "observables", "trajectories", "convergence"})
+"""The tables of a mechval store of schema 1 (to 3; 4 adds ``diagnostics``)."""
 
 RUN_COLUMNS = (
     "id",
@@ -297,6 +314,10 @@ class ResultsStore:
                     for name, comparison in record.observables.items()
                 ],
             )
+            connection.executemany(
+                "INSERT INTO diagnostics (run_id, name, value) VALUES (?, ?, ?)",
+                [(run_id, name, _real(value)) for name, value in record.diagnostics.items()],
+            )
             if record.trajectory is not None:
                 connection.execute(
                     "INSERT INTO trajectories VALUES (?, ?, ?)",
@@ -354,23 +375,31 @@ class ResultsStore:
         )
         observables: dict[int, dict[str, Comparison]] = {}
         ids = [row[0] for row in rows]
-        for run_id, name, *values in self._observable_rows(ids):
+        columns = "name, measured, reference, abs_error, rel_error, note, reference_bound"
+        for run_id, name, *values in self._rows_of("observables", columns, ids):
             observables.setdefault(run_id, {})[name] = Comparison(*values)
-        return [self._stored_run(row, observables.get(row[0], {})) for row in rows]
+        # Runs stored before schema 4 have none: their diagnostics read as {}.
+        diagnostics: dict[int, dict[str, float]] = {}
+        for run_id, name, value in self._rows_of("diagnostics", "name, value", ids):
+            diagnostics.setdefault(run_id, {})[name] = math.nan if value is None else value
+        return [
+            self._stored_run(row, observables.get(row[0], {}), diagnostics.get(row[0], {}))
+            for row in rows
+        ]
 
-    def _observable_rows(self, ids: list[int]) -> Iterator[tuple]:
+    def _rows_of(self, table: str, columns: str, ids: list[int]) -> Iterator[tuple]:
+        """(run_id, columns...) of ``table``'s rows of the runs ``ids``."""
         for start in range(0, len(ids), 500):  # SQLite caps the number of parameters
             chunk = ids[start : start + 500]
             marks = ",".join("?" * len(chunk))
             yield from self._read(
-                "SELECT run_id, name, measured, reference, abs_error, rel_error, note, "
-                "reference_bound FROM observables "
-                f"WHERE run_id IN ({marks})",
-                chunk,
+                f"SELECT run_id, {columns} FROM {table} WHERE run_id IN ({marks})", chunk
             )
 
     @staticmethod
-    def _stored_run(row: tuple, observables: dict[str, Comparison]) -> StoredRun:
+    def _stored_run(
+        row: tuple, observables: dict[str, Comparison], diagnostics: dict[str, float]
+    ) -> StoredRun:
         (
             run_id,
             sweep,
@@ -406,6 +435,7 @@ class ResultsStore:
             diverged_at=diverged_at,
             wall_time=wall_time,
             model_info=json.loads(model_info),
+            diagnostics=diagnostics,
         )
         return StoredRun(id=run_id, sweep=sweep, record=record)
 
@@ -592,7 +622,7 @@ _STAMP = f"PRAGMA application_id = {APPLICATION_ID}; PRAGMA user_version = {SCHE
 
 def _is_schema_1(connection: sqlite3.Connection, tables: set[str]) -> bool:
     """Whether the tables are those of mechval's unversioned schema (version 1)."""
-    if tables != TABLES:
+    if tables != SCHEMA_1_TABLES:
         return False
     columns = tuple(row[1] for row in connection.execute("PRAGMA table_info(runs)"))
     return columns == RUN_COLUMNS
@@ -640,7 +670,9 @@ def migrate(path: str | Path, *, lock_timeout: float = LOCK_TIMEOUT) -> int:
 
     Version 1 to 2 rebuilds ``runs`` so that its status admits ``crashed`` (SQLite cannot
     alter a CHECK constraint); 2 to 3 adds ``observables.reference_bound`` (NULL for the
-    runs stored before: their references' bounds were not kept, and the verdicts say so).
+    runs stored before: their references' bounds were not kept, and the verdicts say so);
+    3 to 4 adds the ``diagnostics`` table (empty: the runs stored before recorded none, so
+    their diagnostics read as ``{}``).
     Each file is upgraded in one transaction: it happens entirely or not at all.
 
     Returns:
@@ -668,6 +700,8 @@ def migrate(path: str | Path, *, lock_timeout: float = LOCK_TIMEOUT) -> int:
             )
         if version < 3:
             script += "ALTER TABLE observables ADD COLUMN reference_bound REAL;"
+        if version < 4:
+            script += _DIAGNOSTICS_TABLE
         _write(path, connection, lock_timeout, script + _STAMP)
         return version
     finally:

@@ -39,6 +39,32 @@ def test_a_batch_is_bit_identical_to_its_runs_one_by_one(scenario):
         for name in alone.trajectory.channels:
             np.testing.assert_array_equal(record.trajectory[name], alone.trajectory[name])
         assert record.observables == alone.observables
+        # A rollout reports no solver iterations, and a batch's warning counters are shared
+        # by its threads: the batched record keeps the solver's settings only.
+        assert record.diagnostics == {k: alone.diagnostics[k] for k in SETTINGS}
+
+
+SETTINGS = ("solver_tolerance", "solver_iteration_limit", "meaninertia")
+"""The diagnostics a batched MuJoCo record has: the solver's settings as applied."""
+
+
+def test_a_lone_rollout_has_its_warnings_but_no_iterations():
+    # Alone, the rollout steps the run's own MjData and clears its warning counters first:
+    # the counts after it are the run's. Here MuJoCo's bad-acceleration reset of a spring
+    # that semi-implicit Euler cannot hold (ω dt = 3.2), counted once, as the step loop does.
+    def run(stepping):
+        params = {"stiffness": 1e7}
+        options = {"stepping": stepping}
+        return execute(
+            make_spec("oscillator", "mujoco", dt=1e-3, duration=1.0, params=params, options=options)
+        )
+
+    rolled, stepped = run("rollout"), run("mj_step")
+    assert "solver_iterations_mean" not in rolled.diagnostics
+    assert "solver_iterations_mean" in stepped.diagnostics
+    warned = {k: v for k, v in stepped.diagnostics.items() if k.startswith("warnings_")}
+    assert warned["warnings_badqacc"] == 1
+    assert {k: v for k, v in rolled.diagnostics.items() if k.startswith("warnings_")} == warned
 
 
 def test_what_cannot_batch_runs_one_by_one_in_spec_order():

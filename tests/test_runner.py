@@ -142,3 +142,127 @@ def test_mujoco_reset_is_diverged_at_the_step_that_set_its_warning(stiffness):
     assert record.status == DIVERGED and record.message.startswith("MuJoCo reset the state")
     assert record.diverged_at == spec.dt * (step - 1)
     assert len(record.trajectory.times) == step - 1
+    # The block is stepped twice to find the step; its warnings are counted once, as the
+    # plain loop counts them up to that step.
+    assert record.diagnostics["warnings_badqacc"] == warning.number == 1
+
+
+# --- diagnostics: what each engine's solver did, and its settings -------------------------
+
+
+def test_mujoco_iterations_and_warnings_are_those_of_a_plain_step_loop():
+    # The incline's box in contact needs 1 to a few Newton iterations a step. Over 2.2 s
+    # (2201 rows, two of the harness's blocks) the record's mean and largest iterations
+    # per step equal those of a plain mj_step loop reading d.solver_niter after each step,
+    # one step per row, and its warning counts equal that loop's d.warning.
+    import mujoco
+
+    spec = make_spec("incline", "mujoco", dt=1e-3, duration=2.2, options={"integrator": "RK4"})
+    record = execute(spec)
+    assert record.status == OK, record.message
+    scenario = SCENARIOS["incline"]
+    with ENGINES["mujoco"].open(
+        scenario, scenario.make_params(spec.params), spec.dt, spec.options
+    ) as sim:
+        counts = []
+        for _ in range(spec.n_steps + 1):
+            mujoco.mj_step(sim.model, sim.data)
+            counts.append(int(sim.data.solver_niter[0]))
+        warnings = {i: sim.data.warning[i].number for i in range(len(sim.data.warning))}
+        meaninertia = sim.model.stat.meaninertia
+    diagnostics = record.diagnostics
+    assert max(counts) > min(counts)  # the counts vary: a mean of a constant would prove less
+    assert diagnostics["solver_iterations_mean"] == pytest.approx(np.mean(counts), rel=1e-15)
+    assert diagnostics["solver_iterations_max"] == max(counts)
+    assert diagnostics["meaninertia"] == meaninertia
+    assert diagnostics["solver_tolerance"] == mujoco.MjOption().tolerance
+    assert diagnostics["solver_iteration_limit"] == mujoco.MjOption().iterations
+    warned = {k: v for k, v in diagnostics.items() if k.startswith("warnings_")}
+    assert len(warned) == len(warnings)  # every mjtWarning, zeros included
+    index = {
+        name.removeprefix("mjWARN_").lower(): int(value)
+        for name, value in mujoco.mjtWarning.__members__.items()
+        if name.startswith("mjWARN_")
+    }
+    assert all(warned[f"warnings_{name}"] == warnings[i] for name, i in index.items())
+
+
+def test_the_solver_options_reach_the_solver():
+    # An iteration cap of 2 caps the incline's iterations (it takes up to 4 at the default
+    # cap); tolerance 0 makes the solver iterate further than the default's.
+    default = execute(make_spec("incline", "mujoco", dt=1e-3, duration=0.5))
+    capped = execute(
+        make_spec("incline", "mujoco", dt=1e-3, duration=0.5, options={"iterations": 2})
+    )
+    converged = execute(
+        make_spec("incline", "mujoco", dt=1e-3, duration=0.5, options={"tolerance": 0})
+    )
+    assert default.diagnostics["solver_iterations_max"] > 2
+    assert capped.diagnostics["solver_iterations_max"] == 2
+    assert capped.diagnostics["solver_iteration_limit"] == 2
+    assert (
+        converged.diagnostics["solver_iterations_mean"]
+        > default.diagnostics["solver_iterations_mean"]
+    )
+
+
+def test_bullet_pymunk_and_textbook_diagnostics():
+    bullet = execute(
+        make_spec(
+            "bounce",
+            "bullet",
+            dt=1e-3,
+            duration=1.0,
+            options={"solver_iterations": 17, "erp": 0.3, "contact_erp": 0.1},
+        )
+    )
+    assert bullet.diagnostics == {
+        "erp": 0.3,
+        "contact_erp": 0.1,
+        "solver_iterations": 17.0,  # read back from pybullet
+        "sub_steps": 0.0,
+        "non_contact_inner_iterations": 1.0,
+    }
+    pymunk = execute(
+        make_spec("bounce", "pymunk", dt=1e-3, duration=1.0, options={"iterations": 7})
+    )
+    assert pymunk.diagnostics["iterations"] == 7.0
+    assert pymunk.diagnostics["damping"] == 1.0  # read back: the scene sets no damping
+    assert set(pymunk.diagnostics) == {
+        "iterations",
+        "collision_slop",
+        "collision_bias",
+        "collision_persistence",
+        "damping",
+    }
+    assert execute(make_spec("bounce", "textbook", dt=1e-3, duration=1.0)).diagnostics == {}
+
+
+def test_bullet_solver_analytics_report_without_changing_the_run():
+    # Bullet's per-step solver report: the iterations its sequential-impulse solver used,
+    # at most the 50 it may; the trajectory is bit-identical to the run without it.
+    spec = make_spec("bounce", "bullet", dt=1e-3, duration=1.0)
+    plain = execute(spec, keep_trajectory=True)
+    reported = execute(
+        make_spec("bounce", "bullet", dt=1e-3, duration=1.0, options={"solver_analytics": 1}),
+        keep_trajectory=True,
+    )
+    np.testing.assert_array_equal(plain.trajectory.values, reported.trajectory.values)
+    assert "solver_iterations_mean" not in plain.diagnostics
+    assert 0 < reported.diagnostics["solver_iterations_mean"]
+    assert reported.diagnostics["solver_iterations_max"] <= 50
+    assert {"solver_residual_max", "solver_residual_nonfinite_steps"} <= set(reported.diagnostics)
+
+
+def test_diagnostics_in_json_with_non_finite_values_as_null():
+    record = execute(make_spec("pendulum", "mujoco", dt=0.01, duration=1))
+    record.diagnostics["not_finite"] = math.nan  # as Bullet's residual can be
+    exported = record.to_json()["diagnostics"]
+    assert exported["not_finite"] is None
+    assert exported["solver_iterations_max"] == 0.0  # a hinge alone: no constraint to solve
+    assert set(exported) == set(record.diagnostics)
+
+
+def test_a_run_that_errors_has_no_diagnostics(broken):
+    record = execute(make_spec(broken, "mujoco", dt=0.01, duration=1))
+    assert record.status == ERROR and record.diagnostics == {}

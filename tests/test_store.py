@@ -34,6 +34,26 @@ def test_round_trip_of_a_run_with_its_trajectory(tmp_path):
     assert np.array_equal(trajectory.times, record.trajectory.times)
 
 
+def test_diagnostics_round_trip(tmp_path):
+    record = execute(make_spec("incline", "mujoco", dt=1e-3, duration=0.5))
+    assert record.diagnostics["solver_iterations_max"] > 0
+    record.diagnostics["not_finite"] = math.nan  # as Bullet's residual can be: stored NULL
+    with ResultsStore(tmp_path / "r.sqlite") as store:
+        run_id = store.add_run(record)
+        (stored,) = store.runs()
+    diagnostics = stored.record.diagnostics
+    assert math.isnan(diagnostics.pop("not_finite"))
+    del record.diagnostics["not_finite"]
+    assert diagnostics == record.diagnostics
+    with sqlite3.connect(tmp_path / "r.sqlite") as db:  # one row per name, queryable in SQL
+        (value,) = db.execute(
+            "SELECT value FROM diagnostics WHERE run_id = ? AND name = 'solver_iterations_max'",
+            (run_id,),
+        ).fetchone()
+    db.close()
+    assert value == record.diagnostics["solver_iterations_max"]
+
+
 def test_unavailable_values_are_null(tmp_path):
     record = execute(make_spec("pendulum", "textbook", dt=0.01, duration=1))
     with ResultsStore(tmp_path / "r.sqlite") as store:
@@ -170,7 +190,12 @@ def test_a_real_schema_2_file_is_migrated_keeping_every_run(tmp_path):
         assert store.trajectory(runs[2].id) is not None
         # Bounds were not kept before schema 3: NULL, which the verdicts read as unknown.
         assert all(c.reference_bound is None for c in runs[0].record.observables.values())
+        # Diagnostics were not recorded before schema 4: none.
+        assert all(run.record.diagnostics == {} for run in runs)
         store.add_run(execute(make_spec("pendulum", "textbook", dt=0.01, duration=2)), "new")
+        added = execute(make_spec("pendulum", "mujoco", dt=0.01, duration=2))
+        store.add_run(added, "new")
+        assert store.runs(sweep="new")[-1].record.diagnostics == added.diagnostics
     with sqlite3.connect(path) as connection:
         after = connection.execute(
             "SELECT run_id, name, measured, reference, abs_error, rel_error, note "
@@ -181,3 +206,31 @@ def test_a_real_schema_2_file_is_migrated_keeping_every_run(tmp_path):
     connection.close()
     assert after == before
     assert migrate(path) == SCHEMA_VERSION  # nothing left to do
+
+
+def test_a_schema_3_file_is_migrated_keeping_every_run(tmp_path):
+    # Schema 3 as users have it: the real schema-2 file upgraded by mechval 3's migrate,
+    # which added observables.reference_bound and stamped version 3 (and nothing else).
+    path = tmp_path / "v3.sqlite"
+    with sqlite3.connect(path) as restoring:
+        restoring.executescript(V2_STORE.read_text(encoding="utf-8"))
+        restoring.executescript(
+            "ALTER TABLE observables ADD COLUMN reference_bound REAL; PRAGMA user_version = 3;"
+        )
+    restoring.close()
+    with pytest.raises(StoreError, match="schema version 3.*mechval migrate"):
+        ResultsStore(path)
+    assert migrate(path) == 3
+    with ResultsStore(path) as store:
+        runs = store.runs(sweep="v2-sweep")
+        assert [run.record.spec.dt for run in runs] == [0.01, 0.005, 0.01]
+        assert all(run.record.diagnostics == {} for run in runs)
+        record = execute(make_spec("incline", "mujoco", dt=1e-3, duration=0.2))
+        store.add_run(record, "new")
+        assert store.runs(sweep="new")[0].record.diagnostics == record.diagnostics
+    with sqlite3.connect(path) as connection:
+        assert connection.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+        assert connection.execute("PRAGMA foreign_key_check").fetchall() == []
+        assert connection.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    connection.close()
+    assert migrate(path) == SCHEMA_VERSION
