@@ -485,3 +485,206 @@ def energy_balance(
     return EnergyBalance(
         scalar_or_array(energy_t), scalar_or_array(dissipated), scalar_or_array(work)
     )
+
+
+# --- a linear integrator's own motion: its one-step map --------------------------------
+#
+# Every method below is linear in the state and the drive on this ODE, so one step is
+#     s_{k+1} = M s_k + Re(g F0 e^{iΩ t_k}),   t_k = k h,
+# with s = (x, ẋ) (velocity Verlet as written in engines/textbook.py also carries its
+# cached acceleration). Its sampled motion is then known in closed form: the eigenvalues
+# λ of M give the discrete frequency arg λ / h and decay rate −ln|λ| / h, and the steady
+# response is S = F0 (e^{iΩh} I − M)⁻¹ g, x_k = Re(S_x e^{iΩ t_k}). M is kept as its
+# increment N = M − I, formed entry by entry without cancellation, so that ln|λ| (about
+# βh, 2e-3 at h = 2 ms) keeps its digits: λ = 1 + μ with μ an eigenvalue of N.
+
+STEP_METHODS = (
+    "explicit_euler",
+    "symplectic_euler",
+    "velocity_verlet",
+    "rk4",
+    "rk4_held_drive",
+    "implicit_damper_euler",
+    "exact_damper_move_first",
+)
+"""The one-step maps :func:`step_map` knows, each a method as its update is written:
+
+- ``explicit_euler``: x += h ẋ_k, ẋ += h a(x_k, ẋ_k, t_k);
+- ``symplectic_euler``: ẋ += h a(x_k, ẋ_k, t_k), then x += h ẋ_{k+1} (the damper at the
+  step's start velocity: an explicit damper in a semi-implicit step);
+- ``velocity_verlet``: x += h ẋ + ½h² a_k; a_{k+1} = a(x_{k+1}, ẋ_k + h a_k, t_{k+1}) with the
+  velocity predicted by Euler; ẋ += ½h (a_k + a_{k+1}); a_{k+1} is kept for the next step;
+- ``rk4``: classical Runge-Kutta, the drive evaluated at each stage's own time;
+- ``rk4_held_drive``: classical Runge-Kutta with the drive held at F0 cos Ωt_k over the step;
+- ``implicit_damper_euler``: semi-implicit Euler with the damper implicit in the new
+  velocity, ẋ_{k+1} = ẋ_k + h (F_k/m − ω² x_k − 2β ẋ_k)/(1 + 2βh), then x += h ẋ_{k+1};
+- ``exact_damper_move_first``: x += h ẋ_k first; then the spring at the new position and
+  the held drive kick the velocity, and the damper alone decays it exactly over the step,
+  ẋ_{k+1} = e^{−2βh} (ẋ_k + h (F_k/m − ω² x_{k+1})).
+"""
+
+
+class StepMap(NamedTuple):
+    """One step s_{k+1} = (I + N) s_k + Re(g F0 e^{iΩ t_k}) of a method on §7's ODE."""
+
+    increment: np.ndarray
+    """N = M − I, shape (n, n), n = 2 (x, ẋ) or 3 (velocity Verlet: x, ẋ, cached a)."""
+    kick: np.ndarray
+    """g, shape (n,), complex: one step's response from s = 0 at t_k = 0 to the drive
+    e^{iΩt} per unit F0 (per newton), m and m/s."""
+    step: float
+    """h, s."""
+
+    @property
+    def transition(self) -> np.ndarray:
+        """M = I + N."""
+        return np.eye(len(self.kick)) + self.increment
+
+
+def step_map(
+    method: str, step: float, omega: float, beta: float, *, mass: float, drive_frequency=0.0
+) -> StepMap:
+    """The one-step map of ``method`` (one of :data:`STEP_METHODS`) at step h on
+    ẍ + 2βẋ + ω²x = (F0/m) cos Ωt.
+
+    Args:
+        method: which update (see :data:`STEP_METHODS`).
+        step: h > 0, s.
+        omega: ω > 0, rad/s.
+        beta: β >= 0, 1/s.
+        mass: m > 0, kg.
+        drive_frequency: Ω >= 0, rad/s (the kick depends on it where a method evaluates
+            the drive inside the step).
+    """
+    omega, beta = _check_oscillator(omega, beta)
+    h = as_scalar("step", as_positive("step", step))
+    mass = as_scalar("mass", as_positive("mass", mass))
+    drive = as_scalar("drive_frequency", as_nonnegative("drive_frequency", drive_frequency))
+    w2 = omega * omega
+    force = np.array([0.0, 1.0 / mass])
+    if method == "explicit_euler":
+        n = h * np.array([[0.0, 1.0], [-w2, -2 * beta]])
+        return StepMap(n, (h * force).astype(complex), h)
+    if method == "symplectic_euler":
+        n = np.array([[-h * h * w2, h * (1 - 2 * beta * h)], [-h * w2, -2 * beta * h]])
+        return StepMap(n, np.array([h * h, h], dtype=complex) / mass, h)
+    if method == "implicit_damper_euler":
+        d = 1 / (1 + 2 * beta * h)
+        n = np.array([[-h * h * w2 * d, h * d], [-h * w2 * d, -2 * beta * h * d]])
+        return StepMap(n, np.array([h * h * d, h * d], dtype=complex) / mass, h)
+    if method == "exact_damper_move_first":
+        decay_less_one = np.expm1(-2 * beta * h)  # e^{−2βh} − 1
+        e = 1 + decay_less_one
+        n = np.array([[0.0, h], [-h * w2 * e, decay_less_one - e * h * h * w2]])
+        return StepMap(n, np.array([0.0, e * h], dtype=complex) / mass, h)
+    if method in ("rk4", "rk4_held_drive"):
+        ha = h * np.array([[0.0, 1.0], [-w2, -2 * beta]])
+        ha2 = ha @ ha
+        n = ha + ha2 / 2 + ha2 @ ha / 6 + ha2 @ ha2 / 24
+        # The stages from s = 0 with the drive e^{iΩt}: k1 at t_k, k2 and k3 at t_k + h/2,
+        # k4 at t_k + h (all at t_k when the drive is held).
+        held = method == "rk4_held_drive"
+        half, whole = (1.0, 1.0) if held else (np.exp(0.5j * drive * h), np.exp(1j * drive * h))
+        k1 = force.astype(complex)
+        k2 = ha @ k1 / 2 + force * half
+        k3 = ha @ k2 / 2 + force * half
+        k4 = ha @ k3 + force * whole
+        return StepMap(n, h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), h)
+    if method == "velocity_verlet":
+        # x' = x + h v + ½h² a;  a' = −ω² x' − 2β (v + h a) + F_{k+1}/m;  v' = v + ½h (a + a').
+        ax = -w2 * np.array([1.0, h, 0.5 * h * h]) - 2 * beta * np.array([0.0, 1.0, h])
+        x_row = np.array([0.0, h, 0.5 * h * h])  # x' − x
+        v_row = 0.5 * h * (np.array([0.0, 0.0, 1.0]) + ax)  # v' − v
+        a_row = ax - np.array([0.0, 0.0, 1.0])  # a' − a
+        kick = np.exp(1j * drive * h) / mass * np.array([0.0, 0.5 * h, 1.0])
+        return StepMap(np.array([x_row, v_row, a_row]), kick, h)
+    raise ValueError(f"method must be one of {STEP_METHODS}, got {method!r}")
+
+
+def map_initial_state(
+    method: str, x0: float, v0: float, omega: float, beta: float, *, mass: float, force_amplitude
+) -> np.ndarray:
+    """The map's state at t = 0 from (x0, v0): (x0, v0), and for velocity Verlet its first
+    acceleration a(x0, v0, 0) = F0/m − ω² x0 − 2β v0 as well."""
+    if method == "velocity_verlet":
+        return np.array([x0, v0, force_amplitude / mass - omega * omega * x0 - 2 * beta * v0])
+    return np.array([x0, v0], dtype=float)
+
+
+class DiscreteFree(NamedTuple):
+    """The free motion of a one-step map: its oscillating eigenvalue pair λ, λ̄."""
+
+    frequency: float
+    """arg λ / h, rad/s: the sampled motion's angular frequency."""
+    decay_rate: float
+    """−ln|λ| / h, 1/s: |x| at the samples falls as e^{−rate t}."""
+
+
+def discrete_free(step_map: StepMap) -> DiscreteFree:
+    """Frequency and decay rate of the map's oscillating eigenvalue pair (the one of largest
+    modulus with Im λ > 0), from λ = 1 + μ, μ an eigenvalue of the increment N: ln|λ| =
+    ½ log1p(2 Re μ + |μ|²) keeps its relative digits however small βh is.
+
+    Raises:
+        ValueError: no complex eigenvalue (the map's free motion does not oscillate).
+    """
+    mu = np.linalg.eigvals(step_map.increment)
+    oscillating = [m for m in mu if m.imag > 0]
+    if not oscillating:
+        raise ValueError(f"the map has no oscillating eigenvalue pair: 1 + {mu!r}")
+    m = max(oscillating, key=lambda m: abs(1 + m))
+    h = step_map.step
+    log_modulus = 0.5 * np.log1p(2 * m.real + abs(m) ** 2)
+    return DiscreteFree(float(np.arctan2(m.imag, 1 + m.real) / h), float(-log_modulus / h))
+
+
+class DiscreteSteady(NamedTuple):
+    """The steady response of a one-step map to F0 cos Ωt_k: x_k = B cos(Ω t_k − δ)."""
+
+    amplitude: float
+    """B = |S_x|, m."""
+    phase_lag: float
+    """δ = −arg S_x, rad, in (−π/2, 3π/2] (continuous through the exact lag's [0, π])."""
+    state: np.ndarray
+    """S, complex, shape (n,): the whole steady state s_k = Re(S e^{iΩ t_k})."""
+
+
+def discrete_steady(step_map: StepMap, *, force_amplitude: float, drive_frequency: float):
+    """The map's steady response S = F0 (e^{iΩh} I − M)⁻¹ g, solved as
+    ((e^{iΩh} − 1) I − N) S = F0 g so that nothing cancels; a :class:`DiscreteSteady`."""
+    h = step_map.step
+    size = len(step_map.kick)
+    shift = np.expm1(1j * drive_frequency * h) * np.eye(size) - step_map.increment
+    state = np.linalg.solve(shift, force_amplitude * step_map.kick)
+    lag = (-np.angle(state[0]) + 0.5 * np.pi) % (2 * np.pi) - 0.5 * np.pi
+    return DiscreteSteady(float(abs(state[0])), float(lag), state)
+
+
+def discrete_motion(
+    step_map: StepMap, samples: int, initial, *, force_amplitude=0.0, drive_frequency=0.0
+) -> np.ndarray:
+    """The map's states s_0 … s_{samples−1} from ``initial`` (:func:`map_initial_state`),
+    shape (samples, n): s_k = Re(S e^{iΩ t_k}) + M^k (s_0 − Re S), the powers M^k from its
+    eigen-decomposition (one rounding per entry, none accumulated); by plain iteration
+    where the eigenvectors are ill-conditioned (a nearly defective map)."""
+    initial = np.asarray(initial, dtype=float)
+    k = np.arange(samples)
+    if force_amplitude:
+        steady = discrete_steady(
+            step_map, force_amplitude=force_amplitude, drive_frequency=drive_frequency
+        ).state
+        forced = (np.exp(1j * drive_frequency * step_map.step * k)[:, None] * steady).real
+    else:
+        steady, forced = np.zeros_like(initial, dtype=complex), np.zeros((samples, len(initial)))
+    start = initial - steady.real
+    mu, vectors = np.linalg.eig(step_map.increment)
+    if np.linalg.cond(vectors) < 1e6:
+        coefficients = np.linalg.solve(vectors, start.astype(complex))
+        powers = np.exp(k[:, None] * np.log(1 + mu.astype(complex))[None, :])
+        return forced + ((powers * coefficients) @ vectors.T).real
+    transition, states = step_map.transition, np.empty((samples, len(initial)))
+    state = start
+    for index in range(samples):
+        states[index] = state
+        state = transition @ state
+    return forced + states

@@ -558,6 +558,172 @@ def energy_balance(times, power_in, power_out, energy) -> EnergyBalance:
     return EnergyBalance(supplied, dissipated, change, supplied - dissipated - change)
 
 
+LINEAR_FIT_RESOLUTION = {
+    "frequency": 1e-13,
+    "decay_rate": 1e-12,
+    "amplitude": 1e-12,
+    "lag": 1e-12,
+}
+"""What :func:`fit_linear_response` resolves, relative (the lag in rad), on samples of a
+linear motion (the exact one, or any linear one-step map's: tests/scenarios/
+test_measure_oscillator.py), at ω h <= 0.08, 12 s, β t up to 12: the transient's frequency
+and decay rate, and the steady amplitude and lag. The model is then exact, so what is left
+is rounding: the samples' own (about 1e-16 of |x| each, and what an engine accumulates over
+its steps) through the fit's conditioning; the measured errors are 1e-15 to 2e-13."""
+
+
+class LinearResponse(NamedTuple):
+    """y ≈ B cos(Ωt − δ) + transient, fitted by least squares over the whole run."""
+
+    amplitude: float
+    """B >= 0 of the steady sinusoid at the drive's Ω (0 without a drive)."""
+    lag: float
+    """δ, rad, in (−π/2, 3π/2]: how far the sinusoid lags cos Ωt (0 without a drive)."""
+    poles: tuple[complex, ...]
+    """The transient's fitted exponents p, one per mode (a complex p stands for the pair
+    e^{Re p t} cos, sin(Im p t)): −Re p is a decay rate, Im p a frequency."""
+    residual: float
+    """RMS of y − fit over max |y|: what the model leaves (rounding, for a linear motion)."""
+
+
+def _modes(poles) -> list[tuple[complex, int]]:
+    """Distinct poles with their multiplicities, in order (a repeated real pole: the
+    critically damped e^{pt}, t e^{pt})."""
+    modes: list[tuple[complex, int]] = []
+    for pole in poles:
+        pole = complex(pole)
+        if pole.imag < 0:
+            raise ValueError(f"give each complex pole once, with Im p > 0, got {pole!r}")
+        for index, (known, count) in enumerate(modes):
+            if known == pole:
+                modes[index] = (known, count + 1)
+                break
+        else:
+            modes.append((pole, 1))
+    return modes
+
+
+def _parts(pole: complex) -> tuple[float, ...]:
+    """A pole's fitted numbers: (Re, Im) of a complex one, (Re,) of a real one."""
+    return (pole.real, pole.imag) if pole.imag > 0 else (pole.real,)
+
+
+def _response_columns(t, drive, modes) -> np.ndarray:
+    """The model's linear columns: cos Ωt, sin Ωt (with a drive), then each mode's."""
+    columns = [np.cos(drive * t), np.sin(drive * t)] if drive is not None else []
+    for pole, count in modes:
+        envelope = np.exp(pole.real * t)
+        for power in range(count):
+            scaled = envelope * t**power
+            if pole.imag > 0:
+                columns += [scaled * np.cos(pole.imag * t), scaled * np.sin(pole.imag * t)]
+            else:
+                columns.append(scaled)
+    return np.column_stack(columns)
+
+
+def fit_linear_response(
+    times, y, poles, drive_frequency: float | None = None, *, fit_poles: bool = True
+) -> LinearResponse:
+    """Least-squares fit of a linear system's whole motion to y over every sample:
+
+        y ≈ c cos Ωt + s sin Ωt + Σ_modes (transient of each pole p)
+
+    (the drive's terms only with ``drive_frequency``). A complex pole p (Im p > 0) gives
+    e^{Re p t}(a cos(Im p t) + b sin(Im p t)), a real one a e^{pt}, a pole given twice also
+    t e^{pt}. The linear coefficients come from a linear least-squares solve for each set
+    of poles (variable projection); the poles themselves, with ``fit_poles``, from
+    scipy.optimize.least_squares started at ``poles`` (the exact ones, say): a first-order
+    engine's discrete damping and frequency differ from the exact ones, and its samples are
+    then still exactly this model (the motion of any linear one-step map with distinct
+    eigenvalues is a sampled sum of such modes), so the fit recovers the engine's own
+    steady response to :data:`LINEAR_FIT_RESOLUTION` with no window and no threshold.
+
+    Args:
+        times: sample times, s (t is measured from the first).
+        y: the samples.
+        poles: the transient's exponents, 1/s (start values where fitted).
+        drive_frequency: Ω, rad/s, of the steady sinusoid; None: no drive (free motion).
+        fit_poles: whether the poles are fitted (else held at ``poles``).
+
+    Returns:
+        :class:`LinearResponse` (the lag measured from cos Ωt at the first sample's time).
+    """
+    from scipy.optimize import least_squares
+
+    times, y = np.asarray(times, dtype=float), np.asarray(y, dtype=float)
+    t = times - times[0]
+    modes = _modes(poles)
+    scale = float(np.max(np.abs(y))) or 1.0
+
+    def unpack(values) -> list[tuple[complex, int]]:
+        found, index = [], 0
+        for pole, count in modes:
+            if pole.imag > 0:
+                found.append((complex(values[index], values[index + 1]), count))
+                index += 2
+            else:
+                found.append((complex(values[index]), count))
+                index += 1
+        return found
+
+    def solve(found):
+        columns = _response_columns(t, drive_frequency, found)
+        coefficients, *_ = np.linalg.lstsq(columns, y, rcond=None)
+        return coefficients, columns @ coefficients - y
+
+    start = np.array([part for pole, _ in modes for part in _parts(pole)])
+    found = modes
+    if fit_poles and start.size and len(y) > 2 * start.size + 2:
+        fitted = least_squares(
+            lambda values: solve(unpack(values))[1] / scale,
+            start,
+            method="lm",
+            jac="3-point",
+            x_scale=np.abs(start) + 1e-3,
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            max_nfev=200,
+        )
+        found = unpack(fitted.x)
+    coefficients, residual = solve(found)
+    residual_rms = float(np.sqrt(np.mean(residual**2))) / scale
+    if drive_frequency is None:
+        amplitude, lag = 0.0, 0.0
+    else:
+        c, s = coefficients[0], coefficients[1]
+        # c cos Ωt + s sin Ωt = B cos(Ωt − δ), B = hypot(c, s), δ = atan2(s, c).
+        amplitude = float(math.hypot(c, s))
+        # The columns start at the first sample: its phase carries the lag back to t = 0.
+        lag = math.atan2(s, c) + drive_frequency * times[0]
+        lag = (lag + 0.5 * math.pi) % (2 * math.pi) - 0.5 * math.pi
+    return LinearResponse(amplitude, float(lag), tuple(p for p, _ in found), residual_rms)
+
+
+class DampedOscillation(NamedTuple):
+    """y ≈ e^{−βt}(a cos ω_d t + b sin ω_d t), fitted by least squares over the whole run."""
+
+    frequency: float
+    """ω_d, rad/s."""
+    decay_rate: float
+    """β, 1/s."""
+    residual: float
+    """RMS of y − fit over max |y|."""
+
+
+def fit_damped_oscillation(times, y, decay_rate: float, frequency: float) -> DampedOscillation:
+    """The free damped oscillation's frequency and decay rate from every sample, by
+    :func:`fit_linear_response` with one complex pole started at −rate + i·frequency: exact
+    for the samples of any linear one-step map (its eigenvalue pair λ = e^{(−β_d + iω_d)h}
+    makes x_k = |c| e^{−β_d t_k} cos(ω_d t_k + φ)), so it resolves an engine's own discrete
+    ω_d and β_d to :data:`LINEAR_FIT_RESOLUTION`, where zero crossings and parabolic extrema
+    of a staggered or coarsely sampled motion stop at 1e-9 to 1e-7."""
+    fit = fit_linear_response(times, y, [complex(-decay_rate, frequency)])
+    (pole,) = fit.poles
+    return DampedOscillation(float(pole.imag), float(-pole.real), fit.residual)
+
+
 def sample_peak(xs, ys) -> tuple[float, float] | None:
     """Peak (x, y) of sampled values: the vertex of the parabola through the largest sample
     and its two neighbours in x (spacing need not be even); None where the largest sample

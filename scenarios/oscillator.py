@@ -19,10 +19,11 @@ user feeding F(t_k) does; the textbook integrators evaluate it at each stage's o
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import NamedTuple
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -40,12 +41,12 @@ from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
 from mechval.scenarios.bands import (
     EXPLICIT,
-    MUJOCO_EULER,
     MUJOCO_RK4,
-    REDUCED,
     RK4,
     SYMPLECTIC,
+    VERLET,
     Band,
+    BandRun,
 )
 from mechval.scenarios.base import (
     ChannelSpec,
@@ -58,22 +59,14 @@ from mechval.scenarios.base import (
     Trajectory,
     param,
 )
+from mechval.scenarios.claims import Between, Claim, Nuisance, Setup, Slope, Vary
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
 X, V = range(2)
 
-BODY_INERTIA = 1e-3
-"""kg m²: the moments of inertia of the body in MuJoCo and Bullet, which it needs to be a
-body; it slides without turning, so they enter no force."""
-
-STEADY_RESOLUTION = 1e-4
-"""The steady fit starts once the exact free transient is below this fraction of B: its
-error is then at most about this (an error below it is an upper bound only). A linear
-integrator's steady response at the samples is itself a sinusoid at Ω, so the fit's own
-residual is what is left of the transient: it is printed in the note to show that."""
-
-STEADY_PERIODS = 2
-"""Fewest whole drive periods the steady fit needs after the transient has decayed."""
+RESOLUTION = measure.LINEAR_FIT_RESOLUTION
+"""What the whole-run fits resolve (relative; the lag in rad): frequency, decay_rate,
+amplitude, lag (scenarios/measure.py, shown in tests/scenarios/test_measure_oscillator.py)."""
 
 
 @dataclass(frozen=True)
@@ -87,10 +80,17 @@ class OscillatorParams(ScenarioParams):
     v0: float = param(0.0, "m/s", "initial velocity")
     force: float = param(0.0, "N", "drive amplitude F0 (>= 0) of the force F0 cos Ωt")
     drive: float = param(0.0, "rad/s", "drive angular frequency Ω (>= 0)")
+    body_inertia: float = param(
+        1e-3,
+        "kg m²",
+        "moments of inertia (> 0) of the body in MuJoCo and Bullet, which need one to make a "
+        "body; it slides without turning, so they enter no force (a modelling choice)",
+    )
 
     def __post_init__(self):
         self.require_positive("mass", self.mass)
         self.require_positive("stiffness", self.stiffness)
+        self.require_positive("body_inertia", self.body_inertia)
         for name in ("damping", "force", "drive"):
             self.require_nonnegative(name, getattr(self, name))
 
@@ -124,7 +124,7 @@ class OscillatorParams(ScenarioParams):
 def build_mujoco(params: OscillatorParams, options) -> MujocoModel:
     """A body on a slide joint along x (stiffness k, damping c) driven by a motor of gear 1,
     its control F0 cos Ωt_k over step k."""
-    m, inertia = params.mass, BODY_INERTIA
+    m, inertia = params.mass, params.body_inertia
     xml = f"""
 <mujoco model="oscillator">
   <option gravity="0 0 0"/>
@@ -189,7 +189,7 @@ def build_bullet(p, client, params: OscillatorParams, options) -> BulletModel:
             physicsClientId=client,
         )
         free_multibody(p, client, body)
-        set_inertia(p, client, body, 0, m, [BODY_INERTIA] * 3)
+        set_inertia(p, client, body, 0, m, [params.body_inertia] * 3)
         p.resetJointState(body, 0, params.x0, params.v0, physicsClientId=client)
     else:
         flag = {"useMaximalCoordinates": 1} if coordinates == "maximal" else {}
@@ -197,7 +197,7 @@ def build_bullet(p, client, params: OscillatorParams, options) -> BulletModel:
             baseMass=m, basePosition=[params.x0, 0, 0], physicsClientId=client, **flag
         )
         free_multibody(p, client, body)
-        set_inertia(p, client, body, -1, m, [BODY_INERTIA] * 3)
+        set_inertia(p, client, body, -1, m, [params.body_inertia] * 3)
         p.resetBaseVelocity(body, [params.v0, 0, 0], [0, 0, 0], physicsClientId=client)
     clock = {"step": 0}
 
@@ -303,6 +303,21 @@ class ExactOscillator:
 
     params: OscillatorParams
     """The run's parameters."""
+    fits: dict = field(default_factory=dict, compare=False, repr=False)
+    """The whole-run fits of the run this reference serves, by name ("free", "forced"):
+    frequency and decay rate share one, amplitude and lag another."""
+
+    def poles(self) -> tuple[complex, ...]:
+        """The free motion's exponents p (x ∝ e^{pt}), each complex pair once (Im p > 0):
+        −β + iω_d underdamped; the two real −β ± κ overdamped; −β twice at critical."""
+        p = self.params
+        regime = self.regime
+        if regime is exact.DampingRegime.UNDERDAMPED:
+            return (complex(-p.beta, self.damped_frequency),)
+        if regime is exact.DampingRegime.CRITICAL:
+            return (complex(-p.beta), complex(-p.beta))
+        kappa = math.sqrt((p.beta - p.omega) * (p.beta + p.omega))
+        return (complex(-(p.omega**2) / (p.beta + kappa)), complex(-(p.beta + kappa)))
 
     @property
     def regime(self) -> exact.DampingRegime:
@@ -339,21 +354,6 @@ class ExactOscillator:
             mass=p.mass,
         )
 
-    def transient(self, times) -> np.ndarray:
-        """The free motion x − x_p that the drive's steady response leaves, from
-        (x0 − x_p(0), v0 − ẋ_p(0)), formed on its own (no cancellation of x and x_p)."""
-        p = self.params
-        start = self.motion(0.0)
-        return np.asarray(
-            exact.free_response(
-                times,
-                p.omega,
-                p.beta,
-                p.x0 - float(start.x_particular),
-                p.v0 - float(start.v_particular),
-            ).x
-        )
-
 
 # --- observables -------------------------------------------------------------------
 
@@ -374,45 +374,39 @@ def _free_oscillation(run: Measurement) -> str | None:
     return None
 
 
+def _free_fit(run: Measurement) -> measure.DampedOscillation:
+    """The free run's whole-motion fit, made once for frequency and decay rate."""
+    fits = run.reference.fits
+    if "free" not in fits:
+        trajectory, params = run.trajectory, run.params
+        fits["free"] = measure.fit_damped_oscillation(
+            trajectory.times, trajectory["x"], params.beta, run.reference.damped_frequency
+        )
+    return fits["free"]
+
+
+def _free_note(fit: measure.DampedOscillation) -> str:
+    return f"fit of e^(−βt)(a cos ω_d t + b sin ω_d t) to x; residual {fit.residual:.2g} max|x| RMS"
+
+
 def _frequency(run: Measurement) -> Comparison:
     why = _free_oscillation(run)
     if why is not None:
         return Comparison.unavailable(why)
-    trajectory = run.trajectory
-    period = measure.oscillation_period(trajectory.times, trajectory["x"], trajectory["v"])
-    if period is None:
-        return Comparison.unavailable("fewer than two upward crossings of x = 0 in the run")
-    return measure.relative(2 * math.pi / period, run.reference.damped_frequency)
+    fit = _free_fit(run)
+    return measure.relative(fit.frequency, run.reference.damped_frequency, note=_free_note(fit))
 
 
 def _decay_rate(run: Measurement) -> Comparison:
     why = _free_oscillation(run)
     if why is not None:
         return Comparison.unavailable(why)
-    times, x = run.trajectory.times, run.trajectory["x"]
-    found = sorted(measure.extrema(times, x, maxima=True) + measure.extrema(times, x, maxima=False))
-    rate = measure.decay_rate([e.time for e in found], [e.value for e in found])
-    if rate is None:
-        return Comparison.unavailable("fewer than two extrema of x in the run")
-    return measure.relative(rate, run.params.beta, note=f"from {len(found)} extrema")
+    fit = _free_fit(run)
+    return measure.relative(fit.decay_rate, run.params.beta, note=_free_note(fit))
 
 
-class SteadyWindow(NamedTuple):
-    """The samples the steady response is fitted on."""
-
-    start: int
-    """Index of the window's first sample."""
-    periods: int
-    """Whole drive periods it spans, up to the run's last sample."""
-    settled: float
-    """From when the exact transient stays below STEADY_RESOLUTION · B, s."""
-
-
-def steady_window(run: Measurement) -> SteadyWindow | str:
-    """The last whole drive periods of the run after the exact transient has fallen below
-    STEADY_RESOLUTION · B (chosen from β through the exact transient, so that the fit is
-    not spoilt by it); or why there is none."""
-    params, reference = run.params, run.reference
+def _no_steady_state(params: OscillatorParams) -> str | None:
+    """Why a run has no steady response to fit, or None."""
     if not params.forced:
         return NOT_DRIVEN
     if params.drive == 0:
@@ -421,39 +415,28 @@ def steady_window(run: Measurement) -> SteadyWindow | str:
         )
     if params.beta == 0 and params.drive == params.omega:
         return "undamped resonance (damping = 0, drive = ω): no steady state, x grows as t"
-    times = run.trajectory.times
-    amplitude = float(reference.steady().amplitude)
-    threshold = STEADY_RESOLUTION * amplitude
-    settled = measure.rest_time(times, np.abs(reference.transient(times)), threshold)
-    period = 2 * math.pi / params.drive
-    if settled is None:
-        return (
-            f"the exact transient does not fall below {STEADY_RESOLUTION:g} B in the run "
-            f"(it decays as e^(−βt), β = {params.beta:g}/s): no steady window"
-        )
-    start, periods = measure.whole_periods(times, settled, period)
-    if periods < STEADY_PERIODS:
-        return (
-            f"the exact transient falls below {STEADY_RESOLUTION:g} B only at t = "
-            f"{settled:.3g} s, leaving {periods} whole drive period(s) of the run "
-            f"(at least {STEADY_PERIODS} needed)"
-        )
-    return SteadyWindow(start, periods, settled)
+    return None
 
 
-def _steady(run: Measurement) -> tuple[measure.Sinusoid | None, str]:
-    """(fit, note) of the steady window, or (None, why)."""
-    window = steady_window(run)
-    if isinstance(window, str):
-        return None, window
-    start, periods, settled = window
-    times, x = run.trajectory.times, run.trajectory["x"]
-    fit = measure.fit_sinusoid(times[start:], x[start:], run.params.drive)
+def _steady(run: Measurement) -> tuple[measure.LinearResponse | None, str]:
+    """(fit, note) of the whole run's steady sinusoid and transient, or (None, why)."""
+    why = _no_steady_state(run.params)
+    if why is not None:
+        return None, why
+    fits = run.reference.fits
+    if "forced" not in fits:
+        times, x = run.trajectory.times, run.trajectory["x"]
+        fits["forced"] = measure.fit_linear_response(
+            times, x, run.reference.poles(), run.params.drive
+        )
+    fit = fits["forced"]
+    modes = "; ".join(
+        f"β {-p.real:.7g}/s, ω_d {p.imag:.7g} rad/s" if p.imag else f"rate {-p.real:.7g}/s"
+        for p in fit.poles
+    )
     note = (
-        f"fitted over the last {periods} drive periods, from t = {times[start]:.4g} s; the "
-        f"exact transient e^(−βt)·(initial) is below {STEADY_RESOLUTION:g} B from "
-        f"t = {settled:.4g} s; fit residual {fit.residual / max(fit.amplitude, 1e-300):.2g} B "
-        "RMS"
+        "fit of the steady sinusoid at Ω plus the free transient over the whole run, the "
+        f"transient's fitted: {modes}; residual {fit.residual:.2g} max|x| RMS"
     )
     return fit, note
 
@@ -462,10 +445,7 @@ def _amplitude(run: Measurement) -> Comparison:
     fit, note = _steady(run)
     if fit is None:
         return Comparison.unavailable(note)
-    comparison = measure.relative(fit.amplitude, float(run.reference.steady().amplitude))
-    if comparison.rel_error <= STEADY_RESOLUTION:
-        note += f"; at the window's resolution ({STEADY_RESOLUTION:g} B): an upper bound only"
-    return comparison._replace(note=note)
+    return measure.relative(fit.amplitude, float(run.reference.steady().amplitude), note=note)
 
 
 def _phase_lag(run: Measurement) -> Comparison:
@@ -475,17 +455,24 @@ def _phase_lag(run: Measurement) -> Comparison:
     return measure.angle(fit.lag, float(run.reference.steady().phase_lag), note=note)
 
 
+def energy_balance_of(params: OscillatorParams, times, x, v) -> measure.EnergyBalance:
+    """Work of the drive, the damper's dissipation and the change of ½mẋ² + ½kx² along
+    sampled (x, ẋ), by Simpson's rule: the observable's sums, for a run or for a map's
+    discrete motion alike."""
+    return measure.energy_balance(
+        times,
+        params.drive_force(times) * v,
+        params.damping * v * v,
+        0.5 * params.mass * v * v + 0.5 * params.stiffness * x * x,
+    )
+
+
 def _energy_balance(run: Measurement) -> Comparison:
     params, trajectory = run.params, run.trajectory
     if not params.forced:
         return Comparison.unavailable("no drive (force = 0): no work to balance")
-    times, v = trajectory.times, trajectory["v"]
-    balance = measure.energy_balance(
-        times,
-        params.drive_force(times) * v,
-        params.damping * v * v,
-        run.scenario.energy(params, trajectory),
-    )
+    times = trajectory.times
+    balance = energy_balance_of(params, times, trajectory["x"], trajectory["v"])
     work = abs(float(balance.supplied[-1]))
     if work == 0:
         return Comparison.unavailable("the drive did no work over the run")
@@ -505,8 +492,16 @@ PHYSICS = {"mass": 1.0, "stiffness": 100.0, "damping": 2.0}
 DRIVE_FORCE = 10.0
 """F0 of the driven runs, N: B_max = F0/(2mβ√(ω² − β²)) ≈ 0.503 m at ζ = 0.1."""
 
+RESONANCE_OMEGA = math.sqrt(PHYSICS["stiffness"] / PHYSICS["mass"])
+"""ω = 10 rad/s of :data:`PHYSICS`."""
+
 RESONANCE_DRIVE = math.sqrt(PHYSICS["stiffness"] / PHYSICS["mass"] - 2 * 1.0**2)
 """Ω_R = √(ω² − 2β²) = √98 rad/s of :data:`PHYSICS` (β = 1/s)."""
+
+PEAK_AMPLITUDE = float(
+    exact.resonance(RESONANCE_OMEGA, 1.0, force_amplitude=DRIVE_FORCE, mass=1.0).peak_amplitude
+)
+"""B_max of :data:`PHYSICS` driven by :data:`DRIVE_FORCE`, m."""
 
 
 def free(label: str, damping: float) -> Case:
@@ -551,7 +546,7 @@ table cases only, its steps cost most."""
 
 DRIVES = (6.0, 8.0, 9.0, 9.5, 9.8, 9.9, 10.0, 10.5, 11.0, 12.0, 14.0)
 """Ω of the resonance curve, rad/s: 0.1 rad/s apart (a tenth of β) about Ω_R ≈ 9.90, where
-the peak is fitted; 6 rad/s leaves two whole drive periods after the transient."""
+the peak is fitted."""
 
 
 def _amplitude_of(params: OscillatorParams) -> float:
@@ -566,155 +561,659 @@ def _exact_x(params: OscillatorParams, times: np.ndarray) -> np.ndarray:
     return np.asarray(ExactOscillator(params).motion(times).x)
 
 
-# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
-
-_OSCILLATOR_DT = 2e-3
-"""The oscillator's report dt, s: its bands are stated there (ω = 10 rad/s, ζ = 0.1)."""
+# --- bands: each engine's error is its own one-step map's (analytic.oscillator.step_map) --
 
 
-def _oscillator(observable: str, engine: str, options, tolerance, order, reason) -> Band:
-    return Band(
+def step_method(engine: str, options: Mapping[str, Any]) -> str:
+    """The one-step map (:data:`analytic.oscillator.STEP_METHODS`) an engine's option set
+    takes on this linear ODE, from its update as documented (ENGINE_NOTES.md) and as the
+    builders feed it: MuJoCo's Euler (eulerdamp), implicit and implicitfast take the joint
+    damper implicitly and the spring explicitly, its RK4 is classical RK4, each with the
+    motor's control held over the step; Bullet's multibody and rigid body are semi-implicit
+    Euler, the force applied from the state at the step's start; Chipmunk moves the body,
+    then applies the spring at the new position and the held drive, then decays the
+    velocity along the spring by e^{−(c/m) h} (its DampedSpring's damping); the textbook
+    methods are their own (the drive at each evaluation's own time)."""
+    if engine == "textbook":
+        return options["method"]
+    if engine == "mujoco":
+        return "rk4_held_drive" if options["integrator"] == "RK4" else "implicit_damper_euler"
+    if engine == "bullet":
+        return "symplectic_euler"
+    if engine == "pymunk":
+        return "exact_damper_move_first"
+    raise ValueError(f"no one-step map is known for engine {engine!r}")
+
+
+@functools.lru_cache(maxsize=1024)
+def map_errors(
+    method: str, params: OscillatorParams, dt: float, duration: float
+) -> Mapping[str, float]:
+    """The errors of ``method``'s own discrete motion, as each observable's kind reads them:
+    its eigenvalue pair's frequency and decay rate against ω_d and β (free underdamped
+    runs), its steady response's B and δ against B(Ω) and δ(Ω), and the energy balance of
+    its sampled motion s_0 … s_n (closed form, :func:`analytic.oscillator.discrete_motion`)
+    by the observable's own sums (driven runs). Computed, not fitted: what an engine that
+    is exactly its map would show with an estimator of no error."""
+    p = params
+    one_step = exact.step_map(
+        method, dt, p.omega, p.beta, mass=p.mass, drive_frequency=p.drive if p.forced else 0.0
+    )
+    reference = ExactOscillator(p)
+    errors: dict[str, float] = {}
+    if not p.forced and reference.regime is exact.DampingRegime.UNDERDAMPED:
+        free = exact.discrete_free(one_step)
+        omega_d = reference.damped_frequency
+        errors["frequency"] = abs(free.frequency - omega_d) / omega_d
+        errors["decay_rate"] = abs(free.decay_rate - p.beta) / p.beta if p.beta else free.decay_rate
+    if _no_steady_state(p) is None:
+        steady = exact.discrete_steady(one_step, force_amplitude=p.force, drive_frequency=p.drive)
+        truth = reference.steady()
+        errors["amplitude"] = abs(steady.amplitude / float(truth.amplitude) - 1)
+        errors["phase_lag"] = float(
+            measure.wrapped_angle_error(steady.phase_lag, float(truth.phase_lag))
+        )
+        samples = max(1, round(duration / dt)) + 1
+        start = exact.map_initial_state(
+            method, p.x0, p.v0, p.omega, p.beta, mass=p.mass, force_amplitude=p.force
+        )
+        motion = exact.discrete_motion(
+            one_step, samples, start, force_amplitude=p.force, drive_frequency=p.drive
+        )
+        times = dt * np.arange(samples)
+        balance = energy_balance_of(p, times, motion[:, 0], motion[:, 1])
+        errors["energy_balance"] = float(
+            np.max(np.abs(balance.residual)) / abs(balance.supplied[-1])
+        )
+    return errors
+
+
+FIT_ROUNDING = 300 * float(np.finfo(float).eps)
+"""What the bands take the whole-run fits to read on a linear engine whose own error is nil,
+relative (rad for the lag), 6.7e-14: 300 ε. It matters only where an engine is exact, as
+pymunk's decay rate is (claim decay-exact-damper), whose runs read 10 ε to 30 ε (the
+samples' rounding through the fit); it is set at 300 ε, not 30 ε, because a band must stay
+100 times above its reference's own rounding (8 ulps of β, mechval.verdicts) or the verdict
+is "reference too coarse": 3 × 300 ε is 112 times 8 ε. Below the fits' stated resolution
+(:data:`RESOLUTION`, their worst case in the tests)."""
+
+FLOORS = {
+    "frequency": FIT_ROUNDING,
+    "decay_rate": FIT_ROUNDING,
+    "amplitude": FIT_ROUNDING,
+    "phase_lag": FIT_ROUNDING,
+    "energy_balance": 0.0,  # the map's motion goes through the same Simpson sums
+}
+"""What each prediction adds to the map's own error: the estimator's rounding."""
+
+
+def _map_prediction(observable: str, method: str):
+    """The error model of a band: the map's own error plus the estimator's floor."""
+
+    def predicted(r: BandRun) -> float:
+        return map_errors(method, r.p, r.dt, r.duration)[observable] + FLOORS[observable]
+
+    return predicted
+
+
+_MODEL = {
+    "frequency": "|arg λ/h − ω_d|/ω_d of the map's eigenvalue pair λ (analytic.oscillator."
+    "step_map, discrete_free) + the fit's rounding {floor:g}",
+    "decay_rate": "|−ln|λ|/h − β|/β of the map's eigenvalue pair λ (analytic.oscillator."
+    "step_map, discrete_free) + the fit's rounding {floor:g}",
+    "amplitude": "|B_map/B − 1|, B_map = |S_x| of the map's steady response "
+    "S = F0 (e^{iΩh} I − M)⁻¹ g (analytic.oscillator.discrete_steady) + the fit's "
+    "rounding {floor:g}",
+    "phase_lag": "|δ_map − δ| wrapped, δ_map = −arg S_x of the map's steady response "
+    "(analytic.oscillator.discrete_steady) + the fit's rounding {floor:g} rad",
+    "energy_balance": "the same largest |W − D − ΔE|/W of the map's own sampled motion "
+    "(analytic.oscillator.discrete_motion, closed form), Simpson's error included",
+}
+
+
+class _Method(NamedTuple):
+    """A one-step map as the bands name it, and why each observable reads what it does."""
+
+    engine: str
+    options: Mapping[str, Any]
+    method: str
+    reasons: Mapping[str, tuple[str, str]]
+    """observable → (reason, the claim that checks it)."""
+
+
+_OBSERVABLES = ("frequency", "decay_rate", "amplitude", "phase_lag", "energy_balance")
+_SE = "semi-implicit (symplectic) Euler with the damper at the step's start velocity"
+_METHODS = (
+    _Method(
+        "textbook",
+        SYMPLECTIC,
+        "symplectic_euler",
+        {
+            "frequency": (f"{_SE}: first order in h", "frequency-first-order"),
+            "decay_rate": (
+                f"{_SE}: det M = 1 − 2βh, so the decay rate −ln(1 − 2βh)/(2h) is too fast by βh",
+                "decay-explicit-damper",
+            ),
+            "amplitude": (f"{_SE}: its map's steady response", ""),
+            "phase_lag": (f"{_SE}: its map's steady response", ""),
+            "energy_balance": (f"{_SE}: its map's own sampled motion", ""),
+        },
+    ),
+    _Method(
+        "textbook",
+        EXPLICIT,
+        "explicit_euler",
+        {
+            "frequency": ("explicit Euler: its map I + hA's eigenvalue pair", ""),
+            "decay_rate": (
+                "explicit Euler: |1 + h(−β + iω_d)|² = 1 − 2βh + ω²h², a decay rate too slow "
+                "by about ω²h/2 (the undamped motion's growth)",
+                "explicit-euler-decay",
+            ),
+            "amplitude": ("explicit Euler: its map's steady response", ""),
+            "phase_lag": ("explicit Euler: its map's steady response", ""),
+            "energy_balance": ("explicit Euler: its map's own sampled motion", ""),
+        },
+    ),
+    _Method(
+        "textbook",
+        VERLET,
+        "velocity_verlet",
+        {
+            **{
+                observable: (
+                    "velocity Verlet as written (a at the Euler-predicted velocity, kept for "
+                    "the next step): its three-state map's eigenvalue pair, second order in h",
+                    "verlet-second-order",
+                )
+                for observable in ("frequency", "decay_rate")
+            },
+            "amplitude": ("velocity Verlet: its three-state map's steady response", ""),
+            "phase_lag": ("velocity Verlet: its three-state map's steady response", ""),
+            "energy_balance": ("velocity Verlet: its map's own sampled motion", ""),
+        },
+    ),
+    _Method(
+        "textbook",
+        RK4,
+        "rk4",
+        {
+            **{
+                observable: ("classical RK4: fourth order in h", "rk4-fourth-order")
+                for observable in ("frequency", "decay_rate")
+            },
+            "amplitude": (
+                "classical RK4, the drive at each stage's own time: fourth order in h",
+                "rk4-stage-drive-fourth-order",
+            ),
+            "phase_lag": ("classical RK4, the drive at each stage's time: its map's lag", ""),
+            "energy_balance": (
+                "classical RK4 and Simpson's sums: fourth order in h",
+                "energy-balance-rk4",
+            ),
+        },
+    ),
+    _Method(
+        "mujoco",
+        MUJOCO_RK4,
+        "rk4_held_drive",
+        {
+            **{
+                observable: (
+                    "MuJoCo's RK4: classical RK4, the joint damper explicit in its stages, "
+                    "fourth order in h",
+                    "rk4-fourth-order-mujoco",
+                )
+                for observable in ("frequency", "decay_rate")
+            },
+            "amplitude": (
+                "MuJoCo's RK4 with the motor's control held over each step: the hold's gain "
+                "sinc(Ωh/2), an amplitude error −(Ωh)²/24",
+                "held-drive-gain",
+            ),
+            "phase_lag": (
+                "MuJoCo's RK4 with the control held over each step: the hold delays the drive "
+                "by h/2, a lag error +Ωh/2 at every drive",
+                "held-drive-delay",
+            ),
+            "energy_balance": (
+                "MuJoCo's RK4: the held drive's work differs from ∫F0 cos(Ωt) ẋ dt at first "
+                "order in h",
+                "energy-balance-held-drive",
+            ),
+        },
+    ),
+    _Method(
+        "mujoco",
+        {},
+        "implicit_damper_euler",
+        {
+            "frequency": (
+                "MuJoCo's Euler (eulerdamp), implicit and implicitfast: semi-implicit Euler "
+                "with the joint damper implicit, first order in h",
+                "frequency-first-order-mujoco",
+            ),
+            "decay_rate": (
+                "MuJoCo's Euler (eulerdamp), implicit and implicitfast: the damper implicit, "
+                "det M = 1/(1 + 2βh), so the decay rate ln(1 + 2βh)/(2h) is too slow by βh",
+                "decay-implicit-damper",
+            ),
+            "amplitude": (
+                "MuJoCo's Euler-type steps: their map's steady response, the control held",
+                "steady-is-the-map-mujoco",
+            ),
+            "phase_lag": (
+                "MuJoCo's Euler-type steps: no delay of the held control in all, and the lag "
+                "shifted by −Δω_d/β near resonance by their frequency error Δω_d",
+                "lag-frequency-shift-mujoco",
+            ),
+            "energy_balance": (
+                "MuJoCo's Euler-type steps: first order in h",
+                "energy-balance-first-order-mujoco",
+            ),
+        },
+    ),
+    _Method(
+        "bullet",
+        {},
+        "symplectic_euler",
+        {
+            "frequency": (
+                "Bullet: semi-implicit Euler, the spring, damper and drive one force from "
+                "the state at the step's start: first order in h",
+                "frequency-first-order-bullet",
+            ),
+            "decay_rate": (
+                "Bullet: the damper a force from the step's start velocity in a semi-implicit "
+                "Euler step, det M = 1 − 2βh: the decay rate too fast by βh (not ωh/2)",
+                "decay-explicit-damper-bullet",
+            ),
+            "amplitude": (
+                "Bullet: semi-implicit Euler's steady response, the force held",
+                "steady-is-the-map-bullet",
+            ),
+            "phase_lag": (
+                "Bullet: semi-implicit Euler, no delay of the held force in all, and the lag "
+                "shifted by −Δω_d/β near resonance by its frequency error Δω_d",
+                "lag-frequency-shift-bullet",
+            ),
+            "energy_balance": (
+                "Bullet: semi-implicit Euler, first order in h",
+                "energy-balance-first-order-bullet",
+            ),
+        },
+    ),
+    _Method(
+        "pymunk",
+        {},
+        "exact_damper_move_first",
+        {
+            "frequency": (
+                "pymunk (Chipmunk) moves the body first, then applies the spring at the new "
+                "position: first order in h",
+                "frequency-first-order-pymunk",
+            ),
+            "decay_rate": (
+                "pymunk: the DampedSpring decays the velocity along it by e^(−(c/m)h) each "
+                "step (exactly, not implicitly), so det M = e^(−2βh): the decay rate is exact, "
+                "its error the fit's resolution alone",
+                "decay-exact-damper",
+            ),
+            "amplitude": (
+                "pymunk: its map's steady response (moved, then kicked)",
+                "steady-is-the-map-pymunk",
+            ),
+            "phase_lag": (
+                "pymunk: the move before the kick delays the held drive by a whole step, "
+                "+Ωh, and the lag shifted by −Δω_d/β near resonance by its frequency error",
+                "lag-frequency-shift-pymunk",
+            ),
+            "energy_balance": (
+                "pymunk: first order in h",
+                "energy-balance-first-order-pymunk",
+            ),
+        },
+    ),
+)
+
+_EXACT = ("exact_damper_move_first", "decay_rate")
+"""The one band whose map has no error of its own."""
+
+BANDS = tuple(
+    Band(
         "oscillator",
         observable,
-        engine,
-        tolerance,
-        reason,
-        options,
-        dt_max=2 * _OSCILLATOR_DT,
-        order=order,
-        at_dt=_OSCILLATOR_DT,
+        entry.engine,
+        reason=reason,
+        options=entry.options,
+        predicted=_map_prediction(observable, entry.method),
+        model=_MODEL[observable].replace("{floor:g}", f"{FLOORS[observable]:.2g}"),
+        # Where the map's error is nil (pymunk's decay rate) the error is rounding alone,
+        # known to a factor of a few: the widest safety.
+        safety=3.0 if (entry.method, observable) == _EXACT else 2.0,
+        claim=claim,
+    )
+    for entry in _METHODS
+    for observable, (reason, claim) in entry.reasons.items()
+)
+"""One band per observable of every option set: the error the engine's one-step map
+predicts (exact for a linear engine), safety 2 (3 where the error is rounding alone)."""
+
+
+# --- claims: each cause and scaling the bands, notes and captions state, with its check --
+
+CLAIM_DRIVEN = {**PHYSICS, "x0": 1.0, "v0": 0.0, "force": DRIVE_FORCE, "drive": 10.0}
+"""The claims' driven case: Ω = ω, where the lag is most sensitive to the natural
+frequency; started from 1 m, so the transient is large (the whole-run fit takes it)."""
+
+CLAIM_FREE = {**CLAIM_DRIVEN, "force": 0.0}
+"""The same, undriven: its free motion gives the step's frequency error Δω_d."""
+
+CLAIM_DURATION = 4.0
+"""s: four decay times e^(−βt) of the transient; the fits need no settled window."""
+
+CLAIM_DTS = (4e-3, 1e-3)
+"""The claims' dt pair for a scaling in dt (a factor 4)."""
+
+
+def _params_of(record) -> OscillatorParams:
+    return OscillatorParams(**record.spec.params)
+
+
+def _signed(record, observable: str, relative: bool = False) -> float:
+    comparison = record.observables[observable]
+    signed = comparison.measured - comparison.reference
+    return signed / comparison.reference if relative else signed
+
+
+def _decay_per_step(expected: float, scale: str = "beta"):
+    """A judge: each run's signed relative decay-rate error over βh (or over ω²h/(2β) with
+    ``scale="growth"``) within 0.03 of ``expected``."""
+
+    def judge(records):
+        ratios = []
+        for record in records:
+            p, h = _params_of(record), record.spec.dt
+            unit = p.beta * h if scale == "beta" else p.omega**2 * h / (2 * p.beta)
+            ratios.append(_signed(record, "decay_rate", relative=True) / unit)
+        holds = all(abs(ratio - expected) <= 0.03 for ratio in ratios)
+        name = "βh" if scale == "beta" else "ω²h/(2β)"
+        return holds, (
+            f"signed relative decay-rate errors over {name}: "
+            + ", ".join(f"{r:.4f}" for r in ratios)
+            + f" (expected {expected:g} ± 0.03)"
+        )
+
+    return judge
+
+
+def _delay_judge(steps: float):
+    """A judge of (driven run, the same run undriven): the lag error less the frequency
+    shift's −Δω_d/β, in units of Ωh, within 0.05 of ``steps`` (the drive's delay)."""
+
+    def judge(records):
+        driven, free = records
+        p, h = _params_of(driven), driven.spec.dt
+        lag = _signed(driven, "phase_lag")
+        frequency_error = _signed(free, "frequency")
+        shift = -frequency_error / p.beta
+        delay = (lag - shift) / (p.drive * h)
+        return abs(delay - steps) <= 0.05, (
+            f"lag error {lag:.5g} rad; free Δω_d {frequency_error:.5g} rad/s, −Δω_d/β "
+            f"{shift:.5g} rad; the rest {delay:.4f} Ωh (expected {steps:g} ± 0.05)"
+        )
+
+    return judge
+
+
+def _held_drive_judge(observable: str):
+    """A judge of MuJoCo RK4 runs at several drives: the lag error over Ωh/2, or the signed
+    relative amplitude error over −(Ωh)²/24 (the hold's gain sinc(Ωh/2) − 1), each within
+    1 % of 1."""
+
+    def judge(records):
+        ratios = []
+        for record in records:
+            omega_h = _params_of(record).drive * record.spec.dt
+            if observable == "phase_lag":
+                ratios.append(_signed(record, "phase_lag") / (omega_h / 2))
+            else:
+                ratios.append(_signed(record, "amplitude", relative=True) / (-(omega_h**2) / 24))
+        model = "Ωh/2" if observable == "phase_lag" else "−(Ωh)²/24"
+        return all(abs(ratio - 1) <= 0.01 for ratio in ratios), (
+            f"{observable} errors over {model}: " + ", ".join(f"{r:.5f}" for r in ratios)
+        )
+
+    return judge
+
+
+def _is_the_map(records):
+    """A judge: the run's amplitude and lag are its one-step map's steady response (computed,
+    analytic.oscillator.discrete_steady) to 1e-9, relative and in rad."""
+    (record,) = records
+    p = _params_of(record)
+    method = step_method(record.spec.engine, record.spec.options)
+    one_step = exact.step_map(
+        method, record.spec.dt, p.omega, p.beta, mass=p.mass, drive_frequency=p.drive
+    )
+    steady = exact.discrete_steady(one_step, force_amplitude=p.force, drive_frequency=p.drive)
+    amplitude = record.observables["amplitude"].measured / steady.amplitude - 1
+    lag = record.observables["phase_lag"].measured - steady.phase_lag
+    return max(abs(amplitude), abs(lag)) <= 1e-9, (
+        f"{method}: amplitude {record.observables['amplitude'].measured:.12g} m against the "
+        f"map's {steady.amplitude:.12g} m ({amplitude:.2g} relative), lag "
+        f"{record.observables['phase_lag'].measured:.12g} rad against {steady.phase_lag:.12g} "
+        f"({lag:.2g} rad)"
     )
 
 
-_SEMI_IMPLICIT = (
-    ("textbook", SYMPLECTIC),
-    ("mujoco", MUJOCO_EULER),
-    ("bullet", REDUCED),
-    ("pymunk", {}),
-)
-"""Symplectic (semi-implicit) Euler: the textbook method, MuJoCo's Euler, Bullet's
-multibody and pymunk's body update."""
+def _free(engine: str, options=None, dt: float = CLAIM_DTS[0]) -> Setup:
+    return Setup(engine, dt, CLAIM_DURATION, CLAIM_FREE, dict(options or {}))
 
-BANDS = (
-    *(
-        _oscillator(
+
+def _driven(engine: str, options=None, dt: float = CLAIM_DTS[0]) -> Setup:
+    return Setup(engine, dt, CLAIM_DURATION, CLAIM_DRIVEN, dict(options or {}))
+
+
+def _engine_claims(engine: str, label: str, options, *, decay: Claim, delay: float):
+    """The claims every Euler-type engine's bands cite: its frequency first order, its
+    decay (given), the lag's frequency shift and the drive's delay, the energy balance
+    first order, and its steady response its map's."""
+    suffix = f"-{engine}"
+    return (
+        Claim(
+            f"frequency-first-order{suffix}",
+            f"{label}'s frequency error is first order in dt",
+            _free(engine, options),
+            Vary("dt", CLAIM_DTS),
             "frequency",
-            engine,
-            options,
-            3e-3,
-            1,
-            "semi-implicit Euler with damping is first order in the frequency: the damper's "
-            "force at the old velocity shifts ω_d by about ζ ω h / 2 = 1e-3 (ζ = 0.1, "
-            "ω = 10 rad/s, h = 2 ms)",
-        )
-        for engine, options in _SEMI_IMPLICIT
+            Slope(1, 0.3),
+        ),
+        decay,
+        Claim(
+            f"lag-frequency-shift{suffix}",
+            f"{label}'s lag error at Ω = ω is its frequency error's shift −Δω_d/β plus a "
+            f"delay of the drive of {delay:g} step(s), {delay:g} Ωh",
+            _driven(engine, options),
+            Vary("param:force", (DRIVE_FORCE, 0.0)),
+            judge=_delay_judge(delay),
+        ),
+        Claim(
+            f"energy-balance-first-order{suffix}",
+            f"{label}'s energy-balance residual is first order in dt",
+            _driven(engine, options),
+            Vary("dt", CLAIM_DTS),
+            "energy_balance",
+            Slope(1, 0.3),
+        ),
+        Claim(
+            f"steady-is-the-map{suffix}",
+            f"{label}'s steady amplitude and lag are its one-step map's, computed (the bands' "
+            "model), to 1e-9",
+            _driven(engine, options),
+            judge=_is_the_map,
+        ),
+    )
+
+
+CLAIMS = (
+    *_engine_claims(
+        "bullet",
+        "Bullet",
+        {},
+        decay=Claim(
+            "decay-explicit-damper-bullet",
+            "Bullet's damper, a force from the step's start velocity in a semi-implicit Euler "
+            "step, makes the decay rate too fast by βh",
+            _free("bullet"),
+            Vary("dt", CLAIM_DTS),
+            judge=_decay_per_step(1.0),
+        ),
+        delay=0.0,
     ),
-    *(
-        _oscillator(
+    *_engine_claims(
+        "mujoco",
+        "MuJoCo's Euler",
+        {},
+        decay=Claim(
+            "decay-implicit-damper",
+            "MuJoCo's Euler (eulerdamp), implicit and implicitfast integrate the joint damper "
+            "implicitly: the decay rate is too slow by βh, the same in all three",
+            _free("mujoco", dt=2e-3),
+            Vary("option:integrator", ("Euler", "implicit", "implicitfast")),
+            judge=_decay_per_step(-1.0),
+        ),
+        delay=0.0,
+    ),
+    *_engine_claims(
+        "pymunk",
+        "pymunk",
+        {},
+        decay=Claim(
+            "decay-exact-damper",
+            "pymunk's DampedSpring decays the velocity by e^(−(c/m)h) each step: the decay "
+            "rate is exact at every dt, its error the fit's resolution",
+            _free("pymunk", dt=8e-3),
+            Vary("dt", (8e-3, 2e-3)),
             "decay_rate",
-            engine,
-            options,
-            5e-3,
-            1,
-            "semi-implicit Euler's damping at the old velocity is first order: decay rate "
-            "off by about ω h / 2 of ζ ω, 1e-2 at worst; pymunk's damped spring is applied "
-            "implicitly",
-        )
-        for engine, options in _SEMI_IMPLICIT
+            Between(0.0, 10 * RESOLUTION["decay_rate"]),
+        ),
+        delay=1.0,
     ),
-    _oscillator(
+    Claim(
+        "frequency-first-order",
+        "symplectic Euler's frequency error is first order in dt",
+        _free("textbook", SYMPLECTIC),
+        Vary("dt", CLAIM_DTS),
         "frequency",
-        "textbook",
-        EXPLICIT,
-        5e-3,
-        1,
-        "explicit Euler: first order, frequency off by O(ω h) = 2e-2 of which the symmetric "
-        "part cancels to about 2e-3",
+        Slope(1, 0.3),
     ),
-    _oscillator(
-        "decay_rate",
-        "textbook",
-        EXPLICIT,
-        0.15,
-        1,
-        "explicit Euler grows an undamped amplitude by √(1 + (ω h)²) per step, a growth "
-        "rate ω² h / 2 = 0.1 /s that the damping's ζ ω = 1 /s must overcome: a decay rate "
-        "0.1 too slow, relative 0.1",
+    Claim(
+        "decay-explicit-damper",
+        "symplectic Euler with the damper at the step's start velocity (det M = 1 − 2βh) "
+        "makes the decay rate too fast by βh",
+        _free("textbook", SYMPLECTIC),
+        Vary("dt", CLAIM_DTS),
+        judge=_decay_per_step(1.0),
     ),
-    *(
-        _oscillator(
-            observable,
-            engine,
-            options,
-            1e-7,
-            4,
-            "RK4: errors O((ω h)⁴) = 1.6e-7 per radian of phase, the frequency and decay "
-            "rate far better than that: 1e-7",
-        )
-        for observable in ("frequency", "decay_rate")
-        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
+    Claim(
+        "explicit-euler-decay",
+        "explicit Euler's decay rate is too slow by about ω²h/2, the undamped motion's "
+        "growth (|1 + h(−β + iω_d)|² = 1 − 2βh + ω²h²)",
+        _free("textbook", EXPLICIT, dt=2e-3),
+        Vary("dt", (2e-3, 1e-3)),
+        judge=_decay_per_step(-1.0, scale="growth"),
+    ),
+    Claim(
+        "verlet-second-order",
+        "velocity Verlet's frequency error is second order in dt",
+        _free("textbook", VERLET),
+        Vary("dt", CLAIM_DTS),
+        "frequency",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "rk4-fourth-order",
+        "RK4's frequency error is fourth order in dt",
+        _free("textbook", RK4, dt=8e-3),
+        Vary("dt", (8e-3, 4e-3)),
+        "frequency",
+        Slope(4, 0.3),
+    ),
+    Claim(
+        "rk4-fourth-order-mujoco",
+        "MuJoCo's RK4 frequency error is fourth order in dt",
+        _free("mujoco", MUJOCO_RK4, dt=8e-3),
+        Vary("dt", (8e-3, 4e-3)),
+        "frequency",
+        Slope(4, 0.3),
+    ),
+    Claim(
+        "rk4-stage-drive-fourth-order",
+        "the textbook RK4, the drive evaluated at its stages' times, has a fourth-order "
+        "steady amplitude error",
+        _driven("textbook", RK4),
+        Vary("dt", (4e-3, 2e-3)),
+        "amplitude",
+        Slope(4, 0.3),
+    ),
+    Claim(
+        "energy-balance-rk4",
+        "the textbook RK4's energy-balance residual (with Simpson's sums) is fourth order",
+        _driven("textbook", RK4),
+        Vary("dt", (4e-3, 2e-3)),
+        "energy_balance",
+        Slope(4, 0.3),
+    ),
+    Claim(
+        "held-drive-delay",
+        "MuJoCo's RK4 with the control held over each step lags by +Ωh/2 at every drive "
+        "(the hold's delay of half a step)",
+        Setup("mujoco", 2e-3, CLAIM_DURATION, {**CLAIM_DRIVEN, "drive": 6.0}, MUJOCO_RK4),
+        Vary("param:drive", (6.0, 14.0)),
+        judge=_held_drive_judge("phase_lag"),
+    ),
+    Claim(
+        "held-drive-gain",
+        "MuJoCo's RK4 with the control held over each step has the hold's gain sinc(Ωh/2): "
+        "an amplitude error −(Ωh)²/24 at every drive",
+        Setup("mujoco", 2e-3, CLAIM_DURATION, {**CLAIM_DRIVEN, "drive": 6.0}, MUJOCO_RK4),
+        Vary("param:drive", (6.0, 14.0)),
+        judge=_held_drive_judge("amplitude"),
+    ),
+    Claim(
+        "energy-balance-held-drive",
+        "MuJoCo's RK4 energy-balance residual, the held drive's work, is first order in dt",
+        _driven("mujoco", MUJOCO_RK4),
+        Vary("dt", CLAIM_DTS),
+        "energy_balance",
+        Slope(1, 0.3),
     ),
 )
 
-BANDS += (
-    *(
-        _oscillator(
-            "amplitude",
-            engine,
-            options,
-            5e-3,
-            1,
-            "semi-implicit Euler takes the damper's force at the old velocity: the effective "
-            "damping, and the resonant amplitude B ∝ 1/(c Ω), are off at first order, about "
-            "ω h / 2 = 1e-2 at worst, 1e-3 measured in the frequency",
-        )
-        for engine, options in _SEMI_IMPLICIT
+NUISANCES = (
+    Nuisance(
+        "body_inertia",
+        "the moments of inertia MuJoCo and Bullet need to make a body; it slides without "
+        "turning, so they enter no force",
+        engines=("mujoco", "bullet"),
+        observables=("frequency", "decay_rate"),
+        low=1e-9,
+        high=1e3,
+        dt=2e-3,
+        duration=CLAIM_DURATION,
+        case=CLAIM_FREE,
     ),
-    *(
-        _oscillator(
-            "amplitude",
-            engine,
-            options,
-            3e-4,
-            0,
-            "RK4's steady response is exact to O((Ω h)⁴) = 1.6e-7; the steady fit resolves "
-            "B only to 1e-4 (what is left of the transient, STEADY_RESOLUTION): 3e-4",
-        )
-        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
-    ),
-    _oscillator(
-        "energy_balance",
-        "textbook",
-        RK4,
-        1e-7,
-        4,
-        "work, dissipation and energy balance for the exact motion; RK4's trajectory is off "
-        "by O((ω h)⁴) = 1.6e-7 of a radian's motion, and Simpson's rule on its samples is "
-        "fourth order too",
-    ),
-    *(
-        _oscillator(
-            "energy_balance",
-            "textbook",
-            method,
-            tolerance,
-            1,
-            why,
-        )
-        for method, tolerance, why in (
-            (
-                SYMPLECTIC,
-                5e-3,
-                "symplectic Euler's energy is off by O(ω h) without secular growth: the "
-                "balance is off by about ω h / 2 = 1e-2 of the energy at worst",
-            ),
-            (
-                EXPLICIT,
-                0.2,
-                "explicit Euler gains energy at the rate ω² h / 2 = 0.1 /s of the energy: "
-                "about 10 % of the drive's work over the run",
-            ),
-        )
+    Nuisance(
+        "body_inertia",
+        "the moments of inertia MuJoCo and Bullet need to make a body (driven)",
+        engines=("mujoco", "bullet"),
+        observables=("amplitude", "phase_lag"),
+        low=1e-9,
+        high=1e3,
+        dt=2e-3,
+        duration=CLAIM_DURATION,
+        case=CLAIM_DRIVEN,
     ),
 )
 
@@ -724,7 +1223,9 @@ class Oscillator(Scenario):
 
     name = "oscillator"
     bands = BANDS
-    version = "1"
+    claims = CLAIMS
+    nuisances = NUISANCES
+    version = "2"
     summary = "mass on a spring and damper driven by F0 cos Ωt; free regimes and resonance (§7)"
     params_type = OscillatorParams
     default_duration = 12.0
@@ -736,40 +1237,43 @@ class Oscillator(Scenario):
         ObservableSpec(
             "frequency",
             "rad/s",
-            "damped angular frequency 2π/T from upward crossings of x = 0 over all whole "
-            "periods, against √(ω² − β²); free underdamped motion only",
+            "damped angular frequency ω_d of a least-squares fit of the free motion "
+            "e^(−βt)(a cos ω_d t + b sin ω_d t) to x over the whole run, β and ω_d fitted "
+            "(nonlinear least squares from the exact values), against √(ω² − β²); exact for "
+            "the samples of any linear one-step map, resolution "
+            f"{RESOLUTION['frequency']:g} relative; free underdamped motion only",
             _frequency,
-            requires=("x", "v"),
-            # The Hermite crossings give 2e-12 rad/s on exact samples at dt = 2 ms and
-            # 2e-10 at 4 ms (tests); RK4's own error at 2 ms is ~1e-8 rad/s.
-            convergence_floor=1e-11,
+            requires=("x",),
+            # The fit's resolution (tests/scenarios/test_measure_oscillator.py) times ω_d.
+            convergence_floor=10 * RESOLUTION["frequency"] * 10.0,
             saturation=0.05,
         ),
         ObservableSpec(
             "decay_rate",
             "1/s",
-            "β from a least-squares line through log|x| at every extremum (all lie on "
-            "C e^(−βt) exactly), against c/(2m); free underdamped motion only",
+            "β of the same fit, against c/(2m); resolution "
+            f"{RESOLUTION['decay_rate']:g} relative; free underdamped motion only",
             _decay_rate,
             requires=("x",),
-            # The extrema's parabolic vertices give 2e-9 /s on exact samples at dt = 2 ms
-            # (2.5e-8 at 4 ms, tests): RK4's 8e-9 at 2 ms is the last point above it.
-            convergence_floor=3e-9,
+            convergence_floor=10 * RESOLUTION["decay_rate"],
             saturation=0.05,
         ),
         ObservableSpec(
             "amplitude",
             "m",
-            "steady amplitude B of a least-squares sinusoid at Ω fitted to x over the last "
-            f"whole drive periods after the exact transient is below {STEADY_RESOLUTION:g} B, "
-            "against B(Ω) = (F0/m)/√((ω² − Ω²)² + 4β²Ω²)",
+            "steady amplitude B of a least-squares fit of the whole linear motion to x over "
+            "the whole run: B cos(Ωt − δ) plus the free transient (its decay rate and "
+            "frequency fitted too, from the exact values), against B(Ω) = (F0/m)/√((ω² − "
+            "Ω²)² + 4β²Ω²); exact for the samples of any linear one-step map, resolution "
+            f"{RESOLUTION['amplitude']:g} relative",
             _amplitude,
             requires=("x",),
         ),
         ObservableSpec(
             "phase_lag",
             "rad",
-            "lag δ of the same fit behind the drive's cos Ωt, against atan2(2βΩ, ω² − Ω²)",
+            "lag δ of the same fit behind the drive's cos Ωt, against atan2(2βΩ, ω² − Ω²); "
+            f"resolution {RESOLUTION['lag']:g} rad",
             _phase_lag,
             kind=Kind.ANGLE,
             requires=("x",),
@@ -820,9 +1324,9 @@ class Oscillator(Scenario):
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: the free underdamped and the resonant case, the resonance curve through 11
-        drives, the three free regimes over time, dt = 2 ms, 12 s each (the transient
-        below 1e-4 B by about 9.5 s), and dt from 8 to 2 ms for the free case. Quick: the
-        default profiles, three drives about the peak, dt = 4 ms."""
+        drives, the three free regimes over time, dt = 2 ms, 12 s each, and dt from 8 to
+        2 ms for the free case. Quick: the default profiles, three drives about the peak,
+        dt = 4 ms."""
         if quick:
             option_sets = tuple(s for s in OPTION_SETS if not s[1])
             sweep_sets = None
@@ -848,11 +1352,14 @@ class Oscillator(Scenario):
                     "amplitude",
                     title="Resonance curve: steady amplitude against drive frequency",
                     caption=(
-                        "The steady amplitude B(Ω) at ζ = 0.1 peaks at Ω_R = √(ω² − 2β²) "
-                        "≈ 9.90 rad/s with B_max = F0/(2mβ√(ω² − β²)) ≈ 0.503 m. The peak "
-                        "table fits each option set's peak through its three highest "
-                        "points: an engine whose effective damping differs from c moves "
-                        "B_max by the same fraction, a frequency error moves Ω_R."
+                        f"The steady amplitude B(Ω) at ζ = 0.1 peaks at Ω_R = √(ω² − 2β²) "
+                        f"≈ {RESONANCE_DRIVE:.4g} rad/s with B_max = F0/(2mβ√(ω² − β²)) ≈ "
+                        f"{PEAK_AMPLITUDE:.4g} m. The peak table fits each option set's peak "
+                        "through its three highest points. Each engine's amplitude at each "
+                        "drive is its one-step map's steady response, which the bands "
+                        "predict (claims steady-is-the-map-*); MuJoCo's RK4 differs from the "
+                        "exact curve by the held drive's gain, −(Ωh)²/24 (claim "
+                        "held-drive-gain)."
                     ),
                     exact=_amplitude_of,
                     peak=True,
@@ -863,13 +1370,12 @@ class Oscillator(Scenario):
                     title="Resonance curve: phase lag against drive frequency",
                     caption=(
                         "The lag δ(Ω) of the response behind the drive rises from 0 through "
-                        "π/2 at Ω = ω to π. Each engine's lag error is that of its "
-                        "one-step map (measured at Ω_R, dt = 2 ms, Ω dt/2 = 0.0099): the "
-                        "drive held over each step at its value at the step's start lags "
-                        "by +Ω dt/2 (MuJoCo RK4 +0.0099, Euler +0.0097, its implicit "
-                        "damper); the symplectic-Euler position update after the kick "
-                        "adds −Ω dt (Bullet, textbook: −0.0099); Chipmunk moves before it "
-                        "kicks: +3Ω dt/2 (pymunk +0.0297)."
+                        "π/2 at Ω = ω to π. Each engine's lag error is that of its one-step "
+                        "map (the bands' prediction): the drive's delay in the step, +Ωh/2 "
+                        "for MuJoCo's RK4 at every drive (claim held-drive-delay), none for "
+                        "the semi-implicit Euler steps and a whole step for pymunk, plus, "
+                        "near resonance, −Δω_d/β from the step's frequency error Δω_d "
+                        "(claims lag-frequency-shift-*)."
                     ),
                     exact=_phase_lag_of,
                     **sweep,
@@ -894,6 +1400,14 @@ class Oscillator(Scenario):
         )
 
 
+def _frequency_shift_at_resonance(method: str, dt: float = 2e-3) -> float:
+    """−Δω_d/β of ``method``'s map for the report's physics: the lag shift near resonance
+    its frequency error makes (claims lag-frequency-shift-*), rad."""
+    omega, beta = RESONANCE_OMEGA, PHYSICS["damping"] / (2 * PHYSICS["mass"])
+    free = exact.discrete_free(exact.step_map(method, dt, omega, beta, mass=PHYSICS["mass"]))
+    return -(free.frequency - math.sqrt(omega**2 - beta**2)) / beta
+
+
 NOTES = (
     "Models. MuJoCo: a slide joint whose own stiffness and damping are k and c "
     "(engines/contact.py), driven by a motor of gear 1 whose control is F0 cos Ωt_k over "
@@ -903,33 +1417,54 @@ NOTES = (
     "pymunk: a DampedSpring of rest length 0 from a static anchor at the equilibrium, the "
     "drive applied before each step. Textbook: the ODE in (x, t), time carried as a second "
     "coordinate with velocity 1 (exact for every method), so each stage sees the drive at "
-    "its own time.",
-    "Damping is where the integrators differ. MuJoCo's Euler integrates joint damping "
-    "implicitly (unless its eulerdamp flag is disabled, which this harness does not do), "
-    "as implicit and implicitfast do; its RK4 integrates it explicitly. Bullet's is an "
-    "explicit force in a semi-implicit Euler step; Chipmunk moves the body before it "
-    "applies the spring and decays the relative velocity by its damping exactly over the "
-    "step. A different effective damping moves B_max by the same fraction.",
-    "The steady fit: a linear integrator driven at Ω responds, at its samples, with a "
-    "sinusoid at Ω plus its own decaying transient, so the fit's residual is what is left "
-    "of the transient. The window is chosen from β: the last whole drive periods after the "
-    f"exact transient e^(−βt)·(initial) has fallen below {STEADY_RESOLUTION:g} B (about "
-    "9.5 s here); errors in B or δ below about that fraction are not resolved. Every note "
-    "gives the window and the fit's residual.",
-    "Every engine holds the drive over a step at its value at the step's start (a "
-    "zero-order hold), which acts like the drive delayed by half a step: +Ω dt/2 "
-    f"≈ {RESONANCE_DRIVE * 2e-3 / 2:.2g} rad at Ω_R and dt = 2 ms that no integrator "
-    "order removes. Only MuJoCo's RK4 shows the pure hold (measured +0.00991); its Euler "
-    "adds the implicit damper's small shift (+0.00966). A symplectic-Euler step moves the "
-    "position with the new velocity, which leads by a further Ω dt: Bullet and the "
-    "textbook symplectic Euler lag by −Ω dt/2 in all (measured −0.00994). Chipmunk moves "
-    "the body first and then kicks it at the new position, a further +Ω dt: +3Ω dt/2 in "
-    "all (measured +0.0297). Each of these is the lag of the engine's one-step map, "
-    "derived from its step as written and checked against the runs (the test's _map); "
-    "the measured values are those of the resonant case at 12 s. The textbook RK4 "
-    "evaluates the drive at its stages and is fourth order.",
+    "its own time. The body's moments of inertia in MuJoCo and Bullet (body_inertia) enter "
+    "no force: scaling them by 10 and 1/10 changes no error (the nuisance claims).",
+    "Each engine's step on this linear ODE is a linear one-step map s_{k+1} = M s_k + "
+    "g F_k (analytic/oscillator.py, step_map), derived from its update as documented: the "
+    "eigenvalues of M give its discrete frequency and decay rate, (e^{iΩh} I − M)⁻¹ g its "
+    "steady amplitude and lag, computed, not fitted. The bands predict every error from "
+    "it (section 3), and the runs are those maps to about 1e-15 (claims "
+    "steady-is-the-map-*). Damping is where the steps differ. MuJoCo's Euler integrates "
+    "the joint damper implicitly (its eulerdamp flag, on by default), as implicit and "
+    "implicitfast do: det M = 1/(1 + 2βh), a decay rate too slow by βh (claim "
+    "decay-implicit-damper). Bullet applies the damper as a force from the velocity at "
+    "the step's start in a semi-implicit Euler step: det M = 1 − 2βh, a decay rate too "
+    "fast by βh (claim decay-explicit-damper-bullet). Chipmunk decays the velocity along "
+    "its DampedSpring by e^(−(c/m)h) each step (exactly, not implicitly): det M = "
+    "e^(−2βh), its decay rate exact at every dt (claim decay-exact-damper). Their "
+    "frequencies are off at first order in dt (claims frequency-first-order-*); MuJoCo's "
+    "RK4 is fourth order (claim rk4-fourth-order-mujoco).",
+    "The estimators fit the whole run, with no window and no threshold. A linear engine's "
+    "samples are exactly its map's motion: free, e^(−β_h t)(a cos ω_h t + b sin ω_h t) "
+    "with the map's own β_h and ω_h; driven, that plus the steady sinusoid at Ω. So "
+    "frequency and decay rate come from a least-squares fit of the first form to x, "
+    "amplitude and lag from one of the second, the transient's decay rate and frequency "
+    "fitted too (scipy.optimize.least_squares, from the exact values), since a first-order "
+    "engine's differ from the exact ones. They recover an engine's own discrete response "
+    f"to {RESOLUTION['frequency']:g} in frequency, {RESOLUTION['decay_rate']:g} in decay "
+    f"rate, {RESOLUTION['amplitude']:g} in amplitude and {RESOLUTION['lag']:g} rad in lag "
+    "(tests/scenarios/test_measure_oscillator.py, on exact samples and on RK4's and "
+    "symplectic Euler's runs against their maps' closed forms); each note gives the fit's "
+    "residual. Version 1 fitted the sinusoid alone after the exact transient had fallen "
+    "below 1e-4 B, and read β from parabolic extrema: those floors hid RK4's errors.",
+    "Every engine holds the drive over a step at its value at the step's start. MuJoCo's "
+    "RK4 shows the pure hold: a delay of half a step, +Ωh/2 in lag at every drive (claim "
+    "held-drive-delay), and the hold's gain sinc(Ωh/2), −(Ωh)²/24 in amplitude (claim "
+    "held-drive-gain). In the semi-implicit Euler steps (MuJoCo's Euler, Bullet, the "
+    "textbook's) the hold and the position update with the new velocity leave no delay; "
+    "Chipmunk, which moves the body before it kicks it, delays the drive by a whole step, "
+    "+Ωh. Near resonance the lag is most sensitive to the natural frequency, and an "
+    "Euler-type step's frequency error Δω_d shifts it by about −Δω_d/β (claims "
+    "lag-frequency-shift-*): at dt = 2 ms "
+    f"{_frequency_shift_at_resonance('symplectic_euler'):+.2g} rad for Bullet and "
+    f"{_frequency_shift_at_resonance('implicit_damper_euler'):+.2g} rad for MuJoCo's Euler, "
+    f"as large as the hold's Ω_R h/2 = {RESONANCE_DRIVE * 2e-3 / 2:.2g} rad. The textbook "
+    "RK4 evaluates the drive at its stages and is fourth order (claim "
+    "rk4-stage-drive-fourth-order).",
     "The energy balance integrates the drive's power F ẋ and the damper's c ẋ² by "
     "Simpson's rule on the samples (O(dt⁴)) and compares W − D with the change of "
-    "½mẋ² + ½kx²: an engine whose own dissipation or work differs from the damper's and "
-    "the drive's (an implicit damper, a held drive, a staggered velocity) shows it here.",
+    "½mẋ² + ½kx²: the held drive's work (MuJoCo's RK4, first order in dt: claim "
+    "energy-balance-held-drive) and the Euler-type steps' staggered velocity or implicit "
+    "damper (first order: claims energy-balance-first-order-*) show here; the textbook "
+    "RK4's residual is fourth order (claim energy-balance-rk4).",
 )

@@ -462,3 +462,102 @@ BAD_INPUTS = [
 def test_bad_inputs(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+# --- one-step maps: a linear integrator's own motion, in closed form ------------------
+
+H, OM, BE, DRIVE = 2e-3, 10.0, 1.0, 9.9  # the report's oscillator (ζ = 0.1) near Ω_R
+
+
+def _iterate(step_map, samples, initial, force, drive):
+    """The recurrence s_{k+1} = M s_k + Re(g F0 e^{iΩ t_k}), stepped plainly."""
+    states, state = np.empty((samples, len(initial))), np.array(initial, dtype=float)
+    for k in range(samples):
+        states[k] = state
+        state = (
+            step_map.transition @ state + (step_map.kick * force * np.exp(1j * drive * k * H)).real
+        )
+    return states
+
+
+@pytest.mark.parametrize("method", O.STEP_METHODS)
+@pytest.mark.parametrize("force", [0.0, 10.0], ids=["free", "driven"])
+def test_discrete_motion_is_the_recurrence_stepped(method, force):
+    step_map = O.step_map(method, H, OM, BE, mass=1.0, drive_frequency=DRIVE)
+    initial = O.map_initial_state(method, 0.3, -0.7, OM, BE, mass=1.0, force_amplitude=force)
+    closed = O.discrete_motion(
+        step_map, 3000, initial, force_amplitude=force, drive_frequency=DRIVE
+    )
+    stepped = _iterate(step_map, 3000, initial, force, DRIVE)
+    # The stepped recurrence accumulates a rounding a step (3000 steps: ~1e-13 of |s|).
+    assert_allclose(closed, stepped, rtol=0, atol=1e-12 * max(1.0, np.max(np.abs(stepped))))
+
+
+@pytest.mark.parametrize("method", O.STEP_METHODS)
+def test_discrete_steady_state_is_invariant_under_the_map(method):
+    step_map = O.step_map(method, H, OM, BE, mass=1.0, drive_frequency=DRIVE)
+    steady = O.discrete_steady(step_map, force_amplitude=10.0, drive_frequency=DRIVE)
+    # Started on Re S, the recurrence stays on Re(S e^{iΩ t_k}): no transient at all.
+    stepped = _iterate(step_map, 500, steady.state.real, 10.0, DRIVE)
+    expected = (np.exp(1j * DRIVE * H * np.arange(500))[:, None] * steady.state).real
+    assert_allclose(stepped, expected, rtol=0, atol=1e-13 * np.max(np.abs(expected)))
+    assert steady.amplitude == pytest.approx(abs(steady.state[0]), rel=1e-15)
+
+
+@pytest.mark.parametrize("method", O.STEP_METHODS)
+def test_discrete_free_is_the_eigenvalue_pair_of_the_transition(method):
+    step_map = O.step_map(method, H, OM, BE, mass=1.0)
+    free = O.discrete_free(step_map)
+    (pair,) = [lam for lam in np.linalg.eigvals(step_map.transition) if lam.imag > 0]
+    assert free.frequency == pytest.approx(np.angle(pair) / H, rel=1e-13)
+    # −ln|λ| from λ itself loses ~ε/(βh) of its digits, hence the looser bound here.
+    assert free.decay_rate == pytest.approx(-np.log(abs(pair)) / H, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("method", "decay"),
+    [
+        # det M in closed form: 1 − 2βh (the damper explicit), 1/(1 + 2βh) (implicit),
+        # e^{−2βh} (the damper's exact decay): |λ|² = det M for the complex pair.
+        ("symplectic_euler", -np.log1p(-2 * BE * H) / (2 * H)),
+        ("implicit_damper_euler", np.log1p(2 * BE * H) / (2 * H)),
+        ("exact_damper_move_first", BE),
+    ],
+)
+def test_discrete_decay_rate_keeps_its_digits(method, decay):
+    free = O.discrete_free(O.step_map(method, H, OM, BE, mass=1.0))
+    assert free.decay_rate == pytest.approx(decay, rel=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("method", "order"),
+    [
+        ("explicit_euler", 1),
+        ("symplectic_euler", 1),
+        ("implicit_damper_euler", 1),
+        ("exact_damper_move_first", 1),
+        ("velocity_verlet", 2),
+        ("rk4", 4),
+        ("rk4_held_drive", 4),
+    ],
+)
+def test_each_map_converges_to_the_exact_motion_at_its_order(method, order):
+    omega_d = np.sqrt(OM**2 - BE**2)
+
+    def errors(h):
+        free = O.discrete_free(O.step_map(method, h, OM, BE, mass=1.0))
+        return abs(free.frequency / omega_d - 1), abs(free.decay_rate / BE - 1)
+
+    coarse, fine = errors(2e-3), errors(1e-3)
+    for big, small in zip(coarse, fine, strict=True):
+        if big > 1e-13:  # the exact damper's decay rate has no error to converge
+            assert np.log2(big / small) == pytest.approx(order, abs=0.2)
+
+
+def test_step_map_refuses_an_unknown_method_and_a_map_that_does_not_oscillate():
+    with pytest.raises(ValueError, match="method must be one of"):
+        O.step_map("leapfrog", H, OM, BE, mass=1.0)
+    with pytest.raises(ValueError, match="oscillating"):
+        O.discrete_free(O.step_map("symplectic_euler", H, OM, 3 * OM, mass=1.0))
+    with pytest.raises(ValueError, match="step"):
+        O.step_map("rk4", 0.0, OM, BE, mass=1.0)

@@ -1,7 +1,9 @@
 """The damped driven oscillator: observables exact on exact samples, each engine's numbers
 against the prediction of its own one-step map (a linear engine is a linear map: its
 eigenvalues give its frequency and decay, its response to the held drive its steady
-amplitude and lag), the controlled rollout bit-identical to the loop, bad params refused."""
+amplitude and lag; analytic.oscillator.step_map, checked here against each engine's update
+as written and against its runs), every band's prediction holding both ways, the
+controlled rollout bit-identical to the loop, bad params refused."""
 
 import math
 
@@ -9,19 +11,25 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from mechval.analytic import oscillator as exact
 from mechval.runner import OK, execute, make_spec
 from mechval.scenarios import SCENARIOS
 from mechval.scenarios.base import Trajectory
 from mechval.scenarios.oscillator import (
+    CLAIMS,
+    OPTION_SETS,
+    RESOLUTION,
     RESONANT,
-    STEADY_RESOLUTION,
     UNDERDAMPED,
     ExactOscillator,
+    map_errors,
+    step_method,
 )
+from mechval.verdicts import OFF, PASS, verdict
 
 OSCILLATOR = SCENARIOS["oscillator"]
 DT = OSCILLATOR.report_plan().dt  # 2 ms: the report's step
-DURATION = 12.0  # the report's runs: the transient below 1e-4 B by ~9.5 s
+DURATION = 12.0  # the report's runs
 
 
 def exact_trajectory(params, dt: float = DT, duration: float = DURATION) -> Trajectory:
@@ -35,11 +43,9 @@ def exact_trajectory(params, dt: float = DT, duration: float = DURATION) -> Traj
 def test_free_observables_of_exact_samples_are_exact(dt):
     params = OSCILLATOR.make_params(UNDERDAMPED.params)
     observables = OSCILLATOR.compare(params, exact_trajectory(params, dt))
-    # Hermite crossings: O(dt⁴) per crossing, 2e-13 relative at 2 ms; parabolic extrema:
-    # 2e-9 at 2 ms, 2.5e-8 at 4 ms (their vertices' O(dt³) error, the same at every
-    # extremum in shape but not in sample phase).
-    assert observables["frequency"].rel_error < 1e-10
-    assert observables["decay_rate"].rel_error < 5e-8
+    # The whole-run fit of e^(−βt)(a cos ω_d t + b sin ω_d t): exact for these samples.
+    assert observables["frequency"].rel_error < RESOLUTION["frequency"]
+    assert observables["decay_rate"].rel_error < RESOLUTION["decay_rate"]
     for name in ("amplitude", "phase_lag", "energy_balance"):
         assert observables[name].measured is None and "no drive" in observables[name].note
 
@@ -52,21 +58,23 @@ def test_steady_observables_of_exact_samples_are_exact_without_a_transient():
         {**RESONANT.params, "x0": float(start.x_particular), "v0": float(start.v_particular)}
     )
     observables = OSCILLATOR.compare(params, exact_trajectory(params))
-    assert observables["amplitude"].rel_error < 1e-13
-    assert observables["phase_lag"].abs_error < 1e-13
+    assert observables["amplitude"].rel_error < RESOLUTION["amplitude"]
+    assert observables["phase_lag"].abs_error < RESOLUTION["lag"]
     # Simpson's rule on 12 s at 2 ms: O(dt⁴) of works of ~300 J.
     assert observables["energy_balance"].measured < 1e-9
     for name in ("frequency", "decay_rate"):
         assert "driven" in observables[name].note
 
 
-def test_steady_fit_from_rest_is_within_its_stated_resolution():
+@pytest.mark.parametrize("duration", [DURATION, 1.0], ids=["12s", "1s"])
+def test_steady_fit_from_rest_is_within_its_stated_resolution(duration):
+    # The transient (as large as B at first) is fitted with the steady sinusoid: no window,
+    # so even a run of 1 s, the transient still e^(−1) of itself, gives B and δ exactly.
     params = OSCILLATOR.make_params(RESONANT.params)
-    observables = OSCILLATOR.compare(params, exact_trajectory(params))
-    # The window starts where the exact transient is below 1e-4 B: the fit is that good.
-    assert observables["amplitude"].rel_error < STEADY_RESOLUTION
-    assert observables["phase_lag"].abs_error < STEADY_RESOLUTION
-    assert "upper bound" in observables["amplitude"].note
+    observables = OSCILLATOR.compare(params, exact_trajectory(params, duration=duration))
+    assert observables["amplitude"].rel_error < RESOLUTION["amplitude"]
+    assert observables["phase_lag"].abs_error < RESOLUTION["lag"]
+    assert "residual" in observables["amplitude"].note
 
 
 @pytest.mark.parametrize(("damping", "why"), [(20.0, "critically damped"), (50.0, "overdamped")])
@@ -80,9 +88,10 @@ def test_free_observables_say_why_outside_the_underdamped_regime(damping, why):
 # --- each engine is a linear map: its numbers are that map's --------------------------
 
 
-def _map(engine: str, h: float, omega: float, beta: float, mass: float):
+def _documented_map(engine: str, h: float, omega: float, beta: float, mass: float):
     """One step (x, v) → T (x, v) + g F of each engine's integrator with the drive F held
-    over the step, as written out from its documented update."""
+    over the step, written out here from its documented update (independently of
+    analytic.oscillator.step_map, which must agree)."""
     # Semi-implicit Euler, the damper explicit; the textbook's one step evaluates the drive
     # at t_k, held as the engines hold it.
     if engine in ("bullet", "textbook"):
@@ -114,15 +123,32 @@ ENGINES = [
     ("pymunk", {}),
     ("textbook", {}),
 ]
-"""The default profiles and MuJoCo's RK4, named as _map knows them."""
+"""The default profiles and MuJoCo's RK4, named as _documented_map knows them."""
 
 
-def _run(engine: str, options, case):
+def _method(engine: str, options) -> str:
+    name = engine.split()[0]
+    return step_method(name, make_spec("oscillator", name, dt=DT, options=options).options)
+
+
+@pytest.mark.parametrize(("engine", "options"), ENGINES, ids=[e for e, _ in ENGINES])
+def test_step_map_is_each_engines_documented_update(engine, options):
+    params = OSCILLATOR.make_params(RESONANT.params)
+    transition, kick = _documented_map(engine, DT, params.omega, params.beta, params.mass)
+    one_step = exact.step_map(
+        _method(engine, options), DT, params.omega, params.beta, mass=params.mass
+    )
+    np.testing.assert_allclose(one_step.transition, transition, rtol=1e-14, atol=1e-17)
+    np.testing.assert_allclose(one_step.kick.real, kick, rtol=1e-14, atol=1e-20)
+    assert not np.any(one_step.kick.imag)  # a held drive: the kick's phase is t_k's
+
+
+def _run(engine: str, options, case, dt: float = DT, duration: float = DURATION):
     spec = make_spec(
         "oscillator",
         engine.split()[0],
-        dt=DT,
-        duration=DURATION,
+        dt=dt,
+        duration=duration,
         params=case.params,
         options=options,
     )
@@ -134,57 +160,95 @@ def _run(engine: str, options, case):
 @pytest.mark.parametrize(("engine", "options"), ENGINES, ids=[e for e, _ in ENGINES])
 def test_free_frequency_and_decay_are_those_of_the_engine_map(engine, options):
     params = OSCILLATOR.make_params(UNDERDAMPED.params)
-    transition, _ = _map(engine, DT, params.omega, params.beta, params.mass)
-    eigenvalue = np.linalg.eigvals(transition)[0]
-    predicted_frequency = abs(np.angle(eigenvalue)) / DT
-    predicted_decay = -math.log(abs(eigenvalue)) / DT
+    one_step = exact.step_map(
+        _method(engine, options), DT, params.omega, params.beta, mass=params.mass
+    )
+    truth = exact.discrete_free(one_step)
     observables = _run(engine, options, UNDERDAMPED)
-    # The map's own numbers to 2e-7 relative: left is the crossing and extremum extraction
-    # on samples of a discrete motion (its velocity staggered by up to half a step).
-    assert observables["frequency"].measured == pytest.approx(predicted_frequency, rel=2e-7)
-    assert observables["decay_rate"].measured == pytest.approx(predicted_decay, rel=2e-7)
-    if engine in ("bullet", "textbook", "mujoco"):
-        # First order: the effective β is β(1 ± βh), 2e-3 off, and reported as such.
-        assert observables["decay_rate"].rel_error == pytest.approx(2e-3, rel=0.01)
-        # The frequency's signed error is the map's: +1.009e-3 (Bullet, textbook), −0.971e-3
-        # (MuJoCo), to 1% of itself (the error, not the frequency).
-        frequency = observables["frequency"]
-        signed = (frequency.measured - frequency.reference) / frequency.reference
-        expected = {"bullet": 1.009e-3, "textbook": 1.009e-3, "mujoco": -0.971e-3}[engine]
-        assert signed == pytest.approx(expected, rel=0.01)
-        assert signed == pytest.approx(
-            (predicted_frequency - frequency.reference) / frequency.reference, rel=0.01
-        )
+    # The engine's run is its map's motion (to its rounding), and the fit recovers that
+    # map's frequency and decay rate to its resolution.
+    assert observables["frequency"].measured == pytest.approx(
+        truth.frequency, rel=RESOLUTION["frequency"]
+    )
+    assert observables["decay_rate"].measured == pytest.approx(
+        truth.decay_rate, rel=RESOLUTION["decay_rate"]
+    )
+    signed = observables["decay_rate"].measured / params.beta - 1
+    beta_h = params.beta * DT
+    # Bands B103-B106's old reasons said ω h/2 and "pymunk implicit": the decay error is
+    # +βh (the damper explicit), −βh (implicit), 0 (pymunk's exact e^{−2βh}), fourth order.
+    expected = {"bullet": beta_h, "textbook": beta_h, "mujoco": -beta_h, "pymunk": 0.0}
+    if engine in expected:
+        assert signed == pytest.approx(expected[engine], rel=0.01, abs=1e-13)
 
 
 @pytest.mark.parametrize(("engine", "options"), ENGINES, ids=[e for e, _ in ENGINES])
 def test_steady_amplitude_and_lag_are_those_of_the_engine_map(engine, options):
     params = OSCILLATOR.make_params(RESONANT.params)
-    transition, kick = _map(engine, DT, params.omega, params.beta, params.mass)
-    # Steady response of s_{k+1} = T s_k + g F0 cos(Ω t_k): s_k = Re(S e^{iΩ t_k}).
-    rotation = np.exp(1j * params.drive * DT)
-    response = np.linalg.solve(rotation * np.eye(2) - transition, kick * params.force)[0]
+    one_step = exact.step_map(
+        _method(engine, options),
+        DT,
+        params.omega,
+        params.beta,
+        mass=params.mass,
+        drive_frequency=params.drive,
+    )
+    truth = exact.discrete_steady(
+        one_step, force_amplitude=params.force, drive_frequency=params.drive
+    )
     observables = _run(engine, options, RESONANT)
-    # To the fit's resolution: the transient left in the window is below 1e-4 B.
-    assert observables["amplitude"].measured == pytest.approx(
-        abs(response), rel=2 * STEADY_RESOLUTION
+    # pymunk's DampedSpring of rest length 0 has no direction while the body sits on its
+    # anchor: started there, its first two steps get neither spring nor damper, a transient
+    # of ~2e-7 m off its map's that the fit does not model (residual ~2e-9): 1e-9 for it.
+    amplitude, lag = (
+        (1e-9, 1e-9) if engine == "pymunk" else (RESOLUTION["amplitude"], 10 * RESOLUTION["lag"])
     )
-    assert observables["phase_lag"].measured == pytest.approx(
-        -np.angle(response), abs=2 * STEADY_RESOLUTION
+    # The textbook's lag: its time coordinate t += h carries ~3e-13 s of rounding at 12 s.
+    assert observables["amplitude"].measured == pytest.approx(truth.amplitude, rel=amplitude)
+    assert observables["phase_lag"].measured == pytest.approx(truth.phase_lag, abs=lag)
+
+
+def test_steady_fit_recovers_rk4s_fourth_order_error_which_the_old_window_hid():
+    # Version 1 fitted the sinusoid after the exact transient fell below 1e-4 B: its floor
+    # read textbook RK4's amplitude error as ~2e-5. The whole-run fit reads RK4's own, the
+    # map's 4e-9 at Ω_R and 2 ms, to the fit's resolution.
+    observables = _run("textbook", {"method": "rk4"}, RESONANT)
+    params = OSCILLATOR.make_params(RESONANT.params)
+    own = map_errors("rk4", params, DT, DURATION)["amplitude"]
+    assert own < 1e-8
+    assert observables["amplitude"].rel_error == pytest.approx(own, rel=1e-3)
+
+
+# --- bands: each a prediction that holds both ways -------------------------------------
+
+
+def test_every_band_cites_a_declared_claim_or_none():
+    names = {claim.name for claim in OSCILLATOR.all_claims()}
+    assert {band.claim for band in OSCILLATOR.bands} - {""} <= names
+    assert len(CLAIMS) >= 2
+
+
+@pytest.mark.parametrize(
+    ("engine", "options"), OPTION_SETS, ids=[f"{e}{o}" for e, o in OPTION_SETS]
+)
+@pytest.mark.parametrize("case", [UNDERDAMPED, RESONANT], ids=["free", "driven"])
+def test_every_band_passes_and_its_prediction_is_not_off(engine, options, case):
+    # Short runs at a dt the report does not use: the predictions are the maps', at any
+    # duration and dt, so every observable with a band passes (not fail, not "prediction off").
+    spec = make_spec(
+        "oscillator", engine, dt=5e-3, duration=4.0, params=case.params, options=options
     )
-    # The signed lag error (measured − exact) is the map's, in multiples of Ω h: the held
-    # drive +1/2 (MuJoCo RK4 exactly; MuJoCo Euler's implicit damper moves it to 0.487);
-    # the symplectic-Euler position update after the kick −1 more (Bullet, textbook);
-    # Chipmunk's move-first step +1 more (pymunk, +3/2). Measured at 2 ms: +0.00966,
-    # +0.00991, −0.00994, +0.0297, −0.00994. The map's signed prediction to the fit's
-    # resolution; the multiple to 5% (MuJoCo Euler's 0.487 is 2.6% off 1/2).
-    lag = observables["phase_lag"]
-    predicted = -np.angle(response) - lag.reference
-    assert lag.measured - lag.reference == pytest.approx(predicted, abs=2 * STEADY_RESOLUTION)
-    multiple = {"mujoco": 0.5, "mujoco RK4": 0.5, "bullet": -0.5, "textbook": -0.5, "pymunk": 1.5}
-    assert lag.measured - lag.reference == pytest.approx(
-        multiple[engine] * params.drive * DT, rel=0.05
-    )
+    record = execute(spec)
+    assert record.status == OK, record.message
+    judged = {name: verdict(record, name) for name in record.observables}
+    with_band = {
+        name: v for name, v in judged.items() if v.band is not None and v.error is not None
+    }
+    assert with_band  # every option set has its bands
+    for name, v in with_band.items():
+        assert v.verdict == PASS, (name, v)
+        assert v.verdict != OFF
+        assert v.predicted / 100 <= v.error <= v.tolerance, (name, v.error, v.predicted)
 
 
 def test_textbook_rk4_is_fourth_order_through_the_drive():
