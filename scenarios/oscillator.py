@@ -1244,8 +1244,9 @@ class Oscillator(Scenario):
             f"{RESOLUTION['frequency']:g} relative; free underdamped motion only",
             _frequency,
             requires=("x",),
-            # The fit's resolution (tests/scenarios/test_measure_oscillator.py) times ω_d.
-            convergence_floor=10 * RESOLUTION["frequency"] * 10.0,
+            # In rad/s: ten times the fit's relative resolution at the report's ω_d ≈ 10 rad/s
+            # (an order fit must not read rounding).
+            convergence_floor=10 * RESOLUTION["frequency"] * RESONANCE_OMEGA,
             saturation=0.05,
         ),
         ObservableSpec(
@@ -1255,7 +1256,7 @@ class Oscillator(Scenario):
             f"{RESOLUTION['decay_rate']:g} relative; free underdamped motion only",
             _decay_rate,
             requires=("x",),
-            convergence_floor=10 * RESOLUTION["decay_rate"],
+            convergence_floor=10 * RESOLUTION["decay_rate"] * PHYSICS["damping"] / 2,
             saturation=0.05,
         ),
         ObservableSpec(
