@@ -188,8 +188,16 @@ class MujocoSimulation(Simulation):
         get_state, step, sensordata = mujoco.mj_getState, mujoco.mj_step, data.sensordata
         control, first = self._spec.control, self._step_index
         niter, one_island, iterations = self._niter, self._one_island, memoryview(self._iterations)
-        # Rows by iteration (numpy makes the views in C), not by index: that saves most of
-        # what reading the iterations costs per step.
+        # Rows by iteration (numpy makes the views in C), not by index, and the common case
+        # (no control, no reset to find, one island) without its branches: together they
+        # save most of what reading the iterations costs per step.
+        if control is None and not stop_at_reset and one_island:
+            for k, state, sensor in zip(range(n), states, sensors, strict=True):
+                get_state(model, data, state, kind)
+                step(model, data)
+                sensor[...] = sensordata
+                iterations[k] = niter[0]
+            return n
         for k, state, sensor in zip(range(n), states, sensors, strict=True):
             get_state(model, data, state, kind)
             if control is not None:
