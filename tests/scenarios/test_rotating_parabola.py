@@ -1,5 +1,8 @@
-"""The bead on the rotating parabola: observables exact on exact samples, each model's
-period, stability, constraint and Jacobi drift measured with its band, bad params refused."""
+"""The bead on the rotating parabola: observables exact on exact samples; every band of the
+scenario's table passing both ways on runs it judges; the bands' models (MuJoCo's soft-
+constraint law, the methods' modified equations) checked against the engine's own
+impedance, regulariser and refsafe and against the methods' linear maps; the rotor light
+enough for the solver to converge; bad params refused."""
 
 import math
 
@@ -7,13 +10,29 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
+from scipy.linalg import expm
 
 from mechval.analytic import rotating_curve
 from mechval.engines import ENGINES
 from mechval.runner import OK, UNSUPPORTED, execute, make_spec
-from mechval.scenarios import SCENARIOS
+from mechval.scenarios import SCENARIOS, rotating_parabola
 from mechval.scenarios.base import Trajectory
-from mechval.scenarios.rotating_parabola import STIFF_EQUALITY
+from mechval.scenarios.rotating_parabola import (
+    CHECK,
+    EQUALITY_SOLIMP,
+    EQUALITY_SOLREF,
+    OPTION_SETS,
+    STIFF_EQUALITY,
+    UNSTABLE,
+    build_mujoco,
+    modified_equation,
+    mujoco_impedance,
+    soft_equality_run,
+    textbook_model_run,
+)
+from mechval.verdicts import PASS, verdict
+
+mujoco = pytest.importorskip("mujoco")
 
 BEAD = SCENARIOS["rotating_parabola"]
 DT = 1e-3  # the report's step
@@ -121,58 +140,159 @@ def _run(engine, options=None, dt=DT, **params):
     return record
 
 
-# Bands per model at the check point, dt = 1 ms (measured: see the comment of each).
-# MuJoCo default (Euler): the soft equality (solref 0.02 s, solimp 0.9 .. 0.95) applies part
-# of the constraint force, so the bead lags: period long by 4.3e-3, |z − λx²| up to 4.0e-3
-# m, Jacobi integral up 1.7e-2 m g λ A². Stiff equality: 6.4e-5, 1.8e-5 m, 1.3e-3.
-# The bands bracket each measured value within a factor 2 either way: the inaccuracy of
-# the default is asserted to be there and measured, not hidden.
-ENGINE_BANDS = [
-    pytest.param("mujoco", {}, (2e-3, 9e-3), (2e-3, 8e-3), (8e-3, 4e-2), id="mujoco-default"),
-    pytest.param(
-        "mujoco", STIFF_EQUALITY, (3e-5, 1.3e-4), (9e-6, 4e-5), (6e-4, 3e-3), id="mujoco-stiff"
-    ),
-]
+# --- bands: the scenario's own table, each a prediction that holds both ways ----------
 
 
-@pytest.mark.parametrize(("engine", "options", "period", "violation", "jacobi"), ENGINE_BANDS)
-def test_mujoco_bead_within_its_measured_band(engine, options, period, violation, jacobi):
-    observables = _run(engine, options).observables
-    assert period[0] < observables["period"].rel_error < period[1]
-    assert violation[0] < observables["constraint_violation"].measured < violation[1]
-    assert jacobi[0] < observables["jacobi_drift"].measured < jacobi[1]
-    # The rotor (1e8 m A²) holds ω to the ratio of the bead's m x² to its inertia: 1e-8.
-    assert observables["rate_variation"].measured < 3e-8
-    assert observables["stable"].abs_error == 0.0
+def test_every_band_predicts_and_cites_a_declared_claim_or_none():
+    names = {claim.name for claim in BEAD.all_claims()}
+    assert all(band.predicts for band in BEAD.bands)
+    assert {band.claim for band in BEAD.bands} - {""} <= names
+    assert len(BEAD.claims) >= 2
 
 
-def test_mujoco_implicitfast_period_error_at_its_measured_band():
-    # Default (soft) equality, implicitfast at 1 ms: period error 1.6e-5 (1.595e-5), below
-    # the stiff equality's 6.4e-5 under Euler, while the bead still leaves the curve by
-    # 3.9 mm. Band: within a factor 2 of the measured value either way, as the others, so
-    # that the integrator's share of the soft equality's error stays measured.
-    observables = _run("mujoco", {"integrator": "implicitfast"}).observables
-    assert 8e-6 < observables["period"].rel_error < 3.2e-5
-    assert 2e-3 < observables["constraint_violation"].measured < 8e-3
+JUDGED = [(e, o) for e, o in OPTION_SETS if e in ("mujoco", "textbook")]
 
 
-# Textbook at dt = 1 ms, measured period errors (and at 2 ms, for the order): symplectic
-# Euler 1.2e-3 (2.4e-3: order 1, the acceleration depends on ẋ, so the method is not
-# symplectic here); explicit Euler 4.3e-3 (8.8e-3); velocity Verlet 1.3e-7 (6.2e-7); RK4
-# 6e-13 (9e-12). Bands: within a factor 2 of the measured value, and RK4 at round-off.
-TEXTBOOK_BANDS = [
-    pytest.param("symplectic_euler", 6e-4, 2.4e-3, id="symplectic_euler"),
-    pytest.param("explicit_euler", 2e-3, 9e-3, id="explicit_euler"),
-    pytest.param("velocity_verlet", 6e-8, 3e-7, id="velocity_verlet"),
-    pytest.param("rk4", 0.0, 1e-11, id="rk4"),
-]
+@pytest.mark.parametrize(("engine", "options"), JUDGED, ids=[f"{e}{o}" for e, o in JUDGED])
+@pytest.mark.parametrize("case", [CHECK, UNSTABLE], ids=["check", "unstable"])
+def test_every_band_passes_and_its_prediction_is_not_off(engine, options, case):
+    # At dt = 2 ms, which the report's tables do not use (the stiff equality's τ is then
+    # raised to 4 ms by MuJoCo), 4.5 s: the predictions are models of the engine and of
+    # each method at any dt and duration, so every observable with a band passes: within
+    # the tolerance and not over 100 times below the prediction.
+    spec = make_spec(
+        "rotating_parabola", engine, dt=2e-3, duration=4.5, params=case.params, options=options
+    )
+    record = execute(spec)
+    assert record.status == OK, record.message
+    judged = {name: verdict(record, name) for name in record.observables}
+    with_band = {
+        name: v for name, v in judged.items() if v.band is not None and v.error is not None
+    }
+    assert "stable" in with_band  # every option set of both engines has its bands
+    for name, v in with_band.items():
+        assert v.verdict == PASS, (name, v)
+        if v.predicted:
+            assert v.predicted / 100 <= v.error <= v.tolerance, (name, v.error, v.predicted)
 
 
-@pytest.mark.parametrize(("method", "low", "high"), TEXTBOOK_BANDS)
-def test_textbook_period_within_its_order_band(method, low, high):
-    observables = _run("textbook", {"method": method}).observables
-    assert low <= observables["period"].rel_error < high
-    assert observables["constraint_violation"].measured is None  # on the curve by construction
+# --- the bands' models against the engine and the methods -------------------------------
+
+
+@pytest.mark.parametrize("violation", [0.0, 2e-4, 5e-4, 8e-4, 3e-3], ids=str)
+def test_mujoco_impedance_and_regulariser_are_the_engines(violation):
+    # Put the bead off the curve by r at x = 0.3 and read MuJoCo's own impedance and
+    # regulariser of the equality row: the soft law's model must use the same (the
+    # impedance's two power-law pieces meet at r = 0.5 mm; it saturates at 1 mm).
+    params = BEAD.make_params()
+    model = mujoco.MjModel.from_xml_string(build_mujoco(params, {}).xml)
+    data = mujoco.MjData(model)
+    data.qpos[:] = (0.0, 0.3, params.lam * 0.09 - violation)
+    mujoco.mj_forward(model, data)
+    impedance = mujoco_impedance(-violation, EQUALITY_SOLIMP)
+    assert data.efc_KBIP[0, 2] == pytest.approx(impedance, rel=1e-12)
+    # R = (1 − d)/d · Â, Â = 2/m: the two slides' inverse weights at qpos0.
+    assert data.efc_R[0] == pytest.approx((1 - impedance) / impedance * 2 / params.mass, rel=1e-9)
+    # k = 1/(d_width τ ζ)², b = 2/(d_width τ) with the written solref.
+    timeconst, dampratio = EQUALITY_SOLREF
+    d_width = EQUALITY_SOLIMP[1]
+    assert data.efc_KBIP[0, 0] == pytest.approx(1 / (d_width * timeconst * dampratio) ** 2)
+    assert data.efc_KBIP[0, 1] == pytest.approx(2 / (d_width * timeconst))
+
+
+@pytest.mark.parametrize(("dt", "timeconst"), [(1e-3, 0.002), (4e-3, 0.002), (4e-3, 0.02)])
+def test_mujoco_raises_a_time_constant_below_two_steps(dt, timeconst):
+    # refsafe: the equality's spring is that of max(τ, 2 dt), as mujoco_model_run assumes.
+    params = BEAD.make_params()
+    model = mujoco.MjModel.from_xml_string(build_mujoco(params, {}).xml)
+    model.opt.timestep = dt
+    model.eq_solref[0, 0] = timeconst
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    used = max(timeconst, 2 * dt)
+    assert data.efc_KBIP[0, 1] == pytest.approx(2 / (EQUALITY_SOLIMP[1] * used))
+
+
+@pytest.mark.parametrize(
+    ("method", "discrete"),
+    [
+        # One step of each method on q̈ = −Ω² q is the matrix below (velocity Verlet's
+        # cached end acceleration is exact here, a not depending on v).
+        ("symplectic_euler", lambda w, h: [[1 - (w * h) ** 2, h], [-(w**2) * h, 1]]),
+        ("explicit_euler", lambda w, h: [[1, h], [-(w**2) * h, 1]]),
+        (
+            "velocity_verlet",
+            lambda w, h: [
+                [1 - (w * h) ** 2 / 2, h],
+                [-(w**2) * h * (1 - (w * h) ** 2 / 4), 1 - (w * h) ** 2 / 2],
+            ],
+        ),
+    ],
+)
+def test_modified_equation_gives_each_methods_own_linear_map(method, discrete):
+    # On the linear oscillator the modified equation's flow over h must be the method's
+    # one-step matrix to O(h⁴) (second-order modified equations): compare the flow's
+    # eigenvalues (exp of its Jacobian's) with the method's, for two h.
+    omega = 3.0
+
+    def jet(q, v):
+        return (-(omega**2) * q, -(omega**2), 0.0, 0.0, 0.0, 0.0)
+
+    for h in (1e-2, 5e-3):
+        rhs = modified_equation(method, h, jet)
+        columns = [rhs(0.0, unit) for unit in ((1.0, 0.0), (0.0, 1.0))]
+        flow = expm(h * np.array(columns).T)
+        eigen_flow = np.sort_complex(np.linalg.eigvals(flow))
+        eigen_method = np.sort_complex(np.linalg.eigvals(np.array(discrete(omega, h))))
+        assert np.max(np.abs(eigen_flow - eigen_method)) < 2 * (omega * h) ** 4
+
+
+def test_textbook_models_give_back_each_methods_period_error():
+    # The modified equation's period error against the method's own run at the check
+    # point: the first-order methods to 1 % (their next term is O(h²)), Verlet to 30 %.
+    params = BEAD.make_params()
+    for method, within in (
+        ("symplectic_euler", 0.01),
+        ("explicit_euler", 0.01),
+        ("velocity_verlet", 0.3),
+    ):
+        run = _run("textbook", {"method": method})
+        period = run.observables["period"]
+        signed = (period.measured - period.reference) / period.reference
+        model = textbook_model_run(params, method, DT, DURATION).period_error
+        assert model == pytest.approx(signed, rel=within), method
+
+
+def test_soft_law_solved_by_lsoda_agrees_with_dop853():
+    # SOFT_LAW_RTOL's LSODA against DOP853 at rtol 1e-12 on the stiff option set, whose
+    # spring (500 rad/s) makes the law stiff: the period error to 1e-3 of itself.
+    params = BEAD.make_params()
+    args = (params, 0.002, 1.0, (0.9999, 0.9999, *EQUALITY_SOLIMP[2:]), DT, DURATION, DT)
+    lsoda = soft_equality_run(*args)
+    with pytest.MonkeyPatch.context() as patch:
+        original = rotating_parabola.solve_ivp
+
+        def dop853(*a, **k):
+            return original(*a, **{**k, "method": "DOP853", "rtol": 1e-12})
+
+        patch.setattr(rotating_parabola, "solve_ivp", dop853)
+        soft_equality_run.cache_clear()
+        reference = soft_equality_run(*args)
+    soft_equality_run.cache_clear()
+    assert lsoda.period_error == pytest.approx(reference.period_error, rel=1e-3)
+    assert lsoda.violation == pytest.approx(reference.violation, rel=1e-6)
+
+
+# --- the rotor ---------------------------------------------------------------------
+
+
+def test_default_rotor_lets_the_solver_converge():
+    # MuJoCo's Newton solver stops when its improvement over meaninertia · nv is below
+    # the tolerance: at rotor_inertia 1e6 it makes at least one iteration every step, and
+    # the rate varies by m A² / I = 1e-6 of ω ((I + m x²) Ω is conserved).
+    record = _run("mujoco")
+    assert record.diagnostics["solver_iterations_mean"] >= 1.0
+    assert record.observables["rate_variation"].measured == pytest.approx(1e-6, rel=0.01)
 
 
 @pytest.mark.parametrize("engine", ["mujoco", "textbook"])
@@ -214,7 +334,15 @@ def test_bullet_and_pymunk_say_why_they_have_no_model(engine):
 
 @pytest.mark.parametrize(
     ("name", "value"),
-    [("lam", 0.0), ("lam", -1.0), ("omega", -0.1), ("amplitude", 0.0), ("mass", 0.0), ("g", -9.81)],
+    [
+        ("lam", 0.0),
+        ("lam", -1.0),
+        ("omega", -0.1),
+        ("amplitude", 0.0),
+        ("mass", 0.0),
+        ("g", -9.81),
+        ("rotor_inertia", 0.0),
+    ],
 )
 def test_bad_params_are_refused_naming_the_field(name, value):
     with pytest.raises(ValueError, match=name):
