@@ -247,12 +247,16 @@ def test_pages_are_written_per_scenario_and_an_index(report):
     assert report["sweep"].startswith("report-quick-")
 
 
-def test_progress_reports_every_run_of_one_sweep(report, stored):
+def test_progress_reports_every_run_of_the_report_and_its_claims(report, stored):
     runs, _ = stored
+    with ResultsStore(report["db"]) as store:
+        claim_runs = store.runs(sweep=f"{report['sweep']}-claims")
     calls = report["calls"]
     planned = sum(len(suite.specs()) for suite in report["suites"].values())
-    assert len(calls) == len(runs) == planned
-    assert [done for done, _, _ in calls] == list(range(1, len(runs) + 1))
+    assert len(runs) == planned
+    assert len(calls) == len(runs) + len(claim_runs)
+    assert [done for done, _, _ in calls] == list(range(1, len(calls) + 1))
+    assert {total for _, total, _ in calls} == {len(calls)}
     assert {run.record.spec.scenario for run in runs} == set(SCENARIO_NAMES)
 
 
@@ -277,6 +281,7 @@ def test_every_section_and_every_png(report, scenario):
         "Observables per engine and option set",
         "Bands and verdicts",
         "Claims",
+        "Solver diagnostics",
         *(sweep.title for sweep in plan.sweeps),
         "Error against time step",
         "Cost against accuracy",
@@ -814,3 +819,21 @@ def test_claims_are_judged_on_their_stored_runs_and_printed_with_their_evidence(
     assert len(held) == 1  # both claims read the one run
     index = _section(_page(report, None), "Claims: is each explanation true?")
     assert "1 refuted, 1 confirmed" in index and "refuted: rk4-period-large" in index
+
+
+def test_solver_diagnostics_are_read_back_per_option_set(report, stored):
+    """MuJoCo's pendulum has no constraint rows: its Newton solver does 0 iterations a step,
+    and the table says so with the tolerance it ran at; pymunk reports its settings only."""
+    runs, _ = stored
+    section = _section(_page(report, "pendulum"), "Solver diagnostics")
+    (rows,) = _tables(section).values()
+    by_label = {row[0]: row for row in rows}
+    mujoco = by_label["mujoco Euler"]
+    stored_means = {
+        run.record.diagnostics["solver_iterations_mean"]
+        for run in runs
+        if run.record.spec.scenario == "pendulum"
+        and OptionSet.of(run.record.spec).label == "mujoco Euler"
+    }
+    assert stored_means == {0.0} and mujoco[2] == "0" and "tolerance 1e-08" in mujoco[5]
+    assert by_label["pymunk"][2] == "not reported" and "iterations 10" in by_label["pymunk"][5]

@@ -98,17 +98,7 @@ def build_report(
             sweep = sweep_name(name, datetime.now(UTC))
         started = time.perf_counter()
         specs = [s for s in all_specs(suites) if engines is None or s.engine in engines]
-        run_sweep(
-            specs,
-            store=store,
-            sweep=sweep,
-            jobs=jobs,
-            keep_trajectory=trajectory_keeper(suites),
-            progress=progress,
-            executor=executor,
-        )
-        wall_time = time.perf_counter() - started
-        # The claims' runs, in a sweep of their own: the tables and figures read the
+        # The claims' runs go in a sweep of their own: the tables and figures read the
         # report's sweep alone, the claims section judges these as the page is drawn.
         claims = plan_claims(
             (suite.scenario, claim)
@@ -116,15 +106,33 @@ def build_report(
             for claim in claims_of(suite.scenario)
             if engines is None or all(setup.engine in engines for setup in claim.setups())
         )
+        planned = len(specs) + len(claims.specs)
+
+        def counted(offset: int) -> Callable[[int, int, RunRecord], None] | None:
+            # One count over both sweeps, as the user sees one report being made.
+            if progress is None:
+                return None
+            return lambda done, _, record: progress(offset + done, planned, record)
+
+        run_sweep(
+            specs,
+            store=store,
+            sweep=sweep,
+            jobs=jobs,
+            keep_trajectory=trajectory_keeper(suites),
+            progress=counted(0),
+            executor=executor,
+        )
         run_sweep(
             list(claims.specs.values()),
             store=store,
             sweep=claims_sweep(sweep),
             jobs=jobs,
             keep_trajectory=claims.keeps,
-            progress=progress,
+            progress=counted(len(specs)),
             executor=executor,
         )
+        wall_time = time.perf_counter() - started
         stored = [run.record for run in store.runs(sweep=sweep)]
         store.add_convergence(fit_orders(stored), sweep)
         try:

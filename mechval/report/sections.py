@@ -20,6 +20,7 @@ from mechval.engines import ENGINES
 from mechval.report import figures, verdict_cells
 from mechval.report.claims_section import claims_section
 from mechval.report.data import ReportData, error_name
+from mechval.report.diagnostics_section import diagnostics_section
 from mechval.report.render import Cell, Section, Table
 from mechval.report.suite import OptionSet
 from mechval.runner import DIVERGED, OK, STATUSES, RunRecord
@@ -918,6 +919,7 @@ def build_sections(data: ReportData, companions: Companions | None = None) -> li
     sections: list[Section | None] = [header_section(data), observables_section(data)]
     sections.append(verdict_cells.bands_section(data))
     sections.append(claims_section(data))
+    sections.append(diagnostics_section(data))
     sections += [
         sweep_section(data, sweep, _unique(names[i], i, names), companions.of(sweep))
         for i, sweep in enumerate(sweeps)
