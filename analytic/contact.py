@@ -17,6 +17,13 @@ Convention for the spring-damper contact: contact lasts while the penetration x 
 ends when x returns to 0 (the convention behind e(ζ) above); the damper then pulls
 (force k x + c ẋ < 0) just before separation, which a strictly unilateral force law
 would cut short.
+
+- A unilateral (clipped) spring-damper, whose force max(0, k x + c ẋ) cannot pull, lets
+  go where k x + c ẋ falls to 0, while x > 0, moving out: at ω_d t = 2 arccos ζ, with the
+  exit speed e_c v_in, e_c = exp(−2ζ arccos ζ/√(1−ζ²)) (gravity neglected), above the
+  e(ζ) of the convention (it loses the damper's pull at the end): +1 % at e = 0.8, +10 %
+  at e = 0.5. At ζ = 1 it still rebounds, at e^{−2}; above, e_c = exp(−2ζ arccosh ζ/√(ζ²−1))
+  falls to 0 only as ζ → ∞ (:func:`clipped_restitution`).
 """
 
 from __future__ import annotations
@@ -256,6 +263,71 @@ def damping_ratio_from_restitution(restitution):
     restitution = as_in_range("restitution", restitution, 0.0, 1.0, closed="right")
     log_e = np.log(restitution)
     return scalar_or_array(-log_e / np.hypot(np.pi, log_e))
+
+
+_NEAR_CRITICAL = 1e-4
+"""|1 − ζ| below which the arc over the root in :func:`_clipped_log_restitution` is its
+series (the two branches' 0/0 at ζ = 1): the series' error, O((1 − ζ)³), is ~1e-13."""
+
+
+def _clipped_log_restitution(zeta: np.ndarray) -> np.ndarray:
+    """ln e_c = −2ζ φ(ζ), φ = arccos ζ/√(1−ζ²) (ζ < 1), arccosh ζ/√(ζ²−1) (ζ > 1), the one
+    analytic function θ/sin θ of ζ = cos θ; near ζ = 1 its series 1 + u/3 + 2u²/15, u = 1 − ζ."""
+    u = 1.0 - zeta
+    with np.errstate(divide="ignore", invalid="ignore"):
+        under = np.arccos(np.minimum(zeta, 1.0)) / np.sqrt(np.maximum(u * (1 + zeta), 0.0))
+        over = np.arccosh(np.maximum(zeta, 1.0)) / np.sqrt(np.maximum(-u * (1 + zeta), 0.0))
+    series = 1.0 + u / 3.0 + 2.0 * u * u / 15.0
+    arc = np.where(np.abs(u) < _NEAR_CRITICAL, series, np.where(zeta < 1, under, over))
+    return -2.0 * zeta * arc
+
+
+def clipped_restitution(damping_ratio):
+    """Restitution of a linear spring-damper contact whose force cannot pull (§3 above).
+
+    The force max(0, k x + c ẋ) (x the penetration, c = 2ζ√(k m)) falls to 0 while x > 0
+    and the body moves out; it then leaves at the speed it has. From x(0) = 0, ẋ(0) = v_in,
+    that is at ω_d t = 2 arccos ζ, where ẋ = −v_in e^{−ζω t}, so
+    e_c = exp(−2ζ arccos ζ/√(1−ζ²)) for ζ < 1, e^{−2} at ζ = 1 (critical damping still
+    rebounds) and exp(−2ζ arccosh ζ/√(ζ²−1)) for ζ > 1 (overdamped: it falls to 0 only as
+    ζ → ∞). Gravity neglected, as in :func:`restitution_from_damping_ratio`, which counts
+    the contact until x returns to 0 with the damper pulling at the end: e_c is above it.
+
+    Args:
+        damping_ratio: ζ >= 0, any shape.
+    """
+    zeta = as_nonnegative("damping_ratio", damping_ratio)
+    return scalar_or_array(np.exp(_clipped_log_restitution(zeta)))
+
+
+def damping_ratio_from_clipped_restitution(restitution):
+    """Damping ratio ζ whose force-clipped spring-damper rebounds at e: the inverse of
+    :func:`clipped_restitution`, by Brent's method on ln e_c(ζ) = ln e (it falls strictly
+    with ζ). e = 1 gives ζ = 0; e → 0 needs ζ → ∞ (e_c ≈ 1/(4ζ²) there), so e = 0 is
+    refused.
+
+    Args:
+        restitution: e in (0, 1], any shape.
+    """
+    restitution = as_in_range("restitution", restitution, 0.0, 1.0, closed="right")
+
+    def solve(e: float) -> float:
+        if e == 1.0:
+            return 0.0
+        target = np.log(e)
+        # ln e_c(ζ) <= −2 ln(2ζ) + 1 for ζ >= 1 and ln e_c(ζ) < −2ζ: the bracket's top is
+        # below the root's ln e_c.
+        top = max(1.0, -target, np.exp((1.0 - target) / 2.0))
+        return optimize.brentq(
+            lambda zeta: float(_clipped_log_restitution(np.asarray(zeta))) - target,
+            0.0,
+            top,
+            xtol=1e-300,
+            rtol=4 * np.finfo(float).eps,
+        )
+
+    zeta = np.vectorize(solve, otypes=[float])(restitution)
+    return scalar_or_array(zeta)
 
 
 class LinearContact(NamedTuple):

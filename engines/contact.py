@@ -13,9 +13,13 @@ Tests: ``tests/test_engine_mapping.py`` reads each value back from the built eng
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import NamedTuple
 
-from mechval.analytic.contact import damping_ratio_from_restitution
+from scipy import integrate
+
+from mechval.analytic.contact import damping_ratio_from_clipped_restitution
 
 
 def product_pair(value: float) -> tuple[float, float]:
@@ -45,70 +49,180 @@ def mujoco_restitution_solref(
 ) -> tuple[float, float]:
     """MuJoCo ``solref`` of a contact with restitution e, for both geoms of the contact.
 
-    MuJoCo has no restitution: its contact is the reference acceleration −b v − k x of a
-    unit-mass spring-damper (x the penetration), whose restitution is
-    e = exp(−ζπ/√(1−ζ²)) (PHYSICS.md §3) with ζ = −ln e/√(π² + ln² e)
-    (:func:`~mechval.analytic.contact.damping_ratio_from_restitution`); e = 0 is ζ = 1, the
-    critical damping that first stops the ball.
+    MuJoCo has no restitution: at the impedance d = d_max its contact pushes with the
+    reference acceleration b v + k x of a unit-mass spring-damper (x the penetration), and
+    its force cannot pull (the solver clips it at 0). So the ball leaves where b v + k x
+    falls to 0, before the spring is back at its length, and rebounds at the clipped
+    spring-damper's e_c(ζ) = exp(−2ζ arccos ζ/√(1−ζ²)), above §3's e(ζ) (which lets the
+    damper pull until x = 0): the damping ratio given is ζ = e_c⁻¹(e)
+    (:func:`~mechval.analytic.contact.damping_ratio_from_clipped_restitution`), so that the
+    contact, gravity neglected, rebounds at the e asked for.
 
-    - Positive form (``stiffness`` None): (timeconst, ζ). MuJoCo makes it
-      b = 2/(d_max timeconst), k = 1/(d_max² timeconst² ζ²), so at the impedance d = d_max
-      the contact's own damping ratio is ζ exactly and its natural frequency 1/(timeconst ζ):
-      the smaller ζ (the nearer e to 1), the stiffer, and the smaller the time step it needs.
-      e = 1 is ζ = 0, which this form cannot carry: a dampratio of exactly 0 is MuJoCo's
-      "mixed format", silently replaced by its default (0.02, 1) (a critically damped
-      contact: the ball stops dead) with a warning at every step. For e = 1 the mapping
-      returns the negative form (−1/timeconst², 0) instead: no damping, and the stiffness
-      that the positive form has at dampratio 1 (natural frequency 1/timeconst).
-    - Negative form (``stiffness`` k, in 1/s² per metre of penetration): (−k, −2ζ√k), the
-      damping b = 2ζ√k of the unit-mass spring-damper; MuJoCo divides k by d_max² and b by
-      d_max, so at d = d_max the contact is this k and b exactly; (−k, 0) for e = 1 is
-      valid (both parts ≤ 0) and is MuJoCo's undamped contact.
+    One stiffness for every e, so that the mapping is continuous at e = 1 (ζ → 0): k =
+    ``stiffness`` if given, else 1/timeconst², the stiffness of MuJoCo's positive form
+    (timeconst, 1) (its k = 1/(d_max² timeconst² dampratio²) acts as d_max² k: natural
+    frequency 1/(timeconst dampratio)); e sets only the damping b = 2ζ√k. The solref is the
+    negative form (−k, −b), which MuJoCo divides by d_max² and d_max, so the contact at
+    d = d_max is this k and b exactly; e = 1 is (−k, 0), MuJoCo's undamped contact. (The
+    positive form's own stiffness 1/(timeconst ζ)² grows without bound as e → 1: a contact
+    200 times stiffer at e = 0.8 than at e = 1, and one no step resolves near e = 1.)
+
+    e = 0 is not reached by a force that cannot pull (ζ → ∞); it is taken as MuJoCo's
+    critically damped default, (timeconst, 1) in the positive form or (−k, −2√k), the
+    contact of every scenario that must not bounce (it still rebounds at e^{−2} of the
+    entry speed, gravity neglected).
 
     Both geoms carry the same solref so that MuJoCo's mix of the two (weighted by solmix)
     is this one whatever their weights.
 
     Args:
         restitution: e in [0, 1].
-        timeconst: time constant of the positive form, s (> 0).
-        stiffness: k of the negative form; None for the positive form.
+        timeconst: time constant, s (> 0): the stiffness 1/timeconst² unless ``stiffness``.
+        stiffness: k, in 1/s² per metre of penetration; None: 1/timeconst².
 
     Returns:
         The two numbers of ``solref``.
     """
     if not 0 <= restitution <= 1:
         raise ValueError(f"restitution must be in [0, 1], got {restitution!r}")
-    # −ln 1 is −0.0: write ζ = 0 for e = 1 exactly, and ζ = 1 (critical) for e = 0.
-    if restitution == 1:
-        damping_ratio = 0.0
-    elif restitution == 0:
-        damping_ratio = 1.0
-    else:
-        damping_ratio = float(damping_ratio_from_restitution(restitution))
-    if stiffness is not None:
-        # 0.0 − b rather than −b: no negative zero in the XML for e = 1.
-        return (-stiffness, 0.0 - 2.0 * damping_ratio * math.sqrt(stiffness))
-    if damping_ratio == 0.0:
-        return (-1.0 / timeconst**2, 0.0)
-    return (timeconst, damping_ratio)
+    if restitution == 0:
+        if stiffness is None:
+            return (timeconst, 1.0)
+        return (-stiffness, -2.0 * math.sqrt(stiffness))
+    k = 1.0 / timeconst**2 if stiffness is None else stiffness
+    damping_ratio = float(damping_ratio_from_clipped_restitution(restitution))
+    # 0.0 − b rather than −b: no negative zero in the XML for e = 1.
+    return (-k, 0.0 - 2.0 * damping_ratio * math.sqrt(k))
 
 
-DEFAULT_IMPEDANCE = 0.95
-"""d_max of MuJoCo's default solimp (0.9, 0.95, 0.001): the impedance of a contact pressed
-past its width, which every contact here is."""
+DEFAULT_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+"""MuJoCo's default solimp (d0, d_max, width, midpoint, power): the impedance rises from
+0.9 at first touch to d_max = 0.95 over the first millimetre of penetration."""
 
 
-def mujoco_contact_frequency(
-    solref: tuple[float, float], impedance: float = DEFAULT_IMPEDANCE
-) -> float:
-    """Natural angular frequency of a MuJoCo contact with this ``solref``, rad/s: √(d k) of
-    its acceleration d(−b v − k x) at impedance d = d_max. MuJoCo builds k = 1/(d_max²
-    timeconst² ζ²) from the positive form (timeconst, ζ) and k = stiffness/d_max² from the
-    negative form (−stiffness, −damping), so d k is 1/(timeconst ζ)²/d_max or
-    stiffness/d_max (tests/test_engine_mapping.py reads k and d back from MuJoCo)."""
+def mujoco_stiffness_damping(solref: tuple[float, float]) -> tuple[float, float]:
+    """(k, b) of the contact's unit-mass spring-damper at d = d_max, 1/s² and 1/s: from the
+    positive form (timeconst, ζ) k = 1/(timeconst ζ)², b = 2/timeconst (MuJoCo's refsafe
+    floor of timeconst at 2 dt not applied: the contacts here are above it); from the
+    negative form (−k, −b) themselves (tests/test_engine_mapping.py reads them back)."""
     first, second = solref
-    nominal = 1.0 / (first * second) if first > 0 else math.sqrt(-first)
-    return nominal / math.sqrt(impedance)
+    if first > 0:
+        return 1.0 / (first * second) ** 2, 2.0 / first
+    return -first, -second
+
+
+def mujoco_contact_frequency(solref: tuple[float, float]) -> float:
+    """Natural angular frequency of a MuJoCo contact with this ``solref``, rad/s: √k of
+    :func:`mujoco_stiffness_damping`. MuJoCo builds K = k/d_max² and applies d² K, so at a
+    constant impedance d = d_max the contact's stiffness is k whatever d_max: 1/(timeconst
+    ζ) in the positive form, √stiffness in the negative one (at d < d_max, over solimp's
+    ramp, it is d/d_max times this)."""
+    return math.sqrt(mujoco_stiffness_damping(solref)[0])
+
+
+def mujoco_impedance(depth: float, solimp: tuple[float, ...] = DEFAULT_SOLIMP) -> float:
+    """MuJoCo's impedance d at a penetration ``depth`` >= 0, m: d0 + y (d_max − d0) with y
+    its polynomial sigmoid of depth/width (u^p/mid^(p−1) up to the midpoint, 1 −
+    (1−u)^p/(1−mid)^(p−1) after), d_max from the width on."""
+    d0, dmax, width, mid, power = solimp
+    u = depth / width
+    if u >= 1:
+        return dmax
+    if u <= mid:
+        y = u**power / mid ** (power - 1)
+    else:
+        y = 1 - (1 - u) ** power / (1 - mid) ** (power - 1)
+    return d0 + y * (dmax - d0)
+
+
+class MujocoContact(NamedTuple):
+    """One impact on a MuJoCo contact, in continuous time (no time step)."""
+
+    restitution: float
+    """Speed where the body crosses the surface on the way out over its entry speed."""
+    duration: float
+    """Time from entry to exit, both at zero penetration, s."""
+    peak_penetration: float
+    """Deepest penetration, m."""
+    release_depth: float
+    """Penetration where the force fell to zero and let the body go, m (0: it did not)."""
+
+
+@functools.lru_cache(maxsize=4096)
+def mujoco_contact(
+    v_in: float,
+    solref: tuple[float, float],
+    *,
+    g: float,
+    solimp: tuple[float, ...] = DEFAULT_SOLIMP,
+) -> MujocoContact:
+    """A body entering a MuJoCo contact at speed ``v_in`` under gravity ``g`` (along the
+    entry), integrated in continuous time (DOP853, rtol 1e-11).
+
+    MuJoCo's soft contact gives the constrained acceleration a₁ = (1 − d) a₀ + d a_ref
+    (MuJoCo's "Computation" chapter, soft constraints): with the unconstrained a₀ = g (into
+    the plane), a_ref = −B ẋ − K d x, K = k/d_max², B = b/d_max, the penetration obeys
+    ẍ = g − f, f = d g + (d/d_max) b ẋ + (d/d_max)² k x the contact's force per unit mass, as
+    long as f > 0; the solver clips it at 0, so the body is then free (ẍ = g) and, moving
+    out, leaves. In contact gravity acts only through its share 1 − d, and the impedance d
+    follows solimp's ramp (:func:`mujoco_impedance`). Released below the surface, the body
+    rises freely to it: the exit speed is taken there.
+
+    Args:
+        v_in: entry speed > 0, m/s.
+        solref: the contact's solref (either form).
+        g: gravity along the entry, m/s² (>= 0).
+        solimp: the contact's solimp.
+
+    Returns:
+        :class:`MujocoContact`.
+    """
+    if not v_in > 0:
+        raise ValueError(f"v_in must be > 0, got {v_in!r}")
+    k, b = mujoco_stiffness_damping(solref)
+    dmax = solimp[1]
+
+    def force(x: float, rate: float) -> float:
+        d = mujoco_impedance(max(x, 0.0), solimp)
+        share = d / dmax
+        return d * g + share * b * rate + share * share * k * x
+
+    def pushed(t, y):
+        return [y[1], g - force(y[0], y[1])]
+
+    def released(t, y):
+        return force(y[0], y[1])
+
+    def out(t, y):
+        return y[0]
+
+    def deepest(t, y):
+        return y[1]
+
+    released.terminal, released.direction = True, -1
+    out.terminal, out.direction = True, -1
+    deepest.direction = -1
+    period = 2 * math.pi / math.sqrt(k)
+    solution = integrate.solve_ivp(
+        pushed,
+        (0.0, 50 * period),
+        [0.0, v_in],
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-14 * max(v_in, 1.0) / math.sqrt(k),
+        events=[released, out, deepest],
+    )
+    peak = float(solution.y_events[2][0][0]) if solution.t_events[2].size else 0.0
+    x, rate = (float(value) for value in solution.y[:, -1])
+    end = float(solution.t[-1])
+    if solution.t_events[1].size or x <= 0:  # out at x = 0 with the force still pushing
+        return MujocoContact(-rate / v_in, end, peak, 0.0)
+    if solution.t_events[0].size == 0:  # never released, never out: it stays
+        return MujocoContact(0.0, math.inf, peak, 0.0)
+    # Released at depth x, moving out at −rate: free flight x + rate s + g s²/2 = 0.
+    exit_speed = math.sqrt(max(rate * rate - 2 * g * x, 0.0))
+    rise = x / exit_speed if g == 0 else (-rate - exit_speed) / g
+    return MujocoContact(exit_speed / v_in, end + rise, peak, x)
 
 
 def mujoco_condim(friction: float) -> int:

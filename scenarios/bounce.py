@@ -17,8 +17,9 @@ coordinates.
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -27,12 +28,19 @@ import numpy as np
 from mechval.analytic import contact as exact
 from mechval.engines.base import stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force, set_inertia
-from mechval.engines.contact import mujoco_condim, mujoco_restitution_solref, product_pair
+from mechval.engines.contact import (
+    DEFAULT_SOLIMP,
+    mujoco_condim,
+    mujoco_contact,
+    mujoco_restitution_solref,
+    mujoco_stiffness_damping,
+    product_pair,
+)
 from mechval.engines.contact import mujoco_contact_frequency as contact_frequency
 from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.scenarios import measure
-from mechval.scenarios.bands import HARD_CONTACT, Band
+from mechval.scenarios.bands import Band, BandRun
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -43,6 +51,17 @@ from mechval.scenarios.base import (
     ScenarioParams,
     Trajectory,
     param,
+)
+from mechval.scenarios.claims import (
+    Between,
+    Claim,
+    Nuisance,
+    Ratio,
+    Setup,
+    Sign,
+    Slope,
+    Unchanged,
+    Vary,
 )
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
@@ -61,6 +80,9 @@ and landing are resolved by the samples (a ≥ g (20 dt)²/8)."""
 PYMUNK_PLANE_HALF_LENGTH = 1e6
 """m: pymunk's plane is a Segment, long enough for any sideways run (its endpoints' size
 costs 1e6 ε ≈ 2e-10 m of contact-point rounding)."""
+
+EPSILON = float(np.finfo(float).eps)
+"""Double precision's relative rounding, 2.2e-16."""
 
 
 @dataclass(frozen=True)
@@ -398,7 +420,7 @@ contacts only once touching, no penetration recovery."""
 OPTION_SETS = (
     ("mujoco", {}),
     ("mujoco", {"contact_stiffness": 1e5}),
-    ("mujoco", {"contact_timeconst": 0.005}),
+    ("mujoco", {"contact_timeconst": 0.002}),
     ("bullet", {}),
     ("bullet", ELASTIC_BULLET),
     ("bullet", {**ELASTIC_BULLET, "coordinates": "maximal"}),
@@ -409,9 +431,10 @@ OPTION_SETS = (
     ("textbook", {}),
 )
 """Each engine's default profile, then its best option set, then the instructive ones:
-MuJoCo's negative solref form (k = 1e5 /s²: a contact of ~10 ms, 40 steps) and a stiffer
-positive form (timeconst 5 ms: a contact of a few steps); Bullet elastic in its multibody
-and its rigid body, and each of the three settings' share; pymunk without its slop."""
+MuJoCo at its default stiffness 1/0.02² (a contact of π/50 s = 63 ms, 250 steps), at k =
+1e5 /s² (10 ms, 40 steps) and at 1/0.002² (6.3 ms, 25 steps); Bullet elastic in its
+multibody and its rigid body, and each of the three settings' share; pymunk without its
+slop."""
 
 QUICK_OPTION_SETS = (
     ("mujoco", {}),
@@ -433,69 +456,739 @@ def _exact_height(params: BounceParams, times: np.ndarray) -> np.ndarray:
     return ExactBounce(params).height(times)
 
 
-# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+# --- the bands' error model: the run's bounces, one impact law per engine ---------------
+
+D0 = DEFAULT_SOLIMP[0]
+"""MuJoCo's impedance at first touch (solimp's d0): the share of gravity its contact takes
+at once, a jump in the force at every entry."""
+
+
+class Impact(NamedTuple):
+    """One impact of an engine's contact law, entered at speed v (the error model's step)."""
+
+    ratio: float
+    """Speed leaving the plane over speed reaching it."""
+    duration: float
+    """Time below the plane, s (a rigid engine's reversal a step late, a soft contact's)."""
+    depth: float
+    """Deepest penetration, m."""
+    bias: float
+    """A relative error of ``ratio`` of unknown sign (adds up over bounces)."""
+    spread: float
+    """RMS of the relative error of ``ratio`` that depends on where in a step the impact
+    falls (adds up in quadrature over bounces)."""
+
+
+def _mujoco_impact(params: BounceParams, dt: float, options: Mapping) -> Callable:
+    """MuJoCo's contact (engines/contact.py: the soft constraint's law, force clipped at 0,
+    gravity's share 1 − d in contact, solimp's ramp) integrated in continuous time, and what
+    the semi-implicit Euler step adds: at entry the force jumps by b v + d0 g (the damper
+    and gravity's share) and is felt from the first step inside, a random fraction of a
+    step late: RMS (b + d0 g/v) dt/√12 of the exit speed (for e = 1 also at the exit, where
+    the force falls from d0 g to 0: d0 g dt/(v√6)); and the damped spring's first-order
+    step error |ln e| ζ ω dt/(2(1 − ζ²)) (semi-implicit Euler's decay per step √(1 − 2ζωh))."""
+    solref = mujoco_restitution_solref(
+        params.restitution,
+        timeconst=options["contact_timeconst"],
+        stiffness=options["contact_stiffness"],
+    )
+    stiffness, damping = mujoco_stiffness_damping(solref)
+    omega = math.sqrt(stiffness)
+    zeta = min(damping / (2 * omega), 0.9)
+    log_e = math.log(params.restitution) if params.restitution > 0 else 0.0  # e = 0: ζ = 1
+    step_bias = abs(log_e) * zeta * omega * dt / (2 * (1 - zeta**2))
+
+    def impact(v: float) -> Impact:
+        contact = mujoco_contact(v, solref, g=params.g)
+        if damping == 0:
+            spread = D0 * params.g / v * dt / math.sqrt(6)
+        else:
+            spread = (damping + D0 * params.g / v) * dt / math.sqrt(12)
+        return Impact(
+            contact.restitution, contact.duration, contact.peak_penetration, step_bias, spread
+        )
+
+    return impact
+
+
+def _rigid_impact(params: BounceParams, dt: float, late_gravity: float) -> Callable:
+    """A rigid engine's impact: found at the first step inside the plane, a fraction φ of a
+    step after the crossing (φ = ½ on average), at depth φ v dt and speed v + φ g dt, and
+    reversed there to e times that speed (plus e g dt where the engine applies restitution to
+    the velocity after the step's gravity, ``late_gravity`` = 1: Bullet); the ball then
+    rises from that depth. Leaving the plane at √((e v_d)² − 2 g φ v dt), its ratio is
+    e (1 + (g dt/v)(late_gravity + φ (1 − 1/e²))) to first order, and it spent φ dt (1 + 1/e)
+    below the plane. The phase φ spreads the ratio by (g dt/v)|1 − 1/e²|/√12; what is left
+    at e = 1 (pymunk) is of second order, (g dt/v)²."""
+    e, g = params.restitution, params.g
+
+    def impact(v: float) -> Impact:
+        step = g * dt / v
+        if e == 0:
+            return Impact(0.0, dt / 2, v * dt / 2, 0.0, 0.0)
+        depth_term = 1 - 1 / e**2
+        return Impact(
+            e * (1 + step * (late_gravity + depth_term / 2)),
+            dt * (1 + 1 / e) / 2,
+            v * dt / 2,
+            step * step,
+            step * abs(depth_term) / math.sqrt(12),
+        )
+
+    return impact
+
+
+BULLET_ERP_GAIN = 0.05
+"""Relative restitution Bullet adds with its default contact ERP (restitution threshold
+and contact processing threshold 0): its position correction pushes the ball out of its
+one-step penetration with a velocity of its own, a few per cent of the rebound at the
+report's step. A measured property of the engine, not derived: the claim
+bullet-contact-erp-gain measures it at e = 1, 0.8 and 0.5 (its evidence gives the gains)."""
+
+
+def _bullet_erp_impact(params: BounceParams, dt: float) -> Callable:
+    """Bullet with its contact ERP: the elastic impact's excess and the ERP's push-out."""
+    elastic = _rigid_impact(params, dt, 1.0)
+
+    def impact(v: float) -> Impact:
+        rigid = elastic(v)
+        return rigid._replace(ratio=rigid.ratio * (1 + BULLET_ERP_GAIN))
+
+    return impact
+
+
+class Prediction(NamedTuple):
+    """The errors a run's observables should have: the exact bounce replayed with the
+    engine's impact law (:class:`Impact`), counted as :func:`bounces` counts them."""
+
+    restitution: float
+    """Relative error of the restitution."""
+    rebound_height: float
+    """Relative error of the last counted apex."""
+    impact_times: float
+    """Largest landing-time error of the compared landings, s."""
+    penetration: float
+    """Deepest penetration, m."""
+
+
+COUNT_MARGIN = 0.1
+"""An apex within this share of the counting floor may fall on either side of it in the
+run (the floor is 5 times the sampled depth): the landing and apex errors are predicted for
+the larger count."""
+
+
+def predict(params: BounceParams, dt: float, duration: float, impact: Callable) -> Prediction:
+    """Replay the bounce with ``impact`` at each landing (impact speeds from its ratios),
+    count the apexes above the floor :func:`bounces` uses (from the predicted depth) and
+    inside the run, and read each observable's predicted error: the mean ratio against e
+    (its bias and spread added), the last apex against e^{2n} h, the landings against the
+    exact series (plus the first landing's half step: semi-implicit Euler's free fall runs
+    dt/2 ahead of the parabola; and the flights lengthened by the ratios' errors)."""
+    g, e = params.g, params.restitution
+    v1 = math.sqrt(2 * g * params.height)
+    if v1 == 0:  # released on the plane: nothing to compare
+        return Prediction(0.0, 0.0, 0.0, 0.0)
+    exact_landings = exact.impact_times(params.height, e, 64, g=g)
+    speed, landing = v1, float(exact_landings[0])
+    impacts, apexes, landings = [], [], [landing]
+    for _ in range(len(exact_landings) - 1):
+        hit = impact(speed)
+        impacts.append(hit)
+        leaving = hit.ratio * speed
+        if leaving == 0 or landing + hit.duration + leaving / g >= duration:
+            break  # no rebound, or its apex is after the run
+        apexes.append(leaving**2 / (2 * g))
+        landing += hit.duration + 2 * leaving / g
+        landings.append(landing)
+        speed = leaving
+    depth = max(hit.depth for hit in impacts)
+    floor = max(APEX_OVER_PENETRATION * depth, g * (APEX_FLIGHT_STEPS * dt) ** 2 / 8)
+
+    def count(share: float) -> int:
+        return next((n for n, apex in enumerate(apexes) if apex < share * floor), len(apexes))
+
+    def rebound(n: int) -> float:
+        used = impacts[: max(n, 1)]
+        if e == 0:  # the reference apex is 0: the error is the apex, m
+            return apexes[n - 1] if n else 0.0
+        ratios = np.array([hit.ratio for hit in used]) / e
+        spread = math.sqrt(sum(hit.spread**2 for hit in used))
+        return abs(float(np.prod(ratios**2)) - 1) + 2 * (sum(hit.bias for hit in used) + spread)
+
+    counted, most = count(1.0), count(1.0 - COUNT_MARGIN)
+    used = impacts[: max(counted, 1)]  # none counted: the first rebound bounds e
+    ratios = np.array([hit.ratio for hit in used])
+    share = float(np.mean([hit.bias for hit in used])) + math.sqrt(
+        sum(hit.spread**2 for hit in used)
+    ) / len(used)
+    if e > 0:
+        restitution = abs(float(np.mean(ratios)) / e - 1) + share
+    else:  # the reference is 0: the error is the rebound's own ratio, absolute
+        restitution = float(np.mean(ratios)) * (1 + share)
+    compared = [t for t in landings[: most + 1] if t < duration]
+    drift, errors = 0.0, []
+    for n, t in enumerate(compared):
+        errors.append(abs(t - exact_landings[n]) + dt / 2 + drift)
+        if n < len(impacts):  # the next flight inherits this impact's error
+            hit = impacts[n]
+            drift += 2 * hit.ratio * v1 * e**n / g * (hit.bias + hit.spread)
+    return Prediction(
+        restitution,
+        max(rebound(counted), rebound(most)),
+        max(errors, default=dt / 2),
+        depth,
+    )
+
+
+@functools.lru_cache(maxsize=1024)
+def _predicted(
+    engine: str, params: BounceParams, dt: float, duration: float, options
+) -> Prediction:
+    chosen = dict(options)
+    if engine == "mujoco":
+        impact = _mujoco_impact(params, dt, chosen)
+    elif engine == "pymunk":
+        impact = _rigid_impact(params, dt, 0.0)
+    elif chosen.get("contact_erp") == 0.0:
+        impact = _rigid_impact(params, dt, 1.0)
+    else:
+        impact = _bullet_erp_impact(params, dt)
+    return predict(params, dt, duration, impact)
+
+
+def prediction(engine: str, run: BandRun) -> Prediction:
+    """The :class:`Prediction` of a band's run (cached: a report judges many records)."""
+    options = tuple(sorted((k, v) for k, v in run.options.items()))
+    return _predicted(engine, run.p, run.dt, run.duration, options)
+
+
+def _predicts(engine: str, observable: str) -> Callable[[BandRun], float]:
+    return lambda run: getattr(prediction(engine, run), observable)
+
+
+# --- bands: predictions, each with its model ----------------------------------------------
+
+BULLET_ELASTIC = ELASTIC_BULLET
+BULLET_ERP = {
+    "restitution_threshold": 0.0,
+    "contact_processing_threshold": 0.0,
+    "contact_erp": None,
+}
+BULLET_SPECULATIVE = {"contact_processing_threshold": None, "contact_erp": None}
+
+BULLET_SPECULATIVE_DT = 2.5e-4
+"""s: the largest step at which pybullet's default contact processing threshold is seen to
+take the bounce (the claims bullet-defaults-*): at 1 ms the first bounce comes back."""
+
+PYMUNK_MEASURED_DT = 5e-4
+"""s: the largest step of the claim pymunk-elastic-second-order. At larger steps pymunk's
+default profile returns e = 1 to ~1e-10, far below the (g dt/v)² it leaves at these."""
+
+MUJOCO_MODEL = (
+    "the bounce replayed with MuJoCo's contact law (engines/contact.py mujoco_contact: "
+    "force clipped at 0, gravity's share 1 − d in contact, solimp's ramp), ζ from the "
+    "clipped law; plus the step's (b + d0 g/v) dt/√12 per bounce"
+)
+RIGID_MODEL = (
+    "the bounce replayed with e (1 + (g dt/v)(a + (1 − 1/e²)/2)) per impact (a = 1 Bullet, "
+    "0 pymunk), spread (g dt/v) abs(1 − 1/e²)/√12, (g dt/v)² left at e = 1"
+)
 
 BANDS = (
     Band(
         "bounce",
         "restitution",
         "mujoco",
-        2e-2,
-        "MuJoCo has no restitution coefficient: mechval maps e to the contact's damping "
-        "ratio (PHYSICS.md §3), exact for a linear spring-damper; the impedance's "
-        "nonlinearity (solimp) and the contact sampled every step make it approximate, "
-        "a careful user expects e within 2 %",
+        reason="MuJoCo's soft contact, with ζ from the clipped spring-damper (its force cannot "
+        "pull), rebounds at e but for gravity, whose share 1 − d acts during the contact and "
+        "whose share d delays the release: the softer the contact, the lower e comes out "
+        "(the step adds the force's jump at entry, b v + d0 g, felt a random fraction of a "
+        "step late)",
+        predicted=_predicts("mujoco", "restitution"),
+        model=MUJOCO_MODEL,
+        known_limit="a soft contact under gravity: e below the asked one by gravity's share",
+        claim="mujoco-gravity-share",
+    ),
+    Band(
+        "bounce",
+        "restitution",
+        "bullet",
+        reason="restitution at every speed (threshold 0), contacts only once touching "
+        "(processing threshold 0), no position correction (contact ERP 0): Bullet finds "
+        "the contact a step late and sets the rebound to e times the velocity after the "
+        "step's gravity, e g dt/v too fast, first order in dt",
+        options=BULLET_ELASTIC,
+        predicted=_predicts("bullet", "restitution"),
+        model=RIGID_MODEL + ", a = 1",
+        claim="bullet-elastic-first-order",
+    ),
+    Band(
+        "bounce",
+        "restitution",
+        "bullet",
+        reason="restitution at every speed and contacts only once touching, but Bullet's own "
+        "contact ERP: its position correction pushes the ball out of its penetration, every "
+        "bounce gains a few per cent",
+        options=BULLET_ERP,
+        predicted=lambda run: prediction("bullet", run).restitution,
+        model=f"the elastic model times 1 + {BULLET_ERP_GAIN:g} (the measured ERP gain)",
+        known_limit="Bullet's default contact ERP adds energy at each bounce",
+        claim="bullet-contact-erp-gain",
+    ),
+    Band(
+        "bounce",
+        "restitution",
+        "bullet",
+        reason="Bullet's default contact processing threshold makes a contact before the "
+        "ball touches and stops it there: no rebound at any restitution threshold, the "
+        "restitution lost",
+        options=BULLET_SPECULATIVE,
+        dt_max=BULLET_SPECULATIVE_DT,
+        predicted=lambda run: 1.0,
+        model="1: the bounce lost (the ball rests on its speculative contact)",
+        known_limit="pybullet's default contact processing threshold takes the bounce",
+        claim="bullet-processing-threshold-takes-the-bounce",
+    ),
+    Band(
+        "bounce",
+        "restitution",
+        "pymunk",
+        reason="Chipmunk finds the contact a step late, the ball a fraction of a step of "
+        "travel into the plane, and reverses it there at e times its speed: the ball rises "
+        "from below the plane, e below the asked one by (g dt/2v)(1/e² − 1); nothing of it "
+        "at e = 1 but a second-order rest (up to dt = 5e-4 s: at larger steps its default "
+        "profile keeps e = 1 far closer, a case the model does not cover); the collision "
+        "slop does not change it",
+        dt_max=PYMUNK_MEASURED_DT,
+        predicted=_predicts("pymunk", "restitution"),
+        model=RIGID_MODEL + ", a = 0",
+        claim="pymunk-rises-from-below",
     ),
     *(
         Band(
             "bounce",
-            "restitution",
+            "rebound_height",
             engine,
-            1e-3,
-            f"{engine} applies e as a velocity-level impulse at the impact: exact but for "
-            f"{what}, of order 1e-3 of the impact speed",
+            reason="the last counted apex carries every counted bounce's restitution error "
+            "twice (a height goes as the square of the speed): the restitution band's "
+            "causes, compounded",
+            options=options,
+            dt_max=PYMUNK_MEASURED_DT if engine == "pymunk" else math.inf,
+            predicted=_predicts(engine, "rebound_height"),
+            model="(Π r_i/e)² − 1 of the replayed bounce's ratios r_i, with twice their bias "
+            "and spread",
+            known_limit=limit,
+            claim=claim,
         )
-        for engine, what in (
-            ("pymunk", "the collision slop and the impact's place inside a step"),
+        for engine, options, limit, claim in (
+            (
+                "mujoco",
+                {},
+                "a soft contact under gravity: e below the asked one by gravity's share",
+                "mujoco-gravity-share",
+            ),
+            ("bullet", BULLET_ELASTIC, "", "bullet-elastic-first-order"),
             (
                 "bullet",
-                "its restitution threshold (0.2 m/s by default, below which it does not "
-                "bounce at all) and the velocity its position correction (ERP) adds",
+                BULLET_ERP,
+                "Bullet's default contact ERP adds energy at each bounce",
+                "bullet-contact-erp-gain",
             ),
+            ("pymunk", {}, "", "pymunk-rises-from-below"),
         )
+    ),
+    Band(
+        "bounce",
+        "impact_times",
+        "mujoco",
+        reason="MuJoCo's soft contact holds the ball for its contact time, of its spring's "
+        "half period π/√k (the release before the spring's length, the ramp and gravity "
+        "change it a little), which every later landing inherits; the first landing is "
+        "half a step early",
+        predicted=_predicts("mujoco", "impact_times"),
+        model="the landings of the replayed bounce (MuJoCo's contact times) against the exact "
+        "series, plus dt/2",
+        known_limit="a soft contact's contact time",
+        claim="mujoco-contact-time",
     ),
     *(
         Band(
             "bounce",
             "impact_times",
             engine,
-            5e-3,
-            f"{engine}'s hard contact finds each impact within a step (0.25 ms) and its "
-            "restitution error shifts later impacts: a few ms over the run's bounces",
+            reason=f"{engine} reverses the ball a step late, below the plane, and every later "
+            "landing inherits that delay and its restitution error's change of the flights; "
+            "the first landing is half a step early",
+            options=options,
+            predicted=_predicts(engine, "impact_times"),
+            model="the landings of the replayed bounce (φ dt (1 + 1/e) below the plane per "
+            "impact) against the exact series, plus dt/2",
+            claim=f"first-landing-half-step-{engine}",
         )
-        for engine in HARD_CONTACT
+        for engine, options in (("bullet", BULLET_ELASTIC), ("bullet", BULLET_ERP), ("pymunk", {}))
     ),
     Band(
         "bounce",
         "impact_times",
-        "mujoco",
-        0.2,
-        "MuJoCo's soft contact lasts half a period of its spring, about π x 0.02 s = 0.06 s "
-        "per bounce, where the rigid reference's impact is instantaneous: three bounces in "
-        "the elastic case, 0.2 s",
+        "bullet",
+        reason="the ball never leaves its speculative contact: one landing, half a step early",
+        options=BULLET_SPECULATIVE,
+        dt_max=BULLET_SPECULATIVE_DT,
+        predicted=lambda run: run.dt / 2,
+        model="dt/2 (semi-implicit Euler's free fall)",
+        claim="first-landing-half-step-bullet",
     ),
-)
-
-BANDS += tuple(
+    Band(
+        "bounce",
+        "penetration",
+        "mujoco",
+        reason="MuJoCo's contact is a spring: the ball sinks by its dynamic compression, "
+        "≈ v/√k at impact speed v (undamped, about its small static compression (1 − d) g/k), "
+        "less with the damper: 8.9 cm at MuJoCo's default stiffness 1/0.02² and e = 1",
+        predicted=_predicts("mujoco", "penetration"),
+        model="the deepest penetration of MuJoCo's contact law at the first impact",
+        known_limit="a soft contact's compression",
+        claim="mujoco-penetration-compression",
+    ),
+    *(
+        Band(
+            "bounce",
+            "penetration",
+            engine,
+            reason=f"{engine} finds the contact at the first step inside the plane: the ball "
+            "is up to one step of travel, v dt, into it",
+            options=options,
+            predicted=_predicts(engine, "penetration"),
+            model="v dt/2 at the first impact's speed v",
+            claim=f"rigid-penetration-one-step-{engine}",
+        )
+        for engine, options in (("bullet", BULLET_ELASTIC), ("pymunk", {}))
+    ),
     Band(
         "bounce",
         "tangential_speed",
-        engine,
-        1e-6,
-        "the plane is frictionless: every contact impulse is along the vertical normal, so "
-        "the horizontal speed keeps vx0 up to rounding and the normal's own rounding",
+        "pymunk",
+        reason="pymunk's plane is a Segment 2e6 m long: its closest point to the ball is "
+        "rounded by about 1e6 ε, which tilts the contact normal by 1e6 ε/r and gives each "
+        "impulse (1 + e) v a horizontal share",
+        predicted=lambda run: (
+            (1 + run.p.restitution)
+            * math.sqrt(2 * run.p.g * run.p.height)
+            * PYMUNK_PLANE_HALF_LENGTH
+            * EPSILON
+            / run.p.radius
+        ),
+        model="(1 + e) v 1e6 ε/r at the first impact's speed v",
+        claim="pymunk-tangential-rounding",
+    ),
+)
+
+
+# --- claims: every cause and scaling the page states, with the runs that check it -------
+
+FAST = {"stepping": "rollout"}
+"""MuJoCo's C rollout, bit-identical to the step loop (tests/scenarios/test_bounce.py): the
+fine-step claims' runs in a fraction of the time."""
+
+
+def _params_of(record) -> BounceParams:
+    """The validated params of a claim's record."""
+    return BounceParams.from_mapping(dict(record.spec.params))
+
+
+def _first_release(records) -> tuple[bool, str]:
+    """The contact force is never negative, and it falls to 0 while the ball is still below
+    the plane, at the depth the clipped law gives (mujoco_contact's release_depth)."""
+    (record,) = records
+    trajectory = record.trajectory
+    force, height = trajectory["normal_force"], trajectory["height"]
+    inside = np.flatnonzero(height < 0)
+    contact = inside[: int(np.argmax(np.diff(inside) > 1)) or len(inside)]  # first contact
+    deepest = contact[int(np.argmin(height[contact]))]
+    # The touch sensor reads the state at the start of a step: the force of row k acts
+    # from row k; the first row after the deepest whose force is 0 is the release.
+    after = np.arange(deepest, contact[-1] + 1)
+    released = after[force[after] <= 0]
+    params = _params_of(record)
+    solref = (record.model_info["solref_0"], record.model_info["solref_1"])
+    model = mujoco_contact(math.sqrt(2 * params.g * params.height), solref, g=params.g)
+    if not released.size:
+        return False, "the force never fell to 0 while the ball was below the plane"
+    depth = -float(height[released[0]])
+    holds = float(np.min(force)) >= 0 and depth > 0 and abs(depth / model.release_depth - 1) < 0.2
+    return holds, (
+        f"smallest force {float(np.min(force)):.3g} N; released at depth {depth:.4g} m below "
+        f"the plane (the clipped law: {model.release_depth:.4g} m), {len(after) - 1} steps "
+        "after the deepest point"
     )
-    for engine in ("mujoco", *HARD_CONTACT)
+
+
+def _matches_the_model(records) -> tuple[bool, str]:
+    """The first bounce's restitution against the model's (mujoco_contact: clipped, with
+    gravity's share and solimp's ramp), and against §3's unclipped law."""
+    (record,) = records
+    params = _params_of(record)
+    solref = (record.model_info["solref_0"], record.model_info["solref_1"])
+    model = mujoco_contact(math.sqrt(2 * params.g * params.height), solref, g=params.g)
+    measured = record.observables["restitution"].measured
+    unclipped = float(
+        exact.restitution_from_damping_ratio(
+            mujoco_stiffness_damping(solref)[1] / (2 * math.sqrt(-solref[0]))
+        )
+    )
+    off = abs(measured / model.restitution - 1)
+    return off < 2e-3, (
+        f"measured {measured:.6g}, the clipped model {model.restitution:.6g} (off by "
+        f"{off:.2g}); the unclipped law of the same ζ gives {unclipped:.4g}, asked "
+        f"{params.restitution:g}"
+    )
+
+
+def _within_step_bound(records) -> tuple[bool, str]:
+    """Each run's restitution error at most d0 g dt/v (the entry's force jump, a whole step
+    late at worst)."""
+    shares = []
+    for record in records:
+        params = _params_of(record)
+        bound = D0 * params.g * record.spec.dt / math.sqrt(2 * params.g * params.height)
+        shares.append(record.observables["restitution"].rel_error / bound)
+    listed = ", ".join(f"{share:.2g}" for share in shares)
+    return max(shares) <= 1, f"error / (d0 g dt/v) = {listed} at dt = " + ", ".join(
+        f"{record.spec.dt:g}" for record in records
+    )
+
+
+def _erp_gain(records) -> tuple[bool, str]:
+    """The signed relative restitution error of every run in [0.02, 0.1]."""
+    gains = [
+        r.observables["restitution"].measured / r.spec.params["restitution"] - 1 for r in records
+    ]
+    listed = ", ".join(f"{gain:+.3g}" for gain in gains)
+    return all(0.02 <= gain <= 0.1 for gain in gains), f"relative gains {listed}"
+
+
+def _half_step(records) -> tuple[bool, str]:
+    """The first landing's error over dt in [0.45, 0.55] at every dt."""
+    shares = [r.observables["impact_times"].measured / r.spec.dt for r in records]
+    listed = ", ".join(f"{share:.4g}" for share in shares)
+    return all(0.45 <= share <= 0.55 for share in shares), f"error / dt = {listed}"
+
+
+def _one_step_deep(records) -> tuple[bool, str]:
+    """The deepest penetration over v dt in (0, 1] at every dt (v the impact speed)."""
+    shares = []
+    for record in records:
+        params = _params_of(record)
+        travel = math.sqrt(2 * params.g * params.height) * record.spec.dt
+        shares.append(record.observables["penetration"].measured / travel)
+    listed = ", ".join(f"{share:.3g}" for share in shares)
+    return all(0 < share <= 1 for share in shares), f"penetration / (v dt) = {listed}"
+
+
+ONE_LANDING = 0.5
+"""s: a run that ends after the first landing (at 0.4515 s) and before any rebound's apex."""
+
+FIRST_CONTACT = 0.6
+"""s: a run that ends after the first contact, before the second landing."""
+
+CLAIMS = (
+    Claim(
+        "mujoco-contact-cannot-pull",
+        "MuJoCo's contact force cannot pull: the ball leaves when the spring-damper force "
+        "reaches zero, below the plane, before the spring returns to its length",
+        Setup(
+            "mujoco",
+            2.5e-4,
+            FIRST_CONTACT,
+            {"restitution": 0.5},
+            {"contact_stiffness": 1e5},
+        ),
+        judge=_first_release,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "mujoco-clipped-model",
+        "MuJoCo's contact is the clipped spring-damper with gravity's share 1 − d in "
+        "contact (engines/contact.py mujoco_contact): at a fine step its restitution is "
+        "the model's",
+        Setup(
+            "mujoco",
+            1e-5,
+            0.9,
+            {"restitution": 0.5},
+            {"contact_stiffness": 1e5, **FAST},
+        ),
+        judge=_matches_the_model,
+    ),
+    Claim(
+        "mujoco-gravity-share",
+        "with ζ from the clipped law, what is left of MuJoCo's restitution error is "
+        "gravity's during the contact: it falls as 1/√k with the contact's stiffness",
+        Setup("mujoco", 2.5e-5, 1.0, {"restitution": 0.8}, FAST),
+        Vary("option:contact_stiffness", (2500.0, 1e4, 4e4)),
+        "restitution",
+        Slope(-0.5, 0.2),
+    ),
+    Claim(
+        "mujoco-continuous-at-e1",
+        "MuJoCo's e → solref mapping is continuous at e = 1: e = 0.999 and e = 1 give the "
+        "same contact",
+        Setup("mujoco", 2.5e-4, FIRST_CONTACT, {"restitution": 1.0}),
+        Vary("param:restitution", (1.0, 0.999)),
+        "penetration",
+        Unchanged(0.01),
+        quantity="measured",
+    ),
+    Claim(
+        "mujoco-penetration-compression",
+        "MuJoCo's penetration is its spring's compression, ≈ v/√k: it falls as 1/√k",
+        Setup("mujoco", 2.5e-4, FIRST_CONTACT, {"restitution": 1.0}),
+        Vary("option:contact_stiffness", (2500.0, 1e4, 1e5)),
+        "penetration",
+        Slope(-0.5, 0.1),
+        quantity="measured",
+    ),
+    Claim(
+        "mujoco-contact-time",
+        "MuJoCo's soft contact holds the ball for its spring's half period π/√k, which the "
+        "next landing inherits: the landing error falls as 1/√k",
+        Setup("mujoco", 2.5e-4, 1.5, {"restitution": 1.0}),
+        Vary("option:contact_stiffness", (2500.0, 1e4, 1e5)),
+        "impact_times",
+        Slope(-0.5, 0.1),
+    ),
+    Claim(
+        "mujoco-elastic-step-error",
+        "MuJoCo's e = 1 error is its step's: at most d0 g dt/v (the force's jump by d0 g "
+        "at entry, felt up to a step late)",
+        Setup("mujoco", 1e-3, 3.0, {"restitution": 1.0}),
+        Vary("dt", (1e-3, 5e-4, 2.5e-4)),
+        judge=_within_step_bound,
+    ),
+    Claim(
+        "bullet-elastic-first-order",
+        "Bullet's restitution excess with threshold 0, processing threshold 0 and contact "
+        "ERP 0 is e g dt/v, first order in dt",
+        Setup("bullet", 1e-3, 1.5, {"restitution": 1.0}, ELASTIC_BULLET),
+        Vary("dt", (1e-3, 5e-4, 2.5e-4)),
+        "restitution",
+        Slope(1, 0.1),
+    ),
+    Claim(
+        "bullet-contact-erp-gain",
+        f"with its default contact ERP Bullet's every bounce gains a few per cent "
+        f"(restitution threshold and processing threshold 0): the bands' {BULLET_ERP_GAIN:g}",
+        Setup(
+            "bullet",
+            2.5e-4,
+            3.0,
+            {"restitution": 1.0},
+            {"restitution_threshold": 0.0, "contact_processing_threshold": 0.0},
+        ),
+        Vary("param:restitution", (1.0, 0.8, 0.5)),
+        judge=_erp_gain,
+    ),
+    Claim(
+        "bullet-processing-threshold-takes-the-bounce",
+        "with restitution threshold 0 alone Bullet still loses the bounce: its default "
+        "contact processing threshold takes it",
+        Setup("bullet", 2.5e-4, 3.0, {"restitution": 1.0}, {"restitution_threshold": 0.0}),
+        Vary("option:contact_processing_threshold", (None, 0.0)),
+        "restitution",
+        Ratio(0.0, 0.1),
+    ),
+    Claim(
+        "bullet-defaults-lose-the-bounce",
+        "with pybullet's defaults the ball does not rebound at the report's step: the "
+        "restitution is lost",
+        Setup("bullet", BULLET_SPECULATIVE_DT, 3.0, {"restitution": 1.0}),
+        Vary("param:restitution", (1.0, 0.8)),
+        "restitution",
+        Between(0.9, 1.0),
+    ),
+    Claim(
+        "bullet-defaults-bounce-at-coarse-steps",
+        "pybullet's defaults lose the bounce at the report's step only: at 1 ms the first "
+        "bounce comes back",
+        Setup("bullet", BULLET_SPECULATIVE_DT, 1.0, {"restitution": 1.0}),
+        Vary("dt", (BULLET_SPECULATIVE_DT, 1e-3)),
+        "restitution",
+        Ratio(0.0, 0.1),
+    ),
+    Claim(
+        "pymunk-rises-from-below",
+        "pymunk reverses the ball below the plane, so for e < 1 it rebounds below e",
+        Setup("pymunk", 2.5e-4, 3.0, {"restitution": 0.8}),
+        Vary("param:restitution", (0.8, 0.5)),
+        "restitution",
+        Sign(-1),
+        quantity="signed",
+    ),
+    Claim(
+        "pymunk-elastic-second-order",
+        "pymunk's e = 1 error has no first-order part: it is second order in dt",
+        Setup("pymunk", PYMUNK_MEASURED_DT, 3.0, {"restitution": 1.0}),
+        Vary("dt", (PYMUNK_MEASURED_DT, 2.5e-4, 1.25e-4)),
+        "restitution",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "pymunk-slop-keeps-e",
+        "pymunk's collision slop does not change its restitution",
+        Setup("pymunk", 2.5e-4, 3.0, {"restitution": 0.8}),
+        Vary("option:collision_slop", (0.1, 0.0, 0.01)),
+        "restitution",
+        Unchanged(0.05),
+    ),
+    Claim(
+        "pymunk-tangential-rounding",
+        "pymunk's tangential error is its plane's rounding, 1e6 ε/r of the normal: ten times "
+        "larger for a ten times smaller ball",
+        Setup("pymunk", 2.5e-4, 3.0, {"restitution": 1.0}),
+        Vary("param:radius", (0.1, 0.01)),
+        "tangential_speed",
+        Ratio(3.0, 30.0),
+    ),
+    *(
+        Claim(
+            f"rigid-penetration-one-step-{engine}",
+            f"{engine} finds the contact at the first step inside the plane: the ball is up to "
+            "one step of travel, v dt, into it",
+            Setup(engine, 1e-3, ONE_LANDING, {"restitution": 1.0}, options),
+            Vary("dt", (1e-3, 5e-4, 2.5e-4)),
+            judge=_one_step_deep,
+        )
+        for engine, options in (("bullet", ELASTIC_BULLET), ("pymunk", {}))
+    ),
+    *(
+        Claim(
+            f"first-landing-half-step-{engine}",
+            f"{engine}'s first landing is half a step early: semi-implicit Euler's free fall "
+            "runs dt/2 ahead of the parabola",
+            Setup(engine, 1e-3, ONE_LANDING, {}, options),
+            Vary("dt", (1e-3, 5e-4, 2.5e-4)),
+            judge=_half_step,
+        )
+        for engine, options in (("mujoco", {}), ("bullet", ELASTIC_BULLET), ("pymunk", {}))
+    ),
+)
+
+NUISANCES = (
+    Nuisance(
+        "radius",
+        "the ball's radius: the reference bounces a point (the gap is what falls), and every "
+        "model slides the ball without spin, its contact along the vertical through its "
+        "centre",
+        engines=("mujoco", "bullet", "pymunk"),
+        observables=("restitution",),
+        low=0.01,
+        high=1.0,
+        dt=2.5e-4,
+        duration=2.0,
+        case={"restitution": 0.8},
+        options={"bullet": ELASTIC_BULLET, "mujoco": {"contact_stiffness": 1e5}},
+        floor={"restitution": 1e-5},
+    ),
 )
 
 
@@ -504,7 +1197,9 @@ class Bounce(Scenario):
 
     name = "bounce"
     bands = BANDS
-    version = "1"
+    claims = CLAIMS
+    nuisances = NUISANCES
+    version = "2"
     summary = "ball dropped on a frictionless plane; rebounds e^{2n} h, impacts in series (§3)"
     params_type = BounceParams
     default_duration = 3.0
@@ -575,10 +1270,9 @@ class Bounce(Scenario):
     }
 
     def check_run(self, params, dt, duration, engine, options) -> None:
-        """Refuse a MuJoCo contact the step cannot resolve: the positive solref form's
-        stiffness grows as 1/ζ², so e near 1 makes a contact of a few steps or less, which
-        semi-implicit Euler gets wrong or blows up with (e = 0.99 at dt = 0.25 ms measured
-        e = 4.8): the contact's half period π/ω must span MIN_CONTACT_STEPS steps."""
+        """Refuse a MuJoCo contact the step cannot resolve: its half period π/√k must span
+        MIN_CONTACT_STEPS steps (k = 1/contact_timeconst² or contact_stiffness, whatever e:
+        engines/contact.py), or semi-implicit Euler gets the contact wrong or blows up."""
         if engine != "mujoco":
             return
         solref = mujoco_restitution_solref(
@@ -592,7 +1286,7 @@ class Bounce(Scenario):
                 f"dt = {dt!r} resolves MuJoCo's contact at restitution = {params.restitution!r} "
                 f"in {steps:.2g} steps (solref {solref[0]:.4g} {solref[1]:.4g}; at least "
                 f"{MIN_CONTACT_STEPS} needed): take a smaller dt, a larger "
-                "mujoco.contact_timeconst or set mujoco.contact_stiffness"
+                "mujoco.contact_timeconst or a smaller mujoco.contact_stiffness"
             )
 
     def reference(self, params: BounceParams, model_info: Mapping[str, float]) -> ExactBounce:
@@ -635,8 +1329,9 @@ class Bounce(Scenario):
                     caption=(
                         "The restitution each engine gives against the one asked for, from "
                         "the ratio of successive apexes; the exact curve is the diagonal. "
-                        "Bullet's defaults lose the bounces; MuJoCo's spring-damper mapping "
-                        "lands near e."
+                        "Bullet's defaults lose the bounces (bullet-defaults-lose-the-bounce); "
+                        "MuJoCo lands below e by gravity's share during its soft contact, the "
+                        "more the softer the contact (mujoco-gravity-share)."
                     ),
                     exact=_nominal_restitution,
                 ),
@@ -647,9 +1342,10 @@ class Bounce(Scenario):
                     "Height over time",
                     (
                         "The gap between ball and plane beside the exact bouncing height "
-                        "(grey): a soft contact sinks into the plane and delays every "
-                        "bounce by its contact time; a lost restitution shows as bounces "
-                        "that die."
+                        "(grey): a soft contact sinks into the plane by its spring's "
+                        "compression (mujoco-penetration-compression) and delays every "
+                        "bounce by its contact time (mujoco-contact-time); a lost "
+                        "restitution shows as bounces that die."
                     ),
                     exact=_exact_height,
                 ),
@@ -662,9 +1358,9 @@ NOTES = (
     "The reference is the rigid bounce: each impact reverses the vertical velocity times "
     "e in no time, so apexes fall as e^{2n} h and impacts follow a geometric series that "
     "accumulates at t_∞ = √(2h/g)(1 + e)/(1 − e). MuJoCo's contact is soft (a spring-damper "
-    "whose solref comes from e, engines/contact.py); Bullet and pymunk are rigid but detect "
-    "a contact one step late, so the ball is one step of travel into the plane when its "
-    "velocity is reversed.",
+    "whose solref comes from e, engines/contact.py); Bullet and pymunk are rigid but find a "
+    "contact at the first step inside the plane, up to one step of travel into it "
+    "(claims rigid-penetration-one-step-*), and reverse the ball there.",
     f"Only bounces whose apex is at least {APEX_OVER_PENETRATION:g} times the run's deepest "
     f"penetration (and whose flight spans {APEX_FLIGHT_STEPS} steps) are compared, up to the "
     "first that is not: lower ones are of the contact's own size, and for e < 1 they are the "
@@ -672,20 +1368,40 @@ NOTES = (
     "counted.",
     "Impact times are landings: where the flight before a bounce meets the plane, "
     "extrapolated along the free-flight parabola from the last sample above it. A soft "
-    "contact holds the ball for its contact time, which every later landing inherits. The "
-    "first landing of every engine is off by half a step: semi-implicit Euler's free fall "
-    "runs half a step ahead of the parabola.",
-    "MuJoCo: e = 1 cannot be given in the positive solref form (a dampratio of 0 is its "
-    "mixed format, replaced by the critically damped default); it is given as the negative "
-    "form with zero damping and stiffness 1/timeconst², whose soft contact sinks deep. For "
-    "e < 1 both forms give the contact the damping ratio ζ(e) of §3, but §3's e(ζ) counts "
-    "the contact until the penetration returns to 0, with the damper pulling at the end; "
-    "MuJoCo's contact force cannot pull, so its contact ends earlier and loses less, and "
-    "its measured e lies above the nominal one (the clipped spring-damper's, "
-    "tests/scenarios/test_bounce.py).",
-    "Bullet: with pybullet's defaults the ball does not rebound at this step, and "
-    "restitution threshold 0 alone does not change that: it is the default contact "
-    "processing threshold (contacts processed before the bodies touch) that takes the "
-    "bounce. With the processing threshold 0 as well, the contact ERP pushes the ball out "
-    "of its penetration and every bounce gains energy; with contact ERP 0 too it follows e.",
+    "contact holds the ball for its contact time, which every later landing inherits "
+    "(mujoco-contact-time). The first landing of every engine is off by half a step: "
+    "semi-implicit Euler's free fall runs half a step ahead of the parabola "
+    "(first-landing-half-step-*).",
+    "MuJoCo: e maps to the solref (−k, −2ζ√k), one stiffness k for every e (1/timeconst², "
+    "MuJoCo's default 2500 /s², or mujoco.contact_stiffness), so e = 1 is the undamped "
+    "contact of the same stiffness as e just below it (mujoco-continuous-at-e1). Its force "
+    "cannot pull: the ball leaves where the spring-damper's force reaches zero, below the "
+    "plane, before the spring is back at its length (mujoco-contact-cannot-pull), so §3's "
+    "e(ζ), which lets the damper pull until the penetration is 0, would rebound it 1 % too "
+    "high at e = 0.8 and 10 % at e = 0.5; ζ is taken from the clipped spring-damper's law "
+    "instead, which MuJoCo follows (mujoco-clipped-model). What is left is gravity's: its "
+    "share 1 − d acts during the contact and its share d delays the release, and the error "
+    "falls as 1/√k (mujoco-gravity-share); e = 1 keeps only the step's error, at most "
+    "d0 g dt/v (mujoco-elastic-step-error). The ball sinks by the spring's compression, "
+    "≈ v/√k: 8.9 cm at the default stiffness (mujoco-penetration-compression). The "
+    "stiffness is MuJoCo's setting, not a modelling choice of mechval: its effects are "
+    "claims, the three option sets show three stiffnesses.",
+    "Bullet: with pybullet's defaults the ball does not rebound at the report's step "
+    "(bullet-defaults-lose-the-bounce; at 1 ms the first bounce comes back: "
+    "bullet-defaults-bounce-at-coarse-steps), and restitution threshold 0 alone does not "
+    "change that: it is the default "
+    "contact processing threshold (contacts processed before the bodies touch) that takes "
+    "the bounce (bullet-processing-threshold-takes-the-bounce). With the processing "
+    "threshold 0 as well, the contact ERP pushes the ball out of its penetration and every "
+    "bounce gains a few per cent (bullet-contact-erp-gain); with contact ERP 0 too it "
+    "follows e but for e g dt/v too fast a rebound, first order in dt "
+    "(bullet-elastic-first-order): Bullet sets it to e times the velocity after the step's "
+    "gravity.",
+    "pymunk reverses the ball where it finds it, below the plane, at e times its speed, so "
+    "for e < 1 it rebounds below e (pymunk-rises-from-below), and at e = 1 its error has "
+    "no first-order part (pymunk-elastic-second-order); its collision slop does not change "
+    "e (pymunk-slop-keeps-e). Its tangential error is its plane Segment's rounding "
+    "(pymunk-tangential-rounding).",
+    "The ball's radius is a modelling choice (the reference bounces a point): scaled by 10 "
+    "and 1/10 it leaves every engine's restitution error unchanged (nuisance-radius-*).",
 )

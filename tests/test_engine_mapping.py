@@ -8,6 +8,7 @@ import pybullet as p
 import pymunk
 import pytest
 
+from mechval.analytic import contact as C
 from mechval.engines import ENGINES, contact
 from mechval.runner import execute, make_spec
 from mechval.scenarios import SCENARIOS, bounce, loop
@@ -226,23 +227,30 @@ def test_pymunk_block_carries_gravity_and_friction(scenario):
 
 # --- bounce: restitution e → each engine's contact --------------------------------------
 
-BOUNCE_ZETA_08 = 0.07085030019536805
-"""ζ(0.8) = −ln 0.8/√(π² + ln² 0.8), evaluated in float64 (mpmath at 30 digits agrees to
-the last digit: 0.0708503001953680...)."""
+BOUNCE_ZETA_08 = 0.07435509709764059
+"""ζ of the force-clipped spring-damper that rebounds at e = 0.8: mpmath.findroot of
+−2ζ arccos ζ/√(1−ζ²) = ln 0.8 at 40 digits, 0.0743550970976405947..., rounded (§3's
+unclipped law would give 0.0709, which MuJoCo's clipped contact rebounds at 0.808)."""
+
+DEFAULT_K = 1 / 0.02**2
+"""The stiffness of every e at the default contact_timeconst 0.02 s: 2500 /s²."""
 
 
 @pytest.mark.parametrize(
     ("restitution", "options", "solref"),
     [
-        (0.8, {}, (0.02, BOUNCE_ZETA_08)),
-        (0.8, {"contact_timeconst": 0.005}, (0.005, BOUNCE_ZETA_08)),
-        # e = 1: dampratio 0 would be MuJoCo's mixed format; the negative form, k = 1/tc².
-        (1.0, {}, (-2500.0, 0.0)),
+        (0.8, {}, (-DEFAULT_K, -2 * BOUNCE_ZETA_08 * 50.0)),
+        (0.8, {"contact_timeconst": 0.005}, (-4e4, -2 * BOUNCE_ZETA_08 * 200.0)),
+        # e = 1: the same stiffness, no damping (the positive form's dampratio 0 would be
+        # MuJoCo's mixed format): continuous with e just below 1.
+        (1.0, {}, (-DEFAULT_K, 0.0)),
+        # e = 0: MuJoCo's critically damped default, as the scenarios that must not bounce
+        # use it.
         (0.0, {}, (0.02, 1.0)),
         (0.8, {"contact_stiffness": 1e5}, (-1e5, -2 * BOUNCE_ZETA_08 * math.sqrt(1e5))),
         (1.0, {"contact_stiffness": 1e5}, (-1e5, 0.0)),
     ],
-    ids=["positive", "positive-stiff", "elastic-positive", "plastic", "negative", "elastic"],
+    ids=["default", "stiffer", "elastic", "plastic", "stiffness", "elastic-stiffness"],
 )
 def test_mujoco_bounce_solref_from_restitution(restitution, options, solref):
     params = SCENARIOS["bounce"].make_params({"restitution": restitution})
@@ -253,7 +261,8 @@ def test_mujoco_bounce_solref_from_restitution(restitution, options, solref):
     for geom in ("plane", "ball"):  # both carry it: MuJoCo's solmix average is this one
         geom_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
         assert geom_id >= 0, geom  # -1 would index the last geom
-        assert tuple(model.geom_solref[geom_id]) == pytest.approx(solref, rel=1e-15, abs=0)
+        # ζ from Brent's method at rtol 4ε: a few ulps.
+        assert tuple(model.geom_solref[geom_id]) == pytest.approx(solref, rel=1e-14, abs=0)
         assert model.geom_condim[geom_id] == 1  # frictionless
     # Push the ball 2 mm into the plane (past solimp's 1 mm ramp, so d = d_max) and read
     # the spring-damper MuJoCo builds: its reference acceleration −b v − k d x, where
@@ -263,6 +272,9 @@ def test_mujoco_bounce_solref_from_restitution(restitution, options, solref):
     mujoco.mj_forward(model, data)
     k, b, d, _ = data.efc_KBIP[0]
     stiffness, damping = k * d * d, b * d
+    assert (stiffness, damping) == pytest.approx(
+        contact.mujoco_stiffness_damping(solref), rel=1e-12, abs=1e-12
+    )
     if solref[0] > 0:  # ω = 1/(timeconst ζ), damping ratio ζ
         timeconst, zeta = solref
         assert math.sqrt(stiffness) == pytest.approx(1 / (timeconst * zeta), rel=1e-12)
@@ -270,6 +282,44 @@ def test_mujoco_bounce_solref_from_restitution(restitution, options, solref):
     else:
         assert stiffness == pytest.approx(-solref[0], rel=1e-12)
         assert damping == pytest.approx(-solref[1], rel=1e-12, abs=0)
+
+
+def test_mujoco_restitution_mapping_is_continuous_at_one():
+    # The stiffness is the same for every e, and the damping falls to 0 as e → 1 (before:
+    # the positive form's 1/(timeconst ζ)² stiffness ran off to infinity, then dropped 200
+    # times at e = 1 exactly).
+    near, at = (contact.mujoco_restitution_solref(e, timeconst=0.02) for e in (1 - 1e-9, 1.0))
+    assert near[0] == at[0] == -DEFAULT_K
+    assert abs(near[1]) < 1e-6 and at[1] == 0.0
+
+
+def test_mujoco_restitution_damping_gives_the_clipped_law_e():
+    # The damping ratio b/(2√k) of the solref is the clipped law's inverse at e.
+    for restitution in (0.3, 0.5, 0.8, 0.95):
+        k, b = contact.mujoco_stiffness_damping(
+            contact.mujoco_restitution_solref(restitution, timeconst=0.02)
+        )
+        zeta = b / (2 * math.sqrt(k))
+        assert C.clipped_restitution(zeta) == pytest.approx(restitution, rel=1e-13)
+
+
+@pytest.mark.parametrize("depth", [0.0, 1e-4, 4e-4, 5e-4, 7e-4, 9.9e-4, 2e-3])
+def test_mujoco_impedance_is_the_built_contacts(depth):
+    # solimp's sigmoid (engines/contact.py) against the impedance MuJoCo builds (efc_KBIP's
+    # third column) at penetrations across its 1 mm ramp and past it.
+    xml = """
+<mujoco><worldbody>
+  <geom type="plane" size="1 1 1"/>
+  <body><joint type="slide" axis="0 0 1"/><geom type="sphere" size="0.1" mass="1"/></body>
+</worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    data.qpos[0] = 0.1 - depth - 1e-12  # just inside, so that a contact exists at depth 0
+    mujoco.mj_forward(model, data)
+    assert data.ncon == 1
+    assert data.efc_KBIP[0][2] == pytest.approx(
+        contact.mujoco_impedance(depth + 1e-12, contact.DEFAULT_SOLIMP), rel=1e-9
+    )
 
 
 @pytest.mark.parametrize("coordinates", ["reduced", "floating_base", "maximal"])
@@ -493,8 +543,9 @@ def test_oscillator_spring_reads_back_from_pymunk():
     ("restitution", "stiffness"), [(0.8, None), (0.0, None), (0.8, 1e5), (1.0, None)]
 )
 def test_mujoco_contact_frequency_is_the_built_contacts(restitution, stiffness):
-    # The frequency the bounce's step check uses, against MuJoCo's own stiffness K of the
-    # built contact (efc_KBIP at full impedance: d = d_max, here solimp's default 0.95).
+    # The frequency the bounce's step check uses, against MuJoCo's own contact built at a
+    # constant impedance d (solimp 0.95 0.95): efc_KBIP's K and d, whose acceleration
+    # d·(−B v − K d x) has the stiffness d² K, so the frequency √(d² K), whatever d.
     solref = contact.mujoco_restitution_solref(restitution, timeconst=0.02, stiffness=stiffness)
     xml = f"""
 <mujoco><worldbody>
@@ -507,9 +558,8 @@ def test_mujoco_contact_frequency_is_the_built_contacts(restitution, stiffness):
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     k_built, _, impedance, _ = data.efc_KBIP[0]
-    # MuJoCo's contact accelerates at d·(−b v − k x): its stiffness is d·k.
     assert impedance == pytest.approx(0.95, rel=1e-12)
-    assert math.sqrt(impedance * k_built) == pytest.approx(
+    assert math.sqrt(impedance**2 * k_built) == pytest.approx(
         contact.mujoco_contact_frequency(solref), rel=1e-9
     )
 

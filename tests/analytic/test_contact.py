@@ -268,6 +268,86 @@ def test_restitution_round_trip(restitution):
 
 
 # ---------------------------------------------------------------------------------------
+# Clipped (unilateral) spring-damper: the force max(0, k x + c ẋ) cannot pull
+
+
+def _clipped_dop853(zeta):
+    """ẍ = −max(0, x + 2ζẋ) (ω = 1) from x = 0, ẋ = 1 until the force falls to 0 moving
+    out; the body then leaves at the speed it has (gravity neglected)."""
+
+    def rhs(t, y):
+        return [y[1], -max(y[0] + 2 * zeta * y[1], 0.0)]
+
+    def released(t, y):
+        return y[0] + 2 * zeta * y[1]
+
+    released.terminal, released.direction = True, -1
+    solution = solve_ivp(
+        rhs, (0, 200), [0.0, 1.0], method="DOP853", rtol=1e-12, atol=1e-14, events=released
+    )
+    assert solution.t_events[0].size == 1
+    return -solution.y_events[0][0][1]
+
+
+@pytest.mark.parametrize("zeta", [0.01, 0.0744, 0.2553, 0.5, 0.9, 0.999, 1.0, 1.001, 1.5, 3, 10])
+def test_clipped_restitution_against_dop853(zeta):
+    # Under-, critically and overdamped: one closed form, θ/sin θ of ζ = cos θ (DOP853 at rtol
+    # 1e-12 locates the release to ~1e-12).
+    assert_allclose(C.clipped_restitution(zeta), _clipped_dop853(zeta), rtol=1e-10, atol=0)
+
+
+CLIPPED_CASES = [
+    # mpmath at 40 digits of exp(−2ζ arccos ζ/√(1−ζ²)) (ζ < 1), exp(−2ζ arccosh ζ/√(ζ²−1))
+    # (ζ > 1), at the float ζ given. ζ → 0: 1 − πζ; ζ(0.8) of §3's law: the clipped law's
+    # +1 % at e = 0.8; ζ = 1 ± 5e-5: the series branch on both sides of the 0/0.
+    pytest.param(1e-8, 0.9999999685840741575822739908457001, id="zeta-1e-8"),
+    pytest.param(0.070850300195368, 0.8080993352540084542358538338181953, id="zeta-of-0.8"),
+    pytest.param(0.5, 0.2984360591922748865370356933801748, id="zeta-0.5"),
+    pytest.param(0.99995, 0.1353443060249271062718286106486694, id="below-critical"),
+    pytest.param(1.00005, 0.1353262613204589730864895883091759, id="above-critical"),
+    pytest.param(3.0, 0.02376951406935785735512168795428263, id="overdamped"),
+]
+
+
+@pytest.mark.parametrize(("zeta", "expected"), CLIPPED_CASES)
+def test_clipped_restitution_against_mpmath(zeta, expected):
+    assert_allclose(C.clipped_restitution(zeta), expected, rtol=1e-13, atol=0)
+
+
+INVERSE_CASES = [
+    # mpmath.findroot of ln e_c(ζ) = ln e at 40 digits, e the float given.
+    pytest.param(0.8, 0.07435509709764059471356488886728309, id="e-0.8"),
+    pytest.param(0.5, 0.2552756376486518065897436522683529, id="e-0.5"),
+    pytest.param(0.05, 1.945346184407707364589142508728982, id="e-0.05-overdamped"),
+    pytest.param(0.999999, 3.183101098511364778554419409497536e-7, id="e-near-1"),
+]
+
+
+@pytest.mark.parametrize(("restitution", "expected"), INVERSE_CASES)
+def test_clipped_damping_ratio_against_mpmath(restitution, expected):
+    got = C.damping_ratio_from_clipped_restitution(restitution)
+    assert_allclose(got, expected, rtol=1e-12, atol=0)
+
+
+def test_clipped_law_rebounds_above_the_unclipped_one():
+    # The finding the MuJoCo mapping corrects: at §3's ζ(e) the clipped law gives e + 1 %
+    # at e = 0.8 and + 10 % at e = 0.5; its critically damped contact still rebounds (e^-2).
+    for restitution, excess in ((0.8, 0.0101), (0.5, 0.1006)):
+        clipped = C.clipped_restitution(C.damping_ratio_from_restitution(restitution))
+        assert clipped / restitution - 1 == pytest.approx(excess, abs=1e-4)
+    assert C.clipped_restitution(1.0) == pytest.approx(np.exp(-2), rel=1e-15)
+    assert C.clipped_restitution(0.0) == 1.0 and C.damping_ratio_from_clipped_restitution(1.0) == 0
+    assert C.damping_ratio_from_clipped_restitution(np.array([0.2, 0.9])).shape == (2,)
+
+
+@settings(max_examples=50, deadline=None)
+@given(restitution=st.floats(1e-6, 1.0))
+def test_clipped_round_trip(restitution):
+    zeta = C.damping_ratio_from_clipped_restitution(restitution)
+    assert_allclose(C.clipped_restitution(zeta), restitution, rtol=1e-12, atol=0)
+
+
+# ---------------------------------------------------------------------------------------
 # Linear spring-damper contact
 
 
@@ -372,6 +452,13 @@ BAD_INPUTS = [
     pytest.param(lambda: C.restitution_from_damping_ratio(1.0), "damping_ratio", id="zeta-1"),
     pytest.param(lambda: C.restitution_from_damping_ratio(-0.1), "damping_ratio", id="zeta-neg"),
     pytest.param(lambda: C.damping_ratio_from_restitution(0.0), "restitution", id="e-zero"),
+    pytest.param(lambda: C.clipped_restitution(-0.1), "damping_ratio", id="clipped-zeta"),
+    pytest.param(
+        lambda: C.damping_ratio_from_clipped_restitution(0.0), "restitution", id="clipped-e-0"
+    ),
+    pytest.param(
+        lambda: C.damping_ratio_from_clipped_restitution(1.5), "restitution", id="clipped-e-big"
+    ),
     pytest.param(lambda: C.linear_contact(0.0, mass=1.0, stiffness=1.0), "v_in", id="v_in"),
     pytest.param(lambda: C.linear_contact(1.0, mass=0.0, stiffness=1.0), "mass", id="mass"),
     pytest.param(

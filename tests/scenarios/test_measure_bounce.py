@@ -62,3 +62,26 @@ def test_a_soft_contact_lands_at_its_start_not_at_its_deepest_point():
 def test_a_body_at_rest_never_lands_again():
     t = 1e-3 * np.arange(100)
     assert measure.landing_times(t, np.zeros_like(t), np.zeros_like(t), G).size == 0
+
+
+@pytest.mark.parametrize("dt", [1e-3, 2.5e-4])
+def test_semi_implicit_eulers_free_fall_lands_half_a_step_early(dt):
+    # A run of known discrete error: semi-implicit Euler's free fall from rest at h, v_n =
+    # −g n dt, z_n = h − g dt² n(n+1)/2 (every engine here steps it so). The estimator
+    # extrapolates from the last sample above the floor along z_k + v_k s − ½ g s², so its
+    # landing is t_k + (v_k + √(v_k² + 2 g z_k))/g exactly; the samples lie on the parabola
+    # h − ½ g (t + dt/2)² + g dt²/8, half a step ahead of the exact one: the landing is
+    # √(2h/g) − dt/2 to O(dt²) (the claims first-landing-half-step-* measure it in each
+    # engine).
+    h = 1.0
+    n = np.arange(int(0.6 / dt))
+    t, v = n * dt, -G * n * dt
+    z = h - G * dt**2 * n * (n + 1) / 2
+    k = int(np.flatnonzero(z >= 0)[-1])
+    after = k + 1
+    v[after:], z[after:] = 0.0, z[after]  # stopped at the first sample inside: a landing
+    landings = measure.landing_times(t, z, v, G)
+    expected = t[k] + (v[k] + np.sqrt(v[k] ** 2 + 2 * G * z[k])) / G
+    assert landings.shape == (1,)
+    assert_allclose(landings[0], expected, rtol=0, atol=1e-12)
+    assert_allclose(landings[0], np.sqrt(2 * h / G) - dt / 2, rtol=0, atol=dt**2)
