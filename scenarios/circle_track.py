@@ -19,6 +19,7 @@ from mechval.analytic import pendulum
 from mechval.engines.textbook import SecondOrderODE
 from mechval.scenarios import tracks
 from mechval.scenarios.base import ScenarioParams, param
+from mechval.scenarios.claims import Claim, Setup
 
 HALF_ARC = math.pi / 2
 """The pieces cover |θ| <= π/2, the lower half of the circle: beyond it the track
@@ -33,11 +34,23 @@ class CircleTrackParams(ScenarioParams):
     theta0: float = param(0.75, "rad", "release angle from the bottom, 0 < |θ0| < π/2")
     ball_radius: float = param(0.02, "m", "radius of the ball (> 0)")
     pieces: int = param(101, "1", "number of flat pieces over the half circle (>= 3)", integer=True)
+    piece_thickness: float = param(
+        tracks.PIECE_THICKNESS,
+        "m",
+        "depth of a box piece below its surface, MuJoCo and Bullet (> 0; a modelling choice)",
+    )
+    piece_overlap: float = param(
+        tracks.PIECE_OVERLAP,
+        "m",
+        "how far each box piece extends past its corners under its neighbours, MuJoCo and "
+        "Bullet (>= 0; a modelling choice)",
+    )
     g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
 
     def __post_init__(self):
-        for name in ("radius", "ball_radius", "g"):
+        for name in ("radius", "ball_radius", "g", "piece_thickness"):
             self.require_positive(name, getattr(self, name))
+        self.require_nonnegative("piece_overlap", self.piece_overlap)
         self.require_at_least("pieces", self.pieces, 3)
         if not 0 < abs(self.theta0) < HALF_ARC:
             raise ValueError(
@@ -67,8 +80,71 @@ def _ode(params: CircleTrackParams) -> SecondOrderODE:
     return tracks.smooth_ode(params.theta0, lambda q: -stiffness * math.sin(q), position_velocity)
 
 
-# T ≈ 2π√(R/g) with R = 1 m (the small-angle value; 0.75 rad lengthens it by 4 %).
-BANDS = tracks.track_bands("circle_track", math.sqrt(9.81 / 1.0))
+BANDS = tracks.track_bands(
+    "circle_track",
+    lambda p: math.sqrt(p.g / p.radius),  # the small-swing rate of the pendulum of length ρ
+    rigid={"bullet": {}, "pymunk": {}},
+    # The circle's faceting error (2e-3 and more) hides the step's share of the period.
+    step=False,
+)
+
+
+def _period_is_the_loss(records) -> tuple[bool, str]:
+    """MuJoCo's period error against the faceted model's with its junction cost and the
+    rigid track's: within [2/3, 3/2] of the first, more than twice the second."""
+    (record,) = records
+    scenario = tracks.registered("circle_track")
+    params = scenario.make_params(record.spec.params)
+    smooth = scenario.smooth_period(params)
+    sink = record.model_info["rest_penetration"]
+    measured = record.observables["period"].measured / smooth - 1
+    soft = tracks.model_period(scenario.motion(params, sink), record.spec.duration) / smooth - 1
+    rigid = tracks.model_period(scenario.motion(params), record.spec.duration) / smooth - 1
+    holds = 2 / 3 <= measured / soft <= 1.5 and abs(measured) > 2 * abs(rigid)
+    return holds, (
+        f"period error {measured:.3g}; faceted model with MuJoCo's junction cost {soft:.3g}; "
+        f"rigid faceted track {rigid:.3g}"
+    )
+
+
+def _small_swing_cancels(records) -> tuple[bool, str]:
+    """At a small swing the rigid faceting lengthens the period, the junction cost's loss
+    shortens it, and MuJoCo's error is under a tenth of either."""
+    (record,) = records
+    scenario = tracks.registered("circle_track")
+    params = scenario.make_params(record.spec.params)
+    smooth = scenario.smooth_period(params)
+    sink = record.model_info["rest_penetration"]
+    measured = record.observables["period"].measured / smooth - 1
+    soft = tracks.model_period(scenario.motion(params, sink), record.spec.duration) / smooth - 1
+    rigid = tracks.model_period(scenario.motion(params), record.spec.duration) / smooth - 1
+    holds = rigid > 0 > soft and abs(measured) < 0.1 * min(rigid, -soft)
+    return holds, (
+        f"period error {measured:.3g}; rigid faceted track {rigid:.3g}; faceted model with "
+        f"the junction cost {soft:.3g}"
+    )
+
+
+CLAIM_SPEC = tracks.ClaimSpec("circle_track", "theta0", 0.75, 0.3, 1.5, 4.4)
+
+CLAIMS = (
+    *tracks.track_claims(CLAIM_SPEC),
+    Claim(
+        "mujoco-period-is-the-loss",
+        "MuJoCo's period on the circle falls short because its junction cost shrinks the "
+        "swing, and a smaller swing of a pendulum is quicker: the faceted model with that "
+        "cost gives the error within a half, more than twice the rigid track's",
+        Setup("mujoco", 1e-3, 4.4, {"theta0": 0.75}),
+        judge=_period_is_the_loss,
+    ),
+    Claim(
+        "mujoco-small-swing-cancels",
+        "at θ0 = 0.3 rad MuJoCo's two period errors cancel: the faceting lengthens the period, "
+        "its junction cost's loss shortens it, and the sum is under a tenth of either",
+        Setup("mujoco", 1e-3, 4.4, {"theta0": 0.3}),
+        judge=_small_swing_cancels,
+    ),
+)
 
 
 class CircleTrack(tracks.TrackScenario):
@@ -76,7 +152,9 @@ class CircleTrack(tracks.TrackScenario):
 
     name = "circle_track"
     bands = BANDS
-    version = "1"
+    claims = CLAIMS
+    nuisances = tracks.track_nuisances(CLAIM_SPEC)
+    version = "2"
     summary = "ball sliding in a circular valley of flat pieces; the pendulum's period (§6)"
     params_type = CircleTrackParams
     default_duration = 6.0
@@ -120,13 +198,17 @@ PLAN = tracks.PlanSpec(
     caption=(
         "The circle is not isochronous: its period rises with the release angle θ0 as "
         "the pendulum's, 4√(ρ/g) K(sin²(θ0/2)). Each engine's points follow the curve "
-        "within the faceting, which grows at small amplitudes, where the ball crosses few "
-        "pieces."
+        "within the faceted model of its contact (the period bands): its junction losses "
+        "shrink the swing, and a smaller swing is quicker (claim mujoco-period-is-the-loss)."
     ),
     companion=None,
     notes=(
         "The circle's pieces are equally spaced in θ over the lower half circle "
         "|θ| <= π/2; releases beyond it are refused. The textbook models integrate the "
         "pendulum θ̈ = −(g/ρ) sin θ on the smooth circle.",
+        "On the circle the swing MuJoCo's junction cost takes shortens the period, as the "
+        "faceted model with that cost gives (claim mujoco-period-is-the-loss). At θ0 = 0.3 "
+        "rad that shortening and the faceting's lengthening cancel (claim "
+        "mujoco-small-swing-cancels), so that record lies far below its band's prediction.",
     ),
 )

@@ -20,6 +20,7 @@ from mechval.analytic import curves
 from mechval.engines.textbook import SecondOrderODE
 from mechval.scenarios import tracks
 from mechval.scenarios.base import ScenarioParams, param
+from mechval.scenarios.claims import Claim, Ratio, Setup, Vary
 
 
 @dataclass(frozen=True)
@@ -30,11 +31,23 @@ class CycloidParams(ScenarioParams):
     psi0: float = param(1.5, "rad", "release point's generating angle ψ0, 0 < |ψ0| < π")
     ball_radius: float = param(0.02, "m", "radius of the ball (> 0)")
     pieces: int = param(101, "1", "number of flat pieces over the arch (>= 3)", integer=True)
+    piece_thickness: float = param(
+        tracks.PIECE_THICKNESS,
+        "m",
+        "depth of a box piece below its surface, MuJoCo and Bullet (> 0; a modelling choice)",
+    )
+    piece_overlap: float = param(
+        tracks.PIECE_OVERLAP,
+        "m",
+        "how far each box piece extends past its corners under its neighbours, MuJoCo and "
+        "Bullet (>= 0; a modelling choice)",
+    )
     g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
 
     def __post_init__(self):
-        for name in ("radius", "ball_radius", "g"):
+        for name in ("radius", "ball_radius", "g", "piece_thickness"):
             self.require_positive(name, getattr(self, name))
+        self.require_nonnegative("piece_overlap", self.piece_overlap)
         self.require_at_least("pieces", self.pieces, 3)
         if not 0 < abs(self.psi0) < math.pi:
             raise ValueError(f"parameter psi0 must satisfy 0 < |psi0| < pi, got {self.psi0!r}")
@@ -66,8 +79,54 @@ def _ode(params: CycloidParams) -> SecondOrderODE:
     )
 
 
-# T = 4π√(R/g) with R = 0.25 m: ω = 2π/T = 3.13 rad/s.
-BANDS = tracks.track_bands("cycloid", 2 * math.pi / (4 * math.pi * math.sqrt(0.25 / 9.81)))
+BANDS = tracks.track_bands(
+    "cycloid",
+    lambda p: math.sqrt(p.g / (4.0 * p.radius)),  # 2π/T, T = 4π√(R/g)
+    # Bullet's and pymunk's default profiles have no band here: their speculative contacts
+    # and uncorrected overlap (up to the 0.1 m slop) change the cycloid's small period
+    # error (1e-4 to 3e-3, of either sign) by more than the faceted model says, and the
+    # isochronous period does not show their extra loss (claim default-contacts-lose-more).
+    rigid={"bullet": {"contact_processing_threshold": 0.0}, "pymunk": {"collision_slop": 0.0}},
+    # The cycloid's faceting error is small at large swings (1e-4): the step at which each
+    # junction's impulse lands shows beside it (claim step-resolution).
+    step=True,
+)
+
+
+def _isochronism_hides_the_loss(records) -> tuple[bool, str]:
+    """MuJoCo loses several times the rigid track's energy, yet its period error stays
+    under 1e-3: the cycloid's period does not depend on the swing."""
+    (record,) = records
+    loss, period = record.observables["energy_loss"], record.observables["period"]
+    ratio = loss.measured / loss.reference
+    holds = ratio > 3 and period.rel_error < 1e-3
+    return holds, (
+        f"loss per period {loss.measured:.4g}, {ratio:.2f} times the rigid track's; period "
+        f"error {period.rel_error:.3g}"
+    )
+
+
+CLAIM_SPEC = tracks.ClaimSpec("cycloid", "psi0", 1.5, 0.3, 3.0, 3.8, step_release=2.25)
+
+CLAIMS = (
+    *tracks.track_claims(CLAIM_SPEC),
+    Claim(
+        "faceting-grows-at-small-swings",
+        "the faceting's period error grows as the swing shrinks: a small swing crosses few "
+        "pieces (pymunk, slop 0: the error at ψ0 = 1.5 rad is under a tenth of that at 0.3)",
+        Setup("pymunk", 1e-3, 3.8, {"psi0": 0.3}, {"collision_slop": 0.0}),
+        Vary("param:psi0", (0.3, 1.5)),
+        "period",
+        Ratio(0.0, 0.1),
+    ),
+    Claim(
+        "isochronism-hides-the-loss",
+        "on the cycloid MuJoCo's extra loss does not show in the period: the swing shrinks "
+        "but the period does not depend on it (isochronism), so the error stays under 1e-3",
+        Setup("mujoco", 1e-3, 3.8, {"psi0": 1.5}),
+        judge=_isochronism_hides_the_loss,
+    ),
+)
 
 
 class Cycloid(tracks.TrackScenario):
@@ -75,7 +134,9 @@ class Cycloid(tracks.TrackScenario):
 
     name = "cycloid"
     bands = BANDS
-    version = "1"
+    claims = CLAIMS
+    nuisances = tracks.track_nuisances(CLAIM_SPEC)
+    version = "2"
     summary = (
         "ball sliding in a cycloid valley of flat pieces; period 4π√(R/g) at every amplitude (§5)"
     )
@@ -124,13 +185,22 @@ PLAN = tracks.PlanSpec(
         "with amplitude as the pendulum's. The x axis is the release angle in radians: "
         "for the cycloid its generating angle ψ0 (the track's slope at release is "
         "ψ0/2), for the circle its angle θ0 from the bottom (the slope itself). Each "
-        "engine's points sit on both curves within the faceting, which grows at small "
-        "amplitudes, where the ball crosses few pieces."
+        "engine's points sit on the cycloid's line within the faceting, which grows at "
+        "small amplitudes, where the ball crosses few pieces (claim "
+        "faceting-grows-at-small-swings)."
     ),
     companion=("circle_track", "theta0"),
     notes=(
         "The cycloid's pieces are equally spaced in ψ over the whole arch −π < ψ < π, so "
         "the track is the same for every release; the textbook models integrate "
         "s̈ = −(g/4R) s in the arc length s = 4R sin(ψ/2) on the smooth cycloid.",
+        "The cycloid's period does not depend on the swing, so MuJoCo's extra loss leaves "
+        "it as it is (claim isochronism-hides-the-loss). What remains of a rigid contact's "
+        "period error beyond the rigid faceted track's is the step at which each junction's "
+        "impulse lands, under one step per period and first order in dt (claim "
+        "step-resolution). Bullet's and pymunk's default profiles have no period band here: "
+        "their extra loss (claims bullet-threshold-loses-more, pymunk-slop-loses-more) moves "
+        "the cycloid's small period error, of either sign, by more than the faceted model "
+        "says.",
     ),
 )

@@ -23,6 +23,16 @@ damped contact, Bullet's and pymunk's zero restitution) and what keeps the ball 
 the track: with e = 1 it would hop off at every corner (normal speed v sin δ),
 which is no longer a ball on a curve.
 
+A soft contact does not only take the rigid share. MuJoCo's ball sinks into the pieces by
+its contact's rest penetration p (:func:`mujoco_rest_penetration`), so near each corner
+it touches both faces at once, over p/δ either side, and each junction costs it the work
+of sinking into the next piece under its load n, p n²/g per unit mass
+(:func:`junction_cost`): :func:`faceted_motion` with ``sink=p`` gives MuJoCo's loss per
+period within a third (the scenarios' claims ``mujoco-junction-cost*``). That cost is the
+same at every junction, so MuJoCo's loss grows with the number of pieces where the rigid
+track's falls as 1/N; no build of the pieces removes it (the nuisances), a stiffer
+contact does.
+
 Models, the same for every curve: MuJoCo, a sphere on slide joints x and z (it
 cannot turn, so contacts act at its centre) among box pieces, frictionless
 (condim 1); Bullet, one static box body per piece and a sphere that is a
@@ -53,7 +63,7 @@ from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import SecondOrderODE
 from mechval.scenarios import measure
-from mechval.scenarios.bands import MS, SYMPLECTIC, Band
+from mechval.scenarios.bands import MS, SYMPLECTIC, Band, BandRun
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -63,24 +73,47 @@ from mechval.scenarios.base import (
     ScenarioParams,
     Trajectory,
 )
+from mechval.scenarios.claims import (
+    Between,
+    Claim,
+    Nuisance,
+    Ratio,
+    Setup,
+    Slope,
+    Unchanged,
+    Vary,
+)
 from mechval.scenarios.plan import Case, ReportPlan, Sweep
 
 MASS = 1.0
 """kg: the ball's mass. Nothing here depends on it except the contact force channel."""
 
-THICKNESS = 0.02
-"""m: depth of a box piece below its surface (MuJoCo, Bullet); deep enough that no ball
-here reaches through it in a step."""
+PIECE_THICKNESS = 0.02
+"""m: default depth of a box piece below its surface (MuJoCo, Bullet; the scenarios'
+``piece_thickness``): a modelling choice, deep enough that no ball here reaches through it
+in a step. Declared a nuisance: the claims scale it by 10 and 1/10."""
+
+PIECE_OVERLAP = 0.1
+"""m: default length by which each box extends past its corners under its neighbours'
+surfaces (outside the valley, which is convex; the scenarios' ``piece_overlap``), so that
+a ball at a junction meets two faces and no gap or box edge. A soft contact reaches past
+the corner by its penetration over the turn angle (p/δ: 18 mm for MuJoCo's default at 151
+pieces, more under load), so the boxes must reach further: at 10 mm (this module's first
+build) MuJoCo's ball met the boxes' ends and lost 20 % more at 101 pieces; from 5 cm on
+nothing changes (claim short-overlap-meets-the-edges; a nuisance from 5 cm to 1 m)."""
+
+OVERLAP_LOW = 0.05
+"""m: the shortest overlap the nuisance piece_overlap may take: the soft contacts' reach
+past a corner (p/δ, a few centimetres under load at 151 pieces) stays on the faces."""
 
 HALF_WIDTH = 0.1
-"""m: half-width of a box piece across the plane of motion (MuJoCo, Bullet)."""
+"""m: half-width of a box piece across the plane of motion (MuJoCo, Bullet); the ball
+moves in the plane y = 0 and never comes near the boxes' sides."""
 
-OVERLAP = 0.5
-"""Each box is extended past its corners by this fraction of its thickness, under its
-neighbours' surfaces (outside the valley, which is convex), so that a ball at a
-junction meets two faces and no gap or box edge."""
+MUJOCO_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+"""MuJoCo's default solimp (d0, d_width, width, midpoint, power): every geom here keeps it."""
 
-X, Z, X_DOT, Z_DOT, CONTACT_FORCE = range(5)
+X, Z, X_DOT, Z_DOT, CONTACT_FORCE, CONTACTS = range(6)
 
 Point = Callable[[float], tuple[float, float]]
 
@@ -195,6 +228,14 @@ SPENT = 1e-12
 """A faceted swing with less than this fraction of its release energy left is over."""
 
 
+def junction_cost(sink: float, load: float, g: float) -> float:
+    """Kinetic energy per unit mass a soft contact takes at a junction beyond the rigid
+    share: the work of sinking the ball into the new piece under its load per unit mass
+    ``load``, load · p(load) with p = ``sink`` · load / g the penetration at that load
+    (linear in the load at fixed impedance). J/kg."""
+    return sink * load * load / g
+
+
 class FacetedMotion(NamedTuple):
     """The rigid ball on the rigid pieces, sliding, with restitution 0 at the corners."""
 
@@ -216,16 +257,36 @@ def _time_to_cover(distance: float, speed: float, acceleration: float) -> float 
     return 2.0 * distance / root if root > 0 else 0.0
 
 
-def faceted_motion(track: Track, x0: float, g: float, duration: float) -> FacetedMotion:
+def faceted_motion(
+    track: Track, x0: float, g: float, duration: float, *, sink: float = 0.0
+) -> FacetedMotion:
     """Exact motion of the ball's centre on the track's polygon, released at rest above
     ``x0``, for ``duration`` seconds (see :class:`FacetedMotion`).
 
     On chord i the motion is uniformly accelerated (−g times the chord's rise per length);
-    at a corner the velocity keeps its part along the new chord, v → v cos δ.
+    at a corner the velocity keeps its part along the new chord, v → v cos δ. With a soft
+    contact of rest penetration ``sink`` (m, under the load g; 0: the rigid track) each
+    corner also costs the work of sinking the ball into the new piece under its load n,
+    ``sink`` n²/g per unit mass (:func:`junction_cost`, measured for MuJoCo by the
+    scenarios' claims); a ball that has not that much left turns at the corner.
     """
     vertices, directions = track.vertices, track.directions
     lengths = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
-    cosines = np.cos(track.corner_angles)
+    angles = track.corner_angles
+    cosines = np.cos(angles)
+    # The load at corner k: gravity across the bisector of its chords and the turn's
+    # centripetal share v² δ / ℓ (ℓ the mean of the two chords: the polygon's curvature).
+    bisector_cosines = np.cos(0.5 * (np.arcsin(directions[:-1, 1]) + np.arcsin(directions[1:, 1])))
+    spans = 0.5 * (lengths[:-1] + lengths[1:])
+
+    def over_corner(speed: float, corner: int) -> float:
+        kept = speed * cosines[corner]
+        if sink == 0.0:
+            return kept
+        load = g * bisector_cosines[corner] + speed * speed * angles[corner] / spans[corner]
+        left = kept * kept - 2.0 * junction_cost(sink, load, g)
+        return math.copysign(math.sqrt(max(left, 0.0)), kept)
+
     piece = int(np.clip(np.searchsorted(vertices[:, 0], x0) - 1, 0, track.pieces - 1))
     u = (x0 - vertices[piece, 0]) / directions[piece, 0]  # distance along the chord
     v, t = 0.0, 0.0
@@ -246,10 +307,19 @@ def faceted_motion(track: Track, x0: float, g: float, duration: float) -> Facete
                     crossings.append(t + reach)
             if span is not None:  # to the far corner, and onto the next chord
                 t += span
-                v = (v + a * span) * (cosines[piece] if piece < track.pieces - 1 else 0.0)
                 if piece == track.pieces - 1:
                     raise ValueError("the ball left the track at its upper end")
-                piece, u = piece + 1, 0.0
+                v = over_corner(v + a * span, piece)
+                if v > 0.0:
+                    piece, u = piece + 1, 0.0
+                    continue
+                # Spent at the corner: it turns there, back onto its chord, or rests in the
+                # corner if that chord runs down into it.
+                turn_times.append(t)
+                turn_energies.append(g * vertices[piece + 1, 1])
+                if a > 0:
+                    break
+                u = lengths[piece]
                 continue
         else:
             span = _time_to_cover(u, -v, -a)
@@ -257,9 +327,16 @@ def faceted_motion(track: Track, x0: float, g: float, duration: float) -> Facete
                 t += span
                 if piece == 0:
                     raise ValueError("the ball left the track at its lower end")
-                v = (v + a * span) * cosines[piece - 1]
-                piece = piece - 1
-                u = lengths[piece]
+                v = over_corner(v + a * span, piece - 1)
+                if v < 0.0:
+                    piece = piece - 1
+                    u = lengths[piece]
+                    continue
+                turn_times.append(t)  # spent at the corner (as above)
+                turn_energies.append(g * vertices[piece, 1])
+                if a < 0:
+                    break
+                u = 0.0
                 continue
         # It turns back on this chord: v = 0 after |v|/|a|.
         stop = -v / a
@@ -283,42 +360,57 @@ def _quaternion_about_y(angle: float) -> tuple[float, float, float, float]:
     return (math.cos(angle / 2), 0.0, math.sin(angle / 2), 0.0)
 
 
-def _boxes(track: Track):
+def _boxes(track: Track, thickness: float, overlap: float):
     """Each piece as a box: (centre (x, z), half-length, slope angle α of its surface).
 
-    The box's top face is the piece's surface, extended by OVERLAP · THICKNESS past both
-    corners; the box lies outside the valley."""
+    The box's top face is the piece's surface, extended by ``overlap`` past both corners;
+    the box lies outside the valley, ``thickness`` deep."""
     for start, end, normal in zip(track.starts, track.ends, track.outward_normals, strict=True):
-        half_length = 0.5 * float(np.linalg.norm(end - start)) + OVERLAP * THICKNESS
-        centre = 0.5 * (start + end) + 0.5 * THICKNESS * normal
+        half_length = 0.5 * float(np.linalg.norm(end - start)) + overlap
+        centre = 0.5 * (start + end) + 0.5 * thickness * normal
         alpha = math.atan2(end[1] - start[1], end[0] - start[0])
         yield (float(centre[0]), float(centre[1])), half_length, alpha
 
 
-def mujoco_track_geoms(track: Track, solref: tuple[float, float]) -> str:
+def mujoco_track_geoms(
+    track: Track,
+    solref: tuple[float, float],
+    *,
+    thickness: float = PIECE_THICKNESS,
+    overlap: float = PIECE_OVERLAP,
+) -> str:
     """MJCF ``<geom>`` lines of the track's box pieces, frictionless (condim 1), with
     contact ``solref``. MuJoCo meshes collide as convex hulls, so a concave track is
     built from boxes."""
     lines = []
-    for (x, z), half_length, alpha in _boxes(track):
+    for (x, z), half_length, alpha in _boxes(track, thickness, overlap):
         # A rotation by −α about +y turns the box's +x axis to (cos α, 0, sin α).
         w, qx, qy, qz = _quaternion_about_y(-alpha)
         lines.append(
-            f'<geom type="box" size="{half_length!r} {HALF_WIDTH!r} {0.5 * THICKNESS!r}" '
+            f'<geom type="box" size="{half_length!r} {HALF_WIDTH!r} {0.5 * thickness!r}" '
             f'pos="{x!r} 0 {z!r}" quat="{w!r} {qx!r} {qy!r} {qz!r}" condim="1" '
             f'solref="{solref[0]!r} {solref[1]!r}"/>'
         )
     return "\n    ".join(lines)
 
 
-def bullet_track_bodies(p, client: int, track: Track, *, friction: float, restitution: float):
+def bullet_track_bodies(
+    p,
+    client: int,
+    track: Track,
+    *,
+    friction: float,
+    restitution: float,
+    thickness: float = PIECE_THICKNESS,
+    overlap: float = PIECE_OVERLAP,
+):
     """One static box body per piece (``createCollisionShapeArray`` keeps only 16
     children), each with the given lateral friction and restitution. Returns their ids."""
     bodies = []
-    for (x, z), half_length, alpha in _boxes(track):
+    for (x, z), half_length, alpha in _boxes(track, thickness, overlap):
         shape = p.createCollisionShape(
             p.GEOM_BOX,
-            halfExtents=[half_length, HALF_WIDTH, 0.5 * THICKNESS],
+            halfExtents=[half_length, HALF_WIDTH, 0.5 * thickness],
             physicsClientId=client,
         )
         w, qx, qy, qz = _quaternion_about_y(-alpha)
@@ -368,6 +460,10 @@ class Release:
     """Horizontal position of the centre, m."""
     g: float
     """Gravitational acceleration, m/s²."""
+    thickness: float = PIECE_THICKNESS
+    """Depth of a box piece, m (MuJoCo, Bullet)."""
+    overlap: float = PIECE_OVERLAP
+    """How far each box extends past its corners, m (MuJoCo, Bullet)."""
 
     @property
     def z(self) -> float:
@@ -375,8 +471,8 @@ class Release:
         return self.track.centre_height(self.x)
 
 
-def _track_info(track: Track) -> dict[str, float]:
-    return {"pieces": float(track.pieces)}
+def _track_info(track: Track, rest_penetration: float = 0.0) -> dict[str, float]:
+    return {"pieces": float(track.pieces), "rest_penetration": rest_penetration}
 
 
 def mujoco_solref(options: Mapping[str, Any]) -> tuple[float, float]:
@@ -386,15 +482,48 @@ def mujoco_solref(options: Mapping[str, Any]) -> tuple[float, float]:
     )
 
 
+def mujoco_impedance(depth: float, solimp: tuple[float, ...] = MUJOCO_SOLIMP) -> float:
+    """MuJoCo's impedance d(r) at penetration ``depth`` (m): its sigmoid from d0 at 0 to
+    d_width at ``width`` (XML reference, solimp)."""
+    d0, d_width, width, midpoint, power = solimp
+    x = min(abs(depth) / width, 1.0)
+    if x <= midpoint:
+        y = x**power / midpoint ** (power - 1)
+    else:
+        y = 1.0 - (1.0 - x) ** power / (1.0 - midpoint) ** (power - 1)
+    return d0 + y * (d_width - d0)
+
+
+def mujoco_rest_penetration(solref: tuple[float, float], g: float) -> float:
+    """Depth r (m) at which a MuJoCo contact of ``solref`` and the default solimp holds a
+    body at rest under g, from MuJoCo's documented constraint model (Modeling, solver
+    parameters): d k r = (1 − d) g with k = d / (d_width² timeconst² dampratio²) in the
+    positive form, k = stiffness d / d_width² in the negative one, d = d(r) (solved by
+    fixed-point iteration; d varies by less than 0.05 over its width)."""
+    d_width = MUJOCO_SOLIMP[1]
+    if solref[0] > 0:
+        timeconst, dampratio = solref
+        compliance = (d_width * timeconst * dampratio) ** 2
+    else:
+        compliance = d_width**2 / -solref[0]
+    depth = 0.0
+    for _ in range(100):  # a contraction: d changes by < 0.05 where depth moves
+        d = mujoco_impedance(depth)
+        depth = (1.0 - d) * g * compliance / (d * d)
+    return depth
+
+
 def build_mujoco_ball(release: Release, options: Mapping[str, Any]) -> MujocoModel:
     """A sphere on slide joints x and z among the box pieces; contact force from a touch
-    sensor on a site enclosing the ball (the sum of its contacts' normal forces)."""
+    sensor on a site enclosing the ball (the sum of its contacts' normal forces), the
+    number of its contacts from a contact sensor (``found``: the contacts MuJoCo solved)."""
     track, r = release.track, release.track.ball_radius
     solref = mujoco_solref(options)
+    geoms = mujoco_track_geoms(track, solref, thickness=release.thickness, overlap=release.overlap)
     xml = f"""<mujoco model="ball_on_track">
   <option gravity="0 0 {-release.g!r}"/>
   <worldbody>
-    {mujoco_track_geoms(track, solref)}
+    {geoms}
     <body name="ball">
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="z" type="slide" axis="0 0 1"/>
@@ -405,6 +534,7 @@ def build_mujoco_ball(release: Release, options: Mapping[str, Any]) -> MujocoMod
   </worldbody>
   <sensor>
     <touch name="contact_force" site="ball"/>
+    <contact name="contacts" body1="ball" data="found"/>
   </sensor>
 </mujoco>"""
 
@@ -416,12 +546,13 @@ def build_mujoco_ball(release: Release, options: Mapping[str, Any]) -> MujocoMod
         # Full-physics state: [time, qpos (x, z), qvel (ẋ, ż), ...].
         values[:, [X, Z, X_DOT, Z_DOT]] = states[:, 1:5]
         values[:, CONTACT_FORCE] = sensordata[:, 0]
+        values[:, CONTACTS] = sensordata[:, 1]
 
     return MujocoModel(
         xml=xml,
         initialise=initialise,
         read_rollout=read_rollout,
-        model_info=_track_info(track),
+        model_info=_track_info(track, mujoco_rest_penetration(solref, release.g)),
     )
 
 
@@ -438,7 +569,15 @@ def build_bullet_ball(p, client: int, release: Release, options: Mapping[str, An
     p.setGravity(0, 0, -release.g, physicsClientId=client)
     ball_friction, track_friction = contact.product_pair(0.0)
     ball_restitution, track_restitution = contact.product_pair(0.0)
-    bullet_track_bodies(p, client, track, friction=track_friction, restitution=track_restitution)
+    bullet_track_bodies(
+        p,
+        client,
+        track,
+        friction=track_friction,
+        restitution=track_restitution,
+        thickness=release.thickness,
+        overlap=release.overlap,
+    )
     sphere = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=client)
     coordinates = options["coordinates"]
     if coordinates == "reduced":
@@ -511,6 +650,7 @@ def build_bullet_ball(p, client: int, release: Release, options: Mapping[str, An
             x_dot, _, z_dot = stacked([velocity for _, velocity in samples], 3).T
         values[:, X], values[:, Z], values[:, X_DOT], values[:, Z_DOT] = x, z, x_dot, z_dot
         values[:, CONTACT_FORCE] = [normal_force(points) for points in force_samples]
+        values[:, CONTACTS] = [len(points) for points in force_samples]
 
     return BulletModel(sample, sample_forces, derive, model_info=_track_info(track))
 
@@ -552,6 +692,7 @@ def build_pymunk_ball(pymunk, space, release: Release, options: Mapping[str, Any
             for impulses in force_samples
         ]
         values[:, CONTACT_FORCE] = np.array(sizes) / dt
+        values[:, CONTACTS] = [len(impulses) for impulses in force_samples]
 
     return PymunkModel(sample, sample_forces, derive, model_info=_track_info(track))
 
@@ -566,6 +707,7 @@ def smooth_ode(q0: float, acceleration, position_velocity) -> SecondOrderODE:
             q[:, 0], v[:, 0]
         )
         values[:, CONTACT_FORCE] = math.nan
+        values[:, CONTACTS] = math.nan
 
     return SecondOrderODE(
         q0=np.array([q0]),
@@ -590,6 +732,27 @@ class TrackReference(NamedTuple):
     """Height of the lowest point of the model's centre path, m."""
     swing_energy: float
     """Energy per unit mass above that lowest point at release, J/kg."""
+    soft: FacetedMotion | None = None
+    """The faceted model with the engine's soft-contact junction cost (MuJoCo: its rest
+    penetration, model_info ``rest_penetration``); None for a rigid contact."""
+    sink: float = 0.0
+    """That rest penetration, m (0: rigid)."""
+
+
+def model_period(motion: FacetedMotion, duration: float) -> float | None:
+    """The faceted model's period as the ``period`` observable reads a run of
+    ``duration``: the mean time between its upward crossings of x = 0 up to then."""
+    return measure.mean_period(motion.crossings[motion.crossings <= duration])
+
+
+def model_loss(motion: FacetedMotion, duration: float, swing_energy: float) -> float | None:
+    """The faceted model's loss per period as ``energy_loss`` reads a run of ``duration``:
+    from its first turn to its last turn on the same side up to then; None with fewer
+    than three turns."""
+    energies = motion.turn_energies[motion.turn_times <= duration]
+    if len(energies) < 3:
+        return None
+    return _loss_per_period(energies, swing_energy)[0]
 
 
 def _turn_indices(velocity: np.ndarray) -> np.ndarray:
@@ -603,15 +766,20 @@ def _period(run: Measurement) -> Comparison:
     period = measure.mean_period(measure.crossing_times(times, x, vx))
     if period is None:
         return Comparison.unavailable("fewer than two crossings of the bottom in the run")
-    faceted = run.reference.faceted
-    note = ""
-    if faceted is not None:
-        rigid = measure.mean_period(faceted.crossings[faceted.crossings <= times[-1]])
+    reference, notes = run.reference, []
+    if reference.faceted is not None:
+        rigid = model_period(reference.faceted, times[-1])
         if rigid is not None:
-            note = (
+            notes.append(
                 f"rigid faceted track: T = {rigid:.6g} s (its faceting and junction losses alone)"
             )
-    return measure.relative(period, run.reference.period, note=note)
+    if reference.soft is not None:
+        soft = model_period(reference.soft, times[-1])
+        notes.append(
+            f"with the soft contact's junction cost (rest penetration {reference.sink:.3g} m): "
+            + (f"T = {soft:.6g} s" if soft is not None else "fewer than two crossings")
+        )
+    return measure.relative(period, reference.period, note="; ".join(notes))
 
 
 def _loss_per_period(turn_energies: np.ndarray, swing_energy: float) -> tuple[float, int]:
@@ -639,12 +807,15 @@ def _energy_loss(run: Measurement) -> Comparison:
     if len(exact_turns) < 2 * periods + 1:
         return Comparison.unavailable("the run turned more often than the rigid faceted model")
     expected, _ = _loss_per_period(exact_turns, reference.swing_energy)
-    return measure.relative(
-        measured,
-        expected,
-        note=f"over {periods} period(s) from the first turn; reference: rigid faceted track, "
-        "restitution 0 at the junctions",
+    note = (
+        f"over {periods} period(s) from the first turn; reference: rigid faceted track, "
+        "restitution 0 at the junctions"
     )
+    if reference.soft is not None:
+        soft = model_loss(reference.soft, float(trajectory.times[-1]), reference.swing_energy)
+        if soft is not None:
+            note += f"; with the soft contact's junction cost: {soft:.4g}"
+    return measure.relative(measured, expected, note=note)
 
 
 CHANNELS = (
@@ -660,6 +831,15 @@ CHANNELS = (
         "step; Bullet: getContactPoints' normalForce summed after the step; pymunk: the "
         "magnitude of the ball's arbiters' total_impulse vectors summed after the step, "
         "over dt: the resultant of normal and friction parts, not a sum of normal forces)",
+        absent="the textbook ODE is on the smooth curve in its own coordinate: no contact",
+    ),
+    ChannelSpec(
+        "contacts",
+        "1",
+        "number of the ball's contacts (MuJoCo: a contact sensor's 'found', the contacts "
+        "its solver took in the step from this state; Bullet: the points getContactPoints "
+        "returns after the step, speculative ones within the processing threshold "
+        "included; pymunk: the ball's arbiters after the step)",
         absent="the textbook ODE is on the smooth curve in its own coordinate: no contact",
     ),
 )
@@ -689,33 +869,518 @@ OBSERVABLES = (
 )
 
 
-def track_bands(scenario: str, omega: float) -> tuple[Band, ...]:
-    """The cycloid's and the circle's period bands; ``omega`` = 2π/T, rad/s."""
-    estimate = (omega * MS) ** 2 / 24
+def registered(name: str) -> TrackScenario:
+    """The registered track scenario ``name``: its faceted models are kept there."""
+    from mechval.scenarios import get_scenario  # the registry imports this module
+
+    return get_scenario(name)
+
+
+def predicted_period_error(name: str, run: BandRun, *, step: bool) -> float:
+    """The period error a run of scenario ``name`` should have on the pieces: that of the
+    faceted model of its contact (:meth:`TrackScenario.motion` with the run's
+    ``rest_penetration``, 0 for a rigid contact) over the run; with ``step``, plus dt/T for
+    the step at which each junction's impulse lands (claim ``step-resolution``)."""
+    scenario = registered(name)
+    smooth = scenario.smooth_period(run.p)
+    sink = float(run.model_info.get("rest_penetration", 0.0))
+    period = model_period(scenario.motion(run.p, sink), run.duration)
+    if period is None:  # the model's swing dies before it crosses twice: no prediction
+        return math.nan
+    return abs(period / smooth - 1.0) + (run.dt / smooth if step else 0.0)
+
+
+def predicted_loss_error(name: str, run: BandRun) -> float:
+    """The relative excess of a soft contact's loss per period over the rigid faceted
+    track's: the faceted model with its junction cost against the rigid one, over the
+    run (NaN where either has fewer than three turns)."""
+    scenario = registered(name)
+    sink = float(run.model_info.get("rest_penetration", 0.0))
+    release = scenario.release(run.p)
+    swing = run.p.g * (release.z - release.track.lowest_height)
+    rigid = model_loss(scenario.motion(run.p), run.duration, swing)
+    soft = model_loss(scenario.motion(run.p, sink), run.duration, swing)
+    if rigid is None or soft is None:
+        return math.nan
+    return abs(soft / rigid - 1.0)
+
+
+PERIOD_MODEL = (
+    "|e_f|: the period error of the faceted track's exact motion over the run with this "
+    "contact (rigid: v → v cos δ at each corner; MuJoCo: also its junction cost p n²/g, "
+    "p its rest penetration)"
+)
+STEP_MODEL = " + dt/T, one step per period (each junction's impulse lands at a step)"
+
+MUJOCO_LIMIT = (
+    "MuJoCo's soft contact charges every junction the work of sinking the ball into the next "
+    "piece under its load (claim mujoco-junction-cost): its loss grows with the number of "
+    "pieces (claims mujoco-loss-grows-with-pieces, mujoco-excess-grows-as-pieces), and the "
+    "swing it loses shortens the period"
+)
+
+
+def track_bands(
+    scenario: str,
+    omega: Callable[[Any], float],
+    *,
+    rigid: Mapping[str, Mapping[str, Any]],
+    step: bool,
+) -> tuple[Band, ...]:
+    """A track scenario's bands: the textbook period ((ω h)²/24, ``omega(p)`` the small-swing
+    rate), each engine's period from the faceted model of its contact (:data:`PERIOD_MODEL`;
+    ``rigid``: the option sets of Bullet and pymunk it predicts, {} for every one; ``step``:
+    plus dt/T, claim step-resolution), MuJoCo's period and energy loss as its known limit."""
+
+    def period(run: BandRun) -> float:
+        return predicted_period_error(scenario, run, step=step)
+
+    period_model = PERIOD_MODEL + (STEP_MODEL if step else "")
+
+    reasons = {
+        "bullet": "Bullet's impulses take at each junction what the rigid track loses "
+        "(claim bullet-loss-near-rigid)",
+        "pymunk": "pymunk's impulses take at each junction what the rigid track loses "
+        "(claim pymunk-loss-near-rigid)",
+    }
     return (
         Band(
             scenario,
             "period",
             "textbook",
-            2.5 * estimate,
-            f"symplectic Euler on the smooth curve: period error (ω h)²/24 = {estimate:.1e} "
-            f"(ω = {omega:.2f} rad/s, h = 1 ms), with margin for the amplitude's share",
-            SYMPLECTIC,
+            reason="symplectic Euler on the smooth curve (no pieces): its modified "
+            "Hamiltonian's period error, exact for the linear oscillator and smaller at "
+            "large swings of a pendulum (claim symplectic-period-second-order)",
+            options=SYMPLECTIC,
             dt_max=5 * MS,
-            order=2,
+            predicted=lambda run: (omega(run.p) * run.dt) ** 2 / 24 + 1e-12,
+            model="(ω h)²/24 + 1e-12 (the crossings' extraction), ω the small-swing rate",
+            claim="symplectic-period-second-order",
+        ),
+        Band(
+            scenario,
+            "period",
+            "mujoco",
+            reason="a contact stiff enough (timeconst 2 dt) that its rest penetration, and "
+            "so its junction cost, is 100 times below the default's: the faceted model "
+            "with that cost (claim mujoco-stiff-is-rigid)",
+            options={"contact_timeconst": 0.002},
+            dt_max=MS,
+            predicted=period,
+            model=period_model,
+            claim="mujoco-stiff-is-rigid",
+        ),
+        Band(
+            scenario,
+            "period",
+            "mujoco",
+            reason="MuJoCo's soft contact: the faceted model with its junction cost, whose "
+            "loss shrinks the swing",
+            predicted=period,
+            model=period_model,
+            known_limit=MUJOCO_LIMIT,
+            claim="mujoco-junction-cost",
+        ),
+        Band(
+            scenario,
+            "energy_loss",
+            "mujoco",
+            reason="MuJoCo's soft contact loses more than the rigid track by its junction "
+            "cost, p n²/g a junction",
+            predicted=lambda run: predicted_loss_error(scenario, run),
+            model="|L_p / L_0 − 1|: L_p the loss per period of the faceted model with "
+            "MuJoCo's junction cost (p its rest penetration), L_0 the rigid track's",
+            known_limit=MUJOCO_LIMIT,
+            claim="mujoco-junction-cost",
         ),
         *(
             Band(
                 scenario,
                 "period",
                 engine,
-                1e-2,
-                f"{engine} rolls on 101 flat pieces, not the smooth curve: the polygon's "
-                "corners turn the velocity by δ = π/100 each, changing the period by "
-                "O(δ²) = 1e-3, and each corner is a contact event the solver resolves over "
-                "a step: 1 % in all",
+                reason=reasons[engine]
+                + (
+                    "; the junction's impulse lands at a step (claim step-resolution)"
+                    if step
+                    else ""
+                ),
+                options=dict(options),
+                dt_max=MS,
+                predicted=period,
+                model=period_model,
+                claim="step-resolution" if step else f"{engine}-loss-near-rigid",
             )
-            for engine in ("mujoco", "bullet", "pymunk")
+            for engine, options in rigid.items()
+        ),
+    )
+
+
+# --- claims: every cause and scaling the pages state, with the runs that check it -------
+
+
+def _records_params(name: str, record) -> tuple[TrackScenario, ScenarioParams, float]:
+    scenario = registered(name)
+    return (
+        scenario,
+        scenario.make_params(record.spec.params),
+        float(record.model_info.get("rest_penetration", 0.0)),
+    )
+
+
+def _double_contact(name: str, values: tuple[int, ...]):
+    """Judge: the share of steps in two or more contacts grows with the pieces, is within a
+    factor 2 of the zone's share of a piece, min(1, 2 (p/δ) / ℓ) (p/δ each side of a corner,
+    p the rest penetration, δ and ℓ the mean turn and chord), and at least 90 % of the
+    energy lost is lost in those steps (each step's energy change counted in the contact
+    count of the state it starts from, as the sensor reads it)."""
+
+    def judge(records) -> tuple[bool, str]:
+        shares, losses, zones = [], [], []
+        for record in records:
+            scenario, params, sink = _records_params(name, record)
+            track = scenario.track(params)
+            chord = float(np.mean(np.linalg.norm(np.diff(track.vertices, axis=0), axis=1)))
+            zones.append(min(1.0, 2.0 * sink / float(np.mean(track.corner_angles)) / chord))
+            trajectory = record.trajectory
+            speed2 = trajectory["x_dot"] ** 2 + trajectory["z_dot"] ** 2
+            energy = params.g * trajectory["z"] + 0.5 * speed2
+            change = np.diff(energy)
+            double = trajectory["contacts"][:-1] >= 2
+            shares.append(float(np.mean(double)))
+            losses.append(float(-change[double].sum() / -change.sum()))
+        rising = all(a < b for a, b in zip(shares, shares[1:], strict=False))
+        near = all(0.5 <= share / zone <= 2.0 for share, zone in zip(shares, zones, strict=True))
+        holds = rising and near and min(losses) >= 0.9
+        evidence = "; ".join(
+            f"{n} pieces: {share:.1%} of steps in two contacts (zone {zone:.1%} of a piece), "
+            f"{loss:.1%} of the loss there"
+            for n, share, zone, loss in zip(values, shares, zones, losses, strict=True)
+        )
+        return holds, evidence
+
+    return judge
+
+
+def _model_against_runs(name: str, low: float, high: float, label: str):
+    """Judge: each run's energy loss per period over the faceted model's with the run's
+    junction cost (its ``rest_penetration``) lies in [low, high]."""
+
+    def judge(records) -> tuple[bool, str]:
+        ratios, parts = [], []
+        for record in records:
+            scenario, params, sink = _records_params(name, record)
+            release = scenario.release(params)
+            swing = params.g * (release.z - release.track.lowest_height)
+            duration = record.spec.duration
+            model = model_loss(scenario.motion(params, sink), duration, swing)
+            measured = record.observables["energy_loss"].measured
+            ratio = measured / model if model else math.nan
+            ratios.append(ratio)
+            parts.append(
+                f"{label(record)} (p = {sink:.3g} m): {measured:.4g} against {model:.4g} "
+                f"({ratio:.3f})"
+            )
+        holds = all(low <= ratio <= high for ratio in ratios)
+        return holds, "loss per period, run against model: " + "; ".join(parts)
+
+    return judge
+
+
+def _step_resolution(name: str):
+    """Judge: the run's period error less the rigid faceted model's is within dt/T, and
+    falls with dt (least-squares log-log slope in [0.5, 1.5])."""
+
+    def judge(records) -> tuple[bool, str]:
+        gaps, parts, dts, bounds = [], [], [], []
+        for record in records:
+            scenario, params, _ = _records_params(name, record)
+            smooth = scenario.smooth_period(params)
+            rigid = model_period(scenario.motion(params), record.spec.duration)
+            gap = abs(record.observables["period"].measured - rigid) / smooth
+            dt = record.spec.dt
+            gaps.append(gap)
+            dts.append(dt)
+            bounds.append(dt / smooth)
+            parts.append(f"dt = {dt:g} s: {gap:.3g} = {gap * smooth / dt:.2f} dt/T")
+        slope = float(np.polyfit(np.log(dts), np.log(gaps), 1)[0])
+        within = all(gap <= bound for gap, bound in zip(gaps, bounds, strict=True))
+        holds = within and 0.5 <= slope <= 1.5
+        evidence = "period error over the rigid model's: " + "; ".join(parts)
+        return holds, evidence + f"; slope {slope:.2f}"
+
+    return judge
+
+
+@dataclass(frozen=True)
+class ClaimSpec:
+    """What a track scenario's shared claims need from it."""
+
+    scenario: str
+    """Scenario name."""
+    amplitude: str
+    """Name of the release parameter."""
+    main: float
+    """The plan's figure release."""
+    small: float
+    """A small release."""
+    large: float
+    """A large release."""
+    duration: float
+    """Simulated time of each run, s (the plan's)."""
+    step_release: float | None = None
+    """The release at which claim ``step-resolution`` checks the dt/T term of the period
+    bands; None: the bands have no such term and there is no claim."""
+
+
+def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
+    """The claims both track scenarios make: MuJoCo's double contact and junction cost, the
+    rigid engines' loss against the rigid faceted track, the step's share of the period
+    (with ``step_release``), symplectic Euler's order."""
+    name, amplitude, duration = spec.scenario, spec.amplitude, spec.duration
+    main = {amplitude: spec.main}
+    pieces = Vary("param:pieces", (41, 101, 151))
+    mujoco = Setup("mujoco", MS, duration, main)
+
+    def at_pieces(record) -> str:
+        return f"{int(record.spec.params['pieces'])} pieces"
+
+    def at_release(record) -> str:
+        return f"{amplitude} = {record.spec.params[amplitude]:g} rad"
+
+    def at_timeconst(record) -> str:
+        return f"timeconst {record.spec.options['contact_timeconst']:g} s"
+
+    step = (
+        (
+            Claim(
+                "step-resolution",
+                "a rigid contact applies each junction's impulse at a step, not at the corner: "
+                "its period differs from the rigid faceted track's by less than dt/T, first "
+                "order in dt (pymunk, slop 0)",
+                Setup(
+                    "pymunk",
+                    MS,
+                    duration,
+                    {amplitude: spec.step_release},
+                    {"collision_slop": 0.0},
+                ),
+                Vary("dt", (2 * MS, MS, MS / 2)),
+                judge=_step_resolution(name),
+            ),
+        )
+        if spec.step_release is not None
+        else ()
+    )
+    return (
+        *step,
+        Claim(
+            "mujoco-double-contact",
+            "near each junction MuJoCo's ball is in two soft contacts at once (it sinks by "
+            "its penetration p into both faces over p/δ of the corner), in more of the steps "
+            "the more pieces there are, and at least 90 % of its energy loss happens in "
+            "those steps",
+            mujoco,
+            pieces,
+            judge=_double_contact(name, pieces.values),
+            keep_trajectory=True,
+        ),
+        Claim(
+            "mujoco-loss-grows-with-pieces",
+            "MuJoCo's loss per period grows with the number of pieces (by 1.2 to 2 times "
+            "from 41 to 151), where the rigid track's falls",
+            mujoco,
+            pieces,
+            "energy_loss",
+            Ratio(1.2, 2.0),
+            quantity="measured",
+        ),
+        Claim(
+            "mujoco-excess-grows-as-pieces",
+            "MuJoCo's loss beyond the rigid track's grows as the number of pieces N: every "
+            "junction costs about the same work, and a swing crosses N of them",
+            mujoco,
+            pieces,
+            "energy_loss",
+            Slope(1.0, 0.3),
+            quantity="signed",
+        ),
+        Claim(
+            "mujoco-junction-cost",
+            "MuJoCo charges each junction the work of sinking the ball into the next piece "
+            "under its load n, p n²/g per unit mass (p its rest penetration, from its solref "
+            "and solimp as MuJoCo documents them): the faceted model with that cost gives its "
+            "loss per period within a third, at 41 to 151 pieces",
+            mujoco,
+            pieces,
+            judge=_model_against_runs(name, 0.75, 4 / 3, at_pieces),
+        ),
+        Claim(
+            "mujoco-junction-cost-amplitude",
+            "the same junction cost holds from small to large swings (speeds and loads)",
+            mujoco,
+            Vary(f"param:{amplitude}", (spec.small, spec.main, spec.large)),
+            judge=_model_against_runs(name, 0.75, 4 / 3, at_release),
+        ),
+        Claim(
+            "mujoco-junction-cost-timeconst",
+            "the cost follows the contact's rest penetration p, which falls as timeconst²: "
+            "the same model holds at timeconst 0.02, 0.01 and 0.005 s",
+            mujoco,
+            Vary("option:contact_timeconst", (0.02, 0.01, 0.005)),
+            judge=_model_against_runs(name, 0.75, 4 / 3, at_timeconst),
+        ),
+        Claim(
+            "mujoco-junction-cost-not-the-solver",
+            "the junction cost is MuJoCo's contact model, not its solver stopping early: "
+            "its loss is the same at solver tolerance 0",
+            mujoco,
+            Vary("option:tolerance", (1e-8, 0.0)),
+            "energy_loss",
+            Unchanged(0.01),
+            quantity="measured",
+        ),
+        Claim(
+            "mujoco-stiff-is-rigid",
+            "with timeconst 2 dt MuJoCo's contact hardly sinks (its rest penetration falls "
+            "as timeconst²) and its loss is the rigid track's within 10 %",
+            Setup("mujoco", MS, duration, main, {"contact_timeconst": 2 * MS}),
+            pieces,
+            "energy_loss",
+            Between(0.0, 0.1),
+        ),
+        Claim(
+            "short-overlap-meets-the-edges",
+            "boxes that reach only 1 mm past their corners let a sunk ball meet their ends: "
+            "MuJoCo's and Bullet's losses then depend on the build (from 5 cm on they do not: "
+            "the nuisance piece_overlap)",
+            Setup("mujoco", MS, duration, main | {"piece_overlap": PIECE_OVERLAP}),
+            Vary("param:piece_overlap", (PIECE_OVERLAP, 0.001)),
+            "energy_loss",
+            Ratio(1.1, math.inf),
+            quantity="measured",
+            finding=True,
+        ),
+        Claim(
+            "short-overlap-meets-the-edges-bullet",
+            "Bullet's loss with boxes reaching 1 mm past their corners (its contacts meet "
+            "the boxes' ends)",
+            Setup("bullet", MS, duration, main),
+            Vary("param:piece_overlap", (PIECE_OVERLAP, 0.001)),
+            "energy_loss",
+            Ratio(1.1, math.inf),
+            quantity="measured",
+            finding=True,
+        ),
+        *(
+            Claim(
+                f"{engine}-loss-near-rigid",
+                f"{engine}'s impulses ({label}) take at each junction what the rigid track "
+                "loses, v → v cos δ: its loss per period is the rigid track's within 25 %, "
+                "at 41 to 151 pieces",
+                Setup(engine, MS, duration, main, options),
+                pieces,
+                "energy_loss",
+                Between(0.0, 0.25),
+            )
+            for engine, options, label in (
+                ("bullet", {"contact_processing_threshold": 0.0}, "processing threshold 0"),
+                ("pymunk", {"collision_slop": 0.0}, "collision slop 0"),
+            )
+        ),
+        Claim(
+            "rigid-loss-falls-as-1-over-pieces",
+            "a rigid contact's loss per period falls as 1/N: N junctions a swing, each taking "
+            "sin²(π/N) of the kinetic energy (pymunk, slop 0)",
+            Setup("pymunk", MS, duration, main, {"collision_slop": 0.0}),
+            pieces,
+            "energy_loss",
+            Slope(-1.0, 0.3),
+            quantity="measured",
+        ),
+        Claim(
+            "bullet-threshold-loses-more",
+            "Bullet's default contact processing threshold takes in the next piece's contact "
+            "before the ball reaches it: at threshold 0 its loss's excess over the rigid "
+            "track's falls to less than half",
+            Setup("bullet", MS, duration, main),
+            Vary("option:contact_processing_threshold", (None, 0.0)),
+            "energy_loss",
+            Ratio(0.0, 0.5),
+        ),
+        Claim(
+            "pymunk-slop-loses-more",
+            "pymunk's default collision slop (0.1 m) leaves the ball's overlap with the pieces "
+            "uncorrected: with slop 0 its loss's excess over the rigid track's falls to less "
+            "than half",
+            Setup("pymunk", MS, duration, main),
+            Vary("option:collision_slop", (0.1, 0.0)),
+            "energy_loss",
+            Ratio(0.0, 0.5),
+        ),
+        Claim(
+            "symplectic-period-second-order",
+            "symplectic Euler's period error on the smooth curve is second order in dt",
+            Setup("textbook", MS, duration, main),
+            Vary("dt", (4 * MS, 2 * MS, MS)),
+            "period",
+            Slope(2.0, 0.3),
+        ),
+    )
+
+
+def track_nuisances(spec: ClaimSpec) -> tuple[Nuisance, ...]:
+    """The track build's modelling choices, scaled by 10 and 1/10 by the harness."""
+    case = {spec.amplitude: spec.main}
+    observables = ("period", "energy_loss")
+    return (
+        Nuisance(
+            "piece_thickness",
+            "the boxes' depth below the surface: no ball reaches through it",
+            engines=("mujoco", "bullet"),
+            observables=observables,
+            low=0.002,
+            high=0.2,
+            dt=MS,
+            duration=spec.duration,
+            case=case,
+        ),
+        Nuisance(
+            "piece_overlap",
+            "how far each box reaches past its corners under its neighbours, once it covers "
+            "the soft contacts' reach (from 5 cm; below, see short-overlap-meets-the-edges)",
+            engines=("mujoco", "bullet"),
+            observables=observables,
+            low=OVERLAP_LOW,
+            high=1.0,
+            dt=MS,
+            duration=spec.duration,
+            case=case,
+        ),
+        Nuisance(
+            "ball_radius",
+            "the ball's radius: the pieces are laid one radius out, so its centre runs on "
+            "the same polygon whatever the radius",
+            engines=("mujoco", "bullet"),
+            observables=observables,
+            low=0.002,
+            high=0.2,
+            dt=MS,
+            duration=spec.duration,
+            case=case,
+        ),
+        Nuisance(
+            "ball_radius",
+            "the ball's radius (as above), pymunk with collision slop 0",
+            engines=("pymunk",),
+            observables=observables,
+            low=0.002,
+            high=0.2,
+            dt=MS,
+            duration=spec.duration,
+            case=case,
+            options={"pymunk": {"collision_slop": 0.0}},
+            finding="pymunk's junction loss and period depend on the ball's radius: its "
+            "circle-segment contacts at a junction are not the rigid ball's",
         ),
     )
 
@@ -733,6 +1398,7 @@ class TrackScenario(Scenario):
     builders: Mapping[str, Callable]
 
     def __init__(self) -> None:
+        self._motions: dict[tuple[ScenarioParams, float], FacetedMotion] = {}
         self.builders = {
             "mujoco": lambda params, options: build_mujoco_ball(self.release(params), options),
             "bullet": lambda p, client, params, options: build_bullet_ball(
@@ -775,7 +1441,9 @@ class TrackScenario(Scenario):
         """The ball's start on the pieces: at rest, its centre on the chord above the
         smooth curve's release point."""
         x0, _ = self.curve_point(params, self.release_parameter(params))
-        return Release(self.track(params), x0, params.g)
+        return Release(
+            self.track(params), x0, params.g, params.piece_thickness, params.piece_overlap
+        )
 
     def reference(self, params: ScenarioParams, model_info: Mapping[str, float]):
         period = self.smooth_period(params)
@@ -783,10 +1451,28 @@ class TrackScenario(Scenario):
         if not model_info.get("pieces"):
             return TrackReference(period, None, 0.0, params.g * z0)
         release = self.release(params)
-        # Long enough for every turn a run of the plan can show.
-        faceted = faceted_motion(release.track, release.x, params.g, 40.0 * period)
         lowest = release.track.lowest_height
-        return TrackReference(period, faceted, lowest, params.g * (release.z - lowest))
+        sink = float(model_info.get("rest_penetration", 0.0))
+        return TrackReference(
+            period,
+            self.motion(params),
+            lowest,
+            params.g * (release.z - lowest),
+            self.motion(params, sink) if sink > 0 else None,
+            sink,
+        )
+
+    def motion(self, params: ScenarioParams, sink: float = 0.0) -> FacetedMotion:
+        """The faceted model of ``params`` (:func:`faceted_motion`) over 40 smooth periods
+        (long enough for every turn a run of the plan can show), with the junction cost of
+        a contact of rest penetration ``sink`` (0: rigid); kept per (params, sink)."""
+        key = (params, sink)
+        if key not in self._motions:
+            release = self.release(params)
+            self._motions[key] = faceted_motion(
+                release.track, release.x, params.g, 40.0 * self.smooth_period(params), sink=sink
+            )
+        return self._motions[key]
 
     def initial_channels(self, params: ScenarioParams) -> Mapping[str, float]:
         # z is left out: the engines start on the chord, the textbook ODE on the curve
@@ -860,22 +1546,46 @@ NOTES = (
     "The track is built from flat pieces (boxes in MuJoCo and Bullet, one static body "
     "per piece in Bullet, segments in pymunk) laid so that the ball's centre runs on the "
     "polygon inscribed in the curve: each piece is its chord moved out of the valley by "
-    "the ball's radius. The period's reference is the smooth curve's; the note beside "
-    "each period gives the rigid faceted track's exact period, which shows how much of "
-    "the error is the faceting and how much the engine's contact.",
+    f"the ball's radius, and each box reaches {PIECE_OVERLAP:g} m past its corners under its "
+    "neighbours. "
+    "The period's reference is the smooth curve's; the note beside each period gives the "
+    "faceted track's exact period (rigid, and for MuJoCo with its junction cost), which "
+    "shows how much of the error is the faceting and how much the engine's contact. The "
+    "pieces' depth and overlap and the ball's radius are modelling choices: the claims "
+    "scale each by 10 and 1/10 (the nuisances).",
     "Every junction turns the track by about δ = π/N (exactly for the circle; the "
-    "cycloid's vertices, equally spaced in ψ, turn it by 0.889 π/N at the end corners "
-    "and 0.9999 π/N in the middle at N = 101). A rigid ball that keeps sliding "
-    "(restitution 0, each engine's default) loses the velocity component normal to the "
-    "new piece there, the fraction sin²δ of its kinetic energy; the energy_loss "
-    "reference is this rigid faceted model solved exactly (uniform acceleration on each "
-    "chord, v → v cos δ at each corner). It falls as 1/N. With restitution 1 the ball "
-    "would hop at every corner instead: no longer a ball on a curve.",
-    "MuJoCo's soft contact lets the ball sink into the pieces (0.37 mm at its default "
-    "timeconst 0.02 s, 4.4 µm at 0.002 s: measured, the 1 kg ball of radius 0.02 m at rest "
-    "on a box, solref (timeconst, 1), the same at dt 1 and 2 ms) and rounds each corner; "
-    "pymunk's default collision slop lets it sink up to 0.1 m; the textbook integrators "
-    "solve the ODE on the smooth curve, not the pieces: their loss is their own drift.",
+    "cycloid's vertices, equally spaced in ψ, turn it by a little less near its ends). A "
+    "rigid ball that keeps sliding (restitution 0, each engine's default) loses the "
+    "velocity component normal to the new piece there, the fraction sin²δ of its kinetic "
+    "energy; the energy_loss reference is this rigid faceted model solved exactly "
+    "(uniform acceleration on each chord, v → v cos δ at each corner). A rigid contact's "
+    "loss per period falls as 1/N (claim rigid-loss-falls-as-1-over-pieces); Bullet with "
+    "contact processing threshold 0 and pymunk with collision slop 0 follow the rigid "
+    "model within 25 % (claims bullet-loss-near-rigid, pymunk-loss-near-rigid), and "
+    "their defaults lose more (claims bullet-threshold-loses-more, pymunk-slop-loses-more). "
+    "With restitution 1 the ball would hop at every corner instead: no longer a ball on a "
+    "curve.",
+    "MuJoCo's soft contact lets the ball sink into the pieces by its rest penetration p "
+    "(from its solref and solimp as MuJoCo documents them: "
+    f"{mujoco_rest_penetration((0.02, 1.0), 9.81) * 1e3:.2f} mm at the default timeconst "
+    "0.02 s). Near each junction the sunk ball is in two contacts at once, over p/δ either "
+    "side of the corner, and nearly all its loss happens there (claim "
+    "mujoco-double-contact). Each junction costs it, beyond the rigid share, the work of "
+    "sinking the ball into the next piece under its load n, p n²/g per unit mass: the "
+    "faceted model with that cost gives its loss per period within a third at 41 to 151 "
+    "pieces, small and large swings and timeconst 0.005 to 0.02 s (claims "
+    "mujoco-junction-cost, mujoco-junction-cost-amplitude, mujoco-junction-cost-timeconst), "
+    "at solver tolerance 0 as at its default (claim mujoco-junction-cost-not-the-solver). "
+    "So MuJoCo's loss grows with the number of pieces where the rigid track's falls "
+    "(claims mujoco-loss-grows-with-pieces, mujoco-excess-grows-as-pieces). No build of the "
+    "pieces removes it: their depth, the ball's radius and any overlap beyond "
+    f"{OVERLAP_LOW * 100:g} cm leave it "
+    "as it is (the nuisances), shorter boxes add the boxes' ends to it (claim "
+    "short-overlap-meets-the-edges); only a stiffer contact does (timeconst 2 dt: claim "
+    "mujoco-stiff-is-rigid). MuJoCo's period and energy-loss bands are this known limit.",
+    "pymunk's junction loss depends on the ball's radius (the nuisance ball_radius, a "
+    "finding). The textbook integrators solve the ODE on the smooth curve, not the pieces: "
+    "their loss is their own drift.",
 )
 
 
@@ -919,10 +1629,13 @@ def track_plan(spec: PlanSpec, *, quick: bool = False) -> ReportPlan:
         pieces,
         title="Energy lost per period against the number of pieces",
         caption=(
-            "Each junction costs the sliding ball about the fraction sin²(π/N) of its kinetic "
-            "energy, so the loss per period falls as 1/N; the points without error bars "
-            "are the rigid faceted track's exact loss. Soft contacts (MuJoCo's default) "
-            "lose more at the corners than the rigid model, stiffer ones approach it."
+            "The points without error bars are the rigid faceted track's exact loss: each "
+            "junction takes the fraction sin²(π/N) of the kinetic energy, and a rigid "
+            "contact's loss per period falls as 1/N (claim rigid-loss-falls-as-1-over-pieces). "
+            "MuJoCo's default contact loses more the more pieces there are: each junction "
+            "also costs the work of sinking the ball into the next piece (claims "
+            "mujoco-loss-grows-with-pieces, mujoco-junction-cost); with timeconst 2 dt it "
+            "loses what the rigid track does (claim mujoco-stiff-is-rigid)."
         ),
         base=physics | {spec.amplitude: spec.figure},
         option_sets=tuple(s for s in option_sets if s[0] != "textbook"),

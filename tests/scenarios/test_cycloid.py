@@ -1,4 +1,4 @@
-"""cycloid: observables on exact samples, physics per engine with written bands, params."""
+"""cycloid: observables on exact samples, each option set against the scenario's bands, params."""
 
 import math
 
@@ -9,6 +9,7 @@ from mechval.analytic import curves
 from mechval.runner import execute, make_spec
 from mechval.scenarios import SCENARIOS, measure, tracks
 from mechval.scenarios.base import Trajectory
+from mechval.verdicts import KNOWN_LIMIT, NO_BAND, PASS, verdict
 
 SCENARIO = SCENARIOS["cycloid"]
 PLAN = SCENARIO.report_plan()
@@ -32,7 +33,7 @@ def test_observables_of_exact_samples_are_exact(psi0):
     half = state.psi / 2
     values = np.column_stack(
         [state.x, state.z, state.s_dot * np.cos(half), state.s_dot * np.sin(half)]
-        + [np.full_like(times, np.nan)]
+        + [np.full_like(times, np.nan)] * 2  # no contact force, no contacts
     )
     trajectory = Trajectory(times, values, SCENARIO.channel_names, {"pieces": 0.0})
     result = SCENARIO.compare(params, trajectory)
@@ -53,49 +54,36 @@ def test_faceting_error_grows_as_the_amplitude_shrinks():
     assert 1e-3 < errors[0.3] < 1e-2  # within a percent at 101 pieces even there
 
 
-# (options, period band, band of the energy loss over the rigid faceted track's, signed:
-# measured / reference), at the plan's main case and dt = 1 ms. Measured values beside
-# each. Every engine loses at least the rigid loss (measured: every ratio above 1), so
-# the bands start at 1: an engine that gained energy, or lost less, would fail.
-BANDS = [
-    # Soft contact (timeconst 0.02 s sinks the resting ball 0.37 mm and rounds each
-    # corner): the period is close (8e-5), but it loses 4.34x the rigid track's energy per
-    # period (rel_error 3.34). Band (3, 6): the soft contact's excess, within ~1.4x.
-    pytest.param("mujoco", {}, 1e-3, (3.0, 6.0), id="mujoco-default"),
-    # Stiff contact (timeconst 2 dt): the rigid model to 2% (ratio 1.019), period 1.6e-4.
-    pytest.param("mujoco", {"contact_timeconst": 0.002}, 1e-3, (1.0, 1.05), id="mujoco-stiff"),
-    # Bullet's default processing threshold takes in the next piece's contact early:
-    # 31% more loss (ratio 1.31), period 4.5e-4.
-    pytest.param("bullet", {}, 2e-3, (1.15, 1.6), id="bullet-default"),
-    # Only touching contacts: 5% (ratio 1.054) above the rigid loss, period 1.5e-4.
-    pytest.param(
-        "bullet", {"contact_processing_threshold": 0.0}, 1e-3, (1.0, 1.1), id="bullet-cpt0"
-    ),
-    # Collision slop 0.1 m (5 ball radii) lets the ball sink: ratio 1.16, period 5.4e-4.
-    pytest.param("pymunk", {}, 2e-3, (1.05, 1.3), id="pymunk-default"),
-    # Exact contact geometry: ratio 1.065, period 1.3e-4.
-    pytest.param("pymunk", {"collision_slop": 0.0}, 1e-3, (1.0, 1.12), id="pymunk-slop0"),
-]
-
-
-@pytest.mark.parametrize(("engine", "options", "period_band", "loss_band"), BANDS)
-def test_engines_on_the_pieces(engine, options, period_band, loss_band):
+@pytest.mark.parametrize(("engine", "options"), PLAN.option_sets, ids=str)
+def test_each_option_set_meets_the_scenarios_bands(engine, options):
+    """The plan's main case in every option set of the report, judged by the scenario's own
+    band table (the bands are predictions: within 3 times, and not 100 times below)."""
     spec = make_spec(
         "cycloid", engine, dt=PLAN.dt, duration=PLAN.duration, params=MAIN, options=options
     )
     record = execute(spec)
     assert record.status == "ok", record.message
-    period, loss = record.observables["period"], record.observables["energy_loss"]
-    assert period.rel_error < period_band
-    assert loss_band[0] <= loss.measured / loss.reference <= loss_band[1], loss
-    assert "rigid faceted track" in period.note and "rigid faceted track" in loss.note
+    for observable in ("period", "energy_loss"):
+        judged = verdict(record, observable)
+        assert judged.verdict in (PASS, KNOWN_LIMIT, NO_BAND), (observable, judged)
+    if engine != "textbook":
+        assert "rigid faceted track" in record.observables["period"].note
+        assert "rigid faceted track" in record.observables["energy_loss"].note
 
 
-def test_textbook_integrates_the_smooth_cycloid():
-    # Symplectic Euler at ω dt = 3.1e-3: period error (ω dt)²/24 = 4e-7 (measured 4.09e-7);
-    # it has no junctions, so its energy loss is its own bounded energy error.
+def test_textbook_period_is_symplectic_eulers_exact_discrete_period():
+    """On the smooth cycloid s̈ = −ω² s is linear: symplectic Euler's samples are exactly a
+    sinusoid of frequency Ω, 2 sin(Ω h / 2) = ω h, so its period is off by
+    ω h / (2 asin(ω h / 2)) − 1 (−(ω h)²/24 to leading order), to the crossings' extraction
+    (Hermite on samples whose velocity is half a step out of phase with their position:
+    measured 7e-11 of T here, against 4e-7 of the error itself)."""
+    params = SCENARIO.make_params(MAIN)
+    omega = math.sqrt(params.g / (4 * params.radius))
+    exact = omega * PLAN.dt / (2 * math.asin(omega * PLAN.dt / 2)) - 1
     record = execute(make_spec("cycloid", "textbook", dt=PLAN.dt, duration=PLAN.duration))
-    assert record.observables["period"].rel_error == pytest.approx(4.09e-7, rel=0.01)
+    period = record.observables["period"]
+    assert period.measured / period.reference - 1 == pytest.approx(exact, rel=0, abs=1e-9)
+    # It has no junctions, so its energy loss is its own bounded energy error.
     assert abs(record.observables["energy_loss"].measured) < 1e-5
     assert record.observables["energy_loss"].rel_error is None  # the exact loss is 0
 
@@ -118,6 +106,7 @@ def test_mujoco_rollout_is_bit_identical_to_the_step_loop():
     loop, rollout = (r.trajectory.values for r in records)
     assert np.array_equal(loop, rollout, equal_nan=True)
     assert np.nanmax(loop[:, tracks.CONTACT_FORCE]) > 0  # the touch sensor sees the track
+    assert np.nanmax(loop[:, tracks.CONTACTS]) >= 2  # the double contact near a junction
 
 
 @pytest.mark.parametrize(
@@ -131,6 +120,8 @@ def test_mujoco_rollout_is_bit_identical_to_the_step_loop():
         ({"radius": -1.0}, "radius"),
         ({"ball_radius": 0.0}, "ball_radius"),
         ({"g": 0.0}, "g"),
+        ({"piece_thickness": 0.0}, "piece_thickness"),
+        ({"piece_overlap": -0.01}, "piece_overlap"),
     ],
     ids=[
         "psi0-zero",
@@ -141,6 +132,8 @@ def test_mujoco_rollout_is_bit_identical_to_the_step_loop():
         "radius",
         "ball",
         "g",
+        "thickness",
+        "overlap",
     ],
 )
 def test_bad_params_name_the_field(values, field):

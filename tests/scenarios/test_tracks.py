@@ -111,7 +111,7 @@ TRACK = tracks.lay_track(_circle, -math.pi / 2, math.pi / 2, 7, 0.03)
 def _check_box(centre, z_axis):
     """A box whose top face is a piece: its top centre lies r below the chord's line and its
     top face's normal points into the valley."""
-    top = centre + 0.5 * tracks.THICKNESS * z_axis
+    top = centre + 0.5 * tracks.PIECE_THICKNESS * z_axis
     distances = [
         _distance_to_line(top, TRACK.vertices[i], TRACK.vertices[i + 1])
         for i in range(TRACK.pieces)
@@ -160,3 +160,88 @@ def test_pymunk_segments_are_the_pieces():
         assert tuple(segment.a) == pytest.approx(tuple(start), abs=1e-15)
         assert tuple(segment.b) == pytest.approx(tuple(end), abs=1e-15)
         assert segment.radius == 0 and segment.friction == 1.0 and segment.elasticity == 0.0
+
+
+def test_boxes_reach_past_their_corners_by_the_overlap():
+    # The box of piece i is its surface, extended by the overlap at both ends, and the given
+    # thickness deep: read back from MuJoCo's compiled sizes.
+    xml = f"""<mujoco><worldbody>
+    {tracks.mujoco_track_geoms(TRACK, (0.02, 1.0), thickness=0.05, overlap=0.03)}
+    </worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    lengths = np.linalg.norm(TRACK.ends - TRACK.starts, axis=1)
+    assert_allclose(model.geom_size[:, 0], 0.5 * lengths + 0.03, rtol=1e-14)
+    assert_allclose(model.geom_size[:, 2], 0.025, rtol=0)
+
+
+def test_faceted_motion_pays_the_junction_cost_at_a_corner():
+    """The V of test_faceted_motion_on_a_v with a soft contact of rest penetration p: at the
+    corner the ball keeps v cos 45° and then loses p n²/g per unit mass, n the load there
+    (g across the bisector, level here, plus v² δ over the mean chord ℓ): it rises to
+    (v² cos²45° − 2 p n²/g) / 2g, its turn energy g z that ½ v'² (the corner is at z = 0)."""
+    track = tracks.lay_track(_circle, -math.pi / 4, math.pi / 4, 2, 0.0)
+    sink = 1e-3
+    h = 0.5 * math.tan(math.pi / 8)
+    v = math.sqrt(2 * G * h)
+    chord = 2 * math.sin(math.pi / 8)  # both chords of the V
+    load = G + v * v * (math.pi / 4) / chord
+    kept = (v * math.cos(math.pi / 4)) ** 2 - 2 * tracks.junction_cost(sink, load, G)
+    assert tracks.junction_cost(sink, load, G) == pytest.approx(sink * load**2 / G, rel=1e-15)
+    motion = tracks.faceted_motion(track, -0.5, G, 1.0, sink=sink)
+    assert_allclose(motion.turn_energies[0], kept / 2, rtol=1e-13)
+
+
+def test_faceted_motion_turns_at_a_corner_it_cannot_pay():
+    # A rest penetration so large that the first corner takes more than the ball has: it
+    # turns there, its energy that of the corner, and rests in it (the chord runs down to it).
+    track = tracks.lay_track(_circle, -math.pi / 4, math.pi / 4, 2, 0.0)
+    motion = tracks.faceted_motion(track, -0.5, G, 10.0, sink=1.0)
+    assert len(motion.turn_times) == 1 and len(motion.crossings) == 1
+    assert motion.turn_energies[0] == pytest.approx(G * track.vertices[1, 1], abs=1e-15)
+
+
+@pytest.mark.parametrize("timeconst", [0.02, 0.005])
+def test_mujoco_rest_penetration_is_mujocos(timeconst):
+    """MuJoCo's documented constraint model (d k r = (1 − d) g, its impedance sigmoid)
+    against MuJoCo itself: a frictionless ball settled on a box, solref (timeconst, 1)."""
+    xml = f"""<mujoco><option gravity="0 0 -{G}" timestep="0.001"/><worldbody>
+    <geom type="box" size="1 1 0.1" pos="0 0 -0.1" condim="1" solref="{timeconst} 1"/>
+    <body><joint type="slide" axis="0 0 1"/>
+    <geom type="sphere" size="0.02" mass="1" condim="1" solref="{timeconst} 1"/></body>
+    </worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    data.qpos[0] = 0.02
+    mujoco.mj_step(model, data, nstep=round(20 * timeconst / 1e-3) + 2000)
+    sunk = 0.02 - data.qpos[0]
+    # The solver's tolerance leaves ~1e-10 m; the formula is MuJoCo's own.
+    assert tracks.mujoco_rest_penetration((timeconst, 1.0), G) == pytest.approx(sunk, rel=1e-6)
+
+
+def test_mujoco_counts_the_balls_contacts():
+    """The contacts channel is MuJoCo's own count: the contact sensor's 'found' of each
+    state equals the ncon its step solved (a plain mj_step loop beside the harness run)."""
+    from mechval.runner import execute, make_spec
+    from mechval.scenarios import get_scenario
+
+    scenario = get_scenario("circle_track")
+    params = {"theta0": 0.75, "pieces": 101}
+    record = execute(
+        make_spec("circle_track", "mujoco", dt=1e-3, duration=0.5, params=params),
+        keep_trajectory=True,
+    )
+    model_spec = tracks.build_mujoco_ball(
+        scenario.release(scenario.make_params(params)),
+        {"contact_timeconst": 0.02, "contact_stiffness": None},
+    )
+    model = mujoco.MjModel.from_xml_string(model_spec.xml)
+    model.opt.timestep = 1e-3
+    data = mujoco.MjData(model)
+    model_spec.initialise(model, data)
+    counts = []
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+        counts.append(data.ncon)
+    channel = record.trajectory["contacts"]
+    assert_allclose(channel[:500], counts, rtol=0, atol=0)
+    assert max(counts) >= 2  # the double contact near the junctions
