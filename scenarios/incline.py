@@ -31,13 +31,7 @@ from mechval.engines.mujoco_engine import MujocoModel
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
-from mechval.scenarios.bands import (
-    ALL,
-    HARD_CONTACT,
-    TEXTBOOK_METHODS,
-    Band,
-    flag_band,
-)
+from mechval.scenarios.bands import Band
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -49,11 +43,29 @@ from mechval.scenarios.base import (
     Trajectory,
     param,
 )
+from mechval.scenarios.claims import (
+    Between,
+    Claim,
+    Nuisance,
+    Ratio,
+    Setup,
+    Slope,
+    Unchanged,
+    Vary,
+)
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
-HALF_SIZE = (0.1, 0.1, 0.05)
-"""Half extents of the box, m: flat (10 cm high, 20 cm square), so that it would tip only
-for μ > 2 (the friction at its base against its weight's lever)."""
+HALF_WIDTH = 0.1
+"""Default half width of the box, m (the ``half_width`` parameter of both friction
+scenarios): the box is flat, half extents (w, w, w/2), 10 cm high and 20 cm square, so that
+a rigid one would tip only for μ > 2 (the friction at its base against its weight's lever).
+The exact block is a point: the size is a modelling choice, declared a nuisance."""
+
+
+def half_extents(half_width: float) -> tuple[float, float, float]:
+    """The box's half extents (w, w, w/2), m."""
+    return (half_width, half_width, 0.5 * half_width)
+
 
 PLANE_HALF_LENGTH = 1000.0
 """Half length of pymunk's ground segment, m: far beyond any run's travel."""
@@ -78,14 +90,16 @@ class Block:
     columns: Mapping[str, int]
     """Row index of each of x, y, vx, vy (the box's centre, m and m/s), lift (the height of
     its centre above where it rests on the rigid plane, m: negative in a soft contact's
-    penetration, positive where it rocks or hops) and normal_force (the plane's normal force
-    on the box, N) that the scenario samples."""
+    penetration, positive where it rocks or hops), vz (its rate, m/s) and normal_force (the
+    plane's normal force on the box, N) that the scenario samples."""
+    half_size: tuple[float, float, float] = half_extents(HALF_WIDTH)
+    """Half extents of the box, m."""
 
 
 def block_mujoco(block: Block, options) -> MujocoModel:
     """A box geom on a free joint over a plane; the normal force from a touch sensor whose
     site box encloses the geom, the sum of its contacts' normal forces (mj_contactForce)."""
-    hx, hy, hz = HALF_SIZE
+    hx, hy, hz = block.half_size
     moving, ground = contact.mujoco_sliding_friction_pair(block.friction)
     # A block that must not bounce: restitution 0, the critically damped contact.
     solref = contact.mujoco_restitution_solref(
@@ -114,7 +128,7 @@ def block_mujoco(block: Block, options) -> MujocoModel:
     state_columns = [(columns[name], i) for i, name in ((0, "x"), (1, "y")) if name in columns]
     # qvel of a free joint: linear velocity (world frame) first.
     state_columns += [
-        (columns[name], 7 + i) for i, name in ((0, "vx"), (1, "vy")) if name in columns
+        (columns[name], 7 + i) for i, name in ((0, "vx"), (1, "vy"), (2, "vz")) if name in columns
     ]
     normal, lift = columns.get("normal_force"), columns.get("lift")
 
@@ -146,9 +160,9 @@ def block_bullet(p, client, block: Block, options) -> BulletModel:
     plane_shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=client)
     ground = p.createMultiBody(0, plane_shape, physicsClientId=client)
     box_shape = p.createCollisionShape(
-        p.GEOM_BOX, halfExtents=list(HALF_SIZE), physicsClientId=client
+        p.GEOM_BOX, halfExtents=list(block.half_size), physicsClientId=client
     )
-    hz = HALF_SIZE[2]
+    hz = block.half_size[2]
     vx, vy = block.velocity
     reduced = options["coordinates"] == "reduced"
     if reduced:
@@ -210,7 +224,7 @@ def block_bullet(p, client, block: Block, options) -> BulletModel:
 
     def derive(samples, force_samples, dt, values):
         if reduced:
-            x, vx, y, vy, lift, _ = (
+            x, vx, y, vy, lift, vz = (
                 np.array(
                     [
                         [*joint_x[:2], *joint_y[:2], *joint_z[:2]]
@@ -222,9 +236,16 @@ def block_bullet(p, client, block: Block, options) -> BulletModel:
             )
         else:
             x, y, z = stacked([position for position, _ in samples], 3).T
-            vx, vy, _ = stacked([velocity for _, velocity in samples], 3).T
+            vx, vy, vz = stacked([velocity for _, velocity in samples], 3).T
             lift = z - hz
-        for name, value in (("x", x), ("y", y), ("vx", vx), ("vy", vy), ("lift", lift)):
+        for name, value in (
+            ("x", x),
+            ("y", y),
+            ("vx", vx),
+            ("vy", vy),
+            ("lift", lift),
+            ("vz", vz),
+        ):
             if name in columns:
                 values[:, columns[name]] = value
         if normal is not None:
@@ -239,7 +260,7 @@ def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
     ``total_impulse`` over dt (normal and friction impulses together; the ground is level)."""
     gx, _, gz = block.gravity
     space.gravity = (gx, gz)
-    hx, _, hz = HALF_SIZE
+    hx, _, hz = block.half_size
     moving, fixed = contact.product_pair(block.friction)
     body = pymunk.Body(block.mass, pymunk.moment_for_box(block.mass, (2 * hx, 2 * hz)))
     body.position = (0.0, hz)
@@ -255,7 +276,7 @@ def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
     normal = columns.get("normal_force")
 
     def sample():
-        return body.position, body.velocity.x
+        return body.position, body.velocity
 
     def sample_forces():
         if normal is None:
@@ -266,8 +287,8 @@ def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
 
     def derive(samples, force_samples, dt, values):
         x, y = stacked([position for position, _ in samples], 2).T
-        vx = np.array([vx for _, vx in samples])
-        for name, value in (("x", x), ("vx", vx), ("lift", y - hz)):
+        vx, vz = stacked([velocity for _, velocity in samples], 2).T
+        for name, value in (("x", x), ("vx", vx), ("lift", y - hz), ("vz", vz)):
             if name in columns:
                 values[:, columns[name]] = value
         if normal is not None:
@@ -278,7 +299,7 @@ def block_pymunk(pymunk, space, block: Block, options) -> PymunkModel:
 
 # --- the incline ------------------------------------------------------------------------
 
-S, V, LIFT, NORMAL = range(4)
+S, V, LIFT, NORMAL, LIFT_RATE = range(5)
 
 STICK_SPEED = 0.05
 """m/s: the block sticks if its speed stays at or below this over the run's second half.
@@ -297,12 +318,19 @@ class InclineParams(ScenarioParams):
     speed: float = param(0.0, "m/s", "initial speed down the slope (negative: up it)")
     mass: float = param(1.0, "kg", "block mass (> 0)")
     g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+    half_width: float = param(
+        HALF_WIDTH,
+        "m",
+        "half width w of the engines' box, half extents (w, w, w/2) (> 0): a modelling "
+        "choice, the exact block is a point",
+    )
 
     def __post_init__(self):
         self.require_between("angle", self.angle, 0.0, math.pi / 2, open_high=True)
         self.require_nonnegative("friction", self.friction)
         self.require_positive("mass", self.mass)
         self.require_positive("g", self.g)
+        self.require_positive("half_width", self.half_width)
 
 
 def _block(params: InclineParams) -> Block:
@@ -311,7 +339,8 @@ def _block(params: InclineParams) -> Block:
         velocity=(params.speed, 0.0),
         friction=params.friction,
         mass=params.mass,
-        columns={"x": S, "vx": V, "lift": LIFT, "normal_force": NORMAL},
+        columns={"x": S, "vx": V, "lift": LIFT, "normal_force": NORMAL, "vz": LIFT_RATE},
+        half_size=half_extents(params.half_width),
     )
 
 
@@ -348,6 +377,7 @@ def build_textbook(params: InclineParams, options) -> SecondOrderODE:
         values[:, V] = v[:, 0]
         values[:, LIFT] = math.nan
         values[:, NORMAL] = math.nan
+        values[:, LIFT_RATE] = math.nan
 
     return SecondOrderODE(
         q0=np.array([0.0]),
@@ -367,6 +397,29 @@ LIFT_CHANNEL = ChannelSpec(
     absent="the textbook ODE is in the plane alone",
 )
 """Shared with the level slide, as is :data:`LIFT_OBSERVABLE`."""
+
+LIFT_RATE_CHANNEL = ChannelSpec(
+    "lift_rate",
+    "m/s",
+    "vertical velocity of the block's centre, the rate of lift (MuJoCo: the free joint's "
+    "linear velocity; Bullet: the z joint's or the base's; pymunk: the body's)",
+    absent="the textbook ODE is in the plane alone",
+)
+"""Shared with the level slide: the vertical momentum the friction estimators take out."""
+
+
+def hop_free_speed(trajectory: Trajectory, speed: np.ndarray, friction: float) -> np.ndarray:
+    """speed + μ v_z: the speed net of what a hop does to sliding friction.
+
+    While the block slides, friction is μ N against its motion, and the momentum balance
+    normal to the plane is m dv_z/dt = N − m g_n; so d(speed + μ v_z)/dt = −μ g_n (plus the
+    slope's pull) whatever N does, in the air (N = 0) as on the plane. A box that hops
+    (MuJoCo's, sliding fast) reads its vertical momentum at a window's ends in any fit of
+    its speed alone; this sum does not. Where the model has no vertical motion (the
+    textbook ODE) it is the speed."""
+    if not trajectory.has("lift_rate"):
+        return speed
+    return speed + friction * trajectory["lift_rate"]
 
 
 def incline_motion(params: InclineParams, times) -> exact.InclineMotion:
@@ -421,12 +474,18 @@ def _acceleration(run: Measurement) -> Comparison:
     half, phase = _second_half(run)
     if phase != "slides":
         return Comparison.unavailable("the exact block does not slide over the second half")
-    params, times = run.params, run.trajectory.times
+    params, trajectory = run.params, run.trajectory
+    times, v = trajectory.times, trajectory["v"]
     window = times >= half
-    line = measure.fit_line(times[window], run.trajectory["v"][window])
+    # Sliding down, friction acts up the slope: v + μ v_z rises at g(sin α − μ cos α).
+    line = measure.fit_line(times[window], hop_free_speed(trajectory, v, params.friction)[window])
+    plain = measure.fit_line(times[window], v[window])
     exact_acceleration = exact.incline_acceleration(params.angle, params.friction, g=params.g)
     return measure.relative(
-        line.slope, exact_acceleration, note=f"largest residual of the fit {line.residual:.3g} m/s"
+        line.slope,
+        exact_acceleration,
+        note=f"slope of v + μ v_z; largest residual of the fit {line.residual:.3g} m/s; "
+        f"the slope of v alone {plain.slope:.10g} m/s²",
     )
 
 
@@ -454,7 +513,12 @@ def _normal_force(run: Measurement) -> Comparison:
     params, times = run.params, run.trajectory.times
     force = run.trajectory["normal_force"]
     weight = params.mass * params.g * math.cos(params.angle)
-    late = force[times >= 0.5 * times[-1]]
+    # The plain mean over a window is the load plus m Δv_z / T, the box's vertical momentum
+    # at the window's ends (a box that hops); net of it, the mean is the force the plane
+    # carries, which the rigid block's m g cos α is.
+    window = measure.net_window_force(
+        times, force, run.trajectory["lift_rate"], params.mass, 0.5 * times[-1]
+    )
     # Row k holds the force of the step from row k, so row 0 holds the first step's. The box
     # starts exactly touching the plane (distance 0), and MuJoCo and Bullet apply no contact
     # force in that step (measured: N = 0 in row 0 for each of their option sets in the
@@ -464,10 +528,11 @@ def _normal_force(run: Measurement) -> Comparison:
     # α = 0.3, left out alike).
     worst = 1 + int(np.argmax(np.abs(force[1:] - weight)))
     return measure.relative(
-        float(np.mean(late)),
+        window.mean,
         weight,
-        note=f"mean over the second half; largest |N − m g cos α| after the first step "
-        f"{abs(force[worst] - weight):.3g} N at t = {times[worst]:.4g} s",
+        note=f"mean over the second half net of m Δv_z / T; the plain mean {window.raw_mean:.10g}"
+        f" N carries m Δv_z / T = {window.momentum_term:.3g} N; largest |N − m g cos α| after "
+        f"the first step {abs(force[worst] - weight):.3g} N at t = {times[worst]:.4g} s",
     )
 
 
@@ -548,68 +613,336 @@ def _exact_displacement(params: InclineParams, duration: float) -> float:
     return float(incline_motion(params, duration).s)
 
 
-# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+# --- claims: each explanation of the page, with the runs that check it -----------------
+
+SLIDE_WINDOW = 0.75
+"""s: the second half of the report's 1.5 s runs, over which the sliding claims look."""
+
+
+def _trajectories(records):
+    return [record.trajectory for record in records]
+
+
+def _friction_is_mu_n(records) -> tuple[bool, str]:
+    """Over the second half of each run, every step's change of v + μ v_z against
+    g(sin α − μ cos α) dt: zero where friction is μ N against the motion at every step."""
+    worst = []
+    for record in records:
+        p, trajectory = record.spec.params, record.trajectory
+        params = InclineParams(**{k: v for k, v in p.items() if k in INCLINE_PARAM_NAMES})
+        times = trajectory.times
+        u = hop_free_speed(trajectory, trajectory["v"], params.friction)
+        late = times >= times[-1] - SLIDE_WINDOW
+        step = np.diff(u[late]) / np.diff(times[late])
+        a = exact.incline_acceleration(params.angle, params.friction, g=params.g)
+        worst.append(float(np.max(np.abs(step - a))) / a)
+    return max(worst) < 1e-9, (
+        "largest |Δ(v + μ v_z)/dt − g(sin α − μ cos α)| / a over the second half, per run: "
+        + ", ".join(f"{w:.3g}" for w in worst)
+    )
+
+
+def _plain_mean_reads_momentum(records) -> tuple[bool, str]:
+    """The plain mean's error is m Δv_z / T (to 1e-12 N) and large, the net mean's small."""
+    lines, holds = [], True
+    for record in records:
+        comparison = record.observables["normal_force"]
+        p, trajectory = record.spec.params, record.trajectory
+        params = InclineParams(**{k: v for k, v in p.items() if k in INCLINE_PARAM_NAMES})
+        weight = params.mass * params.g * math.cos(params.angle)
+        window = measure.net_window_force(
+            trajectory.times,
+            trajectory["normal_force"],
+            trajectory["lift_rate"],
+            params.mass,
+            0.5 * trajectory.times[-1],
+        )
+        identity = abs((window.raw_mean - weight) - window.momentum_term - (window.mean - weight))
+        plain = abs(window.raw_mean - weight) / weight
+        holds &= identity < 1e-12 and plain > 1e-3 and comparison.rel_error < 1e-6
+        lines.append(
+            f"plain mean off by {plain:.3g} of m g cos α, m Δv_z/T = {window.momentum_term:.3g} "
+            f"N, net mean off by {comparison.rel_error:.3g}"
+        )
+    return holds, "; ".join(lines)
+
+
+def _solver_residual(records) -> tuple[bool, str]:
+    """At MuJoCo's default tolerance the net mean is off by the solver's residual (below
+    1e-6); at tolerance 0 by rounding only (below 1e-12)."""
+    default, converged = (r.observables["normal_force"].rel_error for r in records)
+    return default < 1e-6 and converged < 1e-12, (
+        f"net normal force off by {default:.3g} at the default tolerance, {converged:.3g} at "
+        "tolerance 0"
+    )
+
+
+INCLINE_PARAM_NAMES = ("angle", "friction", "speed", "mass", "g", "half_width")
+
+STEEP_PARAMS = {"angle": 0.8, "friction": 0.5}
+BELOW_PARAMS = {"angle": math.atan(0.5) - math.pi / 180, "friction": 0.5}
+DOWN_PARAMS = {"angle": 0.3, "friction": 0.5, "speed": 1.0}
+
+CLAIMS = (
+    Claim(
+        "friction-is-mu-n",
+        "MuJoCo's sliding friction is μ N at every step, with the pyramidal cone and the "
+        "elliptic one: v + μ v_z rises at g(sin α − μ cos α) exactly, in the air as on the "
+        "plane, so the acceleration net of the hop is exact to rounding (B54's 'falls "
+        "short of μ N by a regularisation share' was wrong)",
+        Setup("mujoco", 1e-3, duration=1.5, params=STEEP_PARAMS),
+        Vary("option:cone", ("pyramidal", "elliptic")),
+        judge=_friction_is_mu_n,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "plain-mean-reads-momentum",
+        "the plain mean normal force over a window of a box that hops reads the box's "
+        "vertical momentum at the window's ends, m Δv_z / T, not a force error; "
+        "net of it the mean is m g cos α",
+        Setup("mujoco", 1e-3, duration=1.5, params=STEEP_PARAMS),
+        Vary("option:cone", ("pyramidal", "elliptic")),
+        judge=_plain_mean_reads_momentum,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "normal-force-solver-residual",
+        "what is left of MuJoCo's net normal force error is its Newton solver "
+        "stopping at its tolerance: the touch sensor reports the solve's force, the step "
+        "the solve's acceleration; at tolerance 0 it is rounding",
+        Setup(
+            "mujoco",
+            1e-3,
+            duration=1.5,
+            params={"angle": math.atan(0.5) + math.pi / 180, "friction": 0.5},
+        ),
+        Vary("option:tolerance", (1e-8, 0.0)),
+        judge=_solver_residual,
+    ),
+    *(
+        Claim(
+            f"hard-contact-carries-the-load-{label}",
+            f"{engine}'s normal force, net of the box's vertical momentum, is m g cos α to "
+            "rounding, sliding or held",
+            Setup(engine, 1e-3, duration=1.5, params=STEEP_PARAMS, options=options),
+            Vary("param:angle", (0.8, BELOW_PARAMS["angle"])),
+            "normal_force",
+            Between(0.0, 1e-13),
+        )
+        for engine, label, options in (
+            ("bullet", "bullet", {}),
+            ("bullet", "bullet-free-box", {"coordinates": "floating_base"}),
+            ("pymunk", "pymunk", {}),
+        )
+    ),
+    *(
+        Claim(
+            f"acceleration-exact-{engine}",
+            f"{why}: the sliding acceleration is exact to the rounding of the fitted slope "
+            "(an acceleration this exact has no band: its error is within 100 times the "
+            "reference's own rounding)",
+            Setup(engine, 1e-3, duration=1.5, params=STEEP_PARAMS, options=options),
+            vary,
+            "acceleration",
+            Between(0.0, 1e-12),
+        )
+        for engine, options, vary, why in (
+            (
+                "mujoco",
+                {},
+                Vary("option:cone", ("pyramidal", "elliptic")),
+                "MuJoCo's friction is μ N at every step, net of the hop (friction-is-mu-n)",
+            ),
+            (
+                "bullet",
+                {},
+                Vary("dt", (4e-3, 2e-3, 1e-3)),
+                "Bullet's block on prismatic joints slides with friction impulse μ N dt each step",
+            ),
+            (
+                "pymunk",
+                {},
+                Vary("dt", (4e-3, 2e-3, 1e-3)),
+                "pymunk's friction impulse is μ N dt each step while it slides",
+            ),
+            (
+                "textbook",
+                {},
+                Vary("option:method", METHODS),
+                "every method integrates a constant force exactly",
+            ),
+        )
+    ),
+    Claim(
+        "impratio-shrinks-creep",
+        "MuJoCo's held block creeps under a tangential load; with the elliptic cone a "
+        "large impratio shrinks the creep (about as 1/impratio)",
+        Setup("mujoco", 1e-3, duration=1.5, params=BELOW_PARAMS, options={"cone": "elliptic"}),
+        Vary("option:impratio", (1.0, 10.0)),
+        "creep_speed",
+        Ratio(0.05, 0.2),
+    ),
+    Claim(
+        "noslip-removes-elliptic-creep",
+        "the no-slip post-solver all but removes the elliptic cone's creep",
+        Setup("mujoco", 1e-3, duration=1.5, params=BELOW_PARAMS, options={"cone": "elliptic"}),
+        Vary("option:noslip_iterations", (0, 10)),
+        "creep_speed",
+        Ratio(0.0, 0.01),
+    ),
+    Claim(
+        "noslip-leaves-the-pyramid",
+        "no-slip leaves MuJoCo's pyramidal creep as it is on this free box",
+        Setup("mujoco", 1e-3, duration=1.5, params=BELOW_PARAMS),
+        Vary("option:noslip_iterations", (0, 10)),
+        "creep_speed",
+        Unchanged(1e-6),
+    ),
+    Claim(
+        "creep-grows-with-load",
+        "a soft contact lets a held block slip at a speed that grows with the tangential "
+        "load: MuJoCo's default creeps faster nearer the friction angle",
+        Setup(
+            "mujoco",
+            1e-3,
+            duration=1.5,
+            params={**BELOW_PARAMS, "angle": math.atan(0.5) - 8 * math.pi / 180},
+        ),
+        Vary("param:angle", (math.atan(0.5) - 8 * math.pi / 180, BELOW_PARAMS["angle"])),
+        "creep_speed",
+        Ratio(2.0, math.inf),
+    ),
+    Claim(
+        "mujoco-box-hops",
+        "sliding fast, MuJoCo's free box rocks and hops: its centre rises by millimetres "
+        "(a rigid box would not leave the plane)",
+        Setup("mujoco", 1e-3, duration=1.5, params=STEEP_PARAMS),
+        Vary("option:cone", ("pyramidal", "elliptic")),
+        "lift",
+        Between(1e-3, 0.1),
+    ),
+    Claim(
+        "textbook-chatter-first-order",
+        "a textbook block that comes to rest chatters about ṡ = 0 at a speed of order g dt: "
+        "its mean drift, the creep speed, is first order in dt",
+        Setup("textbook", 1e-3, duration=1.5, params=DOWN_PARAMS),
+        Vary("dt", (4e-3, 2e-3, 1e-3)),
+        "creep_speed",
+        Slope(1.0, 0.3),
+    ),
+    Claim(
+        "textbook-holds-from-rest",
+        "from rest below the friction angle the textbook stick rule holds the block exactly",
+        Setup("textbook", 1e-3, duration=1.5, params=BELOW_PARAMS),
+        Vary("option:method", METHODS),
+        "creep_speed",
+        Between(0.0, 0.0),
+    ),
+    Claim(
+        "bullet-free-box-second-order",
+        "Bullet's free box slides a little faster than g(sin α − μ cos α), by an error "
+        "second order in dt (its box turns on three contact points)",
+        Setup(
+            "bullet",
+            1e-3,
+            duration=1.5,
+            params=STEEP_PARAMS,
+            options={"coordinates": "floating_base"},
+        ),
+        Vary("dt", (4e-3, 2e-3, 1e-3)),
+        "acceleration",
+        Slope(2.0, 0.3),
+    ),
+)
+
+NUISANCES = (
+    Nuisance(
+        "half_width",
+        "the size of the engines' box: the exact block is a point, and a box small or large "
+        "enough to stay flat is the same block",
+        engines=("mujoco", "pymunk"),
+        observables=("acceleration", "normal_force"),
+        low=0.005,
+        high=2.0,
+        dt=1e-3,
+        duration=1.5,
+        case=STEEP_PARAMS,
+        # Both errors are rounding (the acceleration) or MuJoCo's solver residual (the
+        # normal force) where the box slides: changes below these are no change.
+        floor={"acceleration": 1e-12, "normal_force": 1e-6},
+    ),
+    Nuisance(
+        "half_width",
+        "the size of the engines' box, for a held block",
+        engines=("mujoco", "bullet"),
+        observables=("creep_speed",),
+        low=0.005,
+        high=2.0,
+        dt=1e-3,
+        duration=1.5,
+        case=BELOW_PARAMS,
+        options={"bullet": {"coordinates": "floating_base"}},
+    ),
+    Nuisance(
+        "half_width",
+        "the size of the engines' box, for MuJoCo's sliding box",
+        engines=("mujoco",),
+        observables=("displacement",),
+        low=0.005,
+        high=2.0,
+        dt=1e-3,
+        duration=1.5,
+        case=STEEP_PARAMS,
+        finding="MuJoCo's sliding box hops, and how long it flies (with no friction) depends "
+        "on its size: the displacement's error moves by tens of percent between a 2 cm and "
+        "a 2 m box",
+    ),
+    Nuisance(
+        "half_width",
+        "the size of the engines' box, for Bullet's free box",
+        engines=("bullet",),
+        observables=("acceleration",),
+        low=0.005,
+        high=2.0,
+        dt=1e-3,
+        duration=1.5,
+        case=STEEP_PARAMS,
+        options={"bullet": {"coordinates": "floating_base"}},
+        finding="Bullet's free box slides faster than g(sin α − μ cos α) by an error that "
+        "depends on its size: a 2 m box's is far smaller than a 20 cm one's",
+    ),
+)
+
+
+# --- bands: predictions of each engine's error (mechval.scenarios.bands) -----------------
+
+
+def _band(observable, engine, reason, predicted, model, *, options=None, **rest):
+    return Band(
+        "incline",
+        observable,
+        engine,
+        reason=reason,
+        options=options or {},
+        predicted=predicted,
+        model=model,
+        safety=3.0,
+        **rest,
+    )
+
 
 BANDS = (
-    *flag_band(
-        "incline",
-        "sticks",
-        ALL,
-        "whether the block sticks is tan α <= μ; every case of the report is 1° or more "
-        "from the friction angle, far beyond what any integrator or contact error of these "
-        "engines can move",
-    ),
     *(
-        Band(
-            "incline",
-            "acceleration",
-            "textbook",
-            1e-10,
-            "a block sliding under constant gravity and Coulomb friction has constant "
-            "acceleration g (sin α − μ cos α): every method integrates a constant force "
-            "exactly, and the fitted slope is good to rounding",
-            method,
-        )
-        for method in TEXTBOOK_METHODS
-    ),
-    *(
-        Band(
-            "incline",
-            "acceleration",
+        _band(
+            "sticks",
             engine,
-            1e-10,
-            f"{engine}'s contact is hard: while the block slides its friction impulse is "
-            "μ N dt each step exactly, so the acceleration is exact to rounding",
+            "whether the block sticks is tan α <= μ; every case of the report is 1° or more "
+            "from the friction angle, far beyond what any integrator or contact error of "
+            "these engines can move",
+            lambda r: 0.0,
+            "0: the flag must match",
         )
-        for engine in HARD_CONTACT
-    ),
-    Band(
-        "incline",
-        "acceleration",
-        "mujoco",
-        1e-2,
-        "MuJoCo's friction is a soft, regularised constraint (solref 0.02 s, solimp "
-        "0.9-0.95): the tangential force falls short of μ N by a regularisation share; a "
-        "careful user expects the sliding acceleration within 1 %",
-    ),
-    *(
-        Band(
-            "incline",
-            "normal_force",
-            engine,
-            1e-10,
-            f"{engine}'s hard contact balances m g cos α with its normal impulse each step: "
-            "exact to rounding once the block rests on the plane",
-        )
-        for engine in HARD_CONTACT
-    ),
-    Band(
-        "incline",
-        "normal_force",
-        "mujoco",
-        1e-2,
-        "MuJoCo's soft contact is a spring-damper (time constant 0.02 s): the normal force "
-        "settles to m g cos α after a few time constants; its mean over the run within 1 %",
+        for engine in ("mujoco", "bullet", "pymunk", "textbook")
     ),
 )
 
@@ -619,7 +952,9 @@ class Incline(Scenario):
 
     name = "incline"
     bands = BANDS
-    version = "1"
+    claims = CLAIMS
+    nuisances = NUISANCES
+    version = "2"
     summary = "block on an incline with Coulomb friction: sticks iff tan α <= μ, else slides (§2)"
     params_type = InclineParams
     default_duration = 2.0
@@ -635,6 +970,7 @@ class Incline(Scenario):
             "step; pymunk: vertical part of the arbiters' total_impulse/dt after the step)",
             absent="no contact force in this model (the textbook ODE is in s alone)",
         ),
+        LIFT_RATE_CHANNEL,
     )
     observables = (
         ObservableSpec(
@@ -658,8 +994,10 @@ class Incline(Scenario):
         ObservableSpec(
             "acceleration",
             "m/s²",
-            "slope of a line fitted to v over the second half where the exact block slides "
-            "down there, against g(sin α − μ cos α)",
+            "slope of a line fitted to v + μ v_z over the second half where the exact block "
+            "slides down there (the sum takes out the vertical momentum of a box that hops, "
+            "which friction μ N reads; v alone where there is no v_z), against "
+            "g(sin α − μ cos α)",
             _acceleration,
             requires=("v",),
             # Round-off of a fit to exact samples of a line.
@@ -679,9 +1017,11 @@ class Incline(Scenario):
         ObservableSpec(
             "normal_force",
             "N",
-            "mean normal force over the second half, against m g cos α",
+            "mean normal force over the second half net of the box's vertical momentum "
+            "change, (Σ N dt − m Δv_z)/T, against m g cos α (the plain mean reads m Δv_z/T "
+            "of a box that hops)",
             _normal_force,
-            requires=("normal_force",),
+            requires=("normal_force", "lift_rate"),
         ),
     )
     builders = {
@@ -696,7 +1036,7 @@ class Incline(Scenario):
         return functools.partial(incline_motion, params)
 
     def initial_channels(self, params: InclineParams) -> Mapping[str, float]:
-        return {"s": 0.0, "v": params.speed, "lift": 0.0}
+        return {"s": 0.0, "v": params.speed, "lift": 0.0, "lift_rate": 0.0}
 
     def energy(self, params: InclineParams, trajectory: Trajectory) -> np.ndarray:
         """Kinetic energy along the slope less the work gravity did, J (friction takes it)."""
@@ -704,7 +1044,7 @@ class Incline(Scenario):
         return params.mass * (0.5 * v**2 - params.g * math.sin(params.angle) * s)
 
     def energy_scale(self, params: InclineParams) -> float:
-        return params.mass * (0.5 * params.speed**2 + params.g * 2 * HALF_SIZE[0])
+        return params.mass * (0.5 * params.speed**2 + params.g * 2 * params.half_width)
 
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Full: six cases, displacement against angle (8 angles) and creep against angle
@@ -758,7 +1098,8 @@ class Incline(Scenario):
                         "Mean speed over the second half of blocks that must stick, from 8° "
                         "to 0.5° below the friction angle: 0 exactly. Soft contacts let a "
                         "held block slip at a speed that grows with the tangential load; "
-                        "MuJoCo's no-slip post-solver and impratio exist to remove it."
+                        "on MuJoCo's elliptic cone impratio shrinks it and the no-slip "
+                        "post-solver removes it, on the pyramid no-slip leaves it."
                     ),
                     base=base,
                     exact=lambda params: 0.0,
@@ -788,9 +1129,15 @@ class Incline(Scenario):
                 "MuJoCo's block is a box on a free joint, as users build it: four contact "
                 "points, each with its own pyramid (or elliptic cone). Its contacts are "
                 "soft: a held block slips slowly under a tangential load (creep_speed), "
-                "which the elliptic cone with a large impratio shrinks and the no-slip "
-                "post-solver removes. Sliding fast, the free box rocks about its leading "
-                "edge and hops (the lift observable), which a rigid box would not. "
+                "which the elliptic cone with a large impratio shrinks (about as 1/impratio) "
+                "and the no-slip post-solver removes on the elliptic cone (it leaves the "
+                "pyramid's). Sliding fast, the free box rocks and hops (the lift "
+                "observable), which a rigid box would not; its sliding friction is still "
+                "μ N at every step, in the air N = 0. A plain mean of N over a window, or "
+                "a plain fit of v, reads the box's vertical momentum at the window's ends "
+                "(m Δv_z / T, percents): the normal force is the mean net of it and the "
+                "acceleration the slope of v + μ v_z, in which it cancels. What is left of "
+                "MuJoCo's normal force error is its solver stopping at its tolerance. "
                 "Bullet's default block moves on prismatic joints (it cannot turn) and its "
                 "contact manifold holds one point; floating_base and maximal are free "
                 "boxes, on three. pymunk's box slides in the slope's vertical plane.",

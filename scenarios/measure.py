@@ -364,6 +364,114 @@ def stop_time(times, speed, threshold: float, samples: int = 5) -> float | None:
     return -line.intercept / line.slope
 
 
+class WindowForce(NamedTuple):
+    """A contact force's mean over a window, net of the body's momentum change."""
+
+    mean: float
+    """(Σ F_k Δt_k − m (v_end − v_start)) / T: the mean force less what changed the body's
+    momentum along the force, N; for a body held against a steady load, that load."""
+    raw_mean: float
+    """Σ F_k Δt_k / T, the plain time average of the force over the window, N."""
+    momentum_term: float
+    """m (v_end − v_start) / T, N: what the plain average carries of the body's momentum
+    at the window's ends (a hopping body's), raw_mean − mean."""
+    start: int
+    """Index of the window's first sample."""
+
+
+def net_window_force(times, force, velocity, mass: float, since: float) -> WindowForce:
+    """The mean of a contact force over [since, end] with the body's momentum change taken
+    out: by the momentum balance m Δv = Σ (F_k − load) Δt_k, this is the steady load the
+    contact carries, whatever the body's velocity along the force at the window's ends.
+
+    Row k of ``force`` must hold the force of the step from ``times[k]`` to
+    ``times[k + 1]`` (the engines' rows do), ``velocity`` the body's velocity along the
+    force at the sample times; the last row's force is not used. The plain average of a
+    body that hops reads m Δv_z / T on top of the load, which a window of whole hops
+    would remove only where the hops are regular; this removes it exactly.
+
+    Resolution: exact for a force and velocity that satisfy the discrete balance, to the
+    rounding of the sum, about ε √n |F| over n steps (1e-14 relative at n = 10⁴). Needs
+    two samples in the window.
+    """
+    times, force = np.asarray(times, dtype=float), np.asarray(force, dtype=float)
+    velocity = np.asarray(velocity, dtype=float)
+    start = int(np.searchsorted(times, since))
+    if start >= len(times) - 1:
+        raise ValueError(f"net_window_force needs two samples at or after t = {since!r}")
+    steps = np.diff(times[start:])
+    span = float(times[-1] - times[start])
+    impulse = float(np.sum(force[start:-1] * steps))
+    momentum = mass * float(velocity[-1] - velocity[start])
+    return WindowForce((impulse - momentum) / span, impulse / span, momentum / span, start)
+
+
+class LinearStop(NamedTuple):
+    """Where a body decelerating at a constant rate would stop: a line fitted to its speed
+    over the decelerating phase, carried on to zero."""
+
+    stop: float
+    """When the fitted line reaches zero speed, s."""
+    deceleration: float
+    """−slope of the fitted line, m/s²."""
+    residual: float
+    """Largest |speed − line| over the fitted samples, m/s: the phase's departure from a
+    constant deceleration (a hop's steps, say)."""
+    end: int
+    """Index of the last fitted sample."""
+
+
+def linear_stop(times, speed, fraction: float = 0.5) -> LinearStop | None:
+    """The stop of a body decelerating at a constant rate, from no speed threshold near
+    rest: the line fitted (least squares) to the speed from the first sample to the last
+    before it first falls below ``fraction`` of its initial value, extrapolated to zero.
+
+    The window lies in the decelerating phase, far above any tail near rest (a regularised
+    friction's exponential approach to zero, an integrator's chatter about v = 0), so the
+    stop does not depend on where the tail is cut: for a constant deceleration the line
+    is exact whatever ``fraction``, and its zero is exact to rounding. None if the speed
+    never falls below ``fraction`` of its start or the window holds fewer than two samples.
+
+    Resolution: exact samples of v0 − a t give v0/a to a few ε (relative); a phase that
+    departs from a line (a body that hops) moves the zero by about residual / a.
+    """
+    times, speed = np.asarray(times, dtype=float), np.asarray(speed, dtype=float)
+    below = np.flatnonzero(speed < fraction * speed[0])
+    if below.size == 0 or below[0] < 2:
+        return None
+    end = int(below[0]) - 1
+    line = fit_line(times[: end + 1], speed[: end + 1])
+    if not line.slope < 0:
+        return None
+    return LinearStop(-line.intercept / line.slope, -line.slope, line.residual, end)
+
+
+def tail_time(times, speed, stop: LinearStop, level: float) -> float | None:
+    """How long the speed lags its decelerating phase's line on the way to rest: the time
+    from which it stays at or below ``level`` (:func:`rest_time`) less the same for the
+    line of ``stop`` sampled at the same times (clipped at zero, as a body that stops dead
+    at the line's zero). Sampling both alike cancels the interpolation between the last
+    sample above ``level`` and the first at rest, so a dead stop reads zero wherever it
+    falls between samples. An exponential approach to rest v = a τ e^{−(t − t_c)/τ} that
+    leaves the line at t_c, where the line's speed is a τ, reads τ ln(a τ / level) − τ +
+    level / a, up to one step's sampling (the rest time is interpolated only between
+    samples). None if the speed is above ``level`` within the run's last step (it has not
+    come to rest: it chatters or creeps above it).
+
+    Resolution: zero to rounding (a few ε t) for a speed that is the line clipped at zero;
+    about dt · level / (a τ) for a tail, the interpolation's error on the exponential.
+    """
+    times, speed = np.asarray(times, dtype=float), np.asarray(speed, dtype=float)
+    rested = rest_time(times, speed, level)
+    if rested is None or rested > times[-2]:
+        return None
+    line = np.maximum(stop.deceleration * (stop.stop - times), 0.0)
+    line_rested = rest_time(times, line, level)
+    if line_rested is None:
+        return None
+    return rested - line_rested
+
+
 # --- events located from the samples before them, and means by bins (loop) ---------------
 
 

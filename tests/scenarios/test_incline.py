@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 from mechval.runner import OK, execute, make_spec
-from mechval.scenarios import SCENARIOS
+from mechval.scenarios import SCENARIOS, measure
 from mechval.scenarios.base import Trajectory
 from mechval.scenarios.incline import (
     FRICTION_ANGLE,
     STICK_SPEED,
     THROWN_UP_RETURNS,
+    hop_free_speed,
     incline_motion,
 )
 
@@ -52,7 +53,7 @@ def _exact_trajectory(params_values, dt=DT, duration=DURATION) -> Trajectory:
     motion = incline_motion(params, times)
     weight = params.mass * params.g * math.cos(params.angle)
     rest = np.zeros_like(times)  # a rigid block neither sinks nor lifts
-    values = np.column_stack([motion.s, motion.v, rest, np.full_like(times, weight)])
+    values = np.column_stack([motion.s, motion.v, rest, np.full_like(times, weight), rest])
     return Trajectory(times, values, INCLINE.channel_names)
 
 
@@ -126,8 +127,8 @@ def test_every_model_sticks_below_and_slides_above_the_friction_angle(engine, op
     assert _run(engine, BELOW, options)["sticks"].abs_error == 0.0
     above = _run(engine, {"angle": FRICTION_ANGLE + DEGREE, "friction": 0.5}, options)
     assert above["sticks"].abs_error == 0.0
-    # 1° above the friction angle a = 0.19 m/s²: every model within 0.5 % (measured: MuJoCo
-    # 4e-4 with the pyramid, 1e-4 elliptic, Bullet's free box 5e-4, the rest to rounding).
+    # 1° above the friction angle a = 0.19 m/s²: every model within 0.5 % (measured: Bullet's
+    # free box 5e-4; the rest, MuJoCo's net of its hop included, to rounding).
     assert above["acceleration"].rel_error < 5e-3
 
 
@@ -192,35 +193,74 @@ def test_textbook_chatter_is_first_order_in_dt():
 
 
 @pytest.mark.parametrize(
-    ("engine", "options", "band"),
+    ("engine", "options", "params", "band"),
     [
-        # Bullet's and pymunk's velocity-level contacts with the block at rest on the
-        # plane: the normal force is the weight's normal part to rounding.
-        ("bullet", {}, 1e-9),
-        ("pymunk", {}, 1e-9),
-        # MuJoCo's soft contact settles into its penetration over the first ~0.1 s; the
-        # mean over the second half is the weight's part to 1e-9 (measured 9e-12; the
-        # rocking pyramid's 3e-5).
-        ("mujoco", {"cone": "elliptic"}, 1e-9),
+        # Bullet's and pymunk's velocity-level contacts: net of the box's vertical momentum,
+        # the mean normal force is the weight's normal part to rounding, held or sliding.
+        ("bullet", {}, BELOW, 1e-13),
+        ("bullet", {"coordinates": "maximal"}, STEEP, 1e-13),
+        ("pymunk", {}, STEEP, 1e-13),
+        # MuJoCo's sensor reports the force of its Newton solve, which stops at its
+        # tolerance: held, 8e-11 off (measured); sliding, up to 5e-7.
+        ("mujoco", {"cone": "elliptic"}, BELOW, 1e-9),
+        ("mujoco", {}, STEEP, 1e-6),
+        ("mujoco", {"tolerance": 0.0}, STEEP, 1e-13),
     ],
 )
-def test_normal_force_is_the_weight_normal_part(engine, options, band):
-    assert _run(engine, BELOW, options)["normal_force"].rel_error < band
+def test_normal_force_is_the_weight_normal_part(engine, options, params, band):
+    assert _run(engine, params, options)["normal_force"].rel_error < band
 
 
-def test_sliding_mujoco_box_rocks_and_hops_and_the_report_says_so():
-    # Sliding at up to 7 m/s on α = 0.8, MuJoCo's free box rocks about its leading edge and
-    # leaves the plane at times (a rigid box does neither: friction's tipping moment μ N h
-    # is far below its weight's m g cos α · half-width): its centre rises 7.6 mm with the
-    # pyramid and 11.3 mm with the elliptic cone (measured), and the normal force averaged
-    # over the second half is off by 0.25 % and 5.0 %. Bullet's prismatic block and pymunk
-    # stay within their contact's 1e-5 m.
-    pyramid, elliptic = _run("mujoco", STEEP), _run("mujoco", STEEP, {"cone": "elliptic"})
-    assert pyramid["lift"].measured > 5e-3 and elliptic["lift"].measured > 5e-3
-    assert 1e-3 < pyramid["normal_force"].rel_error < 1e-2
-    assert 1e-2 < elliptic["normal_force"].rel_error < 0.1
+def test_sliding_mujoco_box_hops_and_the_plain_mean_reads_its_momentum():
+    # Sliding at up to 7 m/s on α = 0.8, MuJoCo's free box rocks and leaves the plane at
+    # times (a rigid box does neither: friction's tipping moment μ N h is far below its
+    # weight's m g cos α · half-width): its centre rises by millimetres (measured 6.8 mm with
+    # the pyramid, 8.7 mm elliptic). The plain mean of N over the second half is then off by
+    # percents (2.3 %, 1.5 %), all of it m Δv_z / T, the box's vertical momentum at the
+    # window's ends: net of it the mean is m g cos α to the solver's residual.
+    for options in ({}, {"cone": "elliptic"}):
+        record = execute(
+            make_spec("incline", "mujoco", dt=DT, duration=1.5, params=STEEP, options=options),
+            keep_trajectory=True,
+        )
+        trajectory, weight = record.trajectory, 9.81 * math.cos(0.8)
+        assert record.observables["lift"].measured > 5e-3
+        window = measure.net_window_force(
+            trajectory.times,
+            trajectory["normal_force"],
+            trajectory["lift_rate"],
+            1.0,
+            0.75,
+        )
+        assert abs(window.raw_mean - weight) > 1e-2 * weight
+        assert window.raw_mean - window.mean == pytest.approx(window.momentum_term, abs=1e-12)
+        assert record.observables["normal_force"].rel_error < 1e-6
     assert _run("bullet", STEEP)["lift"].measured < 2e-5
     assert _run("pymunk", STEEP)["lift"].measured < 2e-5
+
+
+def test_hop_free_speed_takes_out_the_vertical_momentum_friction_reads():
+    # Exact samples of a box that hops while it slides down α = 0.8: friction μ N against
+    # the motion with N in kicks (zero in the air), v_z from the normal balance. The slope
+    # of v alone reads the kicks at the window's ends; that of v + μ v_z is exact.
+    alpha, mu, g = 0.8, 0.5, 9.81
+    times = DT * np.arange(1501)
+    kicks = np.where(np.arange(1501) % 15 == 0, 15 * g * math.cos(alpha), 0.0)
+    dv = DT * (g * math.sin(alpha) - mu * kicks[:-1])
+    dvz = DT * (kicks[:-1] - g * math.cos(alpha))
+    v = np.concatenate([[0.0], np.cumsum(dv)])
+    vz = np.concatenate([[0.0], np.cumsum(dvz)])
+    values = np.column_stack([0 * times, v, 0 * times, kicks, vz])
+    trajectory = Trajectory(times, values, INCLINE.channel_names)
+    exact_a = g * (math.sin(alpha) - mu * math.cos(alpha))
+    window = times >= 0.7463
+    plain = measure.fit_line(times[window], v[window]).slope
+    net = measure.fit_line(times[window], hop_free_speed(trajectory, v, mu)[window]).slope
+    assert net == pytest.approx(exact_a, rel=1e-12)
+    # The plain slope is off by exactly μ times the slope of v_z over the window: nonzero.
+    hop = mu * measure.fit_line(times[window], vz[window]).slope
+    assert plain - exact_a == pytest.approx(-hop, rel=1e-6)
+    assert abs(hop) > 1e-4 * exact_a
 
 
 @pytest.mark.parametrize(

@@ -13,7 +13,14 @@ import pytest
 from mechval.analytic import friction as exact
 from mechval.runner import OK, UNSUPPORTED, execute, make_spec
 from mechval.scenarios import SCENARIOS
+from mechval.scenarios.bands import BandRun
 from mechval.scenarios.base import Trajectory
+from mechval.scenarios.slide import (
+    anisotropic_slide,
+    mujoco_tail_time_of,
+    semi_implicit_distance,
+    textbook_stop_distance,
+)
 
 SLIDE = SCENARIOS["slide"]
 DT, DURATION = 1e-3, 1.0
@@ -40,7 +47,8 @@ def _exact_trajectory(params_values) -> Trajectory:
     params = SLIDE.make_params(params_values)
     times = DT * np.arange(round(DURATION / DT) + 1)
     slide = exact.slide_to_stop(times, np.array(params.velocity), dynamic_friction=params.friction)
-    values = np.column_stack([slide.position, slide.velocity, np.zeros_like(times)])
+    rest = np.zeros_like(times)  # a rigid block neither sinks nor lifts
+    values = np.column_stack([slide.position, slide.velocity, rest, rest])
     return Trajectory(times, values, SLIDE.channel_names)
 
 
@@ -56,6 +64,8 @@ def test_exact_samples_give_exact_observables(direction):
     assert compared["stop_distance"].rel_error < 1e-14
     assert compared["path_deviation"].measured < 1e-15
     assert compared["lift"].measured == 0.0
+    # A dead stop, wherever it falls between samples: no tail, to rounding.
+    assert abs(compared["tail_time"].measured) < 1e-14
 
 
 def test_reference_values():
@@ -72,7 +82,8 @@ def test_stop_distance_is_unavailable_while_the_block_still_slides():
     stop_distance = compared["stop_distance"]
     assert stop_distance.measured is None and stop_distance.rel_error is None
     assert "after the run's end" in stop_distance.note
-    assert "still faster" in compared["stop_time"].note
+    # The speed halves within the run, so the decelerating line still gives the stop.
+    assert compared["stop_time"].rel_error < 1e-12
 
 
 # --- (2) physics per engine ----------------------------------------------------------------
@@ -86,11 +97,11 @@ def test_stop_distance_is_unavailable_while_the_block_still_slides():
         # (1e-5 for the free box, which turns a little).
         ("bullet", {}, 5e-3, 1e-12),
         ("bullet", {"coordinates": "maximal"}, 5e-3, 1e-4),
-        # MuJoCo's soft friction fades as the speed goes to zero, so the last approach to
-        # rest is slower than μ g: 1.9e-3 short, yet 1.2 % (pyramid) and 1.4 % (elliptic)
-        # late in stop time (measured).
-        ("mujoco", {}, 5e-3, 2e-2),
-        ("mujoco", {"cone": "elliptic"}, 5e-3, 2e-2),
+        # MuJoCo's friction is μ N at every step while it slides: net of its hop the stop
+        # time is exact to rounding. Its Euler stops it ½ v0 dt short, and its regularised
+        # friction's tail (tail_time) gives some back: 1.9e-3 short (measured).
+        ("mujoco", {}, 5e-3, 1e-12),
+        ("mujoco", {"cone": "elliptic"}, 5e-3, 1e-12),
         # pymunk moves with the velocity before the friction impulse: ½ v0 dt too far
         # (measured +1.0e-3 m, 2.5e-3), on time to rounding.
         ("pymunk", {}, 5e-3, 1e-12),
@@ -102,6 +113,72 @@ def test_stop_along_x(engine, options, band, time_band):
     observables = _run(engine, ALONG_X, options)
     assert observables["stop_distance"].rel_error < band
     assert observables["stop_time"].rel_error < time_band
+
+
+@pytest.mark.parametrize("options", [{}, {"cone": "elliptic"}, {"contact_timeconst": 0.04}])
+def test_mujoco_tail_is_its_friction_damping(options):
+    # Below the speed a τ_c MuJoCo's friction is the damping d0 b m v of its solref: the
+    # speed lags the decelerating line by τ_d ln(a τ_c/level) − τ_c + level/a (measured
+    # 20 ms at the default time constant, 0.8 to 1.0 of the model).
+    record = execute(
+        make_spec("slide", "mujoco", dt=DT, duration=DURATION, params=ALONG_X, options=options)
+    )
+    model = mujoco_tail_time_of(
+        BandRun(SLIDE.make_params(ALONG_X), DT, DURATION, record.spec.options, {}), "isotropic"
+    )
+    assert 0.6 < record.observables["tail_time"].measured / model < 1.5
+
+
+@pytest.mark.parametrize(("engine", "options"), [("bullet", {}), ("textbook", {"method": "rk4"})])
+def test_a_dead_stop_has_no_tail(engine, options):
+    # Bullet's block on joints stops within the step that would reverse it (measured 2e-15 s);
+    # RK4 creeps at 4e-4 m/s after its stop, below the tail's level 2 mm/s, after a
+    # last step that leaves its line by 5e-5 s.
+    band = 1e-12 if engine == "bullet" else 1e-4
+    assert abs(_run(engine, ALONG_X, options)["tail_time"].measured) < band
+
+
+@pytest.mark.parametrize("method", ["symplectic_euler", "explicit_euler", "velocity_verlet"])
+def test_textbook_chatter_has_no_rest_to_time(method):
+    # These chatter or creep about ẋ = 0 at up to μ g dt (3.7 mm/s measured) to the end:
+    # above the tail's level 1e-3 v0, so the tail is unavailable, with the reason.
+    tail = _run("textbook", ALONG_X, {"method": method})["tail_time"]
+    assert tail.measured is None and "chatters or creeps" in tail.note
+
+
+def test_the_error_models_are_the_engines_own_discrete_answers():
+    # Semi-implicit Euler's sum against a direct loop, and the textbook's exact discrete
+    # stop against the textbook engine itself (to rounding: the same update, in 1-D).
+    v0, a, dt = 2.0, 4.905, 1e-3
+    v, distance = v0, 0.0
+    while v - a * dt > 0:
+        v -= a * dt
+        distance += v * dt
+    assert semi_implicit_distance(v0, a, dt) == pytest.approx(distance, rel=1e-12)
+    for method in ("explicit_euler", "symplectic_euler", "velocity_verlet", "rk4"):
+        options = {"method": method}
+        record = execute(
+            make_spec(
+                "slide", "textbook", dt=dt, duration=DURATION, params=ALONG_X, options=options
+            )
+        )
+        run = BandRun(SLIDE.make_params(ALONG_X), dt, DURATION, record.spec.options, {})
+        assert record.observables["stop_distance"].rel_error == pytest.approx(
+            textbook_stop_distance(run), rel=1e-9
+        )
+
+
+def test_anisotropic_laws_on_the_diagonal():
+    # On the diagonal the pyramid's law brakes each component at μ g/2 (√2 less along v),
+    # the two directions' at μ g each (√2 more): the stop time scales by √2 and 1/√2.
+    params = SLIDE.make_params(DIAGONAL)
+    stop = params.speed / (params.friction * params.g)
+    for law, factor in (("linf", math.sqrt(2)), ("axes", 1 / math.sqrt(2))):
+        times, v, x = anisotropic_slide(params, law, DT, DURATION)
+        speed = np.hypot(v[:, 0], v[:, 1])
+        assert np.all(np.abs(v[:, 0] - v[:, 1]) < 1e-12)  # it stays on the diagonal
+        moving = times[speed > 0]
+        assert moving[-1] <= factor * stop < moving[-1] + DT
 
 
 def test_mujoco_pyramid_is_anisotropic_and_the_elliptic_cone_is_not():
