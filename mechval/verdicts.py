@@ -17,6 +17,8 @@ ok, observable unavailable    ``unavailable`` (the note says why: no such channe
 ok, no band matches           ``no band``
 ok, error - bound > band      ``fail`` (outside the band even if the reference were off
                               by its whole bound)
+ok, band 0 (a flag, or an     ``pass`` if the error is within the reference's rounding,
+error predicted exactly 0)    else ``fail``
 ok, bound > band / 100        ``reference too coarse`` (the reference cannot certify the
                               band; also where its bound was not stored)
 ok, error > band              ``fail``
@@ -158,6 +160,10 @@ def verdict(record: RunRecord, observable: str, *, band: Band | None | object = 
 
     if error - (bound or 0.0) > tolerance:  # outside even if the reference is that far off
         return judged(FAIL, f"{error:.3g} > band {tolerance:.3g}")
+    if tolerance == 0:  # a flag, or an error predicted exactly 0 (a conserved quantity)
+        if error <= (bound or 0.0):
+            return judged(PASS, f"{error:.3g}: exact, as predicted")
+        return judged(FAIL, f"{error:.3g} where exactly 0 is predicted")
     if bound is None:
         return judged(COARSE, "the reference's bound was not stored")
     if bound * REFERENCE_MARGIN > tolerance:

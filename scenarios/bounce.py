@@ -881,6 +881,19 @@ BANDS = (
         model="(1 + e) v 1e6 ε/r at the first impact's speed v",
         claim="pymunk-tangential-rounding",
     ),
+    *(
+        Band(
+            "bounce",
+            "tangential_speed",
+            engine,
+            reason=f"{engine}'s plane is an exactly level box or plane with normal (0, 0, 1): "
+            "every contact impulse is vertical, and the frictionless plane gives no "
+            "tangential impulse at all, so vx keeps vx0 to the bit",
+            predicted=lambda run: 0.0,
+            model="exactly 0 (no impulse has a horizontal part)",
+        )
+        for engine in ("mujoco", "bullet")
+    ),
 )
 
 

@@ -1,6 +1,7 @@
 """The benchmark suite users run (``pytest --pyargs mechval.suite``): a quick subset of it,
 in a subprocess as a user runs it, so that CI proves it collects, runs and judges."""
 
+import os
 import subprocess
 import sys
 
@@ -52,15 +53,57 @@ def test_known_limits_are_xfails_with_their_reason(tmp_path):
         assert reason[:60] in result.stdout
 
 
+TIGHT_BAND_PLUGIN = """
+from dataclasses import replace
+
+from mechval.scenarios import SCENARIOS
+
+
+def pytest_configure(config):
+    # The textbook RK4 pendulum's period band, predicting 1e-20: far below what RK4 does.
+    pendulum = SCENARIOS["pendulum"]
+    pendulum.bands = tuple(
+        replace(band, predicted=lambda run: 1e-20, model="1e-20 (a test's wrong model)")
+        if (band.observable, band.engine, dict(band.options)) == ("period", "textbook", RK4)
+        else band
+        for band in pendulum.bands
+    )
+
+
+RK4 = {"method": "rk4"}
+"""
+
+
 def test_an_engine_outside_its_band_fails(tmp_path):
-    # Bullet's default profile barely bounces the elastic ball (restitution error 0.974
-    # measured at the plan's dt = 0.25 ms), far outside its band (1e-3): a FAIL, with the
-    # band's reason in the message.
-    result = _suite("--mechval-engine", "bullet", "-k", "bounce and restitution", cwd=tmp_path)
-    assert result.returncode == 1, result.stdout[-3000:]
+    """A band whose prediction the engine misses fails its check, with the band's model and
+    reason in the message (the band is made wrong by a plugin: every real band holds)."""
+    (tmp_path / "tight_band.py").write_text(TIGHT_BAND_PLUGIN)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "--pyargs",
+            "mechval.suite",
+            "-p",
+            "no:cacheprovider",
+            "-p",
+            "tight_band",
+            "--mechval-engine",
+            "textbook",
+            "-k",
+            "pendulum and period and rk4",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(tmp_path)},
+    )
+    assert result.returncode == 1, result.stdout[-3000:] + result.stderr[-2000:]
     assert "1 failed" in result.stdout
-    assert "bounce-restitution-bullet-B" in result.stdout
-    assert "its restitution threshold (0.2 m/s by default" in result.stdout
+    assert "pendulum-period-textbook-rk4-B" in result.stdout
+    assert "fail:" in result.stdout and "1e-20 (a test's wrong model)" in result.stdout
 
 
 def test_an_unknown_engine_is_refused(tmp_path):

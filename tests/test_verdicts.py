@@ -148,6 +148,15 @@ def test_a_prediction_scales_with_the_run():
     assert judged.predicted == pytest.approx(16e-6 / 3) and judged.tolerance == pytest.approx(16e-6)
 
 
+def test_an_exact_prediction_passes_only_an_exact_result():
+    """A prediction of exactly 0 (a conserved quantity an engine keeps to the bit) passes
+    an error of 0 or within the reference's own rounding, and fails anything more."""
+    exact = replace(BAND, predicted=lambda run: 0.0, model="exactly 0")
+    assert verdict(_record(rel_error=0.0, bound=0.0), "period", band=exact).verdict == PASS
+    assert verdict(_record(rel_error=1e-16, bound=1e-15), "period", band=exact).verdict == PASS
+    assert verdict(_record(rel_error=1e-12, bound=1e-15), "period", band=exact).verdict == FAIL
+
+
 def test_a_known_limit_is_its_own_verdict():
     limit = replace(BAND, known_limit="the engine's measured shortfall")
     assert verdict(_record(rel_error=5e-7), "period", band=limit).verdict == KNOWN_LIMIT

@@ -55,7 +55,8 @@ def test_within_band(check):
         pytest.xfail(f"{check.id} known limit: {judged.why}")
     assert judged.verdict == PASS, (
         f"{check.id} {judged.verdict}: {judged.why} (dt = {spec.dt:g} s, "
-        f"params {dict(spec.params)}, options {dict(spec.options)}); "
+        f"params {dict(spec.params)}, options {dict(spec.options)}); predicted "
+        f"{judged.predicted}, tolerance {judged.tolerance} by the model {check.band.model}; "
         f"band: {check.band.reason}"
     )
 
