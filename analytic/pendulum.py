@@ -397,3 +397,269 @@ def motion(
         _direction=direction,
         _turns=turns_kept,
     )
+
+
+# --- What a step method makes of the pendulum: backward error analysis ---------------
+#
+# A one-step method's numbers are, to all orders in h, the exact solution of a nearby
+# "modified" equation (Hairer, Lubich & Wanner, Geometric Numerical Integration, IX): the
+# errors a run shows follow from that equation, or from the method's local error carried
+# along the exact motion, without running the method. The pieces below compute both: a
+# truncated power series in h for the local error of any step written with + − × / and
+# sin, cos; the modified vector fields of velocity Verlet and explicit Euler on θ̈ =
+# −ω² sin θ; and the sensitivity ∂(θ, θ̇)(t)/∂(θ0, θ̇0) of the exact motion that carries a
+# local error to a later time.
+
+
+class StepSeries:
+    """A truncated power series in the step h, c[0] + c[1] h + … + c[K] h^K, vectorised:
+    ``coefficients`` has shape (K + 1, *batch). Arithmetic with floats, arrays and other
+    series of the same order; :func:`series_sin` and :func:`series_cos` for the rest."""
+
+    __array_priority__ = 1000  # numpy scalars and arrays defer to our operators
+
+    def __init__(self, coefficients):
+        self.coefficients = np.asarray(coefficients, dtype=float)
+
+    @property
+    def order(self) -> int:
+        """K, the highest power kept."""
+        return self.coefficients.shape[0] - 1
+
+    @classmethod
+    def constant(cls, value, order: int) -> StepSeries:
+        """``value`` (an array) as a series with no h terms."""
+        value = np.asarray(value, dtype=float)
+        coefficients = np.zeros((order + 1, *value.shape))
+        coefficients[0] = value
+        return cls(coefficients)
+
+    @classmethod
+    def step(cls, order: int, shape: tuple[int, ...] = ()) -> StepSeries:
+        """h itself."""
+        coefficients = np.zeros((order + 1, *shape))
+        coefficients[1] = 1.0
+        return cls(coefficients)
+
+    def _lift(self, other) -> StepSeries:
+        if isinstance(other, StepSeries):
+            return other
+        shape = np.broadcast_shapes(np.shape(other), self.coefficients.shape[1:])
+        return StepSeries.constant(np.broadcast_to(other, shape), self.order)
+
+    def __add__(self, other):
+        return StepSeries(self.coefficients + self._lift(other).coefficients)
+
+    __radd__ = __add__
+
+    def __sub__(self, other):
+        return StepSeries(self.coefficients - self._lift(other).coefficients)
+
+    def __rsub__(self, other):
+        return StepSeries(self._lift(other).coefficients - self.coefficients)
+
+    def __neg__(self):
+        return StepSeries(-self.coefficients)
+
+    def __mul__(self, other):
+        if not isinstance(other, StepSeries):
+            return StepSeries(self.coefficients * np.asarray(other, dtype=float))
+        a, b = self.coefficients, other.coefficients
+        product = np.zeros(np.broadcast_shapes(a.shape, b.shape))
+        for k in range(self.order + 1):
+            product[k] = sum(a[i] * b[k - i] for i in range(k + 1))
+        return StepSeries(product)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other):
+        if not isinstance(other, StepSeries):
+            return StepSeries(self.coefficients / np.asarray(other, dtype=float))
+        a, b = self.coefficients, other.coefficients
+        quotient = np.zeros(np.broadcast_shapes(a.shape, b.shape))
+        for k in range(self.order + 1):
+            quotient[k] = (a[k] - sum(b[j] * quotient[k - j] for j in range(1, k + 1))) / b[0]
+        return StepSeries(quotient)
+
+    def __rtruediv__(self, other):
+        return self._lift(other) / self
+
+
+def _series_sin_cos(u: StepSeries) -> tuple[StepSeries, StepSeries]:
+    """sin u and cos u by the recurrences of s' = c u', c' = −s u'."""
+    c = u.coefficients
+    sin, cos = np.zeros_like(c), np.zeros_like(c)
+    sin[0], cos[0] = np.sin(c[0]), np.cos(c[0])
+    for k in range(1, u.order + 1):
+        sin[k] = sum(j * c[j] * cos[k - j] for j in range(1, k + 1)) / k
+        cos[k] = -sum(j * c[j] * sin[k - j] for j in range(1, k + 1)) / k
+    return StepSeries(sin), StepSeries(cos)
+
+
+def series_sin(u):
+    """sin of a series, or numpy's sin of anything else."""
+    return _series_sin_cos(u)[0] if isinstance(u, StepSeries) else np.sin(u)
+
+
+def series_cos(u):
+    """cos of a series, or numpy's cos of anything else."""
+    return _series_sin_cos(u)[1] if isinstance(u, StepSeries) else np.cos(u)
+
+
+def _integrated(u: StepSeries) -> StepSeries:
+    """∫_0^h u: each coefficient moves up one power (the top one drops)."""
+    coefficients = np.zeros_like(u.coefficients)
+    for k in range(u.order):
+        coefficients[k + 1] = u.coefficients[k] / (k + 1)
+    return StepSeries(coefficients)
+
+
+def flow_series(field, y0, order: int) -> list[StepSeries]:
+    """The exact flow of y' = field(y) from ``y0`` (a list of arrays, one per component) as
+    series in h to ``order``, by Picard iteration (each pass fixes one more power)."""
+    y = [StepSeries.constant(value, order) for value in y0]
+    for _ in range(order):
+        rates = field(y)
+        y = [StepSeries.constant(v, order) + _integrated(r) for v, r in zip(y0, rates, strict=True)]
+    return y
+
+
+def local_error_series(step, field, y0, order: int) -> np.ndarray:
+    """The local error step(field, y0, h) − φ_h(y0) of a one-step method, in powers of h.
+
+    Args:
+        step: the method, ``step(field, y, h) -> list``, written with arithmetic only (it is
+            run on series).
+        field: the vector field, ``field(y) -> list``, with :func:`series_sin` and
+            :func:`series_cos` for its functions.
+        y0: the states, a list of arrays (one per component), shape (n,) each.
+        order: the highest power of h kept.
+
+    Returns:
+        Coefficients, shape (order + 1, components, n): row k is the h^k term; the rows
+        below the method's order + 1 vanish to rounding.
+    """
+    h = StepSeries.step(order, np.shape(y0[0]))
+    numerical = step(field, [StepSeries.constant(v, order) for v in y0], h)
+    exact = flow_series(field, y0, order)
+    return np.stack([(a - b).coefficients for a, b in zip(numerical, exact, strict=True)], axis=1)
+
+
+def rk4_step(field, y, h):
+    """One classical Runge-Kutta step (the 1/6, 1/3, 1/3, 1/6 tableau) of y' = field(y)."""
+    k1 = field(y)
+    k2 = field([v + 0.5 * h * k for v, k in zip(y, k1, strict=True)])
+    k3 = field([v + 0.5 * h * k for v, k in zip(y, k2, strict=True)])
+    k4 = field([v + h * k for v, k in zip(y, k3, strict=True)])
+    stages = zip(y, k1, k2, k3, k4, strict=True)
+    return [v + h / 6 * (a + 2 * b + 2 * c + d) for v, a, b, c, d in stages]
+
+
+def pendulum_field(omega_sq: float):
+    """The pendulum's vector field (θ, θ̇) ↦ (θ̇, −ω² sin θ), for arrays or series."""
+
+    def field(y):
+        return [y[1], -omega_sq * series_sin(y[0])]
+
+    return field
+
+
+def verlet_modified_field(omega_sq: float, h: float):
+    """The vector field of velocity Verlet's modified Hamiltonian on the pendulum, to h².
+
+    Velocity Verlet (kick h/2, drift h, kick h/2) is the exact flow of
+    H̃ = p²/2 + V + h² (V'' p²/12 − V'²/24) + O(h⁴), V = −ω² cos θ (per unit m l²; HLW
+    IX.3, Strang splitting with exact sub-flows): θ̇ = p (1 + h²ω² cos θ/6),
+    ṗ = −ω² sin θ + h² ω² sin θ (p² + ω² cos θ)/12, where p is the method's own velocity.
+    Symplectic Euler (kick h, drift h) is velocity Verlet from a state kicked by h/2 and
+    read kicked back by h/2 (its positions are Verlet's): the same field serves both.
+    Returns ``f(t, y)`` for scipy's solve_ivp."""
+    h2 = h * h
+
+    def f(t, y):
+        q, p = y
+        sin, cos = math.sin(q), math.cos(q)
+        return [
+            p * (1 + h2 * omega_sq * cos / 6),
+            -omega_sq * sin + h2 * omega_sq * sin * (p * p + omega_sq * cos) / 12,
+        ]
+
+    return f
+
+
+def explicit_euler_modified_field(omega_sq: float, h: float):
+    """The vector field of explicit Euler's modified equation on the pendulum, to h².
+
+    y' = f − (h/2) f'f + h² (f'f'f/3 + f''(f, f)/12) + O(h³) (HLW IX.1), for
+    f(θ, p) = (p, a(θ)), a = −ω² sin θ: θ̇ = p − (h/2) a + (h²/3) a' p,
+    ṗ = a − (h/2) a' p + h² (a' a/3 + a'' p²/12). Returns ``f(t, y)`` for solve_ivp."""
+
+    def f(t, y):
+        q, p = y
+        a, a1, a2 = -omega_sq * math.sin(q), -omega_sq * math.cos(q), omega_sq * math.sin(q)
+        return [
+            p - h / 2 * a + h * h / 3 * a1 * p,
+            a - h / 2 * a1 * p + h * h * (a1 * a / 3 + a2 * p * p / 12),
+        ]
+
+    return f
+
+
+def state_sensitivity(
+    theta0: float,
+    omega0: float,
+    times,
+    *,
+    length: float,
+    g: float,
+    inertia_ratio: float = 0.0,
+    step: float = 1e-6,
+) -> np.ndarray:
+    """∂(θ, θ̇)(t)/∂(θ0, θ̇0) of the exact motion, by central differences of :func:`motion`.
+
+    The columns perturb θ0 by ``step`` rad and θ̇0 by ``step`` ω0: their truncation error is
+    O(step²) and their rounding ε/step, both near 1e-10 of the entries. The matrix has unit
+    determinant (the flow keeps area), so its inverse is its adjugate.
+
+    Returns:
+        Shape (len(times), 2, 2): [:, i, j] = ∂y_i/∂y0_j with y = (θ, θ̇).
+    """
+    times = as_finite("times", times)
+    natural = math.sqrt(g / (length * (1 + inertia_ratio)))
+    result = np.empty((times.size, 2, 2))
+    for column, (d_theta, d_omega) in enumerate(((step, 0.0), (0.0, step * natural))):
+        plus, minus = (
+            motion(
+                theta0 + sign * d_theta,
+                omega0 + sign * d_omega,
+                length=length,
+                g=g,
+                inertia_ratio=inertia_ratio,
+            )
+            for sign in (1.0, -1.0)
+        )
+        width = 2 * (d_theta or d_omega)
+        result[:, 0, column] = (plus.theta(times) - minus.theta(times)) / width
+        result[:, 1, column] = (plus.theta_dot(times) - minus.theta_dot(times)) / width
+    return result
+
+
+def propagated_error(sensitivity: np.ndarray, local_errors: np.ndarray) -> np.ndarray:
+    """The global error at each sample of local errors committed at every step, to first
+    order in them: e_N = Σ_{n<N} Φ(t_N) Φ(t_{n+1})⁻¹ ℓ_n (Lady Windermere's fan).
+
+    Args:
+        sensitivity: Φ(t_n) at the N + 1 sample times, shape (N + 1, 2, 2), unit
+            determinant (:func:`state_sensitivity`).
+        local_errors: ℓ_n of the steps from the exact states, shape (2, N).
+
+    Returns:
+        e_n, shape (N + 1, 2), e_0 = 0.
+    """
+    later = sensitivity[1:]
+    a, b, c, d = later[:, 0, 0], later[:, 0, 1], later[:, 1, 0], later[:, 1, 1]
+    pulled = np.stack(
+        [d * local_errors[0] - b * local_errors[1], -c * local_errors[0] + a * local_errors[1]]
+    )
+    summed = np.concatenate([np.zeros((2, 1)), np.cumsum(pulled, axis=1)], axis=1)
+    return np.einsum("nij,jn->ni", sensitivity, summed)

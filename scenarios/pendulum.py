@@ -13,11 +13,13 @@ reference is the compound pendulum of equivalent length l(1 + ρ), exactly.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from mechval.analytic import pendulum as exact
 from mechval.engines.base import stacked
@@ -26,19 +28,7 @@ from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.pymunk_engine import PymunkModel, signed_force
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
-from mechval.scenarios.bands import (
-    EXPLICIT,
-    FLOATING,
-    MAXIMAL,
-    MS,
-    MUJOCO_EULER,
-    MUJOCO_RK4,
-    REDUCED,
-    RK4,
-    VERLET,
-    Band,
-    same_method,
-)
+from mechval.scenarios.bands import Band, BandRun
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -51,30 +41,38 @@ from mechval.scenarios.base import (
     curve_bound,
     param,
 )
+from mechval.scenarios.claims import (
+    Between,
+    Claim,
+    Nuisance,
+    Ratio,
+    Setup,
+    Slope,
+    Unchanged,
+    Vary,
+)
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
-# ρ = I/(m l²) of the bob's own inertia in each model. MuJoCo and Bullet's
-# multibody take a point mass as near as MuJoCo allows (point_mass_inertia): at
-# ρ ~ 1e-15 the bob stays on the point mass's separatrix to within the rounding of
-# the initial conditions (ρ = 1e-9 had lifted it into a rotation). Bullet's
-# point-to-point constraint needs a body inertia that is not tiny, so there the
-# compound reference matters.
 POINT_INERTIA_RATIO = 1e-15
-# The smaller ρ, the worse conditioned Bullet's three p2p rows (lever l against
-# inertia I) and the slower its PGS solve converges: at θ0 = 1, dt = 1 ms, default
-# profile, ρ = 1e-3 / 1e-2 / 1e-1 gave tension residual 0.48 / 0.16 / 0.018 m g at
-# the first step and period error 4.1e-4 / 2.9e-5 / 9.3e-6. 1e-3 keeps the bob close
-# to a point mass (its √(1+ρ) period shift is in the reference either way).
-BULLET_MAXIMAL_INERTIA_RATIO = 1e-3
+"""Default ρ = I/(m l²) of the reduced-coordinate models' bob (MuJoCo's hinge, Bullet's
+revolute link; pymunk's body too, where the pin at its centre decouples it): a point mass
+as near as MuJoCo allows (point_mass_inertia raises it to its floor). A modelling choice,
+not physics: declared as the nuisance ``bob_inertia_ratio``, and every reference uses the
+model's own ρ (the compound pendulum of length l(1 + ρ))."""
+
+BULLET_P2P_INERTIA_RATIO = 1e-3
+"""Default ρ of the free bob held by Bullet's point-to-point constraint, which needs a body
+inertia that is not tiny. A modelling choice, declared as the nuisance ``p2p_inertia_ratio``:
+Bullet's errors depend on it (the finding of that nuisance's claims), because the three
+constraint rows couple the bob's turning (lever l, inertia I) to its travel."""
 
 THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = range(5)
 
 ROD_STRETCH_LIMIT = 0.5
 """|r − l| beyond this fraction of l means the model is no longer a pendulum, whatever its
-energy says: pymunk at dt = 5 s keeps a bounded energy on a 205 m rod (l = 1 m). Solvers that
-still hold the rod stay below it in the rotation (pymunk: 0.11 l at dt = 0.02 s; Bullet's
-point-to-point bodies, floating_base and maximal: up to 0.40 l at dt = 0.01 s); Bullet's
-point-to-point at dt = 0.02 s passes it (0.94 l, its period 260% off) and is flagged."""
+energy says (a solver that lets the rod grow many times its length can keep a bounded
+energy): such rows are flagged as a divergence. The engines' stretch at the report's steps
+is far below it (constraint_violation, and its bands' model)."""
 
 
 @dataclass(frozen=True)
@@ -86,9 +84,21 @@ class PendulumParams(ScenarioParams):
     g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
     theta0: float = param(1.0, "rad", "initial angle from the downward vertical")
     omega0: float = param(0.0, "rad/s", "initial angular velocity θ̇(0)")
+    bob_inertia_ratio: float = param(
+        POINT_INERTIA_RATIO,
+        "1",
+        "I/(m l²) asked of the bob's own inertia in MuJoCo, Bullet's multibody and pymunk "
+        "(> 0; MuJoCo's floor raises it): a modelling choice, not physics",
+    )
+    p2p_inertia_ratio: float = param(
+        BULLET_P2P_INERTIA_RATIO,
+        "1",
+        "I/(m l²) of the free bob on Bullet's point-to-point constraint (> 0): a modelling "
+        "choice, not physics",
+    )
 
     def __post_init__(self):
-        for name in ("length", "mass", "g"):
+        for name in ("length", "mass", "g", "bob_inertia_ratio", "p2p_inertia_ratio"):
             self.require_positive(name, getattr(self, name))
         if exact.is_upright_at_rest(self.theta0, self.omega0):
             raise ValueError(
@@ -99,7 +109,7 @@ class PendulumParams(ScenarioParams):
 
 def _point_inertia(params: PendulumParams) -> float:
     """The bob's own moment of inertia in the reduced-coordinate models, kg m²."""
-    return point_mass_inertia(POINT_INERTIA_RATIO * params.mass * params.length**2)
+    return point_mass_inertia(params.bob_inertia_ratio * params.mass * params.length**2)
 
 
 # --- MuJoCo: a hinge about −y, the mass at the rod's end -------------------------
@@ -204,7 +214,7 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
     """A free bob held at the pivot by a point-to-point constraint: a floating-base
     multibody (multibody constraint) or pybullet's maximal-coordinate rigid body."""
     l, m, g, theta0, omega0 = params.length, params.mass, params.g, params.theta0, params.omega0
-    inertia = BULLET_MAXIMAL_INERTIA_RATIO * m * l * l
+    inertia = params.p2p_inertia_ratio * m * l * l
     flag = {"useMaximalCoordinates": 1} if maximal else {}
     anchor = p.createMultiBody(baseMass=0, basePosition=[0, 0, 0], physicsClientId=client, **flag)
     position = [l * math.sin(theta0), 0.0, -l * math.cos(theta0)]
@@ -269,7 +279,7 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
         sample,
         sample_velocity_after if maximal else sample_constraint_force,
         derive,
-        model_info={"inertia_ratio": BULLET_MAXIMAL_INERTIA_RATIO},
+        model_info={"inertia_ratio": params.p2p_inertia_ratio},
     )
 
 
@@ -497,309 +507,954 @@ def _exact_tension(params: PendulumParams, times: np.ndarray) -> np.ndarray:
     return params.mass * params.g * motion(params).tension_over_weight(times)
 
 
-# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+# --- error models: the error each method and engine should have (the bands' predictions) --
+#
+# Every band's prediction is computed from the method's or engine's theory, not from a run
+# of it: the exact solution of the method's modified equation (symplectic Euler, velocity
+# Verlet, explicit Euler), or its local error carried along the exact motion (RK4), or the
+# documented constraint algorithm's continuous model (pymunk's pin joint; Bullet's
+# point-to-point rows, with one property of the solve measured). The prediction's samples
+# are read by the observables' own estimators, beside the exact motion's samples: the
+# predicted error is the difference of the two readings plus the estimator's own error on
+# the exact samples and the rounding of the run's steps (ε √N: a random walk of one rounding
+# a step). That is what the run's error should be, within a factor of a few.
 
-FROM_REST = {"omega0": (0.0, 0.0), "theta0": (0.0, 2.0)}
-"""Pendulum swings from rest up to θ0 = 2 rad: far from the separatrix, where every
-trajectory error (rounding of θ0 included) grows exponentially and no phase or tension
-at a fixed time can be asked of any integrator."""
+EPSILON = float(np.finfo(float).eps)
+
+PYMUNK_ERROR_BIAS = (1.0 - 0.1) ** 60
+"""Chipmunk's default ``errorBias`` of a constraint, pow(1 − 0.1, 60): the share of a joint's
+error left uncorrected after one second (pymunk's ``Constraint.error_bias``; the tests read
+pymunk's back)."""
+
+BULLET_CALIBRATION = {"theta0": 1.0, "omega0": 0.0}
+"""The swing on which Bullet's point-to-point correction per step is measured (at 1 ms, for
+2 s): the report's oscillation case."""
+
+RK4_SERIES_ORDER = 7
+"""Powers of h kept in RK4's local error: its h⁵ term and the two after it."""
+
+
+def _scenario() -> Pendulum:
+    from mechval.scenarios import get_scenario  # the registry imports this module
+
+    return get_scenario("pendulum")
+
+
+def _run_times(dt: float, duration: float) -> np.ndarray:
+    """The sample times of a run (the runner's n_steps + 1 rows)."""
+    return dt * np.arange(max(1, round(duration / dt)) + 1)
+
+
+def _omega_sq(params: PendulumParams, rho: float) -> float:
+    return params.g / (params.length * (1 + rho))
+
+
+def _samples(params, rho, times, theta, theta_dot, *, rod=None, energy=None) -> Trajectory:
+    """A trajectory of predicted or exact samples with the channels every model can have:
+    the tension an engine's force solve gives at that state (exact to rounding in reduced
+    coordinates), the rod's length and the free bob's energy where given."""
+    m, g, l = params.mass, params.g, params.length
+    tension = m * (l * theta_dot**2 + g * np.cos(theta))
+    nan = np.full_like(times, np.nan)
+    values = np.column_stack(
+        [theta, theta_dot, tension, nan if rod is None else rod, nan if energy is None else energy]
+    )
+    return Trajectory(times, values, _scenario().channel_names, {"inertia_ratio": rho})
+
+
+def _exact_samples(params, rho, times, *, free_bob: bool) -> Trajectory:
+    motion_ = motion(params, rho)
+    theta, theta_dot = motion_.theta(times), motion_.theta_dot(times)
+    if not free_bob:
+        return _samples(params, rho, times, theta, theta_dot)
+    energy = np.full_like(times, motion_.energy * params.mass * params.g * params.length)
+    return _samples(
+        params, rho, times, theta, theta_dot, rod=np.full_like(times, params.length), energy=energy
+    )
+
+
+def _modified_flow(field, y0, times) -> tuple[np.ndarray, np.ndarray]:
+    """The modified equation's exact solution at the run's times (DOP853 at 1e-11, far
+    below every method error it stands for)."""
+    solution = solve_ivp(
+        field, (0.0, times[-1]), y0, method="DOP853", t_eval=times, rtol=1e-11, atol=1e-12
+    )
+    return solution.y[0], solution.y[1]
+
+
+def _symplectic_euler(params, rho, dt, times) -> Trajectory:
+    """Symplectic Euler = velocity Verlet from the state kicked by h/2, read kicked back by
+    h/2: the Verlet modified flow from θ̇0 + (h/2) a(θ0), its θ̇ less (h/2) a(θ)."""
+    w2 = _omega_sq(params, rho)
+    start = [params.theta0, params.omega0 - 0.5 * dt * w2 * math.sin(params.theta0)]
+    q, p = _modified_flow(exact.verlet_modified_field(w2, dt), start, times)
+    return _samples(params, rho, times, q, p + 0.5 * dt * w2 * np.sin(q))
+
+
+def _velocity_verlet(params, rho, dt, times) -> Trajectory:
+    w2 = _omega_sq(params, rho)
+    start = [params.theta0, params.omega0]
+    q, p = _modified_flow(exact.verlet_modified_field(w2, dt), start, times)
+    return _samples(params, rho, times, q, p)
+
+
+def _explicit_euler(params, rho, dt, times) -> Trajectory:
+    w2 = _omega_sq(params, rho)
+    start = [params.theta0, params.omega0]
+    q, p = _modified_flow(exact.explicit_euler_modified_field(w2, dt), start, times)
+    return _samples(params, rho, times, q, p)
+
+
+def _rk4(params, rho, dt, times) -> Trajectory:
+    """The exact motion plus RK4's local error (its h⁵ to h⁷ terms from each exact state)
+    carried to every sample by the motion's sensitivity Φ(t)."""
+    motion_ = motion(params, rho)
+    theta, theta_dot = motion_.theta(times), motion_.theta_dot(times)
+    if motion_.regime is exact.PendulumRegime.SEPARATRIX:  # no Φ: nothing stays near it
+        return _samples(params, rho, times, theta, theta_dot)
+    field = exact.pendulum_field(_omega_sq(params, rho))
+    terms = exact.local_error_series(
+        exact.rk4_step, field, [theta[:-1], theta_dot[:-1]], RK4_SERIES_ORDER
+    )
+    local = sum(terms[k] * dt**k for k in range(5, RK4_SERIES_ORDER + 1))
+    sensitivity = exact.state_sensitivity(
+        params.theta0, params.omega0, times, length=params.length, g=params.g, inertia_ratio=rho
+    )
+    error = exact.propagated_error(sensitivity, local)
+    return _samples(params, rho, times, theta + error[:, 0], theta_dot + error[:, 1])
+
+
+def _rk4_energy_drift(params, rho, dt, times) -> float:
+    """RK4's largest energy error (in m g l): the exact flow keeps E, so the run's energy
+    error after N steps is the sum of each step's own, E(Φ_h(y_n)) − E(y_n), to first order
+    (from the exact states; no sensitivity needed, the separatrix included)."""
+    motion_ = motion(params, rho)
+    theta, theta_dot = motion_.theta(times[:-1]), motion_.theta_dot(times[:-1])
+    order = RK4_SERIES_ORDER
+    w2 = _omega_sq(params, rho)
+    h = exact.StepSeries.step(order, theta.shape)
+    start = [exact.StepSeries.constant(v, order) for v in (theta, theta_dot)]
+    q, p = exact.rk4_step(exact.pendulum_field(w2), start, h)
+    energy = (p * p / (2 * w2) - exact.series_cos(q)).coefficients
+    # E(φ_h(y)) = E(y): the h^k terms of E(Φ_h(y)) are the step's energy error (k >= 5).
+    per_step = sum(energy[k] * dt**k for k in range(5, order + 1))
+    return float(np.max(np.abs(np.cumsum(per_step))))
+
+
+def _relaxing_rod(
+    params, rho, dt, times, relaxation_rate: float, *, free_body: bool, position_first: bool
+):
+    """A bob held by a velocity-level constraint that corrects the rod's stretch s at the
+    rate λ: the bob drifts out by (v h)²/(2r) each step it moves along its tangent, and the
+    correction's radial velocity −λ s pulls it in, ṡ = −λ s + h v²/(2r) (r = l + s); its
+    angular momentum r² θ̇ changes by gravity's torque alone. The stretch lags v², and the
+    constraint's work over that lag is the energy the engine loses (it vanishes where s
+    follows v² at once). The engine's own energy carries the bounded O(h) term of its step's
+    order, ∓(m g h/2) v sin θ (− for a step that moves the bob first, as Chipmunk's; + for
+    one that kicks it first, as Bullet's, and as symplectic Euler), and its tension reading
+    the correction's impulse, m λ ṡ besides m(v²/r + g cos θ).
+
+    ``free_body``: the bob is a rigid body turning with the rod (Bullet's point-to-point
+    body, inertia ratio ρ about its centre); else a point (pymunk's pin at the centre)."""
+    g, l, m, h, lam = params.g, params.length, params.mass, dt, relaxation_rate
+    spin = rho * l * l if free_body else 0.0
+
+    def field(t, y):
+        angle, momentum, stretch = y
+        r = l + stretch
+        rate = momentum / (r * r + spin)
+        return [rate, -g * r * math.sin(angle), -lam * stretch + h * rate * rate * r / 2]
+
+    start = [params.theta0, (l * l + spin) * params.omega0, 0.0]
+    solution = solve_ivp(
+        field, (0.0, times[-1]), start, method="DOP853", t_eval=times, rtol=1e-10, atol=1e-13
+    )
+    angle, momentum, stretch = solution.y
+    r = l + stretch
+    rate = momentum / (r * r + spin)
+    tangential = rate * r
+    radial = -lam * stretch
+    stretch_rate = radial + h * tangential**2 / (2 * r)
+    energy = (
+        0.5 * m * (tangential**2 + radial**2)
+        + 0.5 * m * spin * rate**2
+        - m * g * r * np.cos(angle)
+        + (-0.5 if position_first else 0.5) * m * g * h * tangential * np.sin(angle)
+    )
+    trajectory = _samples(params, rho, times, angle, rate, rod=r, energy=energy)
+    trajectory.values[:, TENSION] = m * (tangential**2 / r + g * np.cos(angle) + lam * stretch_rate)
+    return trajectory
+
+
+def _pymunk(params, rho, dt, times) -> Trajectory:
+    """pymunk's pin joint: Chipmunk moves the bob, then sets its radial velocity to −β s/h
+    with β = 1 − b^h, b the error bias: λ = (1 − b^h)/h (−ln b = 6.3/s as h → 0)."""
+    rate = (1.0 - PYMUNK_ERROR_BIAS**dt) / dt
+    trajectory = _relaxing_rod(params, 0.0, dt, times, rate, free_body=False, position_first=True)
+    # A step that moves first, then kicks, is the symmetric one (half move, kick, half move)
+    # read half a move back: its θ lags by (h/2) θ̇.
+    trajectory.values[:, THETA] -= 0.5 * dt * trajectory.values[:, THETA_DOT]
+    return trajectory
+
+
+@functools.cache
+def bullet_correction_per_step(coordinates: str, inertia_ratio: float) -> float:
+    """α, the share of the rod's stretch Bullet's point-to-point solve removes each step,
+    measured: the largest stretch s of a 2 s swing from 1 rad at 1 ms against the drift
+    it balances, α = h² v²/(2 l s) at the largest v² (the claim ``bullet-p2p-stretch``
+    checks the h² v² law this reads α from). A converged solve would remove ERP = 0.2."""
+    from mechval.engines import ENGINES  # the engine registry imports the scenarios
+
+    dt, duration = 1e-3, 2.0
+    params = PendulumParams(**{**BULLET_CALIBRATION, "p2p_inertia_ratio": inertia_ratio})
+    engine = ENGINES["bullet"]
+    options = engine.check_options({"coordinates": coordinates})
+    values = np.full((round(duration / dt) + 1, len(_scenario().channels)), np.nan)
+    with engine.open(_scenario(), params, dt, options) as simulation:
+        simulation.advance_block(values)
+    stretch = float(np.max(np.abs(values[:, ROD_LENGTH] - params.length)))
+    speed_sq = 2 * params.g * params.length * (1 - math.cos(params.theta0))
+    return dt * dt * speed_sq / (2 * params.length * stretch)
+
+
+def _bullet_p2p(coordinates: str):
+    def model(params, rho, dt, times) -> Trajectory:
+        alpha = bullet_correction_per_step(coordinates, params.p2p_inertia_ratio)
+        return _relaxing_rod(
+            params, rho, dt, times, alpha / dt, free_body=True, position_first=False
+        )
+
+    return model
+
+
+MODELS = {
+    "symplectic_euler": (_symplectic_euler, False),
+    "velocity_verlet": (_velocity_verlet, False),
+    "explicit_euler": (_explicit_euler, False),
+    "rk4": (_rk4, False),
+    "pymunk": (_pymunk, True),
+    "bullet_maximal": (_bullet_p2p("maximal"), True),
+    "bullet_floating_base": (_bullet_p2p("floating_base"), True),
+}
+"""Error model → (its predicted samples, whether the engine's bob is free: rod and energy
+channels of its own)."""
+
+
+def _difference(kind: Kind, a: float, b: float, reference: float) -> float:
+    if kind is Kind.RELATIVE:
+        return abs(a - b) / abs(reference)
+    if kind is Kind.ANGLE:
+        return float(measure.wrapped_angle_error(a, b))
+    return abs(a - b)
+
+
+def _rounding_scale(name: str, params: PendulumParams) -> float:
+    """The size of what an observable reads, at which a step's rounding is ε."""
+    if name == "period":
+        return 1.0  # relative
+    if name == "phase":
+        return math.pi
+    return 3 - 2 * math.cos(params.theta0) + params.length * params.omega0**2 / params.g
+
+
+@functools.lru_cache(maxsize=4096)
+def _predicted_errors(
+    model: str, values: tuple, dt: float, duration: float, rho: float
+) -> dict[str, float]:
+    params = PendulumParams(**dict(values))
+    predict, free_bob = MODELS[model]
+    times = _run_times(dt, duration)
+    scenario = _scenario()
+    readings = scenario.compare(params, predict(params, rho, dt, times))
+    exact_readings = scenario.compare(params, _exact_samples(params, rho, times, free_bob=free_bob))
+    rounding = EPSILON * math.sqrt(len(times) - 1)
+    errors = {}
+    for spec in scenario.observables:
+        predicted, on_exact = readings[spec.name], exact_readings[spec.name]
+        if predicted.measured is None or on_exact.measured is None:
+            continue
+        floor = _difference(spec.kind, on_exact.measured, on_exact.reference, on_exact.reference)
+        errors[spec.name] = (
+            _difference(spec.kind, predicted.measured, on_exact.measured, on_exact.reference)
+            + floor
+            + rounding * _rounding_scale(spec.name, params)
+        )
+    if model == "rk4":
+        errors["energy_drift"] = _rk4_energy_drift(
+            params, rho, dt, times
+        ) + rounding * _rounding_scale("energy_drift", params)
+    return errors
+
+
+def predicted_error(model: str, observable: str, run: BandRun) -> float:
+    """The error ``model`` predicts for ``observable`` of ``run`` (inf where it has none: a
+    band then cannot pass, and says so)."""
+    rho = float(run.model_info.get("inertia_ratio", 0.0))
+    errors = _predicted_errors(
+        model, tuple(sorted(run.p.as_dict().items())), run.dt, run.duration, rho
+    )
+    return errors.get(observable, math.inf)
+
+
+# --- bands: each a prediction from the models above (mechval.scenarios.bands) ------------
+
+SWINGS = {"omega0": (0.0, 0.0)}
+"""Swings from rest, of any amplitude."""
+
+ROTATIONS = {"omega0": (2.5 * math.sqrt(PHYSICS["g"] / PHYSICS["length"]), 1e6)}
+"""Rotations well over the top (θ̇0 at least 1.25 times the separatrix's 2√(g/l), at the
+report's l and g). The separatrix itself has no phase or tension band: there the smallest
+error decides whether a run falls back or goes over, which no error model can say."""
+
+BULLET_DT_MAX = 0.01
+"""s: the point-to-point model's range. Its stretch is small against l up to here; at 20 ms
+the rotation's nears half the rod, where the runner flags the run as lost."""
+
+SYMPLECTIC = {"method": "symplectic_euler"}
+EXPLICIT = {"method": "explicit_euler"}
+VERLET = {"method": "velocity_verlet"}
+RK4 = {"method": "rk4"}
+MUJOCO_EULER = {"integrator": "Euler"}
+MUJOCO_RK4 = {"integrator": "RK4"}
+REDUCED = {"coordinates": "reduced"}
+
+_MODEL_WORDS = {
+    "symplectic_euler": (
+        "the exact solution of velocity Verlet's modified equation, H + h²(V''θ̇²/12 − "
+        "V'²/24), from θ̇0 + (h/2)θ̈(0), θ̇ read back less (h/2)θ̈"
+    ),
+    "velocity_verlet": "the exact solution of its modified equation, H + h²(V''θ̇²/12 − V'²/24)",
+    "explicit_euler": (
+        "the exact solution of its modified equation, y' = f − (h/2)f'f + h²(f'f'f/3 + f''(f,f)/12)"
+    ),
+    "rk4": (
+        "the exact motion plus RK4's local error (its h⁵, h⁶, h⁷ terms) carried along it by "
+        "the sensitivity ∂y(t)/∂y0; energy: the sum of each step's energy error"
+    ),
+    "pymunk": (
+        "a rod relaxing at Chipmunk's documented λ = (1 − b^h)/h (b = 0.9⁶⁰, the error bias): "
+        "ṡ = −λ s + h v²/(2r), r²θ̇ kept but for gravity's torque"
+    ),
+    "bullet_maximal": (
+        "a rod relaxing at α/h, α measured (bullet_correction_per_step): ṡ = −(α/h) s + "
+        "h v²/(2r), r²θ̇ kept but for gravity's torque"
+    ),
+    "bullet_floating_base": (
+        "a rod relaxing at α/h, α measured (bullet_correction_per_step): ṡ = −(α/h) s + "
+        "h v²/(2r), r²θ̇ kept but for gravity's torque"
+    ),
+}
+
+
+def _model_text(model: str) -> str:
+    return (
+        f"{_MODEL_WORDS[model]}; read by the observable's estimator against the exact "
+        "samples' reading, plus the estimator's error on exact samples and ε √N of rounding"
+    )
+
+
+def _band(
+    observable, engine, options, model, reason, claim, *, params=None, safety=2.0, dt_max=math.inf
+):
+    return Band(
+        "pendulum",
+        observable,
+        engine,
+        reason=reason,
+        options=options,
+        dt_max=dt_max,
+        params=params or {},
+        predicted=functools.partial(predicted_error, model, observable),
+        model=_model_text(model),
+        safety=safety,
+        claim=claim,
+    )
+
+
+def _scoped(observable, engine, options, model, reason, claim, **kwargs):
+    """The band for swings from rest and for rotations (not the separatrix)."""
+    return tuple(
+        _band(observable, engine, options, model, reason, claim, params=scope, **kwargs)
+        for scope in (SWINGS, ROTATIONS)
+    )
+
+
+SYMPLECTIC_EULER_ENGINES = (
+    ("textbook", SYMPLECTIC, "symplectic Euler"),
+    (
+        "mujoco",
+        MUJOCO_EULER,
+        "MuJoCo's Euler (symplectic Euler here, claim engines-are-symplectic-euler)",
+    ),
+    (
+        "bullet",
+        REDUCED,
+        "Bullet's multibody (symplectic Euler here, claim engines-are-symplectic-euler)",
+    ),
+)
+
+SE_REASONS = {
+    "period": (
+        "{who} is velocity Verlet from a state kicked by h/2: its period is Verlet's "
+        "modified Hamiltonian's from that state, second order in h ((ω0 h)²/24 short for "
+        "small swings)",
+        "se-period-second-order",
+    ),
+    "energy_drift": (
+        "{who} keeps a modified energy: E is off by the bounded first-order term "
+        "(h/2) θ̇ ω0² sin θ (in m l²), not a drift",
+        "se-energy-bounded",
+    ),
+    "phase": (
+        "{who}'s θ is velocity Verlet's from a start kicked by (h/2)θ̈(0): a first-order "
+        "offset, which vanishes where θ̈(0) = 0 (the rotation from the bottom)",
+        "se-phase-first-order",
+    ),
+    "tension": (
+        "{who}: the force solve is exact at the state (tension_residual), so the tension's "
+        "error is the state's, first order in h",
+        "tension-error-is-the-trajectory",
+    ),
+}
 
 BANDS = (
-    # period
-    *same_method(
-        "pendulum",
-        "period",
-        4e-6,
-        "symplectic Euler keeps a modified energy, so its period has no secular error and "
-        "is off by O((ω h)²): (ω h)²/24 <= 4e-6 for the fastest rate in the report (the "
-        "rotation's 10 rad/s) at h = 1 ms",
-        dt_max=5 * MS,
-        order=2,
+    *(
+        band
+        for engine, options, who in SYMPLECTIC_EULER_ENGINES
+        for observable, (reason, claim) in SE_REASONS.items()
+        if not (observable == "tension" and engine == "textbook")
+        for band in (
+            _scoped(observable, engine, options, "symplectic_euler", reason.format(who=who), claim)
+            if observable in ("phase", "tension")
+            else (
+                _band(
+                    observable, engine, options, "symplectic_euler", reason.format(who=who), claim
+                ),
+            )
+        )
     ),
-    Band(
-        "pendulum",
-        "period",
-        "textbook",
-        4e-6,
-        "velocity Verlet is second order and symplectic: period error O((ω h)²), <= 4e-6 "
-        "at ω <= 10 rad/s, h = 1 ms",
-        VERLET,
-        dt_max=5 * MS,
-        order=2,
-    ),
-    Band(
-        "pendulum",
+    _band(
         "period",
         "textbook",
-        1e-2,
-        "explicit Euler multiplies the energy by about (1 + (ω h)²) each step: the swing "
-        "grows and the period lengthens over the run, first order in h: of order ω h "
-        "(3e-3 at θ0 = 1 rad, 1e-2 at 10 rad/s) at h = 1 ms",
-        EXPLICIT,
-        dt_max=5 * MS,
-        order=1,
-    ),
-    *(
-        Band(
-            "pendulum",
-            "period",
-            engine,
-            1e-10,
-            "RK4: period error O((ω h)⁴), < 1e-10 at ω <= 10 rad/s, h = 1 ms; the crossings' "
-            "Hermite extraction (1e-13 s) is the floor",
-            options,
-            dt_max=5 * MS,
-            order=4,
-        )
-        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
-    ),
-    *(
-        Band(
-            "pendulum",
-            "period",
-            engine,
-            1e-3,
-            f"{who}: the rod is a constraint between two free bodies, solved by iterated "
-            "impulses with a position correction, so the rod stretches under the "
-            "centripetal load and the period with it; a careful user expects 0.1 % at "
-            "h = 1 ms",
-            options,
-            dt_max=5 * MS,
-            order=1,
-        )
-        for engine, options, who in (
-            ("pymunk", {}, "pymunk (pin joint, 10 iterations)"),
-            ("bullet", MAXIMAL, "Bullet's maximal coordinates (point-to-point constraint)"),
-            ("bullet", FLOATING, "Bullet's floating-base multibody (point-to-point constraint)"),
-        )
-    ),
-    # energy drift, in units of m g l
-    *same_method(
-        "pendulum",
-        "energy_drift",
-        1e-2,
-        "symplectic Euler's energy error is bounded, not secular: it oscillates with "
-        "amplitude of order ω h times the kinetic energy, < 1e-2 m g l at h = 1 ms for "
-        "every case of the report",
-        dt_max=5 * MS,
-        order=1,
-    ),
-    Band(
-        "pendulum",
-        "energy_drift",
-        "textbook",
-        1e-4,
-        "velocity Verlet: bounded energy error O((ω h)²), < 1e-4 m g l at h = 1 ms",
         VERLET,
-        dt_max=5 * MS,
-        order=2,
+        "velocity_verlet",
+        "velocity Verlet is the exact flow of its modified Hamiltonian to h²: period error "
+        "second order in h",
+        "verlet-period-second-order",
     ),
-    Band(
-        "pendulum",
+    _band(
         "energy_drift",
         "textbook",
-        0.3,
-        "explicit Euler's energy grows by a factor of about (1 + (ω h)²) each step: about "
-        "N (ω h)² = 2e4 x 1e-5 = 0.2 of the energy over 20 s at h = 1 ms",
-        EXPLICIT,
-        dt_max=5 * MS,
-        order=1,
-    ),
-    *(
-        Band(
-            "pendulum",
-            "energy_drift",
-            engine,
-            1e-9,
-            "RK4: energy error O((ω h)⁴) per period, slowly secular: < 1e-9 m g l over "
-            "20 s at h = 1 ms",
-            options,
-            dt_max=5 * MS,
-            order=4,
-        )
-        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
-    ),
-    *(
-        Band(
-            "pendulum",
-            "energy_drift",
-            engine,
-            1e-2,
-            f"{who}: the constraint's position correction adds and removes energy; with the "
-            "rod's length good to 1e-3 of l the potential alone is off by 1e-3 m g l, so "
-            "1e-2 m g l at h = 1 ms",
-            options,
-            dt_max=5 * MS,
-            order=1,
-        )
-        for engine, options, who in (
-            ("pymunk", {}, "pymunk"),
-            ("bullet", MAXIMAL, "Bullet's maximal coordinates"),
-            ("bullet", FLOATING, "Bullet's floating base"),
-        )
-    ),
-    # phase at the final time, swings from rest
-    *same_method(
-        "pendulum",
-        "phase",
-        5e-3,
-        "symplectic Euler is first order in its state: θ carries an offset of order "
-        "ω h / 2 (1.6e-3 rad at θ0 = 1 rad, h = 1 ms) and no secular drift beyond its "
-        "O((ω h)²) period error (1e-5 rad over 20 s)",
-        params=FROM_REST,
-        dt_max=5 * MS,
-        order=1,
-    ),
-    Band(
-        "pendulum",
-        "phase",
-        "textbook",
-        1e-4,
-        "velocity Verlet: phase error from its O((ω h)²) period error, ω t x 1e-6 <= 1e-4 "
-        "rad over 20 s",
         VERLET,
-        dt_max=5 * MS,
-        order=2,
-        params=FROM_REST,
+        "velocity_verlet",
+        "velocity Verlet keeps its modified Hamiltonian: E is off by the bounded h² term, "
+        "not a drift",
+        "verlet-energy-second-order",
     ),
-    Band(
-        "pendulum",
+    *_scoped(
         "phase",
         "textbook",
-        0.5,
-        "explicit Euler: the period error of order ω h accumulates over ω t = 60 rad: "
-        "about 0.4 rad over 20 s at θ0 = 1 rad, h = 1 ms",
+        VERLET,
+        "velocity_verlet",
+        "velocity Verlet: θ is its modified flow's, second order in h",
+        "verlet-period-second-order",
+    ),
+    _band(
+        "period",
+        "textbook",
         EXPLICIT,
-        dt_max=5 * MS,
-        order=1,
-        params=FROM_REST,
+        "explicit_euler",
+        "explicit Euler is the flow of y' = f − (h/2)f'f + …, which pumps energy in: the swing "
+        "grows and its period with it, first order in h",
+        "explicit-euler-energy-grows",
+    ),
+    _band(
+        "energy_drift",
+        "textbook",
+        EXPLICIT,
+        "explicit_euler",
+        "explicit Euler's energy grows (by about (ω h)² a step in the linear limit), first "
+        "order in h over a fixed time",
+        "explicit-euler-energy-grows",
+    ),
+    *_scoped(
+        "phase",
+        "textbook",
+        EXPLICIT,
+        "explicit_euler",
+        "explicit Euler: the growing swing's period error accumulates in θ",
+        "explicit-euler-energy-grows",
     ),
     *(
-        Band(
-            "pendulum",
-            "phase",
-            engine,
-            1e-9,
-            "RK4: phase error O((ω h)⁴) ω t, < 1e-9 rad over 20 s at h = 1 ms",
-            options,
-            dt_max=5 * MS,
-            order=4,
-            params=FROM_REST,
-        )
-        for engine, options in (("textbook", RK4), ("mujoco", MUJOCO_RK4))
-    ),
-    *(
-        Band(
-            "pendulum",
-            "phase",
-            engine,
-            5e-2,
-            f"{who}: a period good to 1e-3 (its band) accumulates to 5e-2 rad over the "
-            "ω t = 60 rad of a 20 s run",
-            options,
-            dt_max=5 * MS,
-            order=1,
-            params=FROM_REST,
-        )
+        band
         for engine, options, who in (
-            ("pymunk", {}, "pymunk"),
-            ("bullet", MAXIMAL, "Bullet's maximal coordinates"),
-            ("bullet", FLOATING, "Bullet's floating base"),
+            ("textbook", RK4, "RK4"),
+            ("mujoco", MUJOCO_RK4, "MuJoCo's RK4 (the classical step on the hinge)"),
+        )
+        for band in (
+            _band(
+                "period",
+                engine,
+                options,
+                "rk4",
+                f"{who}: fourth order in h, its local error O(h⁵) carried along the motion",
+                "rk4-period-fourth-order",
+            ),
+            _band(
+                "energy_drift",
+                engine,
+                options,
+                "rk4",
+                f"{who}: each step changes E by O(h⁵) (the linear part's O(h⁶)), summed",
+                "rk4-period-fourth-order",
+            ),
+            *_scoped(
+                "phase",
+                engine,
+                options,
+                "rk4",
+                f"{who}: θ's error is the local error carried along the motion, fourth order",
+                "rk4-period-fourth-order",
+            ),
         )
     ),
-    # tension against the exact tension at the same time, in units of m g
-    *(
-        Band(
-            "pendulum",
-            "tension",
-            engine,
-            3e-3,
-            "symplectic Euler: the tension m(l θ̇² + g cos θ) follows the state, whose error "
-            "is of order ω h: 3e-3 m g at h = 1 ms",
-            options,
-            dt_max=5 * MS,
-            order=1,
-            params=FROM_REST,
-        )
-        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
-    ),
-    Band(
-        "pendulum",
+    *_scoped(
         "tension",
         "mujoco",
-        1e-8,
-        "RK4: the state is good to O((ω h)⁴): the tension to 1e-8 m g at h = 1 ms",
         MUJOCO_RK4,
-        dt_max=5 * MS,
-        order=4,
-        params=FROM_REST,
+        "rk4",
+        "MuJoCo's RK4: the force solve is exact at the state, so the tension's error is the "
+        "state's, fourth order",
+        "tension-error-is-the-trajectory",
     ),
     *(
-        Band(
-            "pendulum",
+        _band(
+            "period",
+            "pymunk",
+            {},
+            "pymunk",
+            "pymunk's pin joint lets the rod stretch (s ≈ h v²/(2 l λ)) and the stretch's lag "
+            "behind v² costs energy: the period is longer by the stretch, shorter by the loss "
+            "where the swing is nonlinear, first order in h",
+            "pymunk-stretch-first-order",
+        ),
+        _band(
+            "energy_drift",
+            "pymunk",
+            {},
+            "pymunk",
+            "pymunk's pin joint loses energy over the lag of the rod's stretch behind v², "
+            "first order in h",
+            "pymunk-loss-first-order",
+        ),
+        *_scoped(
+            "phase",
+            "pymunk",
+            {},
+            "pymunk",
+            "pymunk: the stretch's and the loss's period errors accumulate in θ",
+            "pymunk-loss-first-order",
+        ),
+        *_scoped(
             "tension",
-            engine,
-            1e-2,
-            f"{who}: the force is the iterated impulse over the step, converged to about "
-            "1 % with the default iterations",
-            options,
-            dt_max=5 * MS,
-            order=1,
-            params=FROM_REST,
-        )
-        for engine, options, who in (
-            ("pymunk", {}, "pymunk (10 iterations)"),
-            ("bullet", MAXIMAL, "Bullet's maximal coordinates (50 iterations)"),
-            ("bullet", FLOATING, "Bullet's floating base (50 iterations)"),
-        )
-    ),
-    # the constraint force solve alone and the rod's length
-    *(
-        Band(
-            "pendulum",
-            "tension_residual",
-            engine,
-            1e-10,
-            f"{who}: in reduced coordinates the tension is computed from the joint's exact "
-            "state: only rounding, of tensions up to 100 m g (the rotation): 1e-10 m g",
-            options,
-        )
-        for engine, options, who in (
-            ("mujoco", {}, "MuJoCo (a hinge joint)"),
-            ("bullet", REDUCED, "Bullet's multibody (a revolute joint)"),
-        )
-    ),
-    *(
-        Band(
-            "pendulum",
+            "pymunk",
+            {},
+            "pymunk",
+            "pymunk: the impulse is the state's m(v²/r + g cos θ) plus the correction's m λ ṡ, "
+            "and the state carries the stretch's and the loss's errors",
+            "pymunk-loss-first-order",
+        ),
+        _band(
             "constraint_violation",
-            engine,
-            1e-12,
-            f"{who}: a hinge keeps the rod's length by construction: only rounding, 1e-12 m",
-            options,
-        )
-        for engine, options, who in (
-            ("mujoco", {}, "MuJoCo"),
-            ("bullet", REDUCED, "Bullet's reduced coordinates"),
-        )
+            "pymunk",
+            {},
+            "pymunk",
+            "pymunk's pin joint corrects the rod's stretch at its error bias's rate λ while "
+            "the bob drifts out by (v h)²/(2l) a step: s ≈ h v²/(2 l λ), first order in h",
+            "pymunk-stretch-is-the-drift",
+        ),
     ),
     *(
-        Band(
-            "pendulum",
-            "constraint_violation",
-            engine,
-            1e-3,
-            f"{who}: the position correction pulls the bob back over several steps: the rod "
-            "should stay within 1e-3 of its 1 m length at h = 1 ms",
-            options,
-            dt_max=5 * MS,
-            order=1,
+        band
+        for coordinates, model in (
+            ("maximal", "bullet_maximal"),
+            ("floating_base", "bullet_floating_base"),
         )
-        for engine, options, who in (
-            ("pymunk", {}, "pymunk (pin joint, bias)"),
-            ("bullet", MAXIMAL, "Bullet's maximal coordinates (ERP 0.2)"),
-            ("bullet", FLOATING, "Bullet's floating base (ERP 0.2)"),
+        for band in (
+            _band(
+                "constraint_violation",
+                "bullet",
+                {"coordinates": coordinates},
+                model,
+                "Bullet's point-to-point rows remove a share α of the rod's stretch each step "
+                "(measured; well below ERP) while the bob drifts out by (v h)²/(2l): "
+                "s ≈ h² v²/(2 l α), second order in h; up to 10 ms (past it the rotation's "
+                "stretch nears half the rod, where a run is lost)",
+                "bullet-p2p-stretch",
+                safety=3.0,
+                dt_max=BULLET_DT_MAX,
+            ),
+            _band(
+                "energy_drift",
+                "bullet",
+                {"coordinates": coordinates},
+                model,
+                "Bullet's point-to-point body loses energy over the lag of the rod's stretch "
+                "behind v², the stretch relaxing at α/h (α measured); up to 10 ms",
+                "bullet-p2p-stretch",
+                safety=3.0,
+                dt_max=BULLET_DT_MAX,
+            ),
         )
+    ),
+)
+"""No band for the reduced models' tension_residual and constraint_violation: they are
+rounding (one reading of the force and of the rod, a few ulps: claim hinge-is-exact), and a
+band at rounding cannot be certified by a reference rounded at the same size.
+
+Bullet's point-to-point bodies have no period, phase or tension band: their solve leaves
+errors the relaxation model does not hold (a tension transient of up to half the weight in
+the first steps, from the rows' cold start; a period shift at small swings) and that depend
+on the bob's inertia ratio, which is no physics (the finding of its nuisance claims). The
+report shows those numbers unbanded."""
+
+
+# --- claims: each cause and scaling the bands, notes and captions state, with its check --
+
+CLAIM_SWING = {"theta0": 1.0, "omega0": 0.0}
+"""The claims' swing: the report's oscillation case."""
+
+CLAIM_ROTATION = {"theta0": 0.0, "omega0": 10.0}
+"""The claims' rotation: the report's."""
+
+CLAIM_DTS = (4e-3, 2e-3)
+"""The claims' dt pair for a scaling in dt (a factor 2)."""
+
+
+def _setup(engine, options=None, dt=CLAIM_DTS[0], duration=5.0, case=CLAIM_SWING) -> Setup:
+    return Setup(engine, dt, duration, dict(case), dict(options or {}))
+
+
+def _params_of(record) -> PendulumParams:
+    return PendulumParams(**record.spec.params)
+
+
+def _small_swing_period(records):
+    """Symplectic Euler's small-swing period is short by (ω0 h)²/24 (the linear map's
+    (2/h) asin(ω0 h/2)): the signed relative error over −(ω0 h)²/24 within 3 % of 1."""
+    (record,) = records
+    p, h = _params_of(record), record.spec.dt
+    comparison = record.observables["period"]
+    signed = (comparison.measured - comparison.reference) / comparison.reference
+    ratio = signed / (-((math.sqrt(p.g / p.length) * h) ** 2) / 24)
+    evidence = f"signed period error {signed:.4g}; over −(ω0 h)²/24: {ratio:.4f}"
+    return abs(ratio - 1) <= 0.03, evidence
+
+
+def _same_update(method: str):
+    """A judge: the engine's θ samples are the textbook ``method``'s on θ̈ = −(g/l) sin θ
+    (integrated here, a few lines) to 1e-11 rad: the same update."""
+
+    def judge(records):
+        (record,) = records
+        p, h = _params_of(record), record.spec.dt
+        w2 = p.g / (p.length * (1 + record.model_info.get("inertia_ratio", 0.0)))
+        theta = record.trajectory["theta"]
+        q, v = p.theta0, p.omega0
+        ours = np.empty_like(theta)
+        for k in range(len(theta)):
+            ours[k] = q
+            if method == "symplectic_euler":
+                v += -h * w2 * math.sin(q)
+                q += h * v
+            else:  # classical RK4
+                k1q, k1v = v, -w2 * math.sin(q)
+                k2q, k2v = v + h / 2 * k1v, -w2 * math.sin(q + h / 2 * k1q)
+                k3q, k3v = v + h / 2 * k2v, -w2 * math.sin(q + h / 2 * k2q)
+                k4q, k4v = v + h * k3v, -w2 * math.sin(q + h * k3q)
+                q += h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+                v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        difference = float(np.max(np.abs(ours - theta)))
+        return difference <= 1e-11, f"largest |θ − θ_{method}| = {difference:.3g} rad"
+
+    return judge
+
+
+def _energy_grows(records):
+    """Explicit Euler: E at the end above E0 in every run, the gain halving with dt (ratio
+    of the two gains 2 ± 0.3: first order)."""
+    gains = []
+    for record in records:
+        p = _params_of(record)
+        theta, rate = record.trajectory["theta"], record.trajectory["theta_dot"]
+        energy = exact.energy(theta, rate, p.length, p.g)
+        gains.append(float(energy[-1] - energy[0]))
+    ratio = gains[0] / gains[1]
+    holds = all(gain > 0 for gain in gains) and abs(ratio - 2) <= 0.3
+    return holds, f"E(end) − E0 = {', '.join(f'{g:.4g}' for g in gains)} m g l; ratio {ratio:.3f}"
+
+
+def _pymunk_drift(records):
+    """pymunk's largest stretch over the drift it balances, h v²_max/(2 l λ), λ = (1 − b^h)/h
+    with b the error bias: within [0.7, 1.05] (below 1 by the stretch's lag behind v²)."""
+    (record,) = records
+    p, h = _params_of(record), record.spec.dt
+    rate = (1.0 - PYMUNK_ERROR_BIAS**h) / h
+    speed_sq = 2 * p.g * p.length * (1 - math.cos(p.theta0)) + (p.length * p.omega0) ** 2
+    drift = h * speed_sq / (2 * p.length * rate)
+    ratio = record.observables["constraint_violation"].measured / drift
+    return 0.7 <= ratio <= 1.05, (
+        f"largest stretch {record.observables['constraint_violation'].measured:.4g} m; "
+        f"h v²/(2 l λ) = {drift:.4g} m (λ = {rate:.4g}/s); ratio {ratio:.3f}"
+    )
+
+
+def _bullet_correction(records):
+    """Bullet's point-to-point share of the stretch removed per step, α = h² v²/(2 l s), well
+    below the ERP (0.2) a converged solve would remove: α < ERP/4."""
+    (record,) = records
+    p, h = _params_of(record), record.spec.dt
+    speed_sq = 2 * p.g * p.length * (1 - math.cos(p.theta0))
+    stretch = record.observables["constraint_violation"].measured
+    alpha = h * h * speed_sq / (2 * p.length * stretch)
+    erp = record.spec.options.get("erp", 0.2)
+    return alpha < erp / 4, f"α = {alpha:.4g} per step against ERP {erp:g}"
+
+
+def _force_is_exact(records):
+    """In reduced coordinates the force solve and the rod are exact: tension_residual and
+    constraint_violation at most 1e-13, while the tension's error is the trajectory's, over
+    1e6 times its residual."""
+    (record,) = records
+    o = record.observables
+    residual, rod = o["tension_residual"].measured, o["constraint_violation"].measured
+    tension = o["tension"].measured
+    holds = residual <= 1e-13 and rod <= 1e-13 and tension > 1e6 * residual
+    return holds, (
+        f"tension_residual {residual:.3g} m g, constraint_violation {rod:.3g} m, tension error "
+        f"{tension:.3g} m g"
+    )
+
+
+CLAIMS = (
+    Claim(
+        "se-period-second-order",
+        "symplectic Euler's period error is second order in dt",
+        _setup("textbook", SYMPLECTIC, duration=10.0),
+        Vary("dt", CLAIM_DTS),
+        "period",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "se-period-small-swing",
+        "for small swings symplectic Euler's period is short by (ω0 h)²/24",
+        _setup("textbook", SYMPLECTIC, dt=2e-3, duration=10.0, case={"theta0": 0.1}),
+        judge=_small_swing_period,
+    ),
+    Claim(
+        "se-period-flat-in-amplitude",
+        "symplectic Euler's period error stays near its small-swing (ω0 h)²/24 up to the top",
+        _setup("textbook", SYMPLECTIC, dt=2e-3, duration=20.0, case={"theta0": 0.1}),
+        Vary("param:theta0", (0.1, 3.0)),
+        "period",
+        Ratio(0.5, 2.0),
+    ),
+    Claim(
+        "se-energy-bounded",
+        "symplectic Euler's energy error is bounded, not secular",
+        _setup("textbook", SYMPLECTIC, dt=2e-3),
+        Vary("duration", (5.0, 20.0)),
+        "energy_drift",
+        Unchanged(0.05),
+    ),
+    Claim(
+        "se-energy-first-order",
+        "symplectic Euler's energy error is first order in dt",
+        _setup("textbook", SYMPLECTIC),
+        Vary("dt", CLAIM_DTS),
+        "energy_drift",
+        Slope(1, 0.3),
+    ),
+    Claim(
+        "se-phase-first-order",
+        "symplectic Euler's phase at a fixed time is first order in dt from rest",
+        _setup("textbook", SYMPLECTIC, duration=10.0),
+        Vary("dt", CLAIM_DTS),
+        "phase",
+        Slope(1, 0.3),
+    ),
+    Claim(
+        "se-rotation-phase-second-order",
+        "symplectic Euler's phase converges at order 2 in the rotation from the bottom, where "
+        "θ̈(0) = 0",
+        _setup("textbook", SYMPLECTIC, duration=10.0, case=CLAIM_ROTATION),
+        Vary("dt", CLAIM_DTS),
+        "phase",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "engines-are-symplectic-euler",
+        "MuJoCo's Euler is symplectic Euler on the hinge, to rounding",
+        _setup("mujoco", MUJOCO_EULER, dt=1e-3, duration=2.0),
+        judge=_same_update("symplectic_euler"),
+        keep_trajectory=True,
+    ),
+    Claim(
+        "engines-are-symplectic-euler-bullet",
+        "Bullet's multibody revolute joint is symplectic Euler, to rounding",
+        _setup("bullet", REDUCED, dt=1e-3, duration=2.0),
+        judge=_same_update("symplectic_euler"),
+        keep_trajectory=True,
+    ),
+    Claim(
+        "mujoco-rk4-is-rk4",
+        "MuJoCo's RK4 is the classical RK4 step on the hinge, to rounding",
+        _setup("mujoco", MUJOCO_RK4, dt=1e-3, duration=2.0),
+        judge=_same_update("rk4"),
+        keep_trajectory=True,
+    ),
+    Claim(
+        "verlet-period-second-order",
+        "velocity Verlet's period error is second order in dt",
+        _setup("textbook", VERLET, duration=10.0),
+        Vary("dt", CLAIM_DTS),
+        "period",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "verlet-energy-second-order",
+        "velocity Verlet's energy error is second order in dt",
+        _setup("textbook", VERLET),
+        Vary("dt", CLAIM_DTS),
+        "energy_drift",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "rk4-period-fourth-order",
+        "RK4's period error is fourth order in dt",
+        _setup("textbook", RK4, dt=0.02, duration=10.0),
+        Vary("dt", (0.02, 0.01)),
+        "period",
+        Slope(4, 0.3),
+    ),
+    Claim(
+        "explicit-euler-energy-grows",
+        "explicit Euler's energy grows over the run, by an amount first order in dt",
+        _setup("textbook", EXPLICIT, dt=2e-3),
+        Vary("dt", (2e-3, 1e-3)),
+        judge=_energy_grows,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "pymunk-stretch-first-order",
+        "pymunk's rod stretch is first order in dt",
+        _setup("pymunk", dt=2e-3),
+        Vary("dt", (2e-3, 1e-3)),
+        "constraint_violation",
+        Slope(1, 0.3),
+    ),
+    Claim(
+        "pymunk-stretch-is-the-drift",
+        "pymunk's pin joint stretches the rod by h v²/(2 l λ), λ its error bias's rate",
+        _setup("pymunk", dt=1e-3),
+        judge=_pymunk_drift,
+    ),
+    Claim(
+        "pymunk-loss-first-order",
+        "pymunk's energy loss is first order in dt",
+        _setup("pymunk", dt=2e-3),
+        Vary("dt", (2e-3, 1e-3)),
+        "energy_drift",
+        Slope(1, 0.3),
+    ),
+    Claim(
+        "pymunk-period-grows-near-top",
+        "pymunk's period error grows towards the top, where the period depends steeply on the "
+        "energy it loses",
+        _setup("pymunk", dt=1e-3, duration=10.0),
+        Vary("param:theta0", (1.0, 3.0)),
+        "period",
+        Ratio(100.0, 1e4),
+    ),
+    Claim(
+        "bullet-p2p-stretch",
+        "Bullet's point-to-point rod stretch is second order in dt",
+        _setup("bullet", {"coordinates": "maximal"}, dt=2e-3),
+        Vary("dt", (2e-3, 1e-3)),
+        "constraint_violation",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "bullet-p2p-stretch-floating-base",
+        "Bullet's floating-base point-to-point rod stretch is second order in dt",
+        _setup("bullet", {"coordinates": "floating_base"}, dt=2e-3),
+        Vary("dt", (2e-3, 1e-3)),
+        "constraint_violation",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "bullet-p2p-correction-below-erp",
+        "Bullet's point-to-point solve removes far less of the stretch per step than its ERP",
+        _setup("bullet", {"coordinates": "maximal"}, dt=1e-3, duration=2.0),
+        judge=_bullet_correction,
+    ),
+    Claim(
+        "compound-reference",
+        "the compound reference absorbs the bob's own inertia: MuJoCo's RK4 period error stays "
+        "RK4's with ρ = 1e-2",
+        _setup("mujoco", MUJOCO_RK4, dt=2e-3, duration=10.0),
+        Vary("param:bob_inertia_ratio", (POINT_INERTIA_RATIO, 1e-2)),
+        "period",
+        Between(0.0, 1e-10),
+    ),
+    Claim(
+        "hinge-is-exact",
+        "MuJoCo's hinge keeps the rod and its force sensor reads the state's exact tension: the "
+        "tension's error is the trajectory's",
+        _setup("mujoco", MUJOCO_EULER, dt=1e-3),
+        judge=_force_is_exact,
+    ),
+    Claim(
+        "tension-error-is-the-trajectory",
+        "in reduced coordinates the tension's error is the trajectory's, first order in dt for "
+        "MuJoCo's Euler",
+        _setup("mujoco", MUJOCO_EULER),
+        Vary("dt", CLAIM_DTS),
+        "tension",
+        Slope(1, 0.3),
+    ),
+)
+
+NUISANCES = (
+    Nuisance(
+        "bob_inertia_ratio",
+        "the reduced models' bob has to be a body with some inertia; it turns with the rod "
+        "and the reference is the compound pendulum of the model's own ρ",
+        engines=("mujoco", "bullet", "pymunk"),
+        observables=("period", "energy_drift"),
+        low=1e-16,
+        high=1e-6,
+        dt=2e-3,
+        duration=5.0,
+        case=CLAIM_SWING,
+    ),
+    Nuisance(
+        "p2p_inertia_ratio",
+        "Bullet's free bob on the point-to-point constraint needs a body inertia that is not "
+        "tiny; the reference is the compound pendulum of the model's own ρ",
+        engines=("bullet",),
+        observables=("period", "energy_drift", "constraint_violation"),
+        low=1e-4,
+        high=1e-1,
+        dt=1e-3,
+        duration=5.0,
+        case=CLAIM_SWING,
+        options={"bullet": {"coordinates": "maximal"}},
+        finding=(
+            "Bullet's point-to-point errors depend on the bob's inertia ratio ρ, which is no "
+            "physics: the three constraint rows couple the bob's turning (lever l, inertia "
+            "ρ m l²) to its travel, and the solve leaves more of the stretch the smaller ρ"
+        ),
     ),
 )
 
@@ -809,6 +1464,8 @@ class Pendulum(Scenario):
 
     name = "pendulum"
     bands = BANDS
+    claims = CLAIMS
+    nuisances = NUISANCES
     version = "3"
     summary = "point mass on a massless rod; exact period from K(k), all three regimes (§6)"
     params_type = PendulumParams
@@ -965,9 +1622,12 @@ class Pendulum(Scenario):
                         "The pendulum's period grows with amplitude, from 2π√(l/g) at small "
                         "swings to infinity at θ0 = π (the separatrix), as 4√(l/g) "
                         "K(sin²(θ0/2)). At this scale every option set's periods lie on the "
-                        "exact curve; the error panel shows what the top cannot. Larger "
-                        "amplitudes are harder: the motion lingers near the top, where the "
-                        "nonlinearity is strongest."
+                        "exact curve; the error panel shows what the top cannot. Near the top "
+                        "the period depends ever more steeply on the energy, so an engine that "
+                        "loses energy (pymunk: claim pymunk-period-grows-near-top) or gains it "
+                        "(explicit Euler) has its period error grow towards θ0 = π, while "
+                        "symplectic Euler's stays near its small-swing (ω0 h)²/24 "
+                        "(se-period-small-swing, se-period-flat-in-amplitude)."
                     ),
                     base={**PHYSICS, "omega0": 0.0},
                     exact=_period_of,
@@ -980,8 +1640,10 @@ class Pendulum(Scenario):
                     (
                         "The rod's tension is the constraint force that keeps the bob on its "
                         "circle, T = m(l θ̇² + g cos θ). The exact solution's tension (grey) "
-                        "differs from an engine's by its phase error as well as its force "
-                        "error; the tension_residual observable isolates the force solve."
+                        "differs from an engine's by the trajectory's error as well as the "
+                        "force solve's; the tension_residual observable isolates the force "
+                        "solve, which in reduced coordinates is exact to rounding (claims "
+                        "hinge-is-exact, tension-error-is-the-trajectory)."
                     ),
                     exact=_exact_tension,
                 ),
@@ -993,13 +1655,27 @@ class Pendulum(Scenario):
                 "own moment of inertia I makes it a compound pendulum of equivalent length "
                 "l(1 + ρ), ρ = I/(m l²), whose period is longer by √(1 + ρ). The reference of "
                 "every run uses the model's own ρ exactly, so this shift is not counted as an "
-                "error.",
+                "error (claim compound-reference); ρ is a declared nuisance.",
                 "Symplectic (semi-implicit) Euler, which MuJoCo's Euler and Bullet's "
-                "multibody integrator also are for this undamped system, is conjugate to "
-                "velocity Verlet by a half kick: its period converges at order 2 while its "
-                "phase at a fixed time converges at order 1, the size of that half kick "
-                "(h/2)θ̈(0). The rotation starts at θ0 = 0, where θ̈(0) = 0: the kick vanishes "
-                "and its phase converges at order 2 as well.",
+                "multibody integrator are for this undamped system to rounding (claims "
+                "engines-are-symplectic-euler, -bullet), is velocity Verlet from a state "
+                "kicked by (h/2)θ̈(0), read kicked back: its period converges at order 2 "
+                "(se-period-second-order) while its phase at a fixed time converges at order "
+                "1, the size of that kick (se-phase-first-order). The rotation starts at "
+                "θ0 = 0, where θ̈(0) = 0: the kick vanishes and its phase converges at order "
+                "2 as well (se-rotation-phase-second-order).",
+                "Every band is a prediction from the method's or the engine's theory, read by "
+                "the observable's own estimator: the exact solution of the method's modified "
+                "equation (symplectic Euler, velocity Verlet, explicit Euler), RK4's local "
+                "error carried along the exact motion, and for the free bobs the rod's "
+                "stretch relaxing under the constraint's correction. pymunk's pin joint "
+                "corrects the stretch at the rate its error bias documents while the bob "
+                "drifts out by (v h)²/(2l) a step (pymunk-stretch-is-the-drift); the lag of "
+                "the stretch behind v² is its energy loss (pymunk-loss-first-order). "
+                "Bullet's point-to-point rows remove a measured share α of the stretch a "
+                "step, far below its ERP (bullet-p2p-correction-below-erp): the stretch is "
+                "second order in h (bullet-p2p-stretch), and Bullet's errors depend on the "
+                "bob's inertia ratio, a modelling choice (the p2p_inertia_ratio finding).",
             ),
         )
 

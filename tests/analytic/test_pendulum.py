@@ -267,3 +267,106 @@ def test_series_rejects_the_top():
         P.period_series(math.pi, length=L, g=G)
     with pytest.raises(ValueError, match="terms"):
         P.period_series(1.0, length=L, g=G, terms=-1)
+
+
+# --- backward error analysis: what a step method makes of the pendulum ------------------
+
+
+def _steps(method, theta0, omega0, dt, n):
+    """θ, θ̇ of ``n`` steps of a textbook method on θ̈ = −(g/L) sin θ, plain floats."""
+    w2, q, v = G / L, theta0, omega0
+    out = [(q, v)]
+    for _ in range(n):
+        if method == "verlet":
+            v += -0.5 * dt * w2 * math.sin(q)
+            q += dt * v
+            v += -0.5 * dt * w2 * math.sin(q)
+        elif method == "euler":
+            q, v = q + dt * v, v - dt * w2 * math.sin(q)
+        else:
+            y = P.rk4_step(P.pendulum_field(w2), [np.array(q), np.array(v)], dt)
+            q, v = float(y[0]), float(y[1])
+        out.append((q, v))
+    return np.array(out)
+
+
+def test_rk4_local_error_series_starts_at_h5_and_is_the_step():
+    # Below h⁵ the coefficients vanish to rounding (RK4 is fourth order); to h⁷ they give
+    # the step's local error at h = 0.05 to its O(h⁸) remainder, against DOP853 at 1e-14.
+    q0, p0 = np.array([1.0, 0.3, 2.5]), np.array([0.0, 2.0, -1.0])
+    series = P.local_error_series(P.rk4_step, P.pendulum_field(G / L), [q0, p0], 7)
+    assert np.max(np.abs(series[:5])) < 1e-13
+    assert np.max(np.abs(series[5])) > 0.1
+    h = 0.05
+    for j in range(3):
+        numerical = _steps("rk4", q0[j], p0[j], h, 1)[-1]
+        flow = solve_ivp(
+            lambda t, y: [y[1], -G / L * math.sin(y[0])],
+            (0, h),
+            [q0[j], p0[j]],
+            method="DOP853",
+            rtol=2.3e-14,
+            atol=1e-16,
+        ).y[:, -1]
+        predicted = sum(series[k][:, j] * h**k for k in range(8))
+        assert_allclose(numerical - flow, predicted, rtol=2e-2, atol=1e-15)
+
+
+def test_verlet_follows_its_modified_equation_to_h4():
+    # Velocity Verlet's numbers are the modified flow's to O(t h⁴) and the exact flow's only
+    # to O(t h²): at h = 0.01 over 2 s the first gap is over 500 times the smaller.
+    h, n, theta0 = 0.01, 200, 1.0
+    verlet = _steps("verlet", theta0, 0.0, h, n)
+    times = h * np.arange(n + 1)
+    modified = solve_ivp(
+        P.verlet_modified_field(G / L, h),
+        (0, times[-1]),
+        [theta0, 0.0],
+        method="DOP853",
+        t_eval=times,
+        rtol=1e-12,
+        atol=1e-13,
+    ).y.T
+    motion = P.motion(theta0, 0.0, length=L, g=G)
+    to_exact = np.max(np.abs(verlet[:, 0] - motion.theta(times)))
+    to_modified = np.max(np.abs(verlet[:, 0] - modified[:, 0]))
+    assert to_modified * 500 < to_exact
+
+
+def test_explicit_euler_follows_its_modified_equation_to_h3():
+    # Explicit Euler's numbers are the modified flow's (to h²) to O(t h³), the exact flow's
+    # to O(t h): at h = 0.002 over 2 s the first gap is over 1000 times the smaller.
+    h, n, theta0 = 0.002, 1000, 1.0
+    euler = _steps("euler", theta0, 0.0, h, n)
+    times = h * np.arange(n + 1)
+    modified = solve_ivp(
+        P.explicit_euler_modified_field(G / L, h),
+        (0, times[-1]),
+        [theta0, 0.0],
+        method="DOP853",
+        t_eval=times,
+        rtol=1e-12,
+        atol=1e-13,
+    ).y.T
+    motion = P.motion(theta0, 0.0, length=L, g=G)
+    to_exact = np.max(np.abs(euler[:, 0] - motion.theta(times)))
+    to_modified = np.max(np.abs(euler[:, 0] - modified[:, 0]))
+    assert to_modified * 1000 < to_exact
+
+
+@pytest.mark.parametrize(("theta0", "omega0"), [(1.0, 0.0), (3.0, 0.0), (0.0, 10.0)])
+def test_sensitivity_keeps_area_and_carries_rk4s_local_error(theta0, omega0):
+    # Φ(t) = ∂y(t)/∂y0 has unit determinant (the flow keeps area); the local error of
+    # every RK4 step carried by it predicts RK4's global error at h = 0.02 over 4 s to 2 %
+    # (the neglected terms are of second order in the error, ~1e-7 of it).
+    h, n = 0.02, 200
+    times = h * np.arange(n + 1)
+    sensitivity = P.state_sensitivity(theta0, omega0, times, length=L, g=G)
+    assert_allclose(np.linalg.det(sensitivity), 1.0, rtol=0, atol=1e-7)
+    motion = P.motion(theta0, omega0, length=L, g=G)
+    theta, rate = motion.theta(times), motion.theta_dot(times)
+    series = P.local_error_series(P.rk4_step, P.pendulum_field(G / L), [theta[:-1], rate[:-1]], 7)
+    local = sum(series[k] * h**k for k in range(5, 8))
+    predicted = P.propagated_error(sensitivity, local)
+    actual = _steps("rk4", theta0, omega0, h, n)[:, 0] - theta
+    assert_allclose(predicted[:, 0], actual, rtol=0, atol=0.02 * np.max(np.abs(actual)))
