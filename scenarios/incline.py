@@ -613,6 +613,88 @@ def _exact_displacement(params: InclineParams, duration: float) -> float:
     return float(incline_motion(params, duration).s)
 
 
+# --- the bands' error models: the steppers' exact discrete answers ----------------------
+
+
+def discrete_positions(p: InclineParams, dt: float, duration: float, stepper: str) -> np.ndarray:
+    """s at every sample time of a run, as the stepper computes it on the incline: the
+    engines' hard contacts and the textbook methods, each in its own update, in 1-D.
+
+    - ``implicit``: Bullet's block on joints; friction solves for the end-of-step velocity
+      within |f| <= μ N (the velocity-level Coulomb law: it stops the block in the step
+      that would reverse it, and holds it where it can), then x += v dt. Its first step
+      has no contact yet (the box starts touching, at distance 0): it falls free, and the
+      second step's normal impulse, which also stops that fall, allows twice the friction.
+    - ``implicit_ahead``: pymunk's: the same friction, but the body moves with the velocity
+      from before the step's impulse, x += v dt first; it is in contact from the start.
+    - a textbook method: its update (engines/textbook.py) on s̈ = g sin α − μ g cos α
+      sign(ṡ), the stick rule at ṡ = 0 exactly.
+    """
+    pull = p.g * math.sin(p.angle)
+    grip = p.friction * p.g * math.cos(p.angle)
+
+    def accel(v):
+        if v == 0.0:
+            return max(pull - grip, 0.0)
+        return pull - math.copysign(grip, v)
+
+    def implicit(v, capacity=1.0):
+        free = v + dt * pull
+        limit = capacity * dt * grip
+        return 0.0 if abs(free) <= limit else free - math.copysign(limit, free)
+
+    n = round(duration / dt)
+    s = np.empty(n + 1)
+    x, v, cached = 0.0, p.speed, None
+    s[0] = x
+    for k in range(n):
+        if stepper == "implicit":
+            v = v + dt * pull if k == 0 else implicit(v, 2.0 if k == 1 else 1.0)
+            x = x + dt * v
+        elif stepper == "implicit_ahead":
+            x = x + dt * v
+            v = implicit(v)
+        elif stepper == "explicit_euler":
+            x, v = x + dt * v, v + dt * accel(v)
+        elif stepper == "symplectic_euler":
+            v = v + dt * accel(v)
+            x = x + dt * v
+        elif stepper == "velocity_verlet":
+            a0 = accel(v) if cached is None else cached
+            x = x + dt * v + 0.5 * dt * dt * a0
+            a1 = accel(v + dt * a0)
+            v, cached = v + 0.5 * dt * (a0 + a1), a1
+        else:
+            k1 = accel(v)
+            k2 = accel(v + 0.5 * dt * k1)
+            k3 = accel(v + 0.5 * dt * k2)
+            k4 = accel(v + dt * k3)
+            x = x + dt / 6 * (v + 2 * (v + 0.5 * dt * k1) + 2 * (v + 0.5 * dt * k2) + v + dt * k3)
+            v = v + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        s[k + 1] = x
+    return s
+
+
+def _stepper(r) -> str:
+    return r.options.get("method", "implicit")
+
+
+def model_displacement(r, stepper: str | None = None) -> float:
+    """The displacement's error the stepper gives: relative, absolute (m) where the exact
+    block does not move (as the observable reads it)."""
+    s = discrete_positions(r.p, r.dt, r.duration, stepper or _stepper(r))
+    exact_s = float(incline_motion(r.p, r.duration).s)
+    error = abs(s[-1] - exact_s)
+    return error / abs(exact_s) if exact_s else error
+
+
+def model_creep(r, stepper: str | None = None) -> float:
+    """The creep speed the stepper gives over the second half, m/s."""
+    s = discrete_positions(r.p, r.dt, r.duration, stepper or _stepper(r))
+    times = r.dt * np.arange(len(s))
+    return abs(measure.mean_rate(times, s, 0.5 * times[-1]))
+
+
 # --- claims: each explanation of the page, with the runs that check it -----------------
 
 SLIDE_WINDOW = 0.75
@@ -680,6 +762,13 @@ def _solver_residual(records) -> tuple[bool, str]:
 INCLINE_PARAM_NAMES = ("angle", "friction", "speed", "mass", "g", "half_width")
 
 STEEP_PARAMS = {"angle": 0.8, "friction": 0.5}
+
+THROWN = ({"speed": (-100.0, -0.1)}, {"speed": (0.1, 100.0)})
+"""Parameter ranges of the thrown cases, up and down the slope."""
+HELD_FROM_REST = {"speed": (0.0, 0.0), "angle": (0.0, math.atan(0.5))}
+"""From rest, held (μ = 0.5 in every case of the report)."""
+SLIDING_FROM_REST = {"speed": (0.0, 0.0), "angle": (math.atan(0.5), math.pi / 2)}
+"""From rest, sliding."""
 BELOW_PARAMS = {"angle": math.atan(0.5) - math.pi / 180, "friction": 0.5}
 DOWN_PARAMS = {"angle": 0.3, "friction": 0.5, "speed": 1.0}
 
@@ -772,6 +861,27 @@ CLAIMS = (
                 "every method integrates a constant force exactly",
             ),
         )
+    ),
+    Claim(
+        "displacement-exact-from-rest",
+        "velocity Verlet and RK4 integrate a constant acceleration exactly: from rest, "
+        "sliding, their displacement is exact to rounding",
+        Setup("textbook", 1e-3, duration=1.5, params=STEEP_PARAMS),
+        Vary("option:method", ("velocity_verlet", "rk4")),
+        "displacement",
+        Between(0.0, 1e-12),
+    ),
+    *(
+        Claim(
+            f"hard-contact-holds-{engine}",
+            f"{engine}'s velocity-level friction holds a block from rest below the friction "
+            "angle: it moves only as it settles on the plane",
+            Setup(engine, 1e-3, duration=1.5, params=BELOW_PARAMS),
+            Vary("dt", (2e-3, 1e-3)),
+            "displacement",
+            Between(0.0, bound),
+        )
+        for engine, bound in (("bullet", 1e-4), ("pymunk", 1e-7))
     ),
     Claim(
         "impratio-shrinks-creep",
@@ -885,6 +995,17 @@ NUISANCES = (
     ),
     Nuisance(
         "half_width",
+        "the size of the engines' box, for the hard contacts' displacement",
+        engines=("bullet", "pymunk"),
+        observables=("displacement",),
+        low=0.005,
+        high=2.0,
+        dt=1e-3,
+        duration=1.5,
+        case=STEEP_PARAMS,
+    ),
+    Nuisance(
+        "half_width",
         "the size of the engines' box, for MuJoCo's sliding box",
         engines=("mujoco",),
         observables=("displacement",),
@@ -943,6 +1064,114 @@ BANDS = (
             "0: the flag must match",
         )
         for engine in ("mujoco", "bullet", "pymunk", "textbook")
+    ),
+    # --- displacement and creep: the steppers' exact discrete answers
+    *(
+        _band(
+            "displacement",
+            engine,
+            reason,
+            functools.partial(model_displacement, stepper=stepper),
+            model,
+            options=options,
+            params=params,
+            claim=claim,
+        )
+        for engine, options, stepper, params, reason, model, claim in (
+            *(
+                (
+                    "textbook",
+                    {"method": method},
+                    method,
+                    {},
+                    "a first-order method lags a constant acceleration by a dt/2 per unit time "
+                    "and crosses the stop, a jump of the force, in one step, then chatters "
+                    "about ṡ = 0: its exact discrete answer",
+                    "the method's own update stepped on the incline's ODE for the run's steps",
+                    "textbook-chatter-first-order",
+                )
+                for method in ("symplectic_euler", "explicit_euler")
+            ),
+            *(
+                (
+                    "textbook",
+                    {"method": method},
+                    method,
+                    params,
+                    "a constant acceleration is integrated exactly; the stop, a jump of the "
+                    "force, is crossed in one step at first order, then the block chatters "
+                    "about ṡ = 0: its exact discrete answer (from rest, sliding, it is exact "
+                    "to rounding: claim displacement-exact-from-rest)",
+                    "the method's own update stepped on the incline's ODE for the run's steps",
+                    "textbook-chatter-first-order",
+                )
+                for method in ("velocity_verlet", "rk4")
+                for params in THROWN + (HELD_FROM_REST,)
+            ),
+            (
+                "bullet",
+                {"coordinates": "reduced"},
+                "implicit",
+                {},
+                "Bullet's block on joints: semi-implicit Euler with the velocity-level "
+                "Coulomb law (friction up to μ N solves for the step's end velocity: it "
+                "stops the block in the step that would reverse it and holds it where it "
+                "can); its first step, before the contact is found, falls free",
+                "that law stepped for the run's steps, the first free and the second with "
+                "twice the friction (its normal impulse also stops the fall)",
+                "hard-contact-holds-bullet",
+            ),
+            *(
+                (
+                    "pymunk",
+                    {},
+                    "implicit_ahead",
+                    params,
+                    "pymunk: the velocity-level Coulomb law, the body moved with the velocity "
+                    "from before the step's impulse (held from rest it creeps by its collision "
+                    "slop's 1e-8 m, which this model does not hold: no band there)",
+                    "that law stepped for the run's steps, x += v dt first",
+                    "hard-contact-holds-pymunk",
+                )
+                for params in THROWN + (SLIDING_FROM_REST,)
+            ),
+        )
+    ),
+    *(
+        _band(
+            "creep_speed",
+            engine,
+            reason,
+            functools.partial(model_creep, stepper=stepper),
+            model,
+            options=options,
+            claim=claim,
+        )
+        for engine, options, stepper, reason, model, claim in (
+            *(
+                (
+                    "textbook",
+                    {"method": method},
+                    method,
+                    "a block that comes to rest chatters about ṡ = 0 (no step lands on it): "
+                    "its mean drift over the second half, of order g dt; from rest the stick "
+                    "rule holds it exactly",
+                    "the method's own update stepped on the incline's ODE: its drift over the "
+                    "second half, m/s",
+                    "textbook-chatter-first-order",
+                )
+                for method in METHODS
+            ),
+            (
+                "bullet",
+                {"coordinates": "reduced"},
+                "implicit",
+                "the velocity-level Coulomb law holds the block at v = 0 exactly once it "
+                "stops: no creep",
+                "0 m/s: the law's exact discrete answer",
+                "hard-contact-holds-bullet",
+            ),
+        )
     ),
 )
 

@@ -13,6 +13,7 @@ import pytest
 
 from mechval.runner import OK, execute, make_spec
 from mechval.scenarios import SCENARIOS, measure
+from mechval.scenarios.bands import BandRun
 from mechval.scenarios.base import Trajectory
 from mechval.scenarios.incline import (
     FRICTION_ANGLE,
@@ -20,6 +21,8 @@ from mechval.scenarios.incline import (
     THROWN_UP_RETURNS,
     hop_free_speed,
     incline_motion,
+    model_creep,
+    model_displacement,
 )
 
 INCLINE = SCENARIOS["incline"]
@@ -317,3 +320,46 @@ def test_mujoco_rollout_is_bit_identical_to_the_step_loop(cone):
     loop, rollout = (r.trajectory.values for r in records)
     assert np.array_equal(loop, rollout, equal_nan=True)
     assert records[0].observables == records[1].observables
+
+
+# --- the bands' error models ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", ["explicit_euler", "symplectic_euler", "velocity_verlet", "rk4"])
+@pytest.mark.parametrize("params", [THROWN_DOWN, dict(THROWN_UP_RETURNS.params), BELOW])
+def test_the_textbook_model_is_the_methods_exact_discrete_answer(method, params):
+    # The band's model steps the method's own update in 1-D: the textbook engine's
+    # displacement and creep to rounding (a chatter's phase included).
+    record = execute(
+        make_spec(
+            "incline", "textbook", dt=DT, duration=1.5, params=params, options={"method": method}
+        )
+    )
+    run = BandRun(INCLINE.make_params(params), DT, 1.5, record.spec.options, {})
+    displacement, creep = record.observables["displacement"], record.observables["creep_speed"]
+    model = model_displacement(run)
+    measured = (
+        displacement.rel_error if displacement.rel_error is not None else displacement.abs_error
+    )
+    assert measured == pytest.approx(model, rel=1e-6, abs=1e-12)
+    if creep.measured is not None:
+        assert creep.measured == pytest.approx(model_creep(run), rel=1e-6, abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    "params", [THROWN_DOWN, dict(THROWN_UP_RETURNS.params), BELOW, STEEP], ids=str
+)
+def test_bullet_steps_the_velocity_level_coulomb_law(params):
+    # Bullet's block on joints against the implicit law with its free first step: the
+    # displacement's error within 10 % (measured 0.1 % to 9 %), the creep exactly 0.
+    observables = _run("bullet", params, duration=1.5)
+    run = BandRun(
+        INCLINE.make_params(params), DT, 1.5, make_spec("incline", "bullet", dt=DT).options, {}
+    )
+    displacement = observables["displacement"]
+    measured = (
+        displacement.rel_error if displacement.rel_error is not None else displacement.abs_error
+    )
+    assert measured == pytest.approx(model_displacement(run, "implicit"), rel=0.1)
+    if observables["creep_speed"].measured is not None:
+        assert observables["creep_speed"].measured == 0.0 == model_creep(run, "implicit")
