@@ -778,7 +778,7 @@ CLAIMS = (
         "MuJoCo's sliding friction is μ N at every step, with the pyramidal cone and the "
         "elliptic one: v + μ v_z rises at g(sin α − μ cos α) exactly, in the air as on the "
         "plane, so the acceleration net of the hop is exact to rounding (B54's 'falls "
-        "short of μ N by a regularisation share' was wrong)",
+        "short of μ N by a regularisation share', the former band's words, was wrong)",
         Setup("mujoco", 1e-3, duration=1.5, params=STEEP_PARAMS),
         Vary("option:cone", ("pyramidal", "elliptic")),
         judge=_friction_is_mu_n,

@@ -733,7 +733,7 @@ CLAIMS = (
         "friction-is-mu-n",
         "MuJoCo's sliding friction is μ N at every step, with either cone: speed + μ v_z "
         "falls at μ g exactly while the box hops, so the deceleration net of the hop is μ g "
-        "to rounding (not 'a little less than μ g', as B71 said)",
+        "to rounding (not 'a little less than μ g', as the former band said)",
         Setup("mujoco", 1e-3, duration=0.5, params=ALONG_X),
         Vary("option:cone", ("pyramidal", "elliptic")),
         judge=_friction_is_mu_n,
