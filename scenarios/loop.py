@@ -33,15 +33,7 @@ from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
-from mechval.scenarios.bands import (
-    ALL,
-    EXPLICIT,
-    MS,
-    RK4,
-    SYMPLECTIC,
-    Band,
-    flag_band,
-)
+from mechval.scenarios.bands import ALL, EXPLICIT, MS, SYMPLECTIC, Band, BandRun
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -53,19 +45,21 @@ from mechval.scenarios.base import (
     Trajectory,
     param,
 )
+from mechval.scenarios.claims import Claim, Nuisance, Ratio, Setup, Slope, Vary
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
 MASS = 1.0
 """kg: the body's mass (it scales every force alike; forces are quoted in m g)."""
 BODY_RADIUS = 0.01
-"""The body's collision radius r as a fraction of R: small beside the circle, so the
-sphere is nearly the point the reference assumes (its centre runs on the circle anyway)."""
+"""m: default collision radius r of the body (the parameter ``body_radius``): small beside
+the circle, so the sphere is nearly the point the reference assumes (its centre runs on
+the polygon whatever r). A modelling choice, declared a nuisance."""
 PIECE_RADIUS = 0.25
-"""The capsules' radius ρ as a fraction of R. The inner faces do not depend on it, but the
-engines do: with capsules about as thick as a piece is long (ρ = 0.02 R at n = 256)
-Bullet and pymunk lost five times more at the junctions (speed_profile 0.07 against
-0.014, μ = 0.2, v0 = 4 m/s); by 0.25 R this has converged (0.5 R agrees within 2%), and
-pymunk's default collision slop (0.1 m of overlap left uncorrected) stays well inside."""
+"""m: default radius ρ of the capsule pieces (the parameter ``piece_radius``). The inner
+faces do not depend on it, but how far each face reaches past the corner where it meets
+its neighbour's does, ρ tan(π/n), and the engines' contacts, sunk into the pieces, reach
+past that corner onto the capsules' round ends when it is short (see the nuisance
+piece_radius). A modelling choice, declared a nuisance."""
 
 FORCE_WINDOWS = 32
 """Windows per turn over which the normal force is averaged (whole pieces each, bounded at
@@ -74,7 +68,7 @@ the middles of pieces, so each junction's impulse falls inside one)."""
 COMPOUND_PIECES = 16
 """Track pieces per static Bullet body (its compound shapes keep at most 16 children)."""
 
-THETA, THETA_DOT, SPEED_SQUARED, RADIUS, NORMAL_FORCE = range(5)
+THETA, THETA_DOT, SPEED_SQUARED, RADIUS, NORMAL_FORCE, CONTACTS = range(6)
 STOP, LEAVE, LOOPS = 0, 1, 2
 """The codes of end_kind."""
 KIND_CODE = {
@@ -94,9 +88,15 @@ class LoopParams(ScenarioParams):
     speed: float = param(4.0, "m/s", "speed v0 at the bottom, along the track (> 0)")
     pieces: int = param(256, "1", "flat track pieces in the full circle (>= 3)", integer=True)
     g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+    body_radius: float = param(
+        BODY_RADIUS, "m", "collision radius of the body (> 0; a modelling choice)"
+    )
+    piece_radius: float = param(
+        PIECE_RADIUS, "m", "radius of the capsule pieces (> 0; a modelling choice)"
+    )
 
     def __post_init__(self):
-        for name in ("radius", "speed", "g"):
+        for name in ("radius", "speed", "g", "body_radius", "piece_radius"):
             self.require_positive(name, getattr(self, name))
         self.require_nonnegative("friction", self.friction)
         self.require_at_least("pieces", self.pieces, 3)
@@ -120,13 +120,13 @@ class Piece(NamedTuple):
 
 def body_radius(params: LoopParams) -> float:
     """The body's collision radius r, m."""
-    return BODY_RADIUS * params.radius
+    return params.body_radius
 
 
 def track(params: LoopParams) -> list[Piece]:
     """The pieces: the axes form the regular polygon of apothem R + r + ρ, so each inner
     face lies at R + r and the body's centre runs on the polygon of apothem R."""
-    rho = PIECE_RADIUS * params.radius
+    rho = params.piece_radius
     apothem = params.radius + body_radius(params) + rho
     step = 2 * math.pi / params.pieces
     half_length = apothem * math.tan(step / 2)
@@ -202,6 +202,7 @@ def build_mujoco(params: LoopParams, options) -> MujocoModel:
   </worldbody>
   <sensor>
     <touch name="normal_force" site="touch"/>
+    <contact name="contacts" body1="slider" data="found"/>
   </sensor>
 </mujoco>"""
     polar = _Polar()
@@ -214,6 +215,7 @@ def build_mujoco(params: LoopParams, options) -> MujocoModel:
         # block's (the step loop reads block by block, the rollout all at once).
         polar.write_block(values, states[:, 1], states[:, 2] - R, states[:, 3], states[:, 4])
         values[:, NORMAL_FORCE] = sensordata[:, 0]
+        values[:, CONTACTS] = sensordata[:, 1]
 
     return MujocoModel(
         xml=xml,
@@ -304,6 +306,7 @@ def build_bullet(p, client, params: LoopParams, options) -> BulletModel:
         x, vx, dz, vz = stacked([(*jx[:2], *jz[:2]) for jx, jz in samples], 4).T
         polar.write_block(values, x, dz - R, vx, vz)
         values[:, NORMAL_FORCE] = [normal_force(points) for points in force_samples]
+        values[:, CONTACTS] = [len(points) for points in force_samples]
 
     return BulletModel(sample, sample_forces, derive)
 
@@ -347,6 +350,7 @@ def build_pymunk(pymunk, space, params: LoopParams, options) -> PymunkModel:
         polar.write_block(values, x, z, vx, vz)
         pushed = np.array([sum(abs(j) for j in impulses) for impulses in force_samples])
         values[:, NORMAL_FORCE] = pushed / dt
+        values[:, CONTACTS] = [len(impulses) for impulses in force_samples]
 
     return PymunkModel(sample, sample_forces, derive)
 
@@ -373,6 +377,7 @@ def build_textbook(params: LoopParams, options) -> SecondOrderODE:
         values[:, SPEED_SQUARED] = [speed**2 for speed in (R * v[:, 0]).tolist()]
         values[:, RADIUS] = math.nan
         values[:, NORMAL_FORCE] = math.nan
+        values[:, CONTACTS] = math.nan
 
     return SecondOrderODE(
         q0=np.array([0.0]),
@@ -573,40 +578,294 @@ OPTION_SETS = (
 )
 
 
-# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+# --- the faceted slide: the junctions' loss as a drag on u = v² -----------------------
+
+
+def junction_drag(pieces: int) -> float:
+    """The rigid junctions' loss as a rate per radian of the speed squared u: each of the
+    n/(2π) junctions a radian keeps the part of the velocity along the next piece, u → u
+    cos²(2π/n), so du/dθ gains −ε u with ε = −(n/π) ln cos(2π/n) (≈ 2π/n)."""
+    return -(pieces / math.pi) * math.log(math.cos(2 * math.pi / pieces))
+
+
+@functools.cache
+def faceted_end_angle(params: LoopParams) -> float:
+    """Where the slide on the faceted track ends, rad: §2's closed form with the junctions'
+    drag added, du/dθ + (2μ + ε) u = −2gR(sin θ + μ cos θ) (friction takes per radian on
+    the junctions' impulses what it takes on the smooth circle), so
+    u = C e^{−kθ} + A sin θ + B cos θ, k = 2μ + ε, A = −2gR(μ + k)/(1 + k²),
+    B = 2gR(1 − kμ)/(1 + k²), C = v0² − B; the end is the first root of u (it stops) or of
+    u/R + g cos θ (it leaves), bracketed on a grid of 4000 steps a turn and found by
+    brentq. inf if it loops on for ever (a turn without either)."""
+    R, g, mu = params.radius, params.g, params.friction
+    k = 2 * mu + junction_drag(params.pieces)
+    a = -2 * g * R * (mu + k) / (1 + k * k)
+    b = 2 * g * R * (1 - k * mu) / (1 + k * k)
+    c = params.speed**2 - b
+
+    def u(theta):
+        return c * np.exp(-k * theta) + a * np.sin(theta) + b * np.cos(theta)
+
+    def pressed(theta):
+        return u(theta) / R + g * np.cos(theta)
+
+    from scipy import optimize  # the rest of the module needs no root finder
+
+    grid = np.linspace(0.0, 2 * np.pi, 4001)
+    ends = []
+    for function in (u, pressed):
+        values = function(grid)
+        falls = np.flatnonzero(values[1:] <= 0)
+        if len(falls):
+            i = int(falls[0])
+            ends.append(optimize.brentq(function, grid[i], grid[i + 1], xtol=1e-15))
+    return min(ends) if ends else math.inf
+
+
+def faceted_end_angle_error(params: LoopParams) -> float:
+    """The relative end-angle error the faceted track's junctions give: the faceted slide's
+    end against the smooth circle's (NaN where the slide loops on)."""
+    smooth = exact.circle_slide_end(params.speed, params.radius, params.friction, g=params.g)
+    faceted = faceted_end_angle(params)
+    if not (math.isfinite(smooth.theta) and math.isfinite(faceted)):
+        return math.nan
+    return abs(faceted / smooth.theta - 1.0)
+
+
+def predicted_end_angle_error(run: BandRun) -> float:
+    """:func:`faceted_end_angle_error` of a band's run."""
+    return faceted_end_angle_error(run.p)
+
+
+FACETED_MODEL = (
+    "|θ_f / θ_end − 1|: θ_f the end of §2's slide with the junctions' drag ε = −(n/π) ln "
+    "cos(2π/n) added to friction's 2μ in du/dθ (the faceted track), θ_end the smooth one's"
+)
+
+
+# --- bands: predictions of each engine's error ----------------------------------------
 
 BANDS = (
-    *flag_band(
-        "loop",
-        "end_kind",
-        ALL,
-        "whether the body stops, leaves the track or loops on is decided by margins of "
-        "many percent of v0 in the report's cases, far beyond any step or contact error",
+    *(
+        Band(
+            "loop",
+            "end_kind",
+            engine,
+            reason="how the slide ends is the outcome itself: a mismatch is a wrong outcome, "
+            "not an error of some size",
+            predicted=lambda run: 0.0,
+            model="0: the end kind must match",
+        )
+        for engine in ALL
     ),
     *(
         Band(
             "loop",
             "end_angle",
             "textbook",
-            5e-3,
-            "a first-order method finds the end (the speed or the normal force reaching 0) "
-            "late or early by O(ω h) of the angle: ω h <= 7e-3 rad of end angles of 1-3 rad "
-            "at v0 <= 7 m/s, R = 1 m, h = 1 ms",
-            method,
+            reason="a first-order method finds the end (the speed or the normal force "
+            "reaching 0) late or early by O(ω h) of the angle (claim end-angle-first-order)",
+            options=method,
             dt_max=5 * MS,
-            order=1,
+            predicted=lambda run: math.sqrt(run.p.g / run.p.radius) * run.dt,
+            model="ω h, ω = √(g/R)",
+            claim="end-angle-first-order",
         )
         for method in (SYMPLECTIC, EXPLICIT)
     ),
-    Band(
-        "loop",
-        "end_angle",
-        "textbook",
-        1e-7,
-        "RK4's states are good to O((ω h)⁴); the end is interpolated between samples, "
-        "good to about 1e-8 of the angle",
-        RK4,
-        dt_max=MS,
+    # RK4's end angle has no band: it is at the end estimator's own resolution (1e-13 to
+    # 5e-9 over the report's speeds, by where the end falls in its step), not RK4's error.
+    *(
+        Band(
+            "loop",
+            "end_angle",
+            engine,
+            reason=reason,
+            dt_max=MS,
+            predicted=predicted_end_angle_error,
+            model=FACETED_MODEL,
+            claim=f"faceted-end-angle-{engine}",
+        )
+        for engine, reason in (
+            (
+                "bullet",
+                "every junction takes the velocity normal to the next piece, as the rigid "
+                "faceted track does (claim faceted-end-angle-bullet)",
+            ),
+            (
+                "pymunk",
+                "every junction takes the velocity normal to the next piece, as the rigid "
+                "faceted track does (claim faceted-end-angle-pymunk)",
+            ),
+            (
+                "mujoco",
+                "the faceted track's junction loss, which MuJoCo's soft contact changes "
+                "either way by up to several times (claim faceted-end-angle-mujoco)",
+            ),
+        )
+    ),
+)
+
+
+# --- claims: every cause and scaling the page states, with the runs that check it ------
+
+STOPS_PARAMS = {"friction": 0.2, "speed": 4.0}
+LOOPS_PARAMS = {"friction": 0.0, "speed": 9.0}
+
+
+def _against_faceted(low: float, high: float):
+    """Judge: each run's end-angle error over the faceted slide's lies in [low, high]."""
+
+    def judge(records) -> tuple[bool, str]:
+        parts, ratios = [], []
+        for record in records:
+            params = LoopParams(**record.spec.params)
+            predicted = faceted_end_angle_error(params)
+            measured = record.observables["end_angle"].rel_error
+            ratios.append(measured / predicted)
+            parts.append(
+                f"v0 = {params.speed:g} m/s: {measured:.3g} against {predicted:.3g} "
+                f"({ratios[-1]:.2f})"
+            )
+        holds = all(low <= ratio <= high for ratio in ratios)
+        return holds, "end-angle error, run against the faceted slide: " + "; ".join(parts)
+
+    return judge
+
+
+def _double_contact(records) -> tuple[bool, str]:
+    """Judge: MuJoCo's share of steps in two or more contacts grows with the pieces, to
+    most of the steps at n = 256, and it never leaves the track between junctions."""
+    shares, free = [], []
+    for record in records:
+        contacts = record.trajectory["contacts"][:-1]
+        shares.append(float(np.mean(contacts >= 2)))
+        free.append(float(np.mean(contacts == 0)))
+    holds = shares[0] < shares[-1] and shares[-1] > 0.9 and max(free) == 0.0
+    evidence = "; ".join(
+        f"{int(record.spec.params['pieces'])} pieces: {share:.1%} of steps in two or more "
+        f"contacts, {none:.1%} in none"
+        for record, share, none in zip(records, shares, free, strict=True)
+    )
+    return holds, evidence
+
+
+PIECES = Vary("param:pieces", (64, 128, 256))
+
+CLAIMS = (
+    *(
+        Claim(
+            f"end-angle-first-order-{method['method']}",
+            "a first-order method's end angle is off by O(ω h): first order in dt",
+            Setup("textbook", MS, 0.6, STOPS_PARAMS, method),
+            Vary("dt", (2 * MS, MS, MS / 2)),
+            "end_angle",
+            Slope(1.0, 0.3),
+        )
+        for method in (SYMPLECTIC, EXPLICIT)
+    ),
+    *(
+        Claim(
+            f"faceted-end-angle-{engine}",
+            text,
+            Setup(engine, MS, 0.6, {"friction": 0.2}),
+            Vary("param:speed", (3.0, 5.0, 7.0)),
+            judge=_against_faceted(low, high),
+        )
+        for engine, low, high, text in (
+            (
+                "bullet",
+                1.0,
+                2.0,
+                "Bullet's end angle is off by the faceted track's junction loss: 1 to 2 "
+                "times the faceted slide's error",
+            ),
+            (
+                "pymunk",
+                0.9,
+                1.5,
+                "pymunk's end angle is off by the faceted track's junction loss: 0.9 to 1.5 "
+                "times the faceted slide's error",
+            ),
+            (
+                "mujoco",
+                0.1,
+                3.0,
+                "MuJoCo's end angle is off by the faceted track's junction loss changed by its "
+                "soft contact: 0.1 to 3 times the faceted slide's error",
+            ),
+        )
+    ),
+    Claim(
+        "junction-loss-falls-as-1-over-pieces",
+        "without friction a rigid contact's only loss is the junctions', about 2π/n of v² a "
+        "radian: the speed profile's deviation falls as 1/n (pymunk, slop 0)",
+        Setup("pymunk", MS, 0.4, LOOPS_PARAMS, {"collision_slop": 0.0}),
+        PIECES,
+        "speed_profile",
+        Slope(-1.0, 0.3),
+        quantity="measured",
+    ),
+    Claim(
+        "mujoco-loss-does-not-fall-with-pieces",
+        "MuJoCo's loss does not fall with n: its speed profile's deviation stays within "
+        "30 % from 64 to 256 pieces, where a rigid contact's falls 4 times",
+        Setup("mujoco", MS, 0.4, LOOPS_PARAMS),
+        PIECES,
+        "speed_profile",
+        Ratio(0.7, 1.3),
+        quantity="measured",
+    ),
+    Claim(
+        "mujoco-double-contact",
+        "MuJoCo's body, sunk into the pieces, is in two or more contacts near every junction: "
+        "in more of the steps the more pieces, most of them at 256, and in none never",
+        Setup("mujoco", MS, 0.4, LOOPS_PARAMS),
+        PIECES,
+        judge=_double_contact,
+        keep_trajectory=True,
+    ),
+)
+
+LEAVES_PARAMS = {"friction": 0.2, "speed": 7.0}
+
+NUISANCES = (
+    Nuisance(
+        "piece_radius",
+        "the capsules' radius: their inner faces lie at R + r whatever it is",
+        engines=("mujoco", "bullet", "pymunk"),
+        observables=("end_angle", "speed_profile"),
+        low=0.025,
+        high=2.5,
+        dt=MS,
+        duration=0.6,
+        case=LEAVES_PARAMS,
+        finding="the engines' junction losses depend on the capsules' radius, most when the "
+        "capsules are thin",
+    ),
+    Nuisance(
+        "body_radius",
+        "the body's collision radius: its centre runs on the same polygon whatever it is",
+        engines=("pymunk",),
+        observables=("end_angle", "speed_profile"),
+        low=0.001,
+        high=0.1,
+        dt=MS,
+        duration=0.6,
+        case=LEAVES_PARAMS,
+    ),
+    Nuisance(
+        "body_radius",
+        "the body's collision radius (as above), MuJoCo and Bullet",
+        engines=("mujoco", "bullet"),
+        observables=("end_angle", "speed_profile"),
+        low=0.001,
+        high=0.1,
+        dt=MS,
+        duration=0.6,
+        case=LEAVES_PARAMS,
+        finding="MuJoCo's and Bullet's end angles depend on the body's radius: their sphere-"
+        "capsule contacts at the junctions are not the rigid point's",
     ),
 )
 
@@ -617,7 +876,9 @@ class Loop(Scenario):
 
     name = "loop"
     bands = BANDS
-    version = "1"
+    claims = CLAIMS
+    nuisances = NUISANCES
+    version = "2"
     summary = "point body sliding with friction inside a vertical circle: stop or leave angle (§2)"
     params_type = LoopParams
     default_duration = 1.5
@@ -638,6 +899,14 @@ class Loop(Scenario):
             "around the body, of the state at the start of the step; Bullet: normalForce "
             "of getContactPoints after stepSimulation; pymunk: each arbiter's "
             "total_impulse along its normal, over dt, after the step)",
+            absent="no contact in this model (the textbook ODE is in θ alone)",
+        ),
+        ChannelSpec(
+            "contacts",
+            "1",
+            "number of the body's contacts (MuJoCo: a contact sensor's 'found', the "
+            "contacts its solver took in the step from this state; Bullet: the points "
+            "getContactPoints returns after the step; pymunk: the body's arbiters after it)",
             absent="no contact in this model (the textbook ODE is in θ alone)",
         ),
     )
@@ -744,7 +1013,8 @@ class Loop(Scenario):
                     (
                         "Without friction v² = v0² − 2 g R (1 − cos θ) exactly, periodic "
                         "in time. On flat pieces every junction takes the part of the "
-                        "velocity normal to the next piece: v² falls turn by turn."
+                        "velocity normal to the next piece: v² falls turn by turn (claim "
+                        "junction-loss-falls-as-1-over-pieces)."
                     ),
                     exact=exact_speed_squared,
                 ),
@@ -766,13 +1036,25 @@ def _reference(params: LoopParams) -> LoopReference:
 
 NOTES = (
     "The track is a circle of flat pieces (capsules, 256 by default) laid so that the body's "
-    "centre runs on the polygon of apothem R; the body is a sphere of radius 0.01 R that "
-    "cannot rotate. On a flat piece nothing turns the body: each junction does, in one "
-    "inelastic impulse that removes the velocity normal to the next piece. Friction on "
-    "those impulses takes, per radian, what the smooth circle's friction takes, but each "
-    "junction also costs a fraction (2π/n)² of v², about 2π/n per radian of travel (2.5% "
-    "per radian at n = 256): a faceting error, which every engine carries and the smooth "
-    "reference does not.",
+    f"centre runs on the polygon of apothem R; the body is a sphere of radius {BODY_RADIUS:g} m "
+    "that cannot rotate, the capsules' radius "
+    f"{PIECE_RADIUS:g} m. On a flat piece nothing turns the body: each junction does, in "
+    "one inelastic impulse that removes the velocity normal to the next piece: each costs "
+    "the fraction sin²(2π/n) of v², about 2π/n per radian of travel "
+    f"({junction_drag(256):.1%} per radian at n = 256), a faceting error, which every "
+    "engine carries and the smooth reference does not; without friction a rigid contact's "
+    "deviation from the smooth speed falls as 1/n (claim "
+    "junction-loss-falls-as-1-over-pieces). With friction taking on those impulses, per "
+    "radian, what the smooth circle's takes, §2's slide with the junctions' drag added "
+    "gives Bullet's and pymunk's end-angle errors within 2 times (claims "
+    "faceted-end-angle-bullet, faceted-end-angle-pymunk): the end-angle bands' prediction.",
+    "MuJoCo's soft contact lets the body sink into the capsules, so near every junction "
+    "it is in two or more contacts at once (claim mujoco-double-contact), as on the "
+    "cycloid and circle tracks, where each junction's cost is measured; its loss does not "
+    "fall with n (claim mujoco-loss-does-not-fall-with-pieces), and its end angle is the "
+    "faceted slide's changed by up to 3 times either way (claim faceted-end-angle-mujoco). "
+    "The capsules' radius changes every engine's junction loss, the body's radius "
+    "MuJoCo's and Bullet's: the nuisances piece_radius and body_radius, findings.",
     "Restitution is 0 (it slides, it must not bounce off the junctions): Bullet and pymunk "
     "by the product of the bodies' restitutions, MuJoCo by a critically damped contact "
     "(solref damping ratio 1, the limit of ζ = −ln e/√(π² + ln² e) as e → 0). Friction is "

@@ -1,5 +1,5 @@
-"""The loop scenario: its measurements on exact samples, each engine's physics in written
-bands, and its parameter checks.
+"""The loop scenario: its measurements on exact samples, each engine against the scenario's
+band table, and its parameter checks.
 
 Engine numbers below were measured at the scenario's defaults (R = 1 m, n = 256 pieces,
 dt = 1 ms) with mujoco 4.0.1, pybullet 3.2.7, pymunk 7.4.0. The exact values come from
@@ -19,6 +19,7 @@ from mechval.runner import OK, execute, make_spec
 from mechval.scenarios import SCENARIOS
 from mechval.scenarios import loop as L
 from mechval.scenarios.base import Trajectory
+from mechval.verdicts import PASS, verdict
 
 LOOP = SCENARIOS["loop"]
 DT = 1e-3
@@ -119,43 +120,43 @@ def _run(engine, values, options=None, duration=1.0, **run):
     return record
 
 
-# Bands. Every engine runs on the faceted track, whose junctions each take the fraction
-# sin²(2π/n) of the kinetic energy (restitution 0): about 2π/n = 2.5% of it per radian at
-# n = 256, which the smooth reference does not have. The rigid solvers (Bullet, pymunk)
-# show just that: their end-angle error halves with each doubling of n at a fixed number
-# of steps per piece (test_faceting_error_falls_as_one_over_pieces).
 @pytest.mark.parametrize(
-    ("engine", "options", "values", "low", "high"),
+    ("engine", "options"),
     [
-        # Faceting: θ_end 1.2% (stops) and 1.8% (leaves) early, measured 0.0117 / 0.0177.
-        ("bullet", {}, STOPS, 0.005, 0.02),
-        ("bullet", {}, LEAVES, 0.01, 0.03),
-        # Faceting as Bullet's: measured 0.0099 / 0.0148.
-        ("pymunk", {"collision_slop": 0.0}, STOPS, 0.005, 0.02),
-        ("pymunk", {"collision_slop": 0.0}, LEAVES, 0.007, 0.025),
-        # Faceting, less its soft contact's rounding of the junctions (timeconst 0.02 s
-        # spans 3 pieces): measured 0.0045 / 0.0049.
-        ("mujoco", {}, STOPS, 0.001, 0.01),
-        ("mujoco", {}, LEAVES, 0.001, 0.01),
-        # First order at dt = 1 ms on the smooth circle: measured 1.1e-3 / 1.0e-3.
-        ("textbook", {}, STOPS, 2e-4, 3e-3),
-        ("textbook", {}, LEAVES, 2e-4, 3e-3),
-        # RK4: the rest is the end's extrapolation, O(dt³): measured 5.0e-9 / 3.5e-9.
-        ("textbook", {"method": "rk4"}, STOPS, 0, 2e-8),
-        ("textbook", {"method": "rk4"}, LEAVES, 0, 2e-8),
+        ("bullet", {}),
+        ("pymunk", {"collision_slop": 0.0}),
+        ("mujoco", {}),
+        ("textbook", {}),
+        ("textbook", {"method": "explicit_euler"}),
     ],
-    ids=lambda value: (
-        str(value) if not isinstance(value, dict) else "-".join(map(str, value.values()))
-    ),
+    ids=["bullet", "pymunk-slop0", "mujoco", "symplectic", "explicit"],
 )
-def test_end_angle_in_band(engine, options, values, low, high):
+@pytest.mark.parametrize("values", [STOPS, LEAVES], ids=["stops", "leaves"])
+def test_end_angle_meets_the_scenarios_band(engine, options, values):
+    """The end angle judged by the scenario's own band table: each engine's band predicts
+    the faceted track's junction loss (§2's slide with the junctions' drag), the textbook's
+    its first-order error, both ways within the band's safety (claims faceted-end-angle-*,
+    end-angle-first-order-*)."""
     record = _run(engine, values, options)
     end_angle, end_kind = record.observables["end_angle"], record.observables["end_kind"]
     assert end_kind.abs_error == 0, end_kind.note
-    assert low <= end_angle.rel_error <= high
+    assert verdict(record, "end_kind").verdict == PASS
+    assert verdict(record, "end_angle").verdict == PASS, verdict(record, "end_angle")
     if engine != "textbook":
         # The junctions only take energy: every engine ends early.
         assert end_angle.measured < end_angle.reference
+
+
+def test_faceted_slide_is_the_smooth_one_without_junctions():
+    """faceted_end_angle with the junctions' drag taken out (n → ∞: ε → 0) is §2's closed
+    form's end; with n = 256 it ends earlier by about ε = 2π/n per radian's share."""
+    params = LOOP.make_params(STOPS)
+    smooth = L.exact.circle_slide_end(params.speed, params.radius, params.friction, g=params.g)
+    many = LOOP.make_params(STOPS | {"pieces": 10**6})
+    assert L.faceted_end_angle(many) == pytest.approx(smooth.theta, rel=1e-5)
+    assert L.faceted_end_angle(params) < smooth.theta
+    # ε = −(n/π) ln cos(2π/n) = 2π/n (1 + (2π/n)²/3 + ...).
+    assert L.junction_drag(256) == pytest.approx(2 * math.pi / 256, rel=2e-4)
 
 
 @pytest.mark.parametrize(
@@ -176,10 +177,10 @@ def test_faceting_error_falls_as_one_over_pieces(engine, options):
 
 def test_mujoco_default_contact_loses_a_loop():
     # Without friction the exact body loops for ever. MuJoCo's default contact (timeconst
-    # 0.02 s, critically damped) lets the body hop off each junction and land again
-    # ahead: it loses far more than the rigid faceting's 15% of v0² per turn (Bullet and
-    # pymunk lose 23–29% in 2 s), falls from the top in its second turn, and end_kind
-    # says so. Measured: leaves at θ = 8.38 rad, speed_profile 0.575.
+    # 0.02 s, critically damped) lets the body sink into the capsules, in two or more
+    # contacts near every junction (claim mujoco-double-contact), and each junction costs
+    # it more than the rigid faceting's share (the circle and cycloid tracks' claims
+    # mujoco-junction-cost): it falls from the top in its second turn, and end_kind says so.
     record = _run("mujoco", LOOPS, duration=2.0)
     end_kind = record.observables["end_kind"]
     assert (end_kind.measured, end_kind.reference, end_kind.abs_error) == (L.LEAVE, L.LOOPS, 1)
@@ -187,25 +188,22 @@ def test_mujoco_default_contact_loses_a_loop():
 
 
 @pytest.mark.parametrize(
-    ("engine", "options", "high"),
-    [
-        # Per window of 1/32 turn the junction impulses average to the centripetal force;
-        # what is left is the speed's faceting error (2.5% of v² per radian, ~0.05 m g
-        # at the end) and one step's rounding of the window's time. Measured 0.029.
-        ("bullet", {}, 0.1),
-        # Measured 0.143: one window where, after a junction's impulse (94 N), the contact
-        # let go for a step (0 N) and struck again (112 N): one extra impulse of about
-        # m v 2π/n in 57 samples.
-        ("pymunk", {"collision_slop": 0.0}, 0.3),
-        # The soft contact's force lags the junctions by its time constant: measured 0.149.
-        ("mujoco", {}, 0.3),
-    ],
+    ("engine", "options"),
+    [("bullet", {}), ("pymunk", {"collision_slop": 0.0}), ("mujoco", {})],
 )
-def test_normal_force_per_window_in_band(engine, options, high):
+def test_normal_force_windows_average_the_junction_impulses(engine, options):
+    # The single samples are the junction impulses, many m g (the note says how many); per
+    # window of 1/32 turn they average to the centripetal force, so the windowed deviation
+    # is a small part of the largest single one.
     record = _run(engine, STOPS, options)
-    assert record.observables["normal_force"].measured <= high
-    # The single samples are the junction impulses: many m g (the note says how many).
-    assert "largest single sample" in record.observables["normal_force"].note
+    normal_force = record.observables["normal_force"]
+    single = float(
+        re.search(
+            r"largest single sample after the first step ([0-9.e+-]+)", normal_force.note
+        ).group(1)
+    )
+    assert single > 1.0
+    assert normal_force.measured < single / 10
 
 
 def test_mujoco_rollout_is_bit_identical_to_the_step_loop():
@@ -232,6 +230,8 @@ def test_textbook_has_no_contact_force():
         ("speed", 0.0),
         ("pieces", 2),
         ("g", 0.0),
+        ("body_radius", 0.0),
+        ("piece_radius", -0.25),
     ],
 )
 def test_bad_params_name_the_field(name, value):
