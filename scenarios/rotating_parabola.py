@@ -295,8 +295,8 @@ def soft_equality_run(
     the regulariser R = (1 − d)/d · Â, where Â = 2/m is its approximation of J M⁻¹ Jᵀ
     (the two slides' inverse weights at qpos0, exact 1/m at x = 0): the constraint force
     is f = (aref − J a0) / (R + J M⁻¹ Jᵀ). J̇ q̇ = −2λẋ², the curve's curvature, is not in
-    aref: the spring holds it, so the bead sags by about 2λẋ² / k ∝ τ² where it is
-    fastest.
+    aref: the spring holds it, so the bead sags by 2λẋ²τ² (2 − d_width) where it crosses
+    the vertex (claim sag-at-vertex).
 
     With ``step`` = h > 0 it is the flow MuJoCo's semi-implicit integrators follow: the
     modified equation of symplectic Euler, q̇ = v + (h/2) a, v̇ = a − (h/2) ȧ
@@ -591,8 +591,9 @@ NOTES = (
     "z = λx² by a joint equality with polycoef, soft like every MuJoCo constraint (its "
     "default solref (0.02 s, 1) and solimp (0.9, 0.95, 0.001, 0.5, 2) written into the "
     "model). Its solver holds the curve's curvature term J̇q̇ = −2λẋ² only through the "
-    "equality's spring k = 1/(d_width τ)², so the bead sags below the curve by "
-    "2λẋ² (d_width τ)² where it crosses the vertex (claim sag-at-vertex): second order in "
+    "equality's spring k = 1/(d_width τ)² (and its regulariser, 2(1 − d)/d of the bead's "
+    "inverse mass there), so the bead sags below the curve by 2λẋ²τ² (2 − d_width) where it "
+    "crosses the vertex (claim sag-at-vertex): second order in "
     "the time constant (claim sag-timeconst-squared), barely changed by the impedance "
     "(claim sag-impedance).",
     "The sag changes the curve the bead runs on, and so its period: with the default "
@@ -663,7 +664,7 @@ def _soft_law_band(observable: str, what: str, predicted, model: str, safety: fl
         reason=(
             f"MuJoCo's equality is soft: its solver holds the curve's curvature term J̇q̇ = "
             f"−2λẋ² only through the equality's spring, so the bead sags below the curve by "
-            f"about 2λẋ²τ² where it is fastest; {what}"
+            f"2λẋ²τ² (2 − d_width) where it crosses the vertex (claim sag-at-vertex); {what}"
         ),
         dt_max=BAND_DT_MAX,
         predicted=predicted,
@@ -718,17 +719,15 @@ BANDS = (
     ),
     _soft_law_band(
         "period",
-        "the bead runs on the sagged curve, slower where the sag flattens it and faster "
-        "where the spring's lag steepens it, so the period error is the small difference of "
-        "the two and changes sign at large amplitude (claim period-sign)",
+        "the bead runs on the sagged curve, and its period error changes sign at large "
+        "amplitude (claim period-sign)",
         lambda run: _period_prediction(mujoco_model_run(run).period_error),
         "|the period's relative error| + 1e-12 (the crossings' rounding)",
         3.0,
     ),
     _soft_law_band(
         "jacobi_drift",
-        "the spring's damping b = 2/(d_width τ) works against the sag's changes, so the "
-        "energy drifts",
+        "the band is the law's energy drift",
         lambda run: mujoco_model_run(run).jacobi_drift,
         "the largest |J − J0| / (m g λ A²)",
         2.0,
@@ -760,24 +759,30 @@ BANDS = (
                 "symplectic_euler",
                 "the bead's ODE has a position-dependent mass m (1 + 4λ²x²) and so an "
                 "acceleration that depends on ẋ: there symplectic Euler is not symplectic and "
-                "its period error is first order, vanishing with the amplitude (claim "
-                "symplectic-first-order)",
+                "its period error is first order, vanishing with the amplitude (claims "
+                "symplectic-first-order, symplectic-amplitude)",
                 1.5,
             ),
             (
                 "explicit_euler",
-                "explicit Euler's energy grows each step, and the period grows with it: "
-                "first order",
+                "explicit Euler's period error is first order (claim explicit-first-order)",
                 1.5,
             ),
-            ("velocity_verlet", "velocity Verlet is second order", 3.0),
+            (
+                "velocity_verlet",
+                "velocity Verlet's period error is second order (claim verlet-second-order)",
+                3.0,
+            ),
         )
     ),
     Band(
         "rotating_parabola",
         "period",
         "textbook",
-        reason=("RK4's period error is fourth order; at 1 ms it is at the crossings' rounding"),
+        reason=(
+            "RK4's period error is fourth order (claim rk4-fourth-order); at 1 ms it is at "
+            "the crossings' rounding"
+        ),
         options={"method": "rk4"},
         dt_max=BAND_DT_MAX,
         predicted=lambda run: (_linear_rate(run.p) * run.dt) ** 4 / 120 + PERIOD_FLOOR,
@@ -796,11 +801,20 @@ BANDS = (
             safety,
         )
         for method, why, safety in (
-            ("symplectic_euler", "symplectic Euler's error in it is first order here", 1.5),
-            ("explicit_euler", "explicit Euler's grows each step, first order", 1.5),
+            (
+                "symplectic_euler",
+                "symplectic Euler's error in it is first order here (claim "
+                "symplectic-jacobi-first-order)",
+                1.5,
+            ),
+            (
+                "explicit_euler",
+                "explicit Euler's is first order (claim explicit-jacobi-first-order)",
+                1.5,
+            ),
             (
                 "velocity_verlet",
-                "velocity Verlet's is second order, and grows with x² where the bead runs away",
+                "velocity Verlet's is second order (claim verlet-jacobi-second-order)",
                 2.0,
             ),
         )
@@ -863,19 +877,21 @@ def _period_signs(records):
 
 
 def _sag_at_vertex(records):
-    """The sag where the bead crosses the vertex against 2λẋ² (d_width τ)²."""
+    """The sag where the bead crosses the vertex against 2λẋ²τ² (2 − d_width): there
+    |r| > width, d = d_width, J M⁻¹ Jᵀ = 1/m and the regulariser R = (1 − d)/d · 2/m, so the
+    spring k d r = 2λẋ² (1 + R m) holds r = 2λẋ² (d_width τ)² (2 − d)/d."""
     (record,) = records
     p = record.spec.params
     t = record.trajectory
     crossings = np.flatnonzero(np.sign(t["x"][1:]) != np.sign(t["x"][:-1]))
-    timeconst = EQUALITY_SOLREF[0] * EQUALITY_SOLIMP[1]
-    expected = 2.0 * p["lam"] * t["x_dot"][crossings] ** 2 * timeconst**2
+    timeconst, d_width = EQUALITY_SOLREF[0], EQUALITY_SOLIMP[1]
+    expected = 2.0 * p["lam"] * t["x_dot"][crossings] ** 2 * timeconst**2 * (2.0 - d_width)
     ratios = -t["off_curve"][crossings] / expected
-    holds = len(ratios) >= 2 and bool(np.all(np.abs(ratios - 1.0) <= 0.3))
+    holds = len(ratios) >= 2 and bool(np.all(np.abs(ratios - 1.0) <= 0.1))
     return holds, (
-        f"at {len(ratios)} crossings of x = 0, −(z − λx²) / (2λẋ² (d_width τ)²) = "
+        f"at {len(ratios)} crossings of x = 0, −(z − λx²) / (2λẋ²τ² (2 − d_width)) = "
         + ", ".join(f"{r:.3g}" for r in ratios)
-        + " (expected within 30 % of 1)"
+        + " (expected within 10 % of 1)"
     )
 
 
@@ -1007,8 +1023,8 @@ CLAIMS = (
     Claim(
         "sag-at-vertex",
         "MuJoCo's solver holds the curve's curvature term J̇q̇ = −2λẋ² only through the "
-        "equality's spring k = 1/(d_width τ)²: where the bead crosses the vertex it sags by "
-        "2λẋ² (d_width τ)²",
+        "equality's spring k = 1/(d_width τ)² and its regulariser: where the bead crosses the "
+        "vertex it sags by 2λẋ²τ² (2 − d_width)",
         Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS, {"integrator": "RK4"}),
         judge=_sag_at_vertex,
         keep_trajectory=True,
@@ -1304,7 +1320,7 @@ class RotatingParabola(Scenario):
                     "Distance from the curve over time",
                     (
                         "z − λx² of MuJoCo's bead: its soft equality lets the bead sag below "
-                        "the curve by 2λẋ² (d_width τ)² where it crosses the vertex (claim "
+                        "the curve by 2λẋ²τ² (2 − d_width) where it crosses the vertex (claim "
                         "sag-at-vertex); the stiff option set's 10 times shorter time "
                         "constant holds it over 100 times closer (claim "
                         "sag-timeconst-squared)."

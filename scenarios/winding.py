@@ -10,33 +10,34 @@ Built in MuJoCo as a particle on two slide joints (x, y) and a spatial tendon fr
 fixed outside the cylinder, (R, −c), through the cylinder geom (a ``sidesite`` on +y
 chooses the side) to a site at the particle, with a length limit (range 0 .. l + c) as
 the string: the c from the anchor to the tangent point at φ = 0 stays constant, so the
-free length is the rest. MuJoCo's wrap holds only for part of a turn: it flips to the
-other side once the particle's direction from the axis is opposite the sidesite
-(measured, tests/scenarios/test_winding.py), at the wound angle of :func:`flip_angle`.
+free length is the rest (c is ``anchor_offset`` R, a modelling choice). MuJoCo's wrap
+holds only for part of a turn: it flips to the other side once the particle's direction
+from the axis is opposite the sidesite (claim wrap-flip), at the wound angle of
+:func:`flip_angle`.
 The textbook integrators integrate φ̈ = R φ̇²/(l − Rφ), the string taut.
+
+The bands' error models are written here too: MuJoCo's documented soft-constraint law for
+the limit stepped by its integrator (:func:`soft_limit_run`), and each textbook method's
+modified equation (rotating_parabola's
+:func:`~mechval.scenarios.rotating_parabola.modified_equation`).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from mechval.analytic import winding as exact
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
-from mechval.scenarios.bands import (
-    EXPLICIT,
-    MS,
-    RK4,
-    SYMPLECTIC,
-    VERLET,
-    Band,
-)
+from mechval.scenarios.bands import Band, BandRun
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -49,20 +50,31 @@ from mechval.scenarios.base import (
     curve_bound,
     param,
 )
+from mechval.scenarios.claims import Claim, Nuisance, Setup, Slope, Vary
 from mechval.scenarios.plan import Case, ReportPlan, TimeSeries
+from mechval.scenarios.rotating_parabola import (
+    MUJOCO_SEMI_IMPLICIT,
+    modified_equation,
+    mujoco_impedance,
+)
 
 X, Y, VX, VY, TENSION, STRING_LENGTH = range(6)
 
 LIMIT_TIMECONST = 0.02
 """s: the string's length limit's solref time constant in MuJoCo (its default solreflimit
-(0.02, 1), written into the model so that the settling time below is derived from it)."""
+(0.02, 1), written into the model so that the settling time below and the bands' model
+of the limit are derived from it)."""
+
+LIMIT_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+"""The limit's solimp (d0, d_width, width m, midpoint, power): MuJoCo's default
+solimplimit, written into the model for the same reason."""
 
 SETTLING_TIMECONSTS = 10.0
 """The tension is compared from this many limit time constants on (0.2 s at the
 default): the soft limit's force starts at 0 at t = 0 (no violation yet), so before it
 settles the tension error is the whole initial tension in every MuJoCo run, an artefact
-of the start rather than of the string (measured at the defaults: the force reaches the
-tension at 0.02 s, overshoots by 13% at 0.05 s and settles by 0.15 s)."""
+of the start rather than of the string. The window does not set the answer: the largest
+error comes late in the run, as the tension grows (claim tension-window)."""
 
 SIDESITE_ANGLE = math.pi / 2
 """Direction of MuJoCo's sidesite from the axis: +y, the side of the string at t = 0.
@@ -78,9 +90,15 @@ class WindingParams(ScenarioParams):
     radius: float = param(0.1, "m", "cylinder radius R (> 0)")
     speed: float = param(1.0, "m/s", "particle speed v0, perpendicular to the string (> 0)")
     mass: float = param(1.0, "kg", "particle mass m (> 0)")
+    anchor_offset: float = param(
+        1.0,
+        "1",
+        "MuJoCo's tendon anchor: its distance below the tangent point (R, 0), over R (> 0); "
+        "a modelling choice, the fixed piece of tendon it adds is subtracted",
+    )
 
     def __post_init__(self):
-        for name in ("free_length", "radius", "speed", "mass"):
+        for name in ("free_length", "radius", "speed", "mass", "anchor_offset"):
             self.require_positive(name, getattr(self, name))
 
 
@@ -121,8 +139,9 @@ def flip_time(params: WindingParams) -> float | None:
 def build_mujoco(params: WindingParams, options) -> MujocoModel:
     """Slides x, y (qpos 0, 1); the tendon's length and limit force from sensors."""
     l, r, m = params.free_length, params.radius, params.mass
-    anchor = r  # c: the anchor's distance below the tangent point (R, 0)
+    anchor = params.anchor_offset * r  # c: the anchor's distance below the tangent point (R, 0)
     inertia = point_mass_inertia(0.0)
+    solimp = " ".join(f"{value!r}" for value in LIMIT_SOLIMP)
     side = 2.0 * (l + r)
     side_x, side_y = side * math.cos(SIDESITE_ANGLE), side * math.sin(SIDESITE_ANGLE)
     xml = f"""
@@ -141,7 +160,7 @@ def build_mujoco(params: WindingParams, options) -> MujocoModel:
   </worldbody>
   <tendon>
     <spatial name="string" limited="true" range="0 {l + anchor!r}"
-             solreflimit="{LIMIT_TIMECONST!r} 1">
+             solreflimit="{LIMIT_TIMECONST!r} 1" solimplimit="{solimp}">
       <site site="anchor"/>
       <geom geom="drum" sidesite="side"/>
       <site site="particle"/>
@@ -202,6 +221,159 @@ def build_textbook(params: WindingParams, options) -> SecondOrderODE:
         acceleration=acceleration,
         channels=channels,
     )
+
+
+# --- the bands' error models: MuJoCo's soft limit, the textbook methods ------------------
+
+MODEL_RTOL = 1e-11
+"""rtol of the textbook models' DOP853 solves: their free lengths are read to ~1e-11 m,
+below every error they predict (the smallest, velocity Verlet's at 1 ms, is 5e-9 m)."""
+
+
+def _observed(params: WindingParams, times, values) -> dict[str, float | None]:
+    """Every observable of a model's samples, measured as a run's are."""
+    from mechval.scenarios import get_scenario  # the registry imports this module
+
+    scenario = get_scenario("winding")
+    trajectory = Trajectory(
+        times, values, scenario.channel_names, {"limit_timeconst": LIMIT_TIMECONST}
+    )
+    return {name: c.measured for name, c in scenario.compare(params, trajectory).items()}
+
+
+def _string_geometry(params: WindingParams, x: float, y: float, near: float):
+    """(ψ, u, L): the polar angle of the string's tangent point on the circle (the branch
+    nearest ``near``), the free piece's direction u = (−sin ψ, cos ψ) and its length L."""
+    radius = params.radius
+    free = math.sqrt(max(x * x + y * y - radius * radius, 0.0))
+    polar = math.atan2(y, x)
+    polar += 2.0 * math.pi * round((near + math.atan2(free, radius) - polar) / (2.0 * math.pi))
+    psi = polar - math.atan2(free, radius)
+    return psi, (-math.sin(psi), math.cos(psi)), free
+
+
+@functools.lru_cache(maxsize=256)
+def soft_limit_run(
+    params: WindingParams,
+    timeconst: float,
+    solimp: tuple[float, ...],
+    method: str,
+    dt: float,
+    duration: float,
+) -> dict[str, float | None]:
+    """The particle on MuJoCo's soft tendon limit (Computation: "Soft constraints"),
+    stepped as MuJoCo's integrator steps it and measured as a run is.
+
+    The taut string leaves the circle at the polar angle ψ of its tangent point, along
+    u = (−sin ψ, cos ψ); the tendon's length less the anchor's piece is s = R ψ + L,
+    L = √(x² + y² − R²). The limit row's residual is r = l − s (violated when < 0), its
+    Jacobian J = −u, J M⁻¹ Jᵀ = 1/m (exactly its diagonal approximation, the tendon's
+    inverse weight). While r < 0 the solver applies the force f = max(0, (aref − J a0) /
+    (R + 1/m)) along J, with a0 = 0, aref = −b J q̇ − k d(r) r, b = 2/(d_width τ),
+    k = 1/(d_width τ)², R = (1 − d)/d · 1/m; the tension sensor reads f at the step's
+    start. J̇ q̇ = −v_⊥²/L, the string's turning, is not in aref: the spring holds it, so the
+    string stretches by v²/L (d_width τ)² (1 + R m)/d = v²τ²/L (d_width/d)², d = d(r)
+    (claim stretch-formula).
+
+    ``method`` "Euler" is MuJoCo's semi-implicit Euler (v += h a(q, v), then q += h v),
+    which implicit and implicitfast equal here (no damping, no velocity-dependent passive
+    force); "RK4" its classical Runge-Kutta. A first-order modified equation is not
+    enough here: the tension's error is a thousandth of the tension, and the step's
+    effect on the force is (h b / 2)² of it at the sweep's largest steps.
+    """
+    l, radius, v0, m = params.free_length, params.radius, params.speed, params.mass
+    d_width = solimp[1]
+    stiffness = 1.0 / (d_width * timeconst) ** 2
+    damping = 2.0 / (d_width * timeconst)
+    near = [0.0]  # the tangent point's angle at the last evaluation: the branch to follow
+
+    def force(x, y, vx, vy):
+        psi, (ux, uy), free = _string_geometry(params, x, y, near[0])
+        near[0] = psi
+        r = l - (radius * psi + free)
+        if r >= 0.0:  # the limit is active only once violated
+            return 0.0, ux, uy, radius * psi + free
+        d = mujoco_impedance(r, solimp)
+        aref = damping * (ux * vx + uy * vy) - stiffness * d * r  # −b J q̇ − k d r, J = −u
+        return max(0.0, aref / ((1.0 - d) / d / m + 1.0 / m)), ux, uy, radius * psi + free
+
+    def accel(x, y, vx, vy):
+        f, ux, uy, _ = force(x, y, vx, vy)
+        return -ux * f / m, -uy * f / m
+
+    n = round(duration / dt)
+    values = np.empty((n + 1, 6))
+    x, y, vx, vy = radius, l, -v0, 0.0
+    h = dt
+    for k in range(n + 1):
+        f, ux, uy, length = force(x, y, vx, vy)
+        values[k] = (x, y, vx, vy, f, length)
+        if method == "RK4":
+            a1 = (-ux * f / m, -uy * f / m)
+            a2 = accel(x + h / 2 * vx, y + h / 2 * vy, vx + h / 2 * a1[0], vy + h / 2 * a1[1])
+            v2 = (vx + h / 2 * a1[0], vy + h / 2 * a1[1])
+            v3 = (vx + h / 2 * a2[0], vy + h / 2 * a2[1])
+            a3 = accel(x + h / 2 * v2[0], y + h / 2 * v2[1], *v3)
+            v4 = (vx + h * a3[0], vy + h * a3[1])
+            a4 = accel(x + h * v3[0], y + h * v3[1], *v4)
+            x += h / 6 * (vx + 2 * v2[0] + 2 * v3[0] + v4[0])
+            y += h / 6 * (vy + 2 * v2[1] + 2 * v3[1] + v4[1])
+            vx += h / 6 * (a1[0] + 2 * a2[0] + 2 * a3[0] + a4[0])
+            vy += h / 6 * (a1[1] + 2 * a2[1] + 2 * a3[1] + a4[1])
+        else:
+            vx, vy = vx - h * ux * f / m, vy - h * uy * f / m
+            x, y = x + h * vx, y + h * vy
+    return _observed(params, dt * np.arange(n + 1), values)
+
+
+def mujoco_model_run(run: BandRun) -> dict[str, float | None]:
+    """:func:`soft_limit_run` for a MuJoCo run: the limit's solref and solimp as the model
+    writes them, τ raised to 2 dt as MuJoCo's refsafe does, its integrator's step."""
+    semi_implicit = run.options.get("integrator", "Euler") in MUJOCO_SEMI_IMPLICIT
+    return soft_limit_run(
+        run.p,
+        max(LIMIT_TIMECONST, 2.0 * run.dt),
+        LIMIT_SOLIMP,
+        "Euler" if semi_implicit else "RK4",
+        run.dt,
+        run.duration,
+    )
+
+
+def _jet(params: WindingParams, q: float, v: float) -> tuple[float, ...]:
+    """a = R v²/(l − R q) of the textbook ODE with its partial derivatives (a, a_q, a_v,
+    a_qq, a_qv, a_vv), for the modified equations."""
+    r, free = params.radius, params.free_length - params.radius * q
+    return (
+        r * v * v / free,
+        r * r * v * v / free**2,
+        2.0 * r * v / free,
+        2.0 * r**3 * v * v / free**3,
+        2.0 * r * r * v / free**2,
+        2.0 * r / free,
+    )
+
+
+@functools.lru_cache(maxsize=256)
+def textbook_model_run(
+    params: WindingParams, method: str, dt: float, duration: float
+) -> dict[str, float | None]:
+    """The modified equation of ``method`` at step dt (rotating_parabola's
+    :func:`~mechval.scenarios.rotating_parabola.modified_equation`) solved by DOP853,
+    sampled every dt and measured as a run is."""
+    times = dt * np.arange(round(duration / dt) + 1)
+    solution = solve_ivp(
+        modified_equation(method, dt, functools.partial(_jet, params)),
+        (0.0, times[-1]),
+        (0.0, params.speed / params.free_length),
+        method="DOP853",
+        rtol=MODEL_RTOL,
+        atol=1e-14,
+        t_eval=times,
+    )
+    values = np.empty((len(times), 6))
+    build_textbook(params, {}).channels(solution.y[0][:, None], solution.y[1][:, None], values)
+    return _observed(params, times, values)
 
 
 # --- observables -------------------------------------------------------------------
@@ -288,106 +460,316 @@ the textbook methods."""
 NOTES = (
     "MuJoCo: the string is a spatial tendon from a fixed site through the cylinder (a "
     "sidesite on +y chooses the side) to the particle, with a length limit as the string. "
-    "The limit is soft (MuJoCo's default solreflimit): the string stretches by a little, "
-    "its force starts at 0 at t = 0 (no violation yet), reaches the tension at 0.02 s, "
-    "overshoots by 13% and settles by 0.15 s (measured at the defaults). The tension is "
-    f"therefore compared from {SETTLING_TIMECONSTS:g} time constants of the limit's solref "
-    f"on ({SETTLING_TIMECONSTS * LIMIT_TIMECONST:g} s): before that its error is the whole "
-    "initial tension in every run, the start's artefact. Its damping costs a little "
-    "speed.",
+    "The limit is soft (MuJoCo's default solreflimit (0.02 s, 1) and solimplimit, written "
+    "into the model): its solver holds the string's turning only through the limit's "
+    "spring, so the string stretches by v0² τ² / L, more as it winds on (claim "
+    "stretch-formula). The bands predict every MuJoCo error from that documented law "
+    "stepped by MuJoCo's integrator, which MuJoCo follows (claims soft-limit-model, "
+    "soft-limit-model-large-step). The limit's force starts at 0 at t = 0 (no violation "
+    f"yet), so the tension is compared from {SETTLING_TIMECONSTS:g} time constants of the "
+    f"limit's solref on ({SETTLING_TIMECONSTS * LIMIT_TIMECONST:g} s): before that its "
+    "error is the whole initial tension in every run, the start's artefact, and the window "
+    "does not set the answer (claim tension-window). The anchor's distance below the "
+    "circle is a modelling choice (the parameter anchor_offset, a declared nuisance).",
     "The wrap holds for part of a turn only. MuJoCo chooses between the two ways round the "
     "circle by which lies nearer the sidesite (wrap_circle in its engine_util_misc.c), "
     "not by the string's history: once the particle's direction from the axis is opposite "
     "the sidesite, the other way wins, the tendon wraps round the other side and the "
-    "string's length jumps (measured: at the defaults at φ = 3.29 rad, t = 2.75 s, where "
-    "φ + atan((l − Rφ)/R) = 3π/2). The runs stop before it; a run past it says so in its "
-    "notes.",
+    "string's length jumps, where φ + atan((l − Rφ)/R) = 3π/2 (claim wrap-flip). The runs "
+    "stop before it; a run past it says so in its notes.",
     "The free length is measured as the tangent from the particle to the circle, "
     "√(x² + y² − R²), and compared with √(l² − 2 R v0 t); the tension error is quoted in "
-    "units of the initial tension m v0²/l. Bullet and pymunk have no model: neither has a "
-    "string that wraps a body; a chain of links is another system (its links' mass and "
-    "their contacts with the cylinder carry energy the massless string has not).",
+    "units of the initial tension m v0²/l. The textbook methods' bands predict each error "
+    "from the method's modified equation; their orders are claims. Bullet and pymunk have "
+    "no model: neither has a string that wraps a body; a chain of links is another system "
+    "(its links' mass and their contacts with the cylinder carry energy the massless "
+    "string has not).",
 )
 
 
-# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+# --- bands: each model's error, predicted (mechval.scenarios.bands) ----------------------
+
+BAND_DT_MAX = 0.02
+"""s: the modified equations are first terms in h, and the report's convergence sweep
+reaches 20 ms (v0 h / L <= 0.03)."""
+
+SPEED_ROUNDING = 16 * np.finfo(float).eps
+"""Relative: the rounding of the speed √(vx² + vy²) from the involute's velocity against
+v0, a few ulp: RK4's floor at the report's 1 ms."""
+
+
+def _soft_limit_band(observable: str, what: str, safety: float) -> Band:
+    return Band(
+        "winding",
+        observable,
+        "mujoco",
+        reason=(
+            "MuJoCo's string is a tendon with a soft length limit: its solver holds the "
+            "string's turning J̇q̇ = −v²/L only through the limit's spring, so the string "
+            f"stretches by v0²τ²/L (d_width/d)², d its impedance (claim stretch-formula); "
+            f"{what}"
+        ),
+        dt_max=BAND_DT_MAX,
+        predicted=lambda run: mujoco_model_run(run)[observable],
+        model=(
+            f"the {observable} of MuJoCo's soft-constraint law for the limit stepped by its "
+            "integrator (soft_limit_run: solreflimit and solimplimit as built, τ raised to "
+            "2 dt by refsafe; semi-implicit Euler, or RK4) and measured as a run is"
+        ),
+        safety=safety,
+        claim="soft-limit-model",
+    )
+
+
+def _modified_band(observable: str, method: str, why: str, safety: float) -> Band:
+    return Band(
+        "winding",
+        observable,
+        "textbook",
+        reason=why,
+        options={"method": method},
+        dt_max=BAND_DT_MAX,
+        predicted=lambda run: textbook_model_run(
+            run.p, run.options["method"], run.dt, run.duration
+        )[observable],
+        model=(
+            f"the {observable} of {method}'s modified equation at the run's h (rotating_"
+            "parabola's modified_equation: its first terms in h, solved by DOP853 and "
+            "measured as a run is)"
+        ),
+        safety=safety,
+    )
+
 
 BANDS = (
-    Band(
-        "winding",
-        "free_length",
-        "mujoco",
-        2e-3,
-        "MuJoCo's string is a tendon with a soft length limit (time constant τ = 0.02 s): "
-        "it stretches under the tension m v0²/L by about (v0²/L) τ² = 4e-4 to 1e-3 m in "
-        "the report's cases, with either integrator",
+    *(
+        _soft_limit_band(observable, f"the band is the law's {observable}, stepped", 1.5)
+        for observable in ("free_length", "stretch", "tension", "speed_drift")
     ),
     *(
-        Band(
-            "winding",
-            "free_length",
-            "textbook",
-            1e-4,
-            "a first-order method's state is off by O(h): the free length by about "
-            "v0 h (R / l) = 1e-4 m at h = 1 ms",
+        _modified_band(
+            observable,
             method,
-            dt_max=5 * MS,
-            order=1,
+            f"{why}{label}'s {observable.replace('_', ' ')} error is {order} (claim "
+            f"{short}-{observable.replace('_', '-')}-order)",
+            safety,
         )
-        for method in (SYMPLECTIC, EXPLICIT)
-    ),
-    Band(
-        "winding",
-        "free_length",
-        "textbook",
-        1e-7,
-        "velocity Verlet: second order, (v0 h / l)² R = 1e-7 m",
-        VERLET,
-        dt_max=5 * MS,
-        order=2,
-    ),
-    Band(
-        "winding",
-        "free_length",
-        "textbook",
-        1e-12,
-        "RK4: fourth order, far below 1e-12 m at h = 1 ms; rounding of the 1 m length is the floor",
-        RK4,
-        dt_max=MS,
-    ),
-    *(
-        Band(
-            "winding",
-            "speed_drift",
-            "textbook",
-            tolerance,
-            f"the string's pull is normal to the velocity, so the speed is conserved; {why}",
-            method,
-            dt_max=5 * MS,
-            order=order,
+        for observable, why in (
+            ("free_length", ""),
+            (
+                "speed_drift",
+                "the string's pull is normal to the velocity, so the speed is conserved; ",
+            ),
         )
-        for method, tolerance, order, why in (
-            (SYMPLECTIC, 5e-4, 1, "a first-order method drifts by O(v0 h / L) = 1e-3 at worst"),
-            (EXPLICIT, 5e-4, 1, "a first-order method drifts by O(v0 h / L) = 1e-3 at worst"),
-            (VERLET, 1e-7, 2, "velocity Verlet by O((v0 h / L)²) = 1e-6 at worst"),
+        for method, short, label, order, safety in (
+            ("symplectic_euler", "symplectic", "symplectic Euler", "first order", 1.5),
+            ("explicit_euler", "explicit", "explicit Euler", "first order", 1.5),
+            ("velocity_verlet", "verlet", "velocity Verlet", "second order", 2.0),
         )
     ),
     Band(
         "winding",
         "speed_drift",
         "textbook",
-        1e-12,
-        "the string's pull is normal to the velocity, so the speed is conserved; RK4's "
-        "drift is far below rounding's 1e-12 at h = 1 ms",
-        RK4,
-        dt_max=MS,
+        reason=(
+            "the string's pull is normal to the velocity, so the speed is conserved; RK4's "
+            "drift is fourth order (claim rk4-speed-drift-order), at h <= 1 ms below the "
+            "speed's rounding"
+        ),
+        options={"method": "rk4"},
+        dt_max=1e-3,
+        predicted=lambda run: SPEED_ROUNDING,
+        model="16 ε, ε the double's epsilon: the rounding of the speed against v0",
+        safety=3.0,
     ),
-    Band(
-        "winding",
-        "stretch",
-        "mujoco",
-        2e-3,
-        "the soft tendon limit (τ = 0.02 s) stretches by about (v0²/L) τ² = 4e-4 to 1e-3 m",
+)
+
+
+# --- claims: every cause and scaling the page states, with its check ------------------
+
+
+def _stretch_formula(records):
+    """The stretch against v0² τ² / L · (d_width / d)² along the run (RK4: no step lag),
+    d the impedance at the measured stretch."""
+    (record,) = records
+    p = _params_of(record)
+    t = record.trajectory
+    checked = [0.5, 1.0, 1.5, 2.0, 2.5]
+    rows = [int(np.argmin(np.abs(t.times - at))) for at in checked]
+    stretch = t["string_length"][rows] - p.free_length
+    free = motion(p, t.times[rows]).free_length
+    impedance = np.array([mujoco_impedance(value, LIMIT_SOLIMP) for value in stretch])
+    expected = p.speed**2 * LIMIT_TIMECONST**2 / free * (LIMIT_SOLIMP[1] / impedance) ** 2
+    ratios = stretch / expected
+    holds = bool(np.all(np.abs(ratios - 1.0) <= 0.03))
+    return holds, (
+        f"stretch / (v0² τ² / L · (d_width / d)²) at t = {', '.join(f'{c:g}' for c in checked)} "
+        "s: "
+        + ", ".join(f"{r:.4g}" for r in ratios)
+        + " (d "
+        + ", ".join(f"{d:.4g}" for d in impedance)
+        + "; expected within 3 % of 1)"
+    )
+
+
+def _params_of(record) -> WindingParams:  # noqa: N802 - a small local reader
+    """The validated params of a claim's record."""
+    return WindingParams(**dict(record.spec.params))
+
+
+def _follows_soft_law(records):
+    """Each MuJoCo run against :func:`soft_limit_run` stepped by the same integrator."""
+    from mechval.verdicts import band_run  # the harness reads the scenarios, not back
+
+    lines, holds = [], True
+    for record in records:
+        model = mujoco_model_run(band_run(record))
+        shares = {
+            name: abs(record.observables[name].measured / model[name] - 1.0)
+            for name in ("free_length", "stretch", "tension", "speed_drift")
+        }
+        holds = holds and all(share <= 0.01 for share in shares.values())
+        integrator = record.spec.options.get("integrator", "Euler")
+        lines.append(f"{integrator}: " + ", ".join(f"{n} {s:.2%} off" for n, s in shares.items()))
+    return holds, "; ".join(lines) + " (expected each within 1 % of the law's)"
+
+
+def _tension_window(records):
+    """The tension's largest error from 5, 10 and 20 time constants on: the start's
+    transient still in the first, gone by the second (the third the same)."""
+    (record,) = records
+    p = _params_of(record)
+    t = record.trajectory
+    error = np.abs(t["tension"] - motion(p, t.times).tension) / (
+        p.mass * p.speed**2 / p.free_length
+    )
+    start = [error[0]]
+    largest = []
+    for constants in (5.0, SETTLING_TIMECONSTS, 20.0):
+        rows = t.times >= constants * LIMIT_TIMECONST
+        largest.append(float(np.max(error[rows])))
+    spread = largest[1] / largest[2] - 1.0
+    holds = abs(start[0] - 1.0) <= 1e-6 and largest[0] > 2 * largest[1] and spread <= 0.01
+    return holds, (
+        f"tension error at t = 0 {start[0]:.6g} of the tension (the limit's force 0); largest "
+        f"from 5, 10, 20 time constants on: {', '.join(f'{v:.5g}' for v in largest)} "
+        f"(expected 1 at t = 0, the first over twice the second, the last two within 1 %: "
+        f"{spread:.2%})"
+    )
+
+
+def _flip(records):
+    """Where MuJoCo's string length jumps, against flip_time / flip_angle."""
+    (record,) = records
+    p = _params_of(record)
+    t = record.trajectory
+    jumps = np.flatnonzero(np.abs(np.diff(t["string_length"])) > 0.01)
+    if not len(jumps):
+        return False, "the string's length never jumps"
+    at = float(t.times[jumps[0]])
+    expected = flip_time(p)
+    holds = abs(at - expected) <= 2 * record.spec.dt + 0.005
+    return holds, (
+        f"the string's length jumps at t = {at:.4g} s; flip_time (φ + atan((l − Rφ)/R) = "
+        f"3π/2, φ = {flip_angle(p):.4g} rad) gives {expected:.4g} s (expected within 5 ms)"
+    )
+
+
+CLAIM_DTS = (0.02, 0.01, 0.005)
+"""s: the convergence sweep's larger steps."""
+
+RK4_DTS = (0.04, 0.02, 0.01)
+"""s: where RK4's errors are above rounding (at 1 ms its free length's is below the 1 m
+length's rounding, so it has no band there), over 2.4 s (whole steps)."""
+
+CLAIMS = (
+    Claim(
+        "stretch-formula",
+        "MuJoCo's solver holds the string's turning J̇q̇ = −v²/L only through the limit's "
+        "spring k = 1/(d_width τ)² (and its regulariser): the string stretches by "
+        "v0² τ² / L · (d_width / d)², d the impedance at the stretch, growing as it winds on",
+        Setup("mujoco", 1e-3, DURATION, {}, {"integrator": "RK4"}),
+        judge=_stretch_formula,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "soft-limit-model",
+        "MuJoCo follows its documented soft-constraint law for the limit, stepped by its "
+        "integrator (soft_limit_run), to 1 %: free length, stretch, tension and speed drift",
+        Setup("mujoco", 1e-3, DURATION, {}),
+        Vary("option:integrator", ("Euler", "RK4")),
+        judge=_follows_soft_law,
+    ),
+    Claim(
+        "soft-limit-model-large-step",
+        "so it does at the sweep's largest step, 20 ms, where MuJoCo raises τ to 2 dt",
+        Setup("mujoco", 0.02, DURATION, {}),
+        Vary("option:integrator", ("Euler", "RK4")),
+        judge=_follows_soft_law,
+    ),
+    Claim(
+        "tension-window",
+        f"the limit's force starts at 0 (no violation yet), so the tension is compared from "
+        f"{SETTLING_TIMECONSTS:g} time constants on: from 5 the start's transient still "
+        "dominates, from 10 or 20 the largest error is the same, late in the run",
+        Setup("mujoco", 1e-3, DURATION, {}),
+        judge=_tension_window,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "wrap-flip",
+        "MuJoCo's wrap flips where the particle's direction from the axis is opposite the "
+        "sidesite, φ + atan((l − Rφ)/R) = 3π/2: the string's length jumps there",
+        Setup("mujoco", 1e-3, 3.0, {}),
+        judge=_flip,
+        keep_trajectory=True,
+    ),
+    *(
+        Claim(
+            f"{short}-{observable.replace('_', '-')}-order",
+            f"{label}'s {observable.replace('_', ' ')} error is {order_word} in dt",
+            Setup("textbook", dts[0], duration, {}, {"method": method}),
+            Vary("dt", dts),
+            observable,
+            Slope(order, 0.3),
+        )
+        for method, short, label, order, order_word, dts, duration in (
+            (
+                "symplectic_euler",
+                "symplectic",
+                "symplectic Euler",
+                1,
+                "first order",
+                CLAIM_DTS,
+                DURATION,
+            ),
+            ("explicit_euler", "explicit", "explicit Euler", 1, "first order", CLAIM_DTS, DURATION),
+            (
+                "velocity_verlet",
+                "verlet",
+                "velocity Verlet",
+                2,
+                "second order",
+                CLAIM_DTS,
+                DURATION,
+            ),
+            ("rk4", "rk4", "RK4", 4, "fourth order", RK4_DTS, 2.4),
+        )
+        for observable in ("free_length", "speed_drift")
+    ),
+)
+
+NUISANCES = (
+    Nuisance(
+        "anchor_offset",
+        "the tendon's fixed end is a site below the tangent point at φ = 0; its distance adds "
+        "a constant piece of tendon that is subtracted, so it is not physics",
+        engines=("mujoco",),
+        observables=("free_length", "stretch", "tension", "speed_drift"),
+        low=0.1,
+        high=10.0,
+        dt=1e-3,
+        duration=DURATION,
     ),
 )
 
@@ -397,7 +779,9 @@ class Winding(Scenario):
 
     name = "winding"
     bands = BANDS
-    version = "1"
+    claims = CLAIMS
+    nuisances = NUISANCES
+    version = "2"
     summary = "particle on a string winding onto a cylinder; L = √(l² − 2Rv0t), τ = m v0²/L (§10)"
     params_type = WindingParams
     default_duration = DURATION
@@ -516,14 +900,15 @@ class Winding(Scenario):
                     "String tension over time",
                     (
                         "The tension m v0²/L rises as the string winds on (grey). MuJoCo's "
-                        "soft length limit starts at zero force, overshoots and settles "
-                        "within 0.15 s, then follows the exact curve."
+                        "soft length limit starts at zero force and settles within the "
+                        "compared window's start (claim tension-window), then follows the "
+                        "exact curve."
                     ),
                     exact=_exact_tension,
                 ),
             ),
-            # RK4's free-length error is 4.6e-12 m at 20 ms and at round-off by 2.5 ms:
-            # these steps show its order as well as the first- and second-order methods'.
+            # These steps show the first- and second-order methods' orders; RK4's, whose
+            # error falls to rounding within them, is claim rk4-free-length-order's.
             dts=() if quick else (0.02, 0.01, 0.005, 0.0025),
             convergence_cases=() if quick else (SLOW,),
             notes=NOTES,

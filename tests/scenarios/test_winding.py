@@ -1,5 +1,7 @@
-"""The winding string: observables exact on exact samples, MuJoCo's tendon and the textbook
-methods measured with their bands, the wrap's flip located, bad params refused."""
+"""The winding string: observables exact on exact samples; every band of the scenario's
+table passing both ways on runs it judges; the bands' model of MuJoCo's limit checked
+against the engine's own row (impedance, regulariser, refsafe, Jacobian) and the methods'
+modified equations against their runs; the wrap's flip located; bad params refused."""
 
 import numpy as np
 import pytest
@@ -9,7 +11,22 @@ from mechval.analytic import winding as exact
 from mechval.runner import OK, UNSUPPORTED, execute, make_spec
 from mechval.scenarios import SCENARIOS, measure
 from mechval.scenarios.base import Trajectory
-from mechval.scenarios.winding import DURATION, LIMIT_TIMECONST, flip_angle, flip_time
+from mechval.scenarios.winding import (
+    DURATION,
+    FAST,
+    LIMIT_SOLIMP,
+    OPTION_SETS,
+    SLOW,
+    _string_geometry,
+    build_mujoco,
+    flip_angle,
+    flip_time,
+    mujoco_impedance,
+    textbook_model_run,
+)
+from mechval.verdicts import PASS, verdict
+
+mujoco = pytest.importorskip("mujoco")
 
 WINDING = SCENARIOS["winding"]
 DT = 1e-3  # the report's step
@@ -60,27 +77,83 @@ def _run(engine, options=None, duration=DURATION, dt=DT, **params):
     return record
 
 
-def test_mujoco_string_within_its_measured_band():
-    # Measured at the defaults, dt = 1 ms, 2.5 s: the soft length limit (solreflimit 0.02 s)
-    # stretches the string by 0.56 mm and its damping costs 5.9e-4 of the speed, so the free
-    # length is off by 0.92 mm at the end. Its force starts at 0 (no violation at t = 0),
-    # reaches the tension at 0.02 s, overshoots by 13% at 0.05 s and settles by 0.15 s: the
-    # tension error is the whole initial tension at t = 0, so the observable compares from
-    # 10 limit time constants on (10 × 0.02 s = 0.2 s, past the settling), where it is at
-    # most 3.5e-3 m v0²/l (at the end, as the tension grows). Bands: a factor 2 either way.
-    record = _run("mujoco")
-    observables = record.observables
-    assert 4.5e-4 < observables["free_length"].measured < 2e-3
-    assert 2.5e-4 < observables["stretch"].measured < 1.2e-3
-    assert 2.5e-4 < observables["speed_drift"].measured < 1.2e-3
-    assert 1.7e-3 < observables["tension"].measured < 7e-3
-    assert "compared from t = 0.2 s" in observables["tension"].note
-    times, tension = record.trajectory.times, record.trajectory["tension"]
-    expected = exact.winding_motion(times, 1.0, 0.1, 1.0, mass=1.0).tension
-    settled = times >= 10 * LIMIT_TIMECONST  # 0.2 s: the observable's settling time
-    assert observables["tension"].measured == np.max(np.abs(tension - expected)[settled])
-    # Before it the start's artefact: the limit force is 0 at t = 0, the whole tension.
-    assert np.abs(tension - expected)[0] == pytest.approx(1.0, abs=1e-6)
+# --- bands: the scenario's own table, each a prediction that holds both ways ----------
+
+
+def test_every_band_predicts_and_cites_a_declared_claim_or_none():
+    names = {claim.name for claim in WINDING.all_claims()}
+    assert all(band.predicts for band in WINDING.bands)
+    assert {band.claim for band in WINDING.bands} - {""} <= names
+    assert len(WINDING.claims) >= 2
+
+
+JUDGED = [(e, o) for e, o in OPTION_SETS if e in ("mujoco", "textbook")]
+
+
+@pytest.mark.parametrize(("engine", "options"), JUDGED, ids=[f"{e}{o}" for e, o in JUDGED])
+@pytest.mark.parametrize("case", [SLOW, FAST], ids=["slow", "fast"])
+def test_every_band_passes_and_its_prediction_is_not_off(engine, options, case):
+    # At dt = 4 ms, which the report does not use, over 2 s: the predictions are models of
+    # the engine and of each method at any dt and duration, so every observable with a band
+    # passes: within the tolerance and not over 100 times below the prediction.
+    spec = make_spec("winding", engine, dt=4e-3, duration=2.0, params=case.params, options=options)
+    record = execute(spec)
+    assert record.status == OK, record.message
+    judged = {name: verdict(record, name) for name in record.observables}
+    with_band = {
+        name: v for name, v in judged.items() if v.band is not None and v.error is not None
+    }
+    if options.get("method") != "rk4":  # RK4's bands hold at h <= 1 ms only
+        assert "free_length" in with_band
+    for name, v in with_band.items():
+        assert v.verdict == PASS, (name, v)
+        assert v.predicted / 100 <= v.error <= v.tolerance, (name, v.error, v.predicted)
+
+
+# --- the bands' models against the engine ------------------------------------------------
+
+
+@pytest.mark.parametrize(("dt", "timeconst"), [(1e-3, 0.02), (2e-2, 0.04)])
+def test_the_limit_row_is_the_one_the_model_assumes(dt, timeconst):
+    # A few steps in, the limit is violated: MuJoCo's own row must have the impedance of
+    # the model's d(r), the regulariser (1 − d)/d · 1/m, k = 1/(d_width τ)² and
+    # b = 2/(d_width τ) with τ raised to 2 dt (refsafe: at 20 ms, 40 ms), and J = −u.
+    params = WINDING.make_params()
+    spec = build_mujoco(params, {})
+    model = mujoco.MjModel.from_xml_string(spec.xml)
+    model.opt.timestep = dt
+    data = mujoco.MjData(model)
+    spec.initialise(model, data)
+    mujoco.mj_forward(model, data)
+    assert data.nefc == 0  # not yet violated: the force starts at 0
+    for _ in range(3):
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
+    r = data.efc_pos[0]
+    assert r < 0
+    impedance = mujoco_impedance(r, LIMIT_SOLIMP)
+    d_width = LIMIT_SOLIMP[1]
+    assert data.efc_KBIP[0, 2] == pytest.approx(impedance, rel=1e-12)
+    assert data.efc_R[0] == pytest.approx((1 - impedance) / impedance / params.mass, rel=1e-9)
+    assert data.efc_KBIP[0, 0] == pytest.approx(1 / (d_width * timeconst) ** 2)
+    assert data.efc_KBIP[0, 1] == pytest.approx(2 / (d_width * timeconst))
+    x, y = data.qpos
+    psi, (ux, uy), _ = _string_geometry(params, x, y, 0.0)
+    assert_allclose(data.efc_J[:2], [-ux, -uy], rtol=0, atol=1e-12)  # one row, nv = 2
+
+
+def test_textbook_models_give_back_each_methods_free_length_error():
+    # The modified equation's free-length error against the method's own run: the
+    # first-order methods to 1 % (their next term is O(h²)), Verlet to 5 %.
+    params = WINDING.make_params()
+    for method, within in (
+        ("symplectic_euler", 0.01),
+        ("explicit_euler", 0.01),
+        ("velocity_verlet", 0.05),
+    ):
+        measured = _run("textbook", {"method": method}).observables["free_length"].measured
+        model = textbook_model_run(params, method, DT, DURATION)["free_length"]
+        assert model == pytest.approx(measured, rel=within), method
 
 
 def test_mujoco_wrap_flips_where_the_particle_faces_away_from_the_sidesite():
@@ -100,24 +173,6 @@ def test_mujoco_wrap_flips_where_the_particle_faces_away_from_the_sidesite():
     assert record.observables["free_length"].measured > 0.01  # the failure is reported
 
 
-# Textbook at dt = 1 ms, measured free-length errors (2 ms: 2.2e-5, 6.3e-5, 1.9e-8, ~1e-15):
-# symplectic Euler 1.1e-5 and explicit Euler 3.1e-5 (order 1), velocity Verlet 4.6e-9
-# (order 2), RK4 at round-off. Bands: within a factor 2 of the measured value.
-@pytest.mark.parametrize(
-    ("method", "low", "high"),
-    [
-        ("symplectic_euler", 5e-6, 2.2e-5),
-        ("explicit_euler", 1.5e-5, 6.3e-5),
-        ("velocity_verlet", 2e-9, 1e-8),
-        ("rk4", 0.0, 1e-13),
-    ],
-)
-def test_textbook_free_length_within_its_order_band(method, low, high):
-    observables = _run("textbook", {"method": method}).observables
-    assert low <= observables["free_length"].measured < high
-    assert observables["tension"].measured is None
-
-
 def test_mujoco_rollout_is_bit_identical_to_the_step_loop():
     loop, rollout = (
         _run("mujoco", {"stepping": stepping}, duration=1.0) for stepping in ("mj_step", "rollout")
@@ -134,7 +189,14 @@ def test_bullet_and_pymunk_say_why_they_have_no_model(engine):
 
 @pytest.mark.parametrize(
     ("name", "value"),
-    [("free_length", 0.0), ("free_length", -1.0), ("radius", 0.0), ("speed", -1.0), ("mass", 0.0)],
+    [
+        ("free_length", 0.0),
+        ("free_length", -1.0),
+        ("radius", 0.0),
+        ("speed", -1.0),
+        ("mass", 0.0),
+        ("anchor_offset", 0.0),
+    ],
 )
 def test_bad_params_are_refused_naming_the_field(name, value):
     with pytest.raises(ValueError, match=name):
