@@ -664,12 +664,12 @@ BANDS = (
             "end_angle",
             "textbook",
             reason="a first-order method finds the end (the speed or the normal force "
-            "reaching 0) late or early by O(ω h) of the angle (claim end-angle-first-order)",
+            "reaching 0) late or early by O(ω h) of the angle",
             options=method,
             dt_max=5 * MS,
             predicted=lambda run: math.sqrt(run.p.g / run.p.radius) * run.dt,
             model="ω h, ω = √(g/R)",
-            claim="end-angle-first-order",
+            claim=f"end-angle-first-order-{method['method']}",
         )
         for method in (SYMPLECTIC, EXPLICIT)
     ),
@@ -690,17 +690,17 @@ BANDS = (
             (
                 "bullet",
                 "every junction takes the velocity normal to the next piece, as the rigid "
-                "faceted track does (claim faceted-end-angle-bullet)",
+                "faceted track does",
             ),
             (
                 "pymunk",
                 "every junction takes the velocity normal to the next piece, as the rigid "
-                "faceted track does (claim faceted-end-angle-pymunk)",
+                "faceted track does",
             ),
             (
                 "mujoco",
                 "the faceted track's junction loss, which MuJoCo's soft contact changes "
-                "either way by up to several times (claim faceted-end-angle-mujoco)",
+                "either way by up to several times",
             ),
         )
     ),

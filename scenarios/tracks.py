@@ -950,7 +950,7 @@ def track_bands(
             "textbook",
             reason="symplectic Euler on the smooth curve (no pieces): its modified "
             "Hamiltonian's period error, exact for the linear oscillator and smaller at "
-            "large swings of a pendulum (claim symplectic-period-second-order)",
+            "large swings of a pendulum",
             options=SYMPLECTIC,
             dt_max=5 * MS,
             predicted=lambda run: (omega(run.p) * run.dt) ** 2 / 24 + 1e-12,
@@ -961,9 +961,8 @@ def track_bands(
             scenario,
             "period",
             "mujoco",
-            reason="a contact stiff enough (timeconst 2 dt) that its rest penetration, and "
-            "so its junction cost, is 100 times below the default's: the faceted model "
-            "with that cost (claim mujoco-stiff-is-rigid)",
+            reason="a contact stiff enough (timeconst 2 dt) that it hardly sinks: the "
+            "faceted model with its small junction cost, close to the rigid track's",
             options={"contact_timeconst": 0.002},
             dt_max=MS,
             predicted=period,
@@ -999,11 +998,7 @@ def track_bands(
                 "period",
                 engine,
                 reason=reasons[engine]
-                + (
-                    "; the junction's impulse lands at a step (claim step-resolution)"
-                    if step
-                    else ""
-                ),
+                + ("; the junction's impulse lands at a step" if step else ""),
                 options=dict(options),
                 dt_max=MS,
                 predicted=period,

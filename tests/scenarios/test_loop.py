@@ -255,3 +255,9 @@ def test_track_lays_the_centre_on_the_polygon_of_apothem_r():
     first_end = L._axis_ends(pieces[0])[1]
     second_start = L._axis_ends(pieces[1])[0]
     assert first_end == pytest.approx(second_start, abs=1e-14)
+
+
+def test_every_band_cites_a_claim_of_the_scenario():
+    claims = {claim.name for claim in LOOP.all_claims()}
+    cited = {band.claim for band in LOOP.bands if band.claim}
+    assert cited and cited <= claims, cited - claims

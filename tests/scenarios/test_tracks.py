@@ -245,3 +245,13 @@ def test_mujoco_counts_the_balls_contacts():
     channel = record.trajectory["contacts"]
     assert_allclose(channel[:500], counts, rtol=0, atol=0)
     assert max(counts) >= 2  # the double contact near the junctions
+
+
+@pytest.mark.parametrize("name", ["cycloid", "circle_track"])
+def test_every_band_cites_a_claim_of_its_scenario(name):
+    from mechval.scenarios import get_scenario
+
+    scenario = get_scenario(name)
+    claims = {claim.name for claim in scenario.all_claims()}
+    cited = {band.claim for band in scenario.bands if band.claim}
+    assert cited and cited <= claims, cited - claims
