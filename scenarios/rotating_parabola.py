@@ -13,8 +13,8 @@ The rotor's moment of inertia is the parameter ``rotor_inertia`` times m A², a 
 choice (a :class:`~mechval.scenarios.claims.Nuisance`): the rotor holds ω to 1 /
 rotor_inertia, and it must not be heavier than that needs, because MuJoCo divides its
 solver's convergence test by ``stat.meaninertia`` (the mean of the mass matrix's diagonal)
-and a rotor of 1e8 m A² stopped Newton after 0.44 iterations a step (see
-:data:`ROTOR_INERTIA`). The textbook integrators integrate
+and a rotor of 1e8 m A² starved Newton (under one iteration a step: claim
+rotor-starves-solver, and :data:`ROTOR_INERTIA`). The textbook integrators integrate
 (1 + 4λ²x²) ẍ + 4λ²x ẋ² = (ω² − 2λg) x in the rotating frame.
 
 The bands' error models are written here too: MuJoCo's documented soft-constraint law
@@ -69,12 +69,13 @@ The rotor and the bead share the angular momentum (I + m x²) Ω, so while |x| <
 rate varies by at most m A² / I = 1 / rotor_inertia (the observable rate_variation, and
 its band). The rate's variation shifts the period in proportion to 1 / rotor_inertia
 (claim ``rotor-shift-scales``): at this default by about 1 % of the smallest MuJoCo
-period error here, the stiff equality's. A rotor 100 times heavier,
-1e8 m A², starved MuJoCo's solver: its convergence test is divided by stat.meaninertia
-(the mean of the mass matrix's diagonal at qpos0, here I / 3), so Newton stopped after
-0.2-0.4 iterations a step and the period read 35 times its converged error. 1e6 is the
-lightest value whose rate variation stays within 1e-6; 10 times heavier still converges
-(claims ``rotor-converges`` and the rotor_inertia nuisance's)."""
+period error here, the stiff equality's. A rotor 100 times heavier, 1e8 m A², starves
+MuJoCo's solver: its convergence test is divided by stat.meaninertia (the mean of the
+mass matrix's diagonal at qpos0, here about I / 3), so Newton stops after under one
+iteration a step and the period error grows more than ten-fold (claim
+``rotor-starves-solver``). 1e6 is the lightest value whose rate variation stays within
+1e-6; at it the solver converges (claim ``rotor-converges``), and 10 times heavier or
+lighter moves no headline error by 10 % (the rotor_inertia nuisance's claims)."""
 
 EQUALITY_SOLREF = (0.02, 1.0)
 """The curve's equality's solref (time constant τ s, damping ratio): MuJoCo's default,
