@@ -1282,15 +1282,31 @@ def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
                 ("pymunk", {"collision_slop": 0.0}, "collision slop 0"),
             )
         ),
-        Claim(
-            "rigid-loss-falls-as-1-over-pieces",
-            "a rigid contact's loss per period falls as 1/N: N junctions a swing, each taking "
-            "sin²(π/N) of the kinetic energy (pymunk, slop 0)",
-            Setup("pymunk", MS, duration, main, {"collision_slop": 0.0}),
-            pieces,
-            "energy_loss",
-            Slope(-1.0, 0.3),
-            quantity="measured",
+        *(
+            Claim(
+                name,
+                "a rigid contact's loss per period falls as 1/N: N junctions a swing, each "
+                f"taking sin²(π/N) of the kinetic energy ({label})",
+                Setup(engine, MS, duration, main, options),
+                pieces,
+                "energy_loss",
+                Slope(-1.0, 0.3),
+                quantity="measured",
+            )
+            for name, engine, options, label in (
+                (
+                    "rigid-loss-falls-as-1-over-pieces",
+                    "pymunk",
+                    {"collision_slop": 0.0},
+                    "pymunk, slop 0",
+                ),
+                (
+                    "bullet-loss-falls-as-1-over-pieces",
+                    "bullet",
+                    {"contact_processing_threshold": 0.0},
+                    "Bullet, processing threshold 0",
+                ),
+            )
         ),
         Claim(
             "bullet-threshold-loses-more",
@@ -1554,7 +1570,8 @@ NOTES = (
     "velocity component normal to the new piece there, the fraction sin²δ of its kinetic "
     "energy; the energy_loss reference is this rigid faceted model solved exactly "
     "(uniform acceleration on each chord, v → v cos δ at each corner). A rigid contact's "
-    "loss per period falls as 1/N (claim rigid-loss-falls-as-1-over-pieces); Bullet with "
+    "loss per period falls as 1/N (claims rigid-loss-falls-as-1-over-pieces, "
+    "bullet-loss-falls-as-1-over-pieces); Bullet with "
     "contact processing threshold 0 and pymunk with collision slop 0 follow the rigid "
     "model within 25 % (claims bullet-loss-near-rigid, pymunk-loss-near-rigid), and "
     "their defaults lose more (claims bullet-threshold-loses-more, pymunk-slop-loses-more). "
