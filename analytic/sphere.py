@@ -362,3 +362,50 @@ def geodesic_motion(position0, velocity0, t) -> GeodesicState:
     position = x0 * np.cos(phase) + (v0 / omega) * np.sin(phase)
     velocity = -x0 * omega * np.sin(phase) + v0 * np.cos(phase)
     return GeodesicState(position, velocity)
+
+
+def splitting_modified_field(h: float, *, radius: float, g: float = 9.81, c: float):
+    """The vector field of the kick–drift–kick splitting's modified Hamiltonian, to h².
+
+    The step that kicks the velocity by gravity's tangential impulse for h/2, moves the
+    particle along its great circle (the free motion on the sphere, exactly) for h, and
+    kicks again for h/2 is the exact flow of
+    H̃ = T (1 − h² g cos θ/(6R)) + g R cos θ − (h²/24) g² sin²θ + O(h⁴) (per unit mass,
+    θ from the upward vertical): the Strang splitting's H + h²({T,{T,V}}/12 − {V,{V,T}}/24)
+    (Hairer, Lubich & Wanner IX.4), with {T,{T,V}} = d²V/dt² along the great circle
+    = −g v² cos θ/R and {V,{V,T}} = |tangential gravity|² = g² sin²θ. The flow keeps
+    p_φ = R² c (c = φ̇ sin²θ of the method's own velocities); the kick-then-drift step
+    (semi-implicit Euler on the sphere) is this splitting from a state kicked by h/2, read
+    kicked back by h/2.
+
+    Args:
+        h: the step, s.
+        radius, g: R > 0 and g > 0.
+        c: the conserved φ̇ sin²θ, rad/s.
+
+    Returns:
+        ``f(t, y)`` for scipy's solve_ivp, y = (θ, φ, p_θ) with p_θ = R² θ̇ (the method's
+        own θ̇).
+    """
+    radius = float(as_positive("radius", radius))
+    g = float(as_positive("g", g))
+    h2, r2 = float(h) ** 2, radius * radius
+    p_phi = r2 * float(c)
+
+    def f(t, y):
+        theta, _, p_theta = y
+        sin, cos = math.sin(theta), math.cos(theta)
+        kinetic = (p_theta * p_theta + p_phi * p_phi / (sin * sin)) / (2 * r2)
+        scale = 1 - h2 * g * cos / (6 * radius)
+        return [
+            scale * p_theta / r2,
+            scale * p_phi / (r2 * sin * sin),
+            -(
+                h2 * g * sin / (6 * radius) * kinetic
+                - scale * p_phi * p_phi * cos / (r2 * sin**3)
+                - g * radius * sin
+                - h2 * g * g * sin * cos / 12
+            ),
+        ]
+
+    return f

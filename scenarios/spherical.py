@@ -19,31 +19,29 @@ The engines' bob has a tiny moment of inertia I about its own centre (MuJoCo's f
 a body; Bullet's spherical link is singular with none). Started with its angular
 velocity perpendicular to the rod, such a bob is a symmetric top with no spin: exactly
 a spherical pendulum of equivalent length l(1 + ρ), ρ = I/(m l²), which the reference
-uses (ρ = 2e-15 here: negligible, but exact at no cost).
+uses (ρ at MuJoCo's floor: negligible, but exact at no cost).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
+from mechval.analytic import pendulum as exact_pendulum
 from mechval.analytic import sphere as exact
+from mechval.analytic.pendulum import series_cos, series_sin
 from mechval.engines.base import stacked
 from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
 from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
-from mechval.scenarios.bands import (
-    MUJOCO_EULER,
-    MUJOCO_RK4,
-    REDUCED,
-    RK4,
-    Band,
-)
+from mechval.scenarios.bands import Band, BandRun
 from mechval.scenarios.base import (
     ChannelSpec,
     Comparison,
@@ -57,6 +55,7 @@ from mechval.scenarios.base import (
     param,
     quadrature_bound,
 )
+from mechval.scenarios.claims import Between, Claim, Nuisance, Ratio, Setup, Slope, Unchanged, Vary
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
 THETA, THETA_DOT, PHI, PHI_DOT, TENSION = range(5)
@@ -84,9 +83,15 @@ class SphericalParams(ScenarioParams):
     )
     theta_dot0: float = param(0.0, "rad/s", "initial rate of θ0 along its meridian")
     phi_dot0: float = param(2.0, "rad/s", "initial azimuthal rate about the vertical (≠ 0)")
+    bob_inertia_ratio: float = param(
+        POINT_INERTIA_RATIO,
+        "1",
+        "I/(m l²) asked of the bob's own inertia in MuJoCo and Bullet (> 0; MuJoCo's floor "
+        "raises it): a modelling choice, not physics",
+    )
 
     def __post_init__(self):
-        for name in ("length", "mass", "g"):
+        for name in ("length", "mass", "g", "bob_inertia_ratio"):
             self.require_positive(name, getattr(self, name))
         if not abs(self.theta0) < math.pi:
             raise ValueError(f"parameter theta0 must satisfy |theta0| < pi, got {self.theta0!r}")
@@ -203,7 +208,7 @@ def _start_rotation(params: SphericalParams) -> tuple[float, float, list[float]]
 
 
 def _inertia(params: SphericalParams) -> float:
-    return point_mass_inertia(POINT_INERTIA_RATIO * params.mass * params.length**2)
+    return point_mass_inertia(params.bob_inertia_ratio * params.mass * params.length**2)
 
 
 # --- MuJoCo: a ball joint, the mass at the rod's end ----------------------------------
@@ -422,6 +427,12 @@ def _energy_drift(run: Measurement) -> Comparison:
     return measure.deviation(run.trajectory.times, drift)
 
 
+def _energy_scale(run: Measurement) -> float:
+    """The size E/(m g l) is rounded at: its potential term (at most 1) and |E0|/(m g l)."""
+    p = run.params
+    return 1.0 + abs(run.reference.energy) / (p.mass * p.g * p.length)
+
+
 def _tension(run: Measurement) -> Comparison:
     trajectory, params = run.trajectory, run.params
     l, m, g = params.length, params.mass, params.g
@@ -489,25 +500,34 @@ NOTES = (
     "whose chart is singular at the poles: cases with c = φ̇0 sin²θ0 = 0 (the planar "
     "pendulum, through the bottom) are refused. pymunk is 2-D and cannot hold the motion.",
     "The engines' bob has MuJoCo's smallest inertia I about its centre (Bullet's spherical "
-    "link is singular without one). Started with no spin about the rod, it is a symmetric "
-    "top that stays spinless: exactly a spherical pendulum of length l(1 + ρ), "
-    "ρ = I/(m l²) = 2e-15, which every reference uses.",
-    "MuJoCo's Euler, its implicitfast (which differs from Euler only through damping and "
-    "actuator derivatives, none here) and Bullet's multibody take the same semi-implicit "
-    "Euler step of the joint's angular velocity and quaternion: their numbers agree to "
-    "rounding. The textbook symplectic Euler in (θ, φ) is another method: there the "
-    "kinetic energy depends on θ and φ̈ on θ̇, so the step is not symplectic, and its "
-    "energy and its c = φ̇ sin²θ drift where the engines' stay bounded (their c to "
-    "rounding: gravity has no vertical torque).",
+    "link is singular without one), a declared nuisance (bob_inertia_ratio). Started with "
+    "no spin about the rod, it is a symmetric top that stays spinless: a spherical pendulum "
+    "of length l(1 + ρ), ρ = I/(m l²), which every reference uses (claim compound-reference).",
+    "MuJoCo's Euler kicks the bob's angular velocity by gravity's torque, then turns the rod "
+    "about it: on the sphere, the kick and then the exact great-circle motion "
+    "(engines-are-the-splitting). Its implicitfast takes the same step here "
+    "(implicitfast-is-euler), and so does Bullet's multibody (engines-are-the-splitting-"
+    "bullet). That step is the kick–drift–kick splitting from a state kicked by h/2, whose "
+    "modified Hamiltonian the bands use: its θ period and apsidal angle are second order "
+    "(euler-period-second-order, euler-apsidal-second-order), its energy error bounded "
+    "(euler-energy-bounded), and gravity has no vertical torque, so c = φ̇ sin²θ is kept to "
+    "rounding (euler-keeps-c). The textbook symplectic Euler in (θ, φ) is another method, not "
+    "symplectic in these coordinates: its energy error grows (textbook-euler-drifts) and its "
+    "c drifts (textbook-euler-c-drifts).",
+    "MuJoCo's RK4 on the ball joint is RK4 in the exponential chart at each step's start, "
+    "ξ' = dexp⁻¹_ξ(w) (mujoco-rk4-is-rkmk): fourth order like the textbook's "
+    "(mujoco-rk4-period-fourth-order, rk4-period-fourth-order), its local error carried along "
+    "the exact motion predicting each error the report shows.",
     "The conical case is the cone at θ0 = 1 rad run for 20 s: its cone_drift, the largest "
     "|θ − θ0|, is each engine's conical drift, and the general case's apsidal_angle error "
     "its apsidal error. In (θ, φ) the cone is a fixed point of the ODE (θ̈ = 0, φ̈ = 0 at "
-    "the conical rate), which every textbook method keeps; the engines, stepping the "
-    "quaternion, nutate about it. The tension is checked against §8 at the engine's own "
-    "state (m v²/l + m g cos θ): the joint force solve alone.",
+    "the conical rate), which every textbook method keeps (textbook-keeps-the-cone); the "
+    "engines' half kick of gravity starts a nutation about it, first order in h "
+    "(euler-cone-first-order). The tension is checked against §8 at the engine's own state "
+    "(m v²/l + m g cos θ): the joint force solve alone.",
     "Bullet's solver iterations and ERP do not enter: a multibody joint has no constraint "
-    "rows (bit-identical runs with 1 iteration, tests). Its point-to-point free-body "
-    "variants are the pendulum scenario's and are not built here.",
+    "rows (bullet-iterations-do-not-enter). Its point-to-point free-body variants are the "
+    "pendulum scenario's and are not built here.",
 )
 
 
@@ -519,93 +539,818 @@ def _exact_theta(params: SphericalParams, times: np.ndarray) -> np.ndarray:
     return np.full_like(times, abs(params.theta0))  # the conical case's constant θ0
 
 
-# --- bands: what a careful user should expect of each engine (mechval.scenarios.bands) ---
+# --- error models: the error each method and engine should have (the bands' predictions) --
+#
+# As the pendulum's: each band's prediction comes from the method's theory, read by the
+# observables' own estimators beside the exact motion's samples. MuJoCo's Euler (and its
+# implicitfast, the same step without damping) and Bullet's spherical link kick the bob's
+# angular velocity by gravity's torque, then turn the rod by it: on the sphere that is the
+# kick, then the exact great-circle motion, a Lie–Trotter splitting whose modified
+# Hamiltonian is known (analytic.sphere.splitting_modified_field; the claim
+# engines-are-the-splitting checks the step). RK4's local error, the classical step on the
+# (θ, φ) ODE or MuJoCo's RK4 on the ball joint's exponential chart, is carried along the
+# exact motion by its sensitivity.
 
-_SPHERICAL_DT = 2e-3
-"""The spherical pendulum's report dt, s (ω <= 4.3 rad/s, the conical case's rate)."""
+EPSILON = float(np.finfo(float).eps)
 
-BANDS = (
-    *(
-        Band(
-            "spherical",
-            observable,
-            engine,
-            5e-3,
-            "symplectic Euler in the ball joint's own coordinates (MuJoCo's Euler, Bullet's "
-            "multibody): its state is first order, so the turning angles, the period and "
-            "the apsidal advance are off by up to ω h / 2 = 4e-3 (ω <= 4.3 rad/s, "
-            "h = 2 ms), bounded, without secular drift",
-            options,
-            dt_max=2 * _SPHERICAL_DT,
-            order=1,
-            at_dt=_SPHERICAL_DT,
+RK4_SERIES_ORDER = 6
+"""Powers of h kept in RK4's local error: its h⁵ term and the one after it."""
+
+
+def _scenario() -> Spherical:
+    from mechval.scenarios import get_scenario  # the registry imports this module
+
+    return get_scenario("spherical")
+
+
+def _run_times(dt: float, duration: float) -> np.ndarray:
+    """The sample times of a run (the runner's n_steps + 1 rows)."""
+    return dt * np.arange(max(1, round(duration / dt)) + 1)
+
+
+def _field(params: SphericalParams, rho: float):
+    """The (θ, φ) ODE's vector field on arrays or series (θ from the downward vertical)."""
+    k = params.g / (params.length * (1 + rho))
+
+    def field(y):
+        theta, _, theta_dot, phi_dot = y
+        sin, cos = series_sin(theta), series_cos(theta)
+        return [
+            theta_dot,
+            phi_dot,
+            sin * cos * phi_dot * phi_dot - k * sin,
+            -2.0 * theta_dot * phi_dot * cos / sin,
+        ]
+
+    return field
+
+
+def _jacobian(params: SphericalParams, rho: float, y) -> np.ndarray:
+    """∂f/∂y of :func:`_field` at y = (θ, φ, θ̇, φ̇)."""
+    k = params.g / (params.length * (1 + rho))
+    theta, _, theta_dot, phi_dot = y
+    sin, cos = math.sin(theta), math.cos(theta)
+    return np.array(
+        [
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [math.cos(2 * theta) * phi_dot**2 - k * cos, 0.0, 0.0, 2 * sin * cos * phi_dot],
+            [
+                2 * theta_dot * phi_dot / sin**2,
+                0.0,
+                -2 * phi_dot * cos / sin,
+                -2 * theta_dot * cos / sin,
+            ],
+        ]
+    )
+
+
+@functools.lru_cache(maxsize=256)
+def _exact_motion(values: tuple, rho: float, dt: float, duration: float):
+    """The exact (θ, φ, θ̇, φ̇) at the run's times: DOP853 at its tightest (2.3e-14)."""
+    params = SphericalParams(**dict(values))
+    times = _run_times(dt, duration)
+    field = _field(params, rho)
+    solution = solve_ivp(
+        lambda t, y: field(list(y)),
+        (0.0, times[-1]),
+        list(initial_state(params)),
+        method="DOP853",
+        t_eval=times,
+        rtol=2.3e-14,
+        atol=1e-15,
+    )
+    return times, solution.y
+
+
+@functools.lru_cache(maxsize=256)
+def _sensitivity(values: tuple, rho: float, dt: float, duration: float) -> np.ndarray:
+    """Φ(t) = ∂y(t)/∂y0 at the run's times, from the variational equation (DOP853, 1e-11)."""
+    params = SphericalParams(**dict(values))
+    times = _run_times(dt, duration)
+    field = _field(params, rho)
+
+    def variational(t, z):
+        y, sensitivity = z[:4], z[4:].reshape(4, 4)
+        return np.concatenate([field(list(y)), (_jacobian(params, rho, y) @ sensitivity).ravel()])
+
+    carried = solve_ivp(
+        variational,
+        (0.0, times[-1]),
+        np.concatenate([initial_state(params), np.eye(4).ravel()]),
+        method="DOP853",
+        t_eval=times,
+        rtol=1e-11,
+        atol=1e-12,
+    )
+    return carried.y[4:].T.reshape(-1, 4, 4)
+
+
+def _samples(params, rho, times, theta, theta_dot, phi, phi_dot) -> Trajectory:
+    values = np.column_stack([theta, theta_dot, phi, phi_dot, np.full_like(times, np.nan)])
+    return Trajectory(times, values, _scenario().channel_names, {"inertia_ratio": rho})
+
+
+def _splitting(params, rho, dt, duration) -> Trajectory:
+    """Semi-implicit Euler on the sphere: the kick-drift-kick splitting's modified flow from
+    the state kicked by h/2, its velocities read kicked back by h/2 (in §8's convention,
+    θ from the upward vertical, p_θ = R² θ̇)."""
+    times = _run_times(dt, duration)
+    radius, g = params.length * (1 + rho), params.g
+    theta, theta_dot, phi, phi_dot = initial_state(params)
+    c = phi_dot * math.sin(theta) ** 2
+    up = math.pi - theta
+    p_theta = -radius * radius * theta_dot + 0.5 * dt * g * radius * math.sin(up)
+    field = exact.splitting_modified_field(dt, radius=radius, g=g, c=c)
+    solution = solve_ivp(
+        field,
+        (0.0, times[-1]),
+        [up, phi, p_theta],
+        method="DOP853",
+        t_eval=times,
+        rtol=1e-11,
+        atol=1e-12,
+    )
+    up, phi, p_theta = solution.y
+    p_theta = p_theta - 0.5 * dt * g * radius * np.sin(up)
+    down = np.pi - up
+    return _samples(params, rho, times, down, -p_theta / radius**2, phi, c / np.sin(down) ** 2)
+
+
+def _carried(params, rho, dt, duration, local_error) -> Trajectory:
+    """The exact motion plus the local errors ``local_error(y_n)`` (shape (4, N), from the
+    exact states) carried to every sample: e_N = Σ_{n<N} Φ(t_N) Φ(t_{n+1})⁻¹ ℓ_n."""
+    values = tuple(sorted(params.as_dict().items()))
+    times, y = _exact_motion(values, rho, dt, duration)
+    sensitivity = _sensitivity(values, rho, dt, duration)
+    local = local_error(y[:, :-1])
+    pulled = np.einsum("nij,jn->ni", np.linalg.inv(sensitivity[1:]), local)
+    summed = np.concatenate([np.zeros((1, 4)), np.cumsum(pulled, axis=0)])
+    error = np.einsum("nij,nj->ni", sensitivity, summed)
+    theta, phi, theta_dot, phi_dot = y + error.T
+    return _samples(params, rho, times, theta, theta_dot, phi, phi_dot)
+
+
+def _rk4_textbook(params, rho, dt, duration) -> Trajectory:
+    """The classical RK4 step on the (θ, φ) ODE: its h⁵ and h⁶ local error terms."""
+
+    def local(y):
+        terms = exact_pendulum.local_error_series(
+            exact_pendulum.rk4_step, _field(params, rho), list(y), RK4_SERIES_ORDER
         )
-        for observable in ("theta_min", "theta_max", "theta_period", "apsidal_angle")
-        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+        return sum(terms[k] * dt**k for k in range(5, RK4_SERIES_ORDER + 1))
+
+    return _carried(params, rho, dt, duration, local)
+
+
+# MuJoCo's RK4 on a ball joint (4.x) is RK4 in the exponential chart at the step's start,
+# q = q0 exp(ξ) with ξ' = dexp⁻¹_ξ(w) = w + ½ ξ × w + c(|ξ|²) ξ × (ξ × w): a Runge-Kutta-
+# Munthe-Kaas method, fourth order (the claim mujoco-rk4-is-rkmk checks one step of it
+# against MuJoCo's). Its local error, in powers of h, is that of these few lines on series.
+
+_DEXP_COEFFICIENTS = (1 / 12, 1 / 720, 1 / 30240, 1 / 1209600)
+"""(1 − (x/2) cot(x/2))/x² = Σ_k a_k x^(2k): the dexp⁻¹ (Bortz) coefficient's series."""
+
+_RK4_A = ((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0))
+_RK4_B = (1 / 6, 1 / 3, 1 / 3, 1 / 6)
+
+
+def _quaternion_product(a, b):
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return [
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    ]
+
+
+def _rotated(q, vector, *, inverse: bool = False):
+    """R(q) v (or R(q)ᵀ v): q (0, v) q* for a unit quaternion."""
+    conjugate = [q[0], -q[1], -q[2], -q[3]]
+    first, last = (conjugate, q) if inverse else (q, conjugate)
+    return _quaternion_product(_quaternion_product(first, [0.0 * vector[0], *vector]), last)[1:]
+
+
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _exp(xi, order: int):
+    """exp of the pure quaternion (0, ξ/2) for a series ξ with no h⁰ term: Σ u^k/k!."""
+    u = [0.0 * xi[0], *(0.5 * component for component in xi)]
+    term = [1.0 + 0.0 * xi[0], 0.0 * xi[0], 0.0 * xi[0], 0.0 * xi[0]]
+    total = list(term)
+    for k in range(1, order + 1):
+        term = [component / k for component in _quaternion_product(term, u)]
+        total = [a + b for a, b in zip(total, term, strict=True)]
+    return total
+
+
+def _ball_joint(params: SphericalParams, rho: float):
+    """The ball joint's body dynamics: ẇ = τ/I, τ the gravity torque about the pivot in the
+    body frame, I = m l² (1 + ρ) about the rod's perpendiculars (none about the rod: its
+    component of ẇ is 0, as MuJoCo's to rounding)."""
+    l, g = params.length, params.g
+
+    def acceleration(q, w):
+        gravity = _rotated(q, [0.0 * w[0], 0.0 * w[0], 0.0 * w[0] - g], inverse=True)
+        scale = 1 / (l * (1 + rho))
+        return [gravity[1] * scale, -gravity[0] * scale, 0.0 * w[0]]
+
+    def flow(y):
+        q, w = y[:4], y[4:]
+        half = _quaternion_product(q, [0.0 * w[0], *w])
+        return [0.5 * component for component in half] + acceleration(q, w)
+
+    return acceleration, flow
+
+
+def _rkmk_step(params: SphericalParams, rho: float, order: int):
+    acceleration, _ = _ball_joint(params, rho)
+
+    def step(field, y, h):
+        q0, w0 = y[:4], y[4:]
+        xis, ws, accelerations, rates = [], [w0], [acceleration(q0, w0)], [w0]
+        for row in _RK4_A[1:]:
+            xi = [h * sum(a * r[i] for a, r in zip(row, rates, strict=False)) for i in range(3)]
+            w = [
+                w0[i] + h * sum(a * d[i] for a, d in zip(row, accelerations, strict=False))
+                for i in range(3)
+            ]
+            q = _quaternion_product(q0, _exp(xi, order))
+            cross = _cross(xi, w)
+            size = _dot(xi, xi)
+            bortz = 0.0 * size
+            for a in reversed(_DEXP_COEFFICIENTS):  # Horner in |ξ|²
+                bortz = bortz * size + a
+            twice = _cross(xi, cross)
+            xis.append(xi)
+            ws.append(w)
+            accelerations.append(acceleration(q, w))
+            rates.append([w[i] + 0.5 * cross[i] + bortz * twice[i] for i in range(3)])
+        xi = [h * sum(b * r[i] for b, r in zip(_RK4_B, rates, strict=True)) for i in range(3)]
+        q1 = _quaternion_product(q0, _exp(xi, order))
+        w1 = [
+            w0[i] + h * sum(b * d[i] for b, d in zip(_RK4_B, accelerations, strict=True))
+            for i in range(3)
+        ]
+        return q1 + w1
+
+    return step
+
+
+def _bob(q, w, length: float):
+    """The bob's position and velocity, R(q)(0, 0, −l) and R(q)(w × (0, 0, −l))."""
+    arm = [0.0 * w[0], 0.0 * w[0], 0.0 * w[0] - length]
+    return _rotated(q, arm) + _rotated(q, _cross(w, arm))
+
+
+def _polar(cartesian):
+    """(θ, φ, θ̇, φ̇) of the bob from its (x, y, z, vx, vy, vz), arrays (as _polar_block)."""
+    x, y, z, vx, vy, vz = cartesian
+    rho2 = x * x + y * y
+    rho = np.sqrt(rho2)
+    return np.array(
+        [
+            np.arctan2(rho, -z),
+            np.arctan2(y, x),
+            (rho * vz - z * (x * vx + y * vy) / rho) / (rho2 + z * z),
+            (x * vy - y * vx) / rho2,
+        ]
+    )
+
+
+def _rk4_mujoco(params, rho, dt, duration) -> Trajectory:
+    """MuJoCo's RK4 on the ball joint: its local error in the bob's position and velocity,
+    from the exact states (the joint at the rod's minimal rotation from the vertical), into
+    (θ, φ, θ̇, φ̇) by the polar map's derivative."""
+    l, order = params.length, RK4_SERIES_ORDER
+    _, flow = _ball_joint(params, rho)
+    step = _rkmk_step(params, rho, order)
+
+    def local(y):
+        theta, phi, theta_dot, phi_dot = y
+        half = theta / 2
+        q = [np.cos(half), np.sin(half) * np.sin(phi), -np.sin(half) * np.cos(phi), 0 * theta]
+        r = [l * np.sin(theta) * np.cos(phi), l * np.sin(theta) * np.sin(phi), -l * np.cos(theta)]
+        v = [
+            l * (theta_dot * np.cos(theta) * np.cos(phi) - np.sin(theta) * np.sin(phi) * phi_dot),
+            l * (theta_dot * np.cos(theta) * np.sin(phi) + np.sin(theta) * np.cos(phi) * phi_dot),
+            l * theta_dot * np.sin(theta),
+        ]
+        w = _rotated(q, [component / (l * l) for component in _cross(r, v)], inverse=True)
+        start = [np.asarray(component, dtype=float) for component in (*q, *w)]
+        h = exact_pendulum.StepSeries.step(order, theta.shape)
+        numerical = step(None, [exact_pendulum.StepSeries.constant(s, order) for s in start], h)
+        flowed = exact_pendulum.flow_series(flow, start, order)
+        difference = [
+            (a - b).coefficients
+            for a, b in zip(
+                _bob(numerical[:4], numerical[4:], l), _bob(flowed[:4], flowed[4:], l), strict=True
+            )
+        ]
+        cartesian_error = np.array(
+            [sum(d[k] * dt**k for k in range(5, order + 1)) for d in difference]
+        )
+        # The error lives at the step's end: the polar map's derivative is taken there.
+        ends = _bob(flowed[:4], flowed[4:], l)
+        base = np.array([sum(c.coefficients[k] * dt**k for k in range(order + 1)) for c in ends])
+        # the polar map's derivative, by central differences at 1e-6 of each component's size
+        steps = 1e-6 * np.array([l, l, l, *(np.max(np.abs(base[3:]), axis=1) + l)])[:, None]
+        columns = []
+        for j in range(6):
+            change = _polar(base + np.eye(6)[j][:, None] * steps[j]) - _polar(
+                base - np.eye(6)[j][:, None] * steps[j]
+            )
+            change[1] = (change[1] + np.pi) % (2 * np.pi) - np.pi  # φ across atan2's cut
+            columns.append(change / (2 * steps[j]))
+        derivative = np.stack(columns, axis=-1)  # (4, N, 6)
+        return np.einsum("ink,kn->in", derivative, cartesian_error)
+
+    return _carried(params, rho, dt, duration, local)
+
+
+MODELS = {
+    "splitting": _splitting,
+    "rk4_textbook": _rk4_textbook,
+    "rk4_mujoco": _rk4_mujoco,
+}
+"""Error model → its predicted samples."""
+
+
+def _difference(kind: Kind, a: float, b: float, reference: float) -> float:
+    if kind is Kind.RELATIVE:
+        return abs(a - b) / abs(reference)
+    return abs(a - b)
+
+
+def _rounding_scale(name: str, params: SphericalParams) -> float:
+    """The size of what an observable reads, at which a step's rounding is ε."""
+    if name == "cone_drift":
+        return math.pi
+    if name == "energy_drift":
+        v2 = params.length**2 * (
+            params.theta_dot0**2 + (math.sin(params.theta0) * params.phi_dot0) ** 2
+        )
+        return 1 + v2 / (params.g * params.length)
+    return 1.0  # relative, or relative to c
+
+
+@functools.lru_cache(maxsize=1024)
+def _predicted_errors(
+    model: str, values: tuple, dt: float, duration: float, rho: float
+) -> dict[str, float]:
+    params = SphericalParams(**dict(values))
+    scenario = _scenario()
+    if model != "splitting" and model != "rk4_mujoco" and is_conical(params):
+        # The cone is a fixed point of the (θ, φ) ODE: θ̈ = 0 and φ̈ = 0 at the conical
+        # rate, and every stage of the step repeats the state's rates (claim
+        # textbook-keeps-the-cone).
+        return {name: 0.0 for name in scenario.observable_names}
+    times, y = _exact_motion(values, rho, dt, duration)
+    readings = scenario.compare(params, MODELS[model](params, rho, dt, duration))
+    theta, phi, theta_dot, phi_dot = y
+    exact_readings = scenario.compare(
+        params, _samples(params, rho, times, theta, theta_dot, phi, phi_dot)
+    )
+    rounding = EPSILON * math.sqrt(len(times) - 1)
+    errors = {}
+    for spec in scenario.observables:
+        predicted, on_exact = readings[spec.name], exact_readings[spec.name]
+        if predicted.measured is None or on_exact.measured is None:
+            continue
+        floor = _difference(spec.kind, on_exact.measured, on_exact.reference, on_exact.reference)
+        errors[spec.name] = (
+            _difference(spec.kind, predicted.measured, on_exact.measured, on_exact.reference)
+            + floor
+            + rounding * _rounding_scale(spec.name, params)
+        )
+    return errors
+
+
+def predicted_error(model: str, observable: str, run: BandRun) -> float:
+    """The error ``model`` predicts for ``observable`` of ``run`` (inf where it has none: a
+    band then cannot pass, and says so)."""
+    rho = float(run.model_info.get("inertia_ratio", 0.0))
+    errors = _predicted_errors(
+        model, tuple(sorted(run.p.as_dict().items())), run.dt, run.duration, rho
+    )
+    return errors.get(observable, math.inf)
+
+
+# --- bands: each a prediction from the models above (mechval.scenarios.bands) ------------
+
+MUJOCO_EULER = {"integrator": "Euler"}
+MUJOCO_IMPLICITFAST = {"integrator": "implicitfast"}
+MUJOCO_RK4 = {"integrator": "RK4"}
+REDUCED = {"coordinates": "reduced"}
+RK4 = {"method": "rk4"}
+
+_MODEL_WORDS = {
+    "splitting": (
+        "the exact solution of the kick–drift–kick splitting's modified Hamiltonian on the "
+        "sphere, T(1 − h² g cos θ/(6R)) + V − (h²/24) g² sin²θ (θ from the upward "
+        "vertical), from the state kicked by h/2, velocities read kicked back"
     ),
-    *(
-        Band(
-            "spherical",
-            observable,
-            engine,
-            1e-8,
-            "RK4: errors O((ω h)⁴) = 5e-9 per radian at ω = 4.3 rad/s, h = 2 ms",
-            options,
-            dt_max=2 * _SPHERICAL_DT,
-            order=4,
-            at_dt=_SPHERICAL_DT,
-        )
-        for observable in ("theta_min", "theta_max", "theta_period", "apsidal_angle")
-        for engine, options in (("mujoco", MUJOCO_RK4), ("textbook", RK4))
+    "rk4_textbook": (
+        "the exact motion plus the classical RK4 step's local error on the (θ, φ) ODE (its "
+        "h⁵, h⁶ terms) carried along it by ∂y(t)/∂y0"
     ),
-    *(
-        Band(
-            "spherical",
-            "angular_momentum",
-            engine,
-            1e-12,
-            "gravity has no torque about the vertical and a ball joint's symplectic Euler "
-            "conserves that angular momentum exactly (a linear invariant of its update): "
-            "only rounding",
-            options,
+    "rk4_mujoco": (
+        "the exact motion plus the local error of RK4 in the ball joint's exponential chart "
+        "(its h⁵, h⁶ terms, from the bob's position and velocity) carried along it by "
+        "∂y(t)/∂y0"
+    ),
+}
+
+_REASONS = {
+    "splitting": {
+        "theta_min": "its turning points are the modified Hamiltonian's, off by O(h²), plus the "
+        "Hermite bias of θ̇ read kicked back by (h/2)θ̈",
+        "theta_max": "its turning points are the modified Hamiltonian's, off by O(h²), plus the "
+        "Hermite bias of θ̇ read kicked back by (h/2)θ̈",
+        "theta_period": "its θ period is the modified Hamiltonian's, second order in h",
+        "apsidal_angle": "its apsidal advance is the modified Hamiltonian's, second order in h",
+        "energy_drift": "it keeps a modified energy: E is off by the bounded first-order term "
+        "of the half kick, not a drift",
+        "cone_drift": "the half kick (h/2)θ̈ of gravity starts a nutation about the cone, first "
+        "order in h",
+    },
+    "rk4": {
+        "theta_min": "fourth order in h, its local error carried along the motion, plus the "
+        "turning points' Hermite extraction error",
+        "theta_max": "fourth order in h, its local error carried along the motion, plus the "
+        "turning points' Hermite extraction error",
+        "theta_period": "fourth order in h, its local error carried along the motion",
+        "apsidal_angle": "fourth order in h, its local error carried along the motion",
+        "energy_drift": "fourth order in h, its local error carried along the motion",
+        "cone_drift": "fourth order in h, its local error carried along the motion (the "
+        "textbook's (θ, φ) cone is a fixed point: 0)",
+    },
+}
+
+_CLAIMS = {
+    "splitting": {
+        "theta_min": "engines-are-the-splitting",
+        "theta_max": "engines-are-the-splitting",
+        "theta_period": "euler-period-second-order",
+        "apsidal_angle": "euler-apsidal-second-order",
+        "energy_drift": "euler-energy-bounded",
+        "cone_drift": "euler-cone-first-order",
+    },
+    "rk4": {
+        "theta_min": "rk4-period-fourth-order",
+        "theta_max": "rk4-period-fourth-order",
+        "theta_period": "rk4-period-fourth-order",
+        "apsidal_angle": "rk4-period-fourth-order",
+        "energy_drift": "rk4-period-fourth-order",
+        "cone_drift": "textbook-keeps-the-cone",
+    },
+}
+
+
+def _model_text(model: str) -> str:
+    return (
+        f"{_MODEL_WORDS[model]}; read by the observable's estimator against the exact "
+        "samples' reading, plus the estimator's error on exact samples and ε √N of rounding"
+    )
+
+
+_ENGINES = (
+    ("mujoco", MUJOCO_EULER, "splitting", "MuJoCo's Euler (semi-implicit Euler on the ball joint)"),
+    ("mujoco", MUJOCO_IMPLICITFAST, "splitting", "MuJoCo's implicitfast (Euler's step here)"),
+    ("bullet", REDUCED, "splitting", "Bullet's spherical link (semi-implicit Euler)"),
+    (
+        "mujoco",
+        MUJOCO_RK4,
+        "rk4_mujoco",
+        "MuJoCo's RK4 (RK4 in the ball joint's exponential chart)",
+    ),
+    ("textbook", RK4, "rk4_textbook", "RK4 on the (θ, φ) ODE"),
+)
+
+OBSERVABLES_BANDED = (
+    "theta_min",
+    "theta_max",
+    "theta_period",
+    "apsidal_angle",
+    "energy_drift",
+    "cone_drift",
+)
+
+BANDS = tuple(
+    Band(
+        "spherical",
+        observable,
+        engine,
+        reason=f"{who}: {_REASONS['splitting' if model == 'splitting' else 'rk4'][observable]}",
+        options=options,
+        predicted=functools.partial(predicted_error, model, observable),
+        model=_model_text(model),
+        safety=2.0,
+        claim=_CLAIMS["splitting" if model == "splitting" else "rk4"][observable],
+    )
+    for engine, options, model, who in _ENGINES
+    for observable in OBSERVABLES_BANDED
+)
+"""No band for the engines' angular_momentum: gravity has no vertical torque and the ball
+joint's step keeps c to rounding (claim euler-keeps-c), which a band cannot certify with a
+reference rounded at the same size."""
+
+
+# --- claims: each cause and scaling the bands, notes and captions state, with its check --
+
+CLAIM_DTS = (0.01, 0.005)
+"""The claims' dt pair for a scaling in dt (a factor 2)."""
+
+CLAIM_GENERAL = {"theta0": 1.0, "theta_dot0": 0.0, "phi_dot0": 2.0}
+"""The report's general case."""
+
+CLAIM_CONE = {"theta0": 1.0, "theta_dot0": 0.0, "phi_dot0": conical_rate(1.0)}
+"""The report's conical case."""
+
+
+def _setup(engine, options=None, dt=CLAIM_DTS[0], duration=10.0, case=CLAIM_GENERAL) -> Setup:
+    return Setup(engine, dt, duration, dict(case), dict(options or {}))
+
+
+def _params_of(record) -> SphericalParams:
+    return SphericalParams(**record.spec.params)
+
+
+def _is_the_splitting(records):
+    """The engine's θ and φ are those of the kick-then-turn step, computed here in the world
+    frame: ω += h (r × g)/(l²(1 + ρ)), then r turned about ω by h|ω|; to 1e-10 rad."""
+    (record,) = records
+    p, h = _params_of(record), record.spec.dt
+    rho = record.model_info.get("inertia_ratio", 0.0)
+    theta, theta_dot, phi, phi_dot = initial_state(p)
+    l = p.length
+    r = l * np.array(
+        [math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi), -math.cos(theta)]
+    )
+    v = l * np.array(
+        [
+            theta_dot * math.cos(theta) * math.cos(phi) - math.sin(theta) * math.sin(phi) * phi_dot,
+            theta_dot * math.cos(theta) * math.sin(phi) + math.sin(theta) * math.cos(phi) * phi_dot,
+            theta_dot * math.sin(theta),
+        ]
+    )
+    omega = np.cross(r, v) / (l * l)
+    gravity = np.array([0.0, 0.0, -p.g])
+    trajectory = record.trajectory
+    positions = np.empty((len(trajectory.times), 3))
+    for k in range(len(positions)):
+        positions[k] = r
+        omega = omega + h * np.cross(r, gravity) / (l * l * (1 + rho))
+        rate = np.linalg.norm(omega)
+        axis, angle = omega / rate, h * rate
+        r = (
+            r * math.cos(angle)
+            + np.cross(axis, r) * math.sin(angle)
+            + axis * np.dot(axis, r) * (1 - math.cos(angle))
         )
-        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
+    ours = np.arctan2(np.hypot(positions[:, 0], positions[:, 1]), -positions[:, 2])
+    azimuth = measure.unwrapped_series(phi, np.arctan2(positions[:, 1], positions[:, 0]))
+    difference = max(
+        float(np.max(np.abs(ours - trajectory["theta"]))),
+        float(np.max(np.abs(azimuth - trajectory["phi"]))),
+    )
+    return (
+        difference <= 1e-10,
+        f"largest |Δθ|, |Δφ| against the step computed here: {difference:.3g} rad",
+    )
+
+
+def _is_rkmk(records):
+    """MuJoCo's RK4 on the ball joint is RK4 in the exponential chart (the model's step,
+    run here on floats from each of the first 50 states): the next state's bob to 1e-12 m."""
+    (record,) = records
+    p, h = _params_of(record), record.spec.dt
+    rho = record.model_info.get("inertia_ratio", 0.0)
+    step = _rkmk_step(p, rho, 12)
+    trajectory = record.trajectory
+    theta, phi = trajectory["theta"], trajectory["phi"]
+    rates = np.stack([trajectory["theta_dot"], trajectory["phi_dot"]])
+    worst = 0.0
+    l = p.length
+    for k in range(50):
+        t, f, td, fd = theta[k], phi[k], rates[0, k], rates[1, k]
+        # the joint at the minimal rotation to the bob (the step is the same at any spin)
+        half = t / 2
+        q = [math.cos(half), math.sin(half) * math.sin(f), -math.sin(half) * math.cos(f), 0.0]
+        r = [l * math.sin(t) * math.cos(f), l * math.sin(t) * math.sin(f), -l * math.cos(t)]
+        v = [
+            l * (td * math.cos(t) * math.cos(f) - math.sin(t) * math.sin(f) * fd),
+            l * (td * math.cos(t) * math.sin(f) + math.sin(t) * math.cos(f) * fd),
+            l * td * math.sin(t),
+        ]
+        w = _rotated(q, [c / (l * l) for c in _cross(r, v)], inverse=True)
+        after = step(None, [np.float64(c) for c in (*q, *w)], h)
+        bob = _bob(after[:4], after[4:], l)
+        t1, f1 = theta[k + 1], phi[k + 1]
+        target = [
+            l * math.sin(t1) * math.cos(f1),
+            l * math.sin(t1) * math.sin(f1),
+            -l * math.cos(t1),
+        ]
+        worst = max(worst, max(abs(float(a) - b) for a, b in zip(bob[:3], target, strict=True)))
+    return worst <= 1e-12, f"largest |Δr| of one step against MuJoCo's: {worst:.3g} m"
+
+
+def _same_runs(records):
+    """Both runs' channels bit for bit."""
+    first, second = (record.trajectory.values for record in records)
+    same = np.array_equal(first, second, equal_nan=True)
+    return (
+        same,
+        "bit-identical" if same else f"largest difference {np.nanmax(np.abs(first - second)):.3g}",
+    )
+
+
+def _nutation_period(records):
+    """The cone's nutation (θ's oscillation about θ0) has §8's small-oscillation period
+    2π/√((g/(l cos θ0))(1 + 3 cos²θ0)), to 1 %."""
+    (record,) = records
+    p = _params_of(record)
+    trajectory = record.trajectory
+    theta = trajectory["theta"]
+    crossings = measure.crossing_times(
+        trajectory.times, theta - float(np.mean(theta)), trajectory["theta_dot"]
+    )
+    period = measure.mean_period(crossings)
+    cos0 = math.cos(p.theta0)
+    exact_period = 2 * math.pi / math.sqrt(p.g / (p.length * cos0) * (1 + 3 * cos0 * cos0))
+    ratio = period / exact_period
+    return abs(ratio - 1) <= 0.01, f"nutation period {period:.6g} s against {exact_period:.6g} s"
+
+
+CLAIMS = (
+    Claim(
+        "engines-are-the-splitting",
+        "MuJoCo's Euler on the ball joint kicks the bob by gravity's torque, then turns the rod "
+        "about its angular velocity: semi-implicit Euler on the sphere, to rounding",
+        _setup("mujoco", MUJOCO_EULER, dt=2e-3, duration=2.0),
+        judge=_is_the_splitting,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "engines-are-the-splitting-bullet",
+        "Bullet's spherical link takes the same step as MuJoCo's Euler, to rounding",
+        _setup("bullet", REDUCED, dt=2e-3, duration=2.0),
+        judge=_is_the_splitting,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "implicitfast-is-euler",
+        "MuJoCo's implicitfast takes Euler's step here (no damping, no actuators), bit for bit",
+        _setup("mujoco", MUJOCO_EULER, dt=2e-3, duration=2.0),
+        Vary("option:integrator", ("Euler", "implicitfast")),
+        judge=_same_runs,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "bullet-iterations-do-not-enter",
+        "Bullet's solver iterations do not enter a multibody spherical joint (no constraint "
+        "rows): one iteration gives the same run bit for bit",
+        _setup("bullet", REDUCED, dt=2e-3, duration=2.0),
+        Vary("option:solver_iterations", (50, 1)),
+        judge=_same_runs,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "euler-period-second-order",
+        "semi-implicit Euler's θ period error on the ball joint is second order in dt",
+        _setup("mujoco", MUJOCO_EULER, duration=20.0),
+        Vary("dt", CLAIM_DTS),
+        "theta_period",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "euler-apsidal-second-order",
+        "semi-implicit Euler's apsidal angle error on the ball joint is second order in dt",
+        _setup("mujoco", MUJOCO_EULER, duration=20.0),
+        Vary("dt", CLAIM_DTS),
+        "apsidal_angle",
+        Slope(2, 0.3),
+    ),
+    Claim(
+        "euler-energy-bounded",
+        "semi-implicit Euler's energy error on the ball joint is bounded, not secular",
+        _setup("mujoco", MUJOCO_EULER, dt=5e-3, duration=5.0),
+        Vary("duration", (5.0, 20.0)),
+        "energy_drift",
+        Unchanged(0.05),
+    ),
+    Claim(
+        "euler-cone-first-order",
+        "the engines' nutation about the cone is first order in dt (the half kick of gravity)",
+        _setup("mujoco", MUJOCO_EULER, case=CLAIM_CONE),
+        Vary("dt", CLAIM_DTS),
+        "cone_drift",
+        Slope(1, 0.3),
+    ),
+    Claim(
+        "cone-nutation-period",
+        "the engines' nutation about the cone has §8's small-oscillation period",
+        _setup("mujoco", MUJOCO_EULER, dt=2e-3, duration=5.0, case=CLAIM_CONE),
+        judge=_nutation_period,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "euler-keeps-c",
+        "gravity has no vertical torque and the ball joint's step keeps c = φ̇ sin²θ to rounding",
+        _setup("mujoco", MUJOCO_EULER),
+        Vary("dt", CLAIM_DTS),
+        "angular_momentum",
+        Between(0.0, 1e-12),
+    ),
+    Claim(
+        "euler-keeps-c-bullet",
+        "Bullet's spherical link keeps c = φ̇ sin²θ to rounding",
+        _setup("bullet", REDUCED),
+        Vary("dt", CLAIM_DTS),
+        "angular_momentum",
+        Between(0.0, 1e-12),
+    ),
+    Claim(
+        "textbook-euler-drifts",
+        "the textbook symplectic Euler in (θ, φ) is not symplectic: its energy error grows "
+        "with the run",
+        _setup("textbook", {"method": "symplectic_euler"}, dt=2e-3, duration=2.0),
+        Vary("duration", (2.0, 8.0)),
+        "energy_drift",
+        Ratio(2.0, 1e3),
+    ),
+    Claim(
+        "textbook-euler-c-drifts",
+        "the textbook symplectic Euler in (θ, φ) lets c = φ̇ sin²θ drift far beyond rounding",
+        _setup("textbook", {"method": "symplectic_euler"}, dt=2e-3, duration=2.0),
+        observable="angular_momentum",
+        expect=Between(1e-6, 1.0),
+    ),
+    Claim(
+        "textbook-keeps-the-cone",
+        "the cone is a fixed point of the (θ, φ) ODE that every textbook method keeps exactly",
+        _setup("textbook", RK4, dt=2e-3, duration=2.0, case=CLAIM_CONE),
+        Vary("option:method", ("rk4", "symplectic_euler", "explicit_euler", "velocity_verlet")),
+        "cone_drift",
+        Between(0.0, 0.0),
+    ),
+    Claim(
+        "rk4-period-fourth-order",
+        "RK4's θ period error on the (θ, φ) ODE is fourth order in dt",
+        _setup("textbook", RK4),
+        Vary("dt", CLAIM_DTS),
+        "theta_period",
+        Slope(4, 0.3),
+    ),
+    Claim(
+        "mujoco-rk4-period-fourth-order",
+        "MuJoCo's RK4 θ period error on the ball joint is fourth order in dt",
+        _setup("mujoco", MUJOCO_RK4),
+        Vary("dt", CLAIM_DTS),
+        "theta_period",
+        Slope(4, 0.3),
+    ),
+    Claim(
+        "mujoco-rk4-is-rkmk",
+        "MuJoCo's RK4 on the ball joint is RK4 in the exponential chart at each step's start "
+        "(ξ' = dexp⁻¹_ξ(w)), one step to rounding",
+        _setup("mujoco", MUJOCO_RK4, dt=5e-3, duration=0.5),
+        judge=_is_rkmk,
+        keep_trajectory=True,
+    ),
+    Claim(
+        "compound-reference",
+        "the compound reference absorbs the bob's own inertia: MuJoCo's RK4 θ period error "
+        "stays RK4's with ρ = 1e-2",
+        _setup("mujoco", MUJOCO_RK4, dt=5e-3),
+        Vary("param:bob_inertia_ratio", (POINT_INERTIA_RATIO, 1e-2)),
+        "theta_period",
+        Between(0.0, 1e-8),
     ),
 )
 
-BANDS += (
-    *(
-        Band(
-            "spherical",
-            observable,
-            engine,
-            5e-3,
-            f"symplectic Euler in the ball joint's coordinates: its {what} is off by a "
-            "bounded O(ω h) share, up to ω h / 2 = 4e-3 at ω <= 4.3 rad/s, h = 2 ms, "
-            "without secular drift",
-            options,
-            dt_max=2 * _SPHERICAL_DT,
-            order=1,
-            at_dt=_SPHERICAL_DT,
-        )
-        for observable, what in (("energy_drift", "energy (in m g l)"), ("cone_drift", "cone"))
-        for engine, options in (("mujoco", MUJOCO_EULER), ("bullet", REDUCED))
-    ),
-    *(
-        Band(
-            "spherical",
-            observable,
-            engine,
-            1e-8,
-            "RK4: errors O((ω h)⁴) = 5e-9 per radian at ω = 4.3 rad/s, h = 2 ms, slowly "
-            "secular over the 20 s run",
-            options,
-            dt_max=2 * _SPHERICAL_DT,
-            order=4,
-            at_dt=_SPHERICAL_DT,
-        )
-        for observable in ("energy_drift", "cone_drift")
-        for engine, options in (("mujoco", MUJOCO_RK4), ("textbook", RK4))
+NUISANCES = (
+    Nuisance(
+        "bob_inertia_ratio",
+        "the engines' bob has to be a body with some inertia (Bullet's spherical link is "
+        "singular without); it stays spinless and the reference is the compound pendulum of "
+        "the model's own ρ",
+        engines=("mujoco", "bullet"),
+        observables=("theta_period", "apsidal_angle"),
+        low=1e-16,
+        high=1e-6,
+        dt=5e-3,
+        duration=10.0,
+        case=CLAIM_GENERAL,
     ),
 )
 
@@ -615,6 +1360,8 @@ class Spherical(Scenario):
 
     name = "spherical"
     bands = BANDS
+    claims = CLAIMS
+    nuisances = NUISANCES
     version = "1"
     summary = "point mass on a rod with a ball joint; turning angles, apsides, cone (§8)"
     params_type = SphericalParams
@@ -694,6 +1441,8 @@ class Spherical(Scenario):
             "max |E(t) − E0| / (m g l), E from θ, θ̇, φ̇ (the compound bob included)",
             _energy_drift,
             kind=Kind.DEVIATION,
+            # E/(m g l) is evaluated in floats at the size of its terms, |E0|/(m g l) + 1.
+            reference_bound=curve_bound(_energy_scale),
         ),
         ObservableSpec(
             "tension",
@@ -775,8 +1524,9 @@ class Spherical(Scenario):
                         "the bottom) through the conical rate √(g/(l cos θ0)) = 4.26 rad/s, "
                         "where θ stops moving, towards 2π (fast, flung up towards the "
                         "horizontal). The exact curve is the quadrature of §8. The textbook "
-                        "symplectic Euler in (θ, φ) diverges on the swings that pass nearest "
-                        "the pole (φ̇ = c/sin²θ grows there): see the failures."
+                        "symplectic Euler in (θ, φ), not symplectic there "
+                        "(textbook-euler-drifts), blows up on the slowest rates' swings, which "
+                        "pass nearest the pole: see the failures."
                     ),
                     base={**PHYSICS, "theta0": 1.0, "theta_dot0": 0.0},
                     exact=_apsidal_of,
@@ -790,8 +1540,9 @@ class Spherical(Scenario):
                     (
                         "θ of the conical pendulum at θ0 = 1 rad must stay at θ0 (grey). A "
                         "step's error starts a nutation about the cone, at the small-"
-                        "oscillation period of §8; the textbook ODE in (θ, φ) holds the cone "
-                        "as a fixed point."
+                        "oscillation period of §8 (claim cone-nutation-period); the textbook "
+                        "ODE in (θ, φ) holds the cone as a fixed point "
+                        "(textbook-keeps-the-cone)."
                     ),
                     exact=_exact_theta,
                 ),

@@ -299,3 +299,57 @@ def test_geodesic_at_rest_stays_put():
 def test_invalid_inputs_raise(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def _splitting_steps(theta0, theta_dot0, phi_dot0, h, n, radius=1.0, g=9.81):
+    """θ (from the upward vertical) of ``n`` kick–drift–kick steps on the sphere, in the
+    world frame: ω += (h/2)(r × g)/R², r turned about ω by h|ω|, ω += (h/2)(r × g)/R²."""
+    sin, cos = math.sin(theta0), math.cos(theta0)
+    r = radius * np.array([sin, 0.0, cos])
+    v = radius * np.array([theta_dot0 * cos, sin * phi_dot0, -theta_dot0 * sin])
+    omega = np.cross(r, v) / radius**2
+    gravity = np.array([0.0, 0.0, -g])
+    thetas = [theta0]
+    for _ in range(n):
+        omega = omega + 0.5 * h * np.cross(r, gravity) / radius**2
+        rate = np.linalg.norm(omega)
+        axis, angle = omega / rate, h * rate
+        r = (
+            r * math.cos(angle)
+            + np.cross(axis, r) * math.sin(angle)
+            + axis * (axis @ r) * (1 - math.cos(angle))
+        )
+        omega = omega + 0.5 * h * np.cross(r, gravity) / radius**2
+        thetas.append(math.acos(r[2] / radius))
+    return np.array(thetas)
+
+
+def test_the_splitting_follows_its_modified_hamiltonian_to_h4():
+    # The kick–drift–kick step's θ is its modified flow's to O(t h⁴) and the exact flow's
+    # only to O(t h²): at h = 0.01 over 2 s (θ0 = 2 rad from the upward vertical, φ̇0 = 2)
+    # the first gap is over 300 times the smaller.
+    theta0, phi_dot0, h, n = 2.0, 2.0, 0.01, 200
+    steps = _splitting_steps(theta0, 0.0, phi_dot0, h, n)
+    times = h * np.arange(n + 1)
+    c = phi_dot0 * math.sin(theta0) ** 2
+    field = S.splitting_modified_field(h, radius=1.0, g=9.81, c=c)
+    modified = solve_ivp(
+        field,
+        (0, times[-1]),
+        [theta0, 0.0, 0.0],
+        method="DOP853",
+        t_eval=times,
+        rtol=1e-12,
+        atol=1e-13,
+    ).y[0]
+    exact = solve_ivp(
+        S.splitting_modified_field(0.0, radius=1.0, g=9.81, c=c),
+        (0, times[-1]),
+        [theta0, 0.0, 0.0],
+        method="DOP853",
+        t_eval=times,
+        rtol=1e-12,
+        atol=1e-13,
+    ).y[0]
+    to_exact, to_modified = np.max(np.abs(steps - exact)), np.max(np.abs(steps - modified))
+    assert to_modified * 300 < to_exact

@@ -11,6 +11,7 @@ from mechval.analytic import sphere
 from mechval.runner import DIVERGED, OK, execute, make_spec
 from mechval.scenarios import SCENARIOS, Trajectory
 from mechval.scenarios.spherical import conical_rate, initial_state, motion
+from mechval.verdicts import COARSE, PASS, UNAVAILABLE, verdict
 
 SPHERICAL = SCENARIOS["spherical"]
 CONE = conical_rate(1.0)
@@ -114,29 +115,64 @@ def test_conical_rate_and_the_compound_correction():
     assert abs(compound.theta_period - point.theta_period) / point.theta_period < 1e-14
 
 
-def test_mujoco_default_profile_against_section_8():
-    general, conical = run("mujoco"), run("mujoco", CONICAL)
-    assert general.status == conical.status == OK
-    assert general.model_info["inertia_ratio"] == pytest.approx(2e-15)
-    # Semi-implicit Euler at 2 ms: the apsidal angle converges at order 2 (2.5e-6 at 10 ms,
-    # 6.4e-7 at 5 ms, 1.1e-7 at 2 ms measured); 3e-7 leaves room for nothing else.
-    assert general.observables["apsidal_angle"].rel_error < 3e-7
-    assert general.observables["theta_period"].rel_error < 1e-6
-    # Gravity has no vertical torque: the ball joint keeps c to rounding (3e-14 measured).
-    assert general.observables["angular_momentum"].measured < 1e-12
-    # The force sensor is the §8 reaction at the state it belongs to, to rounding.
-    assert general.observables["tension"].measured < 1e-12
-    # The cone is not held: the first-order step nutates about it by ~1e-3 rad over 20 s
-    # (1.418e-3 measured), and the report must show it. Band: a factor 2 either way.
-    drift = conical.observables["cone_drift"].measured
-    assert 7e-4 < drift < 3e-3
+PLAN = SPHERICAL.report_plan()
+DTS = (PLAN.dt, 2.5 * PLAN.dt)
+DURATION = 10.0
+"""s: seven θ periods of the general case; every observable is defined."""
 
 
-def test_mujoco_rk4_holds_the_cone_and_the_apsides():
-    general, conical = run("mujoco", integrator="RK4"), run("mujoco", CONICAL, integrator="RK4")
-    # Fourth order at 2 ms: 8e-14 and 1.8e-11 rad measured; bands a decade above.
-    assert general.observables["apsidal_angle"].rel_error < 1e-12
-    assert conical.observables["cone_drift"].measured < 2e-10
+def _covers(band, params, dt) -> bool:
+    return band.dt_min <= dt <= band.dt_max and all(
+        low <= params[name] <= high for name, (low, high) in band.params.items()
+    )
+
+
+CHECKS = [
+    pytest.param(
+        number,
+        case.params,
+        dt,
+        id=f"B{number}-{band.observable}-{band.engine}"
+        f"{''.join('-' + str(v) for v in band.options.values())}-{case.label}-{dt:g}",
+    )
+    for number, band in enumerate(SPHERICAL.bands)
+    for case in PLAN.cases
+    for dt in DTS
+    if _covers(band, SPHERICAL.make_params(case.params).as_dict(), dt)
+]
+
+_RUNS = {}
+
+
+def _banded_run(band, params, dt):
+    key = (band.engine, tuple(sorted(band.options.items())), tuple(sorted(params.items())), dt)
+    if key not in _RUNS:
+        _RUNS[key] = run(band.engine, params, dt=dt, duration=DURATION, **band.options)
+    return _RUNS[key]
+
+
+@pytest.mark.parametrize(("number", "params", "dt"), CHECKS)
+def test_every_band_holds_on_the_report_cases(number, params, dt):
+    # Each band's prediction (the engines' splitting's modified Hamiltonian, RK4's local
+    # error carried along the motion) against a real run of the report's cases, shorter.
+    band = SPHERICAL.bands[number]
+    record = _banded_run(band, params, dt)
+    assert record.status == OK, record.message
+    judged = verdict(record, band.observable)
+    assert judged.band is band
+    if judged.verdict == UNAVAILABLE:
+        assert band.observable in ("theta_period", "apsidal_angle", "cone_drift")
+        return
+    assert judged.verdict in (PASS, COARSE), (
+        f"{judged.why}: error {judged.error:.4g}, predicted {judged.predicted:.4g}"
+    )
+    if judged.verdict == COARSE:
+        # only where the error is below what a reference rounded at 1e-13 can certify
+        assert judged.error < 1e-11
+
+
+def test_every_band_is_checked_somewhere():
+    assert {c.values[0] for c in CHECKS} == set(range(len(SPHERICAL.bands)))
 
 
 def test_implicitfast_and_bullet_repeat_mujoco_euler():
@@ -149,39 +185,10 @@ def test_implicitfast_and_bullet_repeat_mujoco_euler():
     assert np.max(np.abs(bullet[:, :4] - euler[:, :4])) < 1e-10
 
 
-def test_bullet_solver_iterations_do_not_enter():
-    # A multibody spherical joint has no constraint rows for the solver to iterate on.
-    default = run("bullet", duration=2.0, keep=True).trajectory.values
-    one = run("bullet", duration=2.0, keep=True, solver_iterations=1).trajectory.values
-    assert np.array_equal(default, one)
-
-
-def test_bullet_default_profile_against_section_8():
-    general, conical = run("bullet"), run("bullet", CONICAL)
-    # As MuJoCo's Euler (the same step): 1.1e-7 apsidal, 1.418e-3 rad cone drift measured
-    # (the cone band: a factor 2 either way).
-    assert general.observables["apsidal_angle"].rel_error < 3e-7
-    assert general.observables["angular_momentum"].measured < 1e-12
-    # The spherical joint's reaction is the §8 tension at the start state, to rounding.
-    assert general.observables["tension"].measured < 1e-12
-    assert 7e-4 < conical.observables["cone_drift"].measured < 3e-3
-
-
-def test_textbook_methods_in_theta_phi():
-    rk4 = run("textbook", method="rk4")
-    # RK4 at 2 ms: 2.7e-10 apsidal measured, 1e-9 band (fourth order, the φ̈ term stiff
-    # near θ_min = 0.47).
-    assert rk4.observables["apsidal_angle"].rel_error < 1e-9
-    # Symplectic Euler in (θ, φ) is not symplectic (T depends on θ, φ̈ on θ̇): its energy
-    # drifts by 0.4 m g l over 20 s at 2 ms (the engines' Euler: 1e-3), reported as such;
-    # at 10 ms it blows up.
-    euler = run("textbook")
-    assert euler.observables["energy_drift"].measured > 0.05
+def test_textbook_symplectic_euler_blows_up_at_10_ms():
+    # Not symplectic in (θ, φ) (claim textbook-euler-drifts): the report's failures show it
+    # lost at the coarsest step, and the runner says so rather than keeping its numbers.
     assert run("textbook", dt=0.01).status == DIVERGED
-    # The cone is a fixed point of the ODE: every method holds it (θ̈ rounds to 0 at θ0 = 1).
-    for method in ("explicit_euler", "symplectic_euler", "velocity_verlet", "rk4"):
-        record = run("textbook", CONICAL, duration=2.0, method=method)
-        assert record.observables["cone_drift"].measured == 0.0, method
 
 
 @pytest.mark.parametrize("integrator", ["Euler", "RK4", "implicitfast"])
