@@ -12,13 +12,11 @@ from mechval.analytic import contact as C
 from mechval.engines import ENGINES, contact
 from mechval.runner import execute, make_spec
 from mechval.scenarios import SCENARIOS, bounce, loop
-from mechval.scenarios.pendulum import (
-    BULLET_MAXIMAL_INERTIA_RATIO,
-    build_bullet,
-    build_mujoco,
-)
+from mechval.scenarios.pendulum import build_bullet, build_mujoco
 
 PARAMS = SCENARIOS["pendulum"].make_params({"length": 0.7, "mass": 2.5, "g": 9.7})
+P2P_INERTIA_RATIO = PARAMS.p2p_inertia_ratio
+"""The free bob's inertia over m l², a parameter (the nuisance p2p_inertia_ratio)."""
 
 
 @pytest.mark.parametrize("integrator", ["Euler", "RK4", "implicit", "implicitfast"])
@@ -44,7 +42,7 @@ def test_mujoco_model_carries_the_parameters(integrator):
 
 @pytest.mark.parametrize(
     ("coordinates", "ratio"),
-    [("reduced", None), ("maximal", BULLET_MAXIMAL_INERTIA_RATIO)],
+    [("reduced", None), ("maximal", P2P_INERTIA_RATIO)],
 )
 def test_bullet_bodies_carry_the_parameters(coordinates, ratio):
     client = p.connect(p.DIRECT)
@@ -148,7 +146,7 @@ def test_bullet_free_bob_variants_are_what_they_say(coordinates):
         bob = p.getNumBodies(physicsClientId=client) - 1
         mass, _, inertia = p.getDynamicsInfo(bob, -1, physicsClientId=client)[:3]
         assert mass == 2.5
-        assert inertia[0] == pytest.approx(BULLET_MAXIMAL_INERTIA_RATIO * 2.5 * 0.7**2)
+        assert inertia[0] == pytest.approx(P2P_INERTIA_RATIO * 2.5 * 0.7**2)
         constraint = p.getConstraintUniqueId(0, physicsClientId=client)
         p.stepSimulation(physicsClientId=client)
         if coordinates == "maximal":
