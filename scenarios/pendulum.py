@@ -848,8 +848,8 @@ _MODEL_WORDS = {
 
 def _model_text(model: str) -> str:
     return (
-        f"{_MODEL_WORDS[model]}; read by the observable's estimator against the exact "
-        "samples' reading, plus the estimator's error on exact samples and ε √N of rounding"
+        f"{_MODEL_WORDS[model]}; read by this observable's estimator beside the exact "
+        "samples' reading, + that reading's own error, + ε √N of rounding"
     )
 
 
@@ -902,7 +902,7 @@ SE_REASONS = {
     ),
     "energy_drift": (
         "{who} keeps a modified energy: E is off by the bounded first-order term "
-        "(h/2) θ̇ ω0² sin θ (in m l²), not a drift",
+        "(h/2) θ̇ sin θ (in m g l), not a drift",
         "se-energy-bounded",
     ),
     "phase": (

@@ -1017,8 +1017,8 @@ _CLAIMS = {
 
 def _model_text(model: str) -> str:
     return (
-        f"{_MODEL_WORDS[model]}; read by the observable's estimator against the exact "
-        "samples' reading, plus the estimator's error on exact samples and ε √N of rounding"
+        f"{_MODEL_WORDS[model]}; read by this observable's estimator beside the exact "
+        "samples' reading, + that reading's own error, + ε √N of rounding"
     )
 
 
