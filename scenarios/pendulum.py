@@ -806,6 +806,9 @@ ROTATIONS = {"omega0": (2.5 * math.sqrt(PHYSICS["g"] / PHYSICS["length"]), 1e6)}
 report's l and g). The separatrix itself has no phase or tension band: there the smallest
 error decides whether a run falls back or goes over, which no error model can say."""
 
+DT_MAX = 0.02
+"""s: the models' range, the report's coarsest step (every band is checked there)."""
+
 BULLET_DT_MAX = 0.01
 """s: the point-to-point model's range. Its stretch is small against l up to here; at 20 ms
 the rotation's nears half the rod, where the runner flags the run as lost."""
@@ -854,7 +857,7 @@ def _model_text(model: str) -> str:
 
 
 def _band(
-    observable, engine, options, model, reason, claim, *, params=None, safety=2.0, dt_max=math.inf
+    observable, engine, options, model, reason, claim, *, params=None, safety=2.0, dt_max=None
 ):
     return Band(
         "pendulum",
@@ -862,7 +865,7 @@ def _band(
         engine,
         reason=reason,
         options=options,
-        dt_max=dt_max,
+        dt_max=DT_MAX if dt_max is None else dt_max,
         params=params or {},
         predicted=functools.partial(predicted_error, model, observable),
         model=_model_text(model),

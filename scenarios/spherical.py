@@ -946,6 +946,9 @@ def predicted_error(model: str, observable: str, run: BandRun) -> float:
 
 # --- bands: each a prediction from the models above (mechval.scenarios.bands) ------------
 
+DT_MAX = 0.01
+"""s: the models' range, the report's coarsest step (every band is checked there)."""
+
 MUJOCO_EULER = {"integrator": "Euler"}
 MUJOCO_IMPLICITFAST = {"integrator": "implicitfast"}
 MUJOCO_RK4 = {"integrator": "RK4"}
@@ -1051,6 +1054,7 @@ BANDS = tuple(
         engine,
         reason=f"{who}: {_REASONS['splitting' if model == 'splitting' else 'rk4'][observable]}",
         options=options,
+        dt_max=DT_MAX,
         predicted=functools.partial(predicted_error, model, observable),
         model=_model_text(model),
         safety=2.0,
