@@ -36,6 +36,7 @@ observable's unit; for a relative band it is divided by |reference|.
 from __future__ import annotations
 
 import functools
+import math
 from typing import NamedTuple
 
 from mechval.runner import CRASHED, DIVERGED, ERROR, UNSUPPORTED, RunRecord
@@ -158,6 +159,8 @@ def verdict(record: RunRecord, observable: str, *, band: Band | None | object = 
     def judged(verdict: str, why: str) -> Verdict:
         return Verdict(verdict, error, band, why, tolerance, predicted)
 
+    if predicted is not None and not math.isfinite(predicted):
+        return judged(FAIL, "the band's error model predicts nothing for this run")
     if error - (bound or 0.0) > tolerance:  # outside even if the reference is that far off
         return judged(FAIL, f"{error:.3g} > band {tolerance:.3g}")
     if tolerance == 0:  # a flag, or an error predicted exactly 0 (a conserved quantity)

@@ -4,7 +4,9 @@ A band states an error model; the run its suite check makes (:mod:`mechval.suite
 report plan's case at the plan's dt) must land within the tolerance (at most 3 times the
 prediction) and not over 100 times below the prediction ("prediction off": the model is
 wrong and the band could not fail). A band that is a known limit of the engine is held to
-its prediction the same way. The full report judges every record again on its pages.
+its prediction the same way; where the reference's own bound cannot certify a band that
+narrow ("reference too coarse"), the prediction must still hold both ways. The full report
+judges every record again on its pages.
 """
 
 from __future__ import annotations
@@ -12,9 +14,9 @@ from __future__ import annotations
 import pytest
 
 from mechval.runner import UNSUPPORTED
-from mechval.scenarios.bands import all_bands
+from mechval.scenarios.bands import PREDICTION_OFF, all_bands
 from mechval.suite import checks, run
-from mechval.verdicts import KNOWN_LIMIT, PASS, UNAVAILABLE, verdict
+from mechval.verdicts import COARSE, KNOWN_LIMIT, PASS, UNAVAILABLE, verdict
 
 CHECKS = checks()
 
@@ -36,6 +38,11 @@ def test_the_prediction_holds_on_the_report_case(check):
             break
     if record.status == UNSUPPORTED:
         pytest.skip(f"{spec.engine} cannot express this case: {record.message}")
+    if judged.verdict == COARSE:
+        # The reference cannot certify a band this narrow (RK4 at the quadrature's own
+        # resolution): the prediction must still hold both ways.
+        assert judged.predicted / PREDICTION_OFF <= judged.error <= judged.tolerance, judged
+        return
     assert judged.verdict in (PASS, KNOWN_LIMIT), (
         f"{check.id}: {judged.verdict}: {judged.why}; predicted {judged.predicted}, "
         f"tolerance {judged.tolerance}, measured {judged.error} (dt = {spec.dt:g} s, params "

@@ -75,6 +75,7 @@ class _Swing(Pendulum):
         *(spec for spec in Pendulum.observables if spec.name in ("period", "phase")),
     )
 
+    nuisances = ()  # the pendulum's are checked on its own page
     # Two claims whose truth does not hang on an engine's details: RK4's period error is
     # far below 1e-6 at dt = 10 ms (it is O((ω h)⁴) ~ 1e-9), and the same run twice is
     # unchanged; the third is false (the textbook RK4 period is no 10 % off).
@@ -750,6 +751,7 @@ def test_a_report_whose_pages_fail_renders_afterwards_from_its_stored_runs(tmp_p
     with ResultsStore(db) as store:
         (sweep,) = [name for name in store.sweeps() if not name.endswith("-claims")]
         runs = store.runs(sweep=sweep)
+        held = len(store.runs())  # the report's runs and its claims' textbook runs
     assert f"the runs are stored in {db} (sweep {sweep}) but the pages were not written" in err
     assert f"`mechval report --db {db} --sweep {sweep} --out DIR`" in err
     plan = [s for s in Suite.of(SCENARIOS["pendulum"], quick=True).specs()]
@@ -760,7 +762,7 @@ def test_a_report_whose_pages_fail_renders_afterwards_from_its_stored_runs(tmp_p
     page = (good / "pendulum" / "README.md").read_text(encoding="utf-8")
     assert f"Sweep {sweep!r}" in page and "textbook" in page
     with ResultsStore(db) as store:
-        assert len(store.runs()) == len(runs)  # rendering ran nothing
+        assert len(store.runs()) == held  # rendering ran nothing
 
 
 def _point(cost: float, error: float, dt: float = 0.01) -> figures.CostPoint:

@@ -13,7 +13,7 @@ from mechval.engines import ENGINES
 from mechval.report import build_report
 from mechval.runner import CRASHED, DIVERGED, ERROR, OK, UNSUPPORTED, RunRecord, make_spec
 from mechval.scenarios import SCENARIOS
-from mechval.scenarios.bands import Band, BandRun, all_bands, find_band
+from mechval.scenarios.bands import Band, BandRun, _by_coordinates, all_bands, find_band
 from mechval.scenarios.base import Comparison, Kind
 from mechval.verdicts import (
     COARSE,
@@ -199,7 +199,8 @@ def test_every_band_names_real_things_and_says_why(band):
     # Its option values are ones the engine accepts (raises naming the option otherwise).
     resolved = ENGINES[band.engine].check_options(band.options)
     assert all(resolved[key] == value for key, value in band.options.items())
-    assert len(band.reason.split()) >= 8, "a reason a user can check, not a label"
+    words = len(f"{band.reason} {band.model}".split())
+    assert words >= 8, "a reason and model a user can check, not a label"
     assert 0 <= band.dt_min < band.dt_max
     params = scenario.params_type.field_names()
     assert all(name in params and low <= high for name, (low, high) in band.params.items())
@@ -209,23 +210,35 @@ def test_every_band_names_real_things_and_says_why(band):
     kind = scenario.observable(band.observable).kind
     if not band.predicts:
         return  # a legacy band (test_every_band_predicts lists them)
-    # Its prediction for the report's own case, on the scale the kind reads: a flag must
-    # match; a relative error past 1 and a wrapped angle past π mean nothing.
+    # Its prediction for a case of the report inside its ranges, on the scale the kind
+    # reads: a flag must match; a relative error past 1 and a wrapped angle past π mean
+    # nothing (0 is allowed: a case where the observable does not arise, an exact result).
     plan = scenario.report_plan()
+    cases = [
+        case
+        for case in plan.cases
+        if all(
+            low <= scenario.make_params(case.params).as_dict()[name] <= high
+            for name, (low, high) in band.params.items()
+        )
+    ]
+    if not cases:
+        return  # judged on the report's sweeps only
     dt = min(max(plan.dt, band.dt_min), band.dt_max)
-    run = BandRun(scenario.make_params(plan.cases[0].params), dt, plan.duration, resolved, {})
+    run = BandRun(scenario.make_params(cases[0].params), dt, plan.duration, resolved, {})
     try:
         predicted = band.prediction(run)
     except (KeyError, ValueError, ZeroDivisionError):
         return  # a model that needs the built model's facts: judged on real runs only
+    if math.isinf(predicted):
+        return  # the model has nothing for a case where the observable does not arise
+    assert predicted >= 0
     if kind is Kind.FLAG:
         assert predicted == 0
     elif kind is Kind.RELATIVE:
-        assert 0 < predicted < 1
+        assert predicted <= 1  # 1: the observable is lost altogether (no rebound)
     elif kind is Kind.ANGLE:
-        assert 0 < predicted < math.pi
-    else:
-        assert predicted > 0
+        assert predicted < math.pi
 
 
 def test_no_band_is_written_twice():
@@ -307,13 +320,29 @@ def _parse(path) -> _Cells:
     return parser
 
 
+def _wrong_pymunk_period(band: Band) -> Band:
+    """pymunk's period band made to predict 1e-12: far below what its pin joint does."""
+    if (band.observable, band.engine) != ("period", "pymunk"):
+        return band
+    return replace(band, predicted=lambda run: 1e-12, model="1e-12 (a test's wrong model)")
+
+
 @pytest.fixture(scope="module")
 def quick_pendulum(tmp_path_factory):
-    """The pendulum's quick report (dt = 5 ms, 5 s; about 15 s on two cores)."""
+    """The pendulum's quick report (dt = 5 ms, 5 s; about 15 s on two cores), with pymunk's
+    period band made wrong so that the matrix has a failure to show (every real band
+    holds: tests/test_band_predictions.py)."""
     root = tmp_path_factory.mktemp("verdicts")
-    out = build_report(
-        ["pendulum"], name="v", db=root / "r.sqlite", out_dir=root / "out", quick=True
-    )
+    pendulum = SCENARIOS["pendulum"]
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(pendulum, "bands", tuple(map(_wrong_pymunk_period, pendulum.bands)))
+        _by_coordinates.cache_clear()
+        try:
+            out = build_report(
+                ["pendulum"], name="v", db=root / "r.sqlite", out_dir=root / "out", quick=True
+            )
+        finally:
+            _by_coordinates.cache_clear()
     return out
 
 
@@ -323,9 +352,7 @@ def test_the_index_matrix_shows_failures_with_number_and_band_and_links_to_rows(
     matrix = [c for c in index.cells if c["class"].startswith("verdict-")]
     assert len(matrix) == len(ENGINES)  # one scenario, one cell per engine
     failing = [c for c in matrix if c["class"] == "verdict-fail"]
-    # pymunk's rod stretches on the quick plan's rotation at dt = 5 ms: its period is off by
-    # 8e-2 against a band of 5e-3 (B: the pin joint's 1e-3 at 1 ms, first order in dt).
-    assert failing, "the quick pendulum has a failing engine (pymunk's period)"
+    assert failing, "the quick pendulum has a failing engine (pymunk's period, made wrong)"
     for cell in failing:
         assert "> band" in cell["text"]
         error, band = (
