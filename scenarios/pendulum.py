@@ -1087,10 +1087,11 @@ BANDS = (
             _band(
                 "constraint_violation",
                 "bullet",
-                {"coordinates": coordinates},
+                {"coordinates": coordinates, "solver_iterations": 50},
                 model,
                 "Bullet's point-to-point rows remove a share α of the rod's stretch each step "
-                "(measured; well below ERP) while the bob drifts out by (v h)²/(2l): "
+                "(measured at its default 50 iterations, which the solve uses up: far below "
+                "ERP, claims bullet-p2p-iteration-cap-*) while the bob drifts out by (v h)²/(2l): "
                 "s ≈ h² v²/(2 l α), second order in h; up to 10 ms (past it the rotation's "
                 "stretch nears half the rod, where a run is lost)",
                 "bullet-p2p-stretch",
@@ -1100,10 +1101,11 @@ BANDS = (
             _band(
                 "energy_drift",
                 "bullet",
-                {"coordinates": coordinates},
+                {"coordinates": coordinates, "solver_iterations": 50},
                 model,
                 "Bullet's point-to-point body loses energy over the lag of the rod's stretch "
-                "behind v², the stretch relaxing at α/h (α measured); up to 10 ms",
+                "behind v², the stretch relaxing at α/h (α measured at the default 50 "
+                "iterations); up to 10 ms",
                 "bullet-p2p-stretch",
                 safety=3.0,
                 dt_max=BULLET_DT_MAX,
@@ -1395,9 +1397,26 @@ CLAIMS = (
         "constraint_violation",
         Slope(2, 0.3),
     ),
+    *(
+        Claim(
+            f"bullet-p2p-iteration-cap-{observable.replace('_', '-')}",
+            f"Bullet's point-to-point solve is cut short by its 50 iterations: at 500 the "
+            f"{what} falls over 5-fold, so these errors are the "
+            f"iteration cap's, the default a user gets",
+            _setup("bullet", {"coordinates": "maximal"}, dt=1e-3),
+            Vary("option:solver_iterations", (50, 500)),
+            observable,
+            Ratio(0.0, 0.2),
+        )
+        for observable, what in (
+            ("period", "period error"),
+            ("constraint_violation", "rod's stretch"),
+        )
+    ),
     Claim(
         "bullet-p2p-correction-below-erp",
-        "Bullet's point-to-point solve removes far less of the stretch per step than its ERP",
+        "Bullet's point-to-point solve removes far less of the stretch per step than its ERP "
+        "(its iterations run out: bullet-p2p-iteration-cap-*)",
         _setup("bullet", {"coordinates": "maximal"}, dt=1e-3, duration=2.0),
         judge=_bullet_correction,
     ),
