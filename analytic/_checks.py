@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 STANDARD_GRAVITY = 9.81
-"""m/s², the g that PHYSICS.md's check values use; every function takes its own g."""
+"""m/s², the g that docs/physics.md's check values use; every function takes its own g."""
 
 
 def as_finite(name: str, value) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""The reaction of a smooth constraint as an output: PHYSICS.md §1.
+"""The reaction of a smooth constraint as an output: docs/physics.md §1.
 
 On a smooth fixed curve x(s) the particle obeys m s̈ = F·t and the reaction φ has no
 tangential part:

@@ -1,4 +1,4 @@
-"""Unilateral contact: bounces, reflection, linear spring-damper contacts (PHYSICS.md §3).
+"""Unilateral contact: bounces, reflection, linear spring-damper contacts (docs/physics.md §3).
 
 - A ball dropped (or thrown vertically) at height h above a floor, restitution e: each
   impact multiplies the rebound speed by e, so the n-th rebound rises to e^{2n} H with
@@ -204,7 +204,7 @@ def bounce_trajectory(
 
 
 def reflect_velocity(velocity, normal, restitution=1.0) -> np.ndarray:
-    """Velocity after an impact on a surface: v' = v − (1 + e)(v·n̂)n̂ (PHYSICS.md §3).
+    """Velocity after an impact on a surface: v' = v − (1 + e)(v·n̂)n̂ (docs/physics.md §3).
 
     The normal component is reversed and scaled by e, the tangential one kept (no
     friction). The formula is applied as is: for v·n̂ > 0 (separating) the caller should
@@ -353,7 +353,7 @@ def linear_contact(
     damping_ratio: float = 0.0,
     g: float = 0.0,
 ) -> LinearContact:
-    """Penetration of a linear spring-damper contact entered at speed v_in (PHYSICS.md §3).
+    """Penetration of a linear spring-damper contact entered at speed v_in (docs/physics.md §3).
 
     m ẍ = m g − k x − c ẋ with x the penetration, x(0) = 0, ẋ(0) = v_in, ω = √(k/m),
     c = 2ζmω, ω_d = ω√(1−ζ²). About the static compression x_s = mg/k, y = x − x_s is a

@@ -1,4 +1,4 @@
-"""A heavy particle on a smooth plane curve in a vertical plane: PHYSICS.md §4 and §5.
+"""A heavy particle on a smooth plane curve in a vertical plane: docs/physics.md §4 and §5.
 
 The plane is (x, z) with z up and gravity −g e_z. On a curve r(p) = (x(p), z(p))
 the particle's kinetic energy per unit mass is ½ |r'(p)|² ṗ² and its potential

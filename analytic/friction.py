@@ -1,7 +1,7 @@
-"""Coulomb friction, exactly: PHYSICS.md §2.
+"""Coulomb friction, exactly: docs/physics.md §2.
 
 Static friction holds a contact iff |φ_T| <= f_s |φ_N|; sliding friction is
-|φ_T| = f_d |φ_N| against the sliding velocity. PHYSICS.md asks 0 < f_d < f_s; here
+|φ_T| = f_d |φ_N| against the sliding velocity. docs/physics.md asks 0 < f_d < f_s; here
 0 <= f_d <= f_s is accepted, because engines (pymunk, Bullet) often use one coefficient
 for both, and f_d = 0 is the frictionless limit.
 
@@ -72,7 +72,7 @@ class InclineMotion(NamedTuple):
 
 
 def sticks_on_incline(angle, static_friction):
-    """Whether a block at rest stays at rest on an incline: tan α <= f_s (PHYSICS.md §2).
+    """Whether a block at rest stays at rest on an incline: tan α <= f_s (docs/physics.md §2).
 
     Args:
         angle: incline angle α in [0, π/2), rad, any shape.
@@ -98,7 +98,7 @@ def breakaway_angle(static_friction):
 
 
 def incline_acceleration(angle, dynamic_friction, *, sliding_up: bool = False, g=STANDARD_GRAVITY):
-    """Acceleration down the slope of a block sliding on an incline (PHYSICS.md §2).
+    """Acceleration down the slope of a block sliding on an incline (docs/physics.md §2).
 
     Sliding down: a = g(sin α − f_d cos α) (negative when friction wins: it slows down).
     Sliding up: a = g(sin α + f_d cos α) > 0 down the slope, i.e. a deceleration of the
@@ -196,7 +196,7 @@ class PlanarSlide(NamedTuple):
 
 
 def stopping_time(speed, dynamic_friction, *, g=STANDARD_GRAVITY):
-    """Time to slide to rest on a level plane, |v0|/(f_d g), s (PHYSICS.md §2).
+    """Time to slide to rest on a level plane, |v0|/(f_d g), s (docs/physics.md §2).
 
     Args:
         speed: initial speed |v0| >= 0, m/s, any shape.
@@ -210,7 +210,7 @@ def stopping_time(speed, dynamic_friction, *, g=STANDARD_GRAVITY):
 
 
 def stopping_distance(speed, dynamic_friction, *, g=STANDARD_GRAVITY):
-    """Distance slid to rest on a level plane, |v0|²/(2 f_d g), m (PHYSICS.md §2).
+    """Distance slid to rest on a level plane, |v0|²/(2 f_d g), m (docs/physics.md §2).
 
     Args:
         speed: initial speed |v0| >= 0, m/s, any shape.
@@ -226,7 +226,7 @@ def stopping_distance(speed, dynamic_friction, *, g=STANDARD_GRAVITY):
 def slide_to_stop(
     t, v0, *, dynamic_friction: float, g: float = STANDARD_GRAVITY, x0=None
 ) -> PlanarSlide:
-    """Sliding to rest on a level plane from velocity v0 (PHYSICS.md §2).
+    """Sliding to rest on a level plane from velocity v0 (docs/physics.md §2).
 
     Friction −f_d m g v̂ has a fixed direction while the body slides, so the path is the
     straight segment x0 + v̂0 (|v0|τ − ½ f_d g τ²), τ = min(t, |v0|/(f_d g)), whatever
@@ -315,7 +315,7 @@ def _u(theta, v0, radius, friction, g):
 
 
 def circle_speed_squared(theta, v0: float, radius: float, friction: float, *, g=STANDARD_GRAVITY):
-    """u(θ) = v² = C e^{−2fθ} + a sin θ + b cos θ inside a vertical circle (PHYSICS.md §2).
+    """u(θ) = v² = C e^{−2fθ} + a sin θ + b cos θ inside a vertical circle (docs/physics.md §2).
 
     Solves du/dθ + 2fu = −2gR(sin θ + f cos θ) with u(0) = v0²: a = −6gRf/(1+4f²),
     b = 2gR(1−2f²)/(1+4f²), C = v0² − b. Valid for θ up to :func:`circle_slide_end`
@@ -336,7 +336,7 @@ def circle_speed_squared(theta, v0: float, radius: float, friction: float, *, g=
 def circle_normal_force(
     theta, v0: float, radius: float, friction: float, *, mass: float, g=STANDARD_GRAVITY
 ):
-    """Normal force of the track on the particle, N = m(u/R + g cos θ), N (PHYSICS.md §2).
+    """Normal force of the track on the particle, N = m(u/R + g cos θ), N (docs/physics.md §2).
 
     Args:
         theta, v0, radius, friction, g: as in :func:`circle_speed_squared`.
@@ -365,7 +365,7 @@ def _first_root(fun, start: float) -> float:
 def circle_slide_end(
     v0: float, radius: float, friction: float, *, g: float = STANDARD_GRAVITY
 ) -> CircleSlide:
-    """Where a particle sliding inside a vertical circle stops or leaves (PHYSICS.md §2).
+    """Where a particle sliding inside a vertical circle stops or leaves (docs/physics.md §2).
 
     It starts at the bottom with speed v0 towards increasing θ. The slide ends at the first
     θ where u(θ) = 0 (it stops) or u/R + g cos θ = 0 (the normal force vanishes and it

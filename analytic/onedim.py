@@ -1,4 +1,4 @@
-"""One-dimensional motion in a given potential, by quadrature: PHYSICS.md §4.
+"""One-dimensional motion in a given potential, by quadrature: docs/physics.md §4.
 
 m s̈ = −V'(s). The energy integral ½ m ṡ² + V(s) = E confines the motion to where
 E − V(s) >= 0. Between two *simple* roots s1 < s2 of E − V (the inversion

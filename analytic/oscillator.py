@@ -1,4 +1,4 @@
-"""Damped and forced linear oscillations, exactly: PHYSICS.md §7.
+"""Damped and forced linear oscillations, exactly: docs/physics.md §7.
 
     ẍ + 2βẋ + ω²x = (F0/m) cos(Ωt + γ),   ω² = k/m,  β = α/(2m).
 
@@ -136,7 +136,7 @@ def _regime(omega: float, beta: float) -> DampingRegime:
 
 
 def damping_regime(omega: float, beta: float) -> DampingRegime:
-    """Regime of the free oscillator ẍ + 2βẋ + ω²x = 0 (PHYSICS.md §7).
+    """Regime of the free oscillator ẍ + 2βẋ + ω²x = 0 (docs/physics.md §7).
 
     Args:
         omega: natural angular frequency ω = √(k/m) > 0, rad/s, scalar.
@@ -181,7 +181,7 @@ def _free(t, omega, beta, x0, v0):
 
 
 def free_response(t, omega: float, beta: float, x0: float, v0: float) -> OscillatorState:
-    """Free damped motion from (x0, v0) at t = 0 (PHYSICS.md §7, the three regimes).
+    """Free damped motion from (x0, v0) at t = 0 (docs/physics.md §7, the three regimes).
 
     x(t) = P(t) x0 + Q(t) v0 and v(t) = −ω² Q(t) x0 + R(t) v0 with, for
     underdamped motion, P = e^{−βt}(cos ω_d t + β sin(ω_d t)/ω_d), Q = e^{−βt} sin(ω_d t)/ω_d,
@@ -218,7 +218,7 @@ def _steady(omega, beta, force_per_mass, drive_frequency):
 def steady_response(
     omega: float, beta: float, drive_frequency, *, force_amplitude: float, mass: float
 ) -> SteadyResponse:
-    """Steady forced response x_p = B cos(Ωt + γ − δ) (PHYSICS.md §7).
+    """Steady forced response x_p = B cos(Ωt + γ − δ) (docs/physics.md §7).
 
     B(Ω) = (F0/m)/√((ω²−Ω²)² + 4β²Ω²), δ = atan2(2βΩ, ω²−Ω²). For β = 0 the phase lag is 0
     below resonance and π above it.
@@ -248,7 +248,7 @@ def steady_response(
 
 
 def resonance(omega: float, beta: float, *, force_amplitude: float, mass: float) -> Resonance:
-    """Peak of the steady amplitude over drive frequencies Ω >= 0 (PHYSICS.md §7).
+    """Peak of the steady amplitude over drive frequencies Ω >= 0 (docs/physics.md §7).
 
     Resonance exists iff ω² > 2β²: Ω_R = √(ω² − 2β²), B_max = (F0/m)/(2β√(ω²−β²)).
     Otherwise dB/dΩ < 0 for every Ω > 0, the largest amplitude is the static deflection
@@ -351,7 +351,7 @@ def forced_response(
     mass: float,
     drive_phase: float = 0.0,
 ) -> ForcedMotion:
-    """Full solution of ẍ + 2βẋ + ω²x = (F0/m) cos(Ωt + γ) from (x0, v0) (PHYSICS.md §7).
+    """Full solution of ẍ + 2βẋ + ω²x = (F0/m) cos(Ωt + γ) from (x0, v0) (docs/physics.md §7).
 
     x = x_p + x_h: x_p = B cos(Ωt + γ − δ) (:func:`steady_response`), x_h the free motion
     (:func:`free_response`, any of the three regimes) started at x0 − x_p(0), v0 − ẋ_p(0).
@@ -390,7 +390,7 @@ def forced_response(
 
 
 def energy(x, v, *, mass: float, omega: float):
-    """Mechanical energy E = ½mv² + ½kx² with k = mω², J (PHYSICS.md §7).
+    """Mechanical energy E = ½mv² + ½kx² with k = mω², J (docs/physics.md §7).
 
     Args:
         x: displacement, m, any shape.
@@ -436,7 +436,7 @@ def energy_balance(
     force_amplitude: float = 0.0,
     drive_phase: float = 0.0,
 ) -> EnergyBalance:
-    """Energy, energy dissipated and work of the force up to t (PHYSICS.md §7).
+    """Energy, energy dissipated and work of the force up to t (docs/physics.md §7).
 
     E(t) = ½mẋ² + ½kx²; dE/dt = −αẋ² + F ẋ with α = 2mβ, F = F0 cos(Ωt + γ). Unforced,
     the dissipated energy is the closed form E(0) − E(t). Forced, both ∫_0^t αẋ² dt and

@@ -1,4 +1,4 @@
-"""The simple (and compound) pendulum, exactly: PHYSICS.md §6.
+"""The simple (and compound) pendulum, exactly: docs/physics.md §6.
 
 θ̈ + (g/l) sin θ = 0, with θ measured from the downward vertical. The motion is
 classified by the energy e = E/(m g l) = l θ̇²/(2g) − cos θ:

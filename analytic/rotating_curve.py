@@ -1,4 +1,4 @@
-"""Bead on z = λ|x|ⁿ in a vertical plane rotating at ω about the vertical: PHYSICS.md §9.
+"""Bead on z = λ|x|ⁿ in a vertical plane rotating at ω about the vertical: docs/physics.md §9.
 
 In the rotating plane the bead (per unit mass) has kinetic energy ½ ṡ² =
 ½ (1 + z'(x)²) ẋ² and the effective potential F = g z − ½ ω² x², so

@@ -1,4 +1,4 @@
-"""A particle on a smooth sphere: spherical and conical pendulum, geodesics. PHYSICS.md §8, §1.
+"""A particle on a smooth sphere: spherical and conical pendulum, geodesics. docs/physics.md §8, §1.
 
 Sphere of radius R centred at the origin, x3 = R cos θ up, gravity −g e3, so θ = π
 is the bottom. With G = g/R:

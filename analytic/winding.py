@@ -1,4 +1,4 @@
-"""A string winding onto a fixed circle, exactly: PHYSICS.md §10.
+"""A string winding onto a fixed circle, exactly: docs/physics.md §10.
 
 A particle of mass m on a taut massless string winds it onto a fixed circle of radius R
 centred at the origin, with no other force. The string leaves the circle tangentially at
@@ -49,7 +49,7 @@ def _check(free_length, radius, speed) -> tuple[float, float, float]:
 
 
 def wind_up_time(free_length: float, radius: float, speed: float) -> float:
-    """Time until the string is fully wound, T = l²/(2 R v0), s (PHYSICS.md §10).
+    """Time until the string is fully wound, T = l²/(2 R v0), s (docs/physics.md §10).
 
     Args:
         free_length: initial free length l > 0, m.

@@ -1,4 +1,4 @@
-"""A ball dropped onto a level plane, bouncing with restitution e (PHYSICS.md §3).
+"""A ball dropped onto a level plane, bouncing with restitution e (docs/physics.md §3).
 
 The ball (radius r, mass m) is released from rest with a gap h between its lowest point
 and the plane, moving sideways at vx0 over a frictionless plane. Each impact reverses its

@@ -1,5 +1,5 @@
 """A frictionless ball in a circular valley of flat pieces: a pendulum on a contact track
-(PHYSICS.md §5, §6).
+(docs/physics.md §5, §6).
 
 The pieces are laid (:mod:`mechval.scenarios.tracks`) so that the ball's centre runs on
 the polygon inscribed in the circle x = ρ sin θ, z = ρ(1 − cos θ) over the lower half,

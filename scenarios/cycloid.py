@@ -1,4 +1,4 @@
-"""A frictionless ball in a cycloid valley of flat pieces: isochronism (PHYSICS.md §5).
+"""A frictionless ball in a cycloid valley of flat pieces: isochronism (docs/physics.md §5).
 
 The pieces are laid (:mod:`mechval.scenarios.tracks`) so that the ball's centre runs on
 the polygon inscribed in the cycloid x = R(ψ + sin ψ), z = R(1 − cos ψ), |ψ| < π, its

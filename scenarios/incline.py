@@ -1,4 +1,4 @@
-"""A block released on an incline under Coulomb friction (PHYSICS.md §2).
+"""A block released on an incline under Coulomb friction (docs/physics.md §2).
 
 A flat box lies on a level plane under tilted gravity g(sin α, 0, −cos α) (ENGINE_NOTES:
 the same physics as a tilted plane, with exact contact geometry), so +x points down the

@@ -1,4 +1,4 @@
-"""A point body sliding with friction inside a vertical circle (PHYSICS.md §2).
+"""A point body sliding with friction inside a vertical circle (docs/physics.md §2).
 
 The body starts at the bottom of a circle of radius R moving along it at v0; Coulomb
 friction μ and gravity slow it until it stops (u = v² reaches 0 while pressed on the

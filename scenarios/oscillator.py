@@ -1,4 +1,4 @@
-"""A mass on a linear spring with viscous damping, driven by F0 cos Ωt (PHYSICS.md §7).
+"""A mass on a linear spring with viscous damping, driven by F0 cos Ωt (docs/physics.md §7).
 
     m ẍ = −k x − c ẋ + F0 cos Ωt,   ω² = k/m,  β = c/(2m).
 

@@ -1,4 +1,4 @@
-"""The simple pendulum: a point mass on a massless rod (PHYSICS.md §6).
+"""The simple pendulum: a point mass on a massless rod (docs/physics.md §6).
 
 Built as a hinge in MuJoCo, a revolute multibody link in Bullet (reduced
 coordinates) or a free body on a point-to-point constraint (maximal

@@ -546,7 +546,7 @@ PHYSICS = {"lam": 0.8, "mass": 1.0, "g": 9.81}
 CRITICAL = math.sqrt(2 * PHYSICS["lam"] * PHYSICS["g"])
 
 CHECK = Case("ω = 2, A = 0.7 (T = 2.3210 s)", {**PHYSICS, "omega": 2.0, "amplitude": 0.7})
-"""PHYSICS.md's check point: T = 2.3210169179673 s."""
+"""docs/physics.md's check point: T = 2.3210169179673 s."""
 STILL = Case("ω = 0, A = 0.7", {**PHYSICS, "omega": 0.0, "amplitude": 0.7})
 UNSTABLE = Case("ω = 5 > ω_c, A = 0.1", {**PHYSICS, "omega": 5.0, "amplitude": 0.1})
 

@@ -1,4 +1,4 @@
-"""A block sliding to rest on a level plane under Coulomb friction (PHYSICS.md §2).
+"""A block sliding to rest on a level plane under Coulomb friction (docs/physics.md §2).
 
 From speed v0 at heading φ in the plane, friction −μ m g v̂ stops it after v0/(μ g) s and
 v0²/(2 μ g) m on the straight line of v0, whatever φ: Coulomb friction is isotropic.

@@ -1,8 +1,8 @@
-"""The spherical pendulum: a point mass on a massless rod with a ball joint (PHYSICS.md §8).
+"""The spherical pendulum: a point mass on a massless rod with a ball joint (docs/physics.md §8).
 
 θ is the polar angle of the bob from the DOWNWARD vertical (as the pendulum's θ) and φ
 its azimuth about the vertical z axis, so the bob sits at
-l (sin θ cos φ, sin θ sin φ, −cos θ). PHYSICS.md §8 and ``analytic/sphere.py`` measure
+l (sin θ cos φ, sin θ sin φ, −cos θ). docs/physics.md §8 and ``analytic/sphere.py`` measure
 θ from the UPWARD vertical (θ = π the bottom): their θ is π − ours, their θ̇ is −ours,
 φ and φ̇ are the same. The parameters start the bob in the x–z plane at the signed
 angle ``theta0`` (the pendulum's convention: θ0 < 0 is the bob at φ = π), moving along
@@ -493,7 +493,7 @@ SWEEP_SETS = (
 
 NOTES = (
     "θ is the polar angle from the downward vertical and φ the azimuth, the bob at "
-    "l(sin θ cos φ, sin θ sin φ, −cos θ); PHYSICS.md §8 measures θ from the upward vertical "
+    "l(sin θ cos φ, sin θ sin φ, −cos θ); docs/physics.md §8 measures θ from the upward vertical "
     "(its θ is π − ours). MuJoCo's model is a ball joint (quaternion state, angular velocity "
     "in the child frame), Bullet's a JOINT_SPHERICAL multibody link with its motor freed, "
     "both with the mass at the rod's end; the textbook integrators step the ODE in (θ, φ), "

@@ -1,5 +1,5 @@
 """A ball sliding without friction in a valley of flat pieces: shared geometry, models and
-observables of the ``cycloid`` and ``circle_track`` scenarios (PHYSICS.md §4–§6).
+observables of the ``cycloid`` and ``circle_track`` scenarios (docs/physics.md §4–§6).
 
 Geometry (:func:`lay_track`). The ball's centre is to run on a smooth curve r(p) in
 the vertical x–z plane (z up, concave up, traversed towards +x). The curve is

@@ -1,4 +1,4 @@
-"""A particle on a string winding onto a fixed cylinder, no gravity (PHYSICS.md §10).
+"""A particle on a string winding onto a fixed cylinder, no gravity (docs/physics.md §10).
 
 The string of free length l leaves the circle of radius R tangentially at the wound
 angle φ; the particle starts at (R, l) moving at v0 along −x, perpendicular to the

@@ -359,7 +359,7 @@ def test_observable_table_spot_values(report, stored):
         f"{format_value(period.reference)} | {format_error(period.abs_error)} |"
     )
     assert row in markdown
-    # T(θ0 = 1) = 2.139137600558689 s (PHYSICS.md §6); ρ = 2e-15 lengthens it by 1e-15.
+    # T(θ0 = 1) = 2.139137600558689 s (docs/physics.md §6); ρ = 2e-15 lengthens it by 1e-15.
     assert period.reference == pytest.approx(2.139137600558689, rel=1e-14)
     rk4 = _run(runs, "pendulum", "textbook rk4", oscillation, suite.plan.dt).record
     assert format_error(rk4.observables["phase"].abs_error) in markdown
@@ -660,7 +660,7 @@ def test_sweep_peak_table_gives_each_option_set_against_the_exact_peak(resonance
         OptionSet(e, ENGINES[e].check_options(o)).label for e, o in plan.option_sets
     ]
     # The exact peak is the refined maximum of B(Ω): Ω_R = √(ω² − 2β²) = √98, B_max =
-    # F0/(2mβ√(ω² − β²)) = 10/(2√99) (PHYSICS.md §7), to the 10 digits printed.
+    # F0/(2mβ√(ω² − β²)) = 10/(2√99) (docs/physics.md §7), to the 10 digits printed.
     for row in rows:
         assert float(row[2]) == pytest.approx(math.sqrt(98), rel=1e-9)
         assert float(row[6]) == pytest.approx(10 / (2 * math.sqrt(99)), rel=1e-9)

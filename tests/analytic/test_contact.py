@@ -1,4 +1,4 @@
-"""analytic/contact.py against mpmath, DOP853 and its own identities (PHYSICS.md §3)."""
+"""analytic/contact.py against mpmath, DOP853 and its own identities (docs/physics.md §3)."""
 
 import numpy as np
 import pytest
@@ -419,7 +419,7 @@ def test_linear_contact_without_gravity_closed_forms():
 
 
 def test_stiff_contact_tends_to_the_reflection():
-    # PHYSICS.md §3: as k grows, contact time -> 0 and the exit speed -> e v_in, gravity
+    # docs/physics.md §3: as k grows, contact time -> 0 and the exit speed -> e v_in, gravity
     # or not (its effect on the duration is O(g/(ω v_in))).
     zeta, v_in = 0.2, 2.0
     e = C.restitution_from_damping_ratio(zeta)

@@ -22,7 +22,7 @@ def pendulum_period(theta0, length, g=G):
 
 # Frozen with mpmath at mp.dps = 40: 4*pi*sqrt(R/g) with R, g as mpf decimal strings.
 CYCLOID_PERIODS = [
-    # PHYSICS.md §5's check value.
+    # docs/physics.md §5's check value.
     pytest.param(1.0, G, 4.012133361421294882611346461853987, id="R=1-earth"),
     pytest.param(2.5, 1.62, 15.61069940231272531812527698489977, id="R=2.5-moon"),
 ]
@@ -39,7 +39,7 @@ def test_cycloid_period_closed_form(radius, g, expected):
     ids=["small", "0.3", "1.5", "2.8", "near-cusp-3.1", "near-cusp-3.14"],
 )
 def test_cycloid_quadrature_is_isochronous(psi0):
-    # PHYSICS.md checks ψ0 = 0.3, 1.5, 2.8; near the cusp |r'| = 2R cos(ψ/2) → 0 and
+    # docs/physics.md checks ψ0 = 0.3, 1.5, 2.8; near the cusp |r'| = 2R cos(ψ/2) → 0 and
     # the inertia vanishes at the ends, which the quadrature must survive.
     result = C.heavy_particle_period(C.cycloid_curve(1.0), psi0, g=G)
     assert_allclose(result.period, C.cycloid_period(1.0, G), rtol=1e-13, atol=0)

@@ -1,4 +1,4 @@
-"""analytic/friction.py against mpmath, DOP853 and its own identities (PHYSICS.md §2)."""
+"""analytic/friction.py against mpmath, DOP853 and its own identities (docs/physics.md §2)."""
 
 import numpy as np
 import pytest
@@ -245,11 +245,11 @@ def _circle_events(radius):
 
 # Frozen with mpmath at mp.dps = 40: theta = findroot(fn, guess) with
 #   fn = u(th) = C exp(-2 f th) + a sin(th) + b cos(th) for a stop, fn = u(th) + g R cos(th)
-#   for leaving, a, b, C as in PHYSICS.md §2 from mpf(v0), mpf(R), mpf(f), mpf(9.81) of the doubles;
+#   for leaving, a, b, C as in docs/physics.md §2 from mpf(v0), mpf(R), mpf(f), mpf(9.81) of the doubles;
 #   t = quad(2 s R/sqrt(u(theta - s^2)), [0, sqrt(theta)]) for a stop, else
 #   quad(R/sqrt(u), linspace(0, theta, 200)).
 CIRCLE_CASES = [
-    # PHYSICS.md's check case: stops below the equator.
+    # docs/physics.md's check case: stops below the equator.
     pytest.param(
         5.0,
         1.0,
@@ -319,7 +319,7 @@ def test_circle_against_dop853(v0, radius, friction):
     which = 0 if result.end == "stops" else 1
     theta_event, _ = solution.y_events[which][0]
     t_event = solution.t_events[which][0]
-    # PHYSICS.md: agreement to 1e-11 (DOP853 event location at rtol 1e-12).
+    # docs/physics.md: agreement to 1e-11 (DOP853 event location at rtol 1e-12).
     assert_allclose(result.theta, theta_event, rtol=0, atol=1e-11)
     assert_allclose(
         F.circle_slide_time(result.theta, v0, radius, friction, g=G), t_event, rtol=0, atol=1e-11
@@ -335,7 +335,7 @@ def test_circle_against_dop853(v0, radius, friction):
 
 
 def test_circle_u_against_theta_ode():
-    # The θ-domain ODE du/dθ = −2fu − 2gR(sin θ + f cos θ) of PHYSICS.md §2, u(0) = v0².
+    # The θ-domain ODE du/dθ = −2fu − 2gR(sin θ + f cos θ) of docs/physics.md §2, u(0) = v0².
     v0, radius, friction = 5.0, 1.0, 0.2
     thetas = np.linspace(0.0, 1.29, 30)
     solution = _ode(

@@ -34,7 +34,7 @@ def pendulum_period(theta0, length=1.0, g=G):
 # Frozen with mpmath at mp.dps = 40, g = mpf('9.81'), l = 1, t = mpf(theta0) (the exact
 # double): 4/sqrt(g) * ellipk(sin(t/2)**2).
 PENDULUM_CASES = [
-    # PHYSICS.md §6 check values (its 5.158066754267864 is this one rounded down an ulp).
+    # docs/physics.md §6 check values (its 5.158066754267864 is this one rounded down an ulp).
     pytest.param(1.0, 2.139137600558688844797731026662088, id="theta0=1.0"),
     pytest.param(3.0, 5.158066754267865913204453616986581, id="theta0=3.0"),
     # Small-amplitude limit: E − V is ~5e-8 of V itself, where a naive E − V(s) loses 8 digits.

@@ -44,7 +44,7 @@ def _dop853(
     return solution.y
 
 
-# PHYSICS.md §7's own check values (m = 1, ω = 2, β = 0.3, F0 = 1), with more digits from
+# docs/physics.md §7's own check values (m = 1, ω = 2, β = 0.3, F0 = 1), with more digits from
 # mpmath at mp.dps = 40: sqrt(4 - 2*mpf('0.3')**2), 1/(2*mpf('0.3')*sqrt(4 - mpf('0.3')**2)),
 # 1/sqrt((4 - mpf('1.7')**2)**2 + 4*mpf('0.3')**2*mpf('1.7')**2).
 def test_resonance_check_values():
@@ -59,7 +59,7 @@ def test_resonance_check_values():
     assert_allclose(at_peak.amplitude, peak.peak_amplitude, rtol=1e-15, atol=0)
 
 
-# Frozen with mpmath at mp.dps = 40 from the textbook forms of PHYSICS.md §7 (not the
+# Frozen with mpmath at mp.dps = 40 from the textbook forms of docs/physics.md §7 (not the
 # module's transition-matrix form): underdamped e^{-bt}(x0 cos wt + (v0 + b x0) sin(wt)/w),
 # w = sqrt(om^2 - b^2); overdamped A1 e^{-(b+k)t} + A2 e^{-(b-k)t} with A1, A2 fitted to
 # (x0, v0); the float arguments converted exactly with mpf(). x0 = 0.3, v0 = -0.7.

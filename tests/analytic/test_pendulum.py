@@ -19,7 +19,7 @@ L = 1.0
 #   rotation from theta = 0: e = l*w**2/(2g) - 1, k2 = 2/(e+1), 2*sqrt(k2)*ellipk(k2)/sqrt(g/l)
 # theta0 enters as mpf(theta0) of the double the code evaluates at, not the decimal.
 PERIOD_CASES = [
-    # PHYSICS.md's own check values, a moderate and a large amplitude.
+    # docs/physics.md's own check values, a moderate and a large amplitude.
     pytest.param(1.0, 0.0, 2.139137600558688844797731026662088, id="theta0=1.0"),
     pytest.param(3.0, 0.0, 5.158066754267865913204453616986581, id="theta0=3.0"),
     # Small-amplitude limit: T -> 2 pi sqrt(l/g) (1 + theta0^2/16).
@@ -28,7 +28,7 @@ PERIOD_CASES = [
     pytest.param(3.14159, 0.0, 19.05312993714989503678681536906009, id="near-top-2.6e-6"),
     # Closer still: 1 - k^2 = cos^2(theta0/2) ~ 2.5e-13, where forming k^2 first loses digits.
     pytest.param(math.pi - 1e-6, 0.0, 20.29947056416000961317781990841302, id="near-top-1e-6"),
-    # Rotation: PHYSICS.md's check value, one full turn from theta = 0 at 10 rad/s.
+    # Rotation: docs/physics.md's check value, one full turn from theta = 0 at 10 rad/s.
     pytest.param(0.0, 10.0, 0.708914091785200412065337709281871, id="rotation-10"),
     # 1e-12 either side of the separatrix from theta0 = 0, omega0 = 2 sqrt(g/l)(1 + delta):
     # both terms of 1 - e are ~2 and their float difference kept 1.5e-6 of the period
@@ -184,7 +184,7 @@ def test_series_converges_to_the_elliptic_period():
 
 
 def test_tension_matches_the_energy_form():
-    # PHYSICS.md §6: m (l theta_dot^2 + g cos theta) = m g (3 cos theta + 2 e).
+    # docs/physics.md §6: m (l theta_dot^2 + g cos theta) = m g (3 cos theta + 2 e).
     exact = P.motion(2.0, 0.5, length=L, g=G)
     t = np.linspace(0, 5, 50)
     e = P.energy(exact.theta(t), exact.theta_dot(t), L, G)

@@ -41,7 +41,7 @@ def dop853_period(n, lam, omega, x0):
 
 
 def test_parabola_check_value_against_mpmath():
-    # PHYSICS.md §9 check value. Frozen: mp.dps = 40, lam = mpf('0.8'), A = mpf('0.7'),
+    # docs/physics.md §9 check value. Frozen: mp.dps = 40, lam = mpf('0.8'), A = mpf('0.7'),
     # 4*ellipe(-4*lam**2*A**2)/sqrt(2*mpf('9.81')*lam - 4): a large amplitude (4λ²A² = 1.25),
     # where the metric 1 + 4λ²x² matters.
     expected = 2.321016917967320356179535393181411

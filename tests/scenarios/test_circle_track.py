@@ -18,7 +18,7 @@ MAIN = PLAN.cases[0].params  # θ0 = 0.75 rad, 101 pieces, ρ = 1 m
 
 
 def test_period_check_value():
-    # PHYSICS.md §6's check value (mpmath at 40 digits, correctly rounded): l = 1, θ0 = 1.
+    # docs/physics.md §6's check value (mpmath at 40 digits, correctly rounded): l = 1, θ0 = 1.
     params = SCENARIO.make_params({"radius": 1.0, "theta0": 1.0})
     assert SCENARIO.smooth_period(params) == pytest.approx(2.139137600558689, rel=1e-14)
 

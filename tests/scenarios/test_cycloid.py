@@ -17,7 +17,7 @@ MAIN = PLAN.cases[0].params  # ψ0 = 1.5 rad, 101 pieces, R = 0.25 m
 
 
 def test_period_check_value():
-    # PHYSICS.md §5's check value: R = 1, g = 9.81 → 4π√(1/9.81), matched there by DOP853.
+    # docs/physics.md §5's check value: R = 1, g = 9.81 → 4π√(1/9.81), matched there by DOP853.
     params = SCENARIO.make_params({"radius": 1.0})
     assert SCENARIO.smooth_period(params) == pytest.approx(4.012133361421295, rel=1e-15)
 

@@ -7,7 +7,7 @@ from mechval.scenarios import measure
 
 
 def test_circle_tangent_of_the_involute_gives_back_free_length_and_wound_angle():
-    # The involute x = R cos φ − L sin φ, y = R sin φ + L cos φ (PHYSICS.md §10) is, by
+    # The involute x = R cos φ − L sin φ, y = R sin φ + L cos φ (docs/physics.md §10) is, by
     # construction, the point at distance L along the tangent at φ: the function must give
     # back L and φ exactly, past a half turn too (the unwrap).
     radius = 0.1

@@ -294,7 +294,7 @@ def test_mujoco_controlled_rollout_is_bit_identical_to_the_step_loop(integrator)
 
 
 def test_exact_reference_matches_physics_md():
-    # PHYSICS.md §7's check: m = 1, ω = 2, β = 0.3, F0 = 1 → Ω_R = 1.9544820285692064,
+    # docs/physics.md §7's check: m = 1, ω = 2, β = 0.3, F0 = 1 → Ω_R = 1.9544820285692064,
     # B_max = 0.8428695623736226 (checked there against DOP853 at rtol 1e-12).
     params = OSCILLATOR.make_params({"stiffness": 4.0, "damping": 0.6, "force": 1.0})
     resonance = ExactOscillator(params).resonance()

@@ -38,7 +38,7 @@ BEAD = SCENARIOS["rotating_parabola"]
 DT = 1e-3  # the report's step
 DURATION = 4.5  # two upward crossings of x = 0 at A <= 0.7 (7T/4 = 4.06 s at A = 0.7)
 
-# T at λ = 0.8, ω = 2, A = 0.7, g = 9.81: PHYSICS.md §9's check point (checked there
+# T at λ = 0.8, ω = 2, A = 0.7, g = 9.81: docs/physics.md §9's check point (checked there
 # against DOP853 at rtol 1e-12); here 4 E(−4λ²A²)/√(2λg − ω²) with mpmath.ellipe at 30
 # digits gives 2.32101691796732035617953539318, rounded to double.
 CHECK_PERIOD = 2.3210169179673204
