@@ -245,7 +245,8 @@ def _circle_events(radius):
 
 # Frozen with mpmath at mp.dps = 40: theta = findroot(fn, guess) with
 #   fn = u(th) = C exp(-2 f th) + a sin(th) + b cos(th) for a stop, fn = u(th) + g R cos(th)
-#   for leaving, a, b, C as in docs/physics.md §2 from mpf(v0), mpf(R), mpf(f), mpf(9.81) of the doubles;
+#   for leaving, a, b, C as in docs/physics.md §2 from mpf(v0), mpf(R), mpf(f), mpf(9.81)
+#   of the doubles;
 #   t = quad(2 s R/sqrt(u(theta - s^2)), [0, sqrt(theta)]) for a stop, else
 #   quad(R/sqrt(u), linspace(0, theta, 200)).
 CIRCLE_CASES = [
