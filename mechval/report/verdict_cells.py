@@ -123,8 +123,8 @@ def bands_section(data: ReportData) -> Section:
                 spread,
                 ", ".join(f"{n} {v}" for v, n in counts.most_common()) or "no record",
                 band.reason
-                + (f" Known limit: {band.known_limit}" if band.known_limit else "")
-                + (f" (claim {band.claim})" if band.claim else ""),
+                + (f" (claim {band.claim})" if band.claim else "")
+                + (f". Known limit: {band.known_limit}" if band.known_limit else ""),
             )
         )
     return Section(
