@@ -839,3 +839,21 @@ def test_solver_diagnostics_are_read_back_per_option_set(report, stored):
     }
     assert stored_means == {0.0} and mujoco[2] == "0" and "tolerance 1e-08" in mujoco[5]
     assert by_label["pymunk"][2] == "not reported" and "iterations 10" in by_label["pymunk"][5]
+
+
+@pytest.mark.parametrize(
+    ("cell", "number"),
+    [
+        ("4e-06 rel", True),
+        ("0.016 to 0.97", True),
+        ("-0.5", True),
+        ("0.000125 s", True),
+        ("6 pass", False),  # a count of verdicts is text
+        ("1: the bounce lost (the ball rests on its contact)", False),  # a note
+        ("n/a", False),
+    ],
+)
+def test_only_numbers_are_aligned_as_numbers(cell, number):
+    from mechval.report.render import is_number
+
+    assert is_number(cell) is number

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import base64
 import os
+import re
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,12 +126,22 @@ def _environment() -> jinja2.Environment:
     )
     environment.tests["link"] = lambda cell: isinstance(cell, Link)
     environment.tests["styled"] = lambda cell: isinstance(cell, Cell)
-    environment.tests["number"] = lambda cell: isinstance(cell, str) and cell[:1] in NUMERIC
+    environment.tests["number"] = is_number
     return environment
 
 
-NUMERIC = tuple("0123456789-+.")
-"""First characters of a cell the HTML aligns as a number."""
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+NUMERIC = re.compile(
+    rf"{_NUMBER}(?: to {_NUMBER}| ± {_NUMBER})?"
+    r"(?: (?:rel|m|s|rad|m/s|rad/s|m/s²|N|J|kg|%|ms|µs|1/s))?"
+)
+"""A cell the HTML aligns as a number: a number or a range of two, with at most a unit
+(``4e-06 rel``, ``0.016 to 0.97``); a note that merely starts with a digit is text."""
+
+
+def is_number(cell) -> bool:
+    """Whether ``cell`` is a number as :data:`NUMERIC` reads it (aligned right)."""
+    return isinstance(cell, str) and NUMERIC.fullmatch(cell.strip()) is not None
 
 
 def markdown_cell(text: str | Link | Cell) -> str:

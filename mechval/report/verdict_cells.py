@@ -98,7 +98,7 @@ def _judged_by(data: ReportData, band: Band) -> list[Verdict]:
 def bands_section(data: ReportData) -> Section:
     """The bands that judge this scenario's records, each with its error model and, over
     the records it judges, the prediction, tolerance and measured error side by side."""
-    rows = []
+    rows, why = [], []
     for band in (b for b in data.scenario.bands if b.scenario == data.scenario.name):
         spec = data.scenario.observable(band.observable)
         judged = _judged_by(data, band)
@@ -109,19 +109,25 @@ def bands_section(data: ReportData) -> Section:
         ratios = [j.error / j.predicted for j in judged if j.predicted]
         spread = f"{min(ratios):.2g} to {max(ratios):.2g}" if ratios else "—"
         counts = Counter(j.verdict for j in judged)
+        number = f"B{band_number(band)}"
         rows.append(
             (
-                f"B{band_number(band)}",
+                number,
                 band.observable,
                 band.engine,
                 band.scope,
-                (band.model or "legacy: a fixed tolerance, no error model")
-                + (f" (safety {band.safety:g})" if band.predicts else ""),
                 value_text(worst_record.predicted if worst_record else None, spec),
                 value_text(worst_record.tolerance if worst_record else None, spec),
                 value_text(worst_record.error if worst_record else None, spec),
                 spread,
                 ", ".join(f"{n} {v}" for v, n in counts.most_common()) or "no record",
+            )
+        )
+        why.append(
+            (
+                number,
+                (band.model or "legacy: a fixed tolerance, no error model")
+                + (f" (safety {band.safety:g})" if band.predicts else ""),
                 band.reason
                 + (f" (claim {band.claim})" if band.claim else "")
                 + (f". Known limit: {band.known_limit}" if band.known_limit else ""),
@@ -145,21 +151,25 @@ def bands_section(data: ReportData) -> Section:
         ),
         tables=(
             Table(
-                f"Bands of {data.scenario.name}: on the error the observable's kind reads",
+                f"Bands of {data.scenario.name}: predicted against measured, on the error "
+                "the observable's kind reads",
                 (
                     "band",
                     "observable",
                     "engine",
                     "applies to",
-                    "error model",
                     "predicted",
                     "tolerance",
                     "measured",
                     "measured / predicted",
                     "verdicts",
-                    "reason",
                 ),
                 tuple(rows),
+            ),
+            Table(
+                f"Bands of {data.scenario.name}: each error model and its reason",
+                ("band", "error model", "reason"),
+                tuple(why),
             ),
         )
         if rows
