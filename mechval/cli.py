@@ -28,7 +28,7 @@ from mechval.runner import OK, RunRecord, RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, get_scenario
 from mechval.store import DEFAULT_PATH, LOCK_TIMEOUT, ResultsStore, StoreError, migrate
 from mechval.sweep import SweepInterrupted, fit_orders, held_runs, new_sweep_name, run_sweep
-from mechval.verdicts import band_json, judged_json, verdict
+from mechval.verdicts import FAIL, OFF, VERDICTS, band_json, judged_json, verdict, worst
 
 DEFAULT_DT = 0.001
 """Time step of ``mechval run`` without ``--dt``, s."""
@@ -294,16 +294,58 @@ def _format_error(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.3g}"
 
 
+def option_label(engine: str, options) -> str:
+    """An option set's short label, as the report names it (``mujoco RK4``)."""
+    from mechval.report.suite import option_label as label  # the report imports matplotlib
+
+    return label(engine, options)
+
+
+def _verdict_text(record: RunRecord) -> str:
+    """A record's verdicts in one cell: the worst, then the observables that fail, e.g.
+    ``fail: period; 3 pass, 1 no band``."""
+    judged = {name: verdict(record, name).verdict for name in record.observables}
+    counts = Counter(judged.values())
+    failing = [name for name, v in judged.items() if v in (FAIL, OFF)]
+    text = ", ".join(f"{counts[v]} {v}" for v in VERDICTS if counts[v])
+    return f"{worst(list(judged.values()))}: {', '.join(failing)}; {text}" if failing else text
+
+
+def _failures(records: list[RunRecord]) -> list[str]:
+    """``scenario/engine option set dt observable: why`` of every observable that fails its
+    band or whose band's prediction is off."""
+    failures = []
+    for record in records:
+        for name in record.observables:
+            judged = verdict(record, name)
+            if judged.verdict in (FAIL, OFF):
+                spec = record.spec
+                label = option_label(spec.engine, spec.options)
+                failures.append(
+                    f"{spec.scenario} {label} dt={spec.dt:g} {name}: {judged.verdict} "
+                    f"({judged.why})"
+                )
+    return failures
+
+
 def _print_table(records: list[RunRecord]) -> None:
     by_scenario: dict[str, list[RunRecord]] = {}
     for record in records:
         by_scenario.setdefault(record.spec.scenario, []).append(record)
     for scenario_name, members in by_scenario.items():
         names = SCENARIOS[scenario_name].observable_names
-        header = ["engine", "version", "options", "dt", "status", *[f"{n} err" for n in names]]
+        header = [
+            "engine",
+            "version",
+            "option set",
+            "dt",
+            "status",
+            *[f"{n} err" for n in names],
+            "verdict",
+        ]
         rows = []
         for record in members:
-            options = ",".join(f"{k}={v}" for k, v in record.spec.options.items())
+            options = option_label(record.spec.engine, record.spec.options)
             status = record.status
             if record.diverged_at is not None:
                 status += f"@{record.diverged_at:.4g}s"
@@ -315,6 +357,7 @@ def _print_table(records: list[RunRecord]) -> None:
                     f"{record.spec.dt:g}",
                     status,
                     *[_format_error(record.observables[n].abs_error) for n in names],
+                    _verdict_text(record),
                 ]
             )
         widths = [
@@ -475,6 +518,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     new = len(records) - held
     before = f"; {held} were stored before" if held else ""
     print(f"stored {new} runs in {args.db} (sweep {sweep}{before})", file=sys.stderr)
+    if args.check:
+        failures = _failures(records)
+        for line in failures:
+            print(f"mechval: check: {line}", file=sys.stderr)
+        if failures:
+            return 1
     if not any(record.status == OK for record in records):
         counts = Counter(record.status for record in records)
         first = next(record for record in records if record.status != OK)
@@ -764,6 +813,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _store_arguments(run)
     run.add_argument("--format", choices=("table", "json"), default="table")
+    run.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 if any observable fails its band (or its band's prediction is off); "
+        "a known limit is within its expectation",
+    )
     run.add_argument("--jobs", type=int, default=1, help="worker processes")
     _executor_arguments(run)
     run.add_argument(

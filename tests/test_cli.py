@@ -245,3 +245,50 @@ def test_bad_input_exits_with_one_clear_line(tmp_path, args, message):
     assert result.stdout == ""
     # Rejected before any engine was built, or any store was opened.
     assert not (tmp_path / "mechval-results.sqlite").exists()
+
+
+def test_run_table_gives_verdicts_and_check_exits_1_on_a_failure(tmp_path, capsys):
+    """The table names the option set by its short label and gives each record's verdicts;
+    --check exits 0 while every band holds and 1 (naming the observable) once one fails:
+    here the textbook RK4 period band made to predict 1e-20 (every real band holds)."""
+    from dataclasses import replace
+
+    from mechval.cli import main
+    from mechval.scenarios.bands import _by_coordinates
+
+    argv = [
+        "run",
+        "--scenario",
+        "pendulum",
+        "--engine",
+        "textbook",
+        "--option",
+        "textbook.method=rk4",
+        "--duration",
+        "5",
+        "--db",
+        str(tmp_path / "r.sqlite"),
+        "--quiet",
+        "--check",
+    ]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "textbook rk4" in out and "{" not in out  # the label, not the dictionary
+    assert "verdict" in out.splitlines()[1] and " pass" in out
+    pendulum = SCENARIOS["pendulum"]
+    wrong = tuple(
+        replace(b, predicted=lambda run: 1e-20, model="1e-20 (wrong)")
+        if (b.observable, b.engine, dict(b.options)) == ("period", "textbook", {"method": "rk4"})
+        else b
+        for b in pendulum.bands
+    )
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(pendulum, "bands", wrong)
+        _by_coordinates.cache_clear()
+        try:
+            assert main(argv) == 1
+        finally:
+            _by_coordinates.cache_clear()
+    captured = capsys.readouterr()
+    assert "fail: period" in captured.out
+    assert "mechval: check: pendulum textbook rk4 dt=0.001 period: fail" in captured.err
