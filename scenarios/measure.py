@@ -86,6 +86,57 @@ def wrapped_angle_error(measured, reference):
 
 # --- crossings and periods -------------------------------------------------------------
 
+CROSSING_RESOLUTION = 1e-9
+"""How far a crossing (or turn) time from :func:`crossing_times` / :func:`turn_times` may
+be off, in periods, at 100 samples a period on consistent samples (the rate the exact
+derivative of the values, or a method's to its order: RK4's): a sinusoid, a swing up to
+2 rad, a rotation. It scales as (100/samples a period)⁵ (a symmetric swing's crossings sit
+at an inflection, where the cubic Hermite's h⁴ term vanishes) down to rounding: measured on
+exact samples 4.6e-11 (sinusoid), 1.2e-10 (1 rad), 5.5e-10 (2 rad), 3.9e-11 (rotation) at
+100 samples a period; 3e-7 to 9e-7 at 20, 2e-12 to 2e-15 at 300 to 1000. A swing to 3 rad,
+whose turn near the top is sharper, is off by up to 10 times this (1.0e-8 at 100; the
+bound takes 30);
+:func:`crossing_resolution` gives the bound, tests/scenarios/test_measure_resolution.py
+shows it."""
+
+STAGGERED_RATE_SHARE = 1.0
+"""A rate that is a one-sided difference of the values (symplectic Euler's v_{n+1} =
+(x_{n+1} − x_n)/h, explicit Euler's v_n = (x_{n+1} − x_n)/h) is the derivative half a
+step away: the Hermite cubic's slopes are off by h|ẍ|/2 + (ωh)²/8 of |ẋ| at a crossing
+of a damped (ẍ = −2βẋ there) or undamped oscillator, and each crossing moves by up to
+~0.1 of that times h. Over N periods the period is off by up to this share of
+(h/T)((ωh)²/4 + βh)/N (:func:`period_resolution` with ``staggered``): measured at most
+0.8 of it for symplectic and explicit Euler at ωh 0.01 to 0.2, β/ω 0 and 0.1, 4 to 76
+periods, against the period of their exact discrete motion (tests)."""
+
+
+def crossing_resolution(samples_per_period: float, *, swing_to_top: bool = False) -> float:
+    """The bound, in periods, on a crossing time's error on consistent samples at
+    ``samples_per_period`` (:data:`CROSSING_RESOLUTION` scaled as its fifth power, plus
+    rounding); ``swing_to_top`` for a swing beyond 2 rad (up to 3): 30 times it."""
+    scale = 30.0 if swing_to_top else 1.0
+    return scale * CROSSING_RESOLUTION * (100.0 / samples_per_period) ** 5 + 2e-15
+
+
+def period_resolution(
+    samples_per_period: float,
+    periods: int,
+    *,
+    swing_to_top: bool = False,
+    staggered: tuple[float, float] | None = None,
+) -> float:
+    """The bound on :func:`mean_period`'s relative error over ``periods`` whole periods
+    (the crossings' count less one): the first and last crossings' errors over the span,
+    2 · :func:`crossing_resolution` / N, and rounding of the span (4e-16). ``staggered`` =
+    (ωh, βh) for a rate that is a one-sided difference of the values
+    (:data:`STAGGERED_RATE_SHARE`)."""
+    bound = 2 * crossing_resolution(samples_per_period, swing_to_top=swing_to_top) / periods
+    if staggered is not None:
+        omega_h, beta_h = staggered
+        step_share = 1.0 / samples_per_period  # h/T
+        bound += STAGGERED_RATE_SHARE * step_share * (omega_h**2 / 4 + beta_h) / periods
+    return bound + 4e-16
+
 
 def hermite_root(t0, t1, y0, y1, dy0, dy1) -> float:
     """Root in [t0, t1] of the cubic Hermite interpolant of y (values and slopes)."""

@@ -8,7 +8,7 @@ import pytest
 from mechval.engines import ENGINES
 from mechval.runner import OK, UNSUPPORTED, make_spec
 from mechval.suite import checks, known_limits, run
-from mechval.verdicts import KNOWN_LIMIT, PASS, UNAVAILABLE, verdict
+from mechval.verdicts import COARSE, KNOWN_LIMIT, PASS, UNAVAILABLE, verdict
 
 
 def _engines(config) -> tuple[str, ...] | None:
@@ -53,6 +53,10 @@ def test_within_band(check):
         pytest.xfail(f"{spec.engine} cannot express this case: {record.message}")
     if judged.verdict == KNOWN_LIMIT:  # within the engine's measured shortfall: said, not hidden
         pytest.xfail(f"{check.id} known limit: {judged.why}")
+    if judged.verdict == COARSE and judged.error <= judged.tolerance:
+        # The engine is within its prediction, but the reference's own bound is too close to
+        # the band to certify a pass (RK4 at the quadrature's resolution): said, not hidden.
+        pytest.xfail(f"{check.id} reference too coarse: {judged.why}")
     assert judged.verdict == PASS, (
         f"{check.id} {judged.verdict}: {judged.why} (dt = {spec.dt:g} s, "
         f"params {dict(spec.params)}, options {dict(spec.options)}); predicted "
