@@ -22,6 +22,8 @@ import numpy as np
 
 from mechval.scenarios.base import Comparison, Kind
 
+EPSILON = float(np.finfo(float).eps)
+
 # --- comparisons, one per kind ---------------------------------------------------------
 
 
@@ -60,6 +62,14 @@ def unwrapped(previous: float, angle: float) -> float:
     return previous + (angle - previous + math.pi) % (2 * math.pi) - math.pi
 
 
+UNWRAP_RESOLUTION = 4 * EPSILON
+""":func:`unwrapped_series` counts every turn of readings less than π apart and leaves each
+value within this share of the largest |unwrapped angle| of the true angle (the reading's
+own rounding and that of adding 2πN, one each): measured one ulp of it (1.5e-16) on 60
+turns of the exact rotating pendulum read through atan2 at 10 to 1000 samples a turn,
+either sense (tests/scenarios/test_measure_resolution.py)."""
+
+
 def unwrapped_series(previous: float, angles) -> np.ndarray:
     """``angles`` (an array of atan2 readings) kept continuous through their turns: each
     shifted by a multiple of 2π to lie within π of the one before, the first within π of
@@ -93,29 +103,44 @@ derivative of the values, or a method's to its order: RK4's): a sinusoid, a swin
 2 rad, a rotation. It scales as (100/samples a period)⁵ (a symmetric swing's crossings sit
 at an inflection, where the cubic Hermite's h⁴ term vanishes) down to rounding: measured on
 exact samples 4.6e-11 (sinusoid), 1.2e-10 (1 rad), 5.5e-10 (2 rad), 3.9e-11 (rotation) at
-100 samples a period; 3e-7 to 9e-7 at 20, 2e-12 to 2e-15 at 300 to 1000. A swing to 3 rad,
+100 samples a period; 5e-8 to 9e-7 at 20, 2e-13 to 2e-12 at 300, 4e-16 to 6e-15 at 1000. A
+swing to 3 rad,
 whose turn near the top is sharper, is off by up to 10 times this (1.0e-8 at 100; the
 bound takes 30);
 :func:`crossing_resolution` gives the bound, tests/scenarios/test_measure_resolution.py
 shows it."""
 
-STAGGERED_RATE_SHARE = 1.0
+STAGGERED_RATE_SHARE = 0.5
 """A rate that is a one-sided difference of the values (symplectic Euler's v_{n+1} =
 (x_{n+1} − x_n)/h, explicit Euler's v_n = (x_{n+1} − x_n)/h) is the derivative half a
 step away: the Hermite cubic's slopes are off by h|ẍ|/2 + (ωh)²/8 of |ẋ| at a crossing
 of a damped (ẍ = −2βẋ there) or undamped oscillator, and each crossing moves by up to
 ~0.1 of that times h. Over N periods the period is off by up to this share of
 (h/T)((ωh)²/4 + βh)/N (:func:`period_resolution` with ``staggered``): measured at most
-0.8 of it for symplectic and explicit Euler at ωh 0.01 to 0.2, β/ω 0 and 0.1, 4 to 76
-periods, against the period of their exact discrete motion (tests)."""
+0.7 of it for symplectic and explicit Euler at ωh 0.01 to 0.2, β/ω 0 and 0.1, 4 to 76
+periods, against the period of their exact discrete motion (tests), and at least 1/20 of
+their own period error there (symplectic Euler's (ωh)²/24 at ωh = 0.2 over 4 periods;
+1/400 of it over 76)."""
 
 
-def crossing_resolution(samples_per_period: float, *, swing_to_top: bool = False) -> float:
+DAMPED_CROSSING_RESOLUTION = 4e-8
+"""A damped oscillation's crossings are no inflections (ẍ = −2βẋ there): the Hermite
+cubic's h⁴ term stays, and adds this times the damping ratio ζ = β/ω, in periods, at 100
+samples a period, scaling as (100/samples a period)⁴: measured 2.6e-9 at ζ = 0.1 and 100
+samples a period, 3.0e-11 at 300, 2.6e-13 at 1000 (exact samples of the damped motion)."""
+
+
+def crossing_resolution(
+    samples_per_period: float, *, swing_to_top: bool = False, damping_ratio: float = 0.0
+) -> float:
     """The bound, in periods, on a crossing time's error on consistent samples at
     ``samples_per_period`` (:data:`CROSSING_RESOLUTION` scaled as its fifth power, plus
-    rounding); ``swing_to_top`` for a swing beyond 2 rad (up to 3): 30 times it."""
+    rounding); ``swing_to_top`` for a swing beyond 2 rad (up to 3): 30 times it;
+    ``damping_ratio`` ζ adds :data:`DAMPED_CROSSING_RESOLUTION` ζ scaled as its fourth."""
     scale = 30.0 if swing_to_top else 1.0
-    return scale * CROSSING_RESOLUTION * (100.0 / samples_per_period) ** 5 + 2e-15
+    coarse = 100.0 / samples_per_period
+    damped = DAMPED_CROSSING_RESOLUTION * damping_ratio * coarse**4
+    return scale * CROSSING_RESOLUTION * coarse**5 + damped + 2e-15
 
 
 def period_resolution(
@@ -123,6 +148,7 @@ def period_resolution(
     periods: int,
     *,
     swing_to_top: bool = False,
+    damping_ratio: float = 0.0,
     staggered: tuple[float, float] | None = None,
 ) -> float:
     """The bound on :func:`mean_period`'s relative error over ``periods`` whole periods
@@ -130,7 +156,10 @@ def period_resolution(
     2 · :func:`crossing_resolution` / N, and rounding of the span (4e-16). ``staggered`` =
     (ωh, βh) for a rate that is a one-sided difference of the values
     (:data:`STAGGERED_RATE_SHARE`)."""
-    bound = 2 * crossing_resolution(samples_per_period, swing_to_top=swing_to_top) / periods
+    crossing = crossing_resolution(
+        samples_per_period, swing_to_top=swing_to_top, damping_ratio=damping_ratio
+    )
+    bound = 2 * crossing / periods
     if staggered is not None:
         omega_h, beta_h = staggered
         step_share = 1.0 / samples_per_period  # h/T
@@ -208,8 +237,19 @@ def oscillation_period(times, y, dy, centre: float = 0.0) -> float | None:
 # --- energy ----------------------------------------------------------------------------
 
 
+SAMPLED_MAX_RESOLUTION = 4 * EPSILON
+""":func:`largest_drift` and :func:`deviation` are the largest of the samples: exact at the
+samples to this share of (1 + the drift) (the subtraction's and the division's rounding),
+shown on the exact discrete drifts of explicit Euler, (1 + (ωh)²)ⁿ − 1, and of RK4,
+1 − |R(iωh)|²ⁿ (tests/scenarios/test_measure_resolution.py). Against the supremum between
+samples they are low by at most A (1 − cos(νh/2)) for a part oscillating at ν with
+amplitude A (the peak is at most half a step's phase from a sample): symplectic Euler's
+energy, oscillating at twice the step angle, within that of its orbit's closed-form
+extreme, never above it."""
+
+
 def largest_drift(energy: np.ndarray, reference: float, scale: float) -> float:
-    """max |E(t) − reference| / scale."""
+    """max |E(t) − reference| / scale, at the samples (:data:`SAMPLED_MAX_RESOLUTION`)."""
     return float(np.max(np.abs(np.asarray(energy) - reference)) / scale)
 
 

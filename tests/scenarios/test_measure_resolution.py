@@ -1,0 +1,277 @@
+"""The stated resolution of the general estimators of scenarios/measure.py, shown twice: on
+exact samples (a sinusoid, a damped oscillation, the exact pendulum of analytic/pendulum.py)
+and on runs of known discrete error (RK4, symplectic and explicit Euler on ẍ + 2βẋ + ω²x =
+0, whose samples are exactly s_n = M^n s_0: analytic.oscillator.discrete_motion, and whose
+own period 2πh/arg λ and energy follow from the one-step map M, computed, not fitted).
+
+Each discrete case also checks that the method's own error is far above the resolution, so
+that recovering the discrete value (not the continuous one) is what the test shows.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from mechval.analytic import oscillator, pendulum
+from mechval.scenarios import measure
+
+EPSILON = np.finfo(float).eps
+SAMPLES_PER_PERIOD = (20, 50, 100, 300, 1000)
+
+
+# --- crossings and periods on exact samples ------------------------------------------
+
+
+class Signal:
+    """An exact signal y(t), its rate, its period and the level its crossings are read at."""
+
+    def __init__(self, name, value, rate, period, centre=0.0, rotation=False, top=False, zeta=0.0):
+        self.name, self.value, self.rate, self.period = name, value, rate, period
+        self.centre, self.rotation, self.top, self.zeta = centre, rotation, top, zeta
+
+    def crossings(self, times):
+        y, dy = self.value(times), self.rate(times)
+        if self.rotation:
+            return measure.turn_times(times, y, dy, self.centre)
+        return measure.crossing_times(times, y - self.centre, dy)
+
+    def exact(self, guesses):
+        """The true crossings next to ``guesses``, by Newton on the exact function itself
+        (quadratic convergence: six steps from 1e-6 leave rounding)."""
+        t = np.array(guesses, dtype=float)
+        for _ in range(6):
+            offset = self.value(t) - self.centre
+            if self.rotation:
+                offset = offset - 2 * np.pi * np.round(offset / (2 * np.pi))
+            t = t - offset / self.rate(t)
+        return t
+
+
+def _sinusoid():
+    w = 2.7
+    return Signal(
+        "sinusoid", lambda t: np.sin(w * t + 0.3), lambda t: w * np.cos(w * t + 0.3), 2 * np.pi / w
+    )
+
+
+def _damped():
+    # ζ = 0.1, as the report's oscillator: the crossings are not at inflections.
+    w, beta = 10.0, 1.0
+    wd = math.sqrt(w * w - beta * beta)
+    return Signal(
+        "damped",
+        lambda t: oscillator.free_response(t, w, beta, 1.0, 0.0).x,
+        lambda t: oscillator.free_response(t, w, beta, 1.0, 0.0).v,
+        2 * np.pi / wd,
+        zeta=beta / w,
+    )
+
+
+def _pendulum(theta0, omega0=0.0):
+    m = pendulum.motion(theta0, omega0, length=1.0, g=9.81)
+    rotation = m.regime is pendulum.PendulumRegime.ROTATION
+    name = f"pendulum-{theta0:g}-{omega0:g}"
+    return Signal(name, m.theta, m.theta_dot, m.period, m.centre, rotation, top=theta0 > 2.0)
+
+
+SIGNALS = {
+    "sinusoid": _sinusoid,
+    "damped": _damped,
+    "swing-1rad": lambda: _pendulum(1.0),
+    "swing-2rad": lambda: _pendulum(2.0),
+    "swing-3rad": lambda: _pendulum(3.0),
+    "rotation": lambda: _pendulum(0.5, 7.0),
+}
+
+
+def _sampled(signal, samples_per_period, periods=10.3):
+    # The step is no divisor of the period, so the crossings fall anywhere in their steps.
+    h = signal.period / samples_per_period * 1.0007
+    return h * np.arange(int(periods * signal.period / h) + 1)
+
+
+@pytest.mark.parametrize("samples", SAMPLES_PER_PERIOD)
+@pytest.mark.parametrize("name", list(SIGNALS))
+def test_crossings_and_period_of_exact_samples_within_their_resolution(name, samples):
+    signal = SIGNALS[name]()
+    times = _sampled(signal, samples)
+    found = signal.crossings(times)
+    error = np.max(np.abs(found - signal.exact(found))) / signal.period
+    shape = {"swing_to_top": signal.top, "damping_ratio": signal.zeta}
+    assert error <= measure.crossing_resolution(samples, **shape)
+    periods = len(found) - 1
+    period_error = abs(measure.mean_period(found) / signal.period - 1)
+    bound = measure.period_resolution(samples, periods, **shape)
+    assert period_error <= bound
+
+
+def test_crossing_resolution_is_what_is_measured_not_a_loose_guess():
+    # At 100 samples a period the 2 rad swing's crossings reach half the stated figure, the
+    # 3 rad swing's a third of its bound: the statement is the measurement's envelope.
+    for name, share in (("swing-2rad", 0.3), ("swing-3rad", 0.1)):
+        signal = SIGNALS[name]()
+        found = signal.crossings(_sampled(signal, 100))
+        error = np.max(np.abs(found - signal.exact(found))) / signal.period
+        assert error > share * measure.crossing_resolution(100, swing_to_top=signal.top)
+
+
+def test_oscillation_period_reads_the_exact_pendulum_about_its_centre():
+    # oscillation_period (crossings of θ − centre) on a swing about 2π: the period to the
+    # resolution at 300 samples a period.
+    m = pendulum.motion(1.5 + 2 * np.pi, 0.0, length=0.8, g=9.81)
+    times = _sampled(Signal("", m.theta, m.theta_dot, m.period), 300)
+    period = measure.oscillation_period(times, m.theta(times), m.theta_dot(times), m.centre)
+    periods = math.floor(times[-1] / m.period) - 1
+    assert abs(period / m.period - 1) <= measure.period_resolution(300, periods)
+
+
+# --- periods of runs of known discrete error -----------------------------------------
+
+OMEGA = 10.0
+
+
+def _discrete_run(method, h, beta, duration):
+    one_step = oscillator.step_map(method, h, OMEGA, beta, mass=1.0)
+    samples = round(duration / h) + 1
+    states = oscillator.discrete_motion(one_step, samples, [1.0, 0.0])
+    return one_step, h * np.arange(samples), states
+
+
+@pytest.mark.parametrize("duration", [3.0, 12.0, 48.0], ids=["3s", "12s", "48s"])
+@pytest.mark.parametrize("beta", [0.0, 1.0], ids=["undamped", "damped"])
+@pytest.mark.parametrize("h", [1e-3, 5e-3, 2e-2], ids=["1ms", "5ms", "20ms"])
+@pytest.mark.parametrize("method", ["rk4", "symplectic_euler", "explicit_euler"])
+def test_period_of_a_discrete_run_is_its_map_period_to_the_resolution(method, h, beta, duration):
+    one_step, times, states = _discrete_run(method, h, beta, duration)
+    truth = 2 * np.pi / oscillator.discrete_free(one_step).frequency  # 2πh / arg λ
+    crossings = measure.crossing_times(times, states[:, 0], states[:, 1])
+    error = abs(measure.mean_period(crossings) / truth - 1)
+    # RK4's rate is its position's derivative to fourth order: consistent samples. The
+    # Eulers' rates are one-sided differences of x: the staggered term.
+    staggered = None if method == "rk4" else (OMEGA * h, beta * h)
+    bound = measure.period_resolution(
+        truth / h, len(crossings) - 1, damping_ratio=beta / OMEGA, staggered=staggered
+    )
+    assert error <= bound
+    # The method's own period error is well above what the estimator may leave (20 times,
+    # at the least: symplectic Euler at ωh = 0.2 over 4 periods).
+    continuous = 2 * np.pi / math.sqrt(OMEGA**2 - beta**2)
+    assert abs(truth / continuous - 1) > 10 * bound
+
+
+def test_staggered_share_is_the_envelope_of_what_is_measured():
+    # The largest measured error of the Eulers' runs reaches half the bound (0.7 of it:
+    # explicit Euler at ωh = 0.2 over 4 periods): it is their envelope, not a loose guess.
+    ratios = []
+    for method in ("symplectic_euler", "explicit_euler"):
+        for beta in (0.0, 1.0):
+            one_step, times, states = _discrete_run(method, 2e-2, beta, 3.0)
+            truth = 2 * np.pi / oscillator.discrete_free(one_step).frequency
+            crossings = measure.crossing_times(times, states[:, 0], states[:, 1])
+            error = abs(measure.mean_period(crossings) / truth - 1)
+            bound = measure.period_resolution(
+                truth / 2e-2,
+                len(crossings) - 1,
+                damping_ratio=beta / OMEGA,
+                staggered=(OMEGA * 2e-2, beta * 2e-2),
+            )
+            ratios.append(error / bound)
+    assert max(ratios) > 0.5
+
+
+def test_turns_of_a_discrete_runs_phase_give_its_map_period():
+    # The angle of a symplectic Euler run's state in its map's eigenbasis turns by exactly
+    # arg λ a step (|λ| = 1): read with atan2, unwrapped and timed by its turns, it gives the
+    # discrete period 2πh/arg λ (not 2π/ω, 4e-6 away at ωh = 0.01) to rounding.
+    h = 1e-3
+    one_step, times, states = _discrete_run("symplectic_euler", h, 0.0, 12.0)
+    mu, vectors = np.linalg.eig(one_step.increment)
+    up = int(np.argmax(mu.imag))
+    left = np.linalg.inv(vectors)[up]  # the coordinate along the eigenvector of λ = 1 + μ
+    coordinate = states @ left
+    angle = measure.unwrapped_series(0.0, np.arctan2(coordinate.imag, coordinate.real))
+    step_angle = float(np.angle(1 + mu[up]))
+    turns = measure.turn_times(times, angle, np.full_like(times, step_angle / h), angle[0])
+    truth = 2 * np.pi * h / step_angle
+    error = abs(measure.mean_period(turns) / truth - 1)
+    assert error <= measure.period_resolution(truth / h, len(turns) - 1)
+    assert abs(truth * OMEGA / (2 * np.pi) - 1) > 1e6 * error
+
+
+# --- the unwrapped angle series ------------------------------------------------------
+
+
+def test_unwrapped_series_of_the_exact_rotation_is_its_angle_to_rounding():
+    # 60 turns of the exact rotating pendulum (θ up to ~380 rad), as atan2 reads it: every
+    # turn counted, each value within measure.UNWRAP_RESOLUTION of the largest |θ|.
+    m = pendulum.motion(0.5, 7.0, length=1.0, g=9.81)
+    times = _sampled(Signal("", m.theta, m.theta_dot, m.period), 100, periods=60)
+    theta = m.theta(times)
+    read = np.arctan2(np.sin(theta), np.cos(theta))
+    series = measure.unwrapped_series(theta[0], read)
+    largest = np.max(np.abs(theta))
+    error = np.max(np.abs(series - theta))
+    assert error <= measure.UNWRAP_RESOLUTION * largest
+    # The backwards sense, from a previous angle several turns away.
+    back = measure.unwrapped_series(-theta[-1] + 0.01, -read[::-1])
+    assert np.max(np.abs(back + theta[::-1])) <= measure.UNWRAP_RESOLUTION * largest
+
+
+# --- largest drift and largest deviation ---------------------------------------------
+
+
+def _energies(states):
+    return 0.5 * (states[:, 1] ** 2 + OMEGA**2 * states[:, 0] ** 2)
+
+
+@pytest.mark.parametrize("h", [1e-3, 1e-2], ids=["1ms", "10ms"])
+def test_largest_drift_of_explicit_euler_is_its_exact_growth(h):
+    # Explicit Euler scales ½(v² + ω²x²) by exactly 1 + (ωh)² a step: the drift over n steps
+    # is (1 + (ωh)²)ⁿ − 1, reached at the last sample.
+    _, times, states = _discrete_run("explicit_euler", h, 0.0, 2.0)
+    energies = _energies(states)
+    e0 = 0.5 * OMEGA**2
+    exact = math.expm1((len(times) - 1) * math.log1p((OMEGA * h) ** 2))
+    drift = measure.largest_drift(energies, e0, e0)
+    assert abs(drift - exact) <= measure.SAMPLED_MAX_RESOLUTION * (1 + exact)
+    largest = measure.deviation(times, np.abs(energies - e0) / e0)
+    assert largest.measured == drift
+
+
+@pytest.mark.parametrize("h", [1e-3, 1e-2], ids=["1ms", "10ms"])
+def test_largest_drift_of_rk4_is_its_exact_decay(h):
+    # RK4 on the undamped oscillator multiplies (ωx, v) by R(iωh), a scaled rotation: the
+    # energy falls by |R|² = 1 − y⁶/72 + y⁸/576 a step (y = ωh), to 1 − |R|²ⁿ at the end.
+    _, times, states = _discrete_run("rk4", h, 0.0, 2.0)
+    y = OMEGA * h
+    per_step = -(y**6) / 72 + y**8 / 576  # |R|² − 1
+    exact = -math.expm1((len(times) - 1) * math.log1p(per_step))
+    e0 = 0.5 * OMEGA**2
+    drift = measure.largest_drift(_energies(states), e0, e0)
+    # The samples' own rounding: M^n from the computed eigenvalue, whose ~ε error is raised
+    # to the n-th power (2nε relative in |λ|²ⁿ); the estimator adds its own on top.
+    samples = 2 * (len(times) - 1) * EPSILON
+    assert abs(drift - exact) <= measure.SAMPLED_MAX_RESOLUTION * (1 + exact) + samples
+    assert exact > 10 * samples  # RK4's own drift, resolved
+
+
+@pytest.mark.parametrize("h", [1e-3, 1e-2], ids=["1ms", "10ms"])
+def test_largest_drift_of_symplectic_euler_is_its_orbits_extreme_to_the_sampling(h):
+    # Symplectic Euler's orbit is an ellipse s(φ) = Re(u e^{iφ}), sampled at φ = n arg λ:
+    # E(φ) = ¼ u^H Q u + ¼ Re(u^T Q u e^{2iφ}), whose extremes are closed forms. The samples'
+    # largest drift is the orbit's to the sampling resolution A (1 − cos arg λ) (A the
+    # amplitude ¼|u^T Q u|: the peak is at most arg λ of phase from a sample), never above.
+    one_step, times, states = _discrete_run("symplectic_euler", h, 0.0, 12.0)
+    mu, vectors = np.linalg.eig(one_step.increment)
+    up = int(np.argmax(mu.imag))
+    u = 2 * np.linalg.solve(vectors, states[0].astype(complex))[up] * vectors[:, up]
+    q = np.diag([OMEGA**2, 1.0])
+    mean, amplitude = 0.25 * np.real(u.conj() @ q @ u), 0.25 * abs(u @ q @ u)
+    e0 = 0.5 * OMEGA**2
+    exact = max(mean + amplitude - e0, e0 - (mean - amplitude)) / e0
+    drift = measure.largest_drift(_energies(states), e0, e0)
+    sampling = amplitude * (1 - math.cos(float(np.angle(1 + mu[up])))) / e0
+    rounding = measure.SAMPLED_MAX_RESOLUTION
+    assert exact - sampling - rounding <= drift <= exact + rounding
+    assert exact > 100 * sampling  # the drift (~ωh/2) resolved far above the sampling
