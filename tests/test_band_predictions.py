@@ -28,23 +28,28 @@ def test_every_band_predicts():
 
 
 @pytest.mark.parametrize("check", CHECKS, ids=[c.id for c in CHECKS])
-def test_the_prediction_holds_on_the_report_case(check):
+def test_the_prediction_holds_on_every_report_case(check):
     if not check.specs:
         pytest.skip(check.why)
-    for spec in check.specs:  # the first case where the observable exists
+    judged_cases = 0
+    for spec in check.specs:  # every case of the plans inside the band's ranges
         record = run(spec)
+        if record.status == UNSUPPORTED:
+            continue
         judged = verdict(record, check.band.observable, band=check.band)
-        if judged.verdict != UNAVAILABLE:
-            break
-    if record.status == UNSUPPORTED:
-        pytest.skip(f"{spec.engine} cannot express this case: {record.message}")
-    if judged.verdict == COARSE:
-        # The reference cannot certify a band this narrow (RK4 at the quadrature's own
-        # resolution): the prediction must still hold both ways.
-        assert judged.predicted / PREDICTION_OFF <= judged.error <= judged.tolerance, judged
-        return
-    assert judged.verdict in (PASS, KNOWN_LIMIT), (
-        f"{check.id}: {judged.verdict}: {judged.why}; predicted {judged.predicted}, "
-        f"tolerance {judged.tolerance}, measured {judged.error} (dt = {spec.dt:g} s, params "
-        f"{dict(spec.params)}, options {dict(spec.options)}); model: {check.band.model}"
-    )
+        if judged.verdict == UNAVAILABLE:
+            continue
+        judged_cases += 1
+        where = (
+            f"{check.id}: {judged.verdict}: {judged.why}; predicted {judged.predicted}, "
+            f"tolerance {judged.tolerance}, measured {judged.error} (dt = {spec.dt:g} s, "
+            f"params {dict(spec.params)}, options {dict(spec.options)}); model: "
+            f"{check.band.model}"
+        )
+        if judged.verdict == COARSE:
+            # The reference cannot certify a band this narrow (RK4 at the quadrature's own
+            # resolution): the prediction must still hold both ways.
+            assert judged.predicted / PREDICTION_OFF <= judged.error <= judged.tolerance, where
+        else:
+            assert judged.verdict in (PASS, KNOWN_LIMIT), where
+    assert judged_cases, f"{check.id}: no case of the plans has this observable"

@@ -10,11 +10,11 @@ engines; an engine that is not installed is skipped, saying how to install it.
 
 Speed (``test_speed.py``): one pytest-benchmark per engine on the pendulum.
 
-Each check's run is one of the scenario's report plan (its dt and duration) narrowed to
-the band: the first case of the plan (then of its quick plan) inside the band's
-parameter ranges for which the observable exists (a block that sticks has no sliding
-acceleration), at the plan's dt where the band covers it, else the quick plan's, else
-none (the check says so). Runs are shared between the checks that need the same one.
+Each check runs every case of the scenario's report plans (its dt and duration) inside
+the band's parameter ranges, at the plan's dt where the band covers it, else the quick
+plan's, else none (the check says so), and judges each where the observable exists (a
+block that sticks has no sliding acceleration), as the report does. Runs are shared
+between the checks that need the same one.
 """
 
 from __future__ import annotations
@@ -40,8 +40,8 @@ class Check:
     number: int
     """The band's number in the table (B1 first), as the report names it."""
     specs: tuple[RunSpec, ...]
-    """The candidate runs, one per case of the plans inside the band's ranges, in plan
-    order; the first whose observable exists is judged. Empty: see ``why``."""
+    """The runs, one per case of the plans inside the band's ranges, in plan order; each
+    whose observable exists is judged. Empty: see ``why``."""
     why: str = ""
     """Why there is no run."""
 

@@ -40,29 +40,41 @@ def _require_installed(engine: str) -> None:
 
 
 def test_within_band(check):
-    """The band's observable of a short real run is within the band (its verdict passes)."""
+    """The band's observable of every report case it judges is within the band, as the
+    report judges it: a failure or a prediction off in any case FAILS; a known limit, or a
+    case within its prediction that the reference is too coarse to certify, is an xfail
+    saying so."""
     if not check.specs:
         pytest.skip(f"B{check.number}: {check.why}")
     _require_installed(check.band.engine)
-    for spec in check.specs:  # the first case where the observable exists
+    judged_cases, limits, failures = 0, [], []
+    for spec in check.specs:
         record = run(spec)
+        if record.status == UNSUPPORTED:
+            continue  # a case the engine cannot express (pymunk's one horizontal axis)
         judged = verdict(record, check.band.observable, band=check.band)
-        if judged.verdict != UNAVAILABLE:
-            break
-    if record.status == UNSUPPORTED:
-        pytest.xfail(f"{spec.engine} cannot express this case: {record.message}")
-    if judged.verdict == KNOWN_LIMIT:  # within the engine's measured shortfall: said, not hidden
-        pytest.xfail(f"{check.id} known limit: {judged.why}")
-    if judged.verdict == COARSE and judged.error <= judged.tolerance:
-        # The engine is within its prediction, but the reference's own bound is too close to
-        # the band to certify a pass (RK4 at the quadrature's resolution): said, not hidden.
-        pytest.xfail(f"{check.id} reference too coarse: {judged.why}")
-    assert judged.verdict == PASS, (
-        f"{check.id} {judged.verdict}: {judged.why} (dt = {spec.dt:g} s, "
-        f"params {dict(spec.params)}, options {dict(spec.options)}); predicted "
-        f"{judged.predicted}, tolerance {judged.tolerance} by the model {check.band.model}; "
-        f"band: {check.band.reason}"
-    )
+        if judged.verdict == UNAVAILABLE:
+            continue  # no such observable in this case (a block that sticks has no slide)
+        judged_cases += 1
+        if judged.verdict == PASS:
+            continue
+        if judged.verdict == KNOWN_LIMIT:  # within the engine's measured shortfall
+            limits.append(f"known limit: {judged.why}")
+        elif judged.verdict == COARSE and judged.error <= judged.tolerance:
+            # Within its prediction, but the reference's own bound is too close to the band
+            # to certify a pass (RK4 at the quadrature's resolution).
+            limits.append(f"reference too coarse: {judged.why}")
+        else:
+            failures.append(
+                f"{judged.verdict}: {judged.why} (dt = {spec.dt:g} s, params "
+                f"{dict(spec.params)}, options {dict(spec.options)}); predicted "
+                f"{judged.predicted}, tolerance {judged.tolerance} by the model "
+                f"{check.band.model}"
+            )
+    assert judged_cases, f"{check.id}: no case of the plans has this observable"
+    assert not failures, f"{check.id}: " + "; ".join(failures) + f"; band: {check.band.reason}"
+    if limits:
+        pytest.xfail(f"{check.id} " + "; ".join(limits))
 
 
 KNOWN_LIMIT_RUN = {"dt": 1e-3, "duration": 0.1}
