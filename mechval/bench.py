@@ -337,6 +337,11 @@ def main(*, quick: bool, out=print) -> None:
     """Measure and print every table of ``mechval bench`` (module docstring)."""
     n_steps, repeats = (200, 1) if quick else (5000, 9)
     pairs = default_pairs()
+    if quick:
+        out(
+            "# --quick: one repetition of short runs, to show that every table is measured; "
+            "its figures are too short and too few to compare (run `mechval bench` for those)"
+        )
     out(
         f"# per step: up to {n_steps} steps per run (at most the scenario's default duration), "
         f"CPU time, medians of {repeats} alternate repetitions"

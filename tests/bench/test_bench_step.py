@@ -54,6 +54,7 @@ def test_bench_command_prints_every_table_and_column():
     )
     assert result.returncode == 0, result.stderr
     out = result.stdout
+    assert out.startswith("# --quick:") and "too short and too few to compare" in out
     for heading in (
         "harness us",
         "bare us",
