@@ -275,6 +275,12 @@ def _parabola_vertex(t, y) -> Extremum:
     return Extremum(float(t[1] + s * h), float(y[1] - 0.25 * (y[0] - y[2]) * s))
 
 
+APEX_STAGGER_HEIGHT = 5 / 8
+""":func:`apexes` on an explicit or semi-implicit Euler flight is off the samples'
+parabola's vertex by up to this times g h² in height (3/8 for semi-implicit Euler), and
+by h/2 in time."""
+
+
 def extrema(times, y, *, maxima: bool = True) -> list[Extremum]:
     """Local maxima (or minima) of y, each refined by the parabola through the three
     samples around it."""
@@ -286,7 +292,17 @@ def extrema(times, y, *, maxima: bool = True) -> list[Extremum]:
 
 def apexes(times, height, vertical_velocity) -> list[Extremum]:
     """Tops of flight: where the vertical velocity turns from up to down, refined on the
-    step's constant-acceleration parabola (exact for ballistic flight between samples)."""
+    step's constant-acceleration parabola (exact for ballistic flight between samples).
+
+    Resolution: rounding (1e-13 relative, tests) where the sampled velocity is the flight's
+    derivative (the exact flight, RK4, velocity Verlet). A semi-implicit Euler flight (v
+    first, then z += h v: MuJoCo's Euler, Bullet, pymunk) has its samples exactly on the
+    parabola z0 + (v0 − gh/2) t − ½gt², whose slope at t_k is v_k − gh/2: against that
+    parabola's vertex this apex is exactly h/2 late and high by v_k h/2 − gh²/8, between
+    −gh²/8 and 3gh²/8 (v_k in [0, gh) the last rising sample's); explicit Euler's is h/2
+    early and low by v_k h/2 + gh²/8, up to 5gh²/8 (:data:`APEX_STAGGER_HEIGHT`; tests/scenarios/
+    test_measure_resolution.py). :func:`extrema` of the heights alone (the parabola through
+    three samples) has no such bias: it is exact for any flight sampled on a parabola."""
     z = np.asarray(height, dtype=float)
     v = np.asarray(vertical_velocity, dtype=float)
     found = []

@@ -275,3 +275,41 @@ def test_largest_drift_of_symplectic_euler_is_its_orbits_extreme_to_the_sampling
     rounding = measure.SAMPLED_MAX_RESOLUTION
     assert exact - sampling - rounding <= drift <= exact + rounding
     assert exact > 100 * sampling  # the drift (~ωh/2) resolved far above the sampling
+
+
+# --- apexes of flights of known discrete error ---------------------------------------
+
+G = 9.81
+
+
+def _euler_flight(method, v0, h, steps=400):
+    """A flight from z = 0 at v0 by semi-implicit (v first, then z += h v_new) or explicit
+    Euler, in closed form: z_n = n h v0 − g h² n(n ± 1)/2, v_n = v0 − n g h; its samples lie
+    exactly on the parabola n h (v0 ∓ gh/2) − g (nh)²/2, whose vertex is returned with them."""
+    n = np.arange(steps)
+    sign = 1 if method == "semi_implicit" else -1
+    z = n * h * v0 - G * h * h * n * (n + sign) / 2
+    v = v0 - n * G * h
+    slope0 = v0 - sign * G * h / 2  # the samples' parabola's slope at t = 0
+    return h * n, z, v, (slope0 / G, slope0**2 / (2 * G))
+
+
+@pytest.mark.parametrize("v0", [2.0, 3.1, 4.437])
+@pytest.mark.parametrize("h", [1e-3, 4e-3], ids=["1ms", "4ms"])
+@pytest.mark.parametrize("method", ["semi_implicit", "explicit"])
+def test_apex_of_an_euler_flight_is_off_its_parabola_by_half_a_step(method, h, v0):
+    times, z, v, (vertex_time, vertex_height) = _euler_flight(method, v0, h, round(1.2 / h))
+    (apex,) = measure.apexes(times, z, v)
+    sign = 1 if method == "semi_implicit" else -1
+    k = int(np.flatnonzero((v[:-1] > 0) & (v[1:] <= 0))[0])
+    # Exactly h/2 late (semi-implicit) or early (explicit), and the height off by the
+    # closed form ±v_k h/2 − g h²/8 (the samples' parabola's slope is v_k ∓ gh/2), to
+    # rounding.
+    assert apex.time - vertex_time == pytest.approx(sign * h / 2, rel=1e-9)
+    offset = sign * v[k] * h / 2 - G * h * h / 8
+    assert apex.value - vertex_height == pytest.approx(offset, rel=1e-6, abs=1e-15)
+    assert abs(apex.value - vertex_height) <= measure.APEX_STAGGER_HEIGHT * G * h * h
+    # The heights alone (the parabola through three samples) give the vertex to rounding.
+    (top,) = measure.extrema(times, z)
+    assert top.time == pytest.approx(vertex_time, rel=1e-12)
+    assert top.value == pytest.approx(vertex_height, rel=1e-12)
