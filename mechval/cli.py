@@ -653,7 +653,8 @@ def _check_threshold(raw: str, flag: str) -> float:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """Compare two stored sweeps; exit 1 if anything got worse."""
+    """Compare two stored sweeps; exit 1 if anything got worse (``--gate error``) or only
+    if a verdict went from pass to fail (``--gate verdict``)."""
     from mechval.compare import Side, compare_sweeps, summary_text
 
     threshold = _check_threshold(args.threshold, "--threshold")
@@ -674,7 +675,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             raise UsageError(f"--db: {problem}") from None
         except ValueError as problem:
             raise UsageError(f"sweep {sweep}: {problem}") from None
-    result = compare_sweeps(*sides, threshold=threshold, floor=floor)
+    result = compare_sweeps(*sides, threshold=threshold, floor=floor, gate=args.gate)
     if args.format == "json":
         print(json.dumps(result.to_json(), indent=2))
     else:
@@ -903,6 +904,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=str(DEFAULT_FLOOR),
         help="errors are raised to this (or the observable's convergence floor, if larger) "
         f"before comparing, so round-off does not count (default {DEFAULT_FLOOR:g})",
+    )
+    compare.add_argument(
+        "--gate",
+        choices=("error", "verdict"),
+        default="error",
+        help="exit 1 when anything got worse (error: an error beyond --threshold, a status, "
+        "a verdict flip; the default) or only when a verdict went from pass to fail or "
+        "prediction off (verdict)",
     )
     compare.add_argument("--out", default=None, help="also write the comparison page here")
     compare.add_argument(

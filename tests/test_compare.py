@@ -20,6 +20,8 @@ from mechval.cli import main
 from mechval.compare import (
     BETTER,
     DEFAULT_FLOOR,
+    FAILING,
+    PASSING,
     WORSE,
     Side,
     change_text,
@@ -31,6 +33,7 @@ from mechval.compare import (
     run_key,
 )
 from mechval.runner import OK
+from mechval.verdicts import verdict
 from mechval.store import ResultsStore
 
 RUN = ["run", "--scenario", "pendulum", "--engine", "textbook", "--dt", "0.02", "0.01"]
@@ -46,9 +49,13 @@ def stores(tmp_path_factory):
     for sweep, method in (("rk4", "rk4"), ("rk4-again", "rk4"), ("euler", "explicit_euler")):
         argv = [*RUN, "--option", f"textbook.method={method}", "--db", str(one)]
         assert main([*argv, "--sweep", sweep]) == 0
+    argv = [*RUN, "--option", "textbook.method=velocity_verlet", "--db", str(one)]
+    assert main([*argv, "--sweep", "verlet"]) == 0
     with ResultsStore(one) as store:
         rk4 = {run.record.spec.dt: run.record for run in store.runs(sweep="rk4")}
         euler = {run.record.spec.dt: run.record for run in store.runs(sweep="euler")}
+        for record in (*rk4.values(), *euler.values()):  # two option sets in one sweep
+            store.add_run(record, sweep="mixed")
     with ResultsStore(two) as store:
         for dt, record in rk4.items():
             relabelled = dataclasses.replace(euler[dt], spec=record.spec, engine_version=RELABELLED)
@@ -138,6 +145,11 @@ def test_json_lists_every_change_as_classify_reads_the_stored_errors(stores, cap
                 continue
             compared += 1
             direction = classify(old, new, threshold=0.1, floor=floor_of(spec, DEFAULT_FLOOR))
+            # judged as RK4 (the spec it is stored under): a flip is worse whatever the ratio
+            if verdict(before, name).verdict in PASSING and verdict(after, name).verdict in (
+                FAILING
+            ):
+                direction = WORSE
             if direction:
                 expected[direction].add((dt, name))
     assert report["compared"] == compared and report["matched"] == 2
@@ -151,9 +163,12 @@ def test_threshold_decides_at_the_measured_ratio(stores):
         a, b = Side.load(one, "rk4"), Side.load(two, "new")
     ratios = [c.ratio for c in compare_sweeps(a, b).worse if c.ratio is not None]
     largest = max(ratios)
-    # Just below the largest measured ratio that one change still counts, just above none.
+    # Just below the largest measured ratio that one change still counts, just above none
+    # but the verdict flips, which count whatever the threshold.
     assert compare_sweeps(a, b, threshold=largest * 0.99 - 1).worse
-    assert not [c for c in compare_sweeps(a, b, threshold=largest * 1.01 - 1).worse if c.ratio]
+    above = compare_sweeps(a, b, threshold=largest * 1.01 - 1)
+    assert not [c for c in above.worse if c.ratio and not c.flip]
+    assert {id(c.old) for c in above.flips} == {id(c.old) for c in compare_sweeps(a, b).flips}
 
 
 def test_status_change_counts_as_worse(stores, tmp_path):
@@ -194,8 +209,8 @@ def test_runs_on_one_side_are_listed_not_counted(stores, tmp_path, capsys):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["rk4", "nosuch"], "holds no sweep 'nosuch'; it holds rk4, rk4-again, euler"),
-        (["rk4", "euler"], "no run of sweep 'rk4' (2 runs) matches one of sweep 'euler'"),
+        (["rk4", "nosuch"], "holds no sweep 'nosuch'; it holds rk4, rk4-again, euler, verlet"),
+        (["mixed", "verlet"], "the option sets differ for textbook (A 2, B 1): runs pair"),
         (["rk4", "rk4", "--threshold", "-1"], "--threshold must be a finite number >= 0"),
         (["rk4", "rk4", "--floor", "x"], "--floor must be a number, got 'x'"),
     ],
@@ -217,9 +232,10 @@ def test_page_says_what_got_worse(stores, tmp_path, capsys):
     status, _, _ = _compare(capsys, *argv)
     assert status == 1
     markdown = (out_dir / "README.md").read_text(encoding="utf-8")
-    assert "changes got worse: `mechval compare` exits with status 1" in markdown
+    assert "Gate error: `mechval compare --gate error` exits with status 1" in markdown
     worse = markdown.split("## 2. Got worse")[1].split("## 3.")[0]
     assert "energy_drift (deviation (reference 0))" in worse and RELABELLED in worse
+    assert "verdict A" in worse and "verdict B" in worse
     assert (out_dir / "compare-pendulum.png").read_bytes().startswith(b"\x89PNG")
     assert "data:image/png;base64," in (out_dir / "index.html").read_text(encoding="utf-8")
 

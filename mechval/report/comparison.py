@@ -46,54 +46,81 @@ def _side_text(name: str, side) -> str:
 
 
 def _summary(result: SweepComparison) -> Section:
-    verdict = (
-        f"{len(result.worse)} changes got worse: `mechval compare` exits with status 1."
-        if result.worse
-        else "Nothing got worse: `mechval compare` exits with status 0."
+    gate = (
+        f"Gate {result.gate}: `mechval compare --gate {result.gate}` exits with status "
+        f"{result.exit_status}"
+    )
+    if result.flips:
+        verdict = f"{len(result.flips)} verdicts flipped from pass to fail. {gate}."
+    elif result.worse:
+        verdict = f"{len(result.worse)} changes got worse, no verdict flipped. {gate}."
+    else:
+        verdict = f"Nothing got worse. {gate}."
+    options = (
+        ()
+        if result.options is None
+        else (
+            f"The sweeps differ in the options of {result.options.engine}, one option set "
+            f"on each side, so its runs are matched across them: "
+            f"{result.options.text('→')}.",
+        )
     )
     return Section(
         "What was compared",
         (
             "Runs of sweep A and sweep B are matched on scenario, params, engine, engine "
-            "options, dt and duration; engine versions are what may differ. A status change "
-            "(ok, diverged, unsupported, error, crashed, best to worst) counts first; where "
-            "both runs are ok, each observable's error counts as worse or better when it "
-            f"changed by more than {result.threshold:g} relative, after both errors are "
+            "options, dt and duration; engine versions are what may differ, and the options "
+            "of one engine where that engine has one option set on each side. A status "
+            "change (ok, diverged, unsupported, error, crashed, best to worst) counts first; "
+            "where both runs are ok, each observable's error counts as worse or better when "
+            f"it changed by more than {result.threshold:g} relative, after both errors are "
             f"raised to a floor: {result.floor:g} absolute, or the observable's convergence "
-            "floor where that is larger, so that round-off does not count.",
+            "floor where that is larger, so that round-off does not count. Each change gives "
+            "both verdicts (by this mechval's bands); a verdict that went from pass (or "
+            "known limit) to fail (or prediction off) is a flip: worse whatever the "
+            "threshold, listed first, and the only thing `--gate verdict` exits 1 on.",
+            *options,
             verdict,
         ),
         items=(
             _side_text("A (old)", result.a),
             _side_text("B (new)", result.b),
             f"{result.matched} runs matched, {result.compared} errors compared; "
-            f"{len(result.worse)} worse, {len(result.better)} better; "
+            f"{len(result.worse)} worse ({len(result.flips)} verdict flips), "
+            f"{len(result.better)} better; "
             f"{len(result.only_a)} runs only in A, {len(result.only_b)} only in B.",
         ),
     )
 
 
 def _change_row(change: Change) -> tuple[str, ...]:
+    verdicts = (
+        change.old_verdict or "n/a",
+        change.new_verdict or "n/a",
+        ("flip: " + ", ".join(change.flipped)) if change.flip else "",
+    )
     if change.observable is None:
         message = change.new.record.message or change.old.record.message
         return (
-            run_label(change.old),
+            run_label(change.old, change.new, "→"),
             change.old.record.spec.engine,
             versions_text(change, "→"),
             "status",
             change.old.record.status,
             change.new.record.status,
             " ".join(message.split()),
+            *verdicts,
         )
     ratio = change.ratio
     return (
-        run_label(change.old),
+        run_label(change.old, change.new, "→"),
         change.old.record.spec.engine,
         versions_text(change, "→"),
         change.what,
         format_error(change.old_error),
         format_error(change.new_error),
         "" if ratio is None else f"×{ratio:.3g}",
+        *verdicts,
     )
 
 
@@ -101,16 +128,30 @@ def _changes(result: SweepComparison, direction: str, title: str) -> Section:
     changes = [c for c in result.changes if c.direction == direction]
     if not changes:
         return Section(title, (f"Nothing {title.lower()} beyond the threshold.",))
+    ordered = sorted(changes, key=lambda c: (c.flip, _size(c)), reverse=True)
     table = Table(
-        f"{len(changes)} changes, largest first",
-        ("run", "engine", "versions A → B", "what", "A", "B", "B / A or why"),
-        tuple(_change_row(c) for c in sorted(changes, key=_size, reverse=True)),
+        f"{len(changes)} changes, verdict flips first, then largest first",
+        (
+            "run",
+            "engine",
+            "versions A → B",
+            "what",
+            "A",
+            "B",
+            "B / A or why",
+            "verdict A",
+            "verdict B",
+            "flip",
+        ),
+        tuple(_change_row(c) for c in ordered),
     )
     return Section(
         title,
         (
             "Each row is one observable's error (or a run's status) of one matched run: "
-            "A's, B's, and their ratio after both were raised to the floor.",
+            "A's, B's, and their ratio after both were raised to the floor; then A's and "
+            "B's verdict (for a status change, the worst of the run's), and the observables "
+            "whose verdict flipped from pass to fail.",
         ),
         tables=(table,),
     )
