@@ -35,7 +35,9 @@ def relative(measured: float, reference: float, note: str = "") -> Comparison:
 def deviation(times: np.ndarray, deviations: np.ndarray, note: str = "") -> Comparison:
     """The largest of ``deviations`` (already errors, ≥ 0) with where it happened and the
     median: a solver's start-up transient (Bullet's point-to-point rows take ~15 steps to
-    converge) dominates the max alone, and the median shows the steady error."""
+    converge) dominates the max alone, and the median shows the steady error. The largest
+    sample is taken as it is; against the supremum between samples see
+    :data:`SAMPLED_MAX_RESOLUTION`."""
     deviations = np.asarray(deviations, dtype=float)
     worst = int(np.argmax(deviations))
     largest = float(deviations[worst])
@@ -123,24 +125,29 @@ their own period error there (symplectic Euler's (ωh)²/24 at ωh = 0.2 over 4 
 1/400 of it over 76)."""
 
 
-DAMPED_CROSSING_RESOLUTION = 4e-8
-"""A damped oscillation's crossings are no inflections (ẍ = −2βẋ there): the Hermite
-cubic's h⁴ term stays, and adds this times the damping ratio ζ = β/ω, in periods, at 100
-samples a period, scaling as (100/samples a period)⁴: measured 2.6e-9 at ζ = 0.1 and 100
-samples a period, 3.0e-11 at 300, 2.6e-13 at 1000 (exact samples of the damped motion)."""
+OFF_INFLECTION_CROSSING_RESOLUTION = 1e-8
+"""A crossing that is no inflection keeps the Hermite cubic's h⁴ term, h⁴|y⁗|/(384|ẏ|) at
+most: it adds this times q = |y⁗|/(ω³|ẏ|) at the crossing (ω = 2π/T), in periods, at 100
+samples a period, scaling as (100/samples a period)⁴ (the term's own coefficient is
+(2π/100)⁴/(384 · 2π) = 6.4e-9). q = 4ζ for a damped oscillation (ẍ = −2βẋ there), c/√(1 −
+c²) for a sinusoid's crossings of c times its amplitude (a level off the middle of a swing,
+the spherical pendulum's mid-range θ). Measured 2.6e-9 at ζ = 0.1, 3.0e-11 at 300 samples a
+period, 2.6e-13 at 1000 (exact samples of the damped motion); the sinusoid at levels 0.5
+and 0.9 in tests/scenarios/test_measure_resolution.py."""
 
 
 def crossing_resolution(
-    samples_per_period: float, *, swing_to_top: bool = False, damping_ratio: float = 0.0
+    samples_per_period: float, *, swing_to_top: bool = False, quartic: float = 0.0
 ) -> float:
     """The bound, in periods, on a crossing time's error on consistent samples at
     ``samples_per_period`` (:data:`CROSSING_RESOLUTION` scaled as its fifth power, plus
-    rounding); ``swing_to_top`` for a swing beyond 2 rad (up to 3): 30 times it;
-    ``damping_ratio`` ζ adds :data:`DAMPED_CROSSING_RESOLUTION` ζ scaled as its fourth."""
+    rounding); ``swing_to_top`` for a swing beyond 2 rad (up to 3): 30 times it; a crossing
+    that is no inflection adds :data:`OFF_INFLECTION_CROSSING_RESOLUTION` times
+    ``quartic`` q, scaled as its fourth power."""
     scale = 30.0 if swing_to_top else 1.0
     coarse = 100.0 / samples_per_period
-    damped = DAMPED_CROSSING_RESOLUTION * damping_ratio * coarse**4
-    return scale * CROSSING_RESOLUTION * coarse**5 + damped + 2e-15
+    off_inflection = OFF_INFLECTION_CROSSING_RESOLUTION * quartic * coarse**4
+    return scale * CROSSING_RESOLUTION * coarse**5 + off_inflection + 2e-15
 
 
 def period_resolution(
@@ -148,7 +155,7 @@ def period_resolution(
     periods: int,
     *,
     swing_to_top: bool = False,
-    damping_ratio: float = 0.0,
+    quartic: float = 0.0,
     staggered: tuple[float, float] | None = None,
 ) -> float:
     """The bound on :func:`mean_period`'s relative error over ``periods`` whole periods
@@ -156,9 +163,7 @@ def period_resolution(
     2 · :func:`crossing_resolution` / N, and rounding of the span (4e-16). ``staggered`` =
     (ωh, βh) for a rate that is a one-sided difference of the values
     (:data:`STAGGERED_RATE_SHARE`)."""
-    crossing = crossing_resolution(
-        samples_per_period, swing_to_top=swing_to_top, damping_ratio=damping_ratio
-    )
+    crossing = crossing_resolution(samples_per_period, swing_to_top=swing_to_top, quartic=quartic)
     bound = 2 * crossing / periods
     if staggered is not None:
         omega_h, beta_h = staggered
@@ -187,7 +192,9 @@ def crossing_times(times, y, dy, *, upward: bool = True) -> np.ndarray:
     """Times where y crosses 0 (upward or downward), by cubic Hermite interpolation.
 
     Using the slope dy as well as y keeps the interpolation error at O(dt⁴), below
-    the error of every integrator measured here.
+    the error of every integrator measured here: :func:`crossing_resolution` states it
+    (O(dt⁵) at an inflection), and :data:`STAGGERED_RATE_SHARE` what a rate that is a
+    one-sided difference of y adds.
     """
     y, dy = np.asarray(y), np.asarray(dy)
     if upward:
@@ -201,7 +208,8 @@ def crossing_times(times, y, dy, *, upward: bool = True) -> np.ndarray:
 
 def turn_times(times, angle_values, rate, centre: float = 0.0) -> np.ndarray:
     """Times a rotating angle passes centre + 2πn, once per turn, in the sense it turns
-    in net (a rotation that reverses is counted by its net direction)."""
+    in net (a rotation that reverses is counted by its net direction); the same Hermite
+    roots as :func:`crossing_times`, to :func:`crossing_resolution`."""
     angle_values, rate = np.asarray(angle_values), np.asarray(rate)
     direction = 1.0 if angle_values[-1] >= angle_values[0] else -1.0
     turns = np.floor(direction * (angle_values - centre) / (2 * np.pi))
@@ -223,7 +231,8 @@ def turn_times(times, angle_values, rate, centre: float = 0.0) -> np.ndarray:
 
 def mean_period(crossings: np.ndarray) -> float | None:
     """Mean spacing of successive crossings over all whole periods, or None with fewer
-    than two."""
+    than two: off by the first and last crossings' errors over the span
+    (:func:`period_resolution`)."""
     if len(crossings) < 2:
         return None
     return float((crossings[-1] - crossings[0]) / (len(crossings) - 1))
@@ -320,7 +329,8 @@ def impact_times(times, normal_velocity) -> np.ndarray:
     """Times the normal velocity jumps from approach (< 0) to separation (≥ 0): one per
     bounce of a body on a surface, taken as the last sample of approach plus half a step
     (a soft contact spreads the reversal over several steps; its mid-point is where
-    the rigid impact would be)."""
+    the rigid impact would be). Resolution: half a step, by construction (no scenario
+    reads a headline number from it; :func:`landing_times` is the bounce's)."""
     v = np.asarray(normal_velocity, dtype=float)
     hits = np.flatnonzero((v[:-1] < 0) & (v[1:] >= 0))
     return np.array([0.5 * (times[k] + times[k + 1]) for k in hits])
@@ -653,6 +663,14 @@ def landing_times(times, height, vertical_velocity, g: float) -> np.ndarray:
     start of the contact for a soft contact (whose reversal comes later) and for an engine
     that finds the contact a step late. The body flies again once a step is free with the
     body rising or above the surface; a body that rests never does.
+
+    Resolution: rounding where the sampled velocity is the flight's derivative. A
+    semi-implicit Euler flight's samples lie on a parabola whose slope is v − gh/2
+    (:func:`apexes`): against that parabola's root the landing is late by at most
+    g h²/(2|v|), v the landing speed (1.1e-6 s at 1 ms from 1 m; measured 0.02 to 0.4 of
+    it, by where in its step the landing falls), far below the half step
+    by which that parabola itself leads the exact flight (tests/scenarios/
+    test_measure_resolution.py).
     """
     t = np.asarray(times, dtype=float)
     z = np.asarray(height, dtype=float)

@@ -26,9 +26,10 @@ SAMPLES_PER_PERIOD = (20, 50, 100, 300, 1000)
 class Signal:
     """An exact signal y(t), its rate, its period and the level its crossings are read at."""
 
-    def __init__(self, name, value, rate, period, centre=0.0, rotation=False, top=False, zeta=0.0):
+    def __init__(self, name, value, rate, period, centre=0.0, rotation=False, top=False, q=0.0):
         self.name, self.value, self.rate, self.period = name, value, rate, period
-        self.centre, self.rotation, self.top, self.zeta = centre, rotation, top, zeta
+        # q = |y⁗|/(ω³|ẏ|) at the crossings: 0 at an inflection (measure.crossing_resolution)
+        self.centre, self.rotation, self.top, self.quartic = centre, rotation, top, q
 
     def crossings(self, times):
         y, dy = self.value(times), self.rate(times)
@@ -64,7 +65,20 @@ def _damped():
         lambda t: oscillator.free_response(t, w, beta, 1.0, 0.0).x,
         lambda t: oscillator.free_response(t, w, beta, 1.0, 0.0).v,
         2 * np.pi / wd,
-        zeta=beta / w,
+        q=4 * beta / w,
+    )
+
+
+def _sinusoid_at(level):
+    # Crossings of c times the amplitude: no inflection, q = c/√(1 − c²).
+    w = 2.7
+    return Signal(
+        f"sinusoid-at-{level:g}",
+        lambda t: np.sin(w * t + 0.3),
+        lambda t: w * np.cos(w * t + 0.3),
+        2 * np.pi / w,
+        centre=level,
+        q=level / math.sqrt(1 - level * level),
     )
 
 
@@ -78,6 +92,8 @@ def _pendulum(theta0, omega0=0.0):
 SIGNALS = {
     "sinusoid": _sinusoid,
     "damped": _damped,
+    "sinusoid-at-0.5": lambda: _sinusoid_at(0.5),
+    "sinusoid-at-0.9": lambda: _sinusoid_at(0.9),
     "swing-1rad": lambda: _pendulum(1.0),
     "swing-2rad": lambda: _pendulum(2.0),
     "swing-3rad": lambda: _pendulum(3.0),
@@ -98,7 +114,7 @@ def test_crossings_and_period_of_exact_samples_within_their_resolution(name, sam
     times = _sampled(signal, samples)
     found = signal.crossings(times)
     error = np.max(np.abs(found - signal.exact(found))) / signal.period
-    shape = {"swing_to_top": signal.top, "damping_ratio": signal.zeta}
+    shape = {"swing_to_top": signal.top, "quartic": signal.quartic}
     assert error <= measure.crossing_resolution(samples, **shape)
     periods = len(found) - 1
     period_error = abs(measure.mean_period(found) / signal.period - 1)
@@ -151,7 +167,7 @@ def test_period_of_a_discrete_run_is_its_map_period_to_the_resolution(method, h,
     # Eulers' rates are one-sided differences of x: the staggered term.
     staggered = None if method == "rk4" else (OMEGA * h, beta * h)
     bound = measure.period_resolution(
-        truth / h, len(crossings) - 1, damping_ratio=beta / OMEGA, staggered=staggered
+        truth / h, len(crossings) - 1, quartic=4 * beta / OMEGA, staggered=staggered
     )
     assert error <= bound
     # The method's own period error is well above what the estimator may leave (20 times,
@@ -173,7 +189,7 @@ def test_staggered_share_is_the_envelope_of_what_is_measured():
             bound = measure.period_resolution(
                 truth / 2e-2,
                 len(crossings) - 1,
-                damping_ratio=beta / OMEGA,
+                quartic=4 * beta / OMEGA,
                 staggered=(OMEGA * 2e-2, beta * 2e-2),
             )
             ratios.append(error / bound)
@@ -313,3 +329,24 @@ def test_apex_of_an_euler_flight_is_off_its_parabola_by_half_a_step(method, h, v
     (top,) = measure.extrema(times, z)
     assert top.time == pytest.approx(vertex_time, rel=1e-12)
     assert top.value == pytest.approx(vertex_height, rel=1e-12)
+
+
+@pytest.mark.parametrize("h", [1e-3, 2.5e-3, 4e-3], ids=["1ms", "2.5ms", "4ms"])
+def test_landing_of_a_semi_implicit_euler_fall_is_its_parabolas_root_to_the_stated_bound(h):
+    # A fall from 1 m at rest by semi-implicit Euler (closed form, as _euler_flight), its
+    # velocity reversed in the step after the first sample below the floor, as a rigid
+    # engine's impulse: the landing against the samples' parabola's root, z0 − (gh/2) t −
+    # ½ g t² = 0, within g h²/(2|v|) (v the landing speed), late, never early.
+    times, z, v, _ = _euler_flight("semi_implicit", 0.0, h, round(0.6 / h))
+    z = z + 1.0
+    hit = int(np.argmax(z < 0))
+    v[hit + 1 :] = -v[hit]
+    z[hit + 1 :] = z[hit] + v[hit + 1] * (times[hit + 1 :] - times[hit])
+    (landing,) = measure.landing_times(times, z, v, G)
+    root = (-G * h / 2 + math.sqrt((G * h / 2) ** 2 + 2 * G)) / G
+    speed = math.sqrt(2 * G)
+    assert 0.0 <= landing - root <= G * h * h / (2 * speed)
+    # The samples' parabola leads the exact flight by about h/2: the bounce's prediction
+    # adds that; the estimator's own share is a small part of it.
+    assert math.sqrt(2 / G) - root == pytest.approx(h / 2, rel=0.01)
+    assert G * h * h / (2 * speed) < 0.01 * h
