@@ -882,7 +882,9 @@ def build_parser() -> argparse.ArgumentParser:
     lesson.set_defaults(handler=cmd_teach)
 
     compare = commands.add_parser(
-        "compare", help="what got better or worse from sweep A to sweep B (exit 1 if worse)"
+        "compare",
+        help="what got better or worse from sweep A to sweep B, with both verdicts (exit 1 if "
+        "worse; with --gate verdict only if a verdict went from pass to fail)",
     )
     compare.add_argument("a", metavar="A", help="the old sweep's name")
     compare.add_argument("b", metavar="B", help="the new sweep's name")

@@ -1,6 +1,10 @@
 """``mechval compare``: matching, threshold, floors, exit status, one and two stores, JSON
 and the page, on real runs of the textbook integrators stored in real SQLite files.
 
+The settings tests at the end compare real MuJoCo sweeps of the pendulum that differ in
+one option (``tolerance`` 0, which changes nothing there; the RK4 integrator); a verdict
+flip is forced by a monkeypatched band, the only way to make these real records fail.
+
 Sweep ``rk4`` and its rerun ``rk4-again`` are real runs of the same specs: textbook RK4 is
 deterministic, so they must compare equal. A second engine version cannot be installed
 in a test, so the store ``relabelled.sqlite`` holds sweep ``new``: the real records of
@@ -11,6 +15,7 @@ and only here, to test the matching logic on an engine that got worse.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 
@@ -33,8 +38,10 @@ from mechval.compare import (
     run_key,
 )
 from mechval.runner import OK
-from mechval.verdicts import verdict
+from mechval.scenarios import SCENARIOS
+from mechval.scenarios.bands import _by_coordinates
 from mechval.store import ResultsStore
+from mechval.verdicts import verdict
 
 RUN = ["run", "--scenario", "pendulum", "--engine", "textbook", "--dt", "0.02", "0.01"]
 RUN += ["--duration", "4", "--quiet", "--format", "json"]
@@ -272,3 +279,172 @@ def test_a_changed_scenario_version_is_named_beside_the_change(stores, tmp_path)
     for change in result.worse:
         assert f"scenario v{old_version} -> vrelabelled-2: " in change_text(change)
         assert change.to_json()["new_scenario_version"] == "relabelled-2"
+
+
+# Settings changes on real MuJoCo runs: sweeps "euler" (the default option set), "tol0"
+# (solver tolerance 0: the pendulum is a hinge with no constraint rows, so the solver has
+# nothing to iterate on and the option changes nothing) and "rk4" (the RK4 integrator).
+MUJOCO = ["run", "--scenario", "pendulum", "--engine", "mujoco", "--dt", "0.01", "0.005"]
+MUJOCO += ["--duration", "4", "--quiet", "--format", "json"]
+
+
+@pytest.fixture(scope="module")
+def mujoco_store(tmp_path_factory):
+    db = str(tmp_path_factory.mktemp("compare-mujoco") / "mujoco.sqlite")
+    for sweep, options in (
+        ("euler", []),
+        ("tol0", ["--option", "mujoco.tolerance=0"]),
+        ("rk4", ["--option", "mujoco.integrator=RK4"]),
+    ):
+        assert main([*MUJOCO, *options, "--db", db, "--sweep", sweep]) == 0
+    return db
+
+
+def _sides(db, a, b):
+    with ResultsStore(db) as store:
+        return Side.load(store, a), Side.load(store, b)
+
+
+@contextlib.contextmanager
+def _euler_period_band(predicted):
+    """The pendulum's MuJoCo Euler period band with its prediction replaced by
+    ``predicted(run, original)``: the way to make a real record fail a band (every real
+    band holds on these runs). The band lookup's cache is cleared on the way in and out."""
+    pendulum = SCENARIOS["pendulum"]
+    patched = tuple(
+        dataclasses.replace(b, predicted=lambda run, original=b.predicted: predicted(run, original))
+        if (b.observable, b.engine, dict(b.options))
+        == ("period", "mujoco", {"integrator": "Euler"})
+        else b
+        for b in pendulum.bands
+    )
+    assert patched != pendulum.bands, "the pendulum has a MuJoCo Euler period band"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(pendulum, "bands", patched)
+        _by_coordinates.cache_clear()
+        try:
+            yield
+        finally:
+            _by_coordinates.cache_clear()
+
+
+def test_an_option_that_changes_nothing_pairs_and_passes_both_gates(mujoco_store, capsys):
+    a, b = _sides(mujoco_store, "euler", "tol0")
+    # Tolerance 0 changes no error of the pendulum: measured, every error equal.
+    for before, after in compare_sweeps(a, b).pairs:
+        assert before.record.spec.options["tolerance"] == 1e-8
+        assert after.record.spec.options["tolerance"] == 0
+        for name, comparison in before.record.observables.items():
+            spec = observable_spec("pendulum", name)
+            assert error_for(spec, comparison) == error_for(spec, after.record.observables[name])
+    for gate in ("error", "verdict"):
+        status, out, _ = _compare(capsys, "euler", "tol0", "--db", mujoco_store, "--gate", gate)
+        assert status == 0
+        assert "2 runs matched" in out and "0 worse, 0 better" in out
+        assert (
+            "options of mujoco differ, its runs matched across them: A mujoco Euler "
+            "(tolerance=1e-08) -> B mujoco Euler tolerance=0 (tolerance=0.0)" in out
+        )
+        assert f"gate {gate}: exit 0" in out
+    status, out, _ = _compare(capsys, "euler", "tol0", "--db", mujoco_store, "--format", "json")
+    report = json.loads(out)
+    assert status == report["exit_status"] == 0 and report["matched"] == 2
+    changed = report["options_changed"]
+    assert changed["engine"] == "mujoco" and changed["differences"] == {"tolerance": [1e-8, 0.0]}
+    assert changed["a"]["tolerance"] == 1e-8 and changed["b"]["tolerance"] == 0.0
+    assert (changed["a_label"], changed["b_label"]) == ("mujoco Euler", "mujoco Euler tolerance=0")
+
+
+def test_worse_errors_with_the_same_verdicts_fail_only_the_error_gate(mujoco_store, capsys):
+    """RK4 -> Euler: every error grows by orders of magnitude, yet each stays in its band."""
+    a, b = _sides(mujoco_store, "rk4", "euler")
+    result = compare_sweeps(a, b)
+    assert result.worse and not result.flips and result.matched == 2
+    for change in result.changes:  # both verdicts, as mechval.verdicts judges the records
+        assert change.old_verdict == verdict(change.old.record, change.observable).verdict
+        assert change.new_verdict == verdict(change.new.record, change.observable).verdict
+        assert change.old_verdict in PASSING and change.new_verdict in PASSING
+    status, out, _ = _compare(capsys, "rk4", "euler", "--db", mujoco_store)
+    assert status == 1 and "gate error: exit 1" in out  # the default gate
+    status, out, _ = _compare(capsys, "rk4", "euler", "--db", mujoco_store, "--gate", "verdict")
+    assert status == 0 and "gate verdict: exit 0" in out
+    assert "pendulum [mujoco RK4 -> mujoco Euler]" in out and "; verdict pass -> pass" in out
+    status, out, _ = _compare(
+        capsys, "rk4", "euler", "--db", mujoco_store, "--format", "json", "--gate", "verdict"
+    )
+    report = json.loads(out)
+    assert status == report["exit_status"] == 0 and report["gate"] == "verdict"
+    assert report["flips"] == 0 and len(report["worse"]) == len(result.worse)
+    for change in report["worse"]:
+        assert change["old_verdict"] == change["new_verdict"] == "pass" and not change["flip"]
+        assert change["options"]["integrator"] == "RK4"
+        assert change["new_options"]["integrator"] == "Euler"
+
+
+def test_a_flip_within_the_threshold_is_worse_listed_first_and_fails_the_verdict_gate(
+    mujoco_store, capsys
+):
+    """Euler -> tolerance 0 changes no error (ratio 1), but with the period band made to
+    predict 1e-20 at tolerance 0 (its real prediction elsewhere) B's periods fail it: a
+    pass -> fail flip, worse whatever the threshold, and the one thing --gate verdict
+    exits 1 on."""
+
+    def predicted(run, original):
+        return 1e-20 if run.options["tolerance"] == 0 else original(run)
+
+    with _euler_period_band(predicted):
+        a, b = _sides(mujoco_store, "euler", "tol0")
+        result = compare_sweeps(a, b, threshold=1e9, gate="verdict")
+        assert result.exit_status == 1
+        assert [(c.observable, c.ratio, c.old_verdict, c.new_verdict) for c in result.worse] == [
+            ("period", 1.0, "pass", "fail")
+        ] * 2
+        assert result.worse == result.flips and not result.better
+        for gate in ("verdict", "error"):
+            status, out, _ = _compare(
+                capsys, "euler", "tol0", "--db", mujoco_store, "--gate", gate, "--threshold", "1e9"
+            )
+            assert status == 1 and f"gate {gate}: exit 1" in out
+        flips = [line for line in out.splitlines() if line.startswith("worse")]
+        assert len(flips) == 2
+        assert all("(x1); verdict pass -> fail FLIP" in line for line in flips)
+        assert "2 verdicts flipped from pass to fail" in out
+    assert not compare_sweeps(a, b, gate="verdict").changes  # the real band: nothing flips
+
+
+def test_flips_come_first_among_larger_changes(mujoco_store, capsys, tmp_path):
+    """RK4 -> Euler with Euler's period band predicting 1e-20 (RK4's band untouched): the
+    period changes flip and are listed before the larger energy and phase changes."""
+    with _euler_period_band(lambda run, original: 1e-20):
+        a, b = _sides(mujoco_store, "rk4", "euler")
+        result = compare_sweeps(a, b)
+        assert {c.observable for c in result.flips} == {"period"} and len(result.flips) == 2
+        assert result.worse[:2] == result.flips and len(result.worse) > 2
+        assert max(c.ratio for c in result.worse[2:]) > max(c.ratio for c in result.flips)
+        out_dir = tmp_path / "page"
+        argv = ["rk4", "euler", "--db", mujoco_store, "--gate", "verdict", "--out", str(out_dir)]
+        status, out, _ = _compare(capsys, *argv)
+        assert status == 1
+        worse = [line for line in out.splitlines() if line.startswith("worse")]
+        assert all("period" in line and "FLIP" in line for line in worse[:2])
+        assert not any("FLIP" in line for line in worse[2:])
+        markdown = (out_dir / "README.md").read_text(encoding="utf-8")
+        assert "2 verdicts flipped from pass to fail. Gate verdict" in markdown
+        table = markdown.split("## 2. Got worse")[1].split("## 3.")[0]
+        rows = [row for row in table.splitlines() if row.startswith("| pendulum")]
+        assert len(rows) == len(result.worse)
+        assert all("flip: period" in row for row in rows[:2])
+        assert not any("flip:" in row for row in rows[2:])
+        assert "mujoco RK4 → mujoco Euler" in rows[0]
+
+
+def test_two_option_sets_on_one_side_are_not_paired_across(stores):
+    """Which of A's two textbook methods would stand for B's one is a guess: refused."""
+    with ResultsStore(stores["one"]) as store:
+        mixed, verlet, rk4 = (Side.load(store, s) for s in ("mixed", "verlet", "rk4"))
+    with pytest.raises(ValueError, match=r"textbook \(A 2, B 1\)"):
+        compare_sweeps(mixed, verlet)
+    # The sweeps in one method each do pair, by scenario, params, engine, dt and duration.
+    result = compare_sweeps(rk4, verlet)
+    assert result.matched == 2 and result.options.engine == "textbook"
+    assert result.options.differences() == {"method": ("rk4", "velocity_verlet")}
