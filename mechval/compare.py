@@ -388,6 +388,11 @@ class SweepComparison:
         return [c for c in self.worse if c.flip]
 
     @property
+    def flipped(self) -> int:
+        """How many verdicts flipped (a status change may flip several observables)."""
+        return sum(len(c.flipped) for c in self.flips)
+
+    @property
     def exit_status(self) -> int:
         """1 if anything got worse (gate error) or a verdict flipped (gate verdict)."""
         return 1 if (self.flips if self.gate == GATE_VERDICT else self.worse) else 0
@@ -405,6 +410,7 @@ class SweepComparison:
             "worse": [c.to_json() for c in self.worse],
             "better": [c.to_json() for c in self.better],
             "flips": len(self.flips),
+            "verdicts_flipped": self.flipped,
             "only_in_a": [describe_run(r) for r in self.only_a],
             "only_in_b": [describe_run(r) for r in self.only_b],
             "exit_status": self.exit_status,
@@ -600,7 +606,7 @@ def summary_text(result: SweepComparison) -> list[str]:
         f"{result.matched} runs matched, {result.compared} errors compared: "
         f"{per_status[WORSE]} worse, {per_status[BETTER]} better; "
         f"{len(result.only_a)} runs only in A, {len(result.only_b)} only in B; "
-        f"{len(result.flips)} verdicts flipped from pass to fail; gate {result.gate}: "
+        f"{result.flipped} verdicts flipped from pass to fail; gate {result.gate}: "
         f"exit {result.exit_status}"
     )
     return lines

@@ -199,6 +199,19 @@ def test_status_change_counts_as_worse(stores, tmp_path):
     assert {(c.observable, c.new.record.status) for c in result.worse} == {(None, "error")}
     assert len(result.worse) == 2 and result.compared == 0
     assert all(c.old.record.status == OK for c in result.worse)
+    # A raised run fails every band it had: each passing observable of A's run flipped.
+    for change in result.worse:
+        names = change.old.record.observables
+        assert change.flipped == tuple(
+            n
+            for n in names
+            if verdict(change.old.record, n).verdict in PASSING
+            and verdict(change.new.record, n).verdict in FAILING
+        )
+        assert change.flipped and change.new_verdict == "fail"
+    assert result.flipped == sum(len(c.flipped) for c in result.worse)
+    with ResultsStore(stores["one"]) as one:
+        assert compare_sweeps(Side.load(one, "rk4"), b, gate="verdict").exit_status == 1
 
 
 def test_runs_on_one_side_are_listed_not_counted(stores, tmp_path, capsys):

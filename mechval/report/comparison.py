@@ -51,7 +51,7 @@ def _summary(result: SweepComparison) -> Section:
         f"{result.exit_status}"
     )
     if result.flips:
-        verdict = f"{len(result.flips)} verdicts flipped from pass to fail. {gate}."
+        verdict = f"{result.flipped} verdicts flipped from pass to fail. {gate}."
     elif result.worse:
         verdict = f"{len(result.worse)} changes got worse, no verdict flipped. {gate}."
     else:
@@ -86,7 +86,7 @@ def _summary(result: SweepComparison) -> Section:
             _side_text("A (old)", result.a),
             _side_text("B (new)", result.b),
             f"{result.matched} runs matched, {result.compared} errors compared; "
-            f"{len(result.worse)} worse ({len(result.flips)} verdict flips), "
+            f"{len(result.worse)} worse ({len(result.flips)} with a verdict flip), "
             f"{len(result.better)} better; "
             f"{len(result.only_a)} runs only in A, {len(result.only_b)} only in B.",
         ),
