@@ -1,11 +1,13 @@
-"""The ``mechval`` command: list, run, report, teach, compare, migrate.
+"""The ``mechval`` command: list, run, report, claims, teach, compare, bench, migrate.
 
 Every input is validated before any engine is built, and the results file before
 the first run; a bad one ends the command with exit status 2 and one line on
 stderr that names the field and the value. Exit statuses: 0 done; 1 ``run``
-finished but no run ended ok, or ``compare`` found something that got worse; 2 bad
-input or an unusable results file; 128 + N stopped by signal N (130 Ctrl-C, 143
-SIGTERM), every finished run kept.
+finished but no run ended ok (or, with ``--check``, an observable failed its band),
+``claims`` found a claim refuted or unchecked, or ``compare`` found something that got
+worse (with ``--gate verdict``: a verdict that flipped from pass to fail); 2 bad input or
+an unusable results file; 128 + N stopped by signal N (130 Ctrl-C, 143 SIGTERM), every
+finished run kept.
 """
 
 from __future__ import annotations
