@@ -979,6 +979,27 @@ def sample_peak(xs, ys) -> tuple[float, float] | None:
     return float(x1 + offset), float(y1 + b * offset + a * offset * offset)
 
 
+HERMITE_EXTREMUM_RESOLUTION = 1 / 350
+""":func:`hermite_extrema`'s value is off by at most this times (ωh)⁴ of the amplitude on
+consistent samples (the rate the values' derivative, or RK4's to its order), ω = 2π/T:
+the cubic's own h⁴/384 term (reached where an extremum falls mid-step), measured up to 1.01
+of (ωh)⁴/384 on exact sinusoids and 0.90 to 1.01 on RK4 runs over 12 s at ωh 0.01 to 0.2,
+against their map's exact extrema (tests/scenarios/
+test_measure_resolution.py)."""
+
+STAGGERED_EXTREMUM_SHARE = 1 / 7
+"""...and by up to this times (ωh)² of the amplitude where the rate is a one-sided
+difference of the values (semi-implicit Euler: the slopes are the derivative half a step
+away, and the stationary point of the cubic moves with them): measured 0.67 to 0.99 of
+(ωh)²/8 on symplectic Euler runs, as large as that method's own amplitude error (ωh)²/8.
+:func:`extrema` (the heights alone) has no such term (:data:`PARABOLA_EXTREMUM_RESOLUTION`)."""
+
+PARABOLA_EXTREMUM_RESOLUTION = 0.03
+""":func:`extrema`'s value (the parabola through three samples) is off by at most this
+times (ωh)⁴ of the amplitude, whatever the rate: measured 0.016 to 0.023 of it on RK4 and
+symplectic Euler runs against their maps' exact extrema (tests)."""
+
+
 def hermite_extrema(times, y, dy, *, maxima: bool = True) -> list[Extremum]:
     """Local maxima (or minima) of y where its sampled slope dy changes sign, at the
     stationary point of the step's cubic Hermite interpolant (values and slopes): the

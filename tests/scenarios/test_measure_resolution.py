@@ -350,3 +350,60 @@ def test_landing_of_a_semi_implicit_euler_fall_is_its_parabolas_root_to_the_stat
     # adds that; the estimator's own share is a small part of it.
     assert math.sqrt(2 / G) - root == pytest.approx(h / 2, rel=0.01)
     assert G * h * h / (2 * speed) < 0.01 * h
+
+
+# --- turning points: hermite_extrema and the three-sample parabola -------------------
+
+
+@pytest.mark.parametrize("samples", SAMPLES_PER_PERIOD)
+def test_extrema_of_an_exact_sinusoid_within_their_resolution(samples):
+    signal = _sinusoid()
+    times = _sampled(signal, samples)
+    y, dy = signal.value(times), signal.rate(times)
+    omega_h = 2 * np.pi * (times[1] - times[0]) / signal.period
+    for maxima, top in ((True, 1.0), (False, -1.0)):
+        found = measure.hermite_extrema(times, y, dy, maxima=maxima)
+        error = max(abs(e.value - top) for e in found)
+        assert error <= measure.HERMITE_EXTREMUM_RESOLUTION * omega_h**4 + 4 * EPSILON
+        parabola = measure.extrema(times, y, maxima=maxima)
+        error = max(abs(e.value - top) for e in parabola)
+        assert error <= measure.PARABOLA_EXTREMUM_RESOLUTION * omega_h**4 + 4 * EPSILON
+
+
+def _exact_discrete_extremum(one_step, states, near):
+    """The extremum of the map's continuation x(t) = |c| e^{σt} cos(νt + arg c) nearest
+    ``near`` (λ = e^{(σ + iν)h} the oscillating eigenvalue, c its x-component from s_0):
+    at νt + arg c = 2πk + atan(σ/ν), value |c| e^{σt} cos atan(σ/ν). Returns it and |c|."""
+    mu, vectors = np.linalg.eig(one_step.increment)
+    up = int(np.argmax(mu.imag))
+    c = 2 * np.linalg.solve(vectors, states[0].astype(complex))[up] * vectors[0, up]
+    h = one_step.step
+    sigma, nu = math.log(abs(1 + mu[up])) / h, float(np.angle(1 + mu[up])) / h
+    turn = math.atan2(sigma, nu)
+    k = round((nu * near + np.angle(c) - turn) / (2 * np.pi))
+    t = (2 * np.pi * k + turn - np.angle(c)) / nu
+    return abs(c) * math.exp(sigma * t) * math.cos(turn), abs(c)
+
+
+@pytest.mark.parametrize("h", [1e-3, 5e-3, 2e-2], ids=["1ms", "5ms", "20ms"])
+@pytest.mark.parametrize("method", ["rk4", "symplectic_euler"])
+def test_extrema_of_a_discrete_run_against_its_maps_extrema(method, h):
+    one_step, times, states = _discrete_run(method, h, 0.0, 12.0)
+    x, v = states[:, 0], states[:, 1]
+    omega_h = OMEGA * h
+    hermite = measure.hermite_extrema(times, x, v)
+    errors, amplitude = [], 1.0
+    for e in hermite:
+        exact, amplitude = _exact_discrete_extremum(one_step, states, e.time)
+        errors.append(abs(e.value - exact) / amplitude)
+    if method == "rk4":  # consistent: the cubic's own h⁴ term
+        assert max(errors) <= measure.HERMITE_EXTREMUM_RESOLUTION * omega_h**4 + 8 * EPSILON
+    else:  # symplectic Euler's staggered rate: as large as its own amplitude error
+        assert max(errors) <= measure.STAGGERED_EXTREMUM_SHARE * omega_h**2
+        assert max(errors) > 0.5 * abs(amplitude - 1)
+    parabola = measure.extrema(times, x)
+    errors = [
+        abs(e.value - _exact_discrete_extremum(one_step, states, e.time)[0]) / amplitude
+        for e in parabola
+    ]
+    assert max(errors) <= measure.PARABOLA_EXTREMUM_RESOLUTION * omega_h**4 + 8 * EPSILON
