@@ -5,7 +5,10 @@ the largest deviation with where it happened and the median, wrapped angle
 errors, apexes and impacts of a bouncing body, decay rates from successive
 extrema, least-squares fits of a rate or of a steady sinusoid, and when a body
 comes to rest. Inputs are plain arrays (times, values), so each function is
-tested on exact samples in ``tests/scenarios/test_measure.py``.
+tested on exact samples in ``tests/scenarios/test_measure.py``; the headline estimators
+state their resolution here (``*_RESOLUTION``, :func:`crossing_resolution`,
+:func:`period_resolution`), shown on exact samples and on runs of known discrete error in
+``tests/scenarios/test_measure_resolution.py``.
 
 The functions return numbers or small NamedTuples; turning them into a
 :class:`~mechval.scenarios.base.Comparison` with the reference is the job of
