@@ -205,6 +205,20 @@ class ConvergenceFit:
     """Largest time step in the fit, s."""
 
 
+@dataclass(frozen=True)
+class SweepTiming:
+    """When the runs of one or more sweeps were stored, and how long they took, as stored."""
+
+    runs: int
+    """Number of runs."""
+    run_time: float
+    """Sum of the runs' stored wall-clock times, s (what the workers spent, together)."""
+    first_stored: datetime
+    """When the first run was stored (UTC, to the second)."""
+    last_stored: datetime
+    """When the last run was stored (UTC, to the second)."""
+
+
 def _dumps(value: Any) -> str:
     return json.dumps(value, sort_keys=True)
 
@@ -481,6 +495,22 @@ class ResultsStore:
             )
             for r in rows
         ]
+
+    def sweep_timing(self, sweeps: Iterable[str]) -> SweepTiming | None:
+        """The stored runs of ``sweeps`` together: their count, the sum of their wall
+        times and the first and last ``stored_at``; None if none is stored."""
+        names = list(sweeps)
+        marks = ",".join("?" * len(names))
+        ((count, run_time, first, last),) = self._read(
+            "SELECT count(*), sum(wall_time), min(stored_at), max(stored_at) FROM runs "
+            f"WHERE sweep IN ({marks})",
+            names,
+        )
+        if not count:
+            return None
+        return SweepTiming(
+            count, run_time, datetime.fromisoformat(first), datetime.fromisoformat(last)
+        )
 
     def sweeps(self) -> list[str]:
         """Names of the sweeps stored, oldest first."""

@@ -349,7 +349,8 @@ def quick_pendulum(tmp_path_factory):
 def test_the_index_matrix_shows_failures_with_number_and_band_and_links_to_rows(quick_pendulum):
     index = _parse(quick_pendulum / "index.html")
     page = _parse(quick_pendulum / "pendulum" / "index.html")
-    matrix = [c for c in index.cells if c["class"].startswith("verdict-")]
+    # The matrix's cells link to the rows they judge; the settings table's below do not.
+    matrix = [c for c in index.cells if c["class"].startswith("verdict-") and c["href"]]
     assert len(matrix) == len(ENGINES)  # one scenario, one cell per engine
     failing = [c for c in matrix if c["class"] == "verdict-fail"]
     assert failing, "the quick pendulum has a failing engine (pymunk's period, made wrong)"

@@ -11,7 +11,6 @@ store (:class:`mechval.report.data.ReportData`), and an index page over them
 from __future__ import annotations
 
 import multiprocessing as mp
-import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from datetime import UTC, datetime
@@ -96,7 +95,6 @@ def build_report(
         sweep = sweep_name(name, datetime.now(UTC))
         while store.has_sweep(sweep):  # two reports started in the same microsecond
             sweep = sweep_name(name, datetime.now(UTC))
-        started = time.perf_counter()
         specs = [s for s in all_specs(suites) if engines is None or s.engine in engines]
         # The claims' runs go in a sweep of their own: the tables and figures read the
         # report's sweep alone, the claims section judges these as the page is drawn.
@@ -132,7 +130,6 @@ def build_report(
             progress=counted(len(specs)),
             executor=executor,
         )
-        wall_time = time.perf_counter() - started
         stored = [run.record for run in store.runs(sweep=sweep)]
         store.add_convergence(fit_orders(stored), sweep)
         try:
@@ -142,7 +139,6 @@ def build_report(
                 suites,
                 out_dir,
                 unplanned=unplanned,
-                wall_time=wall_time,
                 jobs=jobs,
                 force=force,
             )
@@ -225,7 +221,6 @@ def render_sweep(
     out_dir: str | Path,
     *,
     unplanned: Sequence[Unplanned] = (),
-    wall_time: float | None = None,
     jobs: int | None = None,
     force: bool = False,
 ) -> Path:
@@ -233,15 +228,15 @@ def render_sweep(
     per suite's scenario and the index; return ``out_dir``. Nothing is written unless every
     folder may be (:func:`report_folders`).
 
-    ``jobs`` (the sweep's worker processes, printed on the pages) also draws the pages in
-    that many forked processes: drawing the figures takes longer than a quick sweep.
+    ``jobs`` (the sweep's worker processes, printed on the pages: the store does not hold
+    them, so a re-render prints its own) also draws the pages in that many forked processes:
+    drawing the figures takes longer than a quick sweep. The sweep's wall time and counts
+    are read from the store (:meth:`ReportData.load`), so a page rendered again later prints
+    the same.
     """
     out_dir = Path(out_dir)
     report_folders(out_dir, suites, force=force)
-    datas = {
-        suite.name: ReportData.load(store, sweep, suite, wall_time=wall_time, jobs=jobs)
-        for suite in suites
-    }
+    datas = {suite.name: ReportData.load(store, sweep, suite, jobs=jobs) for suite in suites}
     global _PAGES
     _PAGES = (datas, out_dir)
     try:
@@ -255,9 +250,7 @@ def render_sweep(
                 _write_page(scenario)
     finally:
         _PAGES = None
-    sections = index_sections(
-        list(datas.values()), unplanned, sweep=sweep, wall_time=wall_time, jobs=jobs
-    )
+    sections = index_sections(list(datas.values()), unplanned, sweep=sweep, jobs=jobs)
     write_report(out_dir, "mechval report", sections, force=True)
     return out_dir
 

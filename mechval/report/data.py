@@ -20,7 +20,7 @@ from mechval.engines import ENGINES
 from mechval.report.suite import OptionSet, Suite
 from mechval.scenarios import Trajectory
 from mechval.scenarios.base import Kind, ObservableSpec
-from mechval.store import ConvergenceFit, ResultsStore, StoredRun
+from mechval.store import ConvergenceFit, ResultsStore, StoredRun, SweepTiming
 from mechval.verdicts import error_of as error_of  # its home is mechval.verdicts
 
 STAMP_FORMAT = "%Y%m%dT%H%M%S.%fZ"
@@ -40,6 +40,18 @@ def sweep_time(sweep: str) -> datetime | None:
         return None
     stamp = match.group(1) + (match.group(2) or ".000000") + "Z"
     return datetime.strptime(stamp, STAMP_FORMAT).replace(tzinfo=UTC)
+
+
+def sweep_wall_time(sweep: str, timing: SweepTiming | None) -> float | None:
+    """Seconds from the start of report sweep ``sweep`` (the stamp of its name) to its last
+    stored run (``timing``, its claims' runs included), to the second: read from the store
+    alone, so a page rendered again later says the same. Without a stamp in the name, from
+    the first stored run (which misses that run's own time); None without runs."""
+    if timing is None:
+        return None
+    start = sweep_time(sweep) or timing.first_stored
+    # stored_at is to the second: so is the span (a page printing tenths shows .0)
+    return float(max(round((timing.last_stored - start).total_seconds()), 0))
 
 
 def claims_sweep(sweep: str) -> str:
@@ -103,9 +115,15 @@ class ReportData:
     trajectories: Mapping[int, Trajectory]
     """Stored trajectories by run id (only the runs that kept one)."""
     wall_time: float | None = None
-    """Wall-clock seconds of the whole sweep (every scenario) as measured by its caller."""
+    """Wall-clock seconds of the whole sweep (every scenario, its claims' runs included),
+    read from the store: from its start (the stamp of its name) to its last stored run, to
+    the second (:func:`sweep_wall_time`); None if the store cannot say."""
     jobs: int | None = None
-    """Worker processes the sweep used; None if unknown."""
+    """Worker processes the sweep used, as the caller that draws the pages says (the store
+    does not hold it); None if unknown."""
+    timing: SweepTiming | None = None
+    """The whole sweep's stored runs (its claims' included): count, summed run times, first
+    and last stored."""
     claims: tuple[ClaimResult, ...] | None = None
     """The scenario's claims judged on their stored runs; None: none were run."""
     _index: dict[tuple[str, str, float], StoredRun] = field(
@@ -124,10 +142,10 @@ class ReportData:
         sweep: str,
         suite: Suite,
         *,
-        wall_time: float | None = None,
         jobs: int | None = None,
     ) -> ReportData:
-        """Read ``suite``'s scenario's part of sweep ``sweep`` back from ``store``."""
+        """Read ``suite``'s scenario's part of sweep ``sweep`` back from ``store``, with the
+        whole sweep's timing as stored; ``jobs``: the sweep's worker processes, if known."""
         runs = tuple(store.runs(sweep=sweep, scenario=suite.name))
         trajectories = {}
         for run in runs:
@@ -136,8 +154,17 @@ class ReportData:
                 trajectories[run.id] = trajectory
         fits = tuple(fit for fit in store.convergence(sweep=sweep) if fit.scenario == suite.name)
         claims = load_claims(store, sweep, suite.scenario)
+        timing = store.sweep_timing((sweep, claims_sweep(sweep)))
         return cls(
-            sweep, suite, runs, fits, trajectories, wall_time=wall_time, jobs=jobs, claims=claims
+            sweep,
+            suite,
+            runs,
+            fits,
+            trajectories,
+            wall_time=sweep_wall_time(sweep, timing),
+            jobs=jobs,
+            claims=claims,
+            timing=timing,
         )
 
     @property

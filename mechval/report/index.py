@@ -72,7 +72,6 @@ def index_sections(
     unplanned: Sequence[Unplanned],
     *,
     sweep: str,
-    wall_time: float | None,
     jobs: int | None,
 ) -> list[Section]:
     """The sections of the index page."""
@@ -99,9 +98,7 @@ def index_sections(
         + ".",
         f"Machine: {machine_text()}.",
     ]
-    if wall_time is not None:
-        workers = f" with {jobs} worker processes" if jobs else ""
-        items.append(f"Time: {wall_time:.1f} s wall clock for the whole sweep{workers}.")
+    items += timing_items(datas, jobs)
     items += [f"Not in this report: {u.name}: {u.reason}." for u in unplanned]
     return [
         matrix_section(datas),
@@ -124,6 +121,25 @@ def index_sections(
             ),
             items=tuple(items),
         ),
+    ]
+
+
+def timing_items(datas: Sequence[ReportData], jobs: int | None) -> list[str]:
+    """The sweep's time and run counts as the store holds them (the same on every page and
+    on every rendering of the sweep): the span from its start to its last stored run, and
+    the sum of its runs' stored times."""
+    data = datas[0] if datas else None
+    if data is None or data.timing is None or data.wall_time is None:
+        return []
+    timing = data.timing
+    pages = sum(len(d.runs) for d in datas)
+    workers = f" with {jobs} worker processes" if jobs else ""
+    return [
+        f"Time: {data.wall_time:.0f} s wall clock for the whole sweep{workers}, from its "
+        "start (its name's stamp) to its last stored run, to the second; the "
+        f"sweep's {timing.runs} stored runs ({pages} on these pages; the {timing.runs - pages} "
+        "others are the claims' runs and those of any scenario not drawn here) took "
+        f"{timing.run_time:.1f} s together, as stored.",
     ]
 
 

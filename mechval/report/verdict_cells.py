@@ -19,7 +19,19 @@ from mechval.runner import UNSUPPORTED
 from mechval.scenarios.bands import Band, all_bands
 from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.store import StoredRun
-from mechval.verdicts import FAIL, PASS, VERDICTS, Verdict, verdict, worst
+from mechval.verdicts import (
+    FAIL,
+    KNOWN_LIMIT,
+    NO_BAND,
+    OFF,
+    PASS,
+    UNAVAILABLE,
+    UNSUPPORTED_VERDICT,
+    VERDICTS,
+    Verdict,
+    verdict,
+    worst,
+)
 
 
 def slug(text: str) -> str:
@@ -183,6 +195,17 @@ def bands_section(data: ReportData) -> Section:
 # --- the index's matrix -----------------------------------------------------------------
 
 
+MOSTLY_UNBANDED = "mostly unbanded"
+"""A summary's name where most of the observables it measured have no band: whatever the
+judged few say, the cell does not vouch for the engine (it is not green)."""
+
+UNJUDGED = frozenset({NO_BAND, UNAVAILABLE, UNSUPPORTED_VERDICT})
+"""Verdicts that judge nothing: no band, or nothing measured."""
+
+NOT_MEASURED = frozenset({UNAVAILABLE, UNSUPPORTED_VERDICT})
+"""Verdicts of an observable the run did not measure."""
+
+
 @dataclass(frozen=True)
 class CellSummary:
     """What one (scenario, engine) cell of the matrix aggregates."""
@@ -197,6 +220,44 @@ class CellSummary:
     anchor: str
     """The anchor on the scenario page the cell links to: the first failing row's, else
     the headline option set's first row."""
+
+    @property
+    def measured(self) -> int:
+        """Observables (of every headline record) that were measured: not unavailable or
+        unsupported."""
+        return sum(n for name, n in self.counts.items() if name not in NOT_MEASURED)
+
+    @property
+    def judged(self) -> int:
+        """Measured observables that a band judged."""
+        return sum(n for name, n in self.counts.items() if name not in UNJUDGED)
+
+    @property
+    def mostly_unbanded(self) -> bool:
+        """Whether over half of the measured observables have no band."""
+        return self.measured > 0 and self.counts[NO_BAND] * 2 > self.measured
+
+    @property
+    def shown(self) -> str | None:
+        """What the cell says and is coloured by: the worst verdict, except that a cell
+        whose measured observables are mostly without a band and that has no failure is
+        "mostly unbanded", not the pass of its few judged ones."""
+        if self.mostly_unbanded and self.verdict not in (FAIL, OFF):
+            return MOSTLY_UNBANDED
+        return self.verdict
+
+    @property
+    def judged_text(self) -> str:
+        """``judged 9 of 17`` (observables with a band among those measured)."""
+        return f"judged {self.judged} of {self.measured}"
+
+
+def summary_class(name: str | None) -> str:
+    """The class of a summary cell: a verdict's; "mostly unbanded" has its own class and, for
+    a template without it, the grey of "no band" (never the green of a pass)."""
+    if name == MOSTLY_UNBANDED:
+        return f"{css_class(MOSTLY_UNBANDED)} {css_class(NO_BAND)}"
+    return css_class(name or NO_BAND)
 
 
 def headline_records(data: ReportData, option_set: OptionSet) -> Iterable[tuple[int, StoredRun]]:
@@ -235,6 +296,14 @@ def counts_text(counts: Counter) -> str:
     return ", ".join(f"{counts[name]} {name}" for name in VERDICTS if counts[name])
 
 
+def failure_text(summary: CellSummary) -> str | None:
+    """The worst failure of a summary: ``period 0.01 > band 1e-11 (case)``; None: none."""
+    if summary.worst_failure is None:
+        return None
+    case, name, judged = summary.worst_failure
+    return f"{name} {judged.error:.3g} > band {judged.tolerance:.3g} ({case})"
+
+
 def matrix_cell(data: ReportData, engine: str) -> Cell:
     """One cell of the index's matrix (see :func:`matrix_section` for what it means)."""
     folder = data.scenario.name
@@ -254,10 +323,10 @@ def matrix_cell(data: ReportData, engine: str) -> Cell:
         href = f"{folder}/index.html#{row_anchor(0, headline)}"
         return Cell(text, css_class("unsupported"), text, href)
     summary = summarise(data, headline)
-    lines = [f"{headline.label}: {summary.verdict or 'not run'}"]
-    if summary.worst_failure is not None:
-        case, name, judged = summary.worst_failure
-        lines.append(f"{name} {judged.error:.3g} > band {judged.tolerance:.3g} ({case})")
+    lines = [f"{headline.label}: {summary.shown or 'not run'}, {summary.judged_text}"]
+    failure = failure_text(summary)
+    if failure is not None:
+        lines.append(f"worst failure: {failure}")
     lines.append(f"[{counts_text(summary.counts)}]")
     others = []
     for option_set in sets:
@@ -265,16 +334,17 @@ def matrix_cell(data: ReportData, engine: str) -> Cell:
             continue
         other = summarise(data, option_set)
         if other.verdict is not None:
-            others.append(f"{option_set.label}: {other.verdict}")
+            others.append(f"{option_set.label}: {other.shown}")
     if others:
         lines.append("other option sets: " + "; ".join(others))
     text = " ".join(lines)
     href = f"{folder}/index.html#{summary.anchor}"
-    return Cell(text, css_class(summary.verdict or "no band"), text, href)
+    return Cell(text, summary_class(summary.shown), text, href)
 
 
 def matrix_section(datas: Sequence[ReportData]) -> Section:
-    """The scenario × engine matrix of verdicts, the index's first section."""
+    """The scenario × engine matrix of verdicts, the index's first section, and below it
+    the settings table (:func:`settings_table`)."""
     engines = list(ENGINES)
     rows = tuple(
         (data.scenario.name, *(matrix_cell(data, engine) for engine in engines)) for data in datas
@@ -288,24 +358,93 @@ def matrix_section(datas: Sequence[ReportData]) -> Section:
             "its band: its colour is the worst verdict among them (fail red, prediction off "
             "violet, reference too coarse amber, known limit orange, pass green, unavailable "
             "or no band grey, unsupported hatched), "
-            "so a single failing observable makes the cell red. The cell names that option "
-            "set and its worst verdict, then for a failure the observable furthest outside "
-            "its band (error > band, and the case), the counts of every verdict, and the "
-            "worst verdict of each other option set of the engine on the same cases. Each "
+            "so a single failing observable makes the cell red. "
+            f"'judged k of n' counts the observables a band judged (k) among those the runs "
+            "measured (n: not unavailable, not unsupported). A cell where most measured "
+            f"observables have no band (over half of n) says '{MOSTLY_UNBANDED}' and is grey, "
+            "not green, whatever its judged few say: it does not vouch for the engine "
+            "(a failure among them still shows as a failure). The cell names that option "
+            "set and what it shows, its worst failure (the observable furthest outside "
+            "its band: error > band, and the case), the counts of every verdict, and what "
+            "each other option set of the engine shows on the same cases. Each "
             "cell links to the rows it judges on the scenario's page (the first failing "
             "row, if any); that page's 'Bands and verdicts' section gives every band's "
             "reason.",
             f"'{PASS}' means within a band whose error model comes from the physics, the "
             "engine's documented settings or a property a claim measures (each scenario's "
             "BANDS), and not over 100 times below its prediction.",
+            "Below the matrix, the settings table answers 'which one setting for all of "
+            "these scenarios?': one row per option set of each engine in the plans, one "
+            "column per scenario, each cell what that option set shows on the scenario's "
+            "table cases (as above), or 'not run' where the scenario's plan does not run it "
+            "there ('unsupported' where the engine cannot express the scenario); option sets run "
+            "only in a dt or parameter sweep are left out. The last column counts the "
+            f"scenarios where it shows '{PASS}' or '{KNOWN_LIMIT}' (within a band that "
+            "predicts a measured shortfall) among those it ran.",
         ),
         tables=(
             Table(
-                "Scenario × engine: worst verdict of the default profile (counts, failures)",
+                "Scenario × engine: the default profile's verdict, judged k of n, worst "
+                "failure, counts",
                 ("scenario", *engines),
                 rows,
             ),
+            settings_table(datas),
         ),
+        items=(
+            f"Legend: {', '.join(VERDICTS[:5])}: the worst verdict of the observables judged; "
+            f"{MOSTLY_UNBANDED}: over half of the measured observables have no band (grey); "
+            "not run: the plan does not run that option set on the scenario's table cases.",
+        ),
+    )
+
+
+WITHIN = frozenset({PASS, KNOWN_LIMIT})
+"""What a settings table's last column counts as within the bands."""
+
+
+def settings_table(datas: Sequence[ReportData]) -> Table:
+    """Per engine, each option set that the plans run, against every scenario: what its
+    table cases show there (:meth:`CellSummary.shown`, with judged k of n), or 'not run'."""
+    option_sets: dict[str, OptionSet] = {}
+    for engine in ENGINES:
+        for data in datas:
+            for option_set in data.option_sets():
+                if option_set.engine == engine:
+                    option_sets.setdefault(option_set.key, option_set)
+    rows = []
+    for option_set in option_sets.values():
+        cells: list[Cell | str] = []
+        within = ran = 0
+        for data in datas:
+            summary = summarise(data, option_set)
+            if summary.verdict is None:
+                scenario = data.scenario
+                reason = scenario.unsupported_reason(
+                    option_set.engine, scenario.make_params(), dict(option_set.options)
+                )
+                cells.append(
+                    Cell("unsupported", css_class(UNSUPPORTED_VERDICT), reason)
+                    if reason
+                    else "not run"
+                )
+                continue
+            ran += 1
+            within += summary.shown in WITHIN
+            failure = failure_text(summary)
+            text = f"{summary.shown} ({summary.judged_text})"
+            title = f"{data.scenario.name}, {option_set.label}: {counts_text(summary.counts)}"
+            cells.append(
+                Cell(
+                    text, summary_class(summary.shown), title + (f"; {failure}" if failure else "")
+                )
+            )
+        if ran:  # an option set of a dt or parameter sweep alone is no candidate setting
+            rows.append((option_set.engine, option_set.label, *cells, f"{within} of {ran}"))
+    return Table(
+        "Option set × scenario: what each setting shows on the scenario's table cases",
+        ("engine", "option set", *(data.scenario.name for data in datas), "pass or known limit"),
+        tuple(rows),
     )
 
 
