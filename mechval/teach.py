@@ -14,6 +14,7 @@ small swings is 2π s.
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 from collections.abc import Callable
@@ -167,6 +168,8 @@ class OrderStudy:
     """|θ₁ − θ(h)| after one step, per method, rad."""
     local_orders: dict[str, float]
     """Slope of the local error against h from mechval.sweep.fit_orders, per method."""
+    local_signed: dict[str, np.ndarray]
+    """θ₁ − θ(h) after one step, signed, per method, rad."""
     global_time: float
     """The fixed time T at which the global error is read, s."""
     global_dts: tuple[float, ...]
@@ -207,9 +210,13 @@ def order_study(
     phase = SCENARIOS["pendulum"].observable("phase")
     floor, ceiling = phase.convergence_floor, phase.convergence_ceiling or math.inf
     local_errors, local_orders, global_errors, global_orders, fitted = {}, {}, {}, {}, {}
+    local_signed = {}
     for method in METHODS:
         one_step = [textbook(method, dt, dt, *local_start) for dt in local_dts]
         local_errors[method], local_orders[method] = _phase_errors(one_step)
+        local_signed[method] = np.array(
+            [r.observables["phase"].measured - r.observables["phase"].reference for r in one_step]
+        )
         to_t = [textbook(method, dt, global_time, theta0) for dt in global_dts]
         global_errors[method], global_orders[method] = _phase_errors(to_t)
         fitted[method] = (global_errors[method] > floor) & (global_errors[method] < ceiling)
@@ -219,6 +226,7 @@ def order_study(
         local_dts=tuple(local_dts),
         local_errors=local_errors,
         local_orders=local_orders,
+        local_signed=local_signed,
         global_time=global_time,
         global_dts=tuple(global_dts),
         global_errors=global_errors,
@@ -229,17 +237,46 @@ def order_study(
     )
 
 
+SUPERSCRIPTS = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _slope_guides(axis, dts, errors, slope_of) -> None:
+    """A grey dotted line C hⁿ for each textbook slope n, a factor 4 below the largest-h
+    point of the first method with that slope, labelled hⁿ at its right end."""
+    dts = np.asarray(dts)
+    done = set()
+    for method in METHODS:
+        n = slope_of(method)
+        if n in done:
+            continue
+        done.add(n)
+        start = errors[method][0] / 4
+        guide = start * (dts / dts[0]) ** n
+        axis.loglog(dts, guide, color="0.55", linestyle=":", linewidth=1)
+        label = f"h{str(n).translate(SUPERSCRIPTS)}"
+        axis.annotate(label, (dts[0], start), fontsize=8, color="0.4",
+                      xytext=(3, -3), textcoords="offset points", va="top")  # fmt: skip
+
+
 def draw_orders(study: OrderStudy) -> MplFigure:
     """Local (left) and global (right) error against h, log-log, fitted slopes in the legend."""
     figure, axes = _figure(11, 4.6, columns=2)
     left, right = axes[0]
     for method in METHODS:
         style = {"color": COLOURS[method], "marker": "o"}
+        # Explicit and symplectic Euler's local errors are equal in size (opposite in sign):
+        # explicit Euler is drawn dashed with large hollow squares so both stay visible.
+        local_style = (
+            {"color": COLOURS[method], "marker": "s", "markersize": 10, "linestyle": "--",
+             "markerfacecolor": "none", "linewidth": 2.5}
+            if method == "explicit_euler"
+            else style
+        )  # fmt: skip
         left.loglog(
             study.local_dts,
             study.local_errors[method],
             label=f"{NAMES[method]}: slope {study.local_orders[method]:.2f}",
-            **style,
+            **local_style,
         )
         used = study.global_fitted[method]
         dts = np.array(study.global_dts)
@@ -258,6 +295,8 @@ def draw_orders(study: OrderStudy) -> MplFigure:
                 markerfacecolor="none",
                 color=COLOURS[method],
             )
+    _slope_guides(left, study.local_dts, study.local_errors, lambda m: TEXTBOOK_ORDER[m] + 1)
+    _slope_guides(right, study.global_dts, study.global_errors, lambda m: TEXTBOOK_ORDER[m])
     right.axhline(study.floor, color="0.6", linestyle=":", label="round-off floor (not fitted)")
     right.set_ylim(bottom=study.floor / 30)  # room for the legend below the lines
     q, p = study.local_start
@@ -276,9 +315,21 @@ def orders_caption(study: OrderStudy) -> str:
     """What to see in :func:`draw_orders`, with the measured slopes."""
     local = ", ".join(f"{NAMES[m]} {study.local_orders[m]:.2f}" for m in METHODS)
     global_ = ", ".join(f"{NAMES[m]} {study.global_orders[m]:.2f}" for m in METHODS)
+    signed, h = study.local_signed, study.local_dts[-1]
+    ratio = signed["explicit_euler"][-1] / signed["symplectic_euler"][-1]
+    half = 0.5 * h * h * math.sin(study.local_start[0])
+    leading = {m: signed[m][-1] / half for m in ("explicit_euler", "symplectic_euler")}
     return (
         f"On log-log axes an error C hⁿ is a straight line of slope n. Left, the error of a "
-        f"single step: slopes {local}, that is p + 1 for methods of order p. Right, the error "
+        f"single step: slopes {local}, that is p + 1 for methods of order p. "
+        f"Explicit Euler's line (dashed, hollow squares) lies on symplectic Euler's: their "
+        f"one-step errors are equal and opposite, explicit Euler's {ratio:.4f} times "
+        f"symplectic Euler's at h = {study.local_dts[-1]:g}. The exact step is θ(h) = θ + hθ̇ − "
+        f"(h²/2) sin θ + O(h³); explicit Euler keeps θ + hθ̇ and symplectic Euler, whose drift "
+        f"uses the kicked velocity, θ + hθ̇ − h² sin θ, so they err by ±(h²/2) sin θ "
+        f"(measured over (h²/2) sin θ at that h: {leading['explicit_euler']:+.4f} and "
+        f"{leading['symplectic_euler']:+.4f}). Dotted grey: guides of slope p + 1 (left) and p "
+        f"(right). Right, the error "
         f"at t = {study.global_time:g} s, after {study.global_time / study.global_dts[-1]:.0f} "
         f"steps at the smallest h: slopes {global_}, the orders p = 1, 1, 2, 4. About T/h "
         f"local errors add up, so the global error is one power of h larger than the local "
@@ -289,6 +340,71 @@ def orders_caption(study: OrderStudy) -> str:
             if not all(used.all() for used in study.global_fitted.values())
             else ""
         )
+    )
+
+
+TARGET = 1e-6
+"""The global error (rad) at which the work-precision caption compares the methods' cost."""
+
+
+def evaluations(study: OrderStudy, method: str) -> np.ndarray:
+    """Force evaluations of each run to T: steps × evaluations per step (RK4 four)."""
+    steps = np.round(study.global_time / np.array(study.global_dts))
+    return steps * EVALUATIONS[method]
+
+
+def cost_of(study: OrderStudy, method: str, target: float = TARGET) -> float:
+    """Evaluations needed for a global error ``target``, on the straight line fitted through
+    the method's fitted points (log error against log evaluations)."""
+    used = study.global_fitted[method]
+    x, y = np.log(evaluations(study, method)[used]), np.log(study.global_errors[method][used])
+    slope, intercept = np.polyfit(x, y, 1)
+    return float(math.exp((math.log(target) - intercept) / slope))
+
+
+def draw_work_precision(study: OrderStudy) -> MplFigure:
+    """Global error at T against force evaluations, log-log."""
+    figure, axes = _figure(9, 4.6)
+    axis = axes[0][0]
+    for method in METHODS:
+        used = study.global_fitted[method]
+        axis.loglog(
+            evaluations(study, method)[used],
+            study.global_errors[method][used],
+            color=COLOURS[method],
+            marker="o",
+            label=f"{NAMES[method]} ({EVALUATIONS[method]} per step)",
+        )
+    axis.axhline(TARGET, color="0.5", linestyle=":", label=f"error {TARGET:g} rad")
+    axis.set_xlabel("force evaluations to t = T")
+    axis.set_ylabel("|θ(T) − θ_exact(T)|, rad")
+    axis.set_title(f"work against precision at t = {study.global_time:g} s, from rest at θ0 = 1")
+    axis.legend(fontsize=8, loc="lower left")
+    axis.grid(True, which="major", alpha=0.3)
+    return figure
+
+
+def work_precision_caption(study: OrderStudy) -> str:
+    """What to see in :func:`draw_work_precision`, with the costs read off the fits."""
+    costs = {m: cost_of(study, m) for m in METHODS}
+    run = {m: study.global_errors[m][study.global_fitted[m]] for m in METHODS}
+    listed = ", ".join(
+        f"{NAMES[m]} {costs[m]:.2g}"
+        + ("" if run[m].min() <= TARGET <= run[m].max() else " (extrapolated)")
+        for m in METHODS
+    )
+    n = evaluations(study, "velocity_verlet")[-2]
+    at_n = {m: study.global_errors[m][list(evaluations(study, m)).index(n)] for m in METHODS
+            if n in evaluations(study, m)}  # fmt: skip
+    return (
+        f"The same runs as the right of the figure above, against their cost in force "
+        f"evaluations: one per step for the Eulers and Verlet, four for RK4. The lines have "
+        f"slope −p again, so the gap between orders widens as the accuracy asked for grows. "
+        f"To reach a global error of {TARGET:g} rad at t = {study.global_time:g} s, read off "
+        f"each fitted line: {listed} evaluations. With the same {n:.0f} evaluations RK4's "
+        f"error is {at_n['rk4']:.2g} rad against Verlet's {at_n['velocity_verlet']:.2g}, "
+        f"{at_n['velocity_verlet'] / at_n['rk4']:.0f} times smaller, for four times the work "
+        f"per step."
     )
 
 
@@ -475,6 +591,320 @@ def modified_energy_caption(study: EnergyStudy) -> str:
     )
 
 
+# --- the update equations, on the linear oscillator ------------------------------------------
+#
+# The four methods written out in a few lines each, for the student to read and run: the
+# linear oscillator q̈ = −q (ω = 1, H = (p² + q²)/2) is cheap enough to follow for 10⁴
+# periods, and every method is a linear map of (q, p) on it, so its growth per step is a
+# number to compute. The functions take numpy arrays as well as floats (one run per element).
+
+
+def spring(q):
+    """The linear oscillator's force (per unit mass), ω = 1."""
+    return -q
+
+
+def explicit_euler_step(q, p, h, force=spring):
+    """q ← q + h p, p ← p + h F(q): both from the old state. One force evaluation."""
+    return q + h * p, p + h * force(q)
+
+
+def symplectic_euler_step(q, p, h, force=spring):
+    """Kick, then drift: p ← p + h F(q), then q ← q + h p with the new p. One evaluation."""
+    p = p + h * force(q)
+    return q + h * p, p
+
+
+def leapfrog_step(q, p, h, force=spring):
+    """Velocity Verlet (leapfrog): half kick, drift, half kick. One new force evaluation per
+    step: the last half kick's F(q) is the next step's first (computed twice here, for
+    brevity)."""
+    p = p + 0.5 * h * force(q)
+    q = q + h * p
+    return q, p + 0.5 * h * force(q)
+
+
+def rk4_step(q, p, h, force=spring):
+    """Classical Runge–Kutta: four slopes, four force evaluations."""
+    k1q, k1p = p, force(q)
+    k2q, k2p = p + 0.5 * h * k1p, force(q + 0.5 * h * k1q)
+    k3q, k3p = p + 0.5 * h * k2p, force(q + 0.5 * h * k2q)
+    k4q, k4p = p + h * k3p, force(q + h * k3q)
+    return (
+        q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
+        p + h / 6 * (k1p + 2 * k2p + 2 * k3p + k4p),
+    )
+
+
+STEPS = {
+    "explicit_euler": explicit_euler_step,
+    "symplectic_euler": symplectic_euler_step,
+    "velocity_verlet": leapfrog_step,
+    "rk4": rk4_step,
+}
+"""The update of each method, as the functions above (the textbook engine's, written out)."""
+
+EVALUATIONS = {"explicit_euler": 1, "symplectic_euler": 1, "velocity_verlet": 1, "rk4": 4}
+"""Force evaluations per step (Verlet reuses its last one; the textbook engine does)."""
+
+
+def step_matrix(method: str, h: float) -> np.ndarray:
+    """The one-step map of ``method`` on the linear oscillator, (q, p) ← M (q, p)."""
+    columns = [STEPS[method](q, p, h) for q, p in ((1.0, 0.0), (0.0, 1.0))]
+    return np.array(columns).T
+
+
+def growth_per_step(method: str, h: float) -> float:
+    """Spectral radius of :func:`step_matrix`: > 1 means the run grows without bound."""
+    return float(np.max(np.abs(np.linalg.eigvals(step_matrix(method, h)))))
+
+
+def stability_limit(method: str, top: float = 4.0) -> float | None:
+    """The largest ωh at which ``method`` does not grow on the oscillator, by bisection on
+    :func:`growth_per_step` (rounding of a double eigenvalue allowed for); None if it grows at
+    every h (explicit Euler)."""
+    unstable = lambda h: growth_per_step(method, h) > 1 + 1e-12  # noqa: E731
+    if unstable(1e-3):
+        return None
+    low, high = 1e-3, top
+    for _ in range(60):
+        middle = 0.5 * (low + high)
+        low, high = (low, middle) if unstable(middle) else (middle, high)
+    return low
+
+
+def oscillate(method: str, h: float, steps: int, q0: float = 1.0, p0: float = 0.0):
+    """``steps`` steps of ``method`` on the oscillator from (q0, p0): q and p at every step
+    (the start included)."""
+    step = STEPS[method]
+    q, p = np.empty((steps + 1,) + np.shape(h)), np.empty((steps + 1,) + np.shape(h))
+    q[0], p[0] = q0, p0
+    qn, pn = q[0], p[0]
+    for n in range(1, steps + 1):
+        qn, pn = step(qn, pn, h)
+        q[n], p[n] = qn, pn
+    return q, p
+
+
+# --- long-time behaviour --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LongTimeStudy:
+    """Each method on the oscillator for many periods: the energy error period by period."""
+
+    h: float
+    """Step, s (ωh)."""
+    steps_per_period: int
+    """Steps in one period 2π."""
+    periods: int
+    """Periods run."""
+    worst: dict[str, np.ndarray]
+    """max |E/E0 − 1| within each period, per method (explicit Euler cut where it escapes)."""
+    escaped_at: dict[str, float | None]
+    """The period in which E first exceeded ``ESCAPE`` × E0, or None."""
+    final: dict[str, float]
+    """E/E0 at the end of the last period run."""
+    predicted_final: dict[str, float]
+    """det(M)ⁿ for the n steps run: what E/E0 must be after n steps of a linear map that is a
+    rotation scaled by √det M (explicit Euler, RK4); 1 for the area-preserving two."""
+    determinants: dict[str, float]
+    """det M − 1 of each method's one-step map: the change of phase-space area per step."""
+
+
+ESCAPE = 1e6
+"""Explicit Euler's run stops once its energy is a million times the start's."""
+
+
+def long_time_study(steps_per_period=40, periods=10_000) -> LongTimeStudy:
+    """The four methods for ``periods`` periods of the oscillator at h = 2π/steps_per_period."""
+    h = 2 * math.pi / steps_per_period
+    worst, escaped, final, predicted, dets = {}, {}, {}, {}, {}
+    for method in METHODS:
+        step, q, p = STEPS[method], 1.0, 0.0
+        period_worst, escaped[method], n = [], None, 0
+        for k in range(periods):
+            largest = 0.0
+            for _ in range(steps_per_period):
+                q, p = step(q, p, h)
+                largest = max(largest, abs(q * q + p * p - 1.0))
+            n += steps_per_period
+            period_worst.append(largest)
+            if largest > ESCAPE:
+                escaped[method] = k + 1
+                break
+        worst[method] = np.array(period_worst)
+        final[method] = q * q + p * p
+        det = float(np.linalg.det(step_matrix(method, h)))
+        dets[method] = det - 1.0
+        predicted[method] = det**n
+    return LongTimeStudy(
+        h=h,
+        steps_per_period=steps_per_period,
+        periods=periods,
+        worst=worst,
+        escaped_at=escaped,
+        final=final,
+        predicted_final=predicted,
+        determinants=dets,
+    )
+
+
+def draw_long_time(study: LongTimeStudy) -> MplFigure:
+    """max |E/E0 − 1| per period against the period number, log-log."""
+    figure, axes = _figure(9, 4.8)
+    axis = axes[0][0]
+    for method in METHODS:
+        k = np.arange(1, len(study.worst[method]) + 1)
+        axis.loglog(k, study.worst[method], color=COLOURS[method], label=NAMES[method])
+    k = np.array([1.0, study.periods])
+    rk4 = study.worst["rk4"]
+    guide = rk4[-1] * k / study.periods
+    axis.loglog(k, guide, color="0.5", linestyle=":", label="∝ t (slope 1), through RK4's end")
+    axis.set_ylim(min(w.min() for w in study.worst.values()) / 3, 10 * ESCAPE)
+    axis.set_xlabel("period number (t / 2π)")
+    axis.set_ylabel("max |E/E0 − 1| within the period")
+    axis.set_title(
+        f"the oscillator q̈ = −q for {study.periods} periods at ωh = 2π/{study.steps_per_period}"
+        f" = {study.h:.3g}"
+    )
+    axis.legend(fontsize=8, loc="center right")
+    axis.grid(True, which="major", alpha=0.3)
+    return figure
+
+
+def long_time_caption(study: LongTimeStudy) -> str:
+    """What to see in :func:`draw_long_time`, with its numbers."""
+    w, d = study.worst, study.determinants
+    ee = study.escaped_at["explicit_euler"]
+    escape = (
+        f"Explicit Euler escapes: its energy passes {ESCAPE:.0e} times the start's in period "
+        f"{ee} (its line stops there). "
+        if ee is not None
+        else ""
+    )
+    tenth = max(1, study.periods // 10)
+    bounded = "; ".join(
+        f"{NAMES[m]} {w[m][:tenth].max():.3g} in the first {tenth} periods and "
+        f"{w[m][-tenth:].max():.3g} in the last {tenth}"
+        for m in ("symplectic_euler", "velocity_verlet")
+    )
+    rk4_growth = w["rk4"][-1] / w["rk4"][tenth - 1]
+    time_growth = study.periods / tenth
+    return (
+        f"Each line is the largest relative energy error within one period, for "
+        f"{study.periods} periods ({study.periods * study.steps_per_period} steps). {escape}"
+        f"Symplectic Euler and Verlet stay bounded over the whole run, their error only "
+        f"oscillating: {bounded}. RK4's error is far smaller at first but grows in proportion to "
+        f"time ({rk4_growth:.3g} times larger in period {study.periods} than in period {tenth}, "
+        f"{time_growth:.0f} times later; the dotted line has slope 1): its energy drifts down, "
+        f"to E/E0 = {study.final['rk4']:.6f} at the end. The cause is each map's determinant, "
+        f"the factor by which one step scales phase-space area. Explicit Euler's and RK4's "
+        f"maps are rotations scaled by √det M, so after n steps E/E0 = (det M)ⁿ: det M − 1 "
+        f"is {d['explicit_euler']:+.3g} for explicit Euler and {d['rk4']:+.3g} for RK4, and "
+        f"(det M)ⁿ gives RK4's final E/E0 as {study.predicted_final['rk4']:.6f}. The two "
+        f"symplectic maps have det M − 1 = {d['symplectic_euler']:+.1g} and "
+        f"{d['velocity_verlet']:+.1g} (rounding): they preserve area, and their energy error "
+        f"only oscillates. This shows {study.periods} periods of one linear problem at one "
+        f"step; that the symplectic methods' bound lasts far longer (for "
+        f"exponentially long times, by backward error analysis) is a theorem, not shown here."
+    )
+
+
+# --- stability limits -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StabilityStudy:
+    """Each method on the oscillator just inside and just outside its stability limit."""
+
+    limits: dict[str, float | None]
+    """The largest stable ωh per method (None: none, it grows at every h)."""
+    steps: dict[str, np.ndarray]
+    """The two ωh run per method: (inside, outside)."""
+    amplitudes: dict[str, np.ndarray]
+    """√(q² + p²) at every step, shape (steps + 1, 2): inside, outside."""
+    growth: dict[str, np.ndarray]
+    """Spectral radius of the one-step map at the two steps."""
+
+
+MARGIN = 0.02
+"""The runs are at (1 ∓ MARGIN) × the limit."""
+
+
+def stability_study(steps=60, margin=MARGIN) -> StabilityStudy:
+    """Both runs of a method at once (h as an array of two), ``steps`` steps from (1, 0)."""
+    limits, hs, amplitudes, growth = {}, {}, {}, {}
+    for method in METHODS:
+        limits[method] = limit = stability_limit(method)
+        # Explicit Euler has no limit: it is shown at a small and a large step instead.
+        hs[method] = (
+            np.array([0.1, 1.0]) if limit is None else limit * np.array([1 - margin, 1 + margin])
+        )
+        q, p = oscillate(method, hs[method], steps)
+        amplitudes[method] = np.hypot(q, p)
+        growth[method] = np.array([growth_per_step(method, h) for h in hs[method]])
+    return StabilityStudy(limits=limits, steps=hs, amplitudes=amplitudes, growth=growth)
+
+
+def draw_stability(study: StabilityStudy) -> MplFigure:
+    """One panel per method: the amplitude against the step number, inside and outside."""
+    figure, axes = _figure(11, 7.0, columns=2, rows=2)
+    for axis, method in zip(axes.flat, METHODS, strict=True):
+        amplitude = study.amplitudes[method]
+        n = np.arange(len(amplitude))
+        for column, (h, style) in enumerate(zip(study.steps[method], ("-", "--"), strict=True)):
+            axis.semilogy(
+                n,
+                amplitude[:, column],
+                color=COLOURS[method],
+                linestyle=style,
+                label=f"ωh = {h:.4g}: growth per step {study.growth[method][column]:.4f}",
+            )
+        limit = study.limits[method]
+        where = "no stable step" if limit is None else f"limit ωh = {limit:.4f}"
+        axis.set_title(f"{NAMES[method]}: {where}", fontsize=10)
+        axis.set_xlabel("step n")
+        axis.set_ylabel("√(q² + p²)")
+        axis.legend(fontsize=7, loc="upper left")
+        axis.grid(True, alpha=0.3)
+    figure.suptitle("the oscillator just inside (solid) and just outside (dashed) each limit")
+    return figure
+
+
+def stability_caption(study: StabilityStudy) -> str:
+    """What to see in :func:`draw_stability`, with its numbers."""
+    lim, g, a = study.limits, study.growth, study.amplitudes
+    n = len(a["rk4"]) - 1
+    h_in = float(study.steps["symplectic_euler"][0])
+    traces = {m: float(np.trace(step_matrix(m, h_in))) for m in METHODS}
+    inside = "; ".join(
+        f"{NAMES[m]} ωh < {lim[m]:.4f} (at {study.steps[m][0]:.4g} the largest amplitude "
+        f"is {a[m][:, 0].max():.3g}, at {study.steps[m][1]:.4g} it reaches {a[m][-1, 1]:.3g})"
+        for m in METHODS
+        if lim[m] is not None
+    )
+    return (
+        f"Every method here is a linear map M(h) of (q, p); a run stays bounded only if no "
+        f"eigenvalue of M has modulus above 1, and grows by the largest modulus each step "
+        f"otherwise (the legends). Bisection on that modulus gives the limits: {inside}, "
+        f"after {n} steps from amplitude 1. Symplectic Euler and leapfrog share the limit "
+        f"ωh = 2: their maps have determinant 1 and trace 2 − (ωh)² (at ωh = {h_in:.4g} the "
+        f"traces computed from the maps are {traces['symplectic_euler']:.4f} and "
+        f"{traces['velocity_verlet']:.4f}, and 2 − (ωh)² = {2 - h_in * h_in:.4f}), so the "
+        f"eigenvalues, λ + 1/λ = trace, leave the unit circle when the trace passes −2. Just "
+        f"inside the limit the orbit is bounded but badly distorted: its amplitude swings "
+        f"between {a['symplectic_euler'][:, 0].min():.2g} and "
+        f"{a['symplectic_euler'][:, 0].max():.3g} for symplectic Euler and between "
+        f"{a['velocity_verlet'][:, 0].min():.2g} and {a['velocity_verlet'][:, 0].max():.3g} for "
+        f"leapfrog, where the exact one stays at 1. Explicit Euler has "
+        f"no stable step: it grows by {g['explicit_euler'][0]:.4f} a step at ωh = "
+        f"{study.steps['explicit_euler'][0]:g} and {g['explicit_euler'][1]:.4f} at "
+        f"{study.steps['explicit_euler'][1]:g}, that is √(1 + (ωh)²). RK4's limit is the "
+        f"widest, but inside it RK4 damps (growth {g['rk4'][0]:.4f} < 1 a step)."
+    )
+
+
 # --- 3. the phase portrait ------------------------------------------------------------------
 
 
@@ -547,6 +977,15 @@ def portrait_study(h=0.15, theta0=1.2, periods=12) -> PortraitStudy:
     )
 
 
+def _draw_modified_level(axis, study: PortraitStudy, q, p) -> None:
+    """The curve H̃(θ, θ̇) = H̃(start) at the portrait's h (dash-dotted black)."""
+    grid_q, grid_p = np.meshgrid(np.linspace(-math.pi, math.pi, 500), np.linspace(-2.3, 2.3, 500))
+    level = float(modified_energy(q[0], p[0], study.h))
+    axis.contour(grid_q, grid_p, modified_energy(grid_q, grid_p, study.h), levels=[level],
+                 colors="black", linewidths=1.0, linestyles="-.")  # fmt: skip
+    axis.plot([], [], "k-.", linewidth=1.0, label="H̃ = H̃(start), h as run")
+
+
 def draw_portrait(study: PortraitStudy) -> MplFigure:
     """One panel per method: its orbit, the exact orbit and the separatrix."""
     figure, axes = _figure(10, 7.5, columns=2, rows=2)
@@ -568,6 +1007,17 @@ def draw_portrait(study: PortraitStudy) -> MplFigure:
             label=NAMES[method],
         )
         axis.plot(q[:1], p[:1], "ko", markersize=4)
+        if method == "symplectic_euler":  # the level set of what it conserves, H̃ = H̃(start)
+            _draw_modified_level(axis, study, q, p)
+            # Inside the orbit, a zoom where (h/2) p sin q is largest: H̃'s curve against H's.
+            inset = axis.inset_axes([0.37, 0.33, 0.26, 0.34])
+            inset.plot(*study.exact_orbit, color="0.5", linestyle="--", linewidth=1.2)
+            inset.plot(q, p, color=COLOURS[method], linestyle="none", marker=".", markersize=3)
+            _draw_modified_level(inset, study, q, p)
+            inset.set_xlim(0.45, 1.0)
+            inset.set_ylim(0.55, 1.05)
+            inset.tick_params(labelsize=6)
+            inset.set_title("zoom", fontsize=7)
         axis.set_xlim(-math.pi, math.pi)
         axis.set_ylim(-2.3, 2.3)
         axis.set_xlabel("θ, rad")
@@ -601,10 +1051,11 @@ def portrait_caption(study: PortraitStudy) -> str:
             else "."
         )
     )
+    modified = modified_energy(*study.orbits["symplectic_euler"], study.h)
     rk4 = study.swing_energies["rk4"]
     rk4_text = (
         "RK4 is not symplectic: its mean energy falls swing after swing, a slow drift "
-        "inwards that a longer run would show."
+        "inwards, the drift part 4 follows for 10⁴ periods of the oscillator."
         if np.all(np.diff(rk4) < 0)
         else "RK4 is not symplectic, though no drift shows in this run."
     )
@@ -621,7 +1072,11 @@ def portrait_caption(study: PortraitStudy) -> str:
         f"stay on one closed curve period after period: from their first whole swing to "
         f"their last the mean energy changes by {drifts}. Symplectic Euler's curve differs "
         f"from the exact one by its O(h) energy swing about the conserved H̃, but does not "
-        f"drift; Verlet's and RK4's lie on the exact one at this scale. {rk4_text}"
+        f"drift: its dots lie on the level set H̃ = H̃(start) of H̃ = H − (h/2) p sin q at the "
+        f"h run (dash-dotted; zoomed inside the orbit), along which H̃ varies by {_spread(modified):.2g} against "
+        f"H's {_spread(study.energies['symplectic_euler']):.2g}; at this large h the O(h²) "
+        f"rest is what is left. Verlet's and RK4's lie on the exact one at this scale. "
+        f"{rk4_text}"
     )
 
 
@@ -675,8 +1130,10 @@ def period_study(h=0.05, amplitudes=(0.1, 0.5, 1.0, 1.5, 2.0, 2.5, 2.8, 3.0, 3.1
 
 
 def draw_periods(study: PeriodStudy) -> MplFigure:
-    """Top: the exact period and the measured ones; bottom: |relative error|, log scale."""
-    figure, axes = _figure(9, 7.5, rows=2)
+    """Top: the exact period and the measured ones; bottom: the signed relative error on a
+    symmetric log scale (linear within ±``linear`` of zero), so its sign changes show."""
+    figure, axes = _figure(9, 8.5, rows=2)
+    figure.subplots_adjust(bottom=1.3 / 8.5)  # room for the lower legend, below its axes
     top, bottom = axes[:, 0]
     fine = np.linspace(study.amplitudes[0], study.amplitudes[-1], 300)
     top.plot(fine, [exact_period(a) for a in fine], color="0.3", label="exact 4K(k), k = sin(θ0/2)")
@@ -691,9 +1148,9 @@ def draw_periods(study: PeriodStudy) -> MplFigure:
             label=NAMES[method],
             **style,
         )
-        magnitude = np.abs(study.errors[method])
-        bottom.semilogy(
-            study.amplitudes, magnitude, color=COLOURS[method], marker="o", label=NAMES[method]
+        signed = study.errors[method]
+        bottom.plot(
+            study.amplitudes, signed, color=COLOURS[method], marker="o", label=NAMES[method]
         )
         if over.any():
             top.plot(
@@ -703,19 +1160,27 @@ def draw_periods(study: PeriodStudy) -> MplFigure:
                 label=f"{NAMES[method]}: went over the top (time per turn)",
                 **style,
             )
-            bottom.semilogy(study.amplitudes[over], magnitude[over], "kx", markersize=9)
+            bottom.plot(study.amplitudes[over], signed[over], "kx", markersize=9)
     bottom.axhline(
-        abs(study.harmonic_error),
+        study.harmonic_error,
         color="0.5",
         linestyle=":",
-        label=f"|h/arccos(1 − h²/2) − 1| = {abs(study.harmonic_error):.3g}",
+        label=f"h/arccos(1 − h²/2) − 1 = {study.harmonic_error:.3g}",
     )
+    bottom.axhline(0, color="black", linewidth=0.8)
+    smallest = min(float(np.min(np.abs(e[e != 0]))) for e in study.errors.values())
+    bottom.set_yscale("symlog", linthresh=smallest)
+    decades = [10.0**k for k in range(math.ceil(math.log10(smallest)), 1, 2)]
+    bottom.set_yticks([-d for d in decades[::-1]] + [0] + decades)
+    bottom.yaxis.set_minor_formatter(NullFormatter())
     top.set_ylabel("period, s")
     top.set_title(f"period against amplitude, h = {study.h:g} s")
-    bottom.set_ylabel("|T − T_exact| / T_exact")
+    bottom.set_ylabel("(T − T_exact) / T_exact")
+    bottom.set_title(f"signed; linear within ±{smallest:.1g}, logarithmic outside", fontsize=9)
     bottom.set_xlabel("amplitude θ0, rad")
+    top.legend(fontsize=7)
+    bottom.legend(fontsize=7, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.2))
     for axis in (top, bottom):
-        axis.legend(fontsize=7)
         axis.grid(True, alpha=0.3)
     return figure
 
@@ -736,11 +1201,12 @@ def periods_caption(study: PeriodStudy) -> str:
         if ee_over.size
         else "it never goes over the top here"
     )
-    flips = {m: _sign_changes(study.errors[m], a) for m in ("symplectic_euler", "velocity_verlet")}
+    flips = {m: _sign_changes(study.errors[m], a) for m in METHODS}
     flip_text = "; ".join(
-        f"{NAMES[m]}'s changes sign between θ0 = {where} rad (the dip)"
+        f"{NAMES[m]}'s changes sign between θ0 = {where} rad (from "
+        f"{'fast to slow' if study.errors[m][0] < 0 else 'slow to fast'})"
         for m, where in flips.items()
-        if where
+        if where and m != "explicit_euler"
     )
     return (
         f"The exact period grows from {study.exact_periods[0]:.4g} s at θ0 = {a[0]:g} rad to "
@@ -981,7 +1447,10 @@ PARTS = (
             "mechval.sweep.fit_orders, as the report does.",
         ),
         order_study,
-        (("orders.png", draw_orders, orders_caption),),
+        (
+            ("orders.png", draw_orders, orders_caption),
+            ("work_precision.png", draw_work_precision, work_precision_caption),
+        ),
     ),
     Part(
         "Energy: growth, bounded oscillation, and the modified energy",
@@ -991,7 +1460,7 @@ PARTS = (
             "average over a swing: the energy grows swing after swing. Symplectic Euler "
             "kicks first (p ← p − h sin q) and then drifts with the new velocity "
             "(q ← q + h p); it preserves phase-space area, and its energy error stays bounded "
-            "over exponentially long times.",
+            "in every run of this lesson (10⁴ periods of the oscillator in the next part).",
             "Why bounded? Backward error analysis: symplectic Euler is, up to O(h²), the exact "
             "flow of a modified Hamiltonian H̃ = H + h H₁. Expanding one step, "
             "H(q', p') − H(q, p) = (h²/2)(p² cos q − sin² q) + O(h³) and, for C = p sin q, "
@@ -1005,6 +1474,36 @@ PARTS = (
             ("energy_growth.png", draw_energy_growth, energy_growth_caption),
             ("modified_energy.png", draw_modified_energy, modified_energy_caption),
         ),
+    ),
+    Part(
+        "Long-time behaviour: 10⁴ periods",
+        (
+            "A few periods cannot tell a bounded energy error from a slow drift. The linear "
+            "oscillator q̈ = −q (ω = 1, E = (p² + q²)/2) is cheap enough to follow for 10⁴ "
+            "periods with the four updates written out in plain Python "
+            "(mechval.teach.explicit_euler_step, symplectic_euler_step, leapfrog_step, "
+            "rk4_step):",
+            "explicit Euler: q' = q + h p, p' = p + h F(q);  symplectic Euler: p' = p + h F(q), "
+            "q' = q + h p';  leapfrog (velocity Verlet): p½ = p + (h/2) F(q), q' = q + h p½, "
+            "p' = p½ + (h/2) F(q');  RK4: four slopes k₁…k₄ at t, t + h/2, t + h/2, t + h, "
+            "combined as (k₁ + 2k₂ + 2k₃ + k₄)/6.",
+            "On the oscillator each update is a linear map (q', p') = M (q, p), and det M is the "
+            "factor by which one step scales phase-space area.",
+        ),
+        long_time_study,
+        (("long_time.png", draw_long_time, long_time_caption),),
+    ),
+    Part(
+        "Stability: the largest step",
+        (
+            "Too large a step and a run grows without bound whatever the method's order. On "
+            "the oscillator the limit is a property of M(h): the run is bounded when no "
+            "eigenvalue of M has modulus above 1. Each method is run for a few dozen steps "
+            "just inside and just outside its limit (2 % either side), both runs at once "
+            "(the step functions take numpy arrays).",
+        ),
+        stability_study,
+        (("stability.png", draw_stability, stability_caption),),
     ),
     Part(
         "The phase portrait",
@@ -1110,6 +1609,87 @@ def _cell(kind: str, source: str) -> dict:
     return cell
 
 
+CODE_CHECK = """
+# The same updates as mechval.teach's, and on the pendulum (F = −sin q) as one step of the
+# textbook engine that the lesson's other parts run.
+import numpy as np
+
+for method, mine in [("explicit_euler", explicit_euler_step),
+                     ("symplectic_euler", symplectic_euler_step),
+                     ("velocity_verlet", leapfrog_step), ("rk4", rk4_step)]:
+    assert mine(0.3, -0.7, 0.1) == teach.STEPS[method](0.3, -0.7, 0.1)
+    engine = teach.textbook(method, 0.1, 0.1, 2.0, 0.5).trajectory
+    q, p = mine(2.0, 0.5, 0.1, force=lambda q: -np.sin(q))
+    assert np.allclose((q, p), (engine["theta"][-1], engine["theta_dot"][-1]), rtol=1e-14)
+print("the four updates agree with mechval.teach and with the textbook engine")
+"""
+
+
+def exercises() -> str:
+    """The exercises and their answers, each answer's number computed here (the notebook's
+    next cell checks them against runs)."""
+    h2 = 2 * math.pi / 40
+    q, p = oscillate("explicit_euler", h2, 40)
+    h3 = 0.5
+    return EXERCISES.format(
+        rk4_limit=2 * math.sqrt(2),
+        h2_squared=h2 * h2,
+        growth=float(q[-1] ** 2 + p[-1] ** 2),
+        phi=1 - h3 * h3 / 2,
+        period_error=h3 / math.acos(1 - h3 * h3 / 2) - 1,
+    )
+
+
+EXERCISES = (
+    "## Exercises\n\n"
+    "Each answer is below its question, and the cell after the answers checks them against "
+    "runs.\n\n"
+    "1. **RK4's stability limit.** On the oscillator one RK4 step multiplies q + i p by "
+    "R = 1 − h²/2 + h⁴/24 − i(h − h³/6) (ω = 1), so E is multiplied by |R|² = det M. Show "
+    "|R|² = 1 − h⁶/72 + h⁸/576 and find the largest stable ωh.  \n"
+    "   *Answer:* |R|² = 1 when h⁸/576 = h⁶/72, that is h² = 8: ωh = 2√2 ≈ {rk4_limit:.4f}; below "
+    "it |R| < 1 and RK4 damps.\n"
+    "2. **Explicit Euler's energy per period.** Its map has det M = 1 + h², and it is a "
+    "rotation scaled by √det M. By what factor does E grow in one period of 40 steps at "
+    "h = 2π/40?  \n"
+    "   *Answer:* (1 + h²)⁴⁰ = (1 + {h2_squared:.5f})⁴⁰ = {growth:.3f}: more than doubled "
+    "every period.\n"
+    "3. **Symplectic Euler's period.** Its map has trace 2 − h² and det 1, so its "
+    "eigenvalues are e^(±iφ) with cos φ = 1 − h²/2: one step turns the phase by φ instead "
+    "of h. What is the relative period error at ωh = 0.5?  \n"
+    "   *Answer:* T/T_exact − 1 = h/φ − 1 = 0.5/arccos({phi:g}) − 1 = {period_error:+.4f}: "
+    "the method runs fast (the −h²/24 of the period part, with its higher terms)."
+)
+
+EXERCISE_CHECK = """
+import math
+import numpy as np
+
+# 1. RK4's |R|² against its map's determinant, and the limit found by bisection.
+for h in (0.5, 1.3, 2.7):
+    assert np.isclose(np.linalg.det(teach.step_matrix("rk4", h)), 1 - h**6 / 72 + h**8 / 576)
+assert abs(teach.stability_limit("rk4") - 2 * math.sqrt(2)) < 1e-9
+
+# 2. One period of explicit Euler: E/E0 from a run against (1 + h²)^40.
+h = 2 * math.pi / 40
+q, p = teach.oscillate("explicit_euler", h, 40)
+assert np.isclose(q[-1] ** 2 + p[-1] ** 2, (1 + h * h) ** 40, rtol=1e-12)
+print(f"2. E/E0 after one period: {q[-1] ** 2 + p[-1] ** 2:.4f}")
+
+# 3. Symplectic Euler's period at h = 0.5 from the upward zero crossings of a 4000-step run
+# (linear interpolation between steps; the spread of ~300 crossings makes it good to 1e-4).
+h = 0.5
+q, _ = teach.oscillate("symplectic_euler", h, 4000)
+up = np.flatnonzero((q[:-1] < 0) & (q[1:] >= 0))
+crossings = h * (up + q[up] / (q[up] - q[up + 1]))
+measured = (crossings[-1] - crossings[0]) / (len(crossings) - 1)
+predicted = 2 * math.pi * h / math.acos(1 - h * h / 2)
+assert abs(measured / predicted - 1) < 1e-3
+print(f"3. period error: measured {measured / (2 * math.pi) - 1:+.5f}, "
+      f"predicted {predicted / (2 * math.pi) - 1:+.5f}")
+"""
+
+
 def notebook() -> dict:
     """The lesson as a Jupyter notebook (nbformat 4, no outputs): the same prose, and code
     cells that call this module's functions."""
@@ -1120,6 +1700,13 @@ def notebook() -> dict:
     for index, part in enumerate(PARTS, start=2):  # as numbered in the lesson's pages
         name = part.study.__name__
         cells.append(_cell("markdown", f"## {index}. {part.title}\n\n" + "\n\n".join(part.text)))
+        if part.study is long_time_study:  # the updates, to read and run
+            source = "\n\n".join(
+                inspect.getsource(f).strip()
+                for f in (spring, explicit_euler_step, symplectic_euler_step, leapfrog_step,
+                          rk4_step)
+            )  # fmt: skip
+            cells.append(_cell("code", source + "\n\n" + CODE_CHECK.strip()))
         code = [f"{name.removesuffix('_study')} = teach.{name}()"]
         variable = name.removesuffix("_study")
         for _, draw, caption in part.figures:
@@ -1130,6 +1717,8 @@ def notebook() -> dict:
         for table in part.tables:
             code.append(f"teach.show_table(teach.{table.__name__}({variable}))")
         cells.append(_cell("code", "\n".join(code)))
+    cells.append(_cell("markdown", exercises()))
+    cells.append(_cell("code", EXERCISE_CHECK.strip()))
     return {
         "cells": cells,
         "metadata": {

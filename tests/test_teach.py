@@ -62,6 +62,30 @@ def test_only_points_below_the_floor_are_left_out(studies):
     assert (~study.global_fitted["rk4"]).sum() == 1
 
 
+def test_explicit_and_symplectic_euler_err_equally_and_oppositely_in_one_step(studies):
+    """Why their local-error lines coincide: θ₁ − θ(h) is +(h²/2) sin θ for explicit Euler
+    and −(h²/2) sin θ for symplectic Euler at leading order (measured ratio −0.9962 at
+    h = 0.025, each within 0.2 % of ±(h²/2) sin 2); the O(h³) rest bends it by about h."""
+    study = studies["order_study"]
+    signed = study.local_signed
+    ratio = signed["explicit_euler"] / signed["symplectic_euler"]
+    assert np.all(ratio < 0) and abs(ratio[-1] + 1) < 0.01
+    half = 0.5 * np.array(study.local_dts) ** 2 * np.sin(study.local_start[0])
+    np.testing.assert_allclose(signed["explicit_euler"][-1] / half[-1], 1, atol=0.01)
+    np.testing.assert_allclose(signed["symplectic_euler"][-1] / half[-1], -1, atol=0.01)
+
+
+def test_work_precision_rk4_is_cheapest_for_a_small_error(studies):
+    study = studies["order_study"]
+    costs = {m: teach.cost_of(study, m) for m in teach.METHODS}
+    # Measured evaluations for 1e-6 rad at t = 8 s: explicit Euler 1.5e7, symplectic Euler
+    # 3.5e6, Verlet 4e3, RK4 4.5e2: the order decides, four evaluations a step or not.
+    assert costs["rk4"] < costs["velocity_verlet"] < costs["symplectic_euler"]
+    assert costs["symplectic_euler"] < costs["explicit_euler"]
+    steps = teach.evaluations(study, "explicit_euler")
+    np.testing.assert_array_equal(teach.evaluations(study, "rk4"), 4 * steps)
+
+
 # --- 2. energy --------------------------------------------------------------------------------
 
 
@@ -111,6 +135,54 @@ def test_modified_energy_changes_by_h_cubed_per_step(start):
     assert slopes["wrong sign"] == pytest.approx(2, abs=0.12)
 
 
+# --- long-time behaviour and stability (the oscillator) ---------------------------------------
+
+
+def test_long_time_explicit_euler_escapes(studies):
+    study = studies["long_time_study"]
+    # E = E0 (1 + h²)ⁿ passes 1e6 E0 after ln(1e6)/ln(1 + h²) = 566 steps: period 15.
+    assert study.escaped_at["explicit_euler"] == 15
+    assert study.escaped_at["rk4"] is None
+
+
+@pytest.mark.parametrize("method", ["symplectic_euler", "velocity_verlet"])
+def test_long_time_symplectic_methods_stay_bounded(studies, method):
+    worst = studies["long_time_study"].worst[method]
+    tenth = len(worst) // 10
+    assert len(worst) == 10_000
+    # Measured: the largest error of the last 1000 periods equals the first 1000's to 1e-3
+    # (symplectic Euler 0.0852 both, Verlet 0.00617 both): no growth over 10⁴ periods.
+    assert worst[-tenth:].max() == pytest.approx(worst[:tenth].max(), rel=1e-3)
+
+
+def test_long_time_rk4_drifts_in_proportion_to_time(studies):
+    study = studies["long_time_study"]
+    worst = study.worst["rk4"]
+    # 1 − (det M)ⁿ ≈ n |det M − 1| while small: 10 times later, about 10 times larger
+    # (measured 9.64: the drift is 8 % by the end, so the line bends a little).
+    assert 9 < worst[-1] / worst[999] < 10.5
+    assert study.final["rk4"] == pytest.approx(study.predicted_final["rk4"], rel=1e-9)
+    assert study.final["rk4"] < 0.95  # measured 0.9202: a drift the figure shows
+
+
+def test_stability_limits_are_2_2_and_2_root_2(studies):
+    limits = studies["stability_study"].limits
+    assert limits["explicit_euler"] is None
+    assert limits["symplectic_euler"] == pytest.approx(2, abs=1e-7)
+    assert limits["velocity_verlet"] == pytest.approx(2, abs=1e-7)
+    assert limits["rk4"] == pytest.approx(2 * np.sqrt(2), abs=1e-9)
+
+
+@pytest.mark.parametrize("method", ["symplectic_euler", "velocity_verlet", "rk4"])
+def test_inside_the_limit_bounded_outside_growing(studies, method):
+    study = studies["stability_study"]
+    amplitude = study.amplitudes[method]
+    # Inside: bounded (measured at most 7.07, symplectic Euler's distorted ellipse); outside:
+    # grown by the spectral radius ≥ 1.15 a step over 60 steps (measured ≥ 4.5e3).
+    assert amplitude[:, 0].max() < 10 and study.growth[method][0] <= 1 + 1e-12
+    assert amplitude[-1, 1] > 1e3 and study.growth[method][1] > 1.1
+
+
 # --- 3. phase portrait ------------------------------------------------------------------------
 
 
@@ -155,6 +227,19 @@ def test_small_swings_match_the_harmonic_period_error(studies):
     assert se == pytest.approx(study.harmonic_error, rel=0.03)
     assert vv == pytest.approx(study.harmonic_error, rel=0.0015)
     assert se < 0 and vv < 0
+
+
+@pytest.mark.parametrize(
+    "method, between", [("symplectic_euler", (1.5, 2.0)), ("velocity_verlet", (2.5, 2.8)),
+                        ("rk4", (2.0, 2.5))],
+)  # fmt: skip
+def test_signed_period_error_changes_sign_once(studies, method, between):
+    """The sign changes the caption names and the signed panel shows (measured between the
+    amplitudes given)."""
+    study = studies["period_study"]
+    signs = np.sign(study.errors[method])
+    (flip,) = np.flatnonzero(signs[:-1] != signs[1:])
+    assert tuple(study.amplitudes[flip : flip + 2]) == between
 
 
 def test_rk4_period_error_grows_towards_the_top(studies):
@@ -206,7 +291,7 @@ def test_teach_writes_every_page_and_png(tmp_path, capsys):
     assert main(["teach", "--out", str(out), "--notebook", str(notebook)]) == 0
     assert "lesson written to" in capsys.readouterr().out
     pngs = [filename for part in teach.PARTS for filename, _, _ in part.figures]
-    assert len(pngs) == 6
+    assert len(pngs) == 9
     markdown = (out / "README.md").read_text(encoding="utf-8")
     html = (out / "index.html").read_text(encoding="utf-8")
     for filename in pngs:
