@@ -165,6 +165,19 @@ def test_long_time_rk4_drifts_in_proportion_to_time(studies):
     assert study.final["rk4"] < 0.95  # measured 0.9202: a drift the figure shows
 
 
+def test_global_error_grows_linearly_for_verlet_quadratically_for_rk4(studies):
+    study = studies["growth_study"]
+    # Fitted from period 50 to 200: measured 1.00 and 2.14 (RK4's constant h⁴ period error
+    # still adds a linear part); the order band for Verlet, 0.25 for RK4 still tells 2 from 1.
+    assert abs(study.slopes["velocity_verlet"] - 1) < ORDER_BAND
+    assert abs(study.slopes["rk4"] - 2) < 0.25
+    # The cause the caption names: Verlet's mean energy does not drift (measured 4.9e-6 against
+    # an oscillation of 1.1e-3 within a period), RK4's drifts by 184 times its oscillation.
+    drift, spread = study.energy_drift, study.energy_range
+    assert abs(drift["velocity_verlet"]) < 0.01 * spread["velocity_verlet"]
+    assert drift["rk4"] < 0 and abs(drift["rk4"]) > 50 * spread["rk4"]
+
+
 def test_stability_limits_are_2_2_and_2_root_2(studies):
     limits = studies["stability_study"].limits
     assert limits["explicit_euler"] is None
@@ -291,7 +304,7 @@ def test_teach_writes_every_page_and_png(tmp_path, capsys):
     assert main(["teach", "--out", str(out), "--notebook", str(notebook)]) == 0
     assert "lesson written to" in capsys.readouterr().out
     pngs = [filename for part in teach.PARTS for filename, _, _ in part.figures]
-    assert len(pngs) == 9
+    assert len(pngs) == 10
     markdown = (out / "README.md").read_text(encoding="utf-8")
     html = (out / "index.html").read_text(encoding="utf-8")
     for filename in pngs:
