@@ -403,8 +403,8 @@ def work_precision_caption(study: OrderStudy) -> str:
         f"To reach a global error of {TARGET:g} rad at t = {study.global_time:g} s, read off "
         f"each fitted line: {listed} evaluations. With the same {n:.0f} evaluations RK4's "
         f"error is {at_n['rk4']:.2g} rad against Verlet's {at_n['velocity_verlet']:.2g}, "
-        f"{at_n['velocity_verlet'] / at_n['rk4']:.0f} times smaller, for four times the work "
-        f"per step."
+        f"{at_n['velocity_verlet'] / at_n['rk4']:.0f} times smaller at the same cost (RK4 "
+        f"taking a quarter as many steps)."
     )
 
 
@@ -1698,7 +1698,22 @@ INTRO = (
 def write_lesson(out: str | Path, *, force: bool = False) -> Path:
     """Compute every part and write index.html, README.md and the PNGs into ``out``."""
     intro = Section(title=INTRO_TITLE, text=(INTRO,))
-    return write_report(out, TITLE, [intro, *sections()], force=force)
+    return write_report(out, TITLE, [intro, *sections(), exercise_section()], force=force)
+
+
+def exercise_section() -> Section:
+    """The notebook's exercises as plain paragraphs for the pages."""
+    text = (
+        exercises()
+        .removeprefix("## Exercises\n\n")
+        .replace("the cell after the answers checks", "the notebook checks")
+        .replace("**", "")
+        .replace("*Answer:*", "Answer:")
+    )
+    return Section(
+        title="Exercises",
+        text=tuple(line.strip() for line in text.splitlines() if line.strip()),
+    )
 
 
 # --- the notebook ------------------------------------------------------------------------------

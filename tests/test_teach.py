@@ -313,6 +313,7 @@ def test_teach_writes_every_page_and_png(tmp_path, capsys):
     assert html.count("data:image/png;base64,") == len(pngs)
     for part in teach.PARTS:
         assert part.title in markdown and part.title in html
+    assert "Exercises" in markdown and "RK4&#39;s stability limit" in html  # HTML-escaped
     assert (out / MARKER).is_file()
     assert notebook.read_text(encoding="utf-8") == teach.notebook_text()
 
@@ -354,3 +355,8 @@ def test_notebook_runs_top_to_bottom(tmp_path):
     tables = sum(len(part.tables) for part in teach.PARTS)
     assert len(images) == figures
     assert len(captions) == figures + tables
+    # The updates' cell and the exercises' check cell ran to their last line.
+    printed = "".join(
+        output.get("text", "") for output in outputs if output.output_type == "stream"
+    )
+    assert "the four updates agree" in printed and "3. period error" in printed
