@@ -432,7 +432,8 @@ def settings_table(datas: Sequence[ReportData]) -> Table:
             ran += 1
             within += summary.shown in WITHIN
             failure = failure_text(summary)
-            text = f"{summary.shown} ({summary.judged_text})"
+            # Nothing measured (every run unsupported, say): no count to give.
+            text = f"{summary.shown} ({summary.judged_text})" if summary.measured else summary.shown
             title = f"{data.scenario.name}, {option_set.label}: {counts_text(summary.counts)}"
             cells.append(
                 Cell(
