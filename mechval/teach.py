@@ -1,4 +1,6 @@
-"""A lesson on integrator error, computed from real mechval runs of the pendulum.
+"""A lesson on integrator error, computed from real mechval runs of the pendulum (and, for
+10⁴ periods and the stability limits, the four updates written out in plain Python on the
+linear oscillator, where each is a linear map whose determinant and eigenvalues are computed).
 
 Each part of the lesson is a study (a dataclass of measured data, computed by one
 function from runs through :func:`mechval.runner.execute`), a drawing of it (a
@@ -1775,6 +1777,7 @@ def exercises() -> str:
         growth=float(q[-1] ** 2 + p[-1] ** 2),
         phi=1 - h3 * h3 / 2,
         period_error=h3 / math.acos(1 - h3 * h3 / 2) - 1,
+        leading=-h3 * h3 / 24,
     )
 
 
@@ -1796,7 +1799,8 @@ EXERCISES = (
     "eigenvalues are e^(±iφ) with cos φ = 1 − h²/2: one step turns the phase by φ instead "
     "of h. What is the relative period error at ωh = 0.5?  \n"
     "   *Answer:* T/T_exact − 1 = h/φ − 1 = 0.5/arccos({phi:g}) − 1 = {period_error:+.4f}: "
-    "the method runs fast (the −h²/24 of the period part, with its higher terms)."
+    "the method runs fast; the leading term −h²/24 = {leading:+.4f} is the small-swing "
+    "error of the period part, the rest is higher order."
 )
 
 EXERCISE_CHECK = """
