@@ -635,7 +635,7 @@ def _render_stored(args: argparse.Namespace) -> int:
             report_folders(args.out, suites, force=args.force)
         except ValueError as problem:
             raise UsageError(f"--out: {problem}") from None
-        # --jobs draws the pages in parallel; no wall time is stored, so none is printed
+        # --jobs draws the pages in parallel; the sweep's time is read from the store
         directory = render_sweep(
             store, sweep, suites, args.out, unplanned=unplanned, jobs=args.jobs, force=args.force
         )

@@ -249,13 +249,8 @@ def test_the_readmes_index_paragraph_points_at_the_page_and_repeats_no_figure():
     assert not re.search(r"\d+ runs|\d+(\.\d+)? s\b|\d+ of \d+", paragraph)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="README's bench paragraph (not the index's owner's) quotes the full report's run "
-    "count as measured once; it should point at reports/README.md instead",
-)
-def test_the_readmes_quoted_full_report_run_count_is_the_reference_pages():
+def test_the_readme_quotes_no_run_count_of_the_full_report():
+    """The run count of the reference report is its index's (read from its store), not a
+    figure the README repeats and lets go stale."""
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    quoted = [int(n) for n in re.findall(r"\(`mechval report`, (\d+) runs\)", readme)]
-    assert quoted
-    assert all(n == _reference_runs() for n in quoted)
+    assert not re.findall(r"\(`mechval report`, (\d+) runs\)", readme)
