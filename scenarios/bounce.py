@@ -1333,6 +1333,14 @@ class Bounce(Scenario):
             duration=duration,
             cases=(ELASTIC, INELASTIC),
             figure_case=INELASTIC,
+            # e = 0.8 loses 1 − e² of the energy at each impact: that is physics, and no
+            # exact E(t) is drawn beside it (the impacts' times are the engines' own).
+            energy_figure=False,
+            energy_note=(
+                "an impact with e = 0.8 keeps e² = 0.64 of the energy, so E(t) − E0 is the "
+                "physical loss at each bounce; the restitution, rebound height and impact "
+                "times measure what the engines do with it"
+            ),
             sweeps=(
                 Sweep(
                     "restitution",

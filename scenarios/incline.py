@@ -1302,6 +1302,12 @@ class Incline(Scenario):
             duration=duration,
             cases=cases,
             figure_case=THROWN_UP_RETURNS,
+            energy_figure=False,  # Coulomb friction dissipates μ m g cos α per metre
+            energy_note=(
+                "Coulomb friction turns μ m g cos α of energy per metre slid into heat, so "
+                "E(t) − E0 is the physical loss; the displacement and velocity against the "
+                "exact motion measure the engines"
+            ),
             sweeps=(
                 Sweep(
                     "displacement",

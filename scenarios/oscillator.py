@@ -1348,6 +1348,11 @@ class Oscillator(Scenario):
             duration=12.0,
             cases=(UNDERDAMPED, RESONANT),
             figure_case=RESONANT,
+            # Driven and damped: the drive's work and the damper's loss change E physically;
+            # the exact motion's energy is taken out, leaving the engine's error.
+            energy_exact=lambda p, t: exact.energy(
+                (m := ExactOscillator(p).motion(t)).x, m.v, mass=p.mass, omega=p.omega
+            ),
             sweeps=(
                 Sweep(
                     "amplitude",

@@ -104,3 +104,15 @@ class ReportPlan:
     notes: tuple[str, ...] = ()
     """The scenario's own paragraphs for the top of its page (what the models are, what
     to know to read the numbers)."""
+    energy_figure: bool = True
+    """Whether the energy section draws the figure case's energy against time. A
+    dissipative case (friction, an impact with e < 1, a damper) loses energy physically:
+    E(t) − E0 is that loss, not an error, so a plan without an exact E(t)
+    (:attr:`energy_exact`) switches the figures off and says why in :attr:`energy_note`."""
+    energy_exact: Callable[[Any, np.ndarray], np.ndarray] | None = None
+    """The exact total energy E_exact(t), J, as a function of (params, times); given, the
+    energy figures plot the error (E − E_exact(t))/E_s instead of the change (E − E0)/E_s
+    (a driven or damped motion whose energy is known in closed form)."""
+    energy_note: str = ""
+    """Why the energy figures are left out (``energy_figure`` False), in a sentence the
+    energy section prints."""

@@ -1060,6 +1060,12 @@ class Slide(Scenario):
             duration=duration,
             cases=(along_x, diagonal) if quick else (along_x, diagonal, _case(math.pi, "π")),
             figure_case=diagonal,
+            energy_figure=False,  # the block slides to rest: friction takes all of ½ m v0²
+            energy_note=(
+                "friction takes all of ½ m v0² as the block slides to rest, so E(t) − E0 is "
+                "the physical loss; the stop time and distance against the exact ones "
+                "measure the engines"
+            ),
             sweeps=(
                 Sweep(
                     "stop_distance",

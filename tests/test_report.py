@@ -326,7 +326,8 @@ def test_observable_tables_match_the_store(report, stored, scenario):
             run = _run(runs, scenario, label, suite.params(case.params), suite.plan.dt)
             assert status == run.record.status
             rows_seen += 1
-            *cells, judged, band = cells  # the verdict and band columns: tests/test_verdicts.py
+            # the verdict and band columns, right after the errors: tests/test_verdicts.py
+            judged, _band = cells.pop(4), cells.pop(4)
             if run.record.status != OK:
                 assert run.record.message in cells[-1]
                 continue
@@ -377,7 +378,7 @@ def test_kinds_read_as_declared(report):
     # RK4 turns over on the rotation and not on the swing, as the exact motion does.
     assert turns[TURN.label]["textbook rk4"][5] == "match"
     assert turns[SWING.label]["textbook rk4"][5] == "match"
-    assert turns[SWING.label]["textbook rk4"][7] == "flag: match or mismatch"
+    assert turns[SWING.label]["textbook rk4"][-1] == "flag: match or mismatch"  # the note
 
 
 def test_unavailable_observables_say_why(report):
@@ -424,8 +425,8 @@ def test_unsupported_reasons_stand_where_the_results_would(report, stored):
     observables = _tables(_section(markdown, "Observables per engine and option set"))
     for rows in observables.values():
         (pymunk,) = [row for row in rows if row[0] == "pymunk"]
-        assert pymunk[1] == UNSUPPORTED and NOT_IN_PYMUNK in pymunk[-3]
-        assert pymunk[-2:] == [UNSUPPORTED, "—"]  # verdict unsupported, no band shown
+        assert pymunk[1] == UNSUPPORTED and NOT_IN_PYMUNK in pymunk[-1]  # the note, last
+        assert pymunk[-3:-1] == [UNSUPPORTED, "—"]  # verdict unsupported, no band shown
     for title in ("Period against theta0 (test)", "Turning over (test)"):
         (rows,) = _tables(_section(markdown, title)).values()
         (pymunk,) = [row for row in rows if row[0] == "pymunk"]

@@ -11,14 +11,18 @@ from __future__ import annotations
 import dataclasses
 import io
 import math
+import textwrap
 from typing import TYPE_CHECKING, NamedTuple
 
 import matplotlib
 import numpy as np
 import PIL.Image
 from matplotlib.figure import Figure as MplFigure
+from matplotlib.legend import Legend
 from matplotlib.lines import Line2D
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+from matplotlib.text import Text
+from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
+from matplotlib.transforms import offset_copy
 
 from mechval.report.data import error_name
 from mechval.report.render import Figure
@@ -68,10 +72,45 @@ def styles(data: ReportData) -> dict[str, dict]:
     }
 
 
-def _png(figure: MplFigure, data: ReportData) -> bytes:
-    """The figure with the engine versions as a footer, as PNG bytes."""
+TITLE_CHAR_EM = 0.6
+"""Width of an average title character, in units of its font size (DejaVu Sans is about
+0.55; a little more keeps a wrapped line clear of the edge)."""
+
+
+def _wrap(text: str, inches: float, fontsize: float) -> str:
+    """``text`` wrapped at spaces to lines that fit ``inches`` at ``fontsize`` points."""
+    width = max(20, int(inches * 72 / (TITLE_CHAR_EM * fontsize)))
+    return "\n".join(
+        "\n".join(textwrap.wrap(line, width, break_long_words=False)) or line
+        for line in text.split("\n")
+    )
+
+
+def _wrap_titles(figure: MplFigure) -> None:
+    """Wrap each panel's title to its panel's width and the figure's title to the figure's:
+    a long case or option-set label otherwise runs past the canvas."""
+    for axis in figure.axes:
+        inches = axis.get_position().width * figure.get_figwidth()
+        for title in (axis.title, axis._left_title, axis._right_title):
+            if title.get_text():
+                title.set_text(_wrap(title.get_text(), inches, title.get_fontsize()))
+    suptitle = figure._suptitle
+    if suptitle is not None and suptitle.get_text():
+        suptitle.set_text(
+            _wrap(suptitle.get_text(), 0.96 * figure.get_figwidth(), suptitle.get_fontsize())
+        )
+
+
+def _leave_footer(figure: MplFigure) -> None:
+    """Lay the figure out above the footer's strip (as it is saved), titles wrapped."""
+    _wrap_titles(figure)
     footer = FOOTER_INCHES / figure.get_figheight()
     figure.get_layout_engine().set(rect=(0, footer, 1, 1 - footer))
+
+
+def _png(figure: MplFigure, data: ReportData) -> bytes:
+    """The figure with the engine versions as a footer, as PNG bytes."""
+    _leave_footer(figure)
     figure.text(
         0.5,
         0.004,
@@ -99,6 +138,120 @@ def compact_png(figure: MplFigure) -> bytes:
         compact = io.BytesIO()
         palette.save(compact, format="png")
     return compact.getvalue()
+
+
+LEGEND_LABEL_CHARS = 34
+"""Widest legend line, characters: a longer option-set label is wrapped onto more lines so
+that a legend never needs more width than its panel gives (a long one squeezed the axes of
+the sweep figures into a strip)."""
+
+
+PANEL_TITLE_CHARS = 46
+"""Widest line of a panel's title in a row of three panels, characters (fontsize 10)."""
+
+
+def legend_label(label: str, width: int = LEGEND_LABEL_CHARS) -> str:
+    """``label`` wrapped at spaces onto lines of at most ``width`` characters (a longer word
+    keeps its own line)."""
+    return "\n".join(textwrap.wrap(label, width, break_long_words=False)) or label
+
+
+LEGEND_DROP_POINTS = 44
+"""How far below its axes a legend under a panel starts, points: under the tick labels
+(a log axis's 10⁻ⁿ included) and the x label, whatever the panel's height."""
+
+
+def _below_axis(axis) -> dict:
+    """Legend placement arguments that hang it under ``axis``'s x label."""
+    return {
+        "loc": "upper center",
+        "bbox_to_anchor": (0.5, 0.0),
+        "bbox_transform": offset_copy(
+            axis.transAxes, fig=axis.get_figure(), y=-LEGEND_DROP_POINTS, units="points"
+        ),
+    }
+
+
+def _wrapped_legend(axis, handles=None, **kwargs):
+    """``axis.legend`` (an Axes or the Figure) with every label wrapped by :func:`legend_label`."""
+    if handles is None:
+        handles, labels = axis.get_legend_handles_labels()
+    else:
+        labels = [handle.get_label() for handle in handles]
+    return axis.legend(handles, [legend_label(label) for label in labels], **kwargs)
+
+
+def _drawn_texts(figure: MplFigure, renderer) -> list[tuple[str, object]]:
+    """(what, window extent) of every piece of text the figure draws and of every legend box:
+    titles, axis labels, annotations, the tick labels each axis draws; a legend's own texts
+    are in its box and not listed apart."""
+    inside_legends = set()
+    boxes = []
+    for legend in figure.findobj(Legend):
+        if legend.get_visible() and legend.get_figure(root=True) is figure:
+            inside_legends.update(map(id, legend.get_texts()))
+            inside_legends.add(id(legend.get_title()))
+            boxes.append(("legend", legend.get_window_extent(renderer)))
+    ticks = set()
+    for axes in figure.axes:
+        if not axes.get_visible():
+            continue
+        for name, axis in (("x", axes.xaxis), ("y", axes.yaxis)):
+            for tick in (*axis.get_major_ticks(), *axis.get_minor_ticks()):
+                ticks.update((id(tick.label1), id(tick.label2)))  # drawn or not: not text
+            for tick in axis._update_ticks():  # the ticks it draws (in view), major and minor
+                for label in (tick.label1, tick.label2):
+                    if label.get_visible() and label.get_text():
+                        boxes.append(
+                            (f"{name} tick {label.get_text()!r}", label.get_window_extent(renderer))
+                        )
+    for text in figure.findobj(Text):
+        if id(text) in inside_legends or id(text) in ticks or not text.get_text().strip():
+            continue
+        if not text.get_visible() or (text.axes is not None and not text.axes.get_visible()):
+            continue
+        boxes.append((f"text {text.get_text()[:40]!r}", text.get_window_extent(renderer)))
+    return boxes
+
+
+MIN_AXES_PX = (2.0 * DPI, 1.2 * DPI)
+"""Smallest width and height of a panel, px: a legend or labels that take more of the
+figure squeeze the data into a strip."""
+
+
+def layout_problems(figure: MplFigure) -> list[str]:
+    """What in ``figure`` does not fit: text or a legend that reaches past the canvas, and
+    two pieces of text (tick labels, titles, labels, annotations, legends) that overlap by
+    more than a pixel each way. Drawn as :func:`compact_png` draws it (same DPI), so the
+    constrained layout is the one of the PNG."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(figure)
+    figure.set_dpi(DPI)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    width, height = figure.bbox.width, figure.bbox.height
+    problems = []
+    boxes = _drawn_texts(figure, renderer)
+    for what, box in boxes:
+        if box.x0 < -1 or box.y0 < -1 or box.x1 > width + 1 or box.y1 > height + 1:
+            problems.append(
+                f"{what} reaches past the {width:.0f}x{height:.0f} canvas: "
+                f"({box.x0:.0f}, {box.y0:.0f}) to ({box.x1:.0f}, {box.y1:.0f})"
+            )
+    for axes in figure.axes:
+        box = axes.get_window_extent(renderer)
+        if axes.get_visible() and (box.width < MIN_AXES_PX[0] or box.height < MIN_AXES_PX[1]):
+            problems.append(
+                f"axes {axes.get_title()[:40]!r} squeezed to {box.width:.0f}x{box.height:.0f} px"
+            )
+    for i, (what, box) in enumerate(boxes):
+        for other, other_box in boxes[i + 1 :]:
+            overlap_x = min(box.x1, other_box.x1) - max(box.x0, other_box.x0)
+            overlap_y = min(box.y1, other_box.y1) - max(box.y0, other_box.y0)
+            if overlap_x > 1 and overlap_y > 1:
+                problems.append(f"{what} overlaps {other} ({overlap_x:.0f} x {overlap_y:.0f} px)")
+    return problems
 
 
 def _superscript(number: int) -> str:
@@ -296,8 +449,10 @@ def sweep_figure(
         f"{data.scenario.name}: {spec.name} against {sweep.param} "
         f"(dt = {data.plan.dt:g} s, {data.plan.duration:g} s runs)"
     )
+    # Legends beside the panels, not over the data; wrapped labels keep them narrow enough
+    # that the axes keep most of the width.
     if top.get_legend_handles_labels()[0]:
-        top.legend(fontsize=8.5, ncols=2, loc="best")
+        _wrapped_legend(top, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if not drawn:
         top.text(
             0.5,
@@ -313,13 +468,10 @@ def sweep_figure(
     bottom.set_title(f"{spec.name}: {error_name(spec)}")
     if spec.kind is not Kind.FLAG:
         bottom.set_yscale("log")
-        if drawn:
-            low, high = bottom.get_ylim()
-            bottom.set_ylim(low, high * 1e3)  # room for the legend above the data
         _mark_smallest(bottom)
     bottom.grid(alpha=0.3, which="both")
     if drawn:
-        bottom.legend(fontsize=8.5, ncols=3, loc="upper left")
+        _wrapped_legend(bottom, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return Figure(
         filename,
         f"{sweep.caption} Top: {'exact curve (black) and ' if curve is not None else ''}"
@@ -377,6 +529,7 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
     figure = MplFigure(figsize=(6.5 * max(2, len(fitted)), 7.6), layout="constrained")
     axes = np.atleast_1d(figure.subplots(1, max(1, len(fitted))))
     dt_range = np.array([min(plan.dts), max(plan.dts)])
+    placing = []
     for axis, spec in zip(axes, fitted, strict=False):
         handles = []
         at_largest = []
@@ -414,10 +567,12 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
                 )
         if at_largest:
             anchor = math.exp(np.mean(np.log(at_largest)))
+            guide_labels = []
+            placing.append((axis, guide_labels))
             for order in REFERENCE_SLOPES:
                 guide = anchor * (dt_range / dt_range[1]) ** order
                 axis.loglog(dt_range, guide, color="0.55", linewidth=1, linestyle=(0, (4, 3)))
-                axis.annotate(
+                label = axis.annotate(
                     f"∝ dt{_superscript(order)}",
                     (dt_range[0], guide[0]),
                     xytext=(-4, 0),
@@ -427,6 +582,7 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
                     fontsize=9,
                     color="0.35",
                 )
+                guide_labels.append(label)
         floor = spec.convergence_floor
         axis.axhline(floor, color="0.3", linestyle=":", linewidth=1)
         handles.append(
@@ -449,18 +605,22 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
         axis.set_ylabel(f"{spec.name} error |measured − exact| ({spec.unit})")
         axis.set_title(f"{spec.name}: {case.label}, {plan.duration:g} s runs")
         axis.grid(alpha=0.3, which="both")
-        axis.legend(
-            handles=handles,
+        _wrapped_legend(
+            axis,
+            handles,
             fontsize=8,
-            loc="upper center",
-            bbox_to_anchor=(0.5, -0.1),
             ncols=2,
+            **_below_axis(axis),
             title="option set: fitted order p ± stderr (points)",
             title_fontsize=8,
         )
     for axis in axes[len(fitted) :]:
         axis.set_visible(False)
     figure.suptitle(f"{data.scenario.name}: convergence in dt, {case.label}", fontsize=13)
+    # Over a short dt range the guides' labels meet at the left end: one that would cover
+    # another is dropped (the legend names the guides' slopes).
+    for axis, labels in placing:
+        _place_labels(figure, axis, labels, offsets=((-4, 0, "right"),))
     names = ", ".join(spec.name for spec in fitted)
     return Figure(
         filename,
@@ -494,15 +654,30 @@ def kept(data: ReportData) -> list[tuple[OptionSet, object, object]]:
 
 
 def energy_changes(data: ReportData) -> list[tuple[OptionSet, object, np.ndarray, np.ndarray]]:
-    """(option set, stored run, times, (E − E0)/E_s) of each kept figure-case trajectory,
-    E_s the scenario's energy scale."""
+    """(option set, stored run, times, energy error) of each kept figure-case trajectory:
+    (E − E_exact(t))/E_s where the plan gives the exact energy, else (E − E0)/E_s (the
+    energy is conserved), E_s the scenario's energy scale. Nothing where the plan leaves
+    the energy figures out (a physical loss is not an error)."""
     scenario = data.scenario
+    plan = data.plan
+    if not plan.energy_figure:
+        return []
     changes = []
     for option_set, run, trajectory in kept(data):
         params = scenario.make_params(run.record.spec.params)
-        energy = np.asarray(scenario.energy(params, trajectory)) / scenario.energy_scale(params)
-        changes.append((option_set, run, trajectory.times, energy - energy[0]))
+        scale = scenario.energy_scale(params)
+        energy = np.asarray(scenario.energy(params, trajectory)) / scale
+        if plan.energy_exact is not None:
+            exact = np.asarray(plan.energy_exact(params, trajectory.times), dtype=float) / scale
+        else:
+            exact = energy[0]
+        changes.append((option_set, run, trajectory.times, energy - exact))
     return changes
+
+
+def energy_symbol(data: ReportData) -> str:
+    """How the energy figures name their quantity: E − E_exact(t) or E − E0."""
+    return "E − E_exact" if data.plan.energy_exact is not None else "E − E0"
 
 
 def energy_figure(data: ReportData) -> Figure | None:
@@ -518,11 +693,20 @@ def energy_figure(data: ReportData) -> Figure | None:
     for axis, (option_set, run, times, change) in zip(axes, changes, strict=False):
         axis.axhline(0, color="0.6", linewidth=0.6)
         _plot_scaled(
-            axis, times, change, "(E − E0)/E_s", color=style_of[option_set.key]["color"], lw=1
+            axis,
+            times,
+            change,
+            f"({energy_symbol(data)})/E_s",
+            color=style_of[option_set.key]["color"],
+            lw=1,
         )
         peak = float(np.nanmax(np.abs(change)))
         status = "" if run.record.status == OK else f" ({run.record.status})"
-        axis.set_title(f"{option_set.label}{status}\nmax |E − E0|/E_s = {peak:.2e}", fontsize=10)
+        axis.set_title(
+            f"{legend_label(option_set.label + status, PANEL_TITLE_CHARS)}\n"
+            f"max |{energy_symbol(data)}|/E_s = {peak:.2e}",
+            fontsize=10,
+        )
         axis.grid(alpha=0.3)
     for axis in axes[len(changes) :]:
         axis.set_visible(False)
@@ -538,7 +722,7 @@ def energy_figure(data: ReportData) -> Figure | None:
     )
     return Figure(
         "energy_vs_time.png",
-        f"Change of total energy (E(t) − E0)/E_s along each option set's trajectory for "
+        f"Energy error ({energy_symbol(data)}(t))/E_s along each option set's trajectory for "
         f"{case.label} at dt = {data.plan.dt:g} s, E_s = {scale} the scenario's energy "
         "scale. Each panel has its own linear y scale (mind the ×10ⁿ factor in its label); "
         f"the panel title gives the largest excursion. Engine versions: {data.versions_text()}.",
@@ -567,13 +751,15 @@ def drift_figure(data: ReportData) -> Figure | None:
             f"{peak:.2e}", (peak, row), xytext=(4, 0), textcoords="offset points", va="center"
         )
     axis.set_xscale("log")
-    axis.set_yticks(range(len(changes)), [option_set.label for option_set, *_ in changes])
+    axis.set_yticks(
+        range(len(changes)), [legend_label(option_set.label, 44) for option_set, *_ in changes]
+    )
     axis.set_ylim(len(changes) - 0.5, -0.5)
     low, high = axis.get_xlim()
     axis.set_xlim(low, high * 30)  # room for the value labels
-    axis.set_xlabel("max |E(t) − E0| / E_s  (dimensionless, log scale)")
+    axis.set_xlabel(f"max |{energy_symbol(data)}| / E_s  (dimensionless, log scale)")
     case = data.plan.figure_case
-    axis.set_title(
+    figure.suptitle(  # centred on the figure: the option labels on the left take its width
         f"{data.scenario.name}: largest energy excursion, {case.label}, "
         f"dt = {data.plan.dt:g} s, {data.plan.duration:g} s runs"
     )
@@ -604,7 +790,10 @@ def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
         left = row[0]
         left.plot(*_envelope(times, values), color=colour, linewidth=1.2)
         left.set_ylabel(f"{series.channel} ({unit})")
-        left.set_title(f"{option_set.label}: {series.channel}", fontsize=10)
+        left.set_title(
+            legend_label(f"{option_set.label}: {series.channel}", PANEL_TITLE_CHARS + 20),
+            fontsize=10,
+        )
         left.grid(alpha=0.3)
         if series.exact is not None:
             params = scenario.make_params(run.record.spec.params)
@@ -618,7 +807,11 @@ def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
             )
             peak = float(np.nanmax(np.abs(difference)))
             right.set_title(
-                f"{option_set.label}: engine − exact, max {peak:.2e} {unit}", fontsize=10
+                legend_label(
+                    f"{option_set.label}: engine − exact, max {peak:.2e} {unit}",
+                    PANEL_TITLE_CHARS + 20,
+                ),
+                fontsize=10,
             )
             right.grid(alpha=0.3)
     for axis in axes[-1]:
@@ -699,7 +892,9 @@ def case_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
     # In the last case's top panel, top right: a figure legend below the panels would sit
     # on the footer with the engine versions.
     labels = [*handles, *(["exact"] if series.exact is not None else [])]
-    axes[0][-1].legend(legend, labels, loc="upper right", ncols=2, fontsize=7.5)
+    axes[0][-1].legend(
+        legend, [legend_label(label) for label in labels], loc="upper right", ncols=2, fontsize=7.5
+    )
     figure.suptitle(f"{scenario.name}: {series.title}, dt = {plan.dt:g} s", fontsize=13)
     return Figure(
         filename,
@@ -806,10 +1001,63 @@ def _readable_log_ticks(axis) -> None:
     """Log axes labelled at 1, 2 and 5 × 10ⁿ where they span under two decades (else at
     the powers of ten), never at every minor tick, whose labels overlap on a short axis."""
     for scale, (low, high) in ((axis.xaxis, axis.get_xlim()), (axis.yaxis, axis.get_ylim())):
-        if math.log10(high / low) < 2:
+        decades = math.log10(high / low)
+        if decades < 0.5:  # no 1-2-5 tick in view: Matplotlib's fallback labels every 2.5e-4
+            scale.set_major_locator(MaxNLocator(nbins=4))
+            scale.set_major_formatter(FuncFormatter(lambda value, _: f"{value:.4g}"))
+        elif decades < 2:
             scale.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
             scale.set_major_formatter(FuncFormatter(lambda value, _: f"{value:.4g}"))
         scale.set_minor_formatter(NullFormatter())
+
+
+LABEL_OFFSETS = (
+    (8, 6, "left"),
+    (8, -13, "left"),
+    (-8, 6, "right"),
+    (-8, -13, "right"),
+    (8, 18, "left"),
+    (8, -25, "left"),
+    (-8, 18, "right"),
+    (-8, -25, "right"),
+)
+"""Where a frontier point's label may sit, points from it (x, y, alignment), in the order
+tried: right above, right below, left above, left below, then a line further out."""
+
+
+def _place_labels(figure: MplFigure, axis, labels, offsets=LABEL_OFFSETS) -> None:
+    """Move each of ``labels`` (annotations of ``axis``) to the first of
+    :data:`LABEL_OFFSETS` where it stays inside the axes and clear of the labels already
+    placed; a label with no such place is dropped (the cheapest-run table lists every
+    frontier point). Positions are measured with the figure laid out as it will be saved,
+    the labels kept out of the layout so that placing them does not move the axes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    for label in labels:
+        label.set_in_layout(False)
+    _leave_footer(figure)
+    canvas = FigureCanvasAgg(figure)
+    figure.set_dpi(DPI)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    inside = axis.get_window_extent(renderer)
+    placed = []
+    for label in labels:
+        for x, y, align in offsets:
+            label.set_position((x, y))
+            label.set_horizontalalignment(align)
+            box = label.get_window_extent(renderer)
+            fits = (
+                box.x0 >= inside.x0
+                and box.x1 <= inside.x1
+                and box.y0 >= inside.y0
+                and box.y1 <= inside.y1
+            )
+            if fits and not any(box.overlaps(other) for other in placed):
+                placed.append(box)
+                break
+        else:
+            label.set_visible(False)
 
 
 def cost_figure(data: ReportData, filename: str) -> Figure | None:
@@ -823,6 +1071,7 @@ def cost_figure(data: ReportData, filename: str) -> Figure | None:
     style_of = styles(data)
     figure = MplFigure(figsize=(7.2 * len(panels) + 0.6, 7.2), layout="constrained")
     axes = np.atleast_1d(figure.subplots(1, len(panels)))
+    placing = []
     for axis, (spec, case, points) in zip(axes, panels, strict=True):
         for option_set in data.option_sets():
             mine = sorted((p for p in points if p.option_set == option_set), key=lambda p: p.cost)
@@ -860,20 +1109,23 @@ def cost_figure(data: ReportData, filename: str) -> Figure | None:
             markeredgecolor="black",
             markeredgewidth=1.2,
         )
-        for i, (point, error) in enumerate(zip(frontier, errors, strict=True)):
+        labels = [
             axis.annotate(
                 f"{point.option_set.label}, dt {_short_dt(point.dt)}",
                 (point.cost, error),
-                # Above and below in turn: neighbours on the frontier may be close in both.
-                xytext=(8, 6) if i % 2 == 0 else (8, -13),
+                xytext=LABEL_OFFSETS[0][:2],
+                ha=LABEL_OFFSETS[0][2],
                 textcoords="offset points",
                 fontsize=7.5,
                 color="0.15",
             )
+            for point, error in zip(frontier, errors, strict=True)
+        ]
         axis.set_xscale("log")
         axis.set_yscale("log")
         _mark_smallest(axis)
         _readable_log_ticks(axis)
+        placing.append((axis, labels))
         axis.set_xlabel("cost: wall-clock s per simulated s (build + steps, log)")
         axis.set_ylabel(f"{spec.name}: {error_name(spec)} (log)")
         axis.set_title(f"{spec.name}: {case.label}")
@@ -882,13 +1134,15 @@ def cost_figure(data: ReportData, filename: str) -> Figure | None:
         # layout would then squeeze the axes to make room: long labels get one column.
         labels = axis.get_legend_handles_labels()[1]
         columns = 1 if max(map(len, labels), default=0) > LEGEND_TWO_COLUMN_CHARS else 2
-        axis.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.11), ncols=columns)
+        _wrapped_legend(axis, fontsize=8, ncols=columns, **_below_axis(axis))
     figure.suptitle(
         f"{data.scenario.name}: error against cost, dt = "
         + ", ".join(f"{dt:g}" for dt in cost_dts(data))
         + f" s, {data.plan.duration:g} s runs",
         fontsize=13,
     )
+    for axis, labels in placing:  # last: measured in the final layout
+        _place_labels(figure, axis, labels)
     names = "; ".join(f"{spec.name} for {case.label}" for spec, case, _ in panels)
     return Figure(
         filename,

@@ -127,6 +127,8 @@ def _environment() -> jinja2.Environment:
     environment.tests["link"] = lambda cell: isinstance(cell, Link)
     environment.tests["styled"] = lambda cell: isinstance(cell, Cell)
     environment.tests["number"] = is_number
+    environment.tests["long_text"] = is_long_text
+    environment.tests["short_text"] = lambda cell: isinstance(cell, str) and len(cell) < SHORT_TEXT
     return environment
 
 
@@ -142,6 +144,21 @@ NUMERIC = re.compile(
 def is_number(cell) -> bool:
     """Whether ``cell`` is a number as :data:`NUMERIC` reads it (aligned right)."""
     return isinstance(cell, str) and NUMERIC.fullmatch(cell.strip()) is not None
+
+
+LONG_TEXT = 40
+"""Characters from which a plain text cell is free text (a note, a reason, evidence) that the
+HTML lets wrap at any character and gives a reading width, rather than a short label."""
+
+
+SHORT_TEXT = 20
+"""Characters below which a plain cell (a band ``<= 0.000352 (B110)``, a unit) stays on one
+line: broken, it costs a row's height and saves little width."""
+
+
+def is_long_text(cell) -> bool:
+    """Whether ``cell`` is free text the HTML wraps (see :data:`LONG_TEXT`)."""
+    return isinstance(cell, str) and len(cell) >= LONG_TEXT and not is_number(cell)
 
 
 def markdown_cell(text: str | Link | Cell) -> str:

@@ -299,11 +299,12 @@ OBSERVABLE_HEADERS = (
     "reference",
     "abs error",
     "rel error",
-    "note",
     "verdict",
     "band",
+    "note",
 )
-"""Columns of an observable table."""
+"""Columns of an observable table: the verdict and band beside the errors they judge, the
+note (free text, wrapped) last so that a long one does not push them off the page."""
 
 
 def observable_cells(spec: ObservableSpec, comparison: Comparison) -> tuple[str, ...]:
@@ -338,12 +339,12 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str | Cell, ...]
         anchored = Cell(option_set.label, anchor=verdict_cells.row_anchor(case_index, option_set))
         run = data.run(option_set, case.params, data.plan.dt)
         if run is None:
-            rows.append((anchored, NOT_RUN, *blank, "", "—", "—"))
+            rows.append((anchored, NOT_RUN, *blank, "—", "—", ""))
             continue
         record = run.record
         if record.status != OK:
             judged = verdict_cells.status_verdict_cells(run, data.scenario.observable_names)
-            rows.append((anchored, record.status, *blank, run_failure(record), *judged))
+            rows.append((anchored, record.status, *blank, *judged, run_failure(record)))
             continue
         for spec in data.scenario.observables:
             comparison = record.observables.get(
@@ -354,9 +355,10 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str | Cell, ...]
             judged = verdict_cells.observable_verdict_cells(run, spec.name)
             if comparison.measured is None:
                 reason = unavailable_reason(spec.name, record)
-                rows.append((first, record.status, label, *[NOT_AVAILABLE] * 4, reason, *judged))
+                rows.append((first, record.status, label, *[NOT_AVAILABLE] * 4, *judged, reason))
                 continue
-            rows.append((first, record.status, label, *observable_cells(spec, comparison), *judged))
+            *errors, note = observable_cells(spec, comparison)
+            rows.append((first, record.status, label, *errors, *judged, note))
     return rows
 
 
@@ -773,6 +775,16 @@ def energy_section(data: ReportData) -> Section | None:
     plan = data.plan
     if plan.figure_case is None:
         return None
+    if not plan.energy_figure:
+        return Section(
+            "Energy over time",
+            (
+                f"Left out for the figure case, {plan.figure_case.label}: "
+                f"{plan.energy_note or 'the plan draws no energy figure'}. Its energy "
+                "falls physically, and without the exact E(t) the fall is not an error: "
+                "drawn as (E − E0)/E_s it would read as one.",
+            ),
+        )
     shown = [
         figure for figure in (figures.energy_figure(data), figures.drift_figure(data)) if figure
     ]
@@ -785,12 +797,19 @@ def energy_section(data: ReportData) -> Section | None:
     return Section(
         "Energy over time",
         (
-            "Total energy (in units of the scenario's energy scale E_s) along the figure "
-            f"case, {plan.figure_case.label}. Explicit Euler gains energy every step and RK4 "
-            "loses a little; symplectic methods keep the error bounded and oscillating "
-            "without drift; dissipation in the model shows as a steady loss. Because the "
-            "errors span many decades, each option set has its own panel and y scale; the "
-            "bar chart compares their largest excursions on one log axis.",
+            (
+                "The energy error (E − E_exact(t))/E_s along the figure case, "
+                f"{plan.figure_case.label}: the motion is driven or damped, so its energy "
+                "changes physically; E_exact(t) is the exact solution's energy, and what is "
+                "left is the engine's error (E_s the scenario's energy scale)."
+                if plan.energy_exact is not None
+                else "Total energy (in units of the scenario's energy scale E_s) along the "
+                f"figure case, {plan.figure_case.label}, which conserves it. Explicit Euler "
+                "gains energy every step and RK4 loses a little; symplectic methods keep the "
+                "error bounded and oscillating without drift."
+            ),
+            "Because the errors span many decades, each option set has its own panel and y "
+            "scale; the bar chart compares their largest excursions on one log axis.",
         ),
         figures=tuple(shown),
         items=tuple(f"No trajectory: {line}." for line in missing),
