@@ -123,10 +123,6 @@ def _png(figure: MplFigure, data: ReportData) -> bytes:
     return compact_png(figure)
 
 
-LEGEND_TWO_COLUMN_CHARS = 40
-"""Longest legend label (characters) that two legend columns below a cost panel fit."""
-
-
 def compact_png(figure: MplFigure) -> bytes:
     """The figure as a 256-colour PNG: line plots look the same at a third of the size,
     which keeps the self-contained HTML (base64 PNGs) small enough to commit. The fast
@@ -214,7 +210,7 @@ def _drawn_texts(figure: MplFigure, renderer) -> list[tuple[str, object]]:
     return boxes
 
 
-MIN_AXES_PX = (2.0 * DPI, 1.2 * DPI)
+MIN_AXES_PX = (2.0 * DPI, 1.6 * DPI)
 """Smallest width and height of a panel, px: a legend or labels that take more of the
 figure squeeze the data into a strip."""
 
@@ -1130,11 +1126,9 @@ def cost_figure(data: ReportData, filename: str) -> Figure | None:
         axis.set_ylabel(f"{spec.name}: {error_name(spec)} (log)")
         axis.set_title(f"{spec.name}: {case.label}")
         axis.grid(alpha=0.3, which="both")
-        # Two columns of long option-set labels are wider than the panel, and constrained
-        # layout would then squeeze the axes to make room: long labels get one column.
-        labels = axis.get_legend_handles_labels()[1]
-        columns = 1 if max(map(len, labels), default=0) > LEGEND_TWO_COLUMN_CHARS else 2
-        _wrapped_legend(axis, fontsize=8, ncols=columns, **_below_axis(axis))
+        # Two columns of labels wrapped at LEGEND_LABEL_CHARS fit the panel's width; one
+        # column of ten option sets took the height and squeezed the axes to a strip.
+        _wrapped_legend(axis, fontsize=8, ncols=2, **_below_axis(axis))
     figure.suptitle(
         f"{data.scenario.name}: error against cost, dt = "
         + ", ".join(f"{dt:g}" for dt in cost_dts(data))
