@@ -786,10 +786,7 @@ def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
         left = row[0]
         left.plot(*_envelope(times, values), color=colour, linewidth=1.2)
         left.set_ylabel(f"{series.channel} ({unit})")
-        left.set_title(
-            legend_label(f"{option_set.label}: {series.channel}", PANEL_TITLE_CHARS + 20),
-            fontsize=10,
-        )
+        left.set_title(f"{option_set.label}: {series.channel}", fontsize=10)  # wrapped in _png
         left.grid(alpha=0.3)
         if series.exact is not None:
             params = scenario.make_params(run.record.spec.params)
@@ -803,12 +800,8 @@ def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
             )
             peak = float(np.nanmax(np.abs(difference)))
             right.set_title(
-                legend_label(
-                    f"{option_set.label}: engine − exact, max {peak:.2e} {unit}",
-                    PANEL_TITLE_CHARS + 20,
-                ),
-                fontsize=10,
-            )
+                f"{option_set.label}: engine − exact, max {peak:.2e} {unit}", fontsize=10
+            )  # wrapped to the panel's width in _png
             right.grid(alpha=0.3)
     for axis in axes[-1]:
         axis.set_xlabel("time t (s)")
