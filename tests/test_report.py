@@ -576,17 +576,23 @@ def test_cost_table_names_the_cheapest_run_at_each_error(report, stored, scenari
         for run in _cost_runs(report, runs, scenario)
         if error_of(spec, run.record.observables["period"]) is not None
     ]
-    for level, label, dt, cost, error in rows:
-        within = [
-            (c, run)
-            for c, run in candidates
-            if error_of(spec, run.record.observables["period"]) <= float(level)
-        ]
-        best_cost, best = min(within, key=lambda item: item[0])
-        assert label == OptionSet.of(best.record.spec).label
-        assert float(dt) == best.record.spec.dt
-        assert cost == f"{best_cost:.3g}"
-        assert error == format_error(error_of(spec, best.record.observables["period"]))
+    engines = [(c, run) for c, run in candidates if run.record.spec.engine != "textbook"]
+    for level, *every, engine_cells in (row[:5] + [row[5:]] for row in rows):
+        for cells, pool in ((every, candidates), (engine_cells, engines)):
+            label, dt, cost, error = cells
+            within = [
+                (c, run)
+                for c, run in pool
+                if error_of(spec, run.record.observables["period"]) <= float(level)
+            ]
+            if not within:  # the engines alone may not reach a level a textbook run does
+                assert label == "no engine setting reaches it" and pool is engines
+                continue
+            best_cost, best = min(within, key=lambda item: item[0])
+            assert label == OptionSet.of(best.record.spec).label
+            assert float(dt) == best.record.spec.dt
+            assert cost == f"{best_cost:.3g}"
+            assert error == format_error(error_of(spec, best.record.observables["period"]))
     assert f"{cpu_model()}, {os.cpu_count()} CPUs" in section  # where the times were taken
 
 

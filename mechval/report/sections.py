@@ -707,6 +707,17 @@ def error_levels(points: list[figures.CostPoint]) -> list[float]:
     return [10.0**e for e in chosen]
 
 
+TEXTBOOK = "textbook"
+"""The textbook integrators' engine name: the cost tables give the engines' frontier apart."""
+
+
+def _cheapest_cells(best, *, none: str = "no run reaches it") -> tuple[str, str, str, str]:
+    """A cost table's cells for the cheapest run of an error level, or ``none``."""
+    if best is None:
+        return (none, "—", "—", "—")
+    return (best.option_set.label, f"{best.dt:g}", f"{best.cost:.3g}", format_error(best.error))
+
+
 def cost_section(data: ReportData) -> Section | None:
     """Error against cost per headline observable (:func:`~figures.cost_panels`), its
     Pareto frontier, and per error level the cheapest run that reaches it; None if no
@@ -717,28 +728,31 @@ def cost_section(data: ReportData) -> Section | None:
     panels = figures.cost_panels(data)
     tables = []
     for spec, case, points in panels:
+        # The engines alone: a textbook integrator is no setting an engine's user can choose.
+        engine_points = [p for p in points if p.option_set.engine != TEXTBOOK]
         rows = []
         for level in error_levels(points):
-            best = figures.cheapest_within(points, level)
-            if best is None:  # only where log10 rounds a smallest error just above a power
-                rows.append((f"{level:.0e}", "no run reaches it", "—", "—", "—"))
-                continue
             rows.append(
                 (
                     f"{level:.0e}",
-                    best.option_set.label,
-                    f"{best.dt:g}",
-                    f"{best.cost:.3g}",
-                    format_error(best.error),
+                    *_cheapest_cells(figures.cheapest_within(points, level)),
+                    *_cheapest_cells(
+                        figures.cheapest_within(engine_points, level),
+                        none="no engine setting reaches it",
+                    ),
                 )
             )
         tables.append(
             Table(
                 f"{spec.name}: the cheapest run with {error_name(spec)} at most each level, "
-                f"{case.label}",
+                f"of every option set and of the engines alone, {case.label}",
                 (
                     f"{error_name(spec)} at most",
                     "cheapest option set",
+                    "dt (s)",
+                    "wall s per simulated s",
+                    "its error",
+                    "cheapest engine setting",
                     "dt (s)",
                     "wall s per simulated s",
                     "its error",
@@ -754,7 +768,10 @@ def cost_section(data: ReportData) -> Section | None:
             "Which engine and settings are cheapest at the accuracy you need: every option "
             "set's runs of one case at each time step (the first case swept in dt that "
             "measures the observable), their error against their cost, with the frontier of "
-            "runs that nothing beats in both. Cost is the stored wall-clock time of the run "
+            "runs that nothing beats in both. The tables give the cheapest run of every option "
+            "set and, apart, of the engines' settings alone (a textbook integrator is not a "
+            "setting an engine's user can choose), and say where no engine setting reaches "
+            "an error level. Cost is the stored wall-clock time of the run "
             "(building the model and stepping it, measured in this sweep) per simulated "
             "second. The runs shared the machine with the rest of the sweep "
             f"({workers}): close costs may change places from one report to the next.",
