@@ -864,3 +864,23 @@ def test_only_numbers_are_aligned_as_numbers(cell, number):
     from mechval.report.render import is_number
 
     assert is_number(cell) is number
+
+
+def test_a_page_folder_keeps_only_the_figures_its_page_shows(tmp_path):
+    """A figure the plan no longer draws does not linger beside the page that dropped it;
+    a folder mechval did not mark as its own keeps every file (written into with --force)."""
+    from mechval.report.render import Figure, Section, write_report
+
+    def page(*names):
+        figures = tuple(Figure(name, "a figure", PNG_SIGNATURE) for name in names)
+        return [Section("A section", ("text",), figures=figures)]
+
+    folder = tmp_path / "page"
+    write_report(folder, "t", page("kept.png", "dropped.png"))
+    write_report(folder, "t", page("kept.png"))
+    assert sorted(p.name for p in folder.glob("*.png")) == ["kept.png"]
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "their.png").write_bytes(PNG_SIGNATURE)
+    write_report(theirs, "t", page("kept.png"), force=True)
+    assert sorted(p.name for p in theirs.glob("*.png")) == ["kept.png", "their.png"]

@@ -238,7 +238,9 @@ def write_report(
     directory: str | Path, title: str, sections: list[Section], *, force: bool = False
 ) -> Path:
     """Write ``index.html``, ``README.md`` and every figure's PNG into ``directory``, and the
-    marker file :data:`MARKER`; nothing outside ``directory``.
+    marker file :data:`MARKER`; nothing outside ``directory``. A PNG an earlier report wrote
+    there that this one does not (a figure its plan now leaves out) is removed, so no page
+    folder holds a figure its page does not show; only in a folder mechval marked as its own.
 
     Raises:
         ValueError: ``directory`` may not be written (see :func:`check_report_dir`), or a
@@ -251,6 +253,11 @@ def write_report(
         if Path(figure.filename).name != figure.filename or figure.filename in ("", ".", ".."):
             raise ValueError(f"figure file name must be a plain name, got {figure.filename!r}")
     directory.mkdir(parents=True, exist_ok=True)
+    if (directory / MARKER).is_file():
+        drawn = {figure.filename for figure in figures}
+        for stale in directory.glob("*.png"):
+            if stale.name not in drawn:
+                stale.unlink()
     _write_file(directory / MARKER, MARKER_TEXT.encode("utf-8"))
     for figure in figures:
         _write_file(directory / figure.filename, figure.png)
