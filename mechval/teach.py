@@ -1752,8 +1752,6 @@ def _cell(kind: str, source: str) -> dict:
 CODE_CHECK = """
 # The same updates as mechval.teach's, and on the pendulum (F = −sin q) as one step of the
 # textbook engine that the lesson's other parts run.
-import numpy as np
-
 for method, mine in [("explicit_euler", explicit_euler_step),
                      ("symplectic_euler", symplectic_euler_step),
                      ("velocity_verlet", leapfrog_step), ("rk4", rk4_step)]:
@@ -1805,6 +1803,7 @@ EXERCISES = (
 
 EXERCISE_CHECK = """
 import math
+
 import numpy as np
 
 # 1. RK4's |R|² against its map's determinant, and the limit found by bisection.
@@ -1848,7 +1847,9 @@ def notebook() -> dict:
                 for f in (spring, explicit_euler_step, symplectic_euler_step, leapfrog_step,
                           rk4_step)
             )  # fmt: skip
-            cells.append(_cell("code", source + "\n\n" + CODE_CHECK.strip()))
+            cells.append(
+                _cell("code", "import numpy as np\n\n\n" + source + "\n\n" + CODE_CHECK.strip())
+            )
         code = [f"{name.removesuffix('_study')} = teach.{name}()"]
         variable = name.removesuffix("_study")
         for _, draw, caption in part.figures:
