@@ -884,3 +884,20 @@ def test_a_page_folder_keeps_only_the_figures_its_page_shows(tmp_path):
     (theirs / "their.png").write_bytes(PNG_SIGNATURE)
     write_report(theirs, "t", page("kept.png"), force=True)
     assert sorted(p.name for p in theirs.glob("*.png")) == ["kept.png", "their.png"]
+
+
+@pytest.mark.parametrize(
+    ("order", "stderr", "nominal", "flagged"),
+    [
+        (1.04, 0.02, 1, ""),
+        (0.26, 0.05, 1, "below"),
+        (-0.7, 0.1, 1, "below"),
+        (2.00, 0.0, 1, "above"),  # symplectic Euler's period: second order
+        (1.26, 0.70, 1, ""),  # within its stderr
+    ],
+)
+def test_fitted_orders_far_from_the_nominal_are_flagged(order, stderr, nominal, flagged):
+    from mechval.report.sections import _order_note
+
+    note = _order_note(order, stderr, nominal)
+    assert (flagged in note) if flagged else note == ""

@@ -607,6 +607,30 @@ def _saturation_note(
     )
 
 
+ORDER_MISMATCH = 0.5
+"""How far a fitted order may lie from the method's nominal order before the table flags
+it (beyond its stderr): a slope that far off is not the method's asymptotic order."""
+
+
+def _order_note(order: float, stderr: float | None, nominal: int) -> str:
+    """A flag where a fitted order is off its method's nominal one by more than
+    :data:`ORDER_MISMATCH` (and its stderr): "" otherwise."""
+    off = abs(order - nominal) - (stderr or 0.0)
+    if off <= ORDER_MISMATCH:
+        return ""
+    if order < nominal:
+        return (
+            f"fitted order {order:.2f} is below the nominal {nominal} by more than "
+            f"{ORDER_MISMATCH:g}: these errors are not the integrator's alone (a constraint's, "
+            "a contact's, an estimator's), or not yet asymptotic"
+        )
+    return (
+        f"fitted order {order:.2f} is above the nominal {nominal} by more than "
+        f"{ORDER_MISMATCH:g}: this observable converges faster than the state (as a "
+        "symplectic method's period does), or the fit is not asymptotic"
+    )
+
+
 def convergence_section(data: ReportData) -> Section | None:
     """Error against dt, with the stored fitted orders, of every observable with a
     convergence floor; None if the plan has no dt sweep or no such observable."""
@@ -638,6 +662,8 @@ def convergence_section(data: ReportData) -> Section | None:
                     )
                 )
                 notes = [_saturation_note(data, option_set, case, spec)]
+                if fit is not None and nominal is not None:
+                    notes.append(_order_note(fit.order, fit.order_stderr, nominal))
                 if fit is None and failed:
                     notes.append(
                         "; ".join(sorted({f"dt = {r.spec.dt:g}: {run_failure(r)}" for r in failed}))
@@ -677,7 +703,9 @@ def convergence_section(data: ReportData) -> Section | None:
             "floating-point noise, not the method's, and those points are drawn hollow.",
             "The nominal order column is the method's global order as its textbook states "
             "it. A slope is an order only in the asymptotic range: where the errors exceed "
-            "the observable's saturation limit the note column flags the fit.",
+            "the observable's saturation limit the note column flags the fit, and it flags a "
+            f"fitted order more than {ORDER_MISMATCH:g} (beyond its stderr) off the nominal "
+            "one.",
         ),
         tables=(table,),
         figures=tuple(
