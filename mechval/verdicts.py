@@ -74,7 +74,7 @@ class Verdict(NamedTuple):
     tolerance: float | None = None
     """The band's tolerance for the record (:meth:`Band.tolerance_for`); None without one."""
     predicted: float | None = None
-    """The band's predicted error for the record; None without a band or for a legacy one."""
+    """The band's predicted error for the record; None without a band."""
 
 
 def error_of(spec: ObservableSpec, comparison: Comparison | None) -> float | None:
@@ -206,8 +206,7 @@ def band_json(band: Band) -> dict:
         "engine": band.engine,
         "applies_to": band.scope,
         "model": band.model or None,
-        "safety": band.safety if band.predicts else None,
-        "legacy_tolerance": band.tolerance,
+        "safety": band.safety,
         "reason": band.reason,
         "known_limit": band.known_limit or None,
         "claim": band.claim or None,

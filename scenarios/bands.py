@@ -72,9 +72,6 @@ class Band:
     """Observable name."""
     engine: str
     """Engine name."""
-    tolerance: float | None = None
-    """Legacy: a fixed largest error, stated at :attr:`at_dt` and scaled by :attr:`order`;
-    None for a band that predicts (every band should)."""
     reason: str = ""
     """Why this is what a careful user should expect, in words a user can check."""
     options: Mapping[str, Any] = field(default_factory=dict)
@@ -86,10 +83,6 @@ class Band:
     """Smallest dt it applies to, s."""
     params: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     """Parameter ranges (inclusive) a run must lie in; empty: every case."""
-    order: int = 0
-    """Legacy (with :attr:`tolerance`): the band at dt is tolerance · (dt / at_dt)^order."""
-    at_dt: float = 1e-3
-    """Legacy: the dt, s, at which :attr:`tolerance` is stated."""
     predicted: Callable[[BandRun], float] | None = None
     """The error model: the error this run should have, on the scale the observable's kind
     reads (relative for RELATIVE, absolute in its unit otherwise; 0 for a flag)."""
@@ -107,28 +100,20 @@ class Band:
         where = f"band {self.scenario}/{self.observable}/{self.engine}"
         if not self.reason:
             raise ValueError(f"{where}: a band needs its reason")
-        if (self.tolerance is None) == (self.predicted is None):
-            raise ValueError(f"{where}: give either predicted (with model) or a legacy tolerance")
-        if self.predicted is not None and not self.model:
+        if self.predicted is None:
+            raise ValueError(f"{where}: a band needs its error model (predicted)")
+        if not self.model:
             raise ValueError(f"{where}: a prediction needs its model in words")
         if not 1.0 <= self.safety <= MAX_SAFETY:
             raise ValueError(f"{where}: safety must be in [1, {MAX_SAFETY:g}], got {self.safety!r}")
 
-    @property
-    def predicts(self) -> bool:
-        """Whether the band states an error model (not a legacy fixed tolerance)."""
-        return self.predicted is not None
-
-    def prediction(self, run: BandRun) -> float | None:
-        """The error the model predicts for ``run``; None for a legacy band."""
-        return None if self.predicted is None else float(self.predicted(run))
+    def prediction(self, run: BandRun) -> float:
+        """The error the model predicts for ``run``."""
+        return float(self.predicted(run))
 
     def tolerance_for(self, run: BandRun) -> float:
-        """The largest error that passes for ``run``: safety x prediction (legacy: the fixed
-        tolerance scaled to the run's dt)."""
-        if self.predicted is None:
-            return self.tolerance * (run.dt / self.at_dt) ** self.order
-        return self.safety * float(self.predicted(run))
+        """The largest error that passes for ``run``: safety x prediction."""
+        return self.safety * self.prediction(run)
 
     def matches(
         self,
@@ -154,8 +139,6 @@ class Band:
     def scope(self) -> str:
         """Where it applies, in words: its option values, dt range and parameter ranges."""
         parts = [", ".join(f"{k}={v}" for k, v in self.options.items()) or "every option set"]
-        if self.order:
-            parts.append(f"scaled as (dt / {self.at_dt:g} s)^{self.order}")
         if self.dt_max < math.inf:
             parts.append(f"dt <= {self.dt_max:g} s")
         if self.dt_min > 0:

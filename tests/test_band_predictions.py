@@ -14,17 +14,11 @@ from __future__ import annotations
 import pytest
 
 from mechval.runner import UNSUPPORTED
-from mechval.scenarios.bands import PREDICTION_OFF, all_bands
+from mechval.scenarios.bands import PREDICTION_OFF
 from mechval.suite import checks, run
 from mechval.verdicts import COARSE, KNOWN_LIMIT, PASS, UNAVAILABLE, verdict
 
 CHECKS = checks()
-
-
-def test_every_band_predicts():
-    legacy = [f"{b.scenario}/{b.observable}/{b.engine} {dict(b.options)}" for b in all_bands()]
-    legacy = [name for name, b in zip(legacy, all_bands(), strict=True) if not b.predicts]
-    assert not legacy, f"{len(legacy)} bands state no error model: {legacy}"
 
 
 @pytest.mark.parametrize("check", CHECKS, ids=[c.id for c in CHECKS])

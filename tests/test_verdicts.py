@@ -170,7 +170,7 @@ def test_a_known_limit_is_its_own_verdict():
         ({"safety": 0.5}, "safety must be in"),
         ({"model": ""}, "needs its model"),
         ({"reason": ""}, "needs its reason"),
-        ({"tolerance": 1e-6}, "either predicted"),
+        ({"predicted": None}, "needs its error model"),
     ],
 )
 def test_a_band_refuses_what_is_not_a_prediction(changes, message):
@@ -208,8 +208,6 @@ def test_every_band_names_real_things_and_says_why(band):
         "a band cites a claim its scenario declares"
     )
     kind = scenario.observable(band.observable).kind
-    if not band.predicts:
-        return  # a legacy band (test_every_band_predicts lists them)
     # Its prediction for a case of the report inside its ranges, on the scale the kind
     # reads: a flag must match; a relative error past 1 and a wrapped angle past π mean
     # nothing (0 is allowed: a case where the observable does not arise, an exact result).

@@ -138,8 +138,7 @@ def bands_section(data: ReportData) -> Section:
         why.append(
             (
                 number,
-                (band.model or "legacy: a fixed tolerance, no error model")
-                + (f" (safety {band.safety:g})" if band.predicts else ""),
+                f"{band.model} (safety {band.safety:g})",
                 band.reason
                 + (f" (claim {band.claim})" if band.claim else "")
                 + (f". Known limit: {band.known_limit}" if band.known_limit else ""),

@@ -145,7 +145,7 @@ def _run(engine, options=None, dt=DT, **params):
 
 def test_every_band_predicts_and_cites_a_declared_claim_or_none():
     names = {claim.name for claim in BEAD.all_claims()}
-    assert all(band.predicts for band in BEAD.bands)
+    assert all(band.model for band in BEAD.bands)  # each states its error model
     assert {band.claim for band in BEAD.bands} - {""} <= names
     assert len(BEAD.claims) >= 2
 

@@ -82,7 +82,7 @@ def _run(engine, options=None, duration=DURATION, dt=DT, **params):
 
 def test_every_band_predicts_and_cites_a_declared_claim_or_none():
     names = {claim.name for claim in WINDING.all_claims()}
-    assert all(band.predicts for band in WINDING.bands)
+    assert all(band.model for band in WINDING.bands)  # each states its error model
     assert {band.claim for band in WINDING.bands} - {""} <= names
     assert len(WINDING.claims) >= 2
 
