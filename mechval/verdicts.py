@@ -190,12 +190,17 @@ def worst(verdicts: list[str]) -> str | None:
     return min(verdicts, key=VERDICTS.index, default=None)
 
 
-def band_id(band: Band) -> str:
-    """A band's id as the report and the suite print it: ``B<number>``, its place among
-    every scenario's bands (:func:`~mechval.scenarios.bands.all_bands`), B1 first."""
+def band_number(band: Band) -> int:
+    """A band's number, B1 first: its place among every scenario's bands
+    (:func:`~mechval.scenarios.bands.all_bands`)."""
     from mechval.scenarios.bands import all_bands
 
-    return f"B{all_bands().index(band) + 1}"
+    return all_bands().index(band) + 1
+
+
+def band_id(band: Band) -> str:
+    """A band's id as the report and the suite print it: ``B<number>``."""
+    return f"B{band_number(band)}"
 
 
 def band_json(band: Band) -> dict:

@@ -16,7 +16,7 @@ from mechval.report.data import ReportData
 from mechval.report.render import Cell, Section, Table
 from mechval.report.suite import OptionSet
 from mechval.runner import UNSUPPORTED
-from mechval.scenarios.bands import Band, all_bands
+from mechval.scenarios.bands import Band
 from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.store import StoredRun
 from mechval.verdicts import (
@@ -29,6 +29,7 @@ from mechval.verdicts import (
     UNSUPPORTED_VERDICT,
     VERDICTS,
     Verdict,
+    band_number,
     verdict,
     worst,
 )
@@ -42,11 +43,6 @@ def slug(text: str) -> str:
 def css_class(name: str) -> str:
     """The class that colours a verdict's cell, e.g. ``verdict-no-band``."""
     return f"verdict-{slug(name)}"
-
-
-def band_number(band: Band) -> int:
-    """A band's number, B1 first: its place in :func:`~mechval.scenarios.bands.all_bands`."""
-    return all_bands().index(band) + 1
 
 
 def band_text(judged: Verdict) -> str:
