@@ -75,6 +75,92 @@ def set_inertia(p, client: int, body: int, link: int, mass: float, inertia) -> N
         )
 
 
+@dataclass(frozen=True)
+class Link:
+    """One link of a Bullet chain (:func:`link_chain`), jointed to the link before it (the
+    first to the fixed base) at that link's origin, without rotation."""
+
+    joint: str
+    """"revolute", "prismatic" or "spherical"."""
+    axis: tuple[float, float, float]
+    """Joint axis in the parent's frame (a spherical joint ignores it)."""
+    mass: float = 0.0
+    """kg; 0 for a massless link that only adds a degree of freedom (an x slide under z)."""
+    inertia: tuple[float, float, float] | None = None
+    """Principal moments, kg m², set and read back by :func:`set_inertia`; None: Bullet's
+    own (a massless link's, or its collision shape's box)."""
+    centre: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Centre of mass in the link's frame, m (the bob at (0, 0, −l))."""
+    shape: int = -1
+    """Collision shape index; -1: none."""
+
+
+def link_chain(
+    p,
+    client: int,
+    links: tuple[Link, ...],
+    *,
+    base_position=(0.0, 0.0, 0.0),
+    torque_sensors: tuple[int, ...] = (),
+) -> int:
+    """A multibody of ``links`` on a fixed base, each the child of the one before, with
+    what Bullet adds that is not physics switched off (:func:`free_multibody`) and each
+    link's given inertia set and checked; a joint-force sensor on each link index of
+    ``torque_sensors``. Returns the body id; the caller sets the joints' initial state."""
+    kinds = {"revolute": p.JOINT_REVOLUTE, "prismatic": p.JOINT_PRISMATIC}
+    kinds["spherical"] = p.JOINT_SPHERICAL
+    n = len(links)
+    body = p.createMultiBody(
+        baseMass=0,
+        basePosition=list(base_position),
+        linkMasses=[link.mass for link in links],
+        linkCollisionShapeIndices=[link.shape for link in links],
+        linkVisualShapeIndices=[-1] * n,
+        linkPositions=[[0, 0, 0]] * n,
+        linkOrientations=[[0, 0, 0, 1]] * n,
+        linkInertialFramePositions=[list(link.centre) for link in links],
+        linkInertialFrameOrientations=[[0, 0, 0, 1]] * n,
+        linkParentIndices=list(range(n)),
+        linkJointTypes=[kinds[link.joint] for link in links],
+        linkJointAxis=[list(link.axis) for link in links],
+        physicsClientId=client,
+    )
+    free_multibody(p, client, body)
+    for index, link in enumerate(links):
+        if link.inertia is not None:
+            set_inertia(p, client, body, index, link.mass, link.inertia)
+    for index in torque_sensors:
+        p.enableJointForceTorqueSensor(body, index, True, physicsClientId=client)
+    return body
+
+
+def free_body(
+    p,
+    client: int,
+    *,
+    mass: float,
+    position,
+    maximal: bool,
+    shape: int = -1,
+    inertia: tuple[float, float, float] | None = None,
+) -> int:
+    """One free body at ``position``: a floating-base multibody, or pybullet's
+    maximal-coordinate rigid body where ``maximal``; freed as :func:`free_multibody` frees
+    a chain, its inertia (where given) set and checked. Returns the body id."""
+    flag = {"useMaximalCoordinates": 1} if maximal else {}
+    body = p.createMultiBody(
+        baseMass=mass,
+        baseCollisionShapeIndex=shape,
+        basePosition=list(position),
+        physicsClientId=client,
+        **flag,
+    )
+    free_multibody(p, client, body)
+    if inertia is not None:
+        set_inertia(p, client, body, -1, mass, inertia)
+    return body
+
+
 def normal_force(points) -> float:
     """Sum of the normal forces of ``getContactPoints`` results (field 9, normalForce, N):
     after stepSimulation, those the solver applied during that step."""

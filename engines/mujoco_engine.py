@@ -78,6 +78,49 @@ class MujocoModel:
     and passed to the rollout as its ``control``; None: no actuator input."""
 
 
+_QPOS_SIZE = {0: 7, 1: 4, 2: 1, 3: 1}  # mjtJoint: free, ball, slide, hinge
+_DOF_SIZE = {0: 6, 1: 3, 2: 1, 3: 1}
+
+
+class _Columns:
+    """``view[name]``: the columns of one named joint or sensor in a block of rows."""
+
+    def __init__(self, rows: np.ndarray, locate: Callable[[str], tuple[int, int]]):
+        self._rows, self._locate = rows, locate
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        start, size = self._locate(name)
+        if size == 1:
+            return self._rows[:, start]
+        return self._rows[:, start : start + size]
+
+
+class NamedRollout:
+    """The rows ``read_rollout`` is given, read by name as dm_control's ``named.data``:
+    ``qpos["hinge"]``, ``qvel["hinge"]``, ``sensor["tension"]`` are the columns of that
+    joint or sensor (one column for a hinge, slide or scalar sensor; (n, k) otherwise), so
+    a reader never indexes the state vector by hand. The full-physics state is
+    [time, qpos, qvel, ...] (mjSTATE_FULLPHYSICS's order)."""
+
+    def __init__(self, model, states: np.ndarray, sensordata: np.ndarray):
+        self.qpos = _Columns(states, lambda name: self._joint(model, name, velocity=False))
+        self.qvel = _Columns(states, lambda name: self._joint(model, name, velocity=True))
+        self.sensor = _Columns(sensordata, lambda name: self._sensor(model, name))
+
+    @staticmethod
+    def _joint(model, name: str, *, velocity: bool) -> tuple[int, int]:
+        joint = model.joint(name)  # KeyError naming it where the MJCF has no such joint
+        kind = int(joint.type[0])
+        if velocity:
+            return 1 + model.nq + int(joint.dofadr[0]), _DOF_SIZE[kind]
+        return 1 + int(joint.qposadr[0]), _QPOS_SIZE[kind]
+
+    @staticmethod
+    def _sensor(model, name: str) -> tuple[int, int]:
+        sensor = model.sensor(name)
+        return int(sensor.adr[0]), int(sensor.dim[0])
+
+
 CONTROL_BLOCK = 4096
 """Steps whose controls are computed in one call of :attr:`MujocoModel.control`. The step
 loop and the rollout both compute them in these same blocks, so that a vectorised control

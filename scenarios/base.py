@@ -42,6 +42,17 @@ class ChannelSpec:
     alone": the note of every observable that requires it."""
 
 
+def column_indices(channels: tuple[ChannelSpec, ...], *names: str) -> tuple[int, ...]:
+    """The columns of ``names`` in a trajectory of ``channels``, derived from the declared
+    order, so that a reader's indices cannot drift from the channel list:
+    ``X, VX = column_indices(CHANNELS, "x", "vx")``. ValueError naming an unknown one."""
+    order = [spec.name for spec in channels]
+    unknown = [name for name in names if name not in order]
+    if unknown:
+        raise ValueError(f"no channel {unknown[0]!r} (channels: {', '.join(order)})")
+    return tuple(order.index(name) for name in names)
+
+
 class Kind(StrEnum):
     """How an observable's error is formed and read."""
 
@@ -224,22 +235,70 @@ def with_reference_bound(
     return comparison._replace(reference_bound=float(spec.reference_bound(run, comparison)))
 
 
-def param(default: float, unit: str, doc: str, *, integer: bool = False) -> Any:
-    """A scenario parameter: its default, SI unit and meaning (``mechval list`` prints them).
+def param(
+    default: float,
+    unit: str,
+    doc: str,
+    *,
+    integer: bool = False,
+    positive: bool = False,
+    nonnegative: bool = False,
+    at_least: float | None = None,
+    between: tuple[float, float] | None = None,
+    open_high: bool = False,
+) -> Any:
+    """A scenario parameter: its default, SI unit and meaning (``mechval list`` prints them),
+    and the rule its value must keep, checked when the parameters are made (a ValueError
+    naming the field and the value): ``positive`` (> 0), ``nonnegative`` (>= 0),
+    ``at_least`` a minimum, ``between`` (low, high) inclusive (high open with ``open_high``).
 
     ``integer`` parameters (a number of track pieces) must be whole numbers and are
     stored as ints.
     """
-    return field(default=default, metadata={"unit": unit, "doc": doc, "integer": integer})
+    rule = {
+        "positive": positive,
+        "nonnegative": nonnegative,
+        "at_least": at_least,
+        "between": between,
+        "open_high": open_high,
+    }
+    return field(
+        default=default, metadata={"unit": unit, "doc": doc, "integer": integer, "rule": rule}
+    )
 
 
 @dataclass(frozen=True)
 class ScenarioParams:
     """Base of every scenario's parameters: build from a mapping of names to numbers.
 
-    Declare each field with :func:`param`; validate in ``__post_init__`` with the
-    ``require_*`` helpers, which raise ``ValueError`` naming the field and the value.
+    Declare each field with :func:`param`, with the rule its value keeps (``positive=True``);
+    rules across fields go in :meth:`validate`, with the ``require_*`` helpers, which raise
+    ``ValueError`` naming the field and the value. A subclass does not define
+    ``__post_init__`` (the scenario check refuses it): this one runs both.
     """
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            rule = f.metadata.get("rule")
+            if rule:
+                self._check_rule(f.name, getattr(self, f.name), rule)
+        self.validate()
+
+    def validate(self) -> None:
+        """Rules that involve several parameters (none by default): raise ValueError."""
+        return None
+
+    @classmethod
+    def _check_rule(cls, name: str, value: float, rule: Mapping[str, Any]) -> None:
+        if rule["positive"]:
+            cls.require_positive(name, value)
+        if rule["nonnegative"]:
+            cls.require_nonnegative(name, value)
+        if rule["at_least"] is not None:
+            cls.require_at_least(name, value, rule["at_least"])
+        if rule["between"] is not None:
+            low, high = rule["between"]
+            cls.require_between(name, value, low, high, open_high=rule["open_high"])
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
