@@ -15,14 +15,11 @@ import importlib
 import importlib.metadata
 import itertools
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from mechval.scenarios.base import Scenario
 
 
 @functools.cache
@@ -231,17 +228,23 @@ class Engine(ABC):
         return resolved
 
     def open(
-        self, scenario: Scenario, params: Any, dt: float, options: Mapping[str, Any]
+        self,
+        builder: Callable,
+        params: Any,
+        dt: float,
+        options: Mapping[str, Any],
+        channels: tuple[str, ...],
     ) -> Simulation:
-        """Build ``scenario`` with ``params`` at time step ``dt`` under checked ``options``.
+        """Build the model ``builder`` lays out (the scenario's builder for this engine, of
+        the adapter's builder protocol) with ``params`` at time step ``dt`` under checked
+        ``options``, sampling ``channels``. The scenario hands the builder down
+        (:meth:`mechval.scenarios.base.Scenario.open`): the engine knows no scenario.
 
         Raises:
             EngineNotInstalled: the engine's package is missing.
-            ScenarioUnsupported: the scenario cannot be expressed in this engine.
         """
         self.require()
-        builder = scenario.builder(self.name)
-        return self._open(builder, params, dt, dict(options), scenario.channel_names)
+        return self._open(builder, params, dt, dict(options), tuple(channels))
 
     @abstractmethod
     def _open(

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -165,6 +165,15 @@ def normal_force(points) -> float:
     """Sum of the normal forces of ``getContactPoints`` results (field 9, normalForce, N):
     after stepSimulation, those the solver applied during that step."""
     return sum(point[9] for point in points)
+
+
+class BulletBuilder(Protocol):
+    """A scenario's Bullet model: ``builder(p, client, params, options)`` lays its bodies
+    into the fresh DIRECT client ``client`` of the pybullet module ``p``."""
+
+    def __call__(
+        self, p: Any, client: int, params: Any, options: dict[str, Any], /
+    ) -> BulletModel: ...
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -56,6 +57,13 @@ def point_mass_inertia(inertia: float) -> float:
 
 
 STEPPING = ("mj_step", "rollout")
+
+
+class MujocoBuilder(Protocol):
+    """A scenario's MuJoCo model: ``builder(params, options)`` returns the MJCF and its
+    reader; the adapter compiles it and sets the timestep and integrator."""
+
+    def __call__(self, params: Any, options: dict[str, Any], /) -> MujocoModel: ...
 
 
 @dataclass(frozen=True)

@@ -13,11 +13,20 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from mechval.engines.base import Engine, OptionSpec, Simulation
+
+
+class PymunkBuilder(Protocol):
+    """A scenario's pymunk model: ``builder(pymunk, space, params, options)`` adds its
+    bodies and constraints to the fresh ``space``."""
+
+    def __call__(
+        self, pymunk: Any, space: Any, params: Any, options: dict[str, Any], /
+    ) -> PymunkModel: ...
 
 
 @dataclass(frozen=True)

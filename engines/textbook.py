@@ -18,12 +18,20 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
 from mechval.engines.base import Engine, OptionSpec, Simulation
 
 METHODS = ("explicit_euler", "symplectic_euler", "velocity_verlet", "rk4")
+
+
+class TextbookBuilder(Protocol):
+    """A scenario's equations of motion: ``builder(params, options)`` returns them in
+    generalised coordinates for the textbook integrators."""
+
+    def __call__(self, params: Any, options: dict[str, Any], /) -> SecondOrderODE: ...
 
 
 @dataclass(frozen=True)

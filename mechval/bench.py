@@ -84,7 +84,7 @@ def bare_loop(spec: RunSpec) -> np.ndarray:
     params = scenario.make_params(spec.params)
     n_rows = spec.n_steps + 1
     values = np.full((n_rows, len(scenario.channels)), np.nan)
-    with engine.open(scenario, params, spec.dt, spec.options) as simulation:
+    with scenario.open(engine, params, spec.dt, spec.options) as simulation:
         raw = _BARE[spec.engine](simulation, n_rows, values)
         # Outside the timed loop's own work: the scenario's reader forms the channels.
         if spec.engine == "mujoco":
@@ -309,7 +309,7 @@ def batch_throughput(runs: int, n_steps: int, threads: int, repeats: int) -> Bat
 
     def bare_rollout():
         simulations = [
-            engine.open(scenario, scenario.make_params(s.params), s.dt, s.options) for s in specs
+            scenario.open(engine, scenario.make_params(s.params), s.dt, s.options) for s in specs
         ]
         rollout_together(simulations, n_steps + 1, threads)
 

@@ -292,7 +292,7 @@ def _execute(spec: RunSpec, keep_trajectory: bool, opened) -> RunRecord:
             raise ScenarioUnsupported(reason)
         values = np.full((n + 1, len(scenario.channels)), np.nan)
         times = spec.dt * np.arange(n + 1)
-        with opened or engine.open(scenario, params, spec.dt, spec.options) as simulation:
+        with opened or scenario.open(engine, params, spec.dt, spec.options) as simulation:
             record.model_info = dict(simulation.model_info)
             # A run that overflows is recorded as diverged (the state is judged after each
             # block): numpy's warnings on the way there would only be noise on stderr.
@@ -381,7 +381,7 @@ def _execute_group(
         if scenario.unsupported_reason(spec.engine, params, spec.options) is not None:
             continue
         try:
-            simulation = engine.open(scenario, params, spec.dt, spec.options)
+            simulation = scenario.open(engine, params, spec.dt, spec.options)
         except Exception:
             continue  # execute() records why
         if opened and _sizes(simulation.model) != _sizes(opened[0].model):

@@ -19,9 +19,13 @@ from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from mechval.engines.base import ScenarioUnsupported
+from mechval.engines.base import Engine, ScenarioUnsupported, Simulation
 
 if TYPE_CHECKING:
+    from mechval.engines.bullet_engine import BulletBuilder
+    from mechval.engines.mujoco_engine import MujocoBuilder
+    from mechval.engines.pymunk_engine import PymunkBuilder
+    from mechval.engines.textbook import TextbookBuilder
     from mechval.scenarios.bands import Band
     from mechval.scenarios.claims import Claim, Nuisance
     from mechval.scenarios.plan import ReportPlan
@@ -379,6 +383,37 @@ class ScenarioParams:
             raise ValueError(f"parameter {name} must be >= {minimum:g}, got {value!r}")
 
 
+@dataclass(frozen=True)
+class Builders(Mapping[str, Callable]):
+    """A scenario's model in each engine, each of that engine's builder protocol (its
+    adapter says how it is called); read as a mapping of engine name to builder, the
+    engines without one left out. ``others``: builders for plugin engines, by name."""
+
+    mujoco: MujocoBuilder | None = None
+    bullet: BulletBuilder | None = None
+    pymunk: PymunkBuilder | None = None
+    textbook: TextbookBuilder | None = None
+    others: Mapping[str, Callable] = field(default_factory=dict)
+
+    def _present(self) -> dict[str, Callable]:
+        named = {
+            "mujoco": self.mujoco,
+            "bullet": self.bullet,
+            "pymunk": self.pymunk,
+            "textbook": self.textbook,
+        }
+        return {name: b for name, b in {**named, **self.others}.items() if b is not None}
+
+    def __getitem__(self, engine: str) -> Callable:
+        return self._present()[engine]
+
+    def __iter__(self):
+        return iter(self._present())
+
+    def __len__(self) -> int:
+        return len(self._present())
+
+
 class Scenario(ABC):
     """One physical situation, written once, built in every engine that can express it.
 
@@ -402,8 +437,8 @@ class Scenario(ABC):
     """What is compared with the reference."""
     default_duration: ClassVar[float]
     """Simulated time of a run when the user gives none, s."""
-    builders: ClassVar[Mapping[str, Callable]]
-    """Engine name → builder; the builder's type is defined by that engine's adapter."""
+    builders: ClassVar[Builders | Mapping[str, Callable]]
+    """Engine name → builder (:class:`Builders`, typed by each engine's protocol)."""
     unsupported: ClassVar[Mapping[str, str]] = {}
     """Engine name → why the scenario cannot be expressed there, whatever the params."""
     bands: ClassVar[tuple[Band, ...]] = ()
@@ -478,6 +513,18 @@ class Scenario(ABC):
         if engine not in self.builders:
             raise ScenarioUnsupported(f"scenario {self.name!r} has no model for engine {engine!r}")
         return self.builders[engine]
+
+    def open(
+        self, engine: Engine, params: ScenarioParams, dt: float, options: Mapping[str, Any]
+    ) -> Simulation:
+        """Build this scenario with ``params`` in ``engine`` at time step ``dt`` under its
+        checked ``options``.
+
+        Raises:
+            EngineNotInstalled: the engine's package is missing.
+            ScenarioUnsupported: the scenario cannot be expressed in this engine.
+        """
+        return engine.open(self.builder(engine.name), params, dt, options, self.channel_names)
 
     def check_run(
         self,

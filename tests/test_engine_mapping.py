@@ -22,8 +22,8 @@ P2P_INERTIA_RATIO = PARAMS.p2p_inertia_ratio
 @pytest.mark.parametrize("integrator", ["Euler", "RK4", "implicit", "implicitfast"])
 def test_mujoco_model_carries_the_parameters(integrator):
     options = {"integrator": integrator, "cone": "elliptic", "impratio": 3, "noslip_iterations": 7}
-    simulation = ENGINES["mujoco"].open(
-        SCENARIOS["pendulum"], PARAMS, 0.004, ENGINES["mujoco"].check_options(options)
+    simulation = SCENARIOS["pendulum"].open(
+        ENGINES["mujoco"], PARAMS, 0.004, ENGINES["mujoco"].check_options(options)
     )
     model = simulation.model
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -177,7 +177,7 @@ def test_mujoco_block_carries_gravity_friction_and_solref(scenario, options, sol
     from mechval.engines.contact import incline_gravity
 
     chosen, params, resolved = _friction_scene(scenario, "mujoco", options)
-    with ENGINES["mujoco"].open(chosen, params, 1e-3, resolved) as simulation:
+    with chosen.open(ENGINES["mujoco"], params, 1e-3, resolved) as simulation:
         model = simulation.model
         angle = getattr(params, "angle", 0.0)
         assert tuple(model.opt.gravity) == incline_gravity(angle, 9.81)
@@ -216,7 +216,7 @@ def test_pymunk_block_carries_gravity_and_friction(scenario):
     from mechval.engines.contact import incline_gravity
 
     chosen, params, options = _friction_scene(scenario, "pymunk")
-    simulation = ENGINES["pymunk"].open(chosen, params, 1e-3, options)
+    simulation = chosen.open(ENGINES["pymunk"], params, 1e-3, options)
     gx, _, gz = incline_gravity(getattr(params, "angle", 0.0), 9.81)
     assert tuple(simulation.space.gravity) == (gx, gz)
     # pymunk multiplies the two shapes' friction: the ground segment carries 1.
@@ -252,8 +252,8 @@ DEFAULT_K = 1 / 0.02**2
 )
 def test_mujoco_bounce_solref_from_restitution(restitution, options, solref):
     params = SCENARIOS["bounce"].make_params({"restitution": restitution})
-    simulation = ENGINES["mujoco"].open(
-        SCENARIOS["bounce"], params, 2.5e-4, ENGINES["mujoco"].check_options(options)
+    simulation = SCENARIOS["bounce"].open(
+        ENGINES["mujoco"], params, 2.5e-4, ENGINES["mujoco"].check_options(options)
     )
     model, data = simulation.model, simulation.data
     for geom in ("plane", "ball"):  # both carry it: MuJoCo's solmix average is this one
@@ -370,8 +370,8 @@ LOOP_PARAMS = {"friction": 0.3, "pieces": 8}
 )
 def test_mujoco_loop_friction_max_and_critical_damping(options, solref):
     params = SCENARIOS["loop"].make_params(LOOP_PARAMS)
-    simulation = ENGINES["mujoco"].open(
-        SCENARIOS["loop"], params, 1e-3, ENGINES["mujoco"].check_options(options)
+    simulation = SCENARIOS["loop"].open(
+        ENGINES["mujoco"], params, 1e-3, ENGINES["mujoco"].check_options(options)
     )
     model = simulation.model
     assert model.ngeom == 8 + 1
@@ -388,8 +388,8 @@ def test_mujoco_loop_friction_max_and_critical_damping(options, solref):
 
 def test_mujoco_loop_without_friction_is_frictionless_contact():
     params = SCENARIOS["loop"].make_params({**LOOP_PARAMS, "friction": 0.0})
-    simulation = ENGINES["mujoco"].open(
-        SCENARIOS["loop"], params, 1e-3, ENGINES["mujoco"].check_options({})
+    simulation = SCENARIOS["loop"].open(
+        ENGINES["mujoco"], params, 1e-3, ENGINES["mujoco"].check_options({})
     )
     assert simulation.model.geom_condim.tolist() == [1] * 9
 
@@ -452,8 +452,8 @@ def test_track_contacts_do_not_bounce_in_mujoco(options, solref):
     # Restitution 0 on a segmented track: critically damped solref on every geom, condim 1.
     scenario = SCENARIOS["cycloid"]
     params = scenario.make_params({"pieces": 5})
-    simulation = ENGINES["mujoco"].open(
-        scenario, params, 1e-3, ENGINES["mujoco"].check_options(options)
+    simulation = scenario.open(
+        ENGINES["mujoco"], params, 1e-3, ENGINES["mujoco"].check_options(options)
     )
     model = simulation.model
     assert model.ngeom == 6  # five pieces and the ball
@@ -501,7 +501,7 @@ def test_track_contacts_are_frictionless_and_inelastic_in_pymunk():
 def test_oscillator_spring_and_damper_read_back_from_mujoco():
     scenario = SCENARIOS["oscillator"]
     params = scenario.make_params({"stiffness": 30.0, "damping": 0.7})
-    simulation = ENGINES["mujoco"].open(scenario, params, 1e-3, ENGINES["mujoco"].check_options({}))
+    simulation = scenario.open(ENGINES["mujoco"], params, 1e-3, ENGINES["mujoco"].check_options({}))
     model = simulation.model
     assert model.jnt_stiffness[0] == 30.0 and model.dof_damping[0] == 0.7
     assert model.qpos_spring[0] == 0.0  # springref: the equilibrium at x = 0
@@ -516,7 +516,7 @@ def test_oscillator_force_in_bullet_is_the_spring_and_damper(coordinates):
     scenario = SCENARIOS["oscillator"]
     params = scenario.make_params({"x0": 0.2, "v0": -0.5, "stiffness": 30.0, "damping": 0.7})
     options = ENGINES["bullet"].check_options({"coordinates": coordinates})
-    with ENGINES["bullet"].open(scenario, params, 1e-3, options) as simulation:
+    with scenario.open(ENGINES["bullet"], params, 1e-3, options) as simulation:
         rows = np.zeros((2, 2))
         simulation.advance_block(rows)
     force = params.mass * (rows[1][1] - rows[0][1]) / 1e-3

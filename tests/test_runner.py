@@ -130,8 +130,8 @@ def test_mujoco_reset_is_diverged_at_the_step_that_set_its_warning(stiffness):
     spec = make_spec("oscillator", "mujoco", dt=1e-3, duration=1.0, params={"stiffness": stiffness})
     record = execute(spec, keep_trajectory=True)
     scenario = SCENARIOS["oscillator"]
-    with ENGINES["mujoco"].open(
-        scenario, scenario.make_params(spec.params), 1e-3, spec.options
+    with scenario.open(
+        ENGINES["mujoco"], scenario.make_params(spec.params), 1e-3, spec.options
     ) as sim:
         warning = sim.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         step = 0
@@ -161,8 +161,8 @@ def test_mujoco_iterations_and_warnings_are_those_of_a_plain_step_loop():
     record = execute(spec)
     assert record.status == OK, record.message
     scenario = SCENARIOS["incline"]
-    with ENGINES["mujoco"].open(
-        scenario, scenario.make_params(spec.params), spec.dt, spec.options
+    with scenario.open(
+        ENGINES["mujoco"], scenario.make_params(spec.params), spec.dt, spec.options
     ) as sim:
         counts = []
         for _ in range(spec.n_steps + 1):

@@ -315,11 +315,11 @@ def test_mujoco_rollout_is_bit_identical_to_the_step_loop():
 def test_stiff_equality_options_are_read_back_from_the_built_model():
     scenario_params = BEAD.make_params()
     options = ENGINES["mujoco"].check_options(STIFF_EQUALITY)
-    with ENGINES["mujoco"].open(BEAD, scenario_params, DT, options) as simulation:
+    with BEAD.open(ENGINES["mujoco"], scenario_params, DT, options) as simulation:
         assert simulation.model.eq_solref[0, 0] == 0.002
         assert np.all(simulation.model.eq_solimp[0, :2] == 0.9999)
     defaults = ENGINES["mujoco"].check_options({})
-    with ENGINES["mujoco"].open(BEAD, scenario_params, DT, defaults) as simulation:
+    with BEAD.open(ENGINES["mujoco"], scenario_params, DT, defaults) as simulation:
         # MuJoCo's defaults: solref (0.02, 1), solimp (0.9, 0.95, ...).
         assert_allclose(simulation.model.eq_solref[0], [0.02, 1.0])
         assert_allclose(simulation.model.eq_solimp[0, :2], [0.9, 0.95])
