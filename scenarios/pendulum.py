@@ -710,7 +710,7 @@ def bullet_correction_per_step(coordinates: str, inertia_ratio: float) -> float:
     engine = ENGINES["bullet"]
     options = engine.check_options({"coordinates": coordinates})
     values = np.full((round(duration / dt) + 1, len(_scenario().channels)), np.nan)
-    with engine.open(_scenario(), params, dt, options) as simulation:
+    with _scenario().open(engine, params, dt, options) as simulation:
         simulation.advance_block(values)
     stretch = float(np.max(np.abs(values[:, ROD_LENGTH] - params.length)))
     speed_sq = 2 * params.g * params.length * (1 - math.cos(params.theta0))
