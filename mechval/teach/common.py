@@ -157,9 +157,14 @@ def range_of(values: np.ndarray) -> float:
     return float(np.max(values) - np.min(values))
 
 
+def upward_crossings(theta) -> np.ndarray:
+    """The samples at which θ has just crossed 0 upwards (θ < 0 before, θ ≥ 0 there)."""
+    return np.flatnonzero((theta[:-1] < 0) & (theta[1:] >= 0)) + 1
+
+
 def swing_means(theta, values) -> np.ndarray:
     """Mean of ``values`` over each whole swing (between upward crossings of θ = 0)."""
-    ups = np.flatnonzero((theta[:-1] < 0) & (theta[1:] >= 0)) + 1
+    ups = upward_crossings(theta)
     return np.array([np.mean(values[a:b]) for a, b in zip(ups[:-1], ups[1:], strict=True)])
 
 

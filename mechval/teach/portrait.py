@@ -23,6 +23,7 @@ from mechval.teach.common import (
     range_of,
     swing_means,
     textbook,
+    upward_crossings,
     whole_steps,
 )
 
@@ -157,7 +158,7 @@ def portrait_caption(study: PortraitStudy) -> str:
     """What to see in :func:`draw_portrait`."""
     e0 = study.energies["rk4"][0]
     q, _ = study.orbits["explicit_euler"]
-    ups = np.flatnonzero((q[:-1] < 0) & (q[1:] >= 0)) + 1
+    ups = upward_crossings(q)
     passes = ", then ".join(f"{study.energies['explicit_euler'][i]:.3f}" for i in ups)
     crossed = study.crossed_at["explicit_euler"]
     outwards = (
