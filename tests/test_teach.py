@@ -333,6 +333,17 @@ def test_teach_refuses_a_notebook_path_that_is_not_ipynb(tmp_path, capsys):
     assert "--notebook" in capsys.readouterr().err and not (tmp_path / "x").exists()
 
 
+def test_every_part_is_reachable_from_the_package():
+    """The notebook's cells call teach.<study>, teach.<draw>, teach.<caption> and
+    teach.<table> by name, while each lives in its study's module: a part whose functions
+    mechval/teach/__init__.py does not re-export would only fail in the kernel."""
+    for part in teach.PARTS:
+        functions = [part.study, *part.tables]
+        functions += [f for _, draw, caption in part.figures for f in (draw, caption)]
+        for function in functions:
+            assert getattr(teach, function.__name__, None) is function, function.__qualname__
+
+
 def test_committed_notebook_is_the_generated_one():
     assert NOTEBOOK.read_text(encoding="utf-8") == teach.notebook_text(), (
         "docs/integrator_error.ipynb is stale: regenerate it with "
