@@ -22,7 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from mechval.engines.base import Engine, OptionSpec, Simulation
+from mechval.engines.base import Engine, OptionSpec, Simulation, _distribution_version
 
 METHODS = ("explicit_euler", "symplectic_euler", "velocity_verlet", "rk4")
 
@@ -131,9 +131,7 @@ class TextbookEngine(Engine):
     )
 
     def version(self) -> str:
-        from mechval import __version__
-
-        return f"mechval {__version__}"
+        return f"mechval {_distribution_version('mechval')}"
 
     def _open(self, builder, params, dt, options, channels):
         return TextbookSimulation(builder(params, options), dt, options["method"], channels)

@@ -35,13 +35,12 @@ observable's unit; for a relative band it is divided by |reference|.
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import NamedTuple
 
 from mechval.runner import CRASHED, DIVERGED, ERROR, UNSUPPORTED, RunRecord
 from mechval.scenarios import get_scenario
-from mechval.scenarios.bands import PREDICTION_OFF, Band, BandRun, find_band
+from mechval.scenarios.bands import PREDICTION_OFF, Band, band_run, find_band
 from mechval.scenarios.base import Comparison, Kind, ObservableSpec
 
 PASS = "pass"
@@ -103,27 +102,6 @@ def band_of(record: RunRecord, observable: str) -> Band | None:
     spec = record.spec
     return find_band(
         spec.scenario, observable, spec.engine, spec.options, spec.dt, dict(spec.params)
-    )
-
-
-@functools.lru_cache(maxsize=4096)
-def _params_object(scenario: str, params_key: str):
-    """The validated params dataclass of a record's params (cached: a report judges
-    thousands of records of a few cases)."""
-    import json
-
-    return get_scenario(scenario).make_params(json.loads(params_key))
-
-
-def band_run(record: RunRecord) -> BandRun:
-    """The coordinates a band's error model is given for ``record``."""
-    spec = record.spec
-    return BandRun(
-        _params_object(spec.scenario, spec.params_key()),
-        spec.dt,
-        spec.duration,
-        spec.options,
-        record.model_info,
     )
 
 

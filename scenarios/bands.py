@@ -27,6 +27,7 @@ no parser.
 from __future__ import annotations
 
 import functools
+import json
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -229,3 +230,25 @@ ALL = ("mujoco", "bullet", "pymunk", "textbook")
 HARD_CONTACT = ("bullet", "pymunk")
 """Engines whose contacts are hard (impulses), for the friction scenarios' exact bands."""
 TEXTBOOK_METHODS = (SYMPLECTIC, EXPLICIT, VERLET, RK4)
+
+
+@functools.lru_cache(maxsize=4096)
+def _params_object(scenario: str, params_key: str):
+    """The validated params dataclass of a record's params (cached: a report judges
+    thousands of records of a few cases)."""
+    from mechval.scenarios import get_scenario  # the registry imports every scenario
+
+    return get_scenario(scenario).make_params(json.loads(params_key))
+
+
+def band_run(record) -> BandRun:
+    """The coordinates a band's error model is given for a run record (the runner's
+    RunRecord: its ``spec`` and ``model_info``)."""
+    spec = record.spec
+    return BandRun(
+        _params_object(spec.scenario, spec.params_key()),
+        spec.dt,
+        spec.duration,
+        spec.options,
+        record.model_info,
+    )
