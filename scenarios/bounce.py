@@ -27,7 +27,7 @@ import numpy as np
 
 from mechval.analytic import contact as exact
 from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force, set_inertia
+from mechval.engines.bullet_engine import BulletModel, Link, free_body, link_chain, normal_force
 from mechval.engines.contact import (
     DEFAULT_SOLIMP,
     mujoco_condim,
@@ -37,11 +37,12 @@ from mechval.engines.contact import (
     product_pair,
 )
 from mechval.engines.contact import mujoco_contact_frequency as contact_frequency
-from mechval.engines.mujoco_engine import MujocoModel
+from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.scenarios import measure
 from mechval.scenarios.bands import Band, BandRun
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Kind,
@@ -50,6 +51,7 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    column_indices,
     param,
 )
 from mechval.scenarios.claims import (
@@ -65,7 +67,24 @@ from mechval.scenarios.claims import (
 )
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
-X, HEIGHT, VX, VZ, NORMAL_FORCE = range(5)
+CHANNELS = (
+    ChannelSpec("x", "m", "horizontal position of the ball's centre"),
+    ChannelSpec("height", "m", "gap between the ball's lowest point and the plane (< 0: inside)"),
+    ChannelSpec("vx", "m/s", "horizontal velocity"),
+    ChannelSpec("vz", "m/s", "vertical velocity, up positive"),
+    ChannelSpec(
+        "normal_force",
+        "N",
+        "normal contact force on the ball, the engine's own (MuJoCo: a touch sensor "
+        "around the ball, of the state at the start of the step; Bullet: normalForce of "
+        "getContactPoints after stepSimulation; pymunk: |total_impulse|/dt of the ball's "
+        "arbiters after the step)",
+    ),
+)
+
+X, HEIGHT, VX, VZ, NORMAL_FORCE = column_indices(
+    CHANNELS, "x", "height", "vx", "vz", "normal_force"
+)
 
 APEX_OVER_PENETRATION = 5.0
 """A rebound counts only if its apex is at least this many times the run's deepest
@@ -89,18 +108,16 @@ EPSILON = float(np.finfo(float).eps)
 class BounceParams(ScenarioParams):
     """Parameters of the bouncing ball; every one a finite number."""
 
-    height: float = param(1.0, "m", "gap between the ball and the plane at release (>= 0)")
-    restitution: float = param(0.8, "1", "coefficient of restitution e, in [0, 1]")
+    height: float = param(
+        1.0, "m", "gap between the ball and the plane at release (>= 0)", nonnegative=True
+    )
+    restitution: float = param(
+        0.8, "1", "coefficient of restitution e, in [0, 1]", between=(0.0, 1.0)
+    )
     vx0: float = param(0.5, "m/s", "horizontal speed along the frictionless plane")
-    radius: float = param(0.1, "m", "ball radius r (> 0)")
-    mass: float = param(1.0, "kg", "ball mass m (> 0)")
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
-
-    def __post_init__(self):
-        self.require_nonnegative("height", self.height)
-        self.require_between("restitution", self.restitution, 0.0, 1.0)
-        for name in ("radius", "mass", "g"):
-            self.require_positive(name, getattr(self, name))
+    radius: float = param(0.1, "m", "ball radius r (> 0)", positive=True)
+    mass: float = param(1.0, "kg", "ball mass m (> 0)", positive=True)
+    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
 
 
 # --- MuJoCo: a sphere on slide joints x, z over a plane, frictionless -------------------
@@ -140,12 +157,12 @@ def build_mujoco(params: BounceParams, options) -> MujocoModel:
         data.qvel[:] = (params.vx0, 0.0)
 
     def read_rollout(model, states, sensordata, values):
-        # Full-physics state: [time, x, z, vx, vz, ...].
-        values[:, X] = states[:, 1]
-        values[:, HEIGHT] = states[:, 2] - r
-        values[:, VX] = states[:, 3]
-        values[:, VZ] = states[:, 4]
-        values[:, NORMAL_FORCE] = sensordata[:, 0]
+        view = NamedRollout(model, states, sensordata)
+        values[:, X] = view.qpos["x"]
+        values[:, HEIGHT] = view.qpos["z"] - r
+        values[:, VX] = view.qvel["x"]
+        values[:, VZ] = view.qvel["z"]
+        values[:, NORMAL_FORCE] = view.sensor["normal_force"]
 
     return MujocoModel(
         xml=xml,
@@ -171,33 +188,23 @@ def build_bullet(p, client, params: BounceParams, options) -> BulletModel:
     )
     sphere = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=client)
     start = [0.0, 0.0, r + params.height]
+    inertia = (0.4 * m * r * r,) * 3  # a solid sphere's
     if options["coordinates"] == "reduced":
-        ball = p.createMultiBody(
-            baseMass=0,
-            basePosition=[0, 0, 0],
-            linkMasses=[0, m],
-            linkCollisionShapeIndices=[-1, sphere],
-            linkVisualShapeIndices=[-1, -1],
-            linkPositions=[[0, 0, 0]] * 2,
-            linkOrientations=[[0, 0, 0, 1]] * 2,
-            linkInertialFramePositions=[[0, 0, 0]] * 2,
-            linkInertialFrameOrientations=[[0, 0, 0, 1]] * 2,
-            linkParentIndices=[0, 1],
-            linkJointTypes=[p.JOINT_PRISMATIC] * 2,
-            linkJointAxis=[[1, 0, 0], [0, 0, 1]],
-            physicsClientId=client,
+        slides = (
+            Link("prismatic", (1.0, 0.0, 0.0)),  # massless: x only adds a degree of freedom
+            Link("prismatic", (0.0, 0.0, 1.0), mass=m, inertia=inertia, shape=sphere),
         )
+        ball = link_chain(p, client, slides)
         link = 1
-        free_multibody(p, client, ball)
         p.resetJointState(ball, 0, 0.0, params.vx0, physicsClientId=client)
         p.resetJointState(ball, 1, start[2], 0.0, physicsClientId=client)
     else:
-        flag = {"useMaximalCoordinates": 1} if options["coordinates"] == "maximal" else {}
-        ball = p.createMultiBody(m, sphere, basePosition=start, physicsClientId=client, **flag)
+        maximal = options["coordinates"] == "maximal"
+        ball = free_body(
+            p, client, mass=m, position=start, maximal=maximal, shape=sphere, inertia=inertia
+        )
         link = -1
-        free_multibody(p, client, ball)
         p.resetBaseVelocity(ball, [params.vx0, 0, 0], [0, 0, 0], physicsClientId=client)
-    set_inertia(p, client, ball, link, m, [0.4 * m * r * r] * 3)  # a solid sphere's
     ball_e, plane_e = product_pair(params.restitution)
     ball_mu, plane_mu = product_pair(0.0)
     p.changeDynamics(
@@ -694,52 +701,53 @@ RIGID_MODEL = (
     "0 pymunk), spread (g dt/v) abs(1 − 1/e²)/√12, (g dt/v)² left at e = 1"
 )
 
+
+def _band(observable: str, engine: str, reason: str, **fields) -> Band:
+    """A band of this scenario; its prediction the replayed bounce's (:func:`prediction`)
+    unless ``fields`` give another."""
+    fields.setdefault("predicted", _predicts(engine, observable))
+    return Band("bounce", observable, engine, reason=reason, **fields)
+
+
 BANDS = (
-    Band(
-        "bounce",
+    _band(
         "restitution",
         "mujoco",
-        reason="MuJoCo's soft contact, with ζ from the clipped spring-damper (its force cannot "
+        "MuJoCo's soft contact, with ζ from the clipped spring-damper (its force cannot "
         "pull), rebounds at e but for gravity, whose share 1 − d acts during the contact and "
         "whose share d delays the release: the softer the contact, the lower e comes out "
         "(the step adds the force's jump at entry, b v + d0 g, felt a random fraction of a "
         "step late)",
-        predicted=_predicts("mujoco", "restitution"),
         model=MUJOCO_MODEL,
         known_limit="a soft contact under gravity: e below the asked one by gravity's share",
         claim="mujoco-gravity-share",
     ),
-    Band(
-        "bounce",
+    _band(
         "restitution",
         "bullet",
-        reason="restitution at every speed (threshold 0), contacts only once touching "
+        "restitution at every speed (threshold 0), contacts only once touching "
         "(processing threshold 0), no position correction (contact ERP 0): Bullet finds "
         "the contact a step late and sets the rebound to e times the velocity after the "
         "step's gravity, e g dt/v too fast, first order in dt",
         options=BULLET_ELASTIC,
-        predicted=_predicts("bullet", "restitution"),
         model=RIGID_MODEL + ", a = 1",
         claim="bullet-elastic-first-order",
     ),
-    Band(
-        "bounce",
+    _band(
         "restitution",
         "bullet",
-        reason="restitution at every speed and contacts only once touching, but Bullet's own "
+        "restitution at every speed and contacts only once touching, but Bullet's own "
         "contact ERP: its position correction pushes the ball out of its penetration, every "
         "bounce gains a few per cent",
         options=BULLET_ERP,
-        predicted=lambda run: prediction("bullet", run).restitution,
         model=f"the elastic model times 1 + {BULLET_ERP_GAIN:g} (the measured ERP gain)",
         known_limit="Bullet's default contact ERP adds energy at each bounce",
         claim="bullet-contact-erp-gain",
     ),
-    Band(
-        "bounce",
+    _band(
         "restitution",
         "bullet",
-        reason="Bullet's default contact processing threshold makes a contact before the "
+        "Bullet's default contact processing threshold makes a contact before the "
         "ball touches and stops it there: no rebound at any restitution threshold, the "
         "restitution lost",
         options=BULLET_SPECULATIVE,
@@ -749,32 +757,28 @@ BANDS = (
         known_limit="pybullet's default contact processing threshold takes the bounce",
         claim="bullet-processing-threshold-takes-the-bounce",
     ),
-    Band(
-        "bounce",
+    _band(
         "restitution",
         "pymunk",
-        reason="Chipmunk finds the contact a step late, the ball a fraction of a step of "
+        "Chipmunk finds the contact a step late, the ball a fraction of a step of "
         "travel into the plane, and reverses it there at e times its speed: the ball rises "
         "from below the plane, e below the asked one by (g dt/2v)(1/e² − 1); nothing of it "
         "at e = 1 but a second-order rest (up to dt = 5e-4 s: at larger steps its default "
         "profile keeps e = 1 far closer, a case the model does not cover); the collision "
         "slop does not change it",
         dt_max=PYMUNK_MEASURED_DT,
-        predicted=_predicts("pymunk", "restitution"),
         model=RIGID_MODEL + ", a = 0",
         claim="pymunk-rises-from-below",
     ),
     *(
-        Band(
-            "bounce",
+        _band(
             "rebound_height",
             engine,
-            reason="the last counted apex carries every counted bounce's restitution error "
+            "the last counted apex carries every counted bounce's restitution error "
             "twice (a height goes as the square of the speed): the restitution band's "
             "causes, compounded",
             options=options,
             dt_max=PYMUNK_MEASURED_DT if engine == "pymunk" else math.inf,
-            predicted=_predicts(engine, "rebound_height"),
             model="(Π r_i/e)² − 1 of the replayed bounce's ratios r_i, with twice their bias "
             "and spread",
             known_limit=limit,
@@ -797,78 +801,68 @@ BANDS = (
             ("pymunk", {}, "", "pymunk-rises-from-below"),
         )
     ),
-    Band(
-        "bounce",
+    _band(
         "impact_times",
         "mujoco",
-        reason="MuJoCo's soft contact holds the ball for its contact time, of its spring's "
+        "MuJoCo's soft contact holds the ball for its contact time, of its spring's "
         "half period π/√k (the release before the spring's length, the ramp and gravity "
         "change it a little), which every later landing inherits; the first landing is "
         "half a step early",
-        predicted=_predicts("mujoco", "impact_times"),
         model="the landings of the replayed bounce (MuJoCo's contact times) against the exact "
         "series, plus dt/2",
         known_limit="a soft contact's contact time",
         claim="mujoco-contact-time",
     ),
     *(
-        Band(
-            "bounce",
+        _band(
             "impact_times",
             engine,
-            reason=f"{engine} reverses the ball a step late, below the plane, and every later "
+            f"{engine} reverses the ball a step late, below the plane, and every later "
             "landing inherits that delay and its restitution error's change of the flights; "
             "the first landing is half a step early",
             options=options,
-            predicted=_predicts(engine, "impact_times"),
             model="the landings of the replayed bounce (φ dt (1 + 1/e) below the plane per "
             "impact) against the exact series, plus dt/2",
             claim=f"first-landing-half-step-{engine}",
         )
         for engine, options in (("bullet", BULLET_ELASTIC), ("bullet", BULLET_ERP), ("pymunk", {}))
     ),
-    Band(
-        "bounce",
+    _band(
         "impact_times",
         "bullet",
-        reason="the ball never leaves its speculative contact: one landing, half a step early",
+        "the ball never leaves its speculative contact: one landing, half a step early",
         options=BULLET_SPECULATIVE,
         dt_max=BULLET_SPECULATIVE_DT,
         predicted=lambda run: run.dt / 2,
         model="dt/2 (semi-implicit Euler's free fall)",
         claim="first-landing-half-step-bullet",
     ),
-    Band(
-        "bounce",
+    _band(
         "penetration",
         "mujoco",
-        reason="MuJoCo's contact is a spring: the ball sinks by its dynamic compression, "
+        "MuJoCo's contact is a spring: the ball sinks by its dynamic compression, "
         "≈ v/√k at impact speed v (undamped, about its small static compression (1 − d) g/k), "
         "less with the damper: 8.9 cm at MuJoCo's default stiffness 1/0.02² and e = 1",
-        predicted=_predicts("mujoco", "penetration"),
         model="the deepest penetration of MuJoCo's contact law at the first impact",
         known_limit="a soft contact's compression",
         claim="mujoco-penetration-compression",
     ),
     *(
-        Band(
-            "bounce",
+        _band(
             "penetration",
             engine,
-            reason=f"{engine} finds the contact at the first step inside the plane: the ball "
+            f"{engine} finds the contact at the first step inside the plane: the ball "
             "is up to one step of travel, v dt, into it",
             options=options,
-            predicted=_predicts(engine, "penetration"),
             model="v dt/2 at the first impact's speed v",
             claim=f"rigid-penetration-one-step-{engine}",
         )
         for engine, options in (("bullet", BULLET_ELASTIC), ("pymunk", {}))
     ),
-    Band(
-        "bounce",
+    _band(
         "tangential_speed",
         "pymunk",
-        reason="pymunk's plane is a Segment 2e6 m long: its closest point to the ball is "
+        "pymunk's plane is a Segment 2e6 m long: its closest point to the ball is "
         "rounded by about 1e6 ε, which tilts the contact normal by 1e6 ε/r and gives each "
         "impulse (1 + e) v a horizontal share",
         predicted=lambda run: (
@@ -882,11 +876,10 @@ BANDS = (
         claim="pymunk-tangential-rounding",
     ),
     *(
-        Band(
-            "bounce",
+        _band(
             "tangential_speed",
             engine,
-            reason=f"{engine}'s plane is an exactly level box or plane with normal (0, 0, 1): "
+            f"{engine}'s plane is an exactly level box or plane with normal (0, 0, 1): "
             "every contact impulse is vertical, and the frictionless plane gives no "
             "tangential impulse at all, so vx keeps vx0 to the bit",
             predicted=lambda run: 0.0,
@@ -998,6 +991,22 @@ def _one_step_deep(records) -> tuple[bool, str]:
     return all(0 < share <= 1 for share in shares), f"penetration / (v dt) = {listed}"
 
 
+def _one_over_root_k(
+    name: str,
+    text: str,
+    setup: Setup,
+    observable: str,
+    *,
+    stiffnesses=(2500.0, 1e4, 1e5),
+    tolerance: float = 0.1,
+    **fields,
+) -> Claim:
+    """A claim that ``observable`` of MuJoCo's soft contact falls as 1/√k over the contact
+    stiffnesses k (a slope of −½ in log–log)."""
+    varied = Vary("option:contact_stiffness", stiffnesses)
+    return Claim(name, text, setup, varied, observable, Slope(-0.5, tolerance), **fields)
+
+
 ONE_LANDING = 0.5
 """s: a run that ends after the first landing (at 0.4515 s) and before any rebound's apex."""
 
@@ -1033,14 +1042,14 @@ CLAIMS = (
         ),
         judge=_matches_the_model,
     ),
-    Claim(
+    _one_over_root_k(
         "mujoco-gravity-share",
         "with ζ from the clipped law, what is left of MuJoCo's restitution error is "
         "gravity's during the contact: it falls as 1/√k with the contact's stiffness",
         Setup("mujoco", 2.5e-5, 1.0, {"restitution": 0.8}, FAST),
-        Vary("option:contact_stiffness", (2500.0, 1e4, 4e4)),
         "restitution",
-        Slope(-0.5, 0.2),
+        stiffnesses=(2500.0, 1e4, 4e4),
+        tolerance=0.2,
     ),
     Claim(
         "mujoco-continuous-at-e1",
@@ -1052,23 +1061,19 @@ CLAIMS = (
         Unchanged(0.01),
         quantity="measured",
     ),
-    Claim(
+    _one_over_root_k(
         "mujoco-penetration-compression",
         "MuJoCo's penetration is its spring's compression, ≈ v/√k: it falls as 1/√k",
         Setup("mujoco", 2.5e-4, FIRST_CONTACT, {"restitution": 1.0}),
-        Vary("option:contact_stiffness", (2500.0, 1e4, 1e5)),
         "penetration",
-        Slope(-0.5, 0.1),
         quantity="measured",
     ),
-    Claim(
+    _one_over_root_k(
         "mujoco-contact-time",
         "MuJoCo's soft contact holds the ball for its spring's half period π/√k, which the "
         "next landing inherits: the landing error falls as 1/√k",
         Setup("mujoco", 2.5e-4, 1.5, {"restitution": 1.0}),
-        Vary("option:contact_stiffness", (2500.0, 1e4, 1e5)),
         "impact_times",
-        Slope(-0.5, 0.1),
     ),
     Claim(
         "mujoco-elastic-step-error",
@@ -1216,22 +1221,7 @@ class Bounce(Scenario):
     summary = "ball dropped on a frictionless plane; rebounds e^{2n} h, impacts in series (§3)"
     params_type = BounceParams
     default_duration = 3.0
-    channels = (
-        ChannelSpec("x", "m", "horizontal position of the ball's centre"),
-        ChannelSpec(
-            "height", "m", "gap between the ball's lowest point and the plane (< 0: inside)"
-        ),
-        ChannelSpec("vx", "m/s", "horizontal velocity"),
-        ChannelSpec("vz", "m/s", "vertical velocity, up positive"),
-        ChannelSpec(
-            "normal_force",
-            "N",
-            "normal contact force on the ball, the engine's own (MuJoCo: a touch sensor "
-            "around the ball, of the state at the start of the step; Bullet: normalForce of "
-            "getContactPoints after stepSimulation; pymunk: |total_impulse|/dt of the ball's "
-            "arbiters after the step)",
-        ),
-    )
+    channels = CHANNELS
     observables = (
         ObservableSpec(
             "restitution",
@@ -1276,7 +1266,7 @@ class Bounce(Scenario):
             requires=("vx",),
         ),
     )
-    builders = {"mujoco": build_mujoco, "bullet": build_bullet, "pymunk": build_pymunk}
+    builders = Builders(mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk)
     unsupported = {
         "textbook": "an impact is no smooth ODE in generalised coordinates: the velocity "
         "jumps at each bounce (a penalty spring would be a different, soft model)"
