@@ -17,6 +17,7 @@ import signal
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -25,8 +26,24 @@ from mechval.engines import ENGINES, EngineNotInstalled, ScenarioUnsupported, Si
 from mechval.engines import get_engine as _get_engine
 from mechval.scenarios import SCENARIOS, Comparison, Trajectory, get_scenario
 
-OK, DIVERGED, ERROR, UNSUPPORTED, CRASHED = "ok", "diverged", "error", "unsupported", "crashed"
-STATUSES = (OK, DIVERGED, ERROR, UNSUPPORTED, CRASHED)
+
+class Status(StrEnum):
+    """How a run ended; a string, as the store and JSON hold it."""
+
+    OK = "ok"
+    """It ran to the end and every observable was measured."""
+    DIVERGED = "diverged"
+    """It blew up (non-finite values, energy or state beyond the scenario's bounds)."""
+    ERROR = "error"
+    """The engine or the scenario raised."""
+    UNSUPPORTED = "unsupported"
+    """The engine cannot express the scenario; the message says why."""
+    CRASHED = "crashed"
+    """The worker process running it died."""
+
+
+OK, DIVERGED, ERROR, UNSUPPORTED, CRASHED = Status
+STATUSES = tuple(Status)
 
 BLOWUP_FACTOR = 1e3
 """A run has diverged once |E − E0| exceeds this many times the scenario's energy scale:
@@ -155,7 +172,7 @@ class RunRecord:
     """Version of the scenario's models and reference."""
     engine_version: str
     """Version of the engine package."""
-    status: str
+    status: Status
     """One of :data:`STATUSES`: ok, diverged, error, unsupported, crashed."""
     observables: dict[str, Comparison]
     """Every observable of the scenario; unavailable ones are all None."""

@@ -36,6 +36,7 @@ observable's unit; for a relative band it is divided by |reference|.
 from __future__ import annotations
 
 import math
+from enum import StrEnum
 from typing import NamedTuple
 
 from mechval.runner import CRASHED, DIVERGED, ERROR, UNSUPPORTED, RunRecord
@@ -43,16 +44,31 @@ from mechval.scenarios import get_scenario
 from mechval.scenarios.bands import PREDICTION_OFF, Band, band_run, find_band
 from mechval.scenarios.base import Comparison, Kind, ObservableSpec
 
-PASS = "pass"
-FAIL = "fail"
-NO_BAND = "no band"
-COARSE = "reference too coarse"
-OFF = "prediction off"
-KNOWN_LIMIT = "known limit"
-UNSUPPORTED_VERDICT = "unsupported"
-UNAVAILABLE = "unavailable"
 
-VERDICTS = (FAIL, OFF, COARSE, KNOWN_LIMIT, PASS, NO_BAND, UNAVAILABLE, UNSUPPORTED_VERDICT)
+class Judgement(StrEnum):
+    """What a band says of one observable of one record, worst first (a summary of several
+    records shows the worst); a string, as pages and JSON print it."""
+
+    FAIL = "fail"
+    """The error is beyond the band's tolerance."""
+    OFF = "prediction off"
+    """The error is under 1/100 of the prediction: the error model is wrong."""
+    COARSE = "reference too coarse"
+    """The reference's own bound is not far enough below the band to judge."""
+    KNOWN_LIMIT = "known limit"
+    """Within a band whose prediction is a measured limit of the engine."""
+    PASS = "pass"
+    """Within the band's tolerance and above 1/100 of its prediction."""
+    NO_BAND = "no band"
+    """No band is declared for it."""
+    UNAVAILABLE = "unavailable"
+    """Not measured (the model has no channel it needs, or it does not apply)."""
+    UNSUPPORTED = "unsupported"
+    """The engine cannot express the scenario."""
+
+
+FAIL, OFF, COARSE, KNOWN_LIMIT, PASS, NO_BAND, UNAVAILABLE, UNSUPPORTED_VERDICT = Judgement
+VERDICTS = tuple(Judgement)
 """Every verdict, worst first: a summary of several records shows the worst."""
 
 REFERENCE_MARGIN = 100.0
@@ -62,7 +78,7 @@ REFERENCE_MARGIN = 100.0
 class Verdict(NamedTuple):
     """One observable of one record, judged."""
 
-    verdict: str
+    verdict: Judgement
     """One of :data:`VERDICTS`."""
     error: float | None
     """The error the observable's kind reads (:func:`error_of`); None where there is none."""

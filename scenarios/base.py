@@ -557,10 +557,10 @@ class Scenario(ABC):
     def energy_scale(self, params: ScenarioParams) -> float:
         """A natural energy of the motion, J: drifts are quoted in its units."""
 
+    @abstractmethod
     def report_plan(self, *, quick: bool = False) -> ReportPlan:
         """Which runs the report makes and which figures it draws (quick: a small plan with
         short runs, for tests)."""
-        raise NotImplementedError(f"scenario {self.name!r} has no report plan")
 
     def compare(self, params: ScenarioParams, trajectory: Trajectory) -> dict[str, Comparison]:
         """Every observable of :attr:`observables`, measured and exact.

@@ -12,6 +12,7 @@ import numpy as np
 from mechval.engines.textbook import SecondOrderODE
 from mechval.scenarios import measure
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Kind,
@@ -28,14 +29,12 @@ from mechval_example.engine import ForceModel
 class HarmonicParams(ScenarioParams):
     """Parameters of the mass on a spring: each a default, a unit and a meaning."""
 
-    mass: float = param(0.5, "kg", "mass m (> 0)")
-    stiffness: float = param(10.0, "N/m", "spring constant k (> 0)")
+    mass: float = param(0.5, "kg", "mass m (> 0)", positive=True)
+    stiffness: float = param(10.0, "N/m", "spring constant k (> 0)", positive=True)
     x0: float = param(0.1, "m", "initial displacement from rest")
     v0: float = param(0.0, "m/s", "initial velocity")
 
-    def __post_init__(self):  # a bad value: ValueError naming the field and the value
-        self.require_positive("mass", self.mass)
-        self.require_positive("stiffness", self.stiffness)
+    def validate(self):  # a rule across fields: ValueError naming the fields and values
         if self.x0 == 0 and self.v0 == 0:
             raise ValueError("parameters x0 and v0 must not both be 0, got x0 = 0, v0 = 0")
 
@@ -99,7 +98,7 @@ class Harmonic(Scenario):
         ),
     )
     default_duration = 5.0
-    builders = {"textbook": _textbook, "leapfrog": _leapfrog}
+    builders = Builders(textbook=_textbook, others={"leapfrog": _leapfrog})
     unsupported = {"mujoco": NO_MODEL, "bullet": NO_MODEL, "pymunk": NO_MODEL}
 
     def reference(self, p, model_info):
