@@ -14,7 +14,7 @@ mechval cannot set on a cluster it does not own: :attr:`DaskExecutor.allowed_fai
 says what the scheduler does, and ``mechval`` prints it when it is not 1.
 
 A Ctrl-C stops the sweep as with the local pool: runs that finish within
-:data:`mechval.sweep.STOP_GRACE` are kept, the others are cancelled. Dask cannot interrupt
+:data:`mechval.pool.STOP_GRACE` are kept, the others are cancelled. Dask cannot interrupt
 a task that a worker is executing: it runs to its end there and its result is dropped.
 """
 
@@ -25,9 +25,8 @@ import time
 from collections import deque
 from collections.abc import Callable, Sequence
 
-from mechval.pool import TaskFailed
+from mechval.pool import STOP_GRACE, TaskFailed
 from mechval.runner import RunRecord, RunSpec, crashed_record
-from mechval.sweep import STOP_GRACE
 
 CONNECT_TIMEOUT = 5.0
 """Seconds to reach the scheduler, and then for it to have a worker, before the address is

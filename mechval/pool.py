@@ -28,6 +28,12 @@ from typing import Any
 ORPHAN_CHECK_INTERVAL = 0.25
 """Seconds between a worker's checks that its parent is still alive."""
 
+STOP_GRACE = 0.5
+"""Seconds a stopping sweep waits for the runs in progress (those that finish are kept):
+long enough to keep a run that was about to end, short enough to stop within a second.
+Both executors stop with it, the local pool (:meth:`WorkerPool.stop`) and the Dask one
+(:mod:`mechval.cluster`), so it lives here, below both and :mod:`mechval.sweep`."""
+
 
 @dataclass(frozen=True)
 class Outcome:

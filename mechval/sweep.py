@@ -11,7 +11,7 @@ scenario and scenario version, engine and engine version, params, options, dt
 and duration) are not run again, only the others.
 
 A Ctrl-C (KeyboardInterrupt, or any signal whose handler raises one) stops a
-sweep within about a second: running runs get :data:`STOP_GRACE` seconds to
+sweep within about a second: running runs get :data:`~mechval.pool.STOP_GRACE` seconds to
 finish (those that do are kept), the workers are killed and reaped, and
 :class:`SweepInterrupted` says what was kept.
 """
@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from mechval.engines import ENGINES
-from mechval.pool import Outcome, WorkerPool
+from mechval.pool import STOP_GRACE, Outcome, WorkerPool
 from mechval.runner import OK, RunRecord, RunSpec, crashed_record, execute
 from mechval.scenarios import SCENARIOS
 from mechval.store import ConvergenceFit, ResultsStore, StoreLocked
@@ -43,10 +43,6 @@ if TYPE_CHECKING:
 
 Progress = Callable[[int, int, RunRecord], None]
 Execute = Callable[..., RunRecord]
-
-STOP_GRACE = 0.5
-"""Seconds a stopping sweep waits for the runs in progress (those that finish are kept):
-long enough to keep a run that was about to end, short enough to stop within a second."""
 
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
