@@ -8,7 +8,7 @@ change: MuJoCo's ``tolerance`` 1e-8 against 0), that engine's runs are matched
 without their options (:func:`option_change`), and the output names both sets. For each
 matched pair, a status change counts first (:data:`STATUS_RANK`: ok is best);
 where both are ok, each observable's error (as the report reads it,
-:func:`mechval.report.data.error_of`) is compared: it got worse when the new
+:func:`mechval.verdicts.error_of`) is compared: it got worse when the new
 error exceeds the old by more than the relative ``threshold``, better the other
 way. Both are first raised to a floor, the larger of the observable's
 ``convergence_floor`` and an absolute ``floor``, so that two errors at round-off
@@ -29,12 +29,11 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
-from mechval.report.data import error_name, error_of, sweep_runs
-from mechval.report.suite import option_label
+from mechval.records import error_name, option_label, sweep_runs
 from mechval.runner import OK
 from mechval.scenarios import SCENARIOS
 from mechval.store import ResultsStore, StoredRun
-from mechval.verdicts import FAIL, KNOWN_LIMIT, OFF, PASS, verdict, worst
+from mechval.verdicts import FAIL, KNOWN_LIMIT, OFF, PASS, error_of, verdict, worst
 
 DEFAULT_THRESHOLD = 0.1
 """Relative change of an error that counts (10 %): below it, run-to-run and
@@ -438,74 +437,16 @@ def compare_sweeps(
     if gate not in GATES:
         raise ValueError(f"gate must be one of {', '.join(GATES)}, got {gate!r}")
     changed = option_change(a.runs, b.runs)
-    loose = None if changed is None else changed.engine
-    old = {run_key(run, loose): run for run in a.runs}
-    new = {run_key(run, loose): run for run in b.runs}
+    old, new = _paired_runs(a, b, None if changed is None else changed.engine)
     keys = [key for key in old if key in new]
-    if not keys:
-        raise ValueError(
-            f"no run of sweep {a.sweep!r} ({len(old)} runs) matches one of sweep "
-            f"{b.sweep!r} ({len(new)} runs) in scenario, params, engine, options, dt and "
-            "duration" + _why_unmatched(a.runs, b.runs)
-        )
     changes: list[Change] = []
     compared = 0
     for key in keys:
-        before, after = old[key], new[key]
-        rank_before = STATUS_RANK.get(before.record.status, len(STATUS_RANK))
-        rank_after = STATUS_RANK.get(after.record.status, len(STATUS_RANK))
-        names = list(dict.fromkeys([*before.record.observables, *after.record.observables]))
-        verdicts = {n: (verdict_of(before.record, n), verdict_of(after.record, n)) for n in names}
-        if before.record.status != after.record.status:
-            direction = WORSE if rank_after > rank_before else BETTER
-            flipped = tuple(n for n, pair in verdicts.items() if is_flip(*pair))
-            summary = [  # the worst of each run's verdicts
-                worst([pair[side] for pair in verdicts.values() if pair[side] is not None])
-                for side in (0, 1)
-            ]
-            changes.append(
-                Change(
-                    WORSE if flipped else direction,
-                    before,
-                    after,
-                    old_verdict=summary[0],
-                    new_verdict=summary[1],
-                    flipped=flipped,
-                )
-            )
-            continue
-        if before.record.status != OK:
-            continue
-        for name, comparison in before.record.observables.items():
-            spec = observable_spec(before.record.spec.scenario, name)
-            old_error = error_for(spec, comparison)
-            new_error = error_for(spec, after.record.observables.get(name))
-            if old_error is None and new_error is None:
-                continue
-            compared += 1
-            observable_floor = floor_of(spec, floor)
-            direction = classify(old_error, new_error, threshold=threshold, floor=observable_floor)
-            old_verdict, new_verdict = verdicts[name]
-            flipped = (name,) if is_flip(old_verdict, new_verdict) else ()
-            if flipped:  # the band says worse: whatever the threshold
-                direction = WORSE
-            elif direction is None and is_flip(new_verdict, old_verdict):
-                direction = BETTER  # a failure that now passes, within the threshold
-            if direction is not None:
-                changes.append(
-                    Change(
-                        direction,
-                        before,
-                        after,
-                        name,
-                        old_error,
-                        new_error,
-                        observable_floor,
-                        old_verdict,
-                        new_verdict,
-                        flipped,
-                    )
-                )
+        pair_changes, pair_compared = _compare_pair(
+            old[key], new[key], threshold=threshold, floor=floor
+        )
+        changes += pair_changes
+        compared += pair_compared
     return SweepComparison(
         a=a,
         b=b,
@@ -519,6 +460,117 @@ def compare_sweeps(
         pairs=tuple((old[key], new[key]) for key in keys),
         options=changed,
         gate=gate,
+    )
+
+
+def _paired_runs(a: Side, b: Side, loose: str | None) -> tuple[dict, dict]:
+    """Each side's runs by :func:`run_key` (the last run of a key held twice), engine
+    ``loose`` matched without its options.
+
+    Raises:
+        ValueError: no key is on both sides.
+    """
+    old = {run_key(run, loose): run for run in a.runs}
+    new = {run_key(run, loose): run for run in b.runs}
+    if not any(key in new for key in old):
+        raise ValueError(
+            f"no run of sweep {a.sweep!r} ({len(old)} runs) matches one of sweep "
+            f"{b.sweep!r} ({len(new)} runs) in scenario, params, engine, options, dt and "
+            "duration" + _why_unmatched(a.runs, b.runs)
+        )
+    return old, new
+
+
+def _compare_pair(
+    before: StoredRun, after: StoredRun, *, threshold: float, floor: float
+) -> tuple[list[Change], int]:
+    """What changed from run ``before`` to its match ``after``, and how many errors were
+    compared: a status change alone where the statuses differ, else (both ok) each
+    observable's error that changed."""
+    names = list(dict.fromkeys([*before.record.observables, *after.record.observables]))
+    verdicts = {n: (verdict_of(before.record, n), verdict_of(after.record, n)) for n in names}
+    if before.record.status != after.record.status:
+        return [_status_change(before, after, verdicts)], 0
+    if before.record.status != OK:
+        return [], 0
+    changes = []
+    compared = 0
+    for name, comparison in before.record.observables.items():
+        spec = observable_spec(before.record.spec.scenario, name)
+        old_error = error_for(spec, comparison)
+        new_error = error_for(spec, after.record.observables.get(name))
+        if old_error is None and new_error is None:
+            continue
+        compared += 1
+        change = _error_change(
+            before,
+            after,
+            name,
+            (old_error, new_error),
+            verdicts[name],
+            threshold,
+            floor_of(spec, floor),
+        )
+        if change is not None:
+            changes.append(change)
+    return changes, compared
+
+
+def _status_change(
+    before: StoredRun, after: StoredRun, verdicts: dict[str, tuple[str | None, str | None]]
+) -> Change:
+    """The change of a pair whose statuses differ (:data:`STATUS_RANK`): worse if any
+    observable's verdict flipped, whatever the statuses."""
+    rank_before = STATUS_RANK.get(before.record.status, len(STATUS_RANK))
+    rank_after = STATUS_RANK.get(after.record.status, len(STATUS_RANK))
+    direction = WORSE if rank_after > rank_before else BETTER
+    flipped = tuple(n for n, pair in verdicts.items() if is_flip(*pair))
+    summary = [  # the worst of each run's verdicts
+        worst([pair[side] for pair in verdicts.values() if pair[side] is not None])
+        for side in (0, 1)
+    ]
+    return Change(
+        WORSE if flipped else direction,
+        before,
+        after,
+        old_verdict=summary[0],
+        new_verdict=summary[1],
+        flipped=flipped,
+    )
+
+
+def _error_change(
+    before: StoredRun,
+    after: StoredRun,
+    name: str,
+    errors: tuple[float | None, float | None],
+    verdicts: tuple[str | None, str | None],
+    threshold: float,
+    observable_floor: float,
+) -> Change | None:
+    """Observable ``name``'s change between two ok runs, None if it did not change: its
+    error beyond ``threshold`` (:func:`classify`), or its verdict flipping either way."""
+    old_error, new_error = errors
+    direction = classify(old_error, new_error, threshold=threshold, floor=observable_floor)
+    old_verdict, new_verdict = verdicts
+    flipped = (name,) if is_flip(old_verdict, new_verdict) else ()
+    if flipped:  # the band says worse: whatever the threshold
+        direction = WORSE
+    elif direction is None and is_flip(new_verdict, old_verdict):
+        direction = BETTER  # a failure that now passes, within the threshold
+    if direction is None:
+        return None
+    return Change(
+        direction,
+        before,
+        after,
+        name,
+        old_error,
+        new_error,
+        observable_floor,
+        old_verdict,
+        new_verdict,
+        flipped,
     )
 
 

@@ -17,9 +17,10 @@ from typing import Any
 
 from mechval.claims import ClaimResult, claims_of, judge_plan, plan_claims, run_key
 from mechval.engines import ENGINES
+from mechval.records import error_name as error_name  # its home is mechval.records
+from mechval.records import sweep_runs as sweep_runs  # its home is mechval.records
 from mechval.report.suite import OptionSet, Suite
 from mechval.scenarios import Trajectory
-from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.store import ConvergenceFit, ResultsStore, StoredRun, SweepTiming
 from mechval.verdicts import error_of as error_of  # its home is mechval.verdicts
 
@@ -72,32 +73,6 @@ def load_claims(store: ResultsStore, sweep: str, scenario) -> tuple[ClaimResult,
             run.record.trajectory = store.trajectory(run.id)
         records[key] = run.record
     return tuple(judge_plan(plan, records))
-
-
-def sweep_runs(store: ResultsStore, sweep: str) -> list[StoredRun]:
-    """The runs of stored sweep ``sweep``, in the order stored.
-
-    Raises:
-        ValueError: the store holds no such sweep; the message lists those it holds.
-    """
-    runs = store.runs(sweep=sweep)
-    if not runs:
-        held = store.sweeps()
-        raise ValueError(
-            f"{store.path} holds no sweep {sweep!r}; it holds "
-            + (", ".join(held) if held else "no sweep at all")
-        )
-    return runs
-
-
-def error_name(spec: ObservableSpec) -> str:
-    """What :func:`error_of` gives for ``spec``, in words."""
-    return {
-        Kind.RELATIVE: "relative error",
-        Kind.DEVIATION: "deviation (reference 0)",
-        Kind.ANGLE: "wrapped absolute error",
-        Kind.FLAG: "mismatch (0 match, 1 mismatch)",
-    }[spec.kind]
 
 
 @dataclass(frozen=True)

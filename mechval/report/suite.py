@@ -10,12 +10,12 @@ plans into one list of runs, each once, for one sweep over every scenario.
 from __future__ import annotations
 
 import json
-import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from mechval.engines import ENGINES
+from mechval.records import option_label as option_label  # its home is mechval.records
 from mechval.runner import RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, Scenario, get_scenario
 from mechval.scenarios.plan import Case, ReportPlan, Sweep
@@ -49,21 +49,6 @@ class OptionSet:
     def of(cls, spec: RunSpec) -> OptionSet:
         """The option set of a run."""
         return cls(spec.engine, dict(spec.options))
-
-
-def option_label(engine: str, options: Mapping[str, Any]) -> str:
-    """``engine``, the value of its first choice option (the integrator, the coordinates),
-    then any other option that differs from the default profile."""
-    parts = [engine]
-    first_choice = next((spec for spec in ENGINES[engine].options if spec.choices), None)
-    for spec in ENGINES[engine].options:
-        value = options.get(spec.name, spec.default)
-        if spec is first_choice:
-            parts.append(str(value))
-        elif value != spec.default:
-            shown = f"{value:g}" if isinstance(value, numbers.Real) else str(value)
-            parts.append(shown if spec.choices else f"{spec.name}={shown}")
-    return " ".join(parts)
 
 
 def resolve_option_sets(requested: Iterable[tuple[str, Mapping[str, Any]]]) -> list[OptionSet]:
