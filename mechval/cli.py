@@ -24,8 +24,9 @@ from collections import Counter
 from collections.abc import Iterator, Sequence
 
 from mechval.cluster import ClusterError, DaskExecutor
-from mechval.compare import DEFAULT_FLOOR, DEFAULT_THRESHOLD
+from mechval.compare import DEFAULT_FLOOR, DEFAULT_THRESHOLD, Side, compare_sweeps, summary_text
 from mechval.engines import ENGINES, get_engine
+from mechval.records import option_label
 from mechval.runner import OK, RunRecord, RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, get_scenario
 from mechval.store import DEFAULT_PATH, LOCK_TIMEOUT, ResultsStore, StoreError, migrate
@@ -294,13 +295,6 @@ def _number_or_text(value: str) -> float | str:
 
 def _format_error(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.3g}"
-
-
-def option_label(engine: str, options) -> str:
-    """An option set's short label, as the report names it (``mujoco RK4``)."""
-    from mechval.report.suite import option_label as label  # the report imports matplotlib
-
-    return label(engine, options)
 
 
 def _verdict_text(record: RunRecord) -> str:
@@ -657,8 +651,6 @@ def _check_threshold(raw: str, flag: str) -> float:
 def cmd_compare(args: argparse.Namespace) -> int:
     """Compare two stored sweeps; exit 1 if anything got worse (``--gate error``) or only
     if a verdict went from pass to fail (``--gate verdict``)."""
-    from mechval.compare import Side, compare_sweeps, summary_text
-
     threshold = _check_threshold(args.threshold, "--threshold")
     floor = _check_threshold(args.floor, "--floor")
     lock_timeout = _check_lock_timeout(args.lock_timeout)
@@ -773,8 +765,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+Commands = argparse._SubParsersAction
+"""What ``add_subparsers`` returns: each ``_add_*_parser`` adds its command to it."""
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``mechval``."""
+    """The argument parser of ``mechval``: one function per command adds its subparser, in
+    the order ``mechval --help`` lists them."""
     parser = _Parser(prog="mechval", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(
         dest="command",
@@ -782,12 +779,51 @@ def build_parser() -> argparse.ArgumentParser:
         parser_class=_Parser,
         metavar="{list,run,report,claims,teach,compare,bench,migrate}",
     )
+    for add_parser in (
+        _add_list_parser,
+        _add_run_parser,
+        _add_report_parser,
+        _add_teach_parser,
+        _add_compare_parser,
+        _add_claims_parser,
+        _add_bench_parser,
+        _add_migrate_parser,
+    ):
+        add_parser(commands)
+    return parser
 
+
+def _add_list_parser(commands: Commands) -> None:
     listing = commands.add_parser("list", help="scenarios and engines with versions")
-    listing.add_argument("--format", choices=("table", "json"), default="table")
+    _format_argument(listing)
     listing.set_defaults(handler=cmd_list)
 
+
+def _add_run_parser(commands: Commands) -> None:
     run = commands.add_parser("run", help="run scenarios in engines and compare with the exact")
+    _case_arguments(run)
+    _store_arguments(run)
+    _format_argument(run)
+    run.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 if any observable fails its band (or its band's prediction is off); "
+        "a known limit is within its expectation",
+    )
+    _jobs_argument(run, default=1)
+    _executor_arguments(run)
+    run.add_argument(
+        "--sweep",
+        default=None,
+        help="name stored with these runs; a sweep the file holds is resumed: its runs are "
+        "not run again (default: a new name, run-<UTC time>)",
+    )
+    _quiet_argument(run)
+    run.set_defaults(handler=cmd_run)
+
+
+def _case_arguments(run: argparse.ArgumentParser) -> None:
+    """What ``mechval run`` runs: scenarios, engines, their parameters and options, dt."""
     run.add_argument("--scenario", action="append", default=[], help="scenario (repeatable)")
     run.add_argument("--engine", action="append", default=[], help="engine (repeatable)")
     run.add_argument(
@@ -814,25 +850,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ENGINE.KEY=VALUE",
         help="engine option (repeatable), e.g. mujoco.integrator=RK4; see `mechval list`",
     )
-    _store_arguments(run)
-    run.add_argument("--format", choices=("table", "json"), default="table")
-    run.add_argument(
-        "--check",
-        action="store_true",
-        help="exit 1 if any observable fails its band (or its band's prediction is off); "
-        "a known limit is within its expectation",
-    )
-    run.add_argument("--jobs", type=int, default=1, help="worker processes")
-    _executor_arguments(run)
-    run.add_argument(
-        "--sweep",
-        default=None,
-        help="name stored with these runs; a sweep the file holds is resumed: its runs are "
-        "not run again (default: a new name, run-<UTC time>)",
-    )
-    run.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    run.set_defaults(handler=cmd_run)
 
+
+def _add_report_parser(commands: Commands) -> None:
     report = commands.add_parser(
         "report", help="run every scenario's report plan and write one page per scenario"
     )
@@ -863,11 +883,13 @@ def build_parser() -> argparse.ArgumentParser:
         "written by mechval",
     )
     _store_arguments(report)
-    report.add_argument("--jobs", type=int, default=2, help="worker processes")
+    _jobs_argument(report, default=2)
     _executor_arguments(report)
-    report.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    _quiet_argument(report)
     report.set_defaults(handler=cmd_report)
 
+
+def _add_teach_parser(commands: Commands) -> None:
     lesson = commands.add_parser(
         "teach", help="write the lesson on integrator error, computed from pendulum runs"
     )
@@ -883,6 +905,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     lesson.set_defaults(handler=cmd_teach)
 
+
+def _add_compare_parser(commands: Commands) -> None:
     compare = commands.add_parser(
         "compare",
         help="what got better or worse from sweep A to sweep B, with both verdicts (exit 1 if "
@@ -890,7 +914,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     compare.add_argument("a", metavar="A", help="the old sweep's name")
     compare.add_argument("b", metavar="B", help="the new sweep's name")
-    compare.add_argument(
+    compare.add_argument(  # not _store_arguments: one file per side
         "--db",
         dest="dbs",
         metavar="PATH",
@@ -921,36 +945,49 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument(
         "--force", action="store_true", help="write into --out even if it is not mechval's"
     )
-    compare.add_argument(
-        "--lock-timeout",
-        default=str(LOCK_TIMEOUT),
-        metavar="SECONDS",
-        help=f"how long to wait for another process's lock on --db (default {LOCK_TIMEOUT:g})",
-    )
-    compare.add_argument("--format", choices=("table", "json"), default="table")
+    _lock_timeout_argument(compare)
+    _format_argument(compare)
     compare.set_defaults(handler=cmd_compare)
 
+
+def _add_claims_parser(commands: Commands) -> None:
     claims = commands.add_parser(
         "claims", help="check the report's explanations: each claim against the runs it names"
     )
     claims.add_argument("--scenario", action="append", help="only this scenario (repeatable)")
     claims.add_argument("--name", action="append", help="only the claim of this name (repeatable)")
-    claims.add_argument("--format", choices=("table", "json"), default="table")
-    claims.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
+    _format_argument(claims)
+    _jobs_argument(claims, default=os.cpu_count() or 1)
     claims.set_defaults(handler=cmd_claims)
 
+
+def _add_bench_parser(commands: Commands) -> None:
     bench = commands.add_parser(
         "bench", help="the harness's cost per step and per run on this machine"
     )
     bench.add_argument("--quick", action="store_true", help="short runs, one repetition")
     bench.set_defaults(handler=cmd_bench)
 
+
+def _add_migrate_parser(commands: Commands) -> None:
     upgrade = commands.add_parser(
         "migrate", help="upgrade a results file of an older mechval to this one's schema"
     )
     _store_arguments(upgrade)
     upgrade.set_defaults(handler=cmd_migrate)
-    return parser
+
+
+def _format_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--format", choices=("table", "json"), default="table")
+
+
+def _jobs_argument(parser: argparse.ArgumentParser, *, default: int) -> None:
+    """``--jobs``, checked by :func:`main` (:func:`_check_jobs`) for every command."""
+    parser.add_argument("--jobs", type=int, default=default, help="worker processes")
+
+
+def _quiet_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
 def _executor_arguments(parser: argparse.ArgumentParser) -> None:
@@ -972,6 +1009,10 @@ def _executor_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _store_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--db", default=DEFAULT_PATH, help="results file (SQLite)")
+    _lock_timeout_argument(parser)
+
+
+def _lock_timeout_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--lock-timeout",
         default=str(LOCK_TIMEOUT),
