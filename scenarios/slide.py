@@ -4,8 +4,9 @@ From speed v0 at heading φ in the plane, friction −μ m g v̂ stops it after 
 v0²/(2 μ g) m on the straight line of v0, whatever φ: Coulomb friction is isotropic.
 An engine whose friction is not (MuJoCo's pyramidal cone, Bullet's two friction
 directions with cone_friction off) shows it as a stop distance and a path that depend on
-φ. The box and its builders are the incline's (:mod:`mechval.scenarios.incline`) under
-vertical gravity; the textbook ODE is ẍ = −μ g v̂ in the plane, at rest once v = 0.
+φ. The box and its builders are the sliding block's (:mod:`mechval.scenarios.block`), the
+incline's box under vertical gravity; the textbook ODE is ẍ = −μ g v̂ in the plane, at rest
+once v = 0.
 """
 
 from __future__ import annotations
@@ -18,46 +19,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from mechval.analytic import friction as exact
-from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun
-from mechval.scenarios.base import (
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    ScenarioParams,
-    Trajectory,
-    curve_bound,
-    param,
-)
-from mechval.scenarios.claims import (
-    Between,
-    Claim,
-    Nuisance,
-    Setup,
-    Sign,
-    Slope,
-    Unchanged,
-    Vary,
-)
-from mechval.scenarios.incline import (
-    HALF_WIDTH,
-    LIFT_CHANNEL,
-    LIFT_OBSERVABLE,
-    LIFT_RATE_CHANNEL,
-    Block,
-    block_bullet,
-    block_mujoco,
-    block_pymunk,
-    half_extents,
-    hop_free_speed,
-)
+from mechval.engines.textbook import SecondOrderODE
+from mechval.scenarios import base, block, measure
+from mechval.scenarios.bands import BandRun
+from mechval.scenarios.claims import Between, Claim, Setup, Sign, Slope, Unchanged, Vary
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
-X, Y, VX, VY, LIFT, LIFT_RATE = range(6)
+NO_LATERAL = "pymunk is 2-D: the plane has one horizontal axis, so no lateral coordinate"
+
+CHANNELS = (
+    base.ChannelSpec("x", "m", "position of the block's centre along the plane's x axis"),
+    base.ChannelSpec("y", "m", "position along the plane's y axis", absent=NO_LATERAL),
+    base.ChannelSpec("vx", "m/s", "velocity along x"),
+    base.ChannelSpec("vy", "m/s", "velocity along y", absent=NO_LATERAL),
+    block.LIFT_CHANNEL,
+    block.LIFT_RATE_CHANNEL,
+)
+
+X, Y, VX, VY, LIFT, LIFT_RATE = base.column_indices(
+    CHANNELS, "x", "y", "vx", "vy", "lift", "lift_rate"
+)
 
 FIT_FRACTION = 0.5
 """The decelerating phase fitted for the stop time runs from the start until the speed
@@ -70,24 +51,15 @@ the speed stays above it (2 mm/s at v0 = 2 m/s)."""
 
 
 @dataclass(frozen=True)
-class SlideParams(ScenarioParams):
+class SlideParams(base.ScenarioParams):
     """Parameters of the block sliding to rest."""
 
-    speed: float = param(2.0, "m/s", "initial speed v0 (> 0)")
-    direction: float = param(0.0, "rad", "heading φ of v0 in the plane, from the x axis")
-    friction: float = param(0.5, "1", "Coulomb coefficient μ (> 0)")
-    mass: float = param(1.0, "kg", "block mass (> 0)")
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
-    half_width: float = param(
-        HALF_WIDTH,
-        "m",
-        "half width w of the engines' box, half extents (w, w, w/2) (> 0): a modelling "
-        "choice, the exact block is a point",
-    )
-
-    def __post_init__(self):
-        for name in ("speed", "friction", "mass", "g", "half_width"):
-            self.require_positive(name, getattr(self, name))
+    speed: float = base.param(2.0, "m/s", "initial speed v0 (> 0)", positive=True)
+    direction: float = base.param(0.0, "rad", "heading φ of v0 in the plane, from the x axis")
+    friction: float = base.param(0.5, "1", "Coulomb coefficient μ (> 0)", positive=True)
+    mass: float = block.mass_param()
+    g: float = block.g_param()
+    half_width: float = block.half_width_param()
 
     @property
     def velocity(self) -> tuple[float, float]:
@@ -95,30 +67,30 @@ class SlideParams(ScenarioParams):
         return (self.speed * math.cos(self.direction), self.speed * math.sin(self.direction))
 
 
-def _block(params: SlideParams) -> Block:
-    return Block(
+def _block(params: SlideParams) -> block.Block:
+    return block.Block(
         gravity=(0.0, 0.0, -params.g),
         velocity=params.velocity,
         friction=params.friction,
         mass=params.mass,
         columns={"x": X, "y": Y, "vx": VX, "vy": VY, "lift": LIFT, "vz": LIFT_RATE},
-        half_size=half_extents(params.half_width),
+        half_size=block.half_extents(params.half_width),
     )
 
 
 def build_mujoco(params: SlideParams, options):
     """The incline's free box under vertical gravity."""
-    return block_mujoco(_block(params), options)
+    return block.mujoco_model(_block(params), options)
 
 
 def build_bullet(p, client, params: SlideParams, options):
     """The incline's box under vertical gravity, in ``options["coordinates"]``."""
-    return block_bullet(p, client, _block(params), options)
+    return block.bullet_model(p, client, _block(params), options)
 
 
 def build_pymunk(pymunk, space, params: SlideParams, options):
     """The incline's box on a level segment, sliding along x (±x only)."""
-    return block_pymunk(pymunk, space, _block(params), options)
+    return block.pymunk_model(pymunk, space, _block(params), options)
 
 
 def build_textbook(params: SlideParams, options) -> SecondOrderODE:
@@ -146,31 +118,30 @@ def build_textbook(params: SlideParams, options) -> SecondOrderODE:
 
 # --- observables --------------------------------------------------------------------------
 
-NO_LATERAL = "pymunk is 2-D: the plane has one horizontal axis, so no lateral coordinate"
 
-
-def _plane(trajectory: Trajectory, position: str) -> np.ndarray:
+def _plane(trajectory: base.Trajectory, position: str) -> np.ndarray:
     """The lateral channel where the model has one, else zeros (pymunk's one axis)."""
     if trajectory.has(position):
         return trajectory[position]
     return np.zeros_like(trajectory.times)
 
 
-def _speed(trajectory: Trajectory) -> np.ndarray:
+def _speed(trajectory: base.Trajectory) -> np.ndarray:
     return np.hypot(trajectory["vx"], _plane(trajectory, "vy"))
 
 
-def _linear_stop(run: Measurement) -> measure.LinearStop | None:
-    """The decelerating phase's line, fitted to speed + μ v_z (:func:`hop_free_speed`)."""
+def _linear_stop(run: base.Measurement) -> measure.LinearStop | None:
+    """The decelerating phase's line, fitted to speed + μ v_z
+    (:func:`~mechval.scenarios.block.hop_free_speed`)."""
     trajectory = run.trajectory
-    speed = hop_free_speed(trajectory, _speed(trajectory), run.params.friction)
+    speed = block.hop_free_speed(trajectory, _speed(trajectory), run.params.friction)
     return measure.linear_stop(trajectory.times, speed, FIT_FRACTION)
 
 
-def _stop_time(run: Measurement) -> Comparison:
+def _stop_time(run: base.Measurement) -> base.Comparison:
     stop = _linear_stop(run)
     if stop is None:
-        return Comparison.unavailable(
+        return base.Comparison.unavailable(
             f"the speed does not fall below {FIT_FRACTION:g} v0 within the run"
         )
     return measure.relative(
@@ -181,34 +152,34 @@ def _stop_time(run: Measurement) -> Comparison:
     )
 
 
-def _tail_time(run: Measurement) -> Comparison:
+def _tail_time(run: base.Measurement) -> base.Comparison:
     stop = _linear_stop(run)
     if stop is None:
-        return Comparison.unavailable(
+        return base.Comparison.unavailable(
             f"the speed does not fall below {FIT_FRACTION:g} v0 within the run"
         )
     trajectory = run.trajectory
     if stop.stop >= trajectory.times[-1]:
-        return Comparison.unavailable(
+        return base.Comparison.unavailable(
             f"the decelerating line reaches zero at {stop.stop:.4g} s, after the run's end"
         )
     level = TAIL_FRACTION * run.params.speed
     lag = measure.tail_time(trajectory.times, _speed(trajectory), stop, level)
     if lag is None:
         last = float(np.max(_speed(trajectory)[trajectory.times >= stop.stop]))
-        return Comparison.unavailable(
+        return base.Comparison.unavailable(
             f"the speed never stays below {level:.3g} m/s after the line's stop (it "
             f"chatters or creeps at up to {last:.3g} m/s)"
         )
-    return Comparison.of(lag, 0.0, kind=Kind.DEVIATION)
+    return base.Comparison.of(lag, 0.0, kind=base.Kind.DEVIATION)
 
 
-def _stop_distance(run: Measurement) -> Comparison:
+def _stop_distance(run: base.Measurement) -> base.Comparison:
     trajectory = run.trajectory
     stop, end = run.reference.stop_time, trajectory.times[-1]
     if stop > end:
         # The distance at the end is not the stop distance while the block still slides.
-        return Comparison.unavailable(
+        return base.Comparison.unavailable(
             f"the exact stop v0/(μ g) = {stop:.4g} s is after the run's end at {end:.4g} s"
         )
     x, y = trajectory["x"], _plane(trajectory, "y")
@@ -216,7 +187,7 @@ def _stop_distance(run: Measurement) -> Comparison:
     return measure.relative(along[-1], run.reference.stop_distance)
 
 
-def _path_deviation(run: Measurement) -> Comparison:
+def _path_deviation(run: base.Measurement) -> base.Comparison:
     trajectory = run.trajectory
     x, y = trajectory["x"], trajectory["y"]
     across = measure.line_offsets(x, y, (x[0], y[0]), run.params.direction).across
@@ -243,13 +214,9 @@ OPTION_SETS = (
     ("mujoco", {}),
     ("mujoco", {"cone": "elliptic"}),
     ("mujoco", {"cone": "elliptic", "noslip_iterations": 10}),
-    ("bullet", {}),
-    ("bullet", {"cone_friction": "off"}),
-    ("bullet", {"coordinates": "floating_base"}),
-    ("bullet", {"coordinates": "maximal"}),
+    *block.BULLET_OPTION_SETS,
     ("pymunk", {}),
-    ("textbook", {}),
-    *(("textbook", {"method": method}) for method in METHODS),
+    *block.TEXTBOOK_OPTION_SETS,
 )
 """Default profiles first; MuJoCo's elliptic cone (isotropic) and no-slip on it, Bullet's
 two-direction pyramid and its free boxes, the four textbook methods."""
@@ -263,6 +230,128 @@ QUICK_OPTION_SETS = (
     ("textbook", {}),
 )
 """The quick plan's: each default profile, and the isotropic and anisotropic variants."""
+
+
+ALONG_X_CASE = _case(0.0, "0")
+DIAGONAL_CASE = _case(math.pi / 4, "π/4")
+
+
+@dataclass(frozen=True)
+class _Size(block.PlanSize):
+    """What the full and the quick plan differ in."""
+
+    directions: tuple[float, ...]
+    """The stop distance sweep's headings."""
+    speeds: tuple[float, ...]
+    """The stop distance sweep's initial speeds, m/s."""
+
+
+FULL = _Size(
+    directions=tuple(k * math.pi / 8 for k in range(5)),
+    speeds=(0.5, 1.0, 2.0, 3.0),
+    cases=(ALONG_X_CASE, DIAGONAL_CASE, _case(math.pi, "π")),
+    dts=(0.004, 0.002, 0.001),
+    duration=1.0,
+    option_sets=OPTION_SETS,
+)
+"""Headings 0, π/4 and π; 5 headings over [0, π/2] and 4 speeds; 1 s each."""
+
+QUICK = _Size(
+    directions=(0.0, math.pi / 4),
+    speeds=(1.0,),
+    cases=(ALONG_X_CASE, DIAGONAL_CASE),
+    dts=(0.002, 0.001),
+    duration=0.6,
+    option_sets=QUICK_OPTION_SETS,
+)
+"""Six option sets, headings 0 and π/4, 0.6 s each."""
+
+
+def _exact_stop_distance(params: SlideParams) -> float:
+    return exact.stopping_distance(params.speed, params.friction, g=params.g)
+
+
+def _sweeps(size: _Size) -> tuple[Sweep, ...]:
+    """The stop distance against heading (isotropy) and against v0 (the first order)."""
+    return (
+        Sweep(
+            "stop_distance",
+            "direction",
+            size.directions,
+            title="Stop distance against heading",
+            caption=(
+                f"v0 = {SPEED:g} m/s, μ = {FRICTION:g}: Coulomb friction is isotropic, "
+                "so the stop distance v0²/(2μg) is the same at every heading (flat "
+                "line). A friction pyramid whose edges lie along x and y holds "
+                "harder on its diagonals or softer, and the points bend with φ."
+            ),
+            base={"speed": SPEED, "friction": FRICTION},
+            exact=_exact_stop_distance,
+        ),
+        Sweep(
+            "stop_distance",
+            "speed",
+            size.speeds,
+            title="Stop distance against initial speed",
+            caption=(
+                "Along x, the stop distance grows as v0²/(2μg). The steppers' first-"
+                "order error, about v0 dt/2, is a share μ g dt / v0 of it: largest "
+                "at small v0."
+            ),
+            base={"direction": 0.0, "friction": FRICTION},
+            exact=_exact_stop_distance,
+        ),
+    )
+
+
+TIME_SERIES = (
+    TimeSeries(
+        "y",
+        "Lateral position sliding at φ = π/4",
+        (
+            "Exactly, y rises as x does (along the diagonal) and stops at "
+            "v0²/(2μg) sin φ. On the diagonal every friction law here is "
+            "symmetric and keeps the block on it: MuJoCo's pyramid stops it √2 "
+            "times as far, Bullet's two directions 1/√2 as far."
+        ),
+        exact=lambda params, times: exact.slide_to_stop(
+            times,
+            np.array(params.velocity),
+            dynamic_friction=params.friction,
+            g=params.g,
+        ).position[..., 1],
+    ),
+)
+
+ENERGY_NOTE = (
+    "friction takes all of ½ m v0² as the block slides to rest, so E(t) − E0 is "
+    "the physical loss; the stop time and distance against the exact ones "
+    "measure the engines"
+)
+
+NOTES = (
+    "The block is the incline's box (20 × 20 × 10 cm) under vertical gravity, "
+    "with μ by each engine's own combination rule. MuJoCo's is a free box with "
+    "four contact points; its default pyramidal cone has its edges along the "
+    "contact frame's axes and brakes only the larger velocity component (its "
+    "soft solve saturates on one facet), so friction is not isotropic: the "
+    "elliptic cone is, up to a little yaw of the box between an axis and a "
+    "diagonal. Bullet's default box rides three prismatic joints (it cannot "
+    "turn); with cone_friction off it applies two independent friction "
+    "directions; its free boxes turn a little along an axis. pymunk slides along "
+    "its one horizontal axis only (headings 0 and π). Semi-implicit steppers "
+    "(MuJoCo's Euler, Bullet) stop v0 dt/2 short, pymunk v0 dt/2 too far.",
+    "The stop time is the decelerating phase's: the line fitted to the speed "
+    f"from the start until it falls below {FIT_FRACTION:g} v0, carried to zero, "
+    "so no threshold near rest sets it. MuJoCo's box hops as it slides (its "
+    "friction is μ N, and N comes in kicks), which a fit of the speed alone "
+    "would read at the window's ends: the fit is to speed + μ v_z, in which "
+    "the vertical momentum cancels. How the speed then reaches rest is the "
+    f"tail_time: how long after the line it stays above {TAIL_FRACTION:g} v0 "
+    "(MuJoCo's regularised friction ends in an exponential tail; the textbook "
+    "integrators chatter or creep about v = 0 at up to one step's speed change "
+    "μ g dt, and have no rest to time).",
+)
 
 
 # --- the bands' error models -------------------------------------------------------------
@@ -434,25 +523,7 @@ def textbook_stop_distance(r: BandRun) -> float:
     def accel(v):
         return 0.0 if v == 0.0 else -math.copysign(a, v)
 
-    x, v, cached = 0.0, r.p.speed, None
-    for _ in range(round(r.duration / dt)):
-        if method == "explicit_euler":
-            x, v = x + dt * v, v + dt * accel(v)
-        elif method == "symplectic_euler":
-            v = v + dt * accel(v)
-            x = x + dt * v
-        elif method == "velocity_verlet":
-            a0 = accel(v) if cached is None else cached
-            x = x + dt * v + 0.5 * dt * dt * a0
-            a1 = accel(v + dt * a0)
-            v, cached = v + 0.5 * dt * (a0 + a1), a1
-        else:
-            k1 = accel(v)
-            k2 = accel(v + 0.5 * dt * k1)
-            k3 = accel(v + 0.5 * dt * k2)
-            k4 = accel(v + dt * k3)
-            x = x + dt / 6 * (v + 2 * (v + 0.5 * dt * k1) + 2 * (v + 0.5 * dt * k2) + v + dt * k3)
-            v = v + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    x = block.method_positions(method, accel, dt, round(r.duration / dt), r.p.speed)[-1]
     exact_distance = _exact_distance(r.p)
     return abs(x - exact_distance) / exact_distance
 
@@ -468,19 +539,7 @@ def _at(heading: float) -> dict[str, tuple[float, float]]:
     return {"direction": (heading - 1e-9, heading + 1e-9)}
 
 
-def _band(observable, engine, reason, predicted, model, *, options=None, params=None, **rest):
-    return Band(
-        "slide",
-        observable,
-        engine,
-        reason=reason,
-        options=options or {},
-        params=params or {},
-        predicted=predicted,
-        model=model,
-        safety=3.0,
-        **rest,
-    )
+_band = functools.partial(block.band, "slide")
 
 
 PYRAMID = (
@@ -658,7 +717,7 @@ def _friction_is_mu_n(records) -> tuple[bool, str]:
     for record in records:
         params, trajectory = _params_of(record), record.trajectory
         speed = _speed(trajectory)
-        u = hop_free_speed(trajectory, speed, params.friction)
+        u = block.hop_free_speed(trajectory, speed, params.friction)
         sliding = np.flatnonzero(speed < 0.25 * params.speed)[0]
         step = np.diff(u[:sliding]) / np.diff(trajectory.times[:sliding])
         worst.append(float(np.max(np.abs(step + _deceleration(params)))) / _deceleration(params))
@@ -676,7 +735,7 @@ def _threshold_free(records) -> tuple[bool, str]:
     exact_time = params.speed / _deceleration(params)
     thresholds = (1e-3, 3e-3, 1e-2, 3e-2, 1e-1)
     old = [measure.stop_time(times, speed, f * params.speed) / exact_time - 1 for f in thresholds]
-    u = hop_free_speed(trajectory, speed, params.friction)
+    u = block.hop_free_speed(trajectory, speed, params.friction)
     fits = [measure.linear_stop(times, u, f).stop / exact_time - 1 for f in (0.25, 0.5, 0.75)]
     plain = measure.linear_stop(times, speed, FIT_FRACTION).stop / exact_time - 1
     holds = max(abs(f) for f in fits) < 1e-12 and max(old) - min(old) > 1e-2
@@ -688,15 +747,15 @@ def _threshold_free(records) -> tuple[bool, str]:
     )
 
 
+def _early_vy_change(trajectory: base.Trajectory) -> float:
+    """The largest change of vy over the first 0.1 s, relative to its initial value."""
+    vy = trajectory["vy"][trajectory.times <= 0.1]
+    return float(np.max(np.abs(vy - vy[0])) / vy[0])
+
+
 def _larger_component(records) -> tuple[bool, str]:
     """Over the first 0.1 s at φ = π/8: the pyramid leaves vy as it is, the ellipse brakes it."""
-    kept = []
-    for record in records:
-        trajectory = record.trajectory
-        early = trajectory.times <= 0.1
-        vy = trajectory["vy"][early]
-        kept.append(float(np.max(np.abs(vy - vy[0])) / vy[0]))
-    pyramid, elliptic = kept
+    pyramid, elliptic = (_early_vy_change(record.trajectory) for record in records)
     return pyramid < 1e-3 and elliptic > 0.1, (
         f"largest change of vy over the first 0.1 s, relative: pyramid {pyramid:.3g}, "
         f"elliptic {elliptic:.3g}"
@@ -705,13 +764,16 @@ def _larger_component(records) -> tuple[bool, str]:
 
 def _tail_model(records) -> tuple[bool, str]:
     """The measured tail_time against :func:`mujoco_tail_time_of`, per timeconst."""
-    ratios = []
-    for record in records:
-        spec = record.spec
-        run = BandRun(_params_of(record), spec.dt, spec.duration, spec.options, {})
-        ratios.append(
-            record.observables["tail_time"].measured / mujoco_tail_time_of(run, "isotropic")
+    ratios = [
+        record.observables["tail_time"].measured
+        / mujoco_tail_time_of(
+            BandRun(
+                _params_of(record), record.spec.dt, record.spec.duration, record.spec.options, {}
+            ),
+            "isotropic",
         )
+        for record in records
+    ]
     return all(0.6 <= r <= 1.5 for r in ratios), (
         "tail_time / model per contact_timeconst: " + ", ".join(f"{r:.3g}" for r in ratios)
     )
@@ -728,14 +790,25 @@ def _free_box_turns(records) -> tuple[bool, str]:
     )
 
 
+def _setup(engine: str, params: Mapping[str, float] = ALONG_X, duration: float = 1.0, **options):
+    """A claim's run: ``engine`` at dt = 1 ms, 1 s unless said, under ``options``."""
+    return Setup(engine, 1e-3, duration=duration, params=params, options=options)
+
+
+CONES = Vary("option:cone", ("pyramidal", "elliptic"))
+"""MuJoCo's two friction cones."""
+
+DIAGONAL = {**ALONG_X, "direction": math.pi / 4}
+
+
 CLAIMS = (
     Claim(
         "friction-is-mu-n",
         "MuJoCo's sliding friction is μ N at every step, with either cone: speed + μ v_z "
         "falls at μ g exactly while the box hops, so the deceleration net of the hop is μ g "
         "to rounding (not 'a little less than μ g', as the former band said)",
-        Setup("mujoco", 1e-3, duration=0.5, params=ALONG_X),
-        Vary("option:cone", ("pyramidal", "elliptic")),
+        _setup("mujoco", duration=0.5),
+        CONES,
         judge=_friction_is_mu_n,
         keep_trajectory=True,
     ),
@@ -744,7 +817,7 @@ CLAIMS = (
         "a speed threshold near rest sets MuJoCo's stop time (its speed ends in an "
         "exponential tail); the line fitted to the decelerating phase does not depend on "
         "where its window ends",
-        Setup("mujoco", 1e-3, duration=1.0, params=ALONG_X),
+        _setup("mujoco"),
         judge=_threshold_free,
         keep_trajectory=True,
     ),
@@ -752,15 +825,15 @@ CLAIMS = (
         "pyramid-brakes-the-larger-component",
         "MuJoCo's pyramid brakes only the larger velocity component until the two are "
         "equal (its soft solve saturates on one facet); the elliptic cone brakes along v",
-        Setup("mujoco", 1e-3, duration=0.2, params={**ALONG_X, "direction": math.pi / 8}),
-        Vary("option:cone", ("pyramidal", "elliptic")),
+        _setup("mujoco", {**ALONG_X, "direction": math.pi / 8}, duration=0.2),
+        CONES,
         judge=_larger_component,
         keep_trajectory=True,
     ),
     Claim(
         "pyramid-diagonal",
         "on the diagonal MuJoCo's pyramid brakes at μ g/√2: the stop comes √2 times late",
-        Setup("mujoco", 1e-3, duration=1.0, params={**ALONG_X, "direction": math.pi / 4}),
+        _setup("mujoco", DIAGONAL),
         None,
         "stop_time",
         Between(math.sqrt(2) - 1 - 5e-3, math.sqrt(2) - 1 + 5e-3),
@@ -769,13 +842,7 @@ CLAIMS = (
         "two-directions-diagonal",
         "Bullet with cone_friction off brakes each of two directions at μ g: on the "
         "diagonal at √2 μ g, the stop √2 times early",
-        Setup(
-            "bullet",
-            1e-3,
-            duration=1.0,
-            params={**ALONG_X, "direction": math.pi / 4},
-            options={"cone_friction": "off"},
-        ),
+        _setup("bullet", DIAGONAL, cone_friction="off"),
         None,
         "stop_time",
         Between(1 - 1 / math.sqrt(2) - 5e-3, 1 - 1 / math.sqrt(2) + 5e-3),
@@ -784,7 +851,7 @@ CLAIMS = (
         "elliptic-near-isotropic",
         "MuJoCo's elliptic cone stops the box within 1 % of v0²/(2 μ g) at every heading "
         "(between an axis and a diagonal its box yaws a little)",
-        Setup("mujoco", 1e-3, duration=1.0, params=ALONG_X, options={"cone": "elliptic"}),
+        _setup("mujoco", cone="elliptic"),
         Vary("param:direction", (0.0, math.pi / 8, math.pi / 4)),
         "stop_distance",
         Between(0.0, 1e-2),
@@ -794,7 +861,7 @@ CLAIMS = (
         "MuJoCo's tail is its friction's damping near rest: below a τ_c the friction is "
         "d0 b m v with b = 2/(d_max timeconst), so the tail scales with the contact's time "
         "constant as τ_d ln(a τ_c/level) − τ_c + level/a",
-        Setup("mujoco", 1e-3, duration=1.0, params=ALONG_X, options={"cone": "elliptic"}),
+        _setup("mujoco", cone="elliptic"),
         Vary("option:contact_timeconst", (0.01, 0.02, 0.04)),
         judge=_tail_model,
     ),
@@ -802,7 +869,7 @@ CLAIMS = (
         "tail-survives-tolerance-0",
         "MuJoCo's tail is the engine's, not its solver stopping early: unchanged at "
         "solver tolerance 0",
-        Setup("mujoco", 1e-3, duration=1.0, params=ALONG_X),
+        _setup("mujoco"),
         Vary("option:tolerance", (1e-8, 0.0)),
         "tail_time",
         Unchanged(0.05),
@@ -810,7 +877,7 @@ CLAIMS = (
     Claim(
         "semi-implicit-first-order",
         "semi-implicit Euler (Bullet's stepping) stops the block v0 dt/2 short: first order in dt",
-        Setup("bullet", 1e-3, duration=1.0, params=ALONG_X),
+        _setup("bullet"),
         Vary("dt", (4e-3, 2e-3, 1e-3)),
         "stop_distance",
         Slope(1.0, 0.3),
@@ -818,7 +885,7 @@ CLAIMS = (
     Claim(
         "first-order-share-falls-with-speed",
         "the steppers' v0 dt/2 is a share μ g dt / v0 of the stop distance: it falls as 1/v0",
-        Setup("bullet", 1e-3, duration=1.0, params={**ALONG_X, "speed": 0.5}),
+        _setup("bullet", {**ALONG_X, "speed": 0.5}),
         Vary("param:speed", (0.5, 1.0, 2.0, 3.0)),
         "stop_distance",
         Slope(-1.0, 0.3),
@@ -827,7 +894,7 @@ CLAIMS = (
         "pymunk-slides-too-far",
         "pymunk moves the box with its velocity before the step's friction impulse: it "
         "slides too far",
-        Setup("pymunk", 1e-3, duration=1.0, params=ALONG_X),
+        _setup("pymunk"),
         Vary("dt", (2e-3, 1e-3)),
         "stop_distance",
         Sign(+1),
@@ -836,97 +903,61 @@ CLAIMS = (
     Claim(
         "hard-contact-stops-dead",
         "Bullet's block on joints stops dead at its line's zero: no tail",
-        Setup("bullet", 1e-3, duration=1.0, params=ALONG_X),
+        _setup("bullet"),
         Vary("dt", (2e-3, 1e-3)),
         "tail_time",
         Between(0.0, 1e-12),
     ),
-    *(
-        Claim(
-            f"stop-time-exact-{engine}",
-            f"{why}: the fitted line's zero is v0/(μ g) to rounding (a stop time this exact "
-            "has no band: its error is within 100 times the reference's own rounding)",
-            Setup(engine, 1e-3, duration=0.6, params=ALONG_X, options=options),
-            vary,
-            "stop_time",
-            Between(0.0, 1e-13),
-        )
-        for engine, options, vary, why in (
-            (
-                "mujoco",
-                {},
-                Vary("option:cone", ("pyramidal", "elliptic")),
-                "MuJoCo's friction is μ N at every step (friction-is-mu-n)",
-            ),
-            (
-                "bullet",
-                {},
-                Vary("dt", (4e-3, 2e-3, 1e-3)),
-                "Bullet's block on joints slides with friction impulse μ m g dt each step",
-            ),
-            (
-                "pymunk",
-                {},
-                Vary("dt", (4e-3, 2e-3, 1e-3)),
-                "pymunk's friction impulse is μ m g dt each step while the box slides",
-            ),
-            (
-                "textbook",
-                {},
-                Vary("option:method", METHODS),
-                "every method integrates a constant deceleration exactly",
-            ),
-        )
+    *block.exact_claims(
+        "stop-time-exact",
+        "the fitted line's zero is v0/(μ g) to rounding (a stop time this exact has no band: "
+        "its error is within 100 times the reference's own rounding)",
+        {
+            "mujoco": "MuJoCo's friction is μ N at every step (friction-is-mu-n)",
+            "bullet": "Bullet's block on joints slides with friction impulse μ m g dt each step",
+            "pymunk": "pymunk's friction impulse is μ m g dt each step while the box slides",
+            "textbook": "every method integrates a constant deceleration exactly",
+        },
+        "stop_time",
+        1e-13,
+        duration=0.6,
+        params=ALONG_X,
     ),
     Claim(
         "bullet-free-box-turns",
         "Bullet's free box turns a little as it slides along an axis, which moves its path "
         "and stop off the exact ones; on the diagonal it is symmetric and does not",
-        Setup(
-            "bullet", 1e-3, duration=1.0, params=ALONG_X, options={"coordinates": "floating_base"}
-        ),
+        _setup("bullet", coordinates="floating_base"),
         Vary("param:direction", (0.0, math.pi / 4)),
         judge=_free_box_turns,
     ),
 )
 
 NUISANCES = (
-    Nuisance(
-        "half_width",
+    block.size_nuisance(
         "the size of the engines' box: the exact block is a point, and a flat box of any "
         "size slides as it does",
-        engines=("mujoco", "bullet", "pymunk"),
-        observables=("stop_time", "stop_distance", "tail_time"),
-        low=0.005,
-        high=2.0,
-        dt=1e-3,
+        ("mujoco", "bullet", "pymunk"),
+        ("stop_time", "stop_distance", "tail_time"),
         duration=1.0,
         case=ALONG_X,
         # Rounding-level errors: changes below these are no change.
         floor={"stop_time": 1e-12, "tail_time": 1e-6},
     ),
-    Nuisance(
-        "half_width",
+    block.size_nuisance(
         "the size of Bullet's free box",
-        engines=("bullet",),
-        observables=("path_deviation",),
-        low=0.005,
-        high=2.0,
-        dt=1e-3,
+        ("bullet",),
+        ("path_deviation",),
         duration=1.0,
         case=ALONG_X,
         options={"bullet": {"coordinates": "floating_base"}},
         finding="Bullet's free box turns as it slides, by an amount its size sets: how far "
         "it leaves the line moves by several times between a 2 cm and a 2 m box",
     ),
-    Nuisance(
-        "half_width",
+    block.size_nuisance(
         "the size of MuJoCo's box on the elliptic cone, between an axis and a diagonal",
-        engines=("mujoco",),
-        observables=("path_deviation",),
-        low=0.005,
-        high=2.0,
-        dt=1e-3,
+        ("mujoco",),
+        ("path_deviation",),
         duration=1.0,
         case={**ALONG_X, "direction": math.pi / 8},
         options={"mujoco": {"cone": "elliptic"}},
@@ -936,7 +967,7 @@ NUISANCES = (
 )
 
 
-class Slide(Scenario):
+class Slide(base.Scenario):
     """A block sliding to rest on the level: the same stop whatever the heading."""
 
     name = "slide"
@@ -947,16 +978,9 @@ class Slide(Scenario):
     summary = "block sliding to rest on a level plane: v0/(μg), v0²/(2μg), straight, any heading"
     params_type = SlideParams
     default_duration = 1.0
-    channels = (
-        ChannelSpec("x", "m", "position of the block's centre along the plane's x axis"),
-        ChannelSpec("y", "m", "position along the plane's y axis", absent=NO_LATERAL),
-        ChannelSpec("vx", "m/s", "velocity along x"),
-        ChannelSpec("vy", "m/s", "velocity along y", absent=NO_LATERAL),
-        LIFT_CHANNEL,
-        LIFT_RATE_CHANNEL,
-    )
+    channels = CHANNELS
     observables = (
-        ObservableSpec(
+        base.ObservableSpec(
             "stop_time",
             "s",
             "when the decelerating phase reaches 0: the zero of the line fitted to speed + "
@@ -968,17 +992,17 @@ class Slide(Scenario):
             # Round-off of the fitted line's root.
             convergence_floor=1e-12,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "tail_time",
             "s",
             f"the tail: the time from which the speed stays below {TAIL_FRACTION:g} v0, less "
             "when the stop_time line reaches that speed; exact 0 (Coulomb friction stops the "
             "block dead)",
             _tail_time,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("vx",),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "stop_distance",
             "m",
             "distance slid along the heading of v0 by the end of the run, once the exact "
@@ -989,26 +1013,23 @@ class Slide(Scenario):
             convergence_floor=1e-12,
             saturation=0.1,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "path_deviation",
             "m",
             "largest distance of the block's centre from the straight line of v0; exact 0",
             _path_deviation,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("x", "y"),
             # The line's offsets are rounded at the size of the stop distance v0²/(2 μ g).
-            reference_bound=curve_bound(
+            reference_bound=base.curve_bound(
                 lambda run: run.params.speed**2 / (2 * run.params.friction * run.params.g)
             ),
         ),
-        LIFT_OBSERVABLE,
+        block.LIFT_OBSERVABLE,
     )
-    builders = {
-        "mujoco": build_mujoco,
-        "bullet": build_bullet,
-        "pymunk": build_pymunk,
-        "textbook": build_textbook,
-    }
+    builders = base.Builders(
+        mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk, textbook=build_textbook
+    )
 
     def unsupported_reason(self, engine, params, options) -> str | None:
         """pymunk slides along its one horizontal axis only: headings 0 and π."""
@@ -1029,7 +1050,7 @@ class Slide(Scenario):
         vx, vy = params.velocity
         return {"x": 0.0, "y": 0.0, "vx": vx, "vy": vy, "lift": 0.0, "lift_rate": 0.0}
 
-    def energy(self, params: SlideParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: SlideParams, trajectory: base.Trajectory) -> np.ndarray:
         """Kinetic energy of the block's centre, J."""
         vx, vy = trajectory["vx"], _plane(trajectory, "vy")
         return 0.5 * params.mass * (vx**2 + vy**2)
@@ -1041,105 +1062,13 @@ class Slide(Scenario):
         """Full: headings 0, π/4 and π, stop distance against heading (5, over [0, π/2]) and
         against v0 (4), dt from 4 to 1 ms at φ = 0, 1 s each, dt 1 ms, 12 option sets.
         Quick: six option sets, headings 0 and π/4, 0.6 s each."""
-        if quick:
-            directions: tuple[float, ...] = (0.0, math.pi / 4)
-            speeds: tuple[float, ...] = (1.0,)
-            dts: tuple[float, ...] = (0.002, 0.001)
-            duration = 0.6
-            option_sets = QUICK_OPTION_SETS
-        else:
-            directions = tuple(k * math.pi / 8 for k in range(5))
-            speeds = (0.5, 1.0, 2.0, 3.0)
-            dts = (0.004, 0.002, 0.001)
-            duration = 1.0
-            option_sets = OPTION_SETS
-        along_x, diagonal = _case(0.0, "0"), _case(math.pi / 4, "π/4")
-        return ReportPlan(
-            option_sets=option_sets,
-            dt=min(dts),
-            duration=duration,
-            cases=(along_x, diagonal) if quick else (along_x, diagonal, _case(math.pi, "π")),
-            figure_case=diagonal,
-            energy_figure=False,  # the block slides to rest: friction takes all of ½ m v0²
-            energy_note=(
-                "friction takes all of ½ m v0² as the block slides to rest, so E(t) − E0 is "
-                "the physical loss; the stop time and distance against the exact ones "
-                "measure the engines"
-            ),
-            sweeps=(
-                Sweep(
-                    "stop_distance",
-                    "direction",
-                    directions,
-                    title="Stop distance against heading",
-                    caption=(
-                        f"v0 = {SPEED:g} m/s, μ = {FRICTION:g}: Coulomb friction is isotropic, "
-                        "so the stop distance v0²/(2μg) is the same at every heading (flat "
-                        "line). A friction pyramid whose edges lie along x and y holds "
-                        "harder on its diagonals or softer, and the points bend with φ."
-                    ),
-                    base={"speed": SPEED, "friction": FRICTION},
-                    exact=lambda params: exact.stopping_distance(
-                        params.speed, params.friction, g=params.g
-                    ),
-                ),
-                Sweep(
-                    "stop_distance",
-                    "speed",
-                    speeds,
-                    title="Stop distance against initial speed",
-                    caption=(
-                        "Along x, the stop distance grows as v0²/(2μg). The steppers' first-"
-                        "order error, about v0 dt/2, is a share μ g dt / v0 of it: largest "
-                        "at small v0."
-                    ),
-                    base={"direction": 0.0, "friction": FRICTION},
-                    exact=lambda params: exact.stopping_distance(
-                        params.speed, params.friction, g=params.g
-                    ),
-                ),
-            ),
-            time_series=(
-                TimeSeries(
-                    "y",
-                    "Lateral position sliding at φ = π/4",
-                    (
-                        "Exactly, y rises as x does (along the diagonal) and stops at "
-                        "v0²/(2μg) sin φ. On the diagonal every friction law here is "
-                        "symmetric and keeps the block on it: MuJoCo's pyramid stops it √2 "
-                        "times as far, Bullet's two directions 1/√2 as far."
-                    ),
-                    exact=lambda params, times: exact.slide_to_stop(
-                        times,
-                        np.array(params.velocity),
-                        dynamic_friction=params.friction,
-                        g=params.g,
-                    ).position[..., 1],
-                ),
-            ),
-            dts=dts,
-            convergence_cases=(along_x,),
-            notes=(
-                "The block is the incline's box (20 × 20 × 10 cm) under vertical gravity, "
-                "with μ by each engine's own combination rule. MuJoCo's is a free box with "
-                "four contact points; its default pyramidal cone has its edges along the "
-                "contact frame's axes and brakes only the larger velocity component (its "
-                "soft solve saturates on one facet), so friction is not isotropic: the "
-                "elliptic cone is, up to a little yaw of the box between an axis and a "
-                "diagonal. Bullet's default box rides three prismatic joints (it cannot "
-                "turn); with cone_friction off it applies two independent friction "
-                "directions; its free boxes turn a little along an axis. pymunk slides along "
-                "its one horizontal axis only (headings 0 and π). Semi-implicit steppers "
-                "(MuJoCo's Euler, Bullet) stop v0 dt/2 short, pymunk v0 dt/2 too far.",
-                "The stop time is the decelerating phase's: the line fitted to the speed "
-                f"from the start until it falls below {FIT_FRACTION:g} v0, carried to zero, "
-                "so no threshold near rest sets it. MuJoCo's box hops as it slides (its "
-                "friction is μ N, and N comes in kicks), which a fit of the speed alone "
-                "would read at the window's ends: the fit is to speed + μ v_z, in which "
-                "the vertical momentum cancels. How the speed then reaches rest is the "
-                f"tail_time: how long after the line it stays above {TAIL_FRACTION:g} v0 "
-                "(MuJoCo's regularised friction ends in an exponential tail; the textbook "
-                "integrators chatter or creep about v = 0 at up to one step's speed change "
-                "μ g dt, and have no rest to time).",
-            ),
+        size = QUICK if quick else FULL
+        return block.report_plan(
+            size,
+            ENERGY_NOTE,
+            figure_case=DIAGONAL_CASE,
+            sweeps=_sweeps(size),
+            time_series=TIME_SERIES,
+            convergence_cases=(ALONG_X_CASE,),
+            notes=NOTES,
         )

@@ -15,11 +15,11 @@ from mechval.runner import OK, execute, make_spec
 from mechval.scenarios import SCENARIOS, measure
 from mechval.scenarios.bands import BandRun
 from mechval.scenarios.base import Trajectory
+from mechval.scenarios.block import hop_free_speed
 from mechval.scenarios.incline import (
     FRICTION_ANGLE,
     STICK_SPEED,
     THROWN_UP_RETURNS,
-    hop_free_speed,
     incline_motion,
     model_creep,
     model_displacement,
