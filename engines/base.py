@@ -154,6 +154,12 @@ class Simulation(ABC):
         """
         raise NotImplementedError(f"{type(self).__name__} has no batched path")
 
+    def take_batched(self, share: Any) -> None:
+        """Take this run's ``share`` of :meth:`Engine.run_together`'s result; the run is
+        then read from it by :meth:`advance_all` instead of stepped (engines with a batched
+        path only)."""
+        raise NotImplementedError(f"{type(self).__name__} has no batched path")
+
     def diagnostics(self) -> dict[str, float]:
         """What the engine's solver did over the steps taken so far, and the settings it
         ran with as the engine reads them back: MuJoCo's iterations per step and warning
@@ -185,6 +191,22 @@ class Engine(ABC):
     """Options a user may set; their defaults form the engine's default profile."""
     profile_doc: str = ""
     """What the default profile is and why, one paragraph."""
+
+    def batch_key(self, dt: float, n_steps: int, options: Mapping[str, Any]) -> Any:
+        """What runs of one scenario must share to run together in the engine's own
+        batched path (:meth:`run_together`), as a hashable value; None (the default): the
+        engine has none, every run steps alone."""
+        return None
+
+    def may_share(self, first: Simulation, other: Simulation) -> bool:
+        """Whether built ``other`` may join a batch with built ``first`` (same batch key):
+        their models must agree where the batched path needs them to."""
+        return True
+
+    def run_together(self, simulations: list[Simulation], n_rows: int, threads: int) -> list:
+        """Run every simulation for ``n_rows`` rows in one call of the engine's batched path,
+        on up to ``threads`` threads; one share per simulation (:meth:`Simulation.take_batched`)."""
+        raise NotImplementedError(f"engine {self.name!r} has no batched path")
 
     def available(self) -> bool:
         """Whether the engine's package imports here."""

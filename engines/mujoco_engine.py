@@ -31,6 +31,7 @@ whose trajectories share each thread's MjData.
 from __future__ import annotations
 
 import functools
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -264,7 +265,7 @@ class MujocoSimulation(Simulation):
         (rolled,) = [self._rolled] if self._rolled else rollout_together([self], len(values))
         self.read_rolled(rolled, values)
 
-    def use_rolled(self, rolled: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    def take_batched(self, rolled: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
         """Take this simulation's share of a batch (:func:`rollout_together`): the run is
         then read from it by :meth:`advance_all` instead of stepped."""
         self._rolled, self.batched = rolled, True
@@ -505,3 +506,26 @@ class MujocoEngine(Engine):
     def _open(self, builder, params, dt, options, channels):
         mujoco = self.require()
         return MujocoSimulation(mujoco, builder(params, options), dt, options, channels)
+
+    def batch_key(self, dt, n_steps, options):
+        """Runs of one step, length and options share a rollout (``stepping`` aside: a
+        rollout is bit-identical to the mj_step loop)."""
+        shared = {key: value for key, value in options.items() if key != "stepping"}
+        return dt, n_steps, json.dumps(shared, sort_keys=True)
+
+    def may_share(self, first, other) -> bool:
+        """The models must have MuJoCo's same size signature (one scene whose parameters
+        differ: a stiffness, a mass, a friction)."""
+        return _sizes(first.model) == _sizes(other.model)
+
+    def run_together(self, simulations, n_rows, threads):
+        return rollout_together(simulations, n_rows, threads)
+
+
+def _sizes(model) -> tuple[int, ...]:
+    """MuJoCo's size signature of a model: models that share it can share a rollout."""
+    return tuple(
+        getattr(model, name)
+        for name in dir(model)
+        if name.startswith("n") and isinstance(getattr(model, name), int)
+    )

@@ -339,15 +339,16 @@ def _execute(spec: RunSpec, keep_trajectory: bool, opened) -> RunRecord:
 def execute_batch(
     specs: Sequence[RunSpec], *, keep_trajectory: bool = False, threads: int = 1
 ) -> list[RunRecord]:
-    """Execute ``specs``, the MuJoCo runs that can share one ``mujoco.rollout.rollout``
-    call in one call (on up to ``threads`` threads), the rest one by one; records in spec
-    order, each as :func:`execute` gives it.
+    """Execute ``specs``, the runs that can share one call of their engine's batched path
+    (MuJoCo's ``mujoco.rollout.rollout``) in one call (on up to ``threads`` threads), the
+    rest one by one; records in spec order, each as :func:`execute` gives it.
 
-    Runs batch together when they are MuJoCo runs of one scenario with the same dt, n_steps
-    and options (``stepping`` aside: a rollout is bit-identical to the mj_step loop) and
-    their built models have MuJoCo's same size signature: they differ only in initial
-    state, controls or parameters that change no array size (a stiffness, a mass, a
-    friction). Each run's channels are then bit-identical to its run alone (tested).
+    Runs batch together when they are runs of one scenario and engine with the same batch
+    key (:meth:`Engine.batch_key`: for MuJoCo the same dt, n_steps and options, ``stepping``
+    aside) and the engine lets their built models share (:meth:`Engine.may_share`: MuJoCo's
+    same size signature, models that differ only in initial state, controls or parameters
+    that change no array size). Each run's channels are then bit-identical to its run alone
+    (tested).
     Inside a rollout MuJoCo's bad-acceleration reset is not seen: such a run is judged by
     the finite and energy checks alone, as with ``stepping=rollout``. A run's wall_time is
     its own build, reading and checks plus an equal share of the rollout. Its diagnostics
@@ -366,15 +367,15 @@ def execute_batch(
 
 
 def _batch_key(spec: RunSpec):
-    """What runs must share to go through one rollout, or None for a run that cannot."""
-    if spec.engine != "mujoco":
-        return None
-    options = {k: v for k, v in spec.options.items() if k != "stepping"}
-    return spec.scenario, spec.dt, spec.n_steps, json.dumps(options, sort_keys=True)
+    """What runs must share to run in one batch of their engine, or None for a run that
+    cannot (the engine has no batched path: :meth:`Engine.batch_key`)."""
+    engine = ENGINES.get(spec.engine)
+    key = None if engine is None else engine.batch_key(spec.dt, spec.n_steps, spec.options)
+    return None if key is None else (spec.scenario, spec.engine, key)
 
 
 def _batch_groups(specs: Sequence[RunSpec]) -> list[list[int]]:
-    """Indices of the specs that may share a rollout, groups of two or more."""
+    """Indices of the specs that may share a batch, groups of two or more."""
     groups: dict[Any, list[int]] = {}
     for index, spec in enumerate(specs):
         key = _batch_key(spec)
@@ -387,10 +388,8 @@ def _execute_group(
     specs: list[RunSpec], keep_trajectory: bool, threads: int
 ) -> list[RunRecord | None]:
     """Records of one batch group, None for a run left to :func:`execute` (it does not
-    build, is unsupported, or its model's sizes differ from the first's)."""
-    from mechval.engines.mujoco_engine import rollout_together
-
-    engine, scenario = ENGINES["mujoco"], SCENARIOS[specs[0].scenario]
+    build, is unsupported, or its engine will not batch it with the first)."""
+    engine, scenario = ENGINES[specs[0].engine], SCENARIOS[specs[0].scenario]
     started = time.perf_counter()
     opened, members = [], []
     for index, spec in enumerate(specs):
@@ -401,7 +400,7 @@ def _execute_group(
             simulation = scenario.open(engine, params, spec.dt, spec.options)
         except Exception:
             continue  # execute() records why
-        if opened and _sizes(simulation.model) != _sizes(opened[0].model):
+        if opened and not engine.may_share(opened[0], simulation):
             simulation.close()
             continue
         opened.append(simulation)
@@ -411,24 +410,14 @@ def _execute_group(
         for simulation in opened:
             simulation.close()
         return records
-    n_rows = specs[0].n_steps + 1
-    rolled = rollout_together(opened, n_rows, threads)
-    share = (time.perf_counter() - started) / len(opened)
-    for index, simulation, trajectory in zip(members, opened, rolled, strict=True):
-        simulation.use_rolled(trajectory)
+    shares = engine.run_together(opened, specs[0].n_steps + 1, threads)
+    share_of_time = (time.perf_counter() - started) / len(opened)
+    for index, simulation, share in zip(members, opened, shares, strict=True):
+        simulation.take_batched(share)
         record = _execute(specs[index], keep_trajectory, simulation)
-        record.wall_time += share
+        record.wall_time += share_of_time
         records[index] = record
     return records
-
-
-def _sizes(model) -> tuple[int, ...]:
-    """MuJoCo's size signature of a model: models that share it can share a rollout."""
-    return tuple(
-        getattr(model, name)
-        for name in dir(model)
-        if name.startswith("n") and isinstance(getattr(model, name), int)
-    )
 
 
 def _flag_unresolved(scenario, observables: dict[str, Comparison]) -> dict[str, Comparison]:
