@@ -81,7 +81,7 @@ class StepCost:
 def bare_loop(spec: RunSpec) -> np.ndarray:
     """The bare loop of ``spec``'s engine (module docstring); its channels, (n + 1, c)."""
     scenario, engine = SCENARIOS[spec.scenario], ENGINES[spec.engine]
-    params = scenario.make_params(spec.params)
+    params = spec.validated_params()
     n_rows = spec.n_steps + 1
     values = np.full((n_rows, len(scenario.channels)), np.nan)
     with scenario.open(engine, params, spec.dt, spec.options) as simulation:
@@ -174,7 +174,7 @@ def step_cost(spec: RunSpec, repeats: int) -> StepCost:
     build, so the harness's own fixed costs (input checks, allocation) are in its figure.
     """
     scenario = SCENARIOS[spec.scenario]
-    params = scenario.make_params(spec.params)
+    params = spec.validated_params()
     cpu = time.process_time
     harness, whole, bare, compare = [], [], [], []
     for repetition in range(repeats):
@@ -308,9 +308,7 @@ def batch_throughput(runs: int, n_steps: int, threads: int, repeats: int) -> Bat
     scenario, engine = SCENARIOS["pendulum"], ENGINES["mujoco"]
 
     def bare_rollout():
-        simulations = [
-            scenario.open(engine, scenario.make_params(s.params), s.dt, s.options) for s in specs
-        ]
+        simulations = [scenario.open(engine, s.validated_params(), s.dt, s.options) for s in specs]
         rollout_together(simulations, n_steps + 1, threads)
 
     single, batched, rollout = [], [], []

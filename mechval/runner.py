@@ -25,6 +25,8 @@ import numpy as np
 from mechval.engines import ENGINES, EngineNotInstalled, ScenarioUnsupported, SimulationDiverged
 from mechval.engines import get_engine as _get_engine
 from mechval.scenarios import SCENARIOS, Comparison, Trajectory, get_scenario
+from mechval.scenarios.bands import validated_params
+from mechval.scenarios.base import ScenarioParams
 
 
 class Status(StrEnum):
@@ -95,6 +97,10 @@ class RunSpec:
     def params_key(self) -> str:
         """The params as canonical JSON, to group runs of one physical case."""
         return json.dumps(dict(self.params), sort_keys=True)
+
+    def validated_params(self) -> ScenarioParams:
+        """The params as the scenario's validated dataclass, made once per case."""
+        return validated_params(self.scenario, self.params_key())
 
 
 def _check_time(name: str, value: Any) -> float:
@@ -283,7 +289,7 @@ def _execute(spec: RunSpec, keep_trajectory: bool, opened) -> RunRecord:
     fresh one."""
     scenario = SCENARIOS[spec.scenario]
     engine = ENGINES[spec.engine]
-    params = scenario.make_params(spec.params)
+    params = spec.validated_params()
     record = RunRecord(
         spec=spec,
         scenario_version=scenario.version,
@@ -393,7 +399,7 @@ def _execute_group(
     started = time.perf_counter()
     opened, members = [], []
     for index, spec in enumerate(specs):
-        params = scenario.make_params(spec.params)
+        params = spec.validated_params()
         if scenario.unsupported_reason(spec.engine, params, spec.options) is not None:
             continue
         try:

@@ -233,9 +233,9 @@ TEXTBOOK_METHODS = (SYMPLECTIC, EXPLICIT, VERLET, RK4)
 
 
 @functools.lru_cache(maxsize=4096)
-def _params_object(scenario: str, params_key: str):
-    """The validated params dataclass of a record's params (cached: a report judges
-    thousands of records of a few cases)."""
+def validated_params(scenario: str, params_key: str):
+    """The validated params dataclass of a run's params, given as canonical JSON (made
+    once per case: a report builds and judges thousands of runs of a few cases)."""
     from mechval.scenarios import get_scenario  # the registry imports every scenario
 
     return get_scenario(scenario).make_params(json.loads(params_key))
@@ -246,7 +246,7 @@ def band_run(record) -> BandRun:
     RunRecord: its ``spec`` and ``model_info``)."""
     spec = record.spec
     return BandRun(
-        _params_object(spec.scenario, spec.params_key()),
+        validated_params(spec.scenario, spec.params_key()),
         spec.dt,
         spec.duration,
         spec.options,
