@@ -447,6 +447,12 @@ class Scenario(ABC):
     """Its report's explanations as checked claims (:mod:`mechval.scenarios.claims`)."""
     nuisances: ClassVar[tuple[Nuisance, ...]] = ()
     """Its modelling choices that are not physics, each held in a parameter."""
+    conformance_params: ClassVar[Mapping[str, float]] = {}
+    """Parameters whose initial state gives every channel a value of its own (zeros
+    aside), so that the conformance suite's check of row 0 fails on two swapped channels."""
+    equal_at_start: ClassVar[tuple[tuple[str, str], ...]] = ()
+    """Pairs of channels equal at t = 0 whatever the parameters (a straight string's length
+    and its end's height), which that check cannot tell apart."""
 
     def all_claims(self) -> tuple[Claim, ...]:
         """Its declared claims, then those generated for its nuisances."""
