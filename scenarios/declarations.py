@@ -115,6 +115,10 @@ def _check_engines(problems: _Problems) -> None:
         problems.name_in("unsupported", "engine", engine, tuple(ENGINES))
         if engine in scenario.builders:
             problems.add("unsupported", f"{engine!r} has a builder and is declared unsupported")
+    problems.params_mapping("conformance_params", scenario.conformance_params)
+    for pair in scenario.equal_at_start:
+        for channel in pair:
+            problems.name_in("equal_at_start", "channel", channel, problems.channels)
     try:
         defaults = scenario.make_params({})
     except (ValueError, TypeError):
