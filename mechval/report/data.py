@@ -20,6 +20,7 @@ from mechval.engines import ENGINES
 from mechval.records import error_name as error_name  # its home is mechval.records
 from mechval.records import sweep_runs as sweep_runs  # its home is mechval.records
 from mechval.report.suite import OptionSet, Suite
+from mechval.report.verdict_table import VerdictTable
 from mechval.scenarios import Trajectory
 from mechval.store import ConvergenceFit, ResultsStore, StoredRun, SweepTiming
 from mechval.verdicts import error_of as error_of  # its home is mechval.verdicts
@@ -101,11 +102,17 @@ class ReportData:
     and last stored."""
     claims: tuple[ClaimResult, ...] | None = None
     """The scenario's claims judged on their stored runs; None: none were run."""
+    verdicts: VerdictTable = field(default=None, repr=False, compare=False)
+    """Every stored run's observables judged once (:class:`VerdictTable`), which every
+    section and the index read; judged from :attr:`runs` when not given."""
     _index: dict[tuple[str, str, float], StoredRun] = field(
         default_factory=dict, repr=False, compare=False
     )
 
     def __post_init__(self):
+        if self.verdicts is None:
+            judged = VerdictTable.judge(self.runs, self.scenario.observable_names)
+            object.__setattr__(self, "verdicts", judged)  # frozen: set once, here
         for run in self.runs:
             spec = run.record.spec
             self._index.setdefault((OptionSet.of(spec).key, spec.params_key(), spec.dt), run)

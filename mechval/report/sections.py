@@ -343,7 +343,9 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str | Cell, ...]
             continue
         record = run.record
         if record.status != OK:
-            judged = verdict_cells.status_verdict_cells(run, data.scenario.observable_names)
+            judged = verdict_cells.status_verdict_cells(
+                list(data.verdicts.of_run(run, data.scenario.observable_names).values())
+            )
             rows.append((anchored, record.status, *blank, *judged, run_failure(record)))
             continue
         for spec in data.scenario.observables:
@@ -352,7 +354,7 @@ def observable_rows(data: ReportData, case: Case) -> list[tuple[str | Cell, ...]
             )
             label = f"{spec.name} ({spec.unit})"
             first = anchored if spec is data.scenario.observables[0] else option_set.label
-            judged = verdict_cells.observable_verdict_cells(run, spec.name)
+            judged = verdict_cells.observable_verdict_cells(data.verdicts.of(run, spec.name))
             if comparison.measured is None:
                 reason = unavailable_reason(spec.name, record)
                 rows.append((first, record.status, label, *[NOT_AVAILABLE] * 4, *judged, reason))
@@ -467,7 +469,8 @@ def sweep_section(
             reason = missing_reason(run, sweep.observable)
             if reason is None:
                 comparison = run.record.observables[sweep.observable]
-                cells.append(verdict_cells.coloured(run, spec.name, error_cell(spec, comparison)))
+                judged = data.verdicts.of(run, spec.name)
+                cells.append(verdict_cells.coloured(judged, error_cell(spec, comparison)))
                 if comparison.note:
                     notes.append(
                         f"{option_set.label} at {sweep.param} = {value:g}: {comparison.note}"

@@ -1,7 +1,8 @@
 """Verdicts in the report: cells, row anchors, the bands section and the index matrix.
 
-Every verdict comes from :func:`mechval.verdicts.verdict`, computed from the stored record
-as the page is drawn; this module only lays verdicts out.
+Every verdict is read from the data's verdict table
+(:class:`~mechval.report.verdict_table.VerdictTable`), judged once from the stored records
+when the sweep is loaded; this module only lays verdicts out.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ from mechval.report.data import ReportData
 from mechval.report.render import Cell, Section, Table
 from mechval.report.suite import OptionSet
 from mechval.runner import UNSUPPORTED
-from mechval.scenarios.bands import Band
 from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.store import StoredRun
 from mechval.verdicts import (
@@ -30,7 +30,6 @@ from mechval.verdicts import (
     VERDICTS,
     Verdict,
     band_number,
-    verdict,
     worst,
 )
 
@@ -73,10 +72,9 @@ def verdict_cell(judged: Verdict) -> Cell:
     return Cell(judged.verdict, css_class(judged.verdict), title)
 
 
-def coloured(run: StoredRun, observable: str, text: str) -> Cell:
-    """``text`` (a formatted error of ``observable`` in ``run``) coloured by its verdict, with
-    the verdict, what decided it and the band's reason on hover."""
-    judged = verdict(run.record, observable)
+def coloured(judged: Verdict, text: str) -> Cell:
+    """``text`` (a formatted error of an observable of a run) coloured by its verdict
+    ``judged``, with the verdict, what decided it and the band's reason on hover."""
     cell = verdict_cell(judged)
     return Cell(text, cell.css_class, f"{judged.verdict}: {cell.title}")
 
@@ -87,29 +85,13 @@ def row_anchor(case_index: int, option_set: OptionSet) -> str:
     return f"rows-{case_index + 1}-{slug(option_set.label)}"
 
 
-def judged_run(run: StoredRun, data: ReportData) -> dict[str, Verdict]:
-    """Every observable of a stored run, judged."""
-    return {spec.name: verdict(run.record, spec.name) for spec in data.scenario.observables}
-
-
-def _judged_by(data: ReportData, band: Band) -> list[Verdict]:
-    """The verdicts of every stored run of the page that ``band`` judges, with an error."""
-    return [
-        judged
-        for run in data.runs
-        if run.record.spec.engine == band.engine
-        for judged in (verdict(run.record, band.observable),)
-        if judged.band is band and judged.error is not None
-    ]
-
-
 def bands_section(data: ReportData) -> Section:
     """The bands that judge this scenario's records, each with its error model and, over
     the records it judges, the prediction, tolerance and measured error side by side."""
     rows, why = [], []
     for band in (b for b in data.scenario.bands if b.scenario == data.scenario.name):
         spec = data.scenario.observable(band.observable)
-        judged = _judged_by(data, band)
+        judged = data.verdicts.judged_by(band)
         # The record nearest to failing: the largest error against its tolerance.
         worst_record = max(
             judged, key=lambda j: j.error / j.tolerance if j.tolerance else j.error, default=None
@@ -270,7 +252,7 @@ def summarise(data: ReportData, option_set: OptionSet) -> CellSummary:
     anchor = row_anchor(0, option_set)
     first_failure = None
     for index, run in headline_records(data, option_set):
-        for name, judged in judged_run(run, data).items():
+        for name, judged in data.verdicts.of_run(run, data.scenario.observable_names).items():
             counts[judged.verdict] += 1
             if judged.verdict == FAIL:
                 first_failure = first_failure or row_anchor(index, option_set)
@@ -444,18 +426,17 @@ def settings_table(datas: Sequence[ReportData]) -> Table:
     )
 
 
-def observable_verdict_cells(run: StoredRun | None, observable: str) -> tuple[Cell | str, str]:
-    """(verdict cell, band text) of one row of an observable table."""
-    if run is None:
+def observable_verdict_cells(judged: Verdict | None) -> tuple[Cell | str, str]:
+    """(verdict cell, band text) of one row of an observable table; None: no run."""
+    if judged is None:
         return "—", "—"
-    judged = verdict(run.record, observable)
     return verdict_cell(judged), band_text(judged)
 
 
-def status_verdict_cells(run: StoredRun, observables: Sequence[str]) -> tuple[Cell | str, str]:
-    """(verdict cell, band text) of a run that did not end ok: its worst verdict over the
-    observables (fail where any has a band; unsupported, the engine's limit)."""
-    judged = [verdict(run.record, name) for name in observables]
+def status_verdict_cells(judged: Sequence[Verdict]) -> tuple[Cell | str, str]:
+    """(verdict cell, band text) of a run that did not end ok, from its observables'
+    verdicts ``judged``: the worst of them (fail where any has a band; unsupported, the
+    engine's limit)."""
     name = worst([j.verdict for j in judged])
     if name is None:
         return "—", "—"
