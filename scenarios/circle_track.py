@@ -30,28 +30,17 @@ would overhang and no longer be a valley."""
 class CircleTrackParams(ScenarioParams):
     """Parameters of the ball in the circular valley."""
 
-    radius: float = param(1.0, "m", "radius ρ of the circle the ball's centre runs on (> 0)")
+    radius: float = param(
+        1.0, "m", "radius ρ of the circle the ball's centre runs on (> 0)", positive=True
+    )
     theta0: float = param(0.75, "rad", "release angle from the bottom, 0 < |θ0| < π/2")
-    ball_radius: float = param(0.02, "m", "radius of the ball (> 0)")
-    pieces: int = param(101, "1", "number of flat pieces over the half circle (>= 3)", integer=True)
-    piece_thickness: float = param(
-        tracks.PIECE_THICKNESS,
-        "m",
-        "depth of a box piece below its surface, MuJoCo and Bullet (> 0; a modelling choice)",
-    )
-    piece_overlap: float = param(
-        tracks.PIECE_OVERLAP,
-        "m",
-        "how far each box piece extends past its corners under its neighbours, MuJoCo and "
-        "Bullet (>= 0; a modelling choice)",
-    )
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+    ball_radius: float = tracks.ball_radius_param()
+    pieces: int = tracks.pieces_param("over the half circle")
+    piece_thickness: float = tracks.piece_thickness_param()
+    piece_overlap: float = tracks.piece_overlap_param()
+    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
 
-    def __post_init__(self):
-        for name in ("radius", "ball_radius", "g", "piece_thickness"):
-            self.require_positive(name, getattr(self, name))
-        self.require_nonnegative("piece_overlap", self.piece_overlap)
-        self.require_at_least("pieces", self.pieces, 3)
+    def validate(self) -> None:
         if not 0 < abs(self.theta0) < HALF_ARC:
             raise ValueError(
                 f"parameter theta0 must satisfy 0 < |theta0| < pi/2 (the track covers the "
@@ -89,9 +78,10 @@ BANDS = tracks.track_bands(
 )
 
 
-def _period_is_the_loss(records) -> tuple[bool, str]:
-    """MuJoCo's period error against the faceted model's with its junction cost and the
-    rigid track's: within [2/3, 3/2] of the first, more than twice the second."""
+def _period_errors(records) -> tuple[float, float, float]:
+    """MuJoCo's relative period error in the one record, the faceted model's with its
+    junction cost (the record's rest penetration) and the rigid faceted track's, over the
+    record's duration."""
     (record,) = records
     scenario = tracks.registered("circle_track")
     params = scenario.make_params(record.spec.params)
@@ -100,6 +90,13 @@ def _period_is_the_loss(records) -> tuple[bool, str]:
     measured = record.observables["period"].measured / smooth - 1
     soft = tracks.model_period(scenario.motion(params, sink), record.spec.duration) / smooth - 1
     rigid = tracks.model_period(scenario.motion(params), record.spec.duration) / smooth - 1
+    return measured, soft, rigid
+
+
+def _period_is_the_loss(records) -> tuple[bool, str]:
+    """MuJoCo's period error against the faceted model's with its junction cost and the
+    rigid track's: within [2/3, 3/2] of the first, more than twice the second."""
+    measured, soft, rigid = _period_errors(records)
     holds = 2 / 3 <= measured / soft <= 1.5 and abs(measured) > 2 * abs(rigid)
     return holds, (
         f"period error {measured:.3g}; faceted model with MuJoCo's junction cost {soft:.3g}; "
@@ -110,14 +107,7 @@ def _period_is_the_loss(records) -> tuple[bool, str]:
 def _small_swing_cancels(records) -> tuple[bool, str]:
     """At a small swing the rigid faceting lengthens the period, the junction cost's loss
     shortens it, and MuJoCo's error is under a tenth of either."""
-    (record,) = records
-    scenario = tracks.registered("circle_track")
-    params = scenario.make_params(record.spec.params)
-    smooth = scenario.smooth_period(params)
-    sink = record.model_info["rest_penetration"]
-    measured = record.observables["period"].measured / smooth - 1
-    soft = tracks.model_period(scenario.motion(params, sink), record.spec.duration) / smooth - 1
-    rigid = tracks.model_period(scenario.motion(params), record.spec.duration) / smooth - 1
+    measured, soft, rigid = _period_errors(records)
     holds = rigid > 0 > soft and abs(measured) < 0.1 * min(rigid, -soft)
     return holds, (
         f"period error {measured:.3g}; rigid faceted track {rigid:.3g}; faceted model with "
@@ -145,39 +135,6 @@ CLAIMS = (
         judge=_small_swing_cancels,
     ),
 )
-
-
-class CircleTrack(tracks.TrackScenario):
-    """A frictionless ball in a circular valley of flat pieces."""
-
-    name = "circle_track"
-    bands = BANDS
-    claims = CLAIMS
-    nuisances = tracks.track_nuisances(CLAIM_SPEC)
-    version = "2"
-    summary = "ball sliding in a circular valley of flat pieces; the pendulum's period (§6)"
-    params_type = CircleTrackParams
-    default_duration = 6.0
-
-    def curve_point(self, params, p):
-        return _point(params, p)
-
-    def parameter_range(self, params):
-        return -HALF_ARC, HALF_ARC
-
-    def release_parameter(self, params):
-        return params.theta0
-
-    def smooth_period(self, params):
-        return _period(params)
-
-    def smooth_ode(self, params):
-        return _ode(params)
-
-    def report_plan(self, *, quick: bool = False):
-        """Periods at θ0 from 0.3 to 1.5 rad against the pendulum's, the energy lost
-        against the number of pieces (see :func:`tracks.track_plan`)."""
-        return tracks.track_plan(PLAN, quick=quick)
 
 
 # The slowest swing of the plan, θ0 = 1.5 rad, has T = 2.331 s (pendulum.period):
@@ -212,3 +169,26 @@ PLAN = tracks.PlanSpec(
         "mujoco-small-swing-cancels), so that record lies far below its band's prediction.",
     ),
 )
+
+
+class CircleTrack(tracks.TrackScenario):
+    """A frictionless ball in a circular valley of flat pieces."""
+
+    name = "circle_track"
+    bands = BANDS
+    claims = CLAIMS
+    nuisances = tracks.track_nuisances(CLAIM_SPEC)
+    version = "2"
+    summary = "ball sliding in a circular valley of flat pieces; the pendulum's period (§6)"
+    plan = PLAN
+    params_type = CircleTrackParams
+    default_duration = 6.0
+
+    def curve_point(self, params, p):
+        return _point(params, p)
+
+    def parameter_range(self, params):
+        return -HALF_ARC, HALF_ARC
+
+    def smooth_ode(self, params):
+        return _ode(params)

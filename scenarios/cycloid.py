@@ -27,28 +27,15 @@ from mechval.scenarios.claims import Claim, Ratio, Setup, Vary
 class CycloidParams(ScenarioParams):
     """Parameters of the ball in the cycloid valley."""
 
-    radius: float = param(0.25, "m", "R of the cycloid's generating circle (> 0)")
+    radius: float = param(0.25, "m", "R of the cycloid's generating circle (> 0)", positive=True)
     psi0: float = param(1.5, "rad", "release point's generating angle ψ0, 0 < |ψ0| < π")
-    ball_radius: float = param(0.02, "m", "radius of the ball (> 0)")
-    pieces: int = param(101, "1", "number of flat pieces over the arch (>= 3)", integer=True)
-    piece_thickness: float = param(
-        tracks.PIECE_THICKNESS,
-        "m",
-        "depth of a box piece below its surface, MuJoCo and Bullet (> 0; a modelling choice)",
-    )
-    piece_overlap: float = param(
-        tracks.PIECE_OVERLAP,
-        "m",
-        "how far each box piece extends past its corners under its neighbours, MuJoCo and "
-        "Bullet (>= 0; a modelling choice)",
-    )
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+    ball_radius: float = tracks.ball_radius_param()
+    pieces: int = tracks.pieces_param("over the arch")
+    piece_thickness: float = tracks.piece_thickness_param()
+    piece_overlap: float = tracks.piece_overlap_param()
+    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
 
-    def __post_init__(self):
-        for name in ("radius", "ball_radius", "g", "piece_thickness"):
-            self.require_positive(name, getattr(self, name))
-        self.require_nonnegative("piece_overlap", self.piece_overlap)
-        self.require_at_least("pieces", self.pieces, 3)
+    def validate(self) -> None:
         if not 0 < abs(self.psi0) < math.pi:
             raise ValueError(f"parameter psi0 must satisfy 0 < |psi0| < pi, got {self.psi0!r}")
 
@@ -129,41 +116,6 @@ CLAIMS = (
 )
 
 
-class Cycloid(tracks.TrackScenario):
-    """A frictionless ball in a cycloid valley of flat pieces."""
-
-    name = "cycloid"
-    bands = BANDS
-    claims = CLAIMS
-    nuisances = tracks.track_nuisances(CLAIM_SPEC)
-    version = "2"
-    summary = (
-        "ball sliding in a cycloid valley of flat pieces; period 4π√(R/g) at every amplitude (§5)"
-    )
-    params_type = CycloidParams
-    default_duration = 6.0
-
-    def curve_point(self, params, p):
-        return _point(params, p)
-
-    def parameter_range(self, params):
-        return -math.pi, math.pi
-
-    def release_parameter(self, params):
-        return params.psi0
-
-    def smooth_period(self, params):
-        return _period(params)
-
-    def smooth_ode(self, params):
-        return _ode(params)
-
-    def report_plan(self, *, quick: bool = False):
-        """Periods at ψ0 from 0.3 to 3 rad beside the circle's (isochronism), the energy
-        lost against the number of pieces (see :func:`tracks.track_plan`)."""
-        return tracks.track_plan(PLAN, quick=quick)
-
-
 # T = 2.006 s at every release: crossings of the bottom at 0.75 T and 1.75 T = 3.5 s,
 # turns at T/2 and 3T/2; 3.8 s leaves 0.3 s for an engine's slower swing.
 DURATION = 3.8
@@ -204,3 +156,28 @@ PLAN = tracks.PlanSpec(
         "says.",
     ),
 )
+
+
+class Cycloid(tracks.TrackScenario):
+    """A frictionless ball in a cycloid valley of flat pieces."""
+
+    name = "cycloid"
+    bands = BANDS
+    claims = CLAIMS
+    nuisances = tracks.track_nuisances(CLAIM_SPEC)
+    version = "2"
+    summary = (
+        "ball sliding in a cycloid valley of flat pieces; period 4π√(R/g) at every amplitude (§5)"
+    )
+    plan = PLAN
+    params_type = CycloidParams
+    default_duration = 6.0
+
+    def curve_point(self, params, p):
+        return _point(params, p)
+
+    def parameter_range(self, params):
+        return -math.pi, math.pi
+
+    def smooth_ode(self, params):
+        return _ode(params)

@@ -1,7 +1,8 @@
 """A ball sliding without friction in a valley of flat pieces: shared geometry, models and
 observables of the ``cycloid`` and ``circle_track`` scenarios (docs/physics.md §4–§6).
 
-Geometry (:func:`lay_track`). The ball's centre is to run on a smooth curve r(p) in
+Geometry (:func:`~mechval.analytic.faceted_track.lay_track`, in analytic/ with the exact
+motion on the pieces). The ball's centre is to run on a smooth curve r(p) in
 the vertical x–z plane (z up, concave up, traversed towards +x). The curve is
 sampled at ``pieces + 1`` parameter values p_i; the chords between them form the
 polygon inscribed in the curve, which is the path of the ball's centre. Each piece
@@ -27,11 +28,11 @@ A soft contact does not only take the rigid share. MuJoCo's ball sinks into the 
 its contact's rest penetration p (:func:`mujoco_rest_penetration`), so near each corner
 it touches both faces at once, over p/δ either side, and each junction costs it the work
 of sinking into the next piece under its load n, p n²/g per unit mass
-(:func:`junction_cost`): :func:`faceted_motion` with ``sink=p`` gives MuJoCo's loss per
-period within a third (the scenarios' claims ``mujoco-junction-cost*``). That cost is the
-same at every junction, so MuJoCo's loss grows with the number of pieces where the rigid
-track's falls as 1/N; no build of the pieces removes it (the nuisances), a stiffer
-contact does.
+(:func:`~mechval.analytic.faceted_track.junction_cost`): ``faceted_motion`` with ``sink=p``
+gives MuJoCo's loss per period within a third (the scenarios' claims
+``mujoco-junction-cost*``). That cost is the same at every junction, so MuJoCo's loss grows
+with the number of pieces where the rigid track's falls as 1/N; no build of the pieces
+removes it (the nuisances), a stiffer contact does.
 
 Models, the same for every curve: MuJoCo, a sphere on slide joints x and z (it
 cannot turn, so contacts act at its centre) among box pieces, frictionless
@@ -52,19 +53,27 @@ import math
 from abc import abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from mechval.analytic.faceted_track import FacetedMotion, Track, faceted_motion, lay_track
 from mechval.engines import contact
 from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force, set_inertia
-from mechval.engines.mujoco_engine import MujocoModel
+from mechval.engines.bullet_engine import (
+    BulletModel,
+    Link,
+    free_body,
+    link_chain,
+    normal_force,
+)
+from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import SecondOrderODE
 from mechval.scenarios import measure
 from mechval.scenarios.bands import MS, SYMPLECTIC, Band, BandRun
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Measurement,
@@ -72,6 +81,8 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    column_indices,
+    param,
 )
 from mechval.scenarios.claims import (
     Between,
@@ -113,243 +124,39 @@ moves in the plane y = 0 and never comes near the boxes' sides."""
 MUJOCO_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 """MuJoCo's default solimp (d0, d_width, width, midpoint, power): every geom here keeps it."""
 
-X, Z, X_DOT, Z_DOT, CONTACT_FORCE, CONTACTS = range(6)
 
-Point = Callable[[float], tuple[float, float]]
-
-
-# --- geometry ---------------------------------------------------------------------------
+# --- the parameters every track scenario declares ----------------------------------------
 
 
-@dataclass(frozen=True)
-class Track:
-    """``pieces`` flat pieces laid so that a ball of ``ball_radius`` has its centre on the
-    polygon inscribed in a curve (see the module's docstring). Arrays are (x, z) rows."""
-
-    parameters: np.ndarray
-    """Curve parameters p_0 < … < p_N of the polygon's vertices, shape (N + 1,)."""
-    vertices: np.ndarray
-    """The ball centre's path: points r(p_i) of the curve, shape (N + 1, 2)."""
-    starts: np.ndarray
-    """First end of each piece's surface, shape (N, 2)."""
-    ends: np.ndarray
-    """Second end of each piece's surface, shape (N, 2)."""
-    ball_radius: float
-    """r, m: the distance between each piece's surface and the centre's chord."""
-
-    @property
-    def pieces(self) -> int:
-        """Number of pieces N."""
-        return len(self.starts)
-
-    @property
-    def directions(self) -> np.ndarray:
-        """Unit tangent of each chord (and piece), towards +x, shape (N, 2)."""
-        chords = np.diff(self.vertices, axis=0)
-        return chords / np.linalg.norm(chords, axis=1)[:, None]
-
-    @property
-    def outward_normals(self) -> np.ndarray:
-        """Unit normal of each piece pointing out of the valley (right of the tangent)."""
-        t = self.directions
-        return np.column_stack([t[:, 1], -t[:, 0]])
-
-    @property
-    def corner_angles(self) -> np.ndarray:
-        """Angle δ_i by which the tangent turns at each inner vertex, rad, shape (N − 1,)."""
-        angles = np.arctan2(self.directions[:, 1], self.directions[:, 0])
-        return np.diff(angles)
-
-    @property
-    def lowest_height(self) -> float:
-        """Height of the lowest point of the centre's path, m."""
-        return float(np.min(self.vertices[:, 1]))
-
-    def centre_height(self, x: float) -> float:
-        """Height of the centre's path (the chord) above ``x``, m."""
-        xs, zs = self.vertices[:, 0], self.vertices[:, 1]
-        if not xs[0] <= x <= xs[-1]:
-            raise ValueError(f"x = {x!r} is outside the track [{xs[0]!r}, {xs[-1]!r}]")
-        return float(np.interp(x, xs, zs))
+def ball_radius_param() -> Any:
+    """A track scenario's ``ball_radius``."""
+    return param(0.02, "m", "radius of the ball (> 0)", positive=True)
 
 
-def lay_track(point: Point, p_start: float, p_end: float, pieces: int, ball_radius: float):
-    """Lay ``pieces`` flat pieces under the curve ``point(p) = (x, z)``, p in [p_start,
-    p_end], equally spaced in p, so that a ball of radius ``ball_radius`` touching them
-    has its centre on the inscribed polygon.
+def pieces_param(over: str) -> Any:
+    """A track scenario's ``pieces``, laid ``over`` its range ("over the arch")."""
+    return param(101, "1", f"number of flat pieces {over} (>= 3)", integer=True, at_least=3)
 
-    The curve must run towards +x and be concave up (a valley); each piece is its chord
-    moved out of the valley by the radius and cut where it meets its neighbours.
 
-    Args:
-        point: the centre's curve, p → (x, z).
-        p_start, p_end: parameter range covered, p_start < p_end.
-        pieces: number of pieces N >= 1.
-        ball_radius: r >= 0, m.
-
-    Returns:
-        The :class:`Track`.
-
-    Raises:
-        ValueError: a bad range, count or radius, or a curve that is not a valley.
-    """
-    if not p_start < p_end:
-        raise ValueError(f"p_start must be < p_end, got {p_start!r} and {p_end!r}")
-    if pieces < 1:
-        raise ValueError(f"pieces must be >= 1, got {pieces!r}")
-    if not ball_radius >= 0:
-        raise ValueError(f"ball_radius must be >= 0, got {ball_radius!r}")
-    parameters = np.linspace(p_start, p_end, pieces + 1)
-    vertices = np.array([point(float(p)) for p in parameters], dtype=float)
-    chords = np.diff(vertices, axis=0)
-    if not np.all(chords[:, 0] > 0):
-        raise ValueError("the curve must run towards +x over the whole range")
-    t = chords / np.linalg.norm(chords, axis=1)[:, None]
-    turning = t[:-1, 0] * t[1:, 1] - t[:-1, 1] * t[1:, 0]
-    if not np.all(turning > 0):
-        raise ValueError("the curve must be concave up (a valley) over the whole range")
-    normals = np.column_stack([t[:, 1], -t[:, 0]])
-    # Offset lines of chords i − 1 and i meet at V_i + r (n_{i−1} + n_i)/(1 + n_{i−1}·n_i).
-    inner = (
-        vertices[1:-1]
-        + ball_radius
-        * (normals[:-1] + normals[1:])
-        / (1.0 + np.sum(normals[:-1] * normals[1:], axis=1))[:, None]
+def piece_thickness_param() -> Any:
+    """A track scenario's ``piece_thickness`` (:data:`PIECE_THICKNESS`)."""
+    return param(
+        PIECE_THICKNESS,
+        "m",
+        "depth of a box piece below its surface, MuJoCo and Bullet (> 0; a modelling choice)",
+        positive=True,
     )
-    starts = np.vstack([vertices[:1] + ball_radius * normals[:1], inner])
-    ends = np.vstack([inner, vertices[-1:] + ball_radius * normals[-1:]])
-    return Track(parameters, vertices, starts, ends, float(ball_radius))
 
 
-# --- the rigid faceted model, solved exactly ------------------------------------------------
-
-
-SPENT = 1e-12
-"""A faceted swing with less than this fraction of its release energy left is over."""
-
-
-def junction_cost(sink: float, load: float, g: float) -> float:
-    """Kinetic energy per unit mass a soft contact takes at a junction beyond the rigid
-    share: the work of sinking the ball into the new piece under its load per unit mass
-    ``load``, load · p(load) with p = ``sink`` · load / g the penetration at that load
-    (linear in the load at fixed impedance). J/kg."""
-    return sink * load * load / g
-
-
-class FacetedMotion(NamedTuple):
-    """The rigid ball on the rigid pieces, sliding, with restitution 0 at the corners."""
-
-    turn_times: np.ndarray
-    """Times the ball turns back (its velocity along the chord is 0), after t = 0, s."""
-    turn_energies: np.ndarray
-    """Mechanical energy per unit mass g z at each turn, J/kg."""
-    crossings: np.ndarray
-    """Times the centre passes x = 0 towards +x, s."""
-
-
-def _time_to_cover(distance: float, speed: float, acceleration: float) -> float | None:
-    """Time for distance >= 0 at initial speed >= 0 and constant acceleration, None if
-    the motion turns back first (the stable root of d = v t + a t²/2)."""
-    discriminant = speed * speed + 2.0 * acceleration * distance
-    if discriminant < 0:
-        return None
-    root = speed + math.sqrt(discriminant)
-    return 2.0 * distance / root if root > 0 else 0.0
-
-
-def faceted_motion(
-    track: Track, x0: float, g: float, duration: float, *, sink: float = 0.0
-) -> FacetedMotion:
-    """Exact motion of the ball's centre on the track's polygon, released at rest above
-    ``x0``, for ``duration`` seconds (see :class:`FacetedMotion`).
-
-    On chord i the motion is uniformly accelerated (−g times the chord's rise per length);
-    at a corner the velocity keeps its part along the new chord, v → v cos δ. With a soft
-    contact of rest penetration ``sink`` (m, under the load g; 0: the rigid track) each
-    corner also costs the work of sinking the ball into the new piece under its load n,
-    ``sink`` n²/g per unit mass (:func:`junction_cost`, measured for MuJoCo by the
-    scenarios' claims); a ball that has not that much left turns at the corner.
-    """
-    vertices, directions = track.vertices, track.directions
-    lengths = np.linalg.norm(np.diff(vertices, axis=0), axis=1)
-    angles = track.corner_angles
-    cosines = np.cos(angles)
-    # The load at corner k: gravity across the bisector of its chords and the turn's
-    # centripetal share v² δ / ℓ (ℓ the mean of the two chords: the polygon's curvature).
-    bisector_cosines = np.cos(0.5 * (np.arcsin(directions[:-1, 1]) + np.arcsin(directions[1:, 1])))
-    spans = 0.5 * (lengths[:-1] + lengths[1:])
-
-    def over_corner(speed: float, corner: int) -> float:
-        kept = speed * cosines[corner]
-        if sink == 0.0:
-            return kept
-        load = g * bisector_cosines[corner] + speed * speed * angles[corner] / spans[corner]
-        left = kept * kept - 2.0 * junction_cost(sink, load, g)
-        return math.copysign(math.sqrt(max(left, 0.0)), kept)
-
-    piece = int(np.clip(np.searchsorted(vertices[:, 0], x0) - 1, 0, track.pieces - 1))
-    u = (x0 - vertices[piece, 0]) / directions[piece, 0]  # distance along the chord
-    v, t = 0.0, 0.0
-    z0 = track.centre_height(x0)
-    turn_times, turn_energies, crossings = [], [], []
-    while t < duration:
-        a = -g * directions[piece, 1]
-        if v == 0 and a == 0:  # at rest on a level chord: it stays there
-            break
-        # x = 0 on this chord, if it is there: distance along it from V_i.
-        u_zero = -vertices[piece, 0] / directions[piece, 0]
-        on_chord = 0.0 <= u_zero <= lengths[piece]
-        if v > 0 or (v == 0 and a > 0):
-            span = _time_to_cover(lengths[piece] - u, v, a)
-            if on_chord and u_zero > u:
-                reach = _time_to_cover(u_zero - u, v, a)
-                if reach is not None and (span is None or reach <= span):
-                    crossings.append(t + reach)
-            if span is not None:  # to the far corner, and onto the next chord
-                t += span
-                if piece == track.pieces - 1:
-                    raise ValueError("the ball left the track at its upper end")
-                v = over_corner(v + a * span, piece)
-                if v > 0.0:
-                    piece, u = piece + 1, 0.0
-                    continue
-                # Spent at the corner: it turns there, back onto its chord, or rests in the
-                # corner if that chord runs down into it.
-                turn_times.append(t)
-                turn_energies.append(g * vertices[piece + 1, 1])
-                if a > 0:
-                    break
-                u = lengths[piece]
-                continue
-        else:
-            span = _time_to_cover(u, -v, -a)
-            if span is not None:  # back to the near corner, onto the chord before
-                t += span
-                if piece == 0:
-                    raise ValueError("the ball left the track at its lower end")
-                v = over_corner(v + a * span, piece - 1)
-                if v < 0.0:
-                    piece = piece - 1
-                    u = lengths[piece]
-                    continue
-                turn_times.append(t)  # spent at the corner (as above)
-                turn_energies.append(g * vertices[piece, 1])
-                if a < 0:
-                    break
-                u = 0.0
-                continue
-        # It turns back on this chord: v = 0 after |v|/|a|.
-        stop = -v / a
-        u += v * stop + 0.5 * a * stop * stop
-        t += stop
-        v = 0.0
-        turn_times.append(t)
-        turn_energies.append(g * (vertices[piece, 1] + u * directions[piece, 1]))
-        # With a corner at the bottom the swings die out in finitely many seconds through
-        # infinitely many turns: stop once the swing is spent.
-        if turn_energies[-1] - g * track.lowest_height <= SPENT * g * (z0 - track.lowest_height):
-            break
-    return FacetedMotion(np.array(turn_times), np.array(turn_energies), np.array(crossings))
+def piece_overlap_param() -> Any:
+    """A track scenario's ``piece_overlap`` (:data:`PIECE_OVERLAP`)."""
+    return param(
+        PIECE_OVERLAP,
+        "m",
+        "how far each box piece extends past its corners under its neighbours, MuJoCo and "
+        "Bullet (>= 0; a modelling choice)",
+        nonnegative=True,
+    )
 
 
 # --- engine models ------------------------------------------------------------------------
@@ -543,10 +350,11 @@ def build_mujoco_ball(release: Release, options: Mapping[str, Any]) -> MujocoMod
         data.qvel[:] = 0.0
 
     def read_rollout(model, states, sensordata, values):
-        # Full-physics state: [time, qpos (x, z), qvel (ẋ, ż), ...].
-        values[:, [X, Z, X_DOT, Z_DOT]] = states[:, 1:5]
-        values[:, CONTACT_FORCE] = sensordata[:, 0]
-        values[:, CONTACTS] = sensordata[:, 1]
+        view = NamedRollout(model, states, sensordata)
+        values[:, X], values[:, Z] = view.qpos["x"], view.qpos["z"]
+        values[:, X_DOT], values[:, Z_DOT] = view.qvel["x"], view.qvel["z"]
+        values[:, CONTACT_FORCE] = view.sensor["contact_force"]
+        values[:, CONTACTS] = view.sensor["contacts"]
 
     return MujocoModel(
         xml=xml,
@@ -561,56 +369,64 @@ BULLET_CARRIAGE_MASS = 1e-9
 mass); its share of the ball's inertia along x is this over MASS."""
 
 
+def _bullet_ball(p, client: int, release: Release, coordinates: str) -> tuple[int, int]:
+    """The ball in ``coordinates``: ``reduced``, a prismatic x (massless carriage) then z
+    link carrying the sphere; otherwise a free body (floating-base multibody, or a
+    maximal-coordinate rigid body). Returns its body id and the link that holds the sphere."""
+    r = release.track.ball_radius
+    sphere = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=client)
+    if coordinates == "reduced":
+        carriage = Link("prismatic", (1, 0, 0), mass=BULLET_CARRIAGE_MASS)
+        ball = link_chain(
+            p, client, (carriage, Link("prismatic", (0, 0, 1), mass=MASS, shape=sphere))
+        )
+        p.resetJointState(ball, 0, release.x, 0.0, physicsClientId=client)
+        p.resetJointState(ball, 1, release.z, 0.0, physicsClientId=client)
+        return ball, 1
+    ball = free_body(
+        p,
+        client,
+        mass=MASS,
+        position=(release.x, 0.0, release.z),
+        maximal=coordinates == "maximal",
+        shape=sphere,
+        inertia=(0.4 * MASS * r * r,) * 3,
+    )
+    return ball, -1
+
+
+def _bullet_processing_threshold(p, client: int, ball: int, link: int, threshold) -> None:
+    """Every body's contact processing threshold (the ball's on its sphere's link); None
+    leaves Bullet's default."""
+    if threshold is None:
+        return
+    for body in range(p.getNumBodies(physicsClientId=client)):
+        body_id = p.getBodyUniqueId(body, physicsClientId=client)
+        p.changeDynamics(
+            body_id,
+            link if body_id == ball else -1,
+            contactProcessingThreshold=threshold,
+            physicsClientId=client,
+        )
+
+
 def build_bullet_ball(p, client: int, release: Release, options: Mapping[str, Any]):
     """The ball among one static box body per piece, lateral friction 0 and restitution
     0 by Bullet's product rule; contact force: the sum of getContactPoints' normalForce
     after the step."""
-    track, r = release.track, release.track.ball_radius
     p.setGravity(0, 0, -release.g, physicsClientId=client)
     ball_friction, track_friction = contact.product_pair(0.0)
     ball_restitution, track_restitution = contact.product_pair(0.0)
     bullet_track_bodies(
         p,
         client,
-        track,
+        release.track,
         friction=track_friction,
         restitution=track_restitution,
         thickness=release.thickness,
         overlap=release.overlap,
     )
-    sphere = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=client)
-    coordinates = options["coordinates"]
-    if coordinates == "reduced":
-        ball = p.createMultiBody(
-            baseMass=0,
-            basePosition=[0, 0, 0],
-            linkMasses=[BULLET_CARRIAGE_MASS, MASS],
-            linkCollisionShapeIndices=[-1, sphere],
-            linkVisualShapeIndices=[-1, -1],
-            linkPositions=[[0, 0, 0], [0, 0, 0]],
-            linkOrientations=[[0, 0, 0, 1]] * 2,
-            linkInertialFramePositions=[[0, 0, 0]] * 2,
-            linkInertialFrameOrientations=[[0, 0, 0, 1]] * 2,
-            linkParentIndices=[0, 1],
-            linkJointTypes=[p.JOINT_PRISMATIC, p.JOINT_PRISMATIC],
-            linkJointAxis=[[1, 0, 0], [0, 0, 1]],
-            physicsClientId=client,
-        )
-        link = 1
-        free_multibody(p, client, ball)
-        p.resetJointState(ball, 0, release.x, 0.0, physicsClientId=client)
-        p.resetJointState(ball, 1, release.z, 0.0, physicsClientId=client)
-    else:
-        ball = p.createMultiBody(
-            baseMass=MASS,
-            baseCollisionShapeIndex=sphere,
-            basePosition=[release.x, 0.0, release.z],
-            useMaximalCoordinates=int(coordinates == "maximal"),
-            physicsClientId=client,
-        )
-        link = -1
-        free_multibody(p, client, ball)
-        set_inertia(p, client, ball, -1, MASS, [0.4 * MASS * r * r] * 3)
+    ball, link = _bullet_ball(p, client, release, options["coordinates"])
     p.changeDynamics(
         ball,
         link,
@@ -618,16 +434,7 @@ def build_bullet_ball(p, client: int, release: Release, options: Mapping[str, An
         restitution=ball_restitution,
         physicsClientId=client,
     )
-    threshold = options["contact_processing_threshold"]
-    if threshold is not None:
-        for body in range(p.getNumBodies(physicsClientId=client)):
-            body_id = p.getBodyUniqueId(body, physicsClientId=client)
-            p.changeDynamics(
-                body_id,
-                link if body_id == ball else -1,
-                contactProcessingThreshold=threshold,
-                physicsClientId=client,
-            )
+    _bullet_processing_threshold(p, client, ball, link, options["contact_processing_threshold"])
 
     def sample():
         if link == 1:
@@ -652,7 +459,7 @@ def build_bullet_ball(p, client: int, release: Release, options: Mapping[str, An
         values[:, CONTACT_FORCE] = [normal_force(points) for points in force_samples]
         values[:, CONTACTS] = [len(points) for points in force_samples]
 
-    return BulletModel(sample, sample_forces, derive, model_info=_track_info(track))
+    return BulletModel(sample, sample_forces, derive, model_info=_track_info(release.track))
 
 
 def build_pymunk_ball(pymunk, space, release: Release, options: Mapping[str, Any]):
@@ -842,6 +649,10 @@ CHANNELS = (
         "included; pymunk: the ball's arbiters after the step)",
         absent="the textbook ODE is on the smooth curve in its own coordinate: no contact",
     ),
+)
+
+X, Z, X_DOT, Z_DOT, CONTACT_FORCE, CONTACTS = column_indices(
+    CHANNELS, "x", "z", "x_dot", "z_dot", "contact_force", "contacts"
 )
 
 OBSERVABLES = (
@@ -1127,14 +938,72 @@ class ClaimSpec:
     bands; None: the bands have no such term and there is no claim."""
 
 
-def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
-    """The claims both track scenarios make: MuJoCo's double contact and junction cost, the
-    rigid engines' loss against the rigid faceted track, the step's share of the period
-    (with ``step_release``), symplectic Euler's order."""
-    name, amplitude, duration = spec.scenario, spec.amplitude, spec.duration
-    main = {amplitude: spec.main}
-    pieces = Vary("param:pieces", (41, 101, 151))
-    mujoco = Setup("mujoco", MS, duration, main)
+def _step_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
+    """Claim ``step-resolution`` where the period bands carry the dt/T term."""
+    if spec.step_release is None:
+        return ()
+    release = {spec.amplitude: spec.step_release}
+    return (
+        Claim(
+            "step-resolution",
+            "a rigid contact applies each junction's impulse at a step, not at the corner: "
+            "its period differs from the rigid faceted track's by less than dt/T, first "
+            "order in dt (pymunk, slop 0)",
+            Setup("pymunk", MS, spec.duration, release, {"collision_slop": 0.0}),
+            Vary("dt", (2 * MS, MS, MS / 2)),
+            judge=_step_resolution(spec.scenario),
+        ),
+    )
+
+
+def _mujoco(spec: ClaimSpec) -> Setup:
+    """MuJoCo's default profile at the figure release, the claims' dt and duration."""
+    return Setup("mujoco", MS, spec.duration, {spec.amplitude: spec.main})
+
+
+def _mujoco_pieces_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
+    """MuJoCo's soft contact over the number of pieces: its double contact at the
+    junctions, and a loss that grows with the pieces where the rigid track's falls."""
+    mujoco = _mujoco(spec)
+    return (
+        Claim(
+            "mujoco-double-contact",
+            "near each junction MuJoCo's ball is in two soft contacts at once (it sinks by "
+            "its penetration p into both faces over p/δ of the corner), in more of the steps "
+            "the more pieces there are, and at least 90 % of its energy loss happens in "
+            "those steps",
+            mujoco,
+            PIECES_VARIED,
+            judge=_double_contact(spec.scenario, PIECES_VARIED.values),
+            keep_trajectory=True,
+        ),
+        Claim(
+            "mujoco-loss-grows-with-pieces",
+            "MuJoCo's loss per period grows with the number of pieces (by 1.2 to 2 times "
+            "from 41 to 151), where the rigid track's falls",
+            mujoco,
+            PIECES_VARIED,
+            "energy_loss",
+            Ratio(1.2, 2.0),
+            quantity="measured",
+        ),
+        Claim(
+            "mujoco-excess-grows-as-pieces",
+            "MuJoCo's loss beyond the rigid track's grows as the number of pieces N: every "
+            "junction costs about the same work, and a swing crosses N of them",
+            mujoco,
+            PIECES_VARIED,
+            "energy_loss",
+            Slope(1.0, 0.3),
+            quantity="signed",
+        ),
+    )
+
+
+def _junction_cost_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
+    """MuJoCo's junction cost p n²/g: one model, within a third, over pieces, swings and
+    timeconsts; its contact model, not its solver; gone with a stiff contact."""
+    amplitude, mujoco = spec.amplitude, _mujoco(spec)
 
     def at_pieces(record) -> str:
         return f"{int(record.spec.params['pieces'])} pieces"
@@ -1145,84 +1014,35 @@ def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
     def at_timeconst(record) -> str:
         return f"timeconst {record.spec.options['contact_timeconst']:g} s"
 
-    step = (
+    axes = (
         (
-            Claim(
-                "step-resolution",
-                "a rigid contact applies each junction's impulse at a step, not at the corner: "
-                "its period differs from the rigid faceted track's by less than dt/T, first "
-                "order in dt (pymunk, slop 0)",
-                Setup(
-                    "pymunk",
-                    MS,
-                    duration,
-                    {amplitude: spec.step_release},
-                    {"collision_slop": 0.0},
-                ),
-                Vary("dt", (2 * MS, MS, MS / 2)),
-                judge=_step_resolution(name),
-            ),
-        )
-        if spec.step_release is not None
-        else ()
-    )
-    return (
-        *step,
-        Claim(
-            "mujoco-double-contact",
-            "near each junction MuJoCo's ball is in two soft contacts at once (it sinks by "
-            "its penetration p into both faces over p/δ of the corner), in more of the steps "
-            "the more pieces there are, and at least 90 % of its energy loss happens in "
-            "those steps",
-            mujoco,
-            pieces,
-            judge=_double_contact(name, pieces.values),
-            keep_trajectory=True,
-        ),
-        Claim(
-            "mujoco-loss-grows-with-pieces",
-            "MuJoCo's loss per period grows with the number of pieces (by 1.2 to 2 times "
-            "from 41 to 151), where the rigid track's falls",
-            mujoco,
-            pieces,
-            "energy_loss",
-            Ratio(1.2, 2.0),
-            quantity="measured",
-        ),
-        Claim(
-            "mujoco-excess-grows-as-pieces",
-            "MuJoCo's loss beyond the rigid track's grows as the number of pieces N: every "
-            "junction costs about the same work, and a swing crosses N of them",
-            mujoco,
-            pieces,
-            "energy_loss",
-            Slope(1.0, 0.3),
-            quantity="signed",
-        ),
-        Claim(
             "mujoco-junction-cost",
             "MuJoCo charges each junction the work of sinking the ball into the next piece "
             "under its load n, p n²/g per unit mass (p its rest penetration, from its solref "
             "and solimp as MuJoCo documents them): the faceted model with that cost gives its "
             "loss per period within a third, at 41 to 151 pieces",
-            mujoco,
-            pieces,
-            judge=_model_against_runs(name, 0.75, 4 / 3, at_pieces),
+            PIECES_VARIED,
+            at_pieces,
         ),
-        Claim(
+        (
             "mujoco-junction-cost-amplitude",
             "the same junction cost holds from small to large swings (speeds and loads)",
-            mujoco,
             Vary(f"param:{amplitude}", (spec.small, spec.main, spec.large)),
-            judge=_model_against_runs(name, 0.75, 4 / 3, at_release),
+            at_release,
         ),
-        Claim(
+        (
             "mujoco-junction-cost-timeconst",
             "the cost follows the contact's rest penetration p, which falls as timeconst²: "
             "the same model holds at timeconst 0.02, 0.01 and 0.005 s",
-            mujoco,
             Vary("option:contact_timeconst", (0.02, 0.01, 0.005)),
-            judge=_model_against_runs(name, 0.75, 4 / 3, at_timeconst),
+            at_timeconst,
+        ),
+    )
+    model = _model_against_runs
+    return (
+        *(
+            Claim(name, text, mujoco, vary, judge=model(spec.scenario, 0.75, 4 / 3, label))
+            for name, text, vary, label in axes
         ),
         Claim(
             "mujoco-junction-cost-not-the-solver",
@@ -1238,34 +1058,58 @@ def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
             "mujoco-stiff-is-rigid",
             "with timeconst 2 dt MuJoCo's contact hardly sinks (its rest penetration falls "
             "as timeconst²) and its loss is the rigid track's within 10 %",
-            Setup("mujoco", MS, duration, main, {"contact_timeconst": 2 * MS}),
-            pieces,
+            Setup(
+                "mujoco", MS, spec.duration, {amplitude: spec.main}, {"contact_timeconst": 2 * MS}
+            ),
+            PIECES_VARIED,
             "energy_loss",
             Between(0.0, 0.1),
         ),
+    )
+
+
+def _overlap_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
+    """Boxes too short for the soft contacts' reach past a corner (findings)."""
+    main = {spec.amplitude: spec.main}
+    overlaps = Vary("param:piece_overlap", (PIECE_OVERLAP, 0.001))
+    return tuple(
         Claim(
-            "short-overlap-meets-the-edges",
-            "boxes that reach only 1 mm past their corners let a sunk ball meet their ends: "
-            "MuJoCo's and Bullet's losses then depend on the build (from 5 cm on they do not: "
-            "the nuisance piece_overlap)",
-            Setup("mujoco", MS, duration, main | {"piece_overlap": PIECE_OVERLAP}),
-            Vary("param:piece_overlap", (PIECE_OVERLAP, 0.001)),
+            name,
+            text,
+            Setup(engine, MS, spec.duration, case),
+            overlaps,
             "energy_loss",
             Ratio(1.1, math.inf),
             quantity="measured",
             finding=True,
-        ),
-        Claim(
-            "short-overlap-meets-the-edges-bullet",
-            "Bullet's loss with boxes reaching 1 mm past their corners (its contacts meet "
-            "the boxes' ends)",
-            Setup("bullet", MS, duration, main),
-            Vary("param:piece_overlap", (PIECE_OVERLAP, 0.001)),
-            "energy_loss",
-            Ratio(1.1, math.inf),
-            quantity="measured",
-            finding=True,
-        ),
+        )
+        for name, engine, case, text in (
+            (
+                "short-overlap-meets-the-edges",
+                "mujoco",
+                main | {"piece_overlap": PIECE_OVERLAP},
+                "boxes that reach only 1 mm past their corners let a sunk ball meet their "
+                "ends: MuJoCo's and Bullet's losses then depend on the build (from 5 cm on "
+                "they do not: the nuisance piece_overlap)",
+            ),
+            (
+                "short-overlap-meets-the-edges-bullet",
+                "bullet",
+                main,
+                "Bullet's loss with boxes reaching 1 mm past their corners (its contacts meet "
+                "the boxes' ends)",
+            ),
+        )
+    )
+
+
+def _rigid_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
+    """Bullet's and pymunk's impulses against the rigid faceted track: the loss within 25 %,
+    falling as 1/N, their defaults losing more; symplectic Euler's period order."""
+    main, duration = {spec.amplitude: spec.main}, spec.duration
+    bullet_rigid = {"contact_processing_threshold": 0.0}
+    pymunk_rigid = {"collision_slop": 0.0}
+    return (
         *(
             Claim(
                 f"{engine}-loss-near-rigid",
@@ -1273,13 +1117,13 @@ def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
                 "loses, v → v cos δ: its loss per period is the rigid track's within 25 %, "
                 "at 41 to 151 pieces",
                 Setup(engine, MS, duration, main, options),
-                pieces,
+                PIECES_VARIED,
                 "energy_loss",
                 Between(0.0, 0.25),
             )
             for engine, options, label in (
-                ("bullet", {"contact_processing_threshold": 0.0}, "processing threshold 0"),
-                ("pymunk", {"collision_slop": 0.0}, "collision slop 0"),
+                ("bullet", bullet_rigid, "processing threshold 0"),
+                ("pymunk", pymunk_rigid, "collision slop 0"),
             )
         ),
         *(
@@ -1288,22 +1132,17 @@ def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
                 "a rigid contact's loss per period falls as 1/N: N junctions a swing, each "
                 f"taking sin²(π/N) of the kinetic energy ({label})",
                 Setup(engine, MS, duration, main, options),
-                pieces,
+                PIECES_VARIED,
                 "energy_loss",
                 Slope(-1.0, 0.3),
                 quantity="measured",
             )
             for name, engine, options, label in (
-                (
-                    "rigid-loss-falls-as-1-over-pieces",
-                    "pymunk",
-                    {"collision_slop": 0.0},
-                    "pymunk, slop 0",
-                ),
+                ("rigid-loss-falls-as-1-over-pieces", "pymunk", pymunk_rigid, "pymunk, slop 0"),
                 (
                     "bullet-loss-falls-as-1-over-pieces",
                     "bullet",
-                    {"contact_processing_threshold": 0.0},
+                    bullet_rigid,
                     "Bullet, processing threshold 0",
                 ),
             )
@@ -1339,56 +1178,67 @@ def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
     )
 
 
+PIECES_VARIED = Vary("param:pieces", (41, 101, 151))
+"""The piece counts the claims over the number of pieces run."""
+
+
+def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
+    """The claims both track scenarios make: the step's share of the period (with
+    ``step_release``), MuJoCo's double contact and junction cost, the short boxes' edges,
+    the rigid engines' loss against the rigid faceted track, symplectic Euler's order."""
+    return (
+        *_step_claims(spec),
+        *_mujoco_pieces_claims(spec),
+        *_junction_cost_claims(spec),
+        *_overlap_claims(spec),
+        *_rigid_claims(spec),
+    )
+
+
 def track_nuisances(spec: ClaimSpec) -> tuple[Nuisance, ...]:
     """The track build's modelling choices, scaled by 10 and 1/10 by the harness."""
-    case = {spec.amplitude: spec.main}
-    observables = ("period", "energy_loss")
-    return (
-        Nuisance(
-            "piece_thickness",
-            "the boxes' depth below the surface: no ball reaches through it",
-            engines=("mujoco", "bullet"),
-            observables=observables,
-            low=0.002,
-            high=0.2,
+
+    def nuisance(name, text, engines, low, high=0.2, **more) -> Nuisance:
+        return Nuisance(
+            name,
+            text,
+            engines=engines,
+            observables=("period", "energy_loss"),
+            low=low,
+            high=high,
             dt=MS,
             duration=spec.duration,
-            case=case,
+            case={spec.amplitude: spec.main},
+            **more,
+        )
+
+    return (
+        nuisance(
+            "piece_thickness",
+            "the boxes' depth below the surface: no ball reaches through it",
+            ("mujoco", "bullet"),
+            0.002,
         ),
-        Nuisance(
+        nuisance(
             "piece_overlap",
             "how far each box reaches past its corners under its neighbours, once it covers "
             "the soft contacts' reach (from 5 cm; below, see short-overlap-meets-the-edges)",
-            engines=("mujoco", "bullet"),
-            observables=observables,
-            low=OVERLAP_LOW,
-            high=1.0,
-            dt=MS,
-            duration=spec.duration,
-            case=case,
+            ("mujoco", "bullet"),
+            OVERLAP_LOW,
+            1.0,
         ),
-        Nuisance(
+        nuisance(
             "ball_radius",
             "the ball's radius: the pieces are laid one radius out, so its centre runs on "
             "the same polygon whatever the radius",
-            engines=("mujoco", "bullet"),
-            observables=observables,
-            low=0.002,
-            high=0.2,
-            dt=MS,
-            duration=spec.duration,
-            case=case,
+            ("mujoco", "bullet"),
+            0.002,
         ),
-        Nuisance(
+        nuisance(
             "ball_radius",
             "the ball's radius (as above), pymunk with collision slop 0",
-            engines=("pymunk",),
-            observables=observables,
-            low=0.002,
-            high=0.2,
-            dt=MS,
-            duration=spec.duration,
-            case=case,
+            ("pymunk",),
+            0.002,
             options={"pymunk": {"collision_slop": 0.0}},
             finding="pymunk's junction loss and period depend on the ball's radius: its "
             "circle-segment contacts at a junction are not the rigid ball's",
@@ -1399,27 +1249,31 @@ def track_nuisances(spec: ClaimSpec) -> tuple[Nuisance, ...]:
 class TrackScenario(Scenario):
     """A frictionless ball released at rest in a valley of flat pieces laid on a curve.
 
-    Subclasses give the curve (:meth:`curve_point`, :meth:`parameter_range`), the
-    release (:meth:`release_parameter`), the smooth curve's period and ODE; this base
-    lays the track and provides the channels, observables, energy and engine models.
+    Subclasses give the curve (:meth:`curve_point`, :meth:`parameter_range`), the smooth
+    curve's ODE and their :attr:`plan` (the release parameter, the smooth curve's period,
+    the report's runs); this base lays the track and provides the channels, observables,
+    energy and engine models.
     """
 
     channels = CHANNELS
     observables = OBSERVABLES
-    builders: Mapping[str, Callable]
+    builders: Builders
+    plan: ClassVar[PlanSpec]
+    """The scenario's plan: its release parameter (``amplitude``), its smooth period
+    (``period``) and what the report runs (:func:`track_plan`)."""
 
     def __init__(self) -> None:
         self._motions: dict[tuple[ScenarioParams, float], FacetedMotion] = {}
-        self.builders = {
-            "mujoco": lambda params, options: build_mujoco_ball(self.release(params), options),
-            "bullet": lambda p, client, params, options: build_bullet_ball(
+        self.builders = Builders(
+            mujoco=lambda params, options: build_mujoco_ball(self.release(params), options),
+            bullet=lambda p, client, params, options: build_bullet_ball(
                 p, client, self.release(params), options
             ),
-            "pymunk": lambda pymunk, space, params, options: build_pymunk_ball(
+            pymunk=lambda pymunk, space, params, options: build_pymunk_ball(
                 pymunk, space, self.release(params), options
             ),
-            "textbook": lambda params, options: self.smooth_ode(params),
-        }
+            textbook=lambda params, options: self.smooth_ode(params),
+        )
 
     @abstractmethod
     def curve_point(self, params: ScenarioParams, p: float) -> tuple[float, float]:
@@ -1429,13 +1283,18 @@ class TrackScenario(Scenario):
     def parameter_range(self, params: ScenarioParams) -> tuple[float, float]:
         """The range of p the pieces cover."""
 
-    @abstractmethod
     def release_parameter(self, params: ScenarioParams) -> float:
-        """The curve parameter of the release point."""
+        """The curve parameter of the release point: the plan's ``amplitude``."""
+        return getattr(params, self.plan.amplitude)
 
-    @abstractmethod
     def smooth_period(self, params: ScenarioParams) -> float:
-        """Exact period on the smooth curve, s."""
+        """Exact period on the smooth curve, s: the plan's ``period``."""
+        return self.plan.period(params)
+
+    def report_plan(self, *, quick: bool = False) -> ReportPlan:
+        """The figure release and a small one at 101 pieces, the period against the
+        release, the energy lost against the number of pieces (:func:`track_plan`)."""
+        return track_plan(self.plan, quick=quick)
 
     @abstractmethod
     def smooth_ode(self, params: ScenarioParams) -> SecondOrderODE:
