@@ -388,29 +388,55 @@ def linear_contact(
     )
     g = as_scalar("g", as_nonnegative("g", g))
     omega = np.sqrt(stiffness / mass)
-    root = np.sqrt((1 - zeta) * (1 + zeta))
-    omega_d = omega * root
     if g == 0:
-        restitution = float(np.exp(-zeta * np.pi / root))
-        peak = v_in / omega * np.exp(-zeta * np.arccos(zeta) / root)
-        return LinearContact(
-            np.pi / omega_d,
-            float(peak),
-            float(np.arccos(zeta) / omega_d),
-            v_in * restitution,
-            restitution,
-        )
-    static = g / omega**2  # mg/k
+        return _contact_without_gravity(v_in, omega, zeta)
     if zeta == 0:
-        amplitude = np.hypot(static, v_in / omega)
-        phase = np.arctan2(g, omega * v_in)
-        return LinearContact(
-            float((np.pi + 2 * phase) / omega),
-            float(static + amplitude),
-            float((np.pi / 2 + phase) / omega),
-            v_in,
-            1.0,
-        )
+        return _undamped_contact_under_gravity(v_in, omega, g)
+    return _damped_contact_under_gravity(v_in, omega, zeta, g)
+
+
+def _damped_frequency_ratio(zeta: float) -> float:
+    """ω_d/ω = √(1 − ζ²), as (1 − ζ)(1 + ζ) under the root (no cancellation near ζ = 1)."""
+    return np.sqrt((1 - zeta) * (1 + zeta))
+
+
+def _contact_without_gravity(v_in: float, omega: float, zeta: float) -> LinearContact:
+    """x = (v_in/ω_d) e^{−ζωt} sin ω_d t: half a damped period, e = exp(−ζπ/√(1−ζ²))."""
+    root = _damped_frequency_ratio(zeta)
+    omega_d = omega * root
+    restitution = float(np.exp(-zeta * np.pi / root))
+    peak = v_in / omega * np.exp(-zeta * np.arccos(zeta) / root)
+    return LinearContact(
+        np.pi / omega_d,
+        float(peak),
+        float(np.arccos(zeta) / omega_d),
+        v_in * restitution,
+        restitution,
+    )
+
+
+def _undamped_contact_under_gravity(v_in: float, omega: float, g: float) -> LinearContact:
+    """x = x_s + A sin(ωt − φ) about the static compression x_s = g/ω²: it leaves at v_in."""
+    static = g / omega**2  # mg/k
+    amplitude = np.hypot(static, v_in / omega)
+    phase = np.arctan2(g, omega * v_in)
+    return LinearContact(
+        float((np.pi + 2 * phase) / omega),
+        float(static + amplitude),
+        float((np.pi / 2 + phase) / omega),
+        v_in,
+        1.0,
+    )
+
+
+def _damped_contact_under_gravity(
+    v_in: float, omega: float, zeta: float, g: float
+) -> LinearContact:
+    """y = x − x_s a free damped oscillator from y(0) = −x_s, ẏ(0) = v_in: peak at its
+    first maximum, separation where y = −x_s again (brentq up to the next minimum), never
+    if x > 0 still at that minimum."""
+    omega_d = omega * _damped_frequency_ratio(zeta)
+    static = g / omega**2  # mg/k
     y0, dy0 = -static, v_in
 
     def y(t):

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from functools import cache
 from typing import NamedTuple
 
@@ -305,17 +306,41 @@ def turning_points(
     zero_energy = 16 * _EPS * scale
     if energy - v0 < -zero_energy:
         raise ValueError(f"energy must be >= V(s0) = {v0}, got {energy}")
-    energy_tol = multiple_root_rtol * scale
+    search = _RootSearch(
+        excess, dpotential, s0, initial_step, max_distance, multiple_root_rtol * scale
+    )
+    if energy - v0 <= zero_energy:
+        return _from_rest(search, energy)
+    lower, lower_multiple = search.outward(-1.0)
+    upper, upper_multiple = search.outward(+1.0)
+    return TurningPoints(lower, upper, lower_multiple, upper_multiple)
 
-    def is_multiple(root: float) -> bool:
-        length = max(abs(root - s0), initial_step)
-        return abs(dpotential(root)) * length <= energy_tol
 
-    def search(direction: float) -> tuple[float, bool]:
+@dataclass(frozen=True)
+class _RootSearch:
+    """The outward search of :func:`turning_points` from ``s0``: E − V as ``excess``, its
+    steps, and ``energy_tol``, the |E − V| (and |V'|·distance) that counts as zero."""
+
+    excess: Function
+    dpotential: Function
+    s0: float
+    initial_step: float
+    max_distance: float
+    energy_tol: float
+
+    def is_multiple(self, root: float) -> bool:
+        """V' ≈ 0 at ``root``: a multiple root (the separatrix, or an inflection root)."""
+        length = max(abs(root - self.s0), self.initial_step)
+        return abs(self.dpotential(root)) * length <= self.energy_tol
+
+    def outward(self, direction: float) -> tuple[float, bool]:
+        """The first root of E − V from s0 in ``direction`` and whether it is multiple;
+        (±inf, False) where none lies within ``max_distance``."""
+        excess, s0 = self.excess, self.s0
         previous = (s0, excess(s0))
         current = previous
-        step = initial_step
-        while abs(current[0] - s0) < max_distance:
+        step = self.initial_step
+        while abs(current[0] - s0) < self.max_distance:
             nxt = current[0] + direction * step
             g_next = excess(nxt)
             if g_next < 0.0:
@@ -324,37 +349,38 @@ def turning_points(
                     # s0 is itself a root: find a point of the allowed interval before nxt
                     start = _allowed_point(excess, s0, nxt)
                 root = brentq(excess, start, nxt, xtol=1e-300, maxiter=500)
-                return root, is_multiple(root)
+                return root, self.is_multiple(root)
             # strict on both sides: E − V creeping to 0 at infinity (a Morse well at
             # dissociation) is not a dip
             if current[1] < previous[1] and current[1] < g_next:
                 dip = _inspect_dip(excess, previous[0], current[0], nxt)
                 if dip is not None:
                     x_min, g_min = dip
-                    if abs(g_min) <= energy_tol:
+                    if abs(g_min) <= self.energy_tol:
                         return x_min, True
                     if g_min < 0.0:
                         root = brentq(excess, previous[0], x_min, xtol=1e-300, maxiter=500)
-                        return root, is_multiple(root)
+                        return root, self.is_multiple(root)
             previous, current = current, (nxt, g_next)
             step *= 1.2
         return direction * math.inf, False
 
-    if energy - v0 <= zero_energy:
-        force = -float(dpotential(s0))
-        if abs(force) * initial_step <= energy_tol:
-            raise ValueError(
-                f"energy must exceed V(s0) when s0 = {s0} is an equilibrium "
-                f"(V'(s0) = {-force}), got {energy}: the particle stays at rest"
-            )
-        if force > 0:
-            upper, upper_multiple = search(+1.0)
-            return TurningPoints(s0, upper, False, upper_multiple)
-        lower, lower_multiple = search(-1.0)
-        return TurningPoints(lower, s0, lower_multiple, False)
-    lower, lower_multiple = search(-1.0)
-    upper, upper_multiple = search(+1.0)
-    return TurningPoints(lower, upper, lower_multiple, upper_multiple)
+
+def _from_rest(search: _RootSearch, energy: float) -> TurningPoints:
+    """Released from rest (E = V(s0)): s0 is the inversion point on the side opposite to
+    the force, the other found by the outward search along the force."""
+    s0 = search.s0
+    force = -float(search.dpotential(s0))
+    if abs(force) * search.initial_step <= search.energy_tol:
+        raise ValueError(
+            f"energy must exceed V(s0) when s0 = {s0} is an equilibrium "
+            f"(V'(s0) = {-force}), got {energy}: the particle stays at rest"
+        )
+    if force > 0:
+        upper, upper_multiple = search.outward(+1.0)
+        return TurningPoints(s0, upper, False, upper_multiple)
+    lower, lower_multiple = search.outward(-1.0)
+    return TurningPoints(lower, s0, lower_multiple, False)
 
 
 def _allowed_point(excess: Function, root: float, beyond: float) -> float:
