@@ -19,7 +19,9 @@ rotor-starves-solver, and :data:`ROTOR_INERTIA`). The textbook integrators integ
 
 The bands' error models are written here too: MuJoCo's documented soft-constraint law
 solved exactly (:func:`soft_equality_run`, as the modified equation of its semi-implicit
-integrators), and each textbook method's modified equation (:func:`modified_equation`).
+integrators; the engine's pieces of the law in :mod:`~mechval.engines.mujoco_soft`), and
+each textbook method's modified equation
+(:func:`~mechval.engines.modified_equations.modified_equation`).
 """
 
 from __future__ import annotations
@@ -34,11 +36,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from mechval.analytic import rotating_curve as exact
-from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
+from mechval.engines import mujoco_soft
+from mechval.engines.modified_equations import modified_motion
+from mechval.engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun
+from mechval.scenarios.bands import Band, BandRun, band_run
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Kind,
@@ -47,6 +52,7 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    column_indices,
     param,
 )
 from mechval.scenarios.claims import (
@@ -60,7 +66,28 @@ from mechval.scenarios.claims import (
 )
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
-X, Z, X_DOT, Z_DOT, OFF_CURVE, RATE = range(6)
+CHANNELS = (
+    ChannelSpec("x", "m", "bead position along the plane's horizontal axis"),
+    ChannelSpec("z", "m", "bead height above the vertex"),
+    ChannelSpec("x_dot", "m/s", "ẋ in the rotating frame"),
+    ChannelSpec("z_dot", "m/s", "ż"),
+    ChannelSpec(
+        "off_curve",
+        "m",
+        "z − λx² from the engine's own joint positions (MuJoCo's soft equality)",
+        absent="the textbook ODE is in x alone: the bead is on the curve by construction",
+    ),
+    ChannelSpec(
+        "rate",
+        "rad/s",
+        "rate of the rotor (MuJoCo's hinge velocity)",
+        absent="the textbook ODE holds ω exactly",
+    ),
+)
+
+X, Z, X_DOT, Z_DOT, OFF_CURVE, RATE = column_indices(
+    CHANNELS, "x", "z", "x_dot", "z_dot", "off_curve", "rate"
+)
 
 ROTOR_INERTIA = 1e6
 """Default of the parameter ``rotor_inertia``: the rotor's moment of inertia over m A².
@@ -95,22 +122,22 @@ a speed that tends to √(ω² − 2λg)/(2λ)), past 2|A| within each planned r
 class RotatingParabolaParams(ScenarioParams):
     """Parameters of the bead on the rotating parabola; every one a finite number."""
 
-    lam: float = param(0.8, "1/m", "λ of the curve z = λx² (> 0)")
-    omega: float = param(2.0, "rad/s", "rate ω of the plane about the vertical (>= 0)")
+    lam: float = param(0.8, "1/m", "λ of the curve z = λx² (> 0)", positive=True)
+    omega: float = param(
+        2.0, "rad/s", "rate ω of the plane about the vertical (>= 0)", nonnegative=True
+    )
     amplitude: float = param(0.7, "m", "release position x = A, at rest (≠ 0)")
-    mass: float = param(1.0, "kg", "bead mass m (> 0)")
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+    mass: float = param(1.0, "kg", "bead mass m (> 0)", positive=True)
+    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
     rotor_inertia: float = param(
         ROTOR_INERTIA,
         "1",
         "MuJoCo's rotor: its moment of inertia over m A² (> 0), a modelling choice that holds "
         "ω to 1 / rotor_inertia while |x| <= |A|",
+        positive=True,
     )
 
-    def __post_init__(self):
-        for name in ("lam", "mass", "g", "rotor_inertia"):
-            self.require_positive(name, getattr(self, name))
-        self.require_nonnegative("omega", self.omega)
+    def validate(self) -> None:
         if self.amplitude == 0:
             raise ValueError(
                 f"parameter amplitude must be != 0, got {self.amplitude!r}: a bead released "
@@ -179,19 +206,15 @@ def build_mujoco(params: RotatingParabolaParams, options) -> MujocoModel:
         data.qvel[:] = (params.omega, 0.0, 0.0)
 
     def read_rollout(model, states, sensordata, values):
-        # Full-physics state: [time, spin, x, z, spin rate, ẋ, ż, ...].
-        x, z = states[:, 2], states[:, 3]
+        view = NamedRollout(model, states, sensordata)
+        x, z = view.qpos["x"], view.qpos["z"]
         values[:, X], values[:, Z] = x, z
-        values[:, X_DOT], values[:, Z_DOT] = states[:, 5], states[:, 6]
+        values[:, X_DOT], values[:, Z_DOT] = view.qvel["x"], view.qvel["z"]
         values[:, OFF_CURVE] = z - lam * x * x
-        values[:, RATE] = states[:, 4]
+        values[:, RATE] = view.qvel["spin"]
 
-    return MujocoModel(
-        xml=xml,
-        initialise=initialise,
-        read_rollout=read_rollout,
-        model_info={"rotor_inertia": rotor},
-    )
+    info = {"rotor_inertia": rotor}
+    return MujocoModel(xml=xml, initialise=initialise, read_rollout=read_rollout, model_info=info)
 
 
 # --- textbook: the ODE in x in the rotating frame -------------------------------------
@@ -231,12 +254,6 @@ SOFT_LAW_RTOL = 1e-10
 spring is 500 rad/s against the bead's 3): their period errors agree with DOP853's at
 rtol 1e-11 to 1e-3 of themselves, at a tenth of the cost."""
 
-MUJOCO_SEMI_IMPLICIT = ("Euler", "implicit", "implicitfast")
-"""MuJoCo's integrators that update the velocity, then the position with the new velocity:
-symplectic Euler on the constrained dynamics (implicit and implicitfast differ from Euler
-only by the velocity derivatives of passive and actuator forces, and by the Coriolis
-terms' for implicit, which this model has not or barely has). RK4 is fourth order."""
-
 FLOW_STEP = 1e-6
 """s: the step along the flow of the central difference that gives ȧ of the soft law's
 acceleration (its truncation ~1e-12 and its rounding ~1e-9 of ȧ)."""
@@ -255,23 +272,68 @@ class SoftEqualityRun(NamedTuple):
     """max |Ω/ω − 1| of the rotor (max |Ω| where ω = 0: 0)."""
 
 
-def mujoco_impedance(violation: float, solimp) -> float:
-    """MuJoCo's impedance d(r) of a constraint violated by r (``getimpedance`` in its
-    engine_core_constraint.c): d0 at r = 0 rising to d_width at |r| >= width along two
-    power-law pieces that meet at the midpoint."""
-    d0, d_width, width, mid, power = solimp
-    if d0 == d_width or width <= 1e-15:
-        return 0.5 * (d0 + d_width)
-    x = abs(violation) / width
-    if x >= 1.0:
-        return d_width
-    if power == 1.0:
-        y = x
-    elif x <= mid:
-        y = x**power / mid ** (power - 1)
-    else:
-        y = 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1)
-    return d0 + y * (d_width - d0)
+def _soft_law_rhs(
+    params: RotatingParabolaParams,
+    timeconst: float,
+    dampratio: float,
+    solimp: tuple[float, ...],
+    step: float,
+) -> Callable:
+    """The right-hand side (x, z, ẋ, ż) → its rate of :func:`soft_equality_run`'s flow: the
+    soft law itself (``step`` 0), or its symplectic-Euler modified equation at h = ``step``."""
+    lam, omega, g, m, a = params.lam, params.omega, params.g, params.mass, params.amplitude
+    d_width = solimp[1]
+    stiffness = 1.0 / (d_width**2 * timeconst**2 * dampratio**2)
+    damping = 2.0 / (d_width * timeconst)
+    diag_approx = 2.0 / m
+    rotor = rotor_inertia(params)
+    momentum = (rotor + m * a * a) * omega
+
+    def acceleration(x, z, vx, vz):
+        omega2 = (momentum / (rotor + m * x * x)) ** 2
+        r = z - lam * x * x
+        d = mujoco_soft.impedance(r, solimp)
+        aref = -damping * (vz - 2.0 * lam * x * vx) - stiffness * d * r
+        unconstrained = -2.0 * lam * x * omega2 * x - g  # J a0
+        inverse_mass = (1.0 + 4.0 * lam * lam * x * x) / m  # J M⁻¹ Jᵀ
+        force = (aref - unconstrained) / ((1.0 - d) / d * diag_approx + inverse_mass)
+        return omega2 * x - 2.0 * lam * x * force / m, -g + force / m
+
+    def rhs(t, y):
+        x, z, vx, vz = y
+        ax, az = acceleration(x, z, vx, vz)
+        if not step:
+            return (vx, vz, ax, az)
+        e = FLOW_STEP
+        ahead = acceleration(x + e * vx, z + e * vz, vx + e * ax, vz + e * az)
+        behind = acceleration(x - e * vx, z - e * vz, vx - e * ax, vz - e * az)
+        half = 0.5 * step
+        return (
+            vx + half * ax,
+            vz + half * az,
+            ax - half * (ahead[0] - behind[0]) / (2.0 * e),
+            az - half * (ahead[1] - behind[1]) / (2.0 * e),
+        )
+
+    return rhs
+
+
+def _model_period(params: RotatingParabolaParams, times, x, x_dot) -> float | None:
+    """Signed relative error of the period a model's samples give, read as a run's is; None
+    where the vertex is not stable or the samples cross x = 0 upwards fewer than twice."""
+    if stability(params) != "stable":
+        return None
+    measured = measure.oscillation_period(times, x, x_dot)
+    return None if measured is None else measured / exact_period(params) - 1.0
+
+
+def _model_drift(params: RotatingParabolaParams, x, z, x_dot, z_dot) -> float:
+    """max |J − J0| / (m g λ A²) of a model's samples while |x| <= STABLE_BOUND |A|."""
+    lam, a = params.lam, params.amplitude
+    rows = bounded_rows(params, x)
+    j = jacobi(params, x[rows], z[rows], x_dot[rows], z_dot[rows])
+    drift = np.max(np.abs(j - jacobi(params, a, lam * a * a, 0.0, 0.0)))
+    return float(drift / (params.mass * params.g * lam * a * a))
 
 
 @functools.lru_cache(maxsize=512)
@@ -301,49 +363,16 @@ def soft_equality_run(
 
     With ``step`` = h > 0 it is the flow MuJoCo's semi-implicit integrators follow: the
     modified equation of symplectic Euler, q̇ = v + (h/2) a, v̇ = a − (h/2) ȧ
-    (:func:`modified_equation`), ȧ taken by a central difference along the flow. Its
-    velocity lags the position's rate by (h/2) a, so the solver sees the constraint
-    velocity J q̇ + (h/2) J̇ q̇ and the sag shrinks by the factor 1 − h/(d_width τ) (at the
-    stiff option set's τ = 2h, to a half); and its energy error is first order, as
-    symplectic Euler's. With ``step`` = 0 (RK4, fourth order) the law itself.
+    (:func:`~mechval.engines.modified_equations.modified_equation`), ȧ taken by a central
+    difference along the flow. Its velocity lags the position's rate by (h/2) a, so the
+    solver sees the constraint velocity J q̇ + (h/2) J̇ q̇ and the sag shrinks by the factor
+    1 − h/(d_width τ) (at the stiff option set's τ = 2h, to a half); and its energy error is
+    first order, as symplectic Euler's. With ``step`` = 0 (RK4, fourth order) the law itself.
     """
-    lam, omega, g, m, a = params.lam, params.omega, params.g, params.mass, params.amplitude
-    d_width = solimp[1]
-    stiffness = 1.0 / (d_width**2 * timeconst**2 * dampratio**2)
-    damping = 2.0 / (d_width * timeconst)
-    diag_approx = 2.0 / m
-    rotor = rotor_inertia(params)
-    momentum = (rotor + m * a * a) * omega
-
-    def acceleration(x, z, vx, vz):
-        omega2 = (momentum / (rotor + m * x * x)) ** 2
-        r = z - lam * x * x
-        d = mujoco_impedance(r, solimp)
-        aref = -damping * (vz - 2.0 * lam * x * vx) - stiffness * d * r
-        unconstrained = -2.0 * lam * x * omega2 * x - g  # J a0
-        inverse_mass = (1.0 + 4.0 * lam * lam * x * x) / m  # J M⁻¹ Jᵀ
-        force = (aref - unconstrained) / ((1.0 - d) / d * diag_approx + inverse_mass)
-        return omega2 * x - 2.0 * lam * x * force / m, -g + force / m
-
-    def rhs(t, y):
-        x, z, vx, vz = y
-        ax, az = acceleration(x, z, vx, vz)
-        if not step:
-            return (vx, vz, ax, az)
-        e = FLOW_STEP
-        ahead = acceleration(x + e * vx, z + e * vz, vx + e * ax, vz + e * az)
-        behind = acceleration(x - e * vx, z - e * vz, vx - e * ax, vz - e * az)
-        half = 0.5 * step
-        return (
-            vx + half * ax,
-            vz + half * az,
-            ax - half * (ahead[0] - behind[0]) / (2.0 * e),
-            az - half * (ahead[1] - behind[1]) / (2.0 * e),
-        )
-
+    lam, m, a = params.lam, params.mass, params.amplitude
     times = sample * np.arange(round(duration / sample) + 1)
     solution = solve_ivp(
-        rhs,
+        _soft_law_rhs(params, timeconst, dampratio, solimp, step),
         (0.0, times[-1]),
         (a, lam * a * a, 0.0, 0.0),
         method="LSODA",
@@ -352,19 +381,12 @@ def soft_equality_run(
         t_eval=times,
     )
     x, z, vx, vz = solution.y
-    period = None
-    if stability(params) == "stable":
-        measured = measure.oscillation_period(times, x, vx)
-        if measured is not None:
-            period = measured / exact_period(params) - 1.0
-    rows = bounded_rows(params, x)
-    j = jacobi(params, x[rows], z[rows], vx[rows], vz[rows])
-    drift = np.max(np.abs(j - jacobi(params, a, lam * a * a, 0.0, 0.0)))
-    rate = 0.0 if omega == 0 else np.max(np.abs(m * (a * a - x * x) / (rotor + m * x * x)))
+    rotor = rotor_inertia(params)
+    rate = 0.0 if params.omega == 0 else np.max(np.abs(m * (a * a - x * x) / (rotor + m * x * x)))
     return SoftEqualityRun(
-        period,
+        _model_period(params, times, x, vx),
         float(np.max(np.abs(z - lam * x * x))),
-        float(drift / (m * g * lam * a * a)),
+        _model_drift(params, x, z, vx, vz),
         float(rate),
     )
 
@@ -376,13 +398,12 @@ def mujoco_model_run(run: BandRun) -> SoftEqualityRun:
     timeconst = run.options.get("equality_solref_timeconst") or EQUALITY_SOLREF[0]
     impedance = run.options.get("equality_impedance")
     solimp = EQUALITY_SOLIMP if impedance is None else (impedance, impedance, *EQUALITY_SOLIMP[2:])
-    semi_implicit = run.options.get("integrator", "Euler") in MUJOCO_SEMI_IMPLICIT
     return soft_equality_run(
         run.p,
-        max(timeconst, 2.0 * run.dt),
+        mujoco_soft.safe_timeconst(timeconst, run.dt),
         EQUALITY_SOLREF[1],
         tuple(solimp),
-        run.dt if semi_implicit else 0.0,
+        run.dt if mujoco_soft.is_semi_implicit(run.options) else 0.0,
         run.duration,
         run.dt,
     )
@@ -405,46 +426,6 @@ def _jet(params: RotatingParabolaParams, x: float, v: float) -> tuple[float, ...
     )
 
 
-def modified_equation(method: str, h: float, jet) -> Callable:
-    """The right-hand side (q, v) → (q̇, v̇) of ``method``'s modified equation at step h
-    for q̈ = a(q, v) (Hairer, Lubich & Wanner, Geometric Numerical Integration, IX.1):
-    the flow the method's steps follow to O(h^{p+1}) per step, p its order, found by
-    matching its one-step map's Taylor series. ``jet(q, v)`` gives (a, a_q, a_v, a_qq,
-    a_qv, a_vv); along the flow ȧ = a_q v + a_v a and ä = a_qq v² + 2 a_qv v a + a_vv a² +
-    a_q a + a_v ȧ.
-
-    - explicit Euler: q̇ = v − (h/2) a + (h²/3) ȧ, v̇ = a − (h/2) ȧ + h² (ä/12 + a_q a/4 +
-      a_v ȧ/4), to second order;
-    - symplectic Euler (velocity first): q̇ = v + (h/2) a − (h²/6) ȧ,
-      v̇ = a − (h/2) ȧ + h² (ä/12 − a_q a/4 + a_v ȧ/4), to second order (on a(q) = −Ω² q
-      its frequency is Ω (1 + (Ωh)²/24), the method's exact one);
-    - velocity Verlet as :mod:`~mechval.engines.textbook` steps it (the end acceleration
-      taken at the Euler-predicted velocity and reused by the next step):
-      q̇ = v − (h²/6) ȧ, v̇ = a + h² (ä/12 − a_v ȧ/2), to second order.
-    """
-
-    def rhs(t, y):
-        q, v = y
-        a, a_q, a_v, a_qq, a_qv, a_vv = jet(q, v)
-        a_dot = a_q * v + a_v * a
-        a_ddot = a_qq * v * v + 2.0 * a_qv * v * a + a_vv * a * a + a_q * a + a_v * a_dot
-        if method == "explicit_euler":
-            return (
-                v - 0.5 * h * a + h * h / 3.0 * a_dot,
-                a - 0.5 * h * a_dot + h * h * (a_ddot / 12.0 + 0.25 * (a_q * a + a_v * a_dot)),
-            )
-        if method == "symplectic_euler":
-            return (
-                v + 0.5 * h * a - h * h / 6.0 * a_dot,
-                a - 0.5 * h * a_dot + h * h * (a_ddot / 12.0 - 0.25 * (a_q * a - a_v * a_dot)),
-            )
-        if method == "velocity_verlet":
-            return (v - h * h / 6.0 * a_dot, a + h * h * (a_ddot / 12.0 - 0.5 * a_v * a_dot))
-        raise ValueError(f"no modified equation for method {method!r}")
-
-    return rhs
-
-
 class TextbookModelRun(NamedTuple):
     """A textbook method's run as its modified equation predicts it."""
 
@@ -458,30 +439,17 @@ class TextbookModelRun(NamedTuple):
 def textbook_model_run(
     params: RotatingParabolaParams, method: str, dt: float, duration: float
 ) -> TextbookModelRun:
-    """The modified equation of ``method`` at step dt (:func:`modified_equation`) solved
-    by DOP853 and sampled every dt, read as a run is."""
-    lam, a = params.lam, params.amplitude
-    times = dt * np.arange(round(duration / dt) + 1)
-    solution = solve_ivp(
-        modified_equation(method, dt, functools.partial(_jet, params)),
-        (0.0, times[-1]),
-        (a, 0.0),
-        method="DOP853",
-        rtol=MODEL_RTOL,
-        atol=1e-14,
-        t_eval=times,
+    """The modified equation of ``method`` at step dt
+    (:func:`~mechval.engines.modified_equations.modified_motion`) solved by DOP853 and
+    sampled every dt, read as a run is; z = λx² and ż = 2λxẋ on the curve."""
+    lam = params.lam
+    start = (params.amplitude, 0.0)
+    jet = functools.partial(_jet, params)
+    times, x, v = modified_motion(method, dt, jet, start, duration, rtol=MODEL_RTOL)
+    return TextbookModelRun(
+        _model_period(params, times, x, v),
+        _model_drift(params, x, lam * x * x, v, 2.0 * lam * x * v),
     )
-    x, v = solution.y
-    period = None
-    if stability(params) == "stable":
-        measured = measure.oscillation_period(times, x, v)
-        if measured is not None:
-            period = measured / exact_period(params) - 1.0
-    rows = bounded_rows(params, x)
-    x, v = x[rows], v[rows]
-    j = jacobi(params, x, lam * x * x, v, 2.0 * lam * x * v)
-    drift = np.max(np.abs(j - jacobi(params, a, lam * a * a, 0.0, 0.0)))
-    return TextbookModelRun(period, float(drift / (params.mass * params.g * lam * a * a)))
 
 
 # --- observables -------------------------------------------------------------------
@@ -536,6 +504,55 @@ def _rate_variation(run: Measurement) -> Comparison:
     if run.params.omega == 0:
         return measure.deviation(run.trajectory.times, np.abs(rate))
     return measure.deviation(run.trajectory.times, np.abs(rate / run.params.omega - 1.0))
+
+
+OBSERVABLES = (
+    ObservableSpec(
+        "period",
+        "s",
+        "mean spacing of the upward crossings of x = 0 over the run, against "
+        "4 E(−4λ²A²)/√(2λg − ω²); only where the vertex is stable",
+        _period,
+        requires=("x", "x_dot"),
+        # RK4 at dt = 1 ms: 6e-13 relative (1.4e-12 s), at the crossings' rounding.
+        convergence_floor=2e-12,
+        saturation=0.01,
+    ),
+    ObservableSpec(
+        "stable",
+        "1",
+        f"1 if |x| stays within {STABLE_BOUND:g} |A| over the run, else 0; exact: 1 iff ω² <= 2λg",
+        _stable,
+        kind=Kind.FLAG,
+        requires=("x",),
+    ),
+    ObservableSpec(
+        "constraint_violation",
+        "m",
+        "max |z − λx²| of the engine's own joints",
+        _constraint_violation,
+        kind=Kind.DEVIATION,
+        requires=("off_curve",),
+    ),
+    ObservableSpec(
+        "jacobi_drift",
+        "1",
+        f"max |J(t) − J(0)| / (m g λ A²), J the energy in the rotating frame, while |x| "
+        f"<= {STABLE_BOUND:g} |A| (beyond it a run-away bead's J grows as x², and MuJoCo's "
+        "free rotor slows by m x² / I)",
+        _jacobi_drift,
+        kind=Kind.DEVIATION,
+        requires=("x", "z", "x_dot", "z_dot"),
+    ),
+    ObservableSpec(
+        "rate_variation",
+        "1",
+        "max |Ω(t)/ω − 1| of the rotor's rate (max |Ω| in rad/s where ω = 0)",
+        _rate_variation,
+        kind=Kind.DEVIATION,
+        requires=("rate",),
+    ),
+)
 
 
 # --- the report's plan -------------------------------------------------------------
@@ -898,7 +915,6 @@ def _sag_at_vertex(records):
 
 def _follows_soft_law(records):
     """MuJoCo's RK4 against :func:`soft_equality_run`: sag, Jacobi drift, period error."""
-    from mechval.verdicts import band_run  # the harness reads the scenarios, not back
 
     (record,) = records
     model = mujoco_model_run(band_run(record))
@@ -937,12 +953,33 @@ LAG_CHECK = {"equality_solref_timeconst": 0.008, "equality_impedance": 0.9999}
 CLAIM_DTS = (4e-3, 2e-3, 1e-3)
 """s: the convergence sweep's steps."""
 
-CLAIMS = (
+
+def _at_check(engine: str, options=None, dt: float = 1e-3) -> Setup:
+    """A claim's run at the check point (ω = 2, A = 0.7) over the plan's duration."""
+    return Setup(engine, dt, DURATION, CHECK_PARAMS, dict(options or {}))
+
+
+def _order_claim(name: str, text: str, method: str, observable: str, order: int, dts) -> Claim:
+    """A textbook method's error in ``observable`` falls as dt^order over the steps ``dts``."""
+    setup = _at_check("textbook", {"method": method}, dts[0])
+    return Claim(name, text, setup, Vary("dt", dts), observable, Slope(order, 0.3))
+
+
+ORDERS = (
+    ("symplectic_euler", "symplectic", "symplectic Euler", 1, "first", CLAIM_DTS, CLAIM_DTS),
+    ("explicit_euler", "explicit", "explicit Euler", 1, "first", CLAIM_DTS, CLAIM_DTS),
+    ("velocity_verlet", "verlet", "velocity Verlet", 2, "second", (2e-3, 1e-3, 5e-4), CLAIM_DTS),
+    ("rk4", "rk4", "RK4", 4, "fourth", (8e-3, 4e-3, 2e-3), (8e-3, 4e-3, 2e-3)),
+)
+"""Each textbook method's order claims: (method, the claims' prefix, its name, its order in
+figures and in words, the steps of its period claim, of its Jacobi claim)."""
+
+MUJOCO_CLAIMS = (
     Claim(
         "rotor-converges",
         "with the rotor at its default inertia (1e6 m A²) MuJoCo's solver converges at its "
         "default tolerance: tolerance 0 moves the default profile's period error by under 1 %",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS),
+        _at_check("mujoco"),
         Vary("option:tolerance", (1e-8, 0.0)),
         "period",
         Unchanged(0.01),
@@ -953,7 +990,7 @@ CLAIMS = (
         "a rotor 100 times heavier (1e8 m A²) starves MuJoCo's solver: its convergence test "
         "is divided by stat.meaninertia, Newton stops after under one iteration a step, and "
         "the period error grows more than ten-fold",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS),
+        _at_check("mujoco"),
         Vary("param:rotor_inertia", (ROTOR_INERTIA, 1e8)),
         judge=_starved,
     ),
@@ -962,14 +999,14 @@ CLAIMS = (
         "the rotor's rate variation shifts the period in proportion to 1 / rotor_inertia: "
         "at the default by under 2 % of the smallest MuJoCo period error (the stiff "
         "equality's)",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS, STIFF_EQUALITY),
+        _at_check("mujoco", STIFF_EQUALITY),
         Vary("param:rotor_inertia", (1e4, 1e5, ROTOR_INERTIA)),
         judge=_rotor_shift,
     ),
     Claim(
         "rate-inverse-rotor",
         "the rotor's rate varies by 1 / rotor_inertia: ten times lighter, ten times more",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS),
+        _at_check("mujoco"),
         Vary("param:rotor_inertia", (ROTOR_INERTIA, ROTOR_INERTIA / 10)),
         "rate_variation",
         Ratio(9.5, 10.5),
@@ -978,7 +1015,7 @@ CLAIMS = (
         "period-same-integrator",
         "MuJoCo's period error with its default equality is the same for every integrator "
         "(Euler, implicit, implicitfast, RK4) to 1 % at 1 ms",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS),
+        _at_check("mujoco"),
         Vary("option:integrator", ("Euler", "implicit", "implicitfast", "RK4")),
         "period",
         Unchanged(0.01),
@@ -988,7 +1025,7 @@ CLAIMS = (
         "period-timeconst",
         "the stiff option set's time constant alone (2 ms) divides the default profile's "
         "period error by more than 5",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS),
+        _at_check("mujoco"),
         Vary(
             "option:equality_solref_timeconst", (None, STIFF_EQUALITY["equality_solref_timeconst"])
         ),
@@ -999,7 +1036,7 @@ CLAIMS = (
         "period-impedance",
         "its impedance alone (0.9999) divides it by less than 2.5: the time constant, more "
         "than the impedance, sets the period error",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS),
+        _at_check("mujoco"),
         Vary("option:equality_impedance", (None, STIFF_EQUALITY["equality_impedance"])),
         "period",
         Ratio(0.4, 1.0),
@@ -1008,14 +1045,14 @@ CLAIMS = (
         "period-sign",
         "MuJoCo's period error with its default equality changes sign at large amplitude: "
         "slow at A = 0.5 and 0.7, fast at A = 0.9",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS),
+        _at_check("mujoco"),
         Vary("param:amplitude", (0.5, 0.7, 0.9)),
         judge=_period_signs,
     ),
     Claim(
         "sag-timeconst-squared",
         "the bead's sag off the curve is second order in the equality's time constant",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS, {"integrator": "RK4"}),
+        _at_check("mujoco", {"integrator": "RK4"}),
         Vary("option:equality_solref_timeconst", (0.02, 0.01, 0.005)),
         "constraint_violation",
         Slope(2, 0.3),
@@ -1026,7 +1063,7 @@ CLAIMS = (
         "MuJoCo's solver holds the curve's curvature term J̇q̇ = −2λẋ² only through the "
         "equality's spring k = 1/(d_width τ)² and its regulariser: where the bead crosses the "
         "vertex it sags by 2λẋ²τ² (2 − d_width)",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS, {"integrator": "RK4"}),
+        _at_check("mujoco", {"integrator": "RK4"}),
         judge=_sag_at_vertex,
         keep_trajectory=True,
     ),
@@ -1034,7 +1071,7 @@ CLAIMS = (
         "sag-impedance",
         "the impedance barely changes the sag: 0.9999 instead of MuJoCo's default (0.9, 0.95) "
         "changes it by under 20 %",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS),
+        _at_check("mujoco"),
         Vary("option:equality_impedance", (None, STIFF_EQUALITY["equality_impedance"])),
         "constraint_violation",
         Unchanged(0.2),
@@ -1044,91 +1081,63 @@ CLAIMS = (
         "soft-law-rk4",
         "MuJoCo's RK4 follows the soft-constraint law the bands solve (soft_equality_run) "
         "to 1 %: the sag, the Jacobi drift and the period error",
-        Setup("mujoco", 1e-3, DURATION, CHECK_PARAMS, {"integrator": "RK4"}),
+        _at_check("mujoco", {"integrator": "RK4"}),
         judge=_follows_soft_law,
     ),
     Claim(
         "soft-law-lag",
         "MuJoCo's Euler sags less than the law by the factor 1 − h/(d_width τ): its "
         "velocity lags the position's rate by half a step",
-        Setup("mujoco", 2e-3, DURATION, CHECK_PARAMS, {**LAG_CHECK, "integrator": "RK4"}),
+        _at_check("mujoco", {**LAG_CHECK, "integrator": "RK4"}, dt=2e-3),
         Vary("option:integrator", ("RK4", "Euler")),
         judge=_lag_factor,
     ),
-    Claim(
+)
+"""The rotor's, the soft equality's and its law's claims, at the check point in MuJoCo."""
+
+CLAIMS = (
+    *MUJOCO_CLAIMS,
+    _order_claim(
         "symplectic-first-order",
         "symplectic Euler's period error is first order in dt here (the acceleration depends on ẋ)",
-        Setup("textbook", 4e-3, DURATION, CHECK_PARAMS, {"method": "symplectic_euler"}),
-        Vary("dt", CLAIM_DTS),
+        "symplectic_euler",
         "period",
-        Slope(1, 0.3),
+        1,
+        CLAIM_DTS,
     ),
     Claim(
         "symplectic-amplitude",
         "symplectic Euler's first-order period error vanishes with the amplitude: at "
         "A = 0.1 it is over 100 times below A = 0.7's",
-        Setup("textbook", 1e-3, DURATION, CHECK_PARAMS, {"method": "symplectic_euler"}),
+        _at_check("textbook", {"method": "symplectic_euler"}),
         Vary("param:amplitude", (0.7, 0.1)),
         "period",
         Ratio(0.0, 0.01),
     ),
-    Claim(
-        "explicit-first-order",
-        "explicit Euler's period error is first order in dt",
-        Setup("textbook", 4e-3, DURATION, CHECK_PARAMS, {"method": "explicit_euler"}),
-        Vary("dt", CLAIM_DTS),
-        "period",
-        Slope(1, 0.3),
+    *(
+        _order_claim(
+            f"{prefix}-{word}-order",
+            f"{label}'s period error is {word} order in dt",
+            method,
+            "period",
+            order,
+            dts,
+        )
+        for method, prefix, label, order, word, dts, _ in ORDERS[1:]
     ),
-    Claim(
-        "verlet-second-order",
-        "velocity Verlet's period error is second order in dt",
-        Setup("textbook", 2e-3, DURATION, CHECK_PARAMS, {"method": "velocity_verlet"}),
-        Vary("dt", (2e-3, 1e-3, 5e-4)),
-        "period",
-        Slope(2, 0.3),
-    ),
-    Claim(
-        "rk4-fourth-order",
-        "RK4's period error is fourth order in dt",
-        Setup("textbook", 8e-3, DURATION, CHECK_PARAMS, {"method": "rk4"}),
-        Vary("dt", (8e-3, 4e-3, 2e-3)),
-        "period",
-        Slope(4, 0.3),
-    ),
-    Claim(
-        "symplectic-jacobi-first-order",
-        "symplectic Euler's error in the Jacobi integral is first order in dt",
-        Setup("textbook", 4e-3, DURATION, CHECK_PARAMS, {"method": "symplectic_euler"}),
-        Vary("dt", CLAIM_DTS),
-        "jacobi_drift",
-        Slope(1, 0.3),
-    ),
-    Claim(
-        "explicit-jacobi-first-order",
-        "explicit Euler's error in the Jacobi integral is first order in dt",
-        Setup("textbook", 4e-3, DURATION, CHECK_PARAMS, {"method": "explicit_euler"}),
-        Vary("dt", CLAIM_DTS),
-        "jacobi_drift",
-        Slope(1, 0.3),
-    ),
-    Claim(
-        "verlet-jacobi-second-order",
-        "velocity Verlet's error in the Jacobi integral is second order in dt",
-        Setup("textbook", 4e-3, DURATION, CHECK_PARAMS, {"method": "velocity_verlet"}),
-        Vary("dt", CLAIM_DTS),
-        "jacobi_drift",
-        Slope(2, 0.3),
-    ),
-    Claim(
-        "rk4-jacobi-fourth-order",
-        "RK4's error in the Jacobi integral is fourth order in dt",
-        Setup("textbook", 8e-3, DURATION, CHECK_PARAMS, {"method": "rk4"}),
-        Vary("dt", (8e-3, 4e-3, 2e-3)),
-        "jacobi_drift",
-        Slope(4, 0.3),
+    *(
+        _order_claim(
+            f"{prefix}-jacobi-{word}-order",
+            f"{label}'s error in the Jacobi integral is {word} order in dt",
+            method,
+            "jacobi_drift",
+            order,
+            dts,
+        )
+        for method, prefix, label, order, word, _, dts in ORDERS
     ),
 )
+
 
 NUISANCES = (
     Nuisance(
@@ -1158,73 +1167,9 @@ class RotatingParabola(Scenario):
     summary = "bead on z = λx² turning at ω about the vertical; stable iff ω² < 2λg, T from E (§9)"
     params_type = RotatingParabolaParams
     default_duration = DURATION
-    channels = (
-        ChannelSpec("x", "m", "bead position along the plane's horizontal axis"),
-        ChannelSpec("z", "m", "bead height above the vertex"),
-        ChannelSpec("x_dot", "m/s", "ẋ in the rotating frame"),
-        ChannelSpec("z_dot", "m/s", "ż"),
-        ChannelSpec(
-            "off_curve",
-            "m",
-            "z − λx² from the engine's own joint positions (MuJoCo's soft equality)",
-            absent="the textbook ODE is in x alone: the bead is on the curve by construction",
-        ),
-        ChannelSpec(
-            "rate",
-            "rad/s",
-            "rate of the rotor (MuJoCo's hinge velocity)",
-            absent="the textbook ODE holds ω exactly",
-        ),
-    )
-    observables = (
-        ObservableSpec(
-            "period",
-            "s",
-            "mean spacing of the upward crossings of x = 0 over the run, against "
-            "4 E(−4λ²A²)/√(2λg − ω²); only where the vertex is stable",
-            _period,
-            requires=("x", "x_dot"),
-            # RK4 at dt = 1 ms: 6e-13 relative (1.4e-12 s), at the crossings' rounding.
-            convergence_floor=2e-12,
-            saturation=0.01,
-        ),
-        ObservableSpec(
-            "stable",
-            "1",
-            f"1 if |x| stays within {STABLE_BOUND:g} |A| over the run, else 0; exact: 1 iff "
-            "ω² <= 2λg",
-            _stable,
-            kind=Kind.FLAG,
-            requires=("x",),
-        ),
-        ObservableSpec(
-            "constraint_violation",
-            "m",
-            "max |z − λx²| of the engine's own joints",
-            _constraint_violation,
-            kind=Kind.DEVIATION,
-            requires=("off_curve",),
-        ),
-        ObservableSpec(
-            "jacobi_drift",
-            "1",
-            f"max |J(t) − J(0)| / (m g λ A²), J the energy in the rotating frame, while |x| "
-            f"<= {STABLE_BOUND:g} |A| (beyond it a run-away bead's J grows as x², and MuJoCo's "
-            "free rotor slows by m x² / I)",
-            _jacobi_drift,
-            kind=Kind.DEVIATION,
-            requires=("x", "z", "x_dot", "z_dot"),
-        ),
-        ObservableSpec(
-            "rate_variation",
-            "1",
-            "max |Ω(t)/ω − 1| of the rotor's rate (max |Ω| in rad/s where ω = 0)",
-            _rate_variation,
-            kind=Kind.DEVIATION,
-            requires=("rate",),
-        ),
-    )
-    builders = {"mujoco": build_mujoco, "textbook": build_textbook}
+    channels = CHANNELS
+    observables = OBSERVABLES
+    builders = Builders(mujoco=build_mujoco, textbook=build_textbook)
     unsupported = {
         "bullet": "Bullet has no joint that follows a curve and no nonlinear coupling of two "
         "joints (its gear constraint ties two joints' velocities by a constant ratio); a "

@@ -17,9 +17,9 @@ from the axis is opposite the sidesite (claim wrap-flip), at the wound angle of
 The textbook integrators integrate φ̈ = R φ̇²/(l − Rφ), the string taut.
 
 The bands' error models are written here too: MuJoCo's documented soft-constraint law for
-the limit stepped by its integrator (:func:`soft_limit_run`), and each textbook method's
-modified equation (rotating_parabola's
-:func:`~mechval.scenarios.rotating_parabola.modified_equation`).
+the limit stepped by its integrator (:func:`soft_limit_run`; the engine's pieces of the law
+in :mod:`~mechval.engines.mujoco_soft`), and each textbook method's modified equation
+(:func:`~mechval.engines.modified_equations.modified_equation`).
 """
 
 from __future__ import annotations
@@ -30,15 +30,17 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from mechval.analytic import winding as exact
-from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
+from mechval.engines import mujoco_soft
+from mechval.engines.modified_equations import modified_motion
+from mechval.engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun
+from mechval.scenarios.bands import Band, BandRun, band_run
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Kind,
@@ -47,18 +49,36 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    column_indices,
     curve_bound,
     param,
 )
 from mechval.scenarios.claims import Claim, Nuisance, Setup, Slope, Vary
 from mechval.scenarios.plan import Case, ReportPlan, TimeSeries
-from mechval.scenarios.rotating_parabola import (
-    MUJOCO_SEMI_IMPLICIT,
-    modified_equation,
-    mujoco_impedance,
+
+CHANNELS = (
+    ChannelSpec("x", "m", "particle position x (the cylinder's axis at the origin)"),
+    ChannelSpec("y", "m", "particle position y"),
+    ChannelSpec("vx", "m/s", "particle velocity x"),
+    ChannelSpec("vy", "m/s", "particle velocity y"),
+    ChannelSpec(
+        "tension",
+        "N",
+        "string tension: MuJoCo's tendonlimitfrc sensor, of the state at the start of the step",
+        absent="no string force in the textbook ODE in φ",
+    ),
+    ChannelSpec(
+        "string_length",
+        "m",
+        "the tendon's length less the fixed piece from the anchor to the circle "
+        "(MuJoCo's tendonpos sensor): free plus wound length, l while the string holds",
+        absent="the textbook ODE keeps the string's length exactly",
+    ),
 )
 
-X, Y, VX, VY, TENSION, STRING_LENGTH = range(6)
+X, Y, VX, VY, TENSION, STRING_LENGTH = column_indices(
+    CHANNELS, "x", "y", "vx", "vy", "tension", "string_length"
+)
 
 LIMIT_TIMECONST = 0.02
 """s: the string's length limit's solref time constant in MuJoCo (its default solreflimit
@@ -86,20 +106,19 @@ The wrap is sound until the particle's direction is opposite it (3π/2); a sides
 class WindingParams(ScenarioParams):
     """Parameters of the winding string; every one a finite number."""
 
-    free_length: float = param(1.0, "m", "initial free length l of the string (> 0)")
-    radius: float = param(0.1, "m", "cylinder radius R (> 0)")
-    speed: float = param(1.0, "m/s", "particle speed v0, perpendicular to the string (> 0)")
-    mass: float = param(1.0, "kg", "particle mass m (> 0)")
+    free_length: float = param(1.0, "m", "initial free length l of the string (> 0)", positive=True)
+    radius: float = param(0.1, "m", "cylinder radius R (> 0)", positive=True)
+    speed: float = param(
+        1.0, "m/s", "particle speed v0, perpendicular to the string (> 0)", positive=True
+    )
+    mass: float = param(1.0, "kg", "particle mass m (> 0)", positive=True)
     anchor_offset: float = param(
         1.0,
         "1",
         "MuJoCo's tendon anchor: its distance below the tangent point (R, 0), over R (> 0); "
         "a modelling choice, the fixed piece of tendon it adds is subtracted",
+        positive=True,
     )
-
-    def __post_init__(self):
-        for name in ("free_length", "radius", "speed", "mass", "anchor_offset"):
-            self.require_positive(name, getattr(self, name))
 
 
 def motion(params: WindingParams, times) -> exact.WindingState:
@@ -167,8 +186,8 @@ def build_mujoco(params: WindingParams, options) -> MujocoModel:
     </spatial>
   </tendon>
   <sensor>
-    <tendonpos tendon="string"/>
-    <tendonlimitfrc tendon="string"/>
+    <tendonpos name="length" tendon="string"/>
+    <tendonlimitfrc name="tension" tendon="string"/>
   </sensor>
 </mujoco>"""
 
@@ -177,18 +196,14 @@ def build_mujoco(params: WindingParams, options) -> MujocoModel:
         data.qvel[:] = (-params.speed, 0.0)
 
     def read_rollout(model, states, sensordata, values):
-        # Full-physics state: [time, x, y, vx, vy, ...]; sensors: length, limit force.
-        values[:, X], values[:, Y] = states[:, 1], states[:, 2]
-        values[:, VX], values[:, VY] = states[:, 3], states[:, 4]
-        values[:, STRING_LENGTH] = sensordata[:, 0] - anchor
-        values[:, TENSION] = sensordata[:, 1]
+        view = NamedRollout(model, states, sensordata)
+        values[:, X], values[:, Y] = view.qpos["x"], view.qpos["y"]
+        values[:, VX], values[:, VY] = view.qvel["x"], view.qvel["y"]
+        values[:, STRING_LENGTH] = view.sensor["length"] - anchor
+        values[:, TENSION] = view.sensor["tension"]
 
-    return MujocoModel(
-        xml=xml,
-        initialise=initialise,
-        read_rollout=read_rollout,
-        model_info={"limit_timeconst": LIMIT_TIMECONST},
-    )
+    info = {"limit_timeconst": LIMIT_TIMECONST}
+    return MujocoModel(xml=xml, initialise=initialise, read_rollout=read_rollout, model_info=info)
 
 
 # --- textbook: φ̈ = R φ̇²/(l − Rφ) ---------------------------------------------------
@@ -293,7 +308,7 @@ def soft_limit_run(
         r = l - (radius * psi + free)
         if r >= 0.0:  # the limit is active only once violated
             return 0.0, ux, uy, radius * psi + free
-        d = mujoco_impedance(r, solimp)
+        d = mujoco_soft.impedance(r, solimp)
         aref = damping * (ux * vx + uy * vy) - stiffness * d * r  # −b J q̇ − k d r, J = −u
         return max(0.0, aref / ((1.0 - d) / d / m + 1.0 / m)), ux, uy, radius * psi + free
 
@@ -329,12 +344,11 @@ def soft_limit_run(
 def mujoco_model_run(run: BandRun) -> dict[str, float | None]:
     """:func:`soft_limit_run` for a MuJoCo run: the limit's solref and solimp as the model
     writes them, τ raised to 2 dt as MuJoCo's refsafe does, its integrator's step."""
-    semi_implicit = run.options.get("integrator", "Euler") in MUJOCO_SEMI_IMPLICIT
     return soft_limit_run(
         run.p,
-        max(LIMIT_TIMECONST, 2.0 * run.dt),
+        mujoco_soft.safe_timeconst(LIMIT_TIMECONST, run.dt),
         LIMIT_SOLIMP,
-        "Euler" if semi_implicit else "RK4",
+        "Euler" if mujoco_soft.is_semi_implicit(run.options) else "RK4",
         run.dt,
         run.duration,
     )
@@ -358,21 +372,14 @@ def _jet(params: WindingParams, q: float, v: float) -> tuple[float, ...]:
 def textbook_model_run(
     params: WindingParams, method: str, dt: float, duration: float
 ) -> dict[str, float | None]:
-    """The modified equation of ``method`` at step dt (rotating_parabola's
-    :func:`~mechval.scenarios.rotating_parabola.modified_equation`) solved by DOP853,
+    """The modified equation of ``method`` at step dt
+    (:func:`~mechval.engines.modified_equations.modified_motion`) solved by DOP853,
     sampled every dt and measured as a run is."""
-    times = dt * np.arange(round(duration / dt) + 1)
-    solution = solve_ivp(
-        modified_equation(method, dt, functools.partial(_jet, params)),
-        (0.0, times[-1]),
-        (0.0, params.speed / params.free_length),
-        method="DOP853",
-        rtol=MODEL_RTOL,
-        atol=1e-14,
-        t_eval=times,
-    )
-    values = np.empty((len(times), 6))
-    build_textbook(params, {}).channels(solution.y[0][:, None], solution.y[1][:, None], values)
+    jet = functools.partial(_jet, params)
+    start = (0.0, params.speed / params.free_length)
+    times, phi, phi_dot = modified_motion(method, dt, jet, start, duration, rtol=MODEL_RTOL)
+    values = np.empty((len(times), len(CHANNELS)))
+    build_textbook(params, {}).channels(phi[:, None], phi_dot[:, None], values)
     return _observed(params, times, values)
 
 
@@ -434,6 +441,47 @@ def _stretch(run: Measurement) -> Comparison:
     t = run.trajectory
     stretch = np.abs(t["string_length"][rows] - run.params.free_length)
     return measure.deviation(t.times[rows], stretch, note=note)
+
+
+OBSERVABLES = (
+    ObservableSpec(
+        "free_length",
+        "m",
+        "max |L(t) − √(l² − 2 R v0 t)|, L = √(x² + y² − R²)",
+        _free_length,
+        kind=Kind.DEVIATION,
+        requires=("x", "y"),
+        # RK4 at dt = 1 ms: 1.4e-15 m, rounding; below 1e-14 m is round-off.
+        convergence_floor=1e-14,
+        # √(l² − 2 R v0 t) is rounded at the size of l.
+        reference_bound=curve_bound(lambda run: run.params.free_length),
+    ),
+    ObservableSpec(
+        "tension",
+        "1",
+        "max |τ(t) − m v0²/L(t)| / (m v0²/l), relative to the initial tension; in MuJoCo "
+        "from 10 time constants of the soft limit on (its force starts at 0)",
+        _tension,
+        kind=Kind.DEVIATION,
+        requires=("tension",),
+    ),
+    ObservableSpec(
+        "speed_drift",
+        "1",
+        "max |v − v0| / v0",
+        _speed_drift,
+        kind=Kind.DEVIATION,
+        requires=("vx", "vy"),
+    ),
+    ObservableSpec(
+        "stretch",
+        "m",
+        "max |string length − l|: the soft limit's stretch",
+        _stretch,
+        kind=Kind.DEVIATION,
+        requires=("string_length",),
+    ),
+)
 
 
 # --- the report's plan -------------------------------------------------------------
@@ -598,7 +646,7 @@ def _stretch_formula(records):
     rows = [int(np.argmin(np.abs(t.times - at))) for at in checked]
     stretch = t["string_length"][rows] - p.free_length
     free = motion(p, t.times[rows]).free_length
-    impedance = np.array([mujoco_impedance(value, LIMIT_SOLIMP) for value in stretch])
+    impedance = np.array([mujoco_soft.impedance(value, LIMIT_SOLIMP) for value in stretch])
     expected = p.speed**2 * LIMIT_TIMECONST**2 / free * (LIMIT_SOLIMP[1] / impedance) ** 2
     ratios = stretch / expected
     holds = bool(np.all(np.abs(ratios - 1.0) <= 0.03))
@@ -619,7 +667,6 @@ def _params_of(record) -> WindingParams:  # noqa: N802 - a small local reader
 
 def _follows_soft_law(records):
     """Each MuJoCo run against :func:`soft_limit_run` stepped by the same integrator."""
-    from mechval.verdicts import band_run  # the harness reads the scenarios, not back
 
     lines, holds = [], True
     for record in records:
@@ -785,65 +832,12 @@ class Winding(Scenario):
     summary = "particle on a string winding onto a cylinder; L = √(l² − 2Rv0t), τ = m v0²/L (§10)"
     params_type = WindingParams
     default_duration = DURATION
-    channels = (
-        ChannelSpec("x", "m", "particle position x (the cylinder's axis at the origin)"),
-        ChannelSpec("y", "m", "particle position y"),
-        ChannelSpec("vx", "m/s", "particle velocity x"),
-        ChannelSpec("vy", "m/s", "particle velocity y"),
-        ChannelSpec(
-            "tension",
-            "N",
-            "string tension: MuJoCo's tendonlimitfrc sensor, of the state at the start of the step",
-            absent="no string force in the textbook ODE in φ",
-        ),
-        ChannelSpec(
-            "string_length",
-            "m",
-            "the tendon's length less the fixed piece from the anchor to the circle "
-            "(MuJoCo's tendonpos sensor): free plus wound length, l while the string holds",
-            absent="the textbook ODE keeps the string's length exactly",
-        ),
-    )
-    observables = (
-        ObservableSpec(
-            "free_length",
-            "m",
-            "max |L(t) − √(l² − 2 R v0 t)|, L = √(x² + y² − R²)",
-            _free_length,
-            kind=Kind.DEVIATION,
-            requires=("x", "y"),
-            # RK4 at dt = 1 ms: 1.4e-15 m, rounding; below 1e-14 m is round-off.
-            convergence_floor=1e-14,
-            # √(l² − 2 R v0 t) is rounded at the size of l.
-            reference_bound=curve_bound(lambda run: run.params.free_length),
-        ),
-        ObservableSpec(
-            "tension",
-            "1",
-            "max |τ(t) − m v0²/L(t)| / (m v0²/l), relative to the initial tension; in MuJoCo "
-            "from 10 time constants of the soft limit on (its force starts at 0)",
-            _tension,
-            kind=Kind.DEVIATION,
-            requires=("tension",),
-        ),
-        ObservableSpec(
-            "speed_drift",
-            "1",
-            "max |v − v0| / v0",
-            _speed_drift,
-            kind=Kind.DEVIATION,
-            requires=("vx", "vy"),
-        ),
-        ObservableSpec(
-            "stretch",
-            "m",
-            "max |string length − l|: the soft limit's stretch",
-            _stretch,
-            kind=Kind.DEVIATION,
-            requires=("string_length",),
-        ),
-    )
-    builders = {"mujoco": build_mujoco, "textbook": build_textbook}
+    channels = CHANNELS
+    # The string starts straight from the tangent point (R, 0) to the particle at (R, l):
+    # its length and the particle's height are both l whatever the parameters.
+    equal_at_start = (("y", "string_length"),)
+    observables = OBSERVABLES
+    builders = Builders(mujoco=build_mujoco, textbook=build_textbook)
     unsupported = {
         "bullet": "Bullet has no string that wraps a body; a chain of short links would be "
         "another system (the links' mass and inertia, their contacts with the cylinder), "

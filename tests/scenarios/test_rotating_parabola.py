@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
-from scipy.linalg import expm
 
 from mechval.analytic import rotating_curve
 from mechval.engines import ENGINES
+from mechval.engines.mujoco_soft import impedance as mujoco_impedance
 from mechval.runner import OK, UNSUPPORTED, execute, make_spec
 from mechval.scenarios import SCENARIOS, rotating_parabola
 from mechval.scenarios.base import Trajectory
@@ -25,8 +25,6 @@ from mechval.scenarios.rotating_parabola import (
     STIFF_EQUALITY,
     UNSTABLE,
     build_mujoco,
-    modified_equation,
-    mujoco_impedance,
     soft_equality_run,
     textbook_model_run,
 )
@@ -211,40 +209,6 @@ def test_mujoco_raises_a_time_constant_below_two_steps(dt, timeconst):
     mujoco.mj_forward(model, data)
     used = max(timeconst, 2 * dt)
     assert data.efc_KBIP[0, 1] == pytest.approx(2 / (EQUALITY_SOLIMP[1] * used))
-
-
-@pytest.mark.parametrize(
-    ("method", "discrete"),
-    [
-        # One step of each method on q̈ = −Ω² q is the matrix below (velocity Verlet's
-        # cached end acceleration is exact here, a not depending on v).
-        ("symplectic_euler", lambda w, h: [[1 - (w * h) ** 2, h], [-(w**2) * h, 1]]),
-        ("explicit_euler", lambda w, h: [[1, h], [-(w**2) * h, 1]]),
-        (
-            "velocity_verlet",
-            lambda w, h: [
-                [1 - (w * h) ** 2 / 2, h],
-                [-(w**2) * h * (1 - (w * h) ** 2 / 4), 1 - (w * h) ** 2 / 2],
-            ],
-        ),
-    ],
-)
-def test_modified_equation_gives_each_methods_own_linear_map(method, discrete):
-    # On the linear oscillator the modified equation's flow over h must be the method's
-    # one-step matrix to O(h⁴) (second-order modified equations): compare the flow's
-    # eigenvalues (exp of its Jacobian's) with the method's, for two h.
-    omega = 3.0
-
-    def jet(q, v):
-        return (-(omega**2) * q, -(omega**2), 0.0, 0.0, 0.0, 0.0)
-
-    for h in (1e-2, 5e-3):
-        rhs = modified_equation(method, h, jet)
-        columns = [rhs(0.0, unit) for unit in ((1.0, 0.0), (0.0, 1.0))]
-        flow = expm(h * np.array(columns).T)
-        eigen_flow = np.sort_complex(np.linalg.eigvals(flow))
-        eigen_method = np.sort_complex(np.linalg.eigvals(np.array(discrete(omega, h))))
-        assert np.max(np.abs(eigen_flow - eigen_method)) < 2 * (omega * h) ** 4
 
 
 def test_textbook_models_give_back_each_methods_period_error():

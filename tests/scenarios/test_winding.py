@@ -8,6 +8,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from mechval.analytic import winding as exact
+from mechval.engines.mujoco_soft import impedance as mujoco_impedance
 from mechval.runner import OK, UNSUPPORTED, execute, make_spec
 from mechval.scenarios import SCENARIOS, measure
 from mechval.scenarios.base import Trajectory
@@ -21,7 +22,6 @@ from mechval.scenarios.winding import (
     build_mujoco,
     flip_angle,
     flip_time,
-    mujoco_impedance,
     textbook_model_run,
 )
 from mechval.verdicts import PASS, verdict
