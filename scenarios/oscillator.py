@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -29,13 +29,13 @@ import numpy as np
 
 from mechval.analytic import oscillator as exact
 from mechval.engines.base import no_forces, stacked
-from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
+from mechval.engines.bullet_engine import BulletModel, Link, free_body, link_chain
 from mechval.engines.contact import (
     bullet_spring_damper_force,
     mujoco_slide_spring,
     pymunk_damped_spring,
 )
-from mechval.engines.mujoco_engine import MujocoModel
+from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
@@ -49,6 +49,7 @@ from mechval.scenarios.bands import (
     BandRun,
 )
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Kind,
@@ -57,12 +58,18 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    column_indices,
     param,
 )
 from mechval.scenarios.claims import Between, Claim, Nuisance, Setup, Slope, Vary
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
 
-X, V = range(2)
+CHANNELS = (
+    ChannelSpec("x", "m", "displacement from equilibrium along the spring"),
+    ChannelSpec("v", "m/s", "velocity ẋ"),
+)
+
+X, V = column_indices(CHANNELS, "x", "v")
 
 RESOLUTION = measure.LINEAR_FIT_RESOLUTION
 """What the whole-run fits resolve (relative; the lag in rad): frequency, decay_rate,
@@ -73,26 +80,24 @@ amplitude, lag (scenarios/measure.py, shown in tests/scenarios/test_measure_osci
 class OscillatorParams(ScenarioParams):
     """Parameters of the driven damped oscillator; every one a finite number."""
 
-    mass: float = param(1.0, "kg", "mass m (> 0)")
-    stiffness: float = param(100.0, "N/m", "spring stiffness k (> 0): ω = √(k/m)")
-    damping: float = param(2.0, "N s/m", "viscous damping c (>= 0) of the force −c ẋ: β = c/(2m)")
+    mass: float = param(1.0, "kg", "mass m (> 0)", positive=True)
+    stiffness: float = param(100.0, "N/m", "spring stiffness k (> 0): ω = √(k/m)", positive=True)
+    damping: float = param(
+        2.0, "N s/m", "viscous damping c (>= 0) of the force −c ẋ: β = c/(2m)", nonnegative=True
+    )
     x0: float = param(1.0, "m", "initial displacement from equilibrium")
     v0: float = param(0.0, "m/s", "initial velocity")
-    force: float = param(0.0, "N", "drive amplitude F0 (>= 0) of the force F0 cos Ωt")
-    drive: float = param(0.0, "rad/s", "drive angular frequency Ω (>= 0)")
+    force: float = param(
+        0.0, "N", "drive amplitude F0 (>= 0) of the force F0 cos Ωt", nonnegative=True
+    )
+    drive: float = param(0.0, "rad/s", "drive angular frequency Ω (>= 0)", nonnegative=True)
     body_inertia: float = param(
         1e-3,
         "kg m²",
         "moments of inertia (> 0) of the body in MuJoCo and Bullet, which need one to make a "
         "body; it slides without turning, so they enter no force (a modelling choice)",
+        positive=True,
     )
-
-    def __post_init__(self):
-        self.require_positive("mass", self.mass)
-        self.require_positive("stiffness", self.stiffness)
-        self.require_positive("body_inertia", self.body_inertia)
-        for name in ("damping", "force", "drive"):
-            self.require_nonnegative(name, getattr(self, name))
 
     @property
     def omega(self) -> float:
@@ -145,9 +150,9 @@ def build_mujoco(params: OscillatorParams, options) -> MujocoModel:
         data.qvel[0] = params.v0
 
     def read_rollout(model, states, sensordata, values):
-        # Full-physics state: [time, qpos, qvel, ...].
-        values[:, X] = states[:, 1]
-        values[:, V] = states[:, 2]
+        view = NamedRollout(model, states, sensordata)
+        values[:, X] = view.qpos["x"]
+        values[:, V] = view.qvel["x"]
 
     def control(times):
         return params.drive_force(times)[:, np.newaxis]
@@ -172,32 +177,15 @@ def build_bullet(p, client, params: OscillatorParams, options) -> BulletModel:
     dt = p.getPhysicsEngineParameters(physicsClientId=client)["fixedTimeStep"]
     p.setGravity(0, 0, 0, physicsClientId=client)
     coordinates = options["coordinates"]
+    inertia = (params.body_inertia,) * 3
     if coordinates == "reduced":
-        body = p.createMultiBody(
-            baseMass=0,
-            basePosition=[0, 0, 0],
-            linkMasses=[m],
-            linkCollisionShapeIndices=[-1],
-            linkVisualShapeIndices=[-1],
-            linkPositions=[[0, 0, 0]],
-            linkOrientations=[[0, 0, 0, 1]],
-            linkInertialFramePositions=[[0, 0, 0]],
-            linkInertialFrameOrientations=[[0, 0, 0, 1]],
-            linkParentIndices=[0],
-            linkJointTypes=[p.JOINT_PRISMATIC],
-            linkJointAxis=[[1, 0, 0]],
-            physicsClientId=client,
-        )
-        free_multibody(p, client, body)
-        set_inertia(p, client, body, 0, m, [params.body_inertia] * 3)
+        slide = Link("prismatic", (1.0, 0.0, 0.0), mass=m, inertia=inertia)
+        body = link_chain(p, client, (slide,))
         p.resetJointState(body, 0, params.x0, params.v0, physicsClientId=client)
     else:
-        flag = {"useMaximalCoordinates": 1} if coordinates == "maximal" else {}
-        body = p.createMultiBody(
-            baseMass=m, basePosition=[params.x0, 0, 0], physicsClientId=client, **flag
-        )
-        free_multibody(p, client, body)
-        set_inertia(p, client, body, -1, m, [params.body_inertia] * 3)
+        maximal = coordinates == "maximal"
+        start = (params.x0, 0.0, 0.0)
+        body = free_body(p, client, mass=m, position=start, maximal=maximal, inertia=inertia)
         p.resetBaseVelocity(body, [params.v0, 0, 0], [0, 0, 0], physicsClientId=client)
     clock = {"step": 0}
 
@@ -389,20 +377,22 @@ def _free_note(fit: measure.DampedOscillation) -> str:
     return f"fit of e^(−βt)(a cos ω_d t + b sin ω_d t) to x; residual {fit.residual:.2g} max|x| RMS"
 
 
-def _frequency(run: Measurement) -> Comparison:
+def _free_fitted(run: Measurement, read: Callable, exact: Callable) -> Comparison:
+    """``read(fit)`` of the free run's fit against ``exact(run)``, or why the run has none
+    (``exact`` is called only then: an overdamped run has no ω_d)."""
     why = _free_oscillation(run)
     if why is not None:
         return Comparison.unavailable(why)
     fit = _free_fit(run)
-    return measure.relative(fit.frequency, run.reference.damped_frequency, note=_free_note(fit))
+    return measure.relative(read(fit), exact(run), note=_free_note(fit))
+
+
+def _frequency(run: Measurement) -> Comparison:
+    return _free_fitted(run, lambda fit: fit.frequency, lambda r: r.reference.damped_frequency)
 
 
 def _decay_rate(run: Measurement) -> Comparison:
-    why = _free_oscillation(run)
-    if why is not None:
-        return Comparison.unavailable(why)
-    fit = _free_fit(run)
-    return measure.relative(fit.decay_rate, run.params.beta, note=_free_note(fit))
+    return _free_fitted(run, lambda fit: fit.decay_rate, lambda r: r.params.beta)
 
 
 def _no_steady_state(params: OscillatorParams) -> str | None:
@@ -682,6 +672,22 @@ class _Method(NamedTuple):
 
 
 _OBSERVABLES = ("frequency", "decay_rate", "amplitude", "phase_lag", "energy_balance")
+
+
+def _eigenvalue_reasons(reason: str, claim: str) -> dict[str, tuple[str, str]]:
+    """The frequency's and the decay rate's reason where one cause sets both."""
+    return {"frequency": (reason, claim), "decay_rate": (reason, claim)}
+
+
+def _map_reasons(label: str, its_map: str = "its map") -> dict[str, tuple[str, str]]:
+    """A textbook method's steady response and energy balance: its map's, with no claim."""
+    return {
+        "amplitude": (f"{label}: {its_map}'s steady response", ""),
+        "phase_lag": (f"{label}: {its_map}'s steady response", ""),
+        "energy_balance": (f"{label}: its map's own sampled motion", ""),
+    }
+
+
 _SE = "semi-implicit (symplectic) Euler with the damper at the step's start velocity"
 _METHODS = (
     _Method(
@@ -694,9 +700,7 @@ _METHODS = (
                 f"{_SE}: det M = 1 − 2βh, so the decay rate −ln(1 − 2βh)/(2h) is too fast by βh",
                 "decay-explicit-damper",
             ),
-            "amplitude": (f"{_SE}: its map's steady response", ""),
-            "phase_lag": (f"{_SE}: its map's steady response", ""),
-            "energy_balance": (f"{_SE}: its map's own sampled motion", ""),
+            **_map_reasons(_SE),
         },
     ),
     _Method(
@@ -710,9 +714,7 @@ _METHODS = (
                 "by about ω²h/2 (the undamped motion's growth)",
                 "explicit-euler-decay",
             ),
-            "amplitude": ("explicit Euler: its map's steady response", ""),
-            "phase_lag": ("explicit Euler: its map's steady response", ""),
-            "energy_balance": ("explicit Euler: its map's own sampled motion", ""),
+            **_map_reasons("explicit Euler"),
         },
     ),
     _Method(
@@ -720,17 +722,12 @@ _METHODS = (
         VERLET,
         "velocity_verlet",
         {
-            **{
-                observable: (
-                    "velocity Verlet as written (a at the Euler-predicted velocity, kept for "
-                    "the next step): its three-state map's eigenvalue pair, second order in h",
-                    "verlet-second-order",
-                )
-                for observable in ("frequency", "decay_rate")
-            },
-            "amplitude": ("velocity Verlet: its three-state map's steady response", ""),
-            "phase_lag": ("velocity Verlet: its three-state map's steady response", ""),
-            "energy_balance": ("velocity Verlet: its map's own sampled motion", ""),
+            **_eigenvalue_reasons(
+                "velocity Verlet as written (a at the Euler-predicted velocity, kept for the "
+                "next step): its three-state map's eigenvalue pair, second order in h",
+                "verlet-second-order",
+            ),
+            **_map_reasons("velocity Verlet", "its three-state map"),
         },
     ),
     _Method(
@@ -738,10 +735,7 @@ _METHODS = (
         RK4,
         "rk4",
         {
-            **{
-                observable: ("classical RK4: fourth order in h", "rk4-fourth-order")
-                for observable in ("frequency", "decay_rate")
-            },
+            **_eigenvalue_reasons("classical RK4: fourth order in h", "rk4-fourth-order"),
             "amplitude": (
                 "classical RK4, the drive at each stage's own time: fourth order in h",
                 "rk4-stage-drive-fourth-order",
@@ -758,14 +752,11 @@ _METHODS = (
         MUJOCO_RK4,
         "rk4_held_drive",
         {
-            **{
-                observable: (
-                    "MuJoCo's RK4: classical RK4, the joint damper explicit in its stages, "
-                    "fourth order in h",
-                    "rk4-fourth-order-mujoco",
-                )
-                for observable in ("frequency", "decay_rate")
-            },
+            **_eigenvalue_reasons(
+                "MuJoCo's RK4: classical RK4, the joint damper explicit in its stages, fourth "
+                "order in h",
+                "rk4-fourth-order-mujoco",
+            ),
             "amplitude": (
                 "MuJoCo's RK4 with the motor's control held over each step: the hold's gain "
                 "sinc(Ωh/2), an amplitude error −(Ωh)²/24",
@@ -1015,19 +1006,37 @@ def _driven(engine: str, options=None, dt: float = CLAIM_DTS[0]) -> Setup:
     return Setup(engine, dt, CLAIM_DURATION, CLAIM_DRIVEN, dict(options or {}))
 
 
+def _order_claim(name: str, text: str, setup: Setup, observable: str, order: int, dts) -> Claim:
+    """The claim that ``observable``'s error falls as dt^order over the steps ``dts``."""
+    return Claim(name, text, setup, Vary("dt", dts), observable, Slope(order, 0.3))
+
+
+_ORDER_WORDS = {1: "first", 2: "second", 4: "fourth"}
+
+
+def _frequency_order(name: str, whose: str, engine: str, options, order: int, dts) -> Claim:
+    """``whose`` frequency error is of ``order`` in dt, on the free case from dts[0]."""
+    text = f"{whose} frequency error is {_ORDER_WORDS[order]} order in dt"
+    return _order_claim(name, text, _free(engine, options, dts[0]), "frequency", order, dts)
+
+
+FREQUENCY_ORDERS = (
+    ("verlet-second-order", "velocity Verlet's", "textbook", VERLET, 2, CLAIM_DTS),
+    ("rk4-fourth-order", "RK4's", "textbook", RK4, 4, (8e-3, 4e-3)),
+    ("rk4-fourth-order-mujoco", "MuJoCo's RK4", "mujoco", MUJOCO_RK4, 4, (8e-3, 4e-3)),
+)
+"""The textbook's second- and fourth-order methods' and MuJoCo's RK4's frequency claims:
+(claim, whose error, engine, options, order, steps)."""
+
+
 def _engine_claims(engine: str, label: str, options, *, decay: Claim, delay: float):
     """The claims every Euler-type engine's bands cite: its frequency first order, its
     decay (given), the lag's frequency shift and the drive's delay, the energy balance
     first order, and its steady response its map's."""
     suffix = f"-{engine}"
     return (
-        Claim(
-            f"frequency-first-order{suffix}",
-            f"{label}'s frequency error is first order in dt",
-            _free(engine, options),
-            Vary("dt", CLAIM_DTS),
-            "frequency",
-            Slope(1, 0.3),
+        _frequency_order(
+            f"frequency-first-order{suffix}", f"{label}'s", engine, options, 1, CLAIM_DTS
         ),
         decay,
         Claim(
@@ -1038,13 +1047,13 @@ def _engine_claims(engine: str, label: str, options, *, decay: Claim, delay: flo
             Vary("param:force", (DRIVE_FORCE, 0.0)),
             judge=_delay_judge(delay),
         ),
-        Claim(
+        _order_claim(
             f"energy-balance-first-order{suffix}",
             f"{label}'s energy-balance residual is first order in dt",
             _driven(engine, options),
-            Vary("dt", CLAIM_DTS),
             "energy_balance",
-            Slope(1, 0.3),
+            1,
+            CLAIM_DTS,
         ),
         Claim(
             f"steady-is-the-map{suffix}",
@@ -1100,13 +1109,8 @@ CLAIMS = (
         ),
         delay=1.0,
     ),
-    Claim(
-        "frequency-first-order",
-        "symplectic Euler's frequency error is first order in dt",
-        _free("textbook", SYMPLECTIC),
-        Vary("dt", CLAIM_DTS),
-        "frequency",
-        Slope(1, 0.3),
+    _frequency_order(
+        "frequency-first-order", "symplectic Euler's", "textbook", SYMPLECTIC, 1, CLAIM_DTS
     ),
     Claim(
         "decay-explicit-damper",
@@ -1124,97 +1128,76 @@ CLAIMS = (
         Vary("dt", (2e-3, 1e-3)),
         judge=_decay_per_step(-1.0, scale="growth"),
     ),
-    Claim(
-        "verlet-second-order",
-        "velocity Verlet's frequency error is second order in dt",
-        _free("textbook", VERLET),
-        Vary("dt", CLAIM_DTS),
-        "frequency",
-        Slope(2, 0.3),
+    *(_frequency_order(*row) for row in FREQUENCY_ORDERS),
+    *(
+        _order_claim(name, text, _driven("textbook", RK4), observable, 4, (4e-3, 2e-3))
+        for name, observable, text in (
+            (
+                "rk4-stage-drive-fourth-order",
+                "amplitude",
+                "the textbook RK4, the drive evaluated at its stages' times, has a fourth-order "
+                "steady amplitude error",
+            ),
+            (
+                "energy-balance-rk4",
+                "energy_balance",
+                "the textbook RK4's energy-balance residual (with Simpson's sums) is fourth order",
+            ),
+        )
     ),
-    Claim(
-        "rk4-fourth-order",
-        "RK4's frequency error is fourth order in dt",
-        _free("textbook", RK4, dt=8e-3),
-        Vary("dt", (8e-3, 4e-3)),
-        "frequency",
-        Slope(4, 0.3),
+    *(
+        Claim(
+            name,
+            text,
+            Setup("mujoco", 2e-3, CLAIM_DURATION, {**CLAIM_DRIVEN, "drive": 6.0}, MUJOCO_RK4),
+            Vary("param:drive", (6.0, 14.0)),
+            judge=_held_drive_judge(observable),
+        )
+        for name, observable, text in (
+            (
+                "held-drive-delay",
+                "phase_lag",
+                "MuJoCo's RK4 with the control held over each step lags by +Ωh/2 at every drive "
+                "(the hold's delay of half a step)",
+            ),
+            (
+                "held-drive-gain",
+                "amplitude",
+                "MuJoCo's RK4 with the control held over each step has the hold's gain "
+                "sinc(Ωh/2): an amplitude error −(Ωh)²/24 at every drive",
+            ),
+        )
     ),
-    Claim(
-        "rk4-fourth-order-mujoco",
-        "MuJoCo's RK4 frequency error is fourth order in dt",
-        _free("mujoco", MUJOCO_RK4, dt=8e-3),
-        Vary("dt", (8e-3, 4e-3)),
-        "frequency",
-        Slope(4, 0.3),
-    ),
-    Claim(
-        "rk4-stage-drive-fourth-order",
-        "the textbook RK4, the drive evaluated at its stages' times, has a fourth-order "
-        "steady amplitude error",
-        _driven("textbook", RK4),
-        Vary("dt", (4e-3, 2e-3)),
-        "amplitude",
-        Slope(4, 0.3),
-    ),
-    Claim(
-        "energy-balance-rk4",
-        "the textbook RK4's energy-balance residual (with Simpson's sums) is fourth order",
-        _driven("textbook", RK4),
-        Vary("dt", (4e-3, 2e-3)),
-        "energy_balance",
-        Slope(4, 0.3),
-    ),
-    Claim(
-        "held-drive-delay",
-        "MuJoCo's RK4 with the control held over each step lags by +Ωh/2 at every drive "
-        "(the hold's delay of half a step)",
-        Setup("mujoco", 2e-3, CLAIM_DURATION, {**CLAIM_DRIVEN, "drive": 6.0}, MUJOCO_RK4),
-        Vary("param:drive", (6.0, 14.0)),
-        judge=_held_drive_judge("phase_lag"),
-    ),
-    Claim(
-        "held-drive-gain",
-        "MuJoCo's RK4 with the control held over each step has the hold's gain sinc(Ωh/2): "
-        "an amplitude error −(Ωh)²/24 at every drive",
-        Setup("mujoco", 2e-3, CLAIM_DURATION, {**CLAIM_DRIVEN, "drive": 6.0}, MUJOCO_RK4),
-        Vary("param:drive", (6.0, 14.0)),
-        judge=_held_drive_judge("amplitude"),
-    ),
-    Claim(
+    _order_claim(
         "energy-balance-held-drive",
         "MuJoCo's RK4 energy-balance residual, the held drive's work, is first order in dt",
         _driven("mujoco", MUJOCO_RK4),
-        Vary("dt", CLAIM_DTS),
         "energy_balance",
-        Slope(1, 0.3),
+        1,
+        CLAIM_DTS,
     ),
 )
 
-NUISANCES = (
+NUISANCES = tuple(
     Nuisance(
         "body_inertia",
-        "the moments of inertia MuJoCo and Bullet need to make a body; it slides without "
-        "turning, so they enter no force",
+        f"the moments of inertia MuJoCo and Bullet need to make a body{what}",
         engines=("mujoco", "bullet"),
-        observables=("frequency", "decay_rate"),
+        observables=observables,
         low=1e-9,
         high=1e3,
         dt=2e-3,
         duration=CLAIM_DURATION,
-        case=CLAIM_FREE,
-    ),
-    Nuisance(
-        "body_inertia",
-        "the moments of inertia MuJoCo and Bullet need to make a body (driven)",
-        engines=("mujoco", "bullet"),
-        observables=("amplitude", "phase_lag"),
-        low=1e-9,
-        high=1e3,
-        dt=2e-3,
-        duration=CLAIM_DURATION,
-        case=CLAIM_DRIVEN,
-    ),
+        case=case,
+    )
+    for what, observables, case in (
+        (
+            "; it slides without turning, so they enter no force",
+            ("frequency", "decay_rate"),
+            CLAIM_FREE,
+        ),
+        (" (driven)", ("amplitude", "phase_lag"), CLAIM_DRIVEN),
+    )
 )
 
 
@@ -1229,10 +1212,7 @@ class Oscillator(Scenario):
     summary = "mass on a spring and damper driven by F0 cos Ωt; free regimes and resonance (§7)"
     params_type = OscillatorParams
     default_duration = 12.0
-    channels = (
-        ChannelSpec("x", "m", "displacement from equilibrium along the spring"),
-        ChannelSpec("v", "m/s", "velocity ẋ"),
-    )
+    channels = CHANNELS
     observables = (
         ObservableSpec(
             "frequency",
@@ -1290,12 +1270,9 @@ class Oscillator(Scenario):
             requires=("x", "v"),
         ),
     )
-    builders = {
-        "mujoco": build_mujoco,
-        "bullet": build_bullet,
-        "pymunk": build_pymunk,
-        "textbook": build_textbook,
-    }
+    builders = Builders(
+        mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk, textbook=build_textbook
+    )
 
     def reference(self, params: OscillatorParams, model_info: Mapping[str, float]):
         return ExactOscillator(params)
