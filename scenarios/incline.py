@@ -221,16 +221,23 @@ def _displacement(run: base.Measurement) -> base.Comparison:
     return measure.relative(s[-1] - s[0], run.reference(run.trajectory.times[-1]).s)
 
 
-def _normal_force(run: base.Measurement) -> base.Comparison:
-    params, times = run.params, run.trajectory.times
-    force = run.trajectory["normal_force"]
-    weight = params.mass * params.g * math.cos(params.angle)
-    # The plain mean over a window is the load plus m Δv_z / T, the box's vertical momentum
-    # at the window's ends (a box that hops); net of it, the mean is the force the plane
-    # carries, which the rigid block's m g cos α is.
+def _weight_and_window(params: InclineParams, trajectory: base.Trajectory):
+    """m g cos α, and the normal force's mean over the second half net of the box's
+    vertical momentum (:func:`~mechval.scenarios.measure.net_window_force`).
+
+    The plain mean over a window is the load plus m Δv_z / T, the box's vertical momentum
+    at the window's ends (a box that hops); net of it, the mean is the force the plane
+    carries, which the rigid block's m g cos α is."""
+    times = trajectory.times
     window = measure.net_window_force(
-        times, force, run.trajectory["lift_rate"], params.mass, 0.5 * times[-1]
+        times, trajectory["normal_force"], trajectory["lift_rate"], params.mass, 0.5 * times[-1]
     )
+    return params.mass * params.g * math.cos(params.angle), window
+
+
+def _normal_force(run: base.Measurement) -> base.Comparison:
+    times, force = run.trajectory.times, run.trajectory["normal_force"]
+    weight, window = _weight_and_window(run.params, run.trajectory)
     # Row k holds the force of the step from row k, so row 0 holds the first step's. The box
     # starts exactly touching the plane (distance 0), and MuJoCo and Bullet apply no contact
     # force in that step (measured: N = 0 in row 0 for each of their option sets in the
@@ -516,17 +523,12 @@ SLIDE_WINDOW = 0.75
 """s: the second half of the report's 1.5 s runs, over which the sliding claims look."""
 
 
-def _trajectories(records):
-    return [record.trajectory for record in records]
-
-
 def _friction_is_mu_n(records) -> tuple[bool, str]:
     """Over the second half of each run, every step's change of v + μ v_z against
     g(sin α − μ cos α) dt: zero where friction is μ N against the motion at every step."""
     worst = []
     for record in records:
-        p, trajectory = record.spec.params, record.trajectory
-        params = InclineParams(**{k: v for k, v in p.items() if k in INCLINE_PARAM_NAMES})
+        params, trajectory = block.params_of(InclineParams, record), record.trajectory
         times = trajectory.times
         u = block.hop_free_speed(trajectory, trajectory["v"], params.friction)
         late = times >= times[-1] - SLIDE_WINDOW
@@ -544,15 +546,8 @@ def _plain_mean_reads_momentum(records) -> tuple[bool, str]:
     lines, holds = [], True
     for record in records:
         comparison = record.observables["normal_force"]
-        p, trajectory = record.spec.params, record.trajectory
-        params = InclineParams(**{k: v for k, v in p.items() if k in INCLINE_PARAM_NAMES})
-        weight = params.mass * params.g * math.cos(params.angle)
-        window = measure.net_window_force(
-            trajectory.times,
-            trajectory["normal_force"],
-            trajectory["lift_rate"],
-            params.mass,
-            0.5 * trajectory.times[-1],
+        weight, window = _weight_and_window(
+            block.params_of(InclineParams, record), record.trajectory
         )
         identity = abs((window.raw_mean - weight) - window.momentum_term - (window.mean - weight))
         plain = abs(window.raw_mean - weight) / weight
@@ -573,8 +568,6 @@ def _solver_residual(records) -> tuple[bool, str]:
         "tolerance 0"
     )
 
-
-INCLINE_PARAM_NAMES = ("angle", "friction", "speed", "mass", "g", "half_width")
 
 STEEP_PARAMS = {"angle": 0.8, "friction": 0.5}
 

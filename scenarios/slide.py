@@ -704,11 +704,10 @@ BANDS = (
 # --- claims: each explanation of the page, with the runs that check it -----------------
 
 ALONG_X = {"speed": SPEED, "direction": 0.0, "friction": FRICTION}
-SLIDE_PARAM_NAMES = ("speed", "direction", "friction", "mass", "g", "half_width")
 
 
 def _params_of(record) -> SlideParams:
-    return SlideParams(**{k: v for k, v in record.spec.params.items() if k in SLIDE_PARAM_NAMES})
+    return block.params_of(SlideParams, record)
 
 
 def _friction_is_mu_n(records) -> tuple[bool, str]:
