@@ -146,13 +146,11 @@ def build_mujoco(params: OscillatorParams, options) -> MujocoModel:
 </mujoco>"""
 
     def initialise(model, data):
-        data.qpos[0] = params.x0
-        data.qvel[0] = params.v0
+        data.qpos[0], data.qvel[0] = params.x0, params.v0
 
     def read_rollout(model, states, sensordata, values):
         view = NamedRollout(model, states, sensordata)
-        values[:, X] = view.qpos["x"]
-        values[:, V] = view.qvel["x"]
+        values[:, X], values[:, V] = view.qpos["x"], view.qvel["x"]
 
     def control(times):
         return params.drive_force(times)[:, np.newaxis]
