@@ -28,13 +28,14 @@ from scipy import interpolate
 from mechval.analytic import friction as exact
 from mechval.engines import contact
 from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel, free_multibody, normal_force
-from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
+from mechval.engines.bullet_engine import BulletModel, Link, link_chain, normal_force
+from mechval.engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
 from mechval.engines.pymunk_engine import PymunkModel
 from mechval.engines.textbook import METHODS, SecondOrderODE
 from mechval.scenarios import measure
 from mechval.scenarios.bands import ALL, EXPLICIT, MS, SYMPLECTIC, Band, BandRun
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Kind,
@@ -43,6 +44,7 @@ from mechval.scenarios.base import (
     Scenario,
     ScenarioParams,
     Trajectory,
+    column_indices,
     param,
 )
 from mechval.scenarios.claims import Claim, Nuisance, Ratio, Setup, Slope, Vary
@@ -68,7 +70,38 @@ the middles of pieces, so each junction's impulse falls inside one)."""
 COMPOUND_PIECES = 16
 """Track pieces per static Bullet body (its compound shapes keep at most 16 children)."""
 
-THETA, THETA_DOT, SPEED_SQUARED, RADIUS, NORMAL_FORCE, CONTACTS = range(6)
+CHANNELS = (
+    ChannelSpec("theta", "rad", "angle of the body's centre from the bottom, unwrapped"),
+    ChannelSpec("theta_dot", "rad/s", "angular velocity (x ż − z ẋ)/r² about the centre"),
+    ChannelSpec("speed_squared", "m²/s²", "v², from the body's velocity (R²θ̇² in θ alone)"),
+    ChannelSpec(
+        "radius",
+        "m",
+        "distance r of the body's centre from the circle's centre",
+        absent="the textbook ODE is in θ alone, on the circle by construction",
+    ),
+    ChannelSpec(
+        "normal_force",
+        "N",
+        "sum of the normal forces of the body's contacts (MuJoCo: a touch sensor "
+        "around the body, of the state at the start of the step; Bullet: normalForce "
+        "of getContactPoints after stepSimulation; pymunk: each arbiter's "
+        "total_impulse along its normal, over dt, after the step)",
+        absent="no contact in this model (the textbook ODE is in θ alone)",
+    ),
+    ChannelSpec(
+        "contacts",
+        "1",
+        "number of the body's contacts (MuJoCo: a contact sensor's 'found', the "
+        "contacts its solver took in the step from this state; Bullet: the points "
+        "getContactPoints returns after the step; pymunk: the body's arbiters after it)",
+        absent="no contact in this model (the textbook ODE is in θ alone)",
+    ),
+)
+
+THETA, THETA_DOT, SPEED_SQUARED, RADIUS, NORMAL_FORCE, CONTACTS = column_indices(
+    CHANNELS, "theta", "theta_dot", "speed_squared", "radius", "normal_force", "contacts"
+)
 STOP, LEAVE, LOOPS = 0, 1, 2
 """The codes of end_kind."""
 KIND_CODE = {
@@ -83,23 +116,23 @@ KIND_NAME = {STOP: "stops", LEAVE: "leaves", LOOPS: "no end within the run (loop
 class LoopParams(ScenarioParams):
     """Parameters of the loop; every one a finite number."""
 
-    radius: float = param(1.0, "m", "radius R of the path of the body's centre (> 0)")
-    friction: float = param(0.2, "1", "Coulomb sliding friction μ of body and track (>= 0)")
-    speed: float = param(4.0, "m/s", "speed v0 at the bottom, along the track (> 0)")
-    pieces: int = param(256, "1", "flat track pieces in the full circle (>= 3)", integer=True)
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
+    radius: float = param(
+        1.0, "m", "radius R of the path of the body's centre (> 0)", positive=True
+    )
+    friction: float = param(
+        0.2, "1", "Coulomb sliding friction μ of body and track (>= 0)", nonnegative=True
+    )
+    speed: float = param(4.0, "m/s", "speed v0 at the bottom, along the track (> 0)", positive=True)
+    pieces: int = param(
+        256, "1", "flat track pieces in the full circle (>= 3)", integer=True, at_least=3
+    )
+    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
     body_radius: float = param(
-        BODY_RADIUS, "m", "collision radius of the body (> 0; a modelling choice)"
+        BODY_RADIUS, "m", "collision radius of the body (> 0; a modelling choice)", positive=True
     )
     piece_radius: float = param(
-        PIECE_RADIUS, "m", "radius of the capsule pieces (> 0; a modelling choice)"
+        PIECE_RADIUS, "m", "radius of the capsule pieces (> 0; a modelling choice)", positive=True
     )
-
-    def __post_init__(self):
-        for name in ("radius", "speed", "g", "body_radius", "piece_radius"):
-            self.require_positive(name, getattr(self, name))
-        self.require_nonnegative("friction", self.friction)
-        self.require_at_least("pieces", self.pieces, 3)
 
 
 # --- the track: n capsules whose inner faces are tangent to the circle R + r ---------
@@ -211,11 +244,13 @@ def build_mujoco(params: LoopParams, options) -> MujocoModel:
         data.qvel[0] = params.speed
 
     def read_rollout(model, states, sensordata, values):
-        # Full-physics state: [time, qpos (2), qvel (2), ...]; θ continues from the last
-        # block's (the step loop reads block by block, the rollout all at once).
-        polar.write_block(values, states[:, 1], states[:, 2] - R, states[:, 3], states[:, 4])
-        values[:, NORMAL_FORCE] = sensordata[:, 0]
-        values[:, CONTACTS] = sensordata[:, 1]
+        # θ continues from the last block's (the step loop reads block by block, the
+        # rollout all at once).
+        view = NamedRollout(model, states, sensordata)
+        qpos, qvel = view.qpos, view.qvel
+        polar.write_block(values, qpos["x"], qpos["z"] - R, qvel["x"], qvel["z"])
+        values[:, NORMAL_FORCE] = view.sensor["normal_force"]
+        values[:, CONTACTS] = view.sensor["contacts"]
 
     return MujocoModel(
         xml=xml,
@@ -227,19 +262,13 @@ def build_mujoco(params: LoopParams, options) -> MujocoModel:
 # --- Bullet: a multibody of two prismatic links; compound static bodies of 16 pieces ----
 
 
-def build_bullet(p, client, params: LoopParams, options) -> BulletModel:
-    """Prismatic x (massless) then prismatic z carrying the sphere; capsule pieces."""
-    R = params.radius
-    p.setGravity(0, 0, -params.g, physicsClientId=client)
-    body_friction, track_friction = contact.product_pair(params.friction)
-    body_restitution, track_restitution = contact.product_pair(0.0)
-    threshold = options["contact_processing_threshold"]
-    extra = {} if threshold is None else {"contactProcessingThreshold": threshold}
+def _bullet_track(p, client, params: LoopParams, friction: float, restitution: float, extra):
+    """The capsule pieces, sixteen a static body (createCollisionShapeArray keeps no more):
+    Bullet's cost per step grows with the number of bodies (a body per piece took 0.45 ms a
+    step at n = 256), not with the children of a compound. ``extra``: more changeDynamics
+    settings of each body."""
     pieces = track(params)
     # Bullet's capsule lies along its local z: turned onto the tangent (cos θ, 0, sin θ).
-    # Sixteen pieces a static body (createCollisionShapeArray keeps no more): Bullet's
-    # cost per step grows with the number of bodies (a body per piece took 0.45 ms a
-    # step at n = 256), not with the children of a compound.
     for first in range(0, len(pieces), COMPOUND_PIECES):
         group = pieces[first : first + COMPOUND_PIECES]
         shape = p.createCollisionShapeArray(
@@ -258,32 +287,29 @@ def build_bullet(p, client, params: LoopParams, options) -> BulletModel:
         p.changeDynamics(
             static,
             -1,
-            lateralFriction=track_friction,
-            restitution=track_restitution,
+            lateralFriction=friction,
+            restitution=restitution,
             physicsClientId=client,
             **extra,
         )
+
+
+def build_bullet(p, client, params: LoopParams, options) -> BulletModel:
+    """Prismatic x (massless) then prismatic z carrying the sphere; capsule pieces."""
+    R = params.radius
+    p.setGravity(0, 0, -params.g, physicsClientId=client)
+    body_friction, track_friction = contact.product_pair(params.friction)
+    body_restitution, track_restitution = contact.product_pair(0.0)
+    threshold = options["contact_processing_threshold"]
+    extra = {} if threshold is None else {"contactProcessingThreshold": threshold}
+    _bullet_track(p, client, params, track_friction, track_restitution, extra)
     sphere = p.createCollisionShape(
         p.GEOM_SPHERE, radius=body_radius(params), physicsClientId=client
     )
     # The x link carries no mass, so x and z move the same mass m (Bullet accepts it:
     # the chain below joint 0 has mass m).
-    body = p.createMultiBody(
-        baseMass=0,
-        basePosition=[0, 0, -R],
-        linkMasses=[0.0, MASS],
-        linkCollisionShapeIndices=[-1, sphere],
-        linkVisualShapeIndices=[-1, -1],
-        linkPositions=[[0, 0, 0], [0, 0, 0]],
-        linkOrientations=[[0, 0, 0, 1], [0, 0, 0, 1]],
-        linkInertialFramePositions=[[0, 0, 0], [0, 0, 0]],
-        linkInertialFrameOrientations=[[0, 0, 0, 1], [0, 0, 0, 1]],
-        linkParentIndices=[0, 1],
-        linkJointTypes=[p.JOINT_PRISMATIC, p.JOINT_PRISMATIC],
-        linkJointAxis=[[1, 0, 0], [0, 0, 1]],
-        physicsClientId=client,
-    )
-    free_multibody(p, client, body)
+    links = (Link("prismatic", (1, 0, 0)), Link("prismatic", (0, 0, 1), mass=MASS, shape=sphere))
+    body = link_chain(p, client, links, base_position=(0, 0, -R))
     p.changeDynamics(
         body,
         1,
@@ -477,6 +503,16 @@ def _before_end(run: Measurement) -> np.ndarray:
     return np.flatnonzero(theta <= run.reference.end.theta)
 
 
+def _smooth_end(params: LoopParams) -> exact.CircleSlide:
+    """Where and how §2's slide on the smooth circle ends (analytic/friction.py)."""
+    return exact.circle_slide_end(params.speed, params.radius, params.friction, g=params.g)
+
+
+def _smooth_time(params: LoopParams, theta):
+    """When §2's slide on the smooth circle reaches ``theta``, s."""
+    return exact.circle_slide_time(theta, params.speed, params.radius, params.friction, g=params.g)
+
+
 def _exact_u(params: LoopParams, theta: np.ndarray) -> np.ndarray:
     return exact.circle_speed_squared(
         np.maximum(theta, 0.0), params.speed, params.radius, params.friction, g=params.g
@@ -528,10 +564,10 @@ def _normal_force(run: Measurement) -> Comparison:
 def _exact_theta_of_time(params: LoopParams):
     """θ(t) of the exact slide up to its end (or over one turn, periodic, when it loops),
     interpolated on t(θ) from analytic/friction.py at 2001 angles; for figures only."""
-    end = exact.circle_slide_end(params.speed, params.radius, params.friction, g=params.g)
+    end = _smooth_end(params)
     top = 2 * np.pi if end.end is exact.CircleEnd.LOOPS else end.theta
     theta = np.linspace(0.0, top, 2001)
-    times = exact.circle_slide_time(theta, params.speed, params.radius, params.friction, g=params.g)
+    times = _smooth_time(params, theta)
     return interpolate.PchipInterpolator(times, theta), float(times[-1]), end.end
 
 
@@ -550,7 +586,7 @@ def exact_speed_squared(params: LoopParams, times: np.ndarray) -> np.ndarray:
 
 def exact_end_angle(params: LoopParams) -> float:
     """θ where the exact slide ends, rad (NaN when it loops for ever)."""
-    end = exact.circle_slide_end(params.speed, params.radius, params.friction, g=params.g)
+    end = _smooth_end(params)
     return end.theta if math.isfinite(end.theta) else math.nan
 
 
@@ -625,7 +661,7 @@ def faceted_end_angle(params: LoopParams) -> float:
 def faceted_end_angle_error(params: LoopParams) -> float:
     """The relative end-angle error the faceted track's junctions give: the faceted slide's
     end against the smooth circle's (NaN where the slide loops on)."""
-    smooth = exact.circle_slide_end(params.speed, params.radius, params.friction, g=params.g)
+    smooth = _smooth_end(params)
     faceted = faceted_end_angle(params)
     if not (math.isfinite(smooth.theta) and math.isfinite(faceted)):
         return math.nan
@@ -644,6 +680,11 @@ FACETED_MODEL = (
 
 
 # --- bands: predictions of each engine's error ----------------------------------------
+
+RIGID_JUNCTIONS = (
+    "every junction takes the velocity normal to the next piece, as the rigid faceted track does"
+)
+"""Why Bullet's and pymunk's end angles follow the faceted slide."""
 
 BANDS = (
     *(
@@ -687,16 +728,8 @@ BANDS = (
             claim=f"faceted-end-angle-{engine}",
         )
         for engine, reason in (
-            (
-                "bullet",
-                "every junction takes the velocity normal to the next piece, as the rigid "
-                "faceted track does",
-            ),
-            (
-                "pymunk",
-                "every junction takes the velocity normal to the next piece, as the rigid "
-                "faceted track does",
-            ),
+            ("bullet", RIGID_JUNCTIONS),
+            ("pymunk", RIGID_JUNCTIONS),
             (
                 "mujoco",
                 "the faceted track's junction loss, which MuJoCo's soft contact changes "
@@ -829,41 +862,47 @@ CLAIMS = (
 
 LEAVES_PARAMS = {"friction": 0.2, "speed": 7.0}
 
-NUISANCES = (
-    Nuisance(
-        "piece_radius",
-        "the capsules' radius: their inner faces lie at R + r whatever it is",
-        engines=("mujoco", "bullet", "pymunk"),
+
+def _nuisance(name: str, text: str, engines: tuple[str, ...], low: float, high: float, **more):
+    """A nuisance checked on the leaving case (0.6 s, dt = 1 ms) by its end angle and speed
+    profile."""
+    return Nuisance(
+        name,
+        text,
+        engines=engines,
         observables=("end_angle", "speed_profile"),
-        low=0.025,
-        high=2.5,
+        low=low,
+        high=high,
         dt=MS,
         duration=0.6,
         case=LEAVES_PARAMS,
+        **more,
+    )
+
+
+NUISANCES = (
+    _nuisance(
+        "piece_radius",
+        "the capsules' radius: their inner faces lie at R + r whatever it is",
+        ("mujoco", "bullet", "pymunk"),
+        0.025,
+        2.5,
         finding="the engines' junction losses depend on the capsules' radius, most when the "
         "capsules are thin",
     ),
-    Nuisance(
+    _nuisance(
         "body_radius",
         "the body's collision radius: its centre runs on the same polygon whatever it is",
-        engines=("pymunk",),
-        observables=("end_angle", "speed_profile"),
-        low=0.001,
-        high=0.1,
-        dt=MS,
-        duration=0.6,
-        case=LEAVES_PARAMS,
+        ("pymunk",),
+        0.001,
+        0.1,
     ),
-    Nuisance(
+    _nuisance(
         "body_radius",
         "the body's collision radius (as above), MuJoCo and Bullet",
-        engines=("mujoco", "bullet"),
-        observables=("end_angle", "speed_profile"),
-        low=0.001,
-        high=0.1,
-        dt=MS,
-        duration=0.6,
-        case=LEAVES_PARAMS,
+        ("mujoco", "bullet"),
+        0.001,
+        0.1,
         finding="MuJoCo's and Bullet's end angles depend on the body's radius: their sphere-"
         "capsule contacts at the junctions are not the rigid point's",
     ),
@@ -882,34 +921,7 @@ class Loop(Scenario):
     summary = "point body sliding with friction inside a vertical circle: stop or leave angle (§2)"
     params_type = LoopParams
     default_duration = 1.5
-    channels = (
-        ChannelSpec("theta", "rad", "angle of the body's centre from the bottom, unwrapped"),
-        ChannelSpec("theta_dot", "rad/s", "angular velocity (x ż − z ẋ)/r² about the centre"),
-        ChannelSpec("speed_squared", "m²/s²", "v², from the body's velocity (R²θ̇² in θ alone)"),
-        ChannelSpec(
-            "radius",
-            "m",
-            "distance r of the body's centre from the circle's centre",
-            absent="the textbook ODE is in θ alone, on the circle by construction",
-        ),
-        ChannelSpec(
-            "normal_force",
-            "N",
-            "sum of the normal forces of the body's contacts (MuJoCo: a touch sensor "
-            "around the body, of the state at the start of the step; Bullet: normalForce "
-            "of getContactPoints after stepSimulation; pymunk: each arbiter's "
-            "total_impulse along its normal, over dt, after the step)",
-            absent="no contact in this model (the textbook ODE is in θ alone)",
-        ),
-        ChannelSpec(
-            "contacts",
-            "1",
-            "number of the body's contacts (MuJoCo: a contact sensor's 'found', the "
-            "contacts its solver took in the step from this state; Bullet: the points "
-            "getContactPoints returns after the step; pymunk: the body's arbiters after it)",
-            absent="no contact in this model (the textbook ODE is in θ alone)",
-        ),
-    )
+    channels = CHANNELS
     observables = (
         ObservableSpec(
             "end_angle",
@@ -945,12 +957,9 @@ class Loop(Scenario):
             requires=("theta", "theta_dot", "speed_squared", "normal_force"),
         ),
     )
-    builders = {
-        "mujoco": build_mujoco,
-        "bullet": build_bullet,
-        "pymunk": build_pymunk,
-        "textbook": build_textbook,
-    }
+    builders = Builders(
+        mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk, textbook=build_textbook
+    )
 
     def reference(self, params: LoopParams, model_info: Mapping[str, float]) -> LoopReference:
         return _reference(params)
@@ -1025,12 +1034,10 @@ class Loop(Scenario):
 
 @functools.cache
 def _reference(params: LoopParams) -> LoopReference:
-    end = exact.circle_slide_end(params.speed, params.radius, params.friction, g=params.g)
+    end = _smooth_end(params)
     if not math.isfinite(end.theta):
         return LoopReference(end, math.inf)
-    time = exact.circle_slide_time(
-        end.theta, params.speed, params.radius, params.friction, g=params.g
-    )
+    time = _smooth_time(params, end.theta)
     return LoopReference(end, float(time))
 
 
