@@ -731,6 +731,74 @@ MUJOCO_LIMIT = (
 )
 
 
+def _textbook_band(scenario: str, omega: Callable[[Any], float]) -> Band:
+    """Symplectic Euler's period on the smooth curve: (ω h)²/24."""
+    return Band(
+        scenario,
+        "period",
+        "textbook",
+        reason="symplectic Euler on the smooth curve (no pieces): its modified "
+        "Hamiltonian's period error, exact for the linear oscillator and smaller at "
+        "large swings of a pendulum",
+        options=SYMPLECTIC,
+        dt_max=5 * MS,
+        predicted=lambda run: (omega(run.p) * run.dt) ** 2 / 24 + 1e-12,
+        model="(ω h)²/24 + 1e-12 (the crossings' extraction), ω the small-swing rate",
+        claim="symplectic-period-second-order",
+    )
+
+
+def _mujoco_bands(scenario: str, period: Callable[[BandRun], float], model: str):
+    """MuJoCo's period, stiff and soft, from the faceted model with its junction cost
+    (``period``, described by ``model``), and its energy loss: its known limit."""
+    return (
+        Band(
+            scenario,
+            "period",
+            "mujoco",
+            reason="a contact stiff enough (timeconst 2 dt) that it hardly sinks: the "
+            "faceted model with its small junction cost, close to the rigid track's",
+            options={"contact_timeconst": 0.002},
+            dt_max=MS,
+            predicted=period,
+            model=model,
+            claim="mujoco-stiff-is-rigid",
+        ),
+        Band(
+            scenario,
+            "period",
+            "mujoco",
+            reason="MuJoCo's soft contact: the faceted model with its junction cost, whose "
+            "loss shrinks the swing",
+            predicted=period,
+            model=model,
+            known_limit=MUJOCO_LIMIT,
+            claim="mujoco-junction-cost",
+        ),
+        Band(
+            scenario,
+            "energy_loss",
+            "mujoco",
+            reason="MuJoCo's soft contact loses more than the rigid track by its junction "
+            "cost, p n²/g a junction",
+            predicted=lambda run: predicted_loss_error(scenario, run),
+            model="|L_p / L_0 − 1|: L_p the loss per period of the faceted model with "
+            "MuJoCo's junction cost (p its rest penetration), L_0 the rigid track's",
+            known_limit=MUJOCO_LIMIT,
+            claim="mujoco-junction-cost",
+        ),
+    )
+
+
+RIGID_REASONS = {
+    "bullet": "Bullet's impulses take at each junction what the rigid track loses "
+    "(claim bullet-loss-near-rigid)",
+    "pymunk": "pymunk's impulses take at each junction what the rigid track loses "
+    "(claim pymunk-loss-near-rigid)",
+}
+"""Why Bullet's and pymunk's periods follow the rigid faceted model."""
+
+
 def track_bands(
     scenario: str,
     omega: Callable[[Any], float],
@@ -747,68 +815,15 @@ def track_bands(
         return predicted_period_error(scenario, run, step=step)
 
     period_model = PERIOD_MODEL + (STEP_MODEL if step else "")
-
-    reasons = {
-        "bullet": "Bullet's impulses take at each junction what the rigid track loses "
-        "(claim bullet-loss-near-rigid)",
-        "pymunk": "pymunk's impulses take at each junction what the rigid track loses "
-        "(claim pymunk-loss-near-rigid)",
-    }
     return (
-        Band(
-            scenario,
-            "period",
-            "textbook",
-            reason="symplectic Euler on the smooth curve (no pieces): its modified "
-            "Hamiltonian's period error, exact for the linear oscillator and smaller at "
-            "large swings of a pendulum",
-            options=SYMPLECTIC,
-            dt_max=5 * MS,
-            predicted=lambda run: (omega(run.p) * run.dt) ** 2 / 24 + 1e-12,
-            model="(ω h)²/24 + 1e-12 (the crossings' extraction), ω the small-swing rate",
-            claim="symplectic-period-second-order",
-        ),
-        Band(
-            scenario,
-            "period",
-            "mujoco",
-            reason="a contact stiff enough (timeconst 2 dt) that it hardly sinks: the "
-            "faceted model with its small junction cost, close to the rigid track's",
-            options={"contact_timeconst": 0.002},
-            dt_max=MS,
-            predicted=period,
-            model=period_model,
-            claim="mujoco-stiff-is-rigid",
-        ),
-        Band(
-            scenario,
-            "period",
-            "mujoco",
-            reason="MuJoCo's soft contact: the faceted model with its junction cost, whose "
-            "loss shrinks the swing",
-            predicted=period,
-            model=period_model,
-            known_limit=MUJOCO_LIMIT,
-            claim="mujoco-junction-cost",
-        ),
-        Band(
-            scenario,
-            "energy_loss",
-            "mujoco",
-            reason="MuJoCo's soft contact loses more than the rigid track by its junction "
-            "cost, p n²/g a junction",
-            predicted=lambda run: predicted_loss_error(scenario, run),
-            model="|L_p / L_0 − 1|: L_p the loss per period of the faceted model with "
-            "MuJoCo's junction cost (p its rest penetration), L_0 the rigid track's",
-            known_limit=MUJOCO_LIMIT,
-            claim="mujoco-junction-cost",
-        ),
+        _textbook_band(scenario, omega),
+        *_mujoco_bands(scenario, period, period_model),
         *(
             Band(
                 scenario,
                 "period",
                 engine,
-                reason=reasons[engine]
+                reason=RIGID_REASONS[engine]
                 + ("; the junction's impulse lands at a step" if step else ""),
                 options=dict(options),
                 dt_max=MS,
@@ -1105,7 +1120,7 @@ def _overlap_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
 
 def _rigid_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
     """Bullet's and pymunk's impulses against the rigid faceted track: the loss within 25 %,
-    falling as 1/N, their defaults losing more; symplectic Euler's period order."""
+    falling as 1/N."""
     main, duration = {spec.amplitude: spec.main}, spec.duration
     bullet_rigid = {"contact_processing_threshold": 0.0}
     pymunk_rigid = {"collision_slop": 0.0}
@@ -1147,6 +1162,14 @@ def _rigid_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
                 ),
             )
         ),
+    )
+
+
+def _default_contact_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
+    """Bullet's and pymunk's defaults lose more than their rigid profiles; symplectic
+    Euler's period on the smooth curve is second order."""
+    main, duration = {spec.amplitude: spec.main}, spec.duration
+    return (
         Claim(
             "bullet-threshold-loses-more",
             "Bullet's default contact processing threshold takes in the next piece's contact "
@@ -1192,6 +1215,7 @@ def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
         *_junction_cost_claims(spec),
         *_overlap_claims(spec),
         *_rigid_claims(spec),
+        *_default_contact_claims(spec),
     )
 
 
@@ -1460,6 +1484,28 @@ NOTES = (
 )
 
 
+def _loss_sweep(spec: PlanSpec, pieces: tuple[int, ...], option_sets) -> Sweep:
+    """The energy loss against the number of ``pieces`` at the figure release, for the
+    engines' ``option_sets`` (the textbook's smooth curve has no pieces)."""
+    return Sweep(
+        "energy_loss",
+        "pieces",
+        pieces,
+        title="Energy lost per period against the number of pieces",
+        caption=(
+            "The points without error bars are the rigid faceted track's exact loss: each "
+            "junction takes the fraction sin²(π/N) of the kinetic energy, and a rigid "
+            "contact's loss per period falls as 1/N (claim rigid-loss-falls-as-1-over-pieces). "
+            "MuJoCo's default contact loses more the more pieces there are: each junction "
+            "also costs the work of sinking the ball into the next piece (claims "
+            "mujoco-loss-grows-with-pieces, mujoco-junction-cost); with timeconst 2 dt it "
+            "loses what the rigid track does (claim mujoco-stiff-is-rigid)."
+        ),
+        base=dict(spec.physics) | {spec.amplitude: spec.figure},
+        option_sets=option_sets,
+    )
+
+
 def track_plan(spec: PlanSpec, *, quick: bool = False) -> ReportPlan:
     """The plan of a track scenario. Full: the figure release and a small one at 101
     pieces; the period against the release; the energy loss against the number of
@@ -1494,23 +1540,8 @@ def track_plan(spec: PlanSpec, *, quick: bool = False) -> ReportPlan:
         exact=spec.period,
         companion=spec.companion,
     )
-    loss_sweep = Sweep(
-        "energy_loss",
-        "pieces",
-        pieces,
-        title="Energy lost per period against the number of pieces",
-        caption=(
-            "The points without error bars are the rigid faceted track's exact loss: each "
-            "junction takes the fraction sin²(π/N) of the kinetic energy, and a rigid "
-            "contact's loss per period falls as 1/N (claim rigid-loss-falls-as-1-over-pieces). "
-            "MuJoCo's default contact loses more the more pieces there are: each junction "
-            "also costs the work of sinking the ball into the next piece (claims "
-            "mujoco-loss-grows-with-pieces, mujoco-junction-cost); with timeconst 2 dt it "
-            "loses what the rigid track does (claim mujoco-stiff-is-rigid)."
-        ),
-        base=physics | {spec.amplitude: spec.figure},
-        option_sets=tuple(s for s in option_sets if s[0] != "textbook"),
-    )
+    engines = tuple(s for s in option_sets if s[0] != "textbook")
+    loss_sweep = _loss_sweep(spec, pieces, engines)
     return ReportPlan(
         option_sets=option_sets,
         # MuJoCo's stiff option and Bullet's contact both need 1 ms (measured: at 2 ms
