@@ -558,19 +558,7 @@ def time_to(
         initial_step=initial_step,
         multiple_root_rtol=multiple_root_rtol,
     )
-    # a target given as the exact inversion point may sit an ulp or two outside the
-    # computed root: clip those, reject anything further out
-    slack = 8 * _EPS * (abs(s0) + abs(targets) + 1.0)
-    targets = np.where(
-        (targets < points.lower) & (targets >= points.lower - slack), points.lower, targets
-    )
-    targets = np.where(
-        (targets > points.upper) & (targets <= points.upper + slack), points.upper, targets
-    )
-    if np.any(targets < points.lower) or np.any(targets > points.upper):
-        raise ValueError(
-            f"s must lie within the inversion points [{points.lower}, {points.upper}], got {s!r}"
-        )
+    targets = _within_inversion_points(targets, points, s0, s)
     inertia = _mass_function(mass)
     exact_slopes = dpotential is not None
     dpotential = _finite_difference(potential) if dpotential is None else dpotential
@@ -595,6 +583,24 @@ def time_to(
 
     times = np.array([one(t) for t in targets.ravel()]).reshape(targets.shape)
     return scalar_or_array(times)
+
+
+def _within_inversion_points(targets, points: TurningPoints, s0: float, s):
+    """``targets`` (the positions ``s`` as given) clipped onto [s1, s2]: a target given as
+    the exact inversion point may sit an ulp or two outside the computed root; anything
+    further out is refused."""
+    slack = 8 * _EPS * (abs(s0) + abs(targets) + 1.0)
+    targets = np.where(
+        (targets < points.lower) & (targets >= points.lower - slack), points.lower, targets
+    )
+    targets = np.where(
+        (targets > points.upper) & (targets <= points.upper + slack), points.upper, targets
+    )
+    if np.any(targets < points.lower) or np.any(targets > points.upper):
+        raise ValueError(
+            f"s must lie within the inversion points [{points.lower}, {points.upper}], got {s!r}"
+        )
+    return targets
 
 
 def _open_branch_time(potential, dpotential, inertia, energy, points, s0, target) -> float:
