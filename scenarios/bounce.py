@@ -81,6 +81,8 @@ CHANNELS = (
         "arbiters after the step)",
     ),
 )
+"""What every model records, in this order: the ball's position and velocity in the x–z
+plane (its gap to the plane for z) and the normal force the engine reports."""
 
 X, HEIGHT, VX, VZ, NORMAL_FORCE = column_indices(
     CHANNELS, "x", "height", "vx", "vz", "normal_force"
@@ -285,6 +287,10 @@ def build_pymunk(pymunk, space, params: BounceParams, options) -> PymunkModel:
         values[:, NORMAL_FORCE] = pushed / dt
 
     return PymunkModel(sample, sample_forces, derive)
+
+
+BUILDERS = Builders(mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk)
+"""The model in each engine."""
 
 
 # --- observables -------------------------------------------------------------------
@@ -1007,6 +1013,18 @@ def _one_over_root_k(
     return Claim(name, text, setup, varied, observable, Slope(-0.5, tolerance), **fields)
 
 
+CLAIM_DTS = (1e-3, 5e-4, 2.5e-4)
+"""s: the steps of the claims that scale with dt, each half the one before."""
+
+
+def _over_dts(name, text, engine, duration, params, *expectation, options=None, **fields):
+    """A claim on runs of ``engine`` at each of CLAIM_DTS (the first the base) for
+    ``duration`` with ``params`` and ``options``; ``expectation`` (an observable and what
+    it must do) or a judge in ``fields``."""
+    setup = Setup(engine, CLAIM_DTS[0], duration, params, options or {})
+    return Claim(name, text, setup, Vary("dt", CLAIM_DTS), *expectation, **fields)
+
+
 ONE_LANDING = 0.5
 """s: a run that ends after the first landing (at 0.4515 s) and before any rebound's apex."""
 
@@ -1033,13 +1051,7 @@ CLAIMS = (
         "MuJoCo's contact is the clipped spring-damper with gravity's share 1 − d in "
         "contact (engines/contact.py mujoco_contact): at a fine step its restitution is "
         "the model's",
-        Setup(
-            "mujoco",
-            1e-5,
-            0.9,
-            {"restitution": 0.5},
-            {"contact_stiffness": 1e5, **FAST},
-        ),
+        Setup("mujoco", 1e-5, 0.9, {"restitution": 0.5}, {"contact_stiffness": 1e5, **FAST}),
         judge=_matches_the_model,
     ),
     _one_over_root_k(
@@ -1075,22 +1087,25 @@ CLAIMS = (
         Setup("mujoco", 2.5e-4, 1.5, {"restitution": 1.0}),
         "impact_times",
     ),
-    Claim(
+    _over_dts(
         "mujoco-elastic-step-error",
         "MuJoCo's e = 1 error is its step's: at most d0 g dt/v (the force's jump by d0 g "
         "at entry, felt up to a step late)",
-        Setup("mujoco", 1e-3, 3.0, {"restitution": 1.0}),
-        Vary("dt", (1e-3, 5e-4, 2.5e-4)),
+        "mujoco",
+        3.0,
+        {"restitution": 1.0},
         judge=_within_step_bound,
     ),
-    Claim(
+    _over_dts(
         "bullet-elastic-first-order",
         "Bullet's restitution excess with threshold 0, processing threshold 0 and contact "
         "ERP 0 is e g dt/v, first order in dt",
-        Setup("bullet", 1e-3, 1.5, {"restitution": 1.0}, ELASTIC_BULLET),
-        Vary("dt", (1e-3, 5e-4, 2.5e-4)),
+        "bullet",
+        1.5,
+        {"restitution": 1.0},
         "restitution",
         Slope(1, 0.1),
+        options=ELASTIC_BULLET,
     ),
     Claim(
         "bullet-contact-erp-gain",
@@ -1168,23 +1183,27 @@ CLAIMS = (
         Ratio(3.0, 30.0),
     ),
     *(
-        Claim(
+        _over_dts(
             f"rigid-penetration-one-step-{engine}",
             f"{engine} finds the contact at the first step inside the plane: the ball is up to "
             "one step of travel, v dt, into it",
-            Setup(engine, 1e-3, ONE_LANDING, {"restitution": 1.0}, options),
-            Vary("dt", (1e-3, 5e-4, 2.5e-4)),
+            engine,
+            ONE_LANDING,
+            {"restitution": 1.0},
+            options=options,
             judge=_one_step_deep,
         )
         for engine, options in (("bullet", ELASTIC_BULLET), ("pymunk", {}))
     ),
     *(
-        Claim(
+        _over_dts(
             f"first-landing-half-step-{engine}",
             f"{engine}'s first landing is half a step early: semi-implicit Euler's free fall "
             "runs dt/2 ahead of the parabola",
-            Setup(engine, 1e-3, ONE_LANDING, {}, options),
-            Vary("dt", (1e-3, 5e-4, 2.5e-4)),
+            engine,
+            ONE_LANDING,
+            {},
+            options=options,
             judge=_half_step,
         )
         for engine, options in (("mujoco", {}), ("bullet", ELASTIC_BULLET), ("pymunk", {}))
@@ -1221,6 +1240,11 @@ class Bounce(Scenario):
     summary = "ball dropped on a frictionless plane; rebounds e^{2n} h, impacts in series (§3)"
     params_type = BounceParams
     default_duration = 3.0
+    builders = BUILDERS
+    unsupported = {
+        "textbook": "an impact is no smooth ODE in generalised coordinates: the velocity "
+        "jumps at each bounce (a penalty spring would be a different, soft model)"
+    }
     channels = CHANNELS
     observables = (
         ObservableSpec(
@@ -1266,11 +1290,6 @@ class Bounce(Scenario):
             requires=("vx",),
         ),
     )
-    builders = Builders(mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk)
-    unsupported = {
-        "textbook": "an impact is no smooth ODE in generalised coordinates: the velocity "
-        "jumps at each bounce (a penalty spring would be a different, soft model)"
-    }
 
     def check_run(self, params, dt, duration, engine, options) -> None:
         """Refuse a MuJoCo contact the step cannot resolve: its half period π/√k must span
