@@ -78,6 +78,25 @@ class TimeSeries:
     kept); empty: the plan's figure case, one panel per option set."""
 
 
+SECTIONS = (
+    "header",
+    "observables",
+    "bands",
+    "claims",
+    "diagnostics",
+    "sweeps",
+    "convergence",
+    "cost",
+    "energy",
+    "time_series",
+    "failures",
+)
+"""The names of a page's sections, in page order, for :attr:`ReportPlan.sections`: what was
+run, the observable tables, bands and verdicts, claims, solver diagnostics, one section per
+:class:`Sweep`, error against dt, cost against accuracy, energy over time, one section per
+:class:`TimeSeries`, and the runs that did not end ok."""
+
+
 @dataclass(frozen=True)
 class ReportPlan:
     """Every run of one scenario's report and what each table and figure takes from it."""
@@ -116,3 +135,23 @@ class ReportPlan:
     energy_note: str = ""
     """Why the energy figures are left out (``energy_figure`` False), in a sentence the
     energy section prints."""
+    sections: frozenset[str] | None = None
+    """The sections the page draws, by name (:data:`SECTIONS`; any collection of them,
+    stored as a frozenset); None: every section. A section switched off is not drawn, but
+    the plan's runs stay as declared (a dt sweep without its section still runs)."""
+
+    def __post_init__(self):
+        if self.sections is None:
+            return
+        if isinstance(self.sections, str):  # iterating it would name its letters
+            raise ValueError(
+                f"sections must be a collection of section names, not the string "
+                f"{self.sections!r}; the known ones: {', '.join(SECTIONS)}"
+            )
+        unknown = sorted(set(self.sections) - set(SECTIONS))
+        if unknown:
+            raise ValueError(
+                f"unknown section {', '.join(map(repr, unknown))} in the report plan's "
+                f"sections; the known ones: {', '.join(SECTIONS)}"
+            )
+        object.__setattr__(self, "sections", frozenset(self.sections))  # frozen: once, here

@@ -901,3 +901,145 @@ def test_fitted_orders_far_from_the_nominal_are_flagged(order, stderr, nominal, 
 
     note = _order_note(order, stderr, nominal)
     assert (flagged in note) if flagged else note == ""
+
+
+# --- the report as data, then drawing -------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def datas(report):
+    """Each scenario's part of the report's sweep, loaded back from its store."""
+    with ResultsStore(report["db"]) as store:
+        return {
+            name: ReportData.load(store, report["sweep"], suite)
+            for name, suite in report["suites"].items()
+        }
+
+
+@pytest.mark.parametrize("scenario", SCENARIO_NAMES)
+def test_the_verdict_table_judges_every_stored_run_and_observable_once(datas, scenario):
+    data = datas[scenario]
+    names = data.scenario.observable_names
+    assert len(data.verdicts.verdicts) == len(data.runs) * len(names)
+    for run in data.runs:
+        for name in names:
+            assert data.verdicts.of(run, name) == verdict(run.record, name)
+    for band in (b for b in data.scenario.bands if b.scenario == scenario):
+        by_band = data.verdicts.judged_by(band)
+        assert all(j.band is band and j.error is not None for j in by_band)
+        assert len(by_band) == sum(
+            verdict(run.record, band.observable).band is band
+            and verdict(run.record, band.observable).error is not None
+            for run in data.runs
+        )
+
+
+def test_the_pages_and_the_index_read_the_verdict_table_and_judge_nothing(datas, monkeypatch):
+    from mechval import verdicts
+    from mechval.report.index import index_sections
+    from mechval.report.sections import Companions, build_sections
+
+    def judged_again(record, observable):
+        raise AssertionError(f"{observable} of a {record.spec.scenario} run judged again")
+
+    # Every verdict looks its band up here unless it is given one: a section that judged a
+    # record itself, instead of reading the table, would call it.
+    monkeypatch.setattr(verdicts, "band_of", judged_again)
+    for data in datas.values():
+        sections = build_sections(data, Companions(datas))
+        assert any(section.title == "Bands and verdicts" for section in sections)
+    assert index_sections(list(datas.values()), (), sweep="s", jobs=1)
+
+
+def test_what_was_run_holds_the_header_facts(datas):
+    from mechval.report.sections import draw_header, header_section, what_was_run
+
+    data = datas[TEST_SCENARIO]
+    facts = what_was_run(data)
+    assert facts.runs == len(data.runs) == sum(facts.status_counts.values())
+    assert facts.status_counts == {
+        status: data.status_counts().get(status, 0) for status in facts.status_counts
+    }
+    assert [use.label for use in facts.option_sets] == [s.label for s in data.option_sets()]
+    assert [use.runs for use in facts.option_sets] == [
+        len(data.runs_of(s)) for s in data.option_sets()
+    ]
+    assert all(len(use.model_info) == len(facts.info_keys) for use in facts.option_sets)
+    assert [engine.name for engine in facts.engines] == list(data.versions())
+    # SWING is a table case, the dt sweep's case and the figure case; TURN a table case.
+    roles = {case.label: case.roles for case in facts.cases}
+    assert roles == {
+        SWING.label: ("tables", "dt sweep", "figures over time"),
+        TURN.label: ("tables",),
+    }
+    assert facts.kept_cases == (SWING.label,)
+    assert draw_header(facts) == header_section(data)
+
+
+def test_the_figures_data_steps_hold_what_is_drawn(datas):
+    data = datas[TEST_SCENARIO]
+    sweep = data.plan.sweeps[0]  # period against theta0, with the pendulum as companion
+    plot = figures.sweep_plot(data, sweep, (datas["pendulum"], datas["pendulum"].plan.sweeps[0]))
+    drawn = {points.label: points for points in plot.series}
+    for option_set in data.suite.sweep_option_sets(sweep):
+        xs, measured, errors, _ = figures.sweep_points(data, sweep, option_set)
+        if not xs:
+            assert option_set.label not in drawn
+            continue
+        points = drawn[option_set.label]
+        assert (points.xs, points.measured) == (tuple(xs), tuple(measured))
+        assert points.errors == tuple(max(e, figures.SMALLEST_ERROR) for e in errors)
+    assert plot.companion is not None and plot.companion.scenario == "pendulum"
+    assert plot.companion.series, "the pendulum's periods are drawn beside the test's"
+    assert plot.curve is None  # the test sweep has no exact curve: references are drawn
+    assert plot.references and [x for x, _ in plot.references] == sorted(sweep.values)
+
+    convergence = figures.convergence_plot(data, SWING)
+    fitted = [spec.name for spec in data.scenario.observables if spec.fitted]
+    assert [panel.observable for panel in convergence.panels] == fitted
+    assert convergence.dt_range == (min(data.plan.dts), max(data.plan.dts))
+    for panel in convergence.panels:
+        assert panel.lines and panel.guide_anchor is not None
+        for line in panel.lines:
+            assert line.dts == tuple(sorted(line.dts, reverse=True))
+            assert all(e > 0 for e in line.errors)
+            assert all(e <= panel.floor for _, e in line.below_floor)
+
+    cost = figures.cost_plot(data)
+    assert [(p.spec, p.case, list(p.points)) for p in cost.panels] == figures.cost_panels(data)
+    for panel in cost.panels:
+        assert list(panel.frontier) == figures.pareto_frontier(list(panel.points))
+        assert sum(len(line.costs) for line in panel.lines) == len(panel.points)
+
+
+def test_a_plan_names_the_sections_it_draws(datas):
+    import dataclasses
+
+    from mechval.report.sections import SECTION_BUILDERS, build_sections
+    from mechval.scenarios.plan import SECTIONS
+
+    assert tuple(SECTION_BUILDERS) == SECTIONS  # every name builds, in page order
+    data = datas[TEST_SCENARIO]
+
+    def drawn(sections) -> list[str]:
+        plan = dataclasses.replace(data.plan, sections=sections)
+        suite = dataclasses.replace(data.suite, plan=plan)
+        return [s.title for s in build_sections(dataclasses.replace(data, suite=suite))]
+
+    every = drawn(None)
+    assert drawn(SECTIONS) == every
+    assert drawn({"header", "failures"}) == ["What was run", "Unsupported and failed runs"]
+    sweeps = [sweep.title for sweep in data.plan.sweeps]
+    assert drawn(["sweeps"]) == sweeps
+    without = [t for t in every if t not in ("Cost against accuracy", *sweeps)]
+    assert drawn(set(SECTIONS) - {"cost", "sweeps"}) == without
+    assert drawn(()) == []
+
+
+@pytest.mark.parametrize("sections", [{"header", "costs"}, "header"])
+def test_an_unknown_section_name_is_refused_when_the_plan_is_built(sections):
+    with pytest.raises(ValueError, match="the known ones: header, observables, bands") as found:
+        ReportPlan((("textbook", {}),), 0.01, 1.0, (SWING,), sections=sections)
+    assert repr("costs" if isinstance(sections, set) else sections) in str(found.value)
+    plan = ReportPlan((("textbook", {}),), 0.01, 1.0, (SWING,), sections=["cost", "header"])
+    assert plan.sections == frozenset({"cost", "header"})

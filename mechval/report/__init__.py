@@ -13,11 +13,12 @@ from __future__ import annotations
 import multiprocessing as mp
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from mechval.claims import claims_of, plan_claims
+from mechval.claims import ClaimPlan, claims_of, plan_claims
 from mechval.report.data import ReportData, claims_sweep, sweep_name, sweep_runs
 from mechval.report.index import index_sections
 from mechval.report.render import (
@@ -38,7 +39,7 @@ from mechval.report.suite import (
     plan_suites,
     trajectory_keeper,
 )
-from mechval.runner import RunRecord
+from mechval.runner import RunRecord, RunSpec
 from mechval.scenarios import SCENARIOS
 from mechval.store import LOCK_TIMEOUT, ResultsStore
 from mechval.sweep import fit_orders, run_sweep
@@ -89,61 +90,106 @@ def build_report(
         mechval.sweep.SweepInterrupted: Ctrl-C; the runs kept are stored, no page written.
     """
     check_report_name(name)
-    suites, unplanned = plan_suites(scenarios, quick=quick)
-    report_folders(out_dir, suites, force=force)  # every folder checked before any run
+    planned = plan_report(scenarios, quick=quick, engines=engines)
+    report_folders(out_dir, planned.suites, force=force)  # every folder checked before any run
     with ResultsStore(db, lock_timeout=lock_timeout) as store:
         sweep = sweep_name(name, datetime.now(UTC))
         while store.has_sweep(sweep):  # two reports started in the same microsecond
             sweep = sweep_name(name, datetime.now(UTC))
-        specs = [s for s in all_specs(suites) if engines is None or s.engine in engines]
-        # The claims' runs go in a sweep of their own: the tables and figures read the
-        # report's sweep alone, the claims section judges these as the page is drawn.
-        claims = plan_claims(
-            (suite.scenario, claim)
-            for suite in suites
-            for claim in claims_of(suite.scenario)
-            if engines is None or all(setup.engine in engines for setup in claim.setups())
-        )
-        planned = len(specs) + len(claims.specs)
-
-        def counted(offset: int) -> Callable[[int, int, RunRecord], None] | None:
-            # One count over both sweeps, as the user sees one report being made.
-            if progress is None:
-                return None
-            return lambda done, _, record: progress(offset + done, planned, record)
-
-        run_sweep(
-            specs,
-            store=store,
-            sweep=sweep,
-            jobs=jobs,
-            keep_trajectory=trajectory_keeper(suites),
-            progress=counted(0),
-            executor=executor,
-        )
-        run_sweep(
-            list(claims.specs.values()),
-            store=store,
-            sweep=claims_sweep(sweep),
-            jobs=jobs,
-            keep_trajectory=claims.keeps,
-            progress=counted(len(specs)),
-            executor=executor,
-        )
-        stored = [run.record for run in store.runs(sweep=sweep)]
-        store.add_convergence(fit_orders(stored), sweep)
+        run_report(store, sweep, planned, jobs=jobs, progress=progress, executor=executor)
         try:
             return render_sweep(
                 store,
                 sweep,
-                suites,
+                planned.suites,
                 out_dir,
-                unplanned=unplanned,
+                unplanned=planned.unplanned,
                 jobs=jobs,
                 force=force,
             )
         except OSError as failure:  # the runs are stored: say which sweep to render
             raise RenderFailed(sweep) from failure
+
+
+@dataclass(frozen=True)
+class ReportRuns:
+    """What one report runs (:func:`plan_report`): the plans' runs and, in a sweep of their
+    own, the claims' runs."""
+
+    suites: list[Suite]
+    """The selected scenarios' plans."""
+    unplanned: list[Unplanned]
+    """The selected scenarios without a usable plan, with the reason."""
+    specs: list[RunSpec]
+    """The plans' runs (of the selected engines), each once."""
+    claims: ClaimPlan
+    """The claims' runs (those whose every setup is of a selected engine)."""
+
+    @property
+    def planned(self) -> int:
+        """How many runs the report makes, its claims' included."""
+        return len(self.specs) + len(self.claims.specs)
+
+
+def plan_report(
+    scenarios: Sequence[str] | None = None,
+    *,
+    quick: bool = False,
+    engines: Sequence[str] | None = None,
+) -> ReportRuns:
+    """The runs of :func:`build_report` (same arguments), planned: nothing is run."""
+    suites, unplanned = plan_suites(scenarios, quick=quick)
+    specs = [s for s in all_specs(suites) if engines is None or s.engine in engines]
+    # The claims' runs go in a sweep of their own: the tables and figures read the
+    # report's sweep alone, the claims section judges these as the page is drawn.
+    claims = plan_claims(
+        (suite.scenario, claim)
+        for suite in suites
+        for claim in claims_of(suite.scenario)
+        if engines is None or all(setup.engine in engines for setup in claim.setups())
+    )
+    return ReportRuns(suites, unplanned, specs, claims)
+
+
+def run_report(
+    store: ResultsStore,
+    sweep: str,
+    planned: ReportRuns,
+    *,
+    jobs: int = 2,
+    progress: Callable[[int, int, RunRecord], None] | None = None,
+    executor: DaskExecutor | None = None,
+) -> None:
+    """Run and store ``planned`` as sweep ``sweep`` and its claims' sweep, then fit and
+    store the orders of convergence (see :func:`build_report` for the arguments)."""
+    total = planned.planned
+
+    def counted(offset: int) -> Callable[[int, int, RunRecord], None] | None:
+        # One count over both sweeps, as the user sees one report being made.
+        if progress is None:
+            return None
+        return lambda done, _, record: progress(offset + done, total, record)
+
+    run_sweep(
+        planned.specs,
+        store=store,
+        sweep=sweep,
+        jobs=jobs,
+        keep_trajectory=trajectory_keeper(planned.suites),
+        progress=counted(0),
+        executor=executor,
+    )
+    run_sweep(
+        list(planned.claims.specs.values()),
+        store=store,
+        sweep=claims_sweep(sweep),
+        jobs=jobs,
+        keep_trajectory=planned.claims.keeps,
+        progress=counted(len(planned.specs)),
+        executor=executor,
+    )
+    stored = [run.record for run in store.runs(sweep=sweep)]
+    store.add_convergence(fit_orders(stored), sweep)
 
 
 class RenderFailed(RuntimeError):
@@ -275,12 +321,15 @@ __all__ = [
     "Link",
     "RenderFailed",
     "ReportData",
+    "ReportRuns",
     "Section",
     "Suite",
     "Table",
     "build_report",
+    "plan_report",
     "plan_suites",
     "render_sweep",
     "report_folders",
+    "run_report",
     "stored_suites",
 ]

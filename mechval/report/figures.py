@@ -12,7 +12,9 @@ import dataclasses
 import io
 import math
 import textwrap
-from typing import TYPE_CHECKING, NamedTuple
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import matplotlib
 import numpy as np
@@ -108,13 +110,14 @@ def _leave_footer(figure: MplFigure) -> None:
     figure.get_layout_engine().set(rect=(0, footer, 1, 1 - footer))
 
 
-def _png(figure: MplFigure, data: ReportData) -> bytes:
-    """The figure with the engine versions as a footer, as PNG bytes."""
+def _png(figure: MplFigure, versions: str) -> bytes:
+    """The figure with the engine versions (``versions``, :meth:`ReportData.versions_text`)
+    as a footer, as PNG bytes."""
     _leave_footer(figure)
     figure.text(
         0.5,
         0.004,
-        f"engine versions: {data.versions_text()}",
+        f"engine versions: {versions}",
         ha="center",
         va="bottom",
         fontsize=8,
@@ -385,6 +388,120 @@ def exact_peak(data: ReportData, sweep: Sweep) -> tuple[float, float] | None:
     return float(found.x), -float(found.fun)
 
 
+@dataclass(frozen=True)
+class PointSeries:
+    """One option set's points of a sweep figure: its measured values above, errors below."""
+
+    label: str
+    style: Mapping[str, Any]
+    """Its colour, marker and line style (:func:`styles`)."""
+    xs: tuple[float, ...]
+    """The param values with a measured point."""
+    measured: tuple[float, ...]
+    errors: tuple[float, ...]
+    """As drawn: a flag's mismatch as it is, other errors floored at :data:`SMALLEST_ERROR`."""
+
+
+@dataclass(frozen=True)
+class CompanionPlot:
+    """Another scenario's same observable, drawn on a sweep figure's axes for contrast."""
+
+    scenario: str
+    param: str
+    curve: tuple[np.ndarray, np.ndarray] | None
+    """Its exact curve (:func:`exact_curve`); None: none."""
+    series: tuple[PointSeries, ...]
+    """Its option sets' points, coloured as the same label is on the main scenario's page."""
+
+
+@dataclass(frozen=True)
+class SweepPlot:
+    """What a sweep figure draws (:func:`sweep_plot`), for :func:`draw_sweep`."""
+
+    scenario: str
+    observable: str
+    unit: str
+    flag: bool
+    """Whether the observable is a flag: its error axis is linear."""
+    error_name: str
+    param: str
+    param_unit: str
+    dt: float
+    duration: float
+    caption: str
+    """The sweep's own caption (the figure's says what is drawn after it)."""
+    curve: tuple[np.ndarray, np.ndarray] | None
+    """The exact curve on a fine grid (:func:`exact_curve`); None: none."""
+    peak: tuple[float, float] | None
+    """The exact curve's peak where the sweep asks for it (:func:`exact_peak`)."""
+    series: tuple[PointSeries, ...]
+    """The option sets with a measured point, in the plan's order."""
+    references: tuple[tuple[float, float], ...]
+    """(param value, stored reference) of every measured point, by value: drawn where there
+    is no exact curve."""
+    companion: CompanionPlot | None
+    versions: str
+    """The engine versions, for the footer and the caption."""
+
+
+def _point_series(
+    data: ReportData, sweep: Sweep, option_set: OptionSet, style
+) -> tuple[PointSeries, list[float]]:
+    """An option set's points of ``sweep`` as drawn, and their stored references."""
+    xs, measured, errors, references = sweep_points(data, sweep, option_set)
+    flag = data.scenario.observable(sweep.observable).kind is Kind.FLAG
+    shown = errors if flag else [_log_error(e) for e in errors]
+    points = PointSeries(option_set.label, style, tuple(xs), tuple(measured), tuple(shown))
+    return points, references
+
+
+def sweep_plot(
+    data: ReportData, sweep: Sweep, companion: tuple[ReportData, Sweep] | None = None
+) -> SweepPlot:
+    """The curve, peak and points of a sweep figure, read from ``data`` (and the
+    companion's)."""
+    spec = data.scenario.observable(sweep.observable)
+    style_of = styles(data)
+    series, references = [], {}
+    for option_set in data.suite.sweep_option_sets(sweep):
+        points, refs = _point_series(data, sweep, option_set, style_of[option_set.key])
+        references.update(zip(points.xs, refs, strict=True))
+        if points.xs:
+            series.append(points)
+    return SweepPlot(
+        scenario=data.scenario.name,
+        observable=spec.name,
+        unit=spec.unit,
+        flag=spec.kind is Kind.FLAG,
+        error_name=error_name(spec),
+        param=sweep.param,
+        param_unit=_param_unit(data, sweep.param),
+        dt=data.plan.dt,
+        duration=data.plan.duration,
+        caption=sweep.caption,
+        curve=exact_curve(data, sweep),
+        peak=exact_peak(data, sweep) if sweep.peak else None,
+        series=tuple(series),
+        references=tuple(sorted(references.items())),
+        companion=None if companion is None else _companion_plot(data, companion, style_of),
+        versions=data.versions_text(),
+    )
+
+
+def _companion_plot(data: ReportData, companion, style_of) -> CompanionPlot:
+    """The companion scenario's points, each in the colour its label has on this page."""
+    other, sweep = companion
+    by_label = {s.label: s.key for s in data.suite.option_sets}
+    other_styles = styles(other)
+    series = []
+    for option_set in other.suite.sweep_option_sets(sweep):
+        style = style_of.get(by_label.get(option_set.label), other_styles[option_set.key])
+        points, _ = _point_series(other, sweep, option_set, style)
+        if points.xs:
+            series.append(points)
+    return CompanionPlot(other.scenario.name, sweep.param, exact_curve(other, sweep), tuple(series))
+
+
 def sweep_figure(
     data: ReportData,
     sweep: Sweep,
@@ -393,63 +510,64 @@ def sweep_figure(
 ) -> Figure:
     """The observable against the param: exact curve (or the stored references) with every
     option set's measured points; below, the error on a log axis (linear for a flag)."""
-    spec = data.scenario.observable(sweep.observable)
-    style_of = styles(data)
+    return draw_sweep(sweep_plot(data, sweep, companion), filename)
+
+
+def draw_sweep(plot: SweepPlot, filename: str) -> Figure:
+    """:func:`sweep_figure`'s drawing: two panels sharing the param axis."""
     figure = MplFigure(figsize=(11, 8.6), layout="constrained")
     figure.get_layout_engine().set(h_pad=0.12)
     top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(1, 1))
-    curve = exact_curve(data, sweep)
-    if curve is not None:
-        top.plot(*curve, color="black", linewidth=1.6, label="exact")
-    peak = exact_peak(data, sweep) if sweep.peak else None
-    if peak is not None:
+    if plot.curve is not None:
+        top.plot(*plot.curve, color="black", linewidth=1.6, label="exact")
+    if plot.peak is not None:
         top.plot(
-            *peak, linestyle="none", marker="*", color="black", markersize=13, label="exact peak"
+            *plot.peak,
+            linestyle="none",
+            marker="*",
+            color="black",
+            markersize=13,
+            label="exact peak",
         )
-    drawn = []
-    references: dict[float, float] = {}
-    for option_set in data.suite.sweep_option_sets(sweep):
-        xs, measured, errors, refs = sweep_points(data, sweep, option_set)
-        references.update(zip(xs, refs, strict=True))
-        if not xs:
-            continue
-        style = style_of[option_set.key]
+    for points in plot.series:
+        style = points.style
         top.plot(
-            xs,
-            measured,
+            points.xs,
+            points.measured,
             linestyle="none",
             marker=style["marker"],
             markerfacecolor="none",
             markeredgecolor=style["color"],
             markersize=8,
-            label=option_set.label,
+            label=points.label,
         )
-        shown = errors if spec.kind is Kind.FLAG else [_log_error(e) for e in errors]
-        bottom.plot(xs, shown, **style, markersize=6, label=option_set.label)
-        drawn.append(option_set)
-    if curve is None and references:
-        xs = sorted(references)
+        bottom.plot(points.xs, points.errors, **style, markersize=6, label=points.label)
+    if plot.curve is None and plot.references:
         top.plot(
-            xs,
-            [references[x] for x in xs],
+            *zip(*plot.references, strict=True),
             color="black",
             linestyle="none",
             marker="_",
             markersize=16,
             label="exact (stored references)",
         )
-    if companion is not None:
-        _draw_companion(top, bottom, data, companion, style_of)
-    top.set_ylabel(f"{spec.name} ({spec.unit})")
+    if plot.companion is not None:
+        _draw_companion(top, bottom, plot.companion)
+    _label_sweep_axes(top, bottom, plot)
+    return Figure(filename, _sweep_caption(plot), _png(figure, plot.versions))
+
+
+def _label_sweep_axes(top, bottom, plot: SweepPlot) -> None:
+    top.set_ylabel(f"{plot.observable} ({plot.unit})")
     top.set_title(
-        f"{data.scenario.name}: {spec.name} against {sweep.param} "
-        f"(dt = {data.plan.dt:g} s, {data.plan.duration:g} s runs)"
+        f"{plot.scenario}: {plot.observable} against {plot.param} "
+        f"(dt = {plot.dt:g} s, {plot.duration:g} s runs)"
     )
     # Legends beside the panels, not over the data; wrapped labels keep them narrow enough
     # that the axes keep most of the width.
     if top.get_legend_handles_labels()[0]:
         _wrapped_legend(top, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    if not drawn:
+    if not plot.series:
         top.text(
             0.5,
             0.5,
@@ -459,76 +577,109 @@ def sweep_figure(
             color="0.35",
         )
     top.grid(alpha=0.3)
-    bottom.set_xlabel(f"{sweep.param} ({_param_unit(data, sweep.param)})")
-    bottom.set_ylabel(f"{spec.name}: {error_name(spec)}")
-    bottom.set_title(f"{spec.name}: {error_name(spec)}")
-    if spec.kind is not Kind.FLAG:
+    bottom.set_xlabel(f"{plot.param} ({plot.param_unit})")
+    bottom.set_ylabel(f"{plot.observable}: {plot.error_name}")
+    bottom.set_title(f"{plot.observable}: {plot.error_name}")
+    if not plot.flag:
         bottom.set_yscale("log")
         _mark_smallest(bottom)
     bottom.grid(alpha=0.3, which="both")
-    if drawn:
+    if plot.series:
         _wrapped_legend(bottom, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    return Figure(
-        filename,
-        f"{sweep.caption} Top: {'exact curve (black) and ' if curve is not None else ''}"
-        f"{'its peak (star) and ' if peak is not None else ''}"
-        f"each option set's measured {spec.name} at dt = {data.plan.dt:g} s. Bottom: its "
-        f"{error_name(spec)}{'' if spec.kind is Kind.FLAG else ' on a log axis'}; textbook "
+
+
+def _sweep_caption(plot: SweepPlot) -> str:
+    companion = plot.companion
+    return (
+        f"{plot.caption} Top: {'exact curve (black) and ' if plot.curve is not None else ''}"
+        f"{'its peak (star) and ' if plot.peak is not None else ''}"
+        f"each option set's measured {plot.observable} at dt = {plot.dt:g} s. Bottom: its "
+        f"{plot.error_name}{'' if plot.flag else ' on a log axis'}; textbook "
         "methods dashed."
         + (
-            f" Crosses and the grey dashed curve: scenario {companion[0].scenario.name} "
-            f"against {companion[1].param}, for contrast."
+            f" Crosses and the grey dashed curve: scenario {companion.scenario} "
+            f"against {companion.param}, for contrast."
             if companion is not None
             else ""
         )
-        + f" Engine versions: {data.versions_text()}.",
-        _png(figure, data),
+        + f" Engine versions: {plot.versions}."
     )
 
 
-def _draw_companion(top, bottom, data, companion, style_of) -> None:
+def _draw_companion(top, bottom, companion: CompanionPlot) -> None:
     """The companion scenario's same observable on the same axes: crosses, grey dashed."""
-    other, sweep = companion
-    spec = other.scenario.observable(sweep.observable)
-    by_label = {s.label: s.key for s in data.suite.option_sets}
-    curve = exact_curve(other, sweep)
-    if curve is not None:
+    if companion.curve is not None:
         top.plot(
-            *curve,
+            *companion.curve,
             color="0.45",
             linewidth=1.3,
             linestyle="--",
-            label=f"{other.scenario.name}: exact",
+            label=f"{companion.scenario}: exact",
         )
-    other_styles = styles(other)
-    for option_set in other.suite.sweep_option_sets(sweep):
-        xs, measured, errors, _ = sweep_points(other, sweep, option_set)
-        if not xs:
-            continue
-        style = style_of.get(by_label.get(option_set.label), other_styles[option_set.key])
-        top.plot(xs, measured, linestyle="none", marker="x", color=style["color"], markersize=7)
-        shown = errors if spec.kind is Kind.FLAG else [_log_error(e) for e in errors]
-        bottom.plot(xs, shown, linestyle=":", marker="x", color=style["color"], markersize=6)
-    top.plot([], [], linestyle="none", marker="x", color="0.3", label=f"{other.scenario.name}")
+    for points in companion.series:
+        colour = points.style["color"]
+        top.plot(
+            points.xs, points.measured, linestyle="none", marker="x", color=colour, markersize=7
+        )
+        bottom.plot(points.xs, points.errors, linestyle=":", marker="x", color=colour, markersize=6)
+    top.plot([], [], linestyle="none", marker="x", color="0.3", label=f"{companion.scenario}")
 
 
 def _param_unit(data: ReportData, name: str) -> str:
     return next(p["unit"] for p in data.scenario.params_type.describe() if p["name"] == name)
 
 
-def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
-    """Error against dt, log-log, one panel per fitted observable of ``case``, with the
-    stored fitted orders in the legends."""
+@dataclass(frozen=True)
+class ConvergenceLine:
+    """One option set's errors against dt in a convergence panel."""
+
+    label: str
+    """Its label with the stored fitted order (:func:`_order_text`)."""
+    style: Mapping[str, Any]
+    dts: tuple[float, ...]
+    """The time steps of its ok runs with a positive error, largest first."""
+    errors: tuple[float, ...]
+    """Their absolute errors."""
+    below_floor: tuple[tuple[float, float], ...]
+    """(dt, error) of the points at or under the round-off floor: left out of the fit."""
+
+
+@dataclass(frozen=True)
+class ConvergencePanel:
+    """One fitted observable of a convergence figure."""
+
+    observable: str
+    unit: str
+    floor: float
+    """Its round-off floor (``convergence_floor``)."""
+    lines: tuple[ConvergenceLine, ...]
+    guide_anchor: float | None
+    """Where the slope guides start at the largest dt: the geometric mean of the errors
+    there; None: no line reaches the largest dt, so no guides."""
+
+
+@dataclass(frozen=True)
+class ConvergencePlot:
+    """What a convergence figure draws (:func:`convergence_plot`), for
+    :func:`draw_convergence`."""
+
+    scenario: str
+    case: str
+    duration: float
+    dt_range: tuple[float, float]
+    """Smallest and largest dt of the plan's dt sweep."""
+    panels: tuple[ConvergencePanel, ...]
+    """One per fitted observable, in declaration order."""
+    versions: str
+
+
+def convergence_plot(data: ReportData, case: Case) -> ConvergencePlot:
+    """The errors against dt of ``case``'s fitted observables, with the stored fits."""
     plan = data.plan
-    fitted = [spec for spec in data.scenario.observables if spec.fitted]
     style_of = styles(data)
-    figure = MplFigure(figsize=(6.5 * max(2, len(fitted)), 7.6), layout="constrained")
-    axes = np.atleast_1d(figure.subplots(1, max(1, len(fitted))))
-    dt_range = np.array([min(plan.dts), max(plan.dts)])
-    placing = []
-    for axis, spec in zip(axes, fitted, strict=False):
-        handles = []
-        at_largest = []
+    panels = []
+    for spec in (spec for spec in data.scenario.observables if spec.fitted):
+        lines, at_largest = [], []
         for option_set in data.option_sets():
             dts, errors = [], []
             for dt in plan.dts:
@@ -544,88 +695,130 @@ def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
                 continue
             if dts[0] == max(plan.dts):
                 at_largest.append(errors[0])
-            style = style_of[option_set.key]
             fit = data.fit(option_set, case.params, spec.name)
-            label = f"{option_set.label}: {_order_text(fit)}"
-            (line,) = axis.loglog(dts, errors, **style, markersize=6, label=label)
-            handles.append(line)
             below = [
                 (dt, e) for dt, e in zip(dts, errors, strict=True) if e <= spec.convergence_floor
             ]
-            if below:  # hollow: under the round-off floor, left out of the fit
-                axis.loglog(
-                    *zip(*below, strict=True),
-                    linestyle="none",
-                    marker=style["marker"],
-                    markersize=6,
-                    markerfacecolor="white",
-                    markeredgecolor=style["color"],
-                )
-        if at_largest:
-            anchor = math.exp(np.mean(np.log(at_largest)))
-            guide_labels = []
-            placing.append((axis, guide_labels))
-            for order in REFERENCE_SLOPES:
-                guide = anchor * (dt_range / dt_range[1]) ** order
-                axis.loglog(dt_range, guide, color="0.55", linewidth=1, linestyle=(0, (4, 3)))
-                label = axis.annotate(
-                    f"∝ dt{_superscript(order)}",
-                    (dt_range[0], guide[0]),
-                    xytext=(-4, 0),
-                    textcoords="offset points",
-                    ha="right",
-                    va="center",
-                    fontsize=9,
-                    color="0.35",
-                )
-                guide_labels.append(label)
-        floor = spec.convergence_floor
-        axis.axhline(floor, color="0.3", linestyle=":", linewidth=1)
-        handles.append(
-            Line2D([], [], color="0.55", linestyle=(0, (4, 3)), label="guides ∝ dt¹, dt², dt⁴")
+            label = f"{option_set.label}: {_order_text(fit)}"
+            style = style_of[option_set.key]
+            lines.append(ConvergenceLine(label, style, tuple(dts), tuple(errors), tuple(below)))
+        anchor = math.exp(np.mean(np.log(at_largest))) if at_largest else None
+        panels.append(
+            ConvergencePanel(spec.name, spec.unit, spec.convergence_floor, tuple(lines), anchor)
         )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                color="0.3",
-                linestyle=":",
-                marker="o",
-                markerfacecolor="white",
-                markeredgecolor="0.3",
-                label=f"round-off floor {floor:g} (hollow: not fitted)",
-            )
-        )
-        axis.set_xlim(dt_range[0] / 2.2, dt_range[1] * 1.3)
-        axis.set_xlabel("time step dt (s)")
-        axis.set_ylabel(f"{spec.name} error |measured − exact| ({spec.unit})")
-        axis.set_title(f"{spec.name}: {case.label}, {plan.duration:g} s runs")
-        axis.grid(alpha=0.3, which="both")
-        _wrapped_legend(
-            axis,
-            handles,
-            fontsize=8,
-            ncols=2,
-            **_below_axis(axis),
-            title="option set: fitted order p ± stderr (points)",
-            title_fontsize=8,
-        )
+    return ConvergencePlot(
+        data.scenario.name,
+        case.label,
+        plan.duration,
+        (min(plan.dts), max(plan.dts)),
+        tuple(panels),
+        data.versions_text(),
+    )
+
+
+def convergence_figure(data: ReportData, case: Case, filename: str) -> Figure:
+    """Error against dt, log-log, one panel per fitted observable of ``case``, with the
+    stored fitted orders in the legends."""
+    return draw_convergence(convergence_plot(data, case), filename)
+
+
+def draw_convergence(plot: ConvergencePlot, filename: str) -> Figure:
+    """:func:`convergence_figure`'s drawing: a log-log panel per observable."""
+    fitted = plot.panels
+    figure = MplFigure(figsize=(6.5 * max(2, len(fitted)), 7.6), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, max(1, len(fitted))))
+    placing = []
+    for axis, panel in zip(axes, fitted, strict=False):
+        labels = _draw_convergence_panel(axis, panel, plot)
+        if labels is not None:
+            placing.append((axis, labels))
     for axis in axes[len(fitted) :]:
         axis.set_visible(False)
-    figure.suptitle(f"{data.scenario.name}: convergence in dt, {case.label}", fontsize=13)
+    figure.suptitle(f"{plot.scenario}: convergence in dt, {plot.case}", fontsize=13)
     # Over a short dt range the guides' labels meet at the left end: one that would cover
     # another is dropped (the legend names the guides' slopes).
     for axis, labels in placing:
         _place_labels(figure, axis, labels, offsets=((-4, 0, "right"),))
-    names = ", ".join(spec.name for spec in fitted)
+    names = ", ".join(panel.observable for panel in fitted)
     return Figure(
         filename,
-        f"Absolute error against time step on log-log axes for {case.label} ({names}, one "
+        f"Absolute error against time step on log-log axes for {plot.case} ({names}, one "
         "panel each). The slope of a line is the observed order of convergence; the legend "
         "gives the fitted order from the store with its standard error and the number of "
         "points fitted (above the round-off floor, dotted; points below it hollow). Grey "
-        f"dashed guides have slopes 1, 2 and 4. Engine versions: {data.versions_text()}.",
-        _png(figure, data),
+        f"dashed guides have slopes 1, 2 and 4. Engine versions: {plot.versions}.",
+        _png(figure, plot.versions),
+    )
+
+
+def _draw_convergence_panel(axis, panel: ConvergencePanel, plot: ConvergencePlot):
+    """One observable's panel; the guides' labels (to place), or None without guides."""
+    dt_range = np.array(plot.dt_range)
+    handles = []
+    for line in panel.lines:
+        style = line.style
+        (drawn,) = axis.loglog(line.dts, line.errors, **style, markersize=6, label=line.label)
+        handles.append(drawn)
+        if line.below_floor:  # hollow: under the round-off floor, left out of the fit
+            axis.loglog(
+                *zip(*line.below_floor, strict=True),
+                linestyle="none",
+                marker=style["marker"],
+                markersize=6,
+                markerfacecolor="white",
+                markeredgecolor=style["color"],
+            )
+    guide_labels = None
+    if panel.guide_anchor is not None:
+        guide_labels = [
+            _draw_guide(axis, panel.guide_anchor, dt_range, order) for order in REFERENCE_SLOPES
+        ]
+    axis.axhline(panel.floor, color="0.3", linestyle=":", linewidth=1)
+    handles.append(
+        Line2D([], [], color="0.55", linestyle=(0, (4, 3)), label="guides ∝ dt¹, dt², dt⁴")
+    )
+    handles.append(
+        Line2D(
+            [],
+            [],
+            color="0.3",
+            linestyle=":",
+            marker="o",
+            markerfacecolor="white",
+            markeredgecolor="0.3",
+            label=f"round-off floor {panel.floor:g} (hollow: not fitted)",
+        )
+    )
+    axis.set_xlim(dt_range[0] / 2.2, dt_range[1] * 1.3)
+    axis.set_xlabel("time step dt (s)")
+    axis.set_ylabel(f"{panel.observable} error |measured − exact| ({panel.unit})")
+    axis.set_title(f"{panel.observable}: {plot.case}, {plot.duration:g} s runs")
+    axis.grid(alpha=0.3, which="both")
+    _wrapped_legend(
+        axis,
+        handles,
+        fontsize=8,
+        ncols=2,
+        **_below_axis(axis),
+        title="option set: fitted order p ± stderr (points)",
+        title_fontsize=8,
+    )
+    return guide_labels
+
+
+def _draw_guide(axis, anchor: float, dt_range: np.ndarray, order: int):
+    """A grey line of slope ``order`` from ``anchor`` at the largest dt, and its label."""
+    guide = anchor * (dt_range / dt_range[1]) ** order
+    axis.loglog(dt_range, guide, color="0.55", linewidth=1, linestyle=(0, (4, 3)))
+    return axis.annotate(
+        f"∝ dt{_superscript(order)}",
+        (dt_range[0], guide[0]),
+        xytext=(-4, 0),
+        textcoords="offset points",
+        ha="right",
+        va="center",
+        fontsize=9,
+        color="0.35",
     )
 
 
@@ -722,7 +915,7 @@ def energy_figure(data: ReportData) -> Figure | None:
         f"{case.label} at dt = {data.plan.dt:g} s, E_s = {scale} the scenario's energy "
         "scale. Each panel has its own linear y scale (mind the ×10ⁿ factor in its label); "
         f"the panel title gives the largest excursion. Engine versions: {data.versions_text()}.",
-        _png(figure, data),
+        _png(figure, data.versions_text()),
     )
 
 
@@ -764,7 +957,7 @@ def drift_figure(data: ReportData) -> Figure | None:
         "energy_drift.png",
         "The largest excursion of each panel above on one log axis (one decade is a factor "
         f"of ten), E_s = {_energy_scale_text(data)}. Engine versions: {data.versions_text()}.",
-        _png(figure, data),
+        _png(figure, data.versions_text()),
     )
 
 
@@ -826,7 +1019,7 @@ def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
             else "."
         )
         + f" Engine versions: {data.versions_text()}.",
-        _png(figure, data),
+        _png(figure, data.versions_text()),
     )
 
 
@@ -895,7 +1088,7 @@ def case_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
             else "."
         )
         + f" Textbook methods dashed. Engine versions: {data.versions_text()}.",
-        _png(figure, data),
+        _png(figure, data.versions_text()),
     )
 
 
@@ -1049,88 +1242,93 @@ def _place_labels(figure: MplFigure, axis, labels, offsets=LABEL_OFFSETS) -> Non
             label.set_visible(False)
 
 
+@dataclass(frozen=True)
+class CostLine:
+    """One option set's runs in a cost panel, cheapest first."""
+
+    label: str
+    style: Mapping[str, Any]
+    costs: tuple[float, ...]
+    errors: tuple[float, ...]
+    """As drawn: floored at :data:`SMALLEST_ERROR`."""
+
+
+@dataclass(frozen=True)
+class CostPanel:
+    """One headline observable of the cost figure and its case's points
+    (:func:`cost_panels`)."""
+
+    spec: ObservableSpec
+    case: Case
+    points: tuple[CostPoint, ...]
+    """Every ok run of the case that measured the observable."""
+    lines: tuple[CostLine, ...]
+    """The points per option set, in the plan's order."""
+    frontier: tuple[CostPoint, ...]
+    """The points no other beats in both cost and error (:func:`pareto_frontier`)."""
+
+
+@dataclass(frozen=True)
+class CostPlot:
+    """What the cost figure draws (:func:`cost_plot`), for :func:`draw_cost`."""
+
+    scenario: str
+    dts: tuple[float, ...]
+    """Every dt the cost cases are run at (:func:`cost_dts`)."""
+    duration: float
+    panels: tuple[CostPanel, ...]
+    versions: str
+
+
+def cost_plot(data: ReportData) -> CostPlot:
+    """The cost figure's panels, read from ``data``: none where no case gives a point."""
+    style_of = styles(data)
+    panels = []
+    for spec, case, points in cost_panels(data):
+        lines = []
+        for option_set in data.option_sets():
+            mine = sorted((p for p in points if p.option_set == option_set), key=lambda p: p.cost)
+            if mine:
+                costs = tuple(p.cost for p in mine)
+                errors = tuple(_log_error(p.error) for p in mine)
+                lines.append(CostLine(option_set.label, style_of[option_set.key], costs, errors))
+        frontier = tuple(pareto_frontier(points))
+        panels.append(CostPanel(spec, case, tuple(points), tuple(lines), frontier))
+    return CostPlot(
+        data.scenario.name,
+        tuple(cost_dts(data)),
+        data.plan.duration,
+        tuple(panels),
+        data.versions_text(),
+    )
+
+
 def cost_figure(data: ReportData, filename: str) -> Figure | None:
     """Error against wall time per simulated second, log-log, one panel per headline
     observable (:func:`cost_panels`): every option set's runs of the panel's case at each
     dt (joined, smallest dt costliest), the Pareto frontier as a staircase with its points
     labelled. None if no panel has a point."""
-    panels = cost_panels(data)
-    if not panels:
+    return draw_cost(cost_plot(data), filename)
+
+
+def draw_cost(plot: CostPlot, filename: str) -> Figure | None:
+    """:func:`cost_figure`'s drawing; None without a panel."""
+    if not plot.panels:
         return None
-    style_of = styles(data)
-    figure = MplFigure(figsize=(7.2 * len(panels) + 0.6, 7.2), layout="constrained")
-    axes = np.atleast_1d(figure.subplots(1, len(panels)))
-    placing = []
-    for axis, (spec, case, points) in zip(axes, panels, strict=True):
-        for option_set in data.option_sets():
-            mine = sorted((p for p in points if p.option_set == option_set), key=lambda p: p.cost)
-            if not mine:
-                continue
-            style = style_of[option_set.key]
-            axis.plot(
-                [p.cost for p in mine],
-                [_log_error(p.error) for p in mine],
-                **{**style, "linewidth": 0.9},
-                markersize=7,
-                alpha=0.85,
-                label=option_set.label,
-            )
-        frontier = pareto_frontier(points)
-        costs = [p.cost for p in frontier]
-        errors = [_log_error(p.error) for p in frontier]
-        # A staircase: at a cost between two frontier points the best error is the cheaper's.
-        axis.plot(
-            [*costs, max(p.cost for p in points) * 1.5],
-            [*errors, errors[-1]],
-            drawstyle="steps-post",
-            color="black",
-            linewidth=1.6,
-            zorder=1,
-            label="Pareto frontier (cheapest at each error)",
-        )
-        axis.plot(
-            costs,
-            errors,
-            linestyle="none",
-            marker="o",
-            markersize=13,
-            markerfacecolor="none",
-            markeredgecolor="black",
-            markeredgewidth=1.2,
-        )
-        labels = [
-            axis.annotate(
-                f"{point.option_set.label}, dt {_short_dt(point.dt)}",
-                (point.cost, error),
-                xytext=LABEL_OFFSETS[0][:2],
-                ha=LABEL_OFFSETS[0][2],
-                textcoords="offset points",
-                fontsize=7.5,
-                color="0.15",
-            )
-            for point, error in zip(frontier, errors, strict=True)
-        ]
-        axis.set_xscale("log")
-        axis.set_yscale("log")
-        _mark_smallest(axis)
-        _readable_log_ticks(axis)
-        placing.append((axis, labels))
-        axis.set_xlabel("cost: wall-clock s per simulated s (build + steps, log)")
-        axis.set_ylabel(f"{spec.name}: {error_name(spec)} (log)")
-        axis.set_title(f"{spec.name}: {case.label}")
-        axis.grid(alpha=0.3, which="both")
-        # Two columns of labels wrapped at LEGEND_LABEL_CHARS fit the panel's width; one
-        # column of ten option sets took the height and squeezed the axes to a strip.
-        _wrapped_legend(axis, fontsize=8, ncols=2, **_below_axis(axis))
+    figure = MplFigure(figsize=(7.2 * len(plot.panels) + 0.6, 7.2), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(1, len(plot.panels)))
+    placing = [
+        (axis, _draw_cost_panel(axis, panel)) for axis, panel in zip(axes, plot.panels, strict=True)
+    ]
     figure.suptitle(
-        f"{data.scenario.name}: error against cost, dt = "
-        + ", ".join(f"{dt:g}" for dt in cost_dts(data))
-        + f" s, {data.plan.duration:g} s runs",
+        f"{plot.scenario}: error against cost, dt = "
+        + ", ".join(f"{dt:g}" for dt in plot.dts)
+        + f" s, {plot.duration:g} s runs",
         fontsize=13,
     )
     for axis, labels in placing:  # last: measured in the final layout
         _place_labels(figure, axis, labels)
-    names = "; ".join(f"{spec.name} for {case.label}" for spec, case, _ in panels)
+    names = "; ".join(f"{panel.spec.name} for {panel.case.label}" for panel in plot.panels)
     return Figure(
         filename,
         f"Error against cost on log-log axes, one panel each: {names}. One "
@@ -1141,6 +1339,65 @@ def cost_figure(data: ReportData, filename: str) -> Figure | None:
         "option set and dt). To reach an error, follow its level from the left to where the "
         "staircase drops below it: the circled point at the foot of that drop is the "
         "cheapest run that reaches it. "
-        f"Engine versions: {data.versions_text()}.",
-        _png(figure, data),
+        f"Engine versions: {plot.versions}.",
+        _png(figure, plot.versions),
     )
+
+
+def _draw_cost_panel(axis, panel: CostPanel) -> list:
+    """One observable's panel of the cost figure; its frontier labels, to place."""
+    for line in panel.lines:
+        axis.plot(
+            line.costs,
+            line.errors,
+            **{**line.style, "linewidth": 0.9},
+            markersize=7,
+            alpha=0.85,
+            label=line.label,
+        )
+    costs = [p.cost for p in panel.frontier]
+    errors = [_log_error(p.error) for p in panel.frontier]
+    # A staircase: at a cost between two frontier points the best error is the cheaper's.
+    axis.plot(
+        [*costs, max(p.cost for p in panel.points) * 1.5],
+        [*errors, errors[-1]],
+        drawstyle="steps-post",
+        color="black",
+        linewidth=1.6,
+        zorder=1,
+        label="Pareto frontier (cheapest at each error)",
+    )
+    axis.plot(
+        costs,
+        errors,
+        linestyle="none",
+        marker="o",
+        markersize=13,
+        markerfacecolor="none",
+        markeredgecolor="black",
+        markeredgewidth=1.2,
+    )
+    labels = [
+        axis.annotate(
+            f"{point.option_set.label}, dt {_short_dt(point.dt)}",
+            (point.cost, error),
+            xytext=LABEL_OFFSETS[0][:2],
+            ha=LABEL_OFFSETS[0][2],
+            textcoords="offset points",
+            fontsize=7.5,
+            color="0.15",
+        )
+        for point, error in zip(panel.frontier, errors, strict=True)
+    ]
+    axis.set_xscale("log")
+    axis.set_yscale("log")
+    _mark_smallest(axis)
+    _readable_log_ticks(axis)
+    axis.set_xlabel("cost: wall-clock s per simulated s (build + steps, log)")
+    axis.set_ylabel(f"{panel.spec.name}: {error_name(panel.spec)} (log)")
+    axis.set_title(f"{panel.spec.name}: {panel.case.label}")
+    axis.grid(alpha=0.3, which="both")
+    # Two columns of labels wrapped at LEGEND_LABEL_CHARS fit the panel's width; one
+    # column of ten option sets took the height and squeezed the axes to a strip.
+    _wrapped_legend(axis, fontsize=8, ncols=2, **_below_axis(axis))
+    return labels

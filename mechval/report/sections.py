@@ -13,8 +13,10 @@ import os
 import platform
 import subprocess
 import sys
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from datetime import datetime
+from typing import Any
 
 from mechval.engines import ENGINES
 from mechval.report import figures, verdict_cells
@@ -26,7 +28,7 @@ from mechval.report.suite import OptionSet
 from mechval.runner import DIVERGED, OK, STATUSES, RunRecord
 from mechval.scenarios import measure
 from mechval.scenarios.base import Comparison, Kind, ObservableSpec
-from mechval.scenarios.plan import Case, Sweep
+from mechval.scenarios.plan import Case, ReportPlan, Sweep
 from mechval.store import StoredRun
 from mechval.verdicts import error_of
 
@@ -112,17 +114,6 @@ def missing_reason(run: StoredRun | None, observable: str) -> str | None:
     return None
 
 
-def _wall_text(data: ReportData) -> str:
-    stored = sum(run.record.wall_time for run in data.runs)
-    if data.wall_time is None:
-        return f"sum of this scenario's stored per-run times: {stored:.1f} s"
-    workers = f" with {data.jobs} worker processes" if data.jobs else ""
-    return (
-        f"the whole report's sweep took {data.wall_time:.1f} s wall clock{workers}; the sum "
-        f"of this scenario's stored per-run times is {stored:.1f} s"
-    )
-
-
 def cpu_model() -> str:
     """The CPU's model name (Linux's /proc/cpuinfo, macOS's sysctl), else what the platform
     module knows."""
@@ -155,17 +146,181 @@ def _overrides(params: Mapping[str, float]) -> str:
     return ", ".join(f"{name} = {value:g}" for name, value in params.items()) or "defaults"
 
 
+@dataclass(frozen=True)
+class EngineUse:
+    """One engine of a page: its stored version, default profile and option sets run."""
+
+    name: str
+    version: str
+    """As stored with the runs."""
+    profile: str
+    """What its default profile is (the engine's ``profile_doc``)."""
+    option_sets: tuple[tuple[str, bool], ...]
+    """(label, whether the default profile) of each option set of it with a stored run."""
+
+
+@dataclass(frozen=True)
+class OptionSetUse:
+    """One option set of a page: its options, runs and what its built models reported."""
+
+    label: str
+    options: Mapping[str, Any]
+    is_default: bool
+    runs: int
+    """Its stored runs."""
+    model_info: tuple[tuple[float, ...], ...]
+    """Per key of :attr:`WhatWasRun.info_keys`, the distinct values its runs' models
+    reported (``model_info``), sorted; empty where none reported that key."""
+
+
+@dataclass(frozen=True)
+class CaseUse:
+    """One case of the plan and where the page uses it."""
+
+    label: str
+    params: Mapping[str, float]
+    """Its overrides of the scenario's defaults."""
+    roles: tuple[str, ...]
+    """Of "tables", "dt sweep", "figures over time"."""
+
+
+@dataclass(frozen=True)
+class WhatWasRun:
+    """What a page's first section says was run: :func:`what_was_run`'s data, which
+    :func:`draw_header` lays out."""
+
+    scenario: str
+    summary: str
+    scenario_versions: tuple[str, ...]
+    """The scenario versions stored with the runs; empty: no run."""
+    sweep: str
+    started: datetime | None
+    """When the sweep started (its name's stamp); None: unknown."""
+    plan: ReportPlan
+    kept_cases: tuple[str, ...]
+    """Labels of the cases whose trajectories are kept, each once."""
+    runs: int
+    """Stored runs of the scenario."""
+    status_counts: Mapping[str, int]
+    """Runs per status, every status of :data:`~mechval.runner.STATUSES` in its order."""
+    run_time: float
+    """Sum of the scenario's stored per-run times, s."""
+    wall_time: float | None
+    """The whole sweep's wall-clock seconds as the store says (None: unknown)."""
+    jobs: int | None
+    machine: str
+    engines: tuple[EngineUse, ...]
+    info_keys: tuple[str, ...]
+    """Every ``model_info`` key any run reported, sorted."""
+    option_sets: tuple[OptionSetUse, ...]
+    cases: tuple[CaseUse, ...]
+    """The table cases, then the dt sweep's, the figure case and the series' cases, each
+    once."""
+    params: tuple[Mapping[str, Any], ...]
+    """The scenario's parameters (:meth:`ScenarioParams.describe`)."""
+
+
+def what_was_run(data: ReportData) -> WhatWasRun:
+    """The facts of the page's first section, read from ``data`` (and this machine)."""
+    plan = data.plan
+    counts = data.status_counts()
+    kept = (plan.figure_case, *data.suite.series_cases())
+    info_keys = tuple(sorted({key for run in data.runs for key in run.record.model_info}))
+    return WhatWasRun(
+        scenario=data.scenario.name,
+        summary=data.scenario.summary,
+        scenario_versions=tuple(sorted({run.record.scenario_version for run in data.runs})),
+        sweep=data.sweep,
+        started=data.started,
+        plan=plan,
+        kept_cases=tuple(dict.fromkeys(case.label for case in kept if case)),
+        runs=len(data.runs),
+        status_counts={status: counts.get(status, 0) for status in STATUSES},
+        run_time=sum(run.record.wall_time for run in data.runs),
+        wall_time=data.wall_time,
+        jobs=data.jobs,
+        machine=machine_text(),
+        engines=tuple(
+            EngineUse(
+                name,
+                version,
+                ENGINES[name].profile_doc,
+                tuple((s.label, s.is_default) for s in data.option_sets() if s.engine == name),
+            )
+            for name, version in data.versions().items()
+        ),
+        info_keys=info_keys,
+        option_sets=tuple(_option_set_use(data, s, info_keys) for s in data.option_sets()),
+        cases=_case_uses(data),
+        params=tuple(data.scenario.params_type.describe()),
+    )
+
+
+def _option_set_use(
+    data: ReportData, option_set: OptionSet, info_keys: tuple[str, ...]
+) -> OptionSetUse:
+    runs = data.runs_of(option_set)
+    info = tuple(
+        tuple(sorted({run.record.model_info[key] for run in runs if key in run.record.model_info}))
+        for key in info_keys
+    )
+    return OptionSetUse(
+        option_set.label, dict(option_set.options), option_set.is_default, len(runs), info
+    )
+
+
+def _case_uses(data: ReportData) -> tuple[CaseUse, ...]:
+    plan = data.plan
+    cases = list(plan.cases) + [c for c in plan.convergence_cases if c not in plan.cases]
+    if plan.figure_case is not None and plan.figure_case not in cases:
+        cases.append(plan.figure_case)
+    series_cases = data.suite.series_cases()
+    cases += [c for c in series_cases if c not in cases]
+    return tuple(
+        CaseUse(
+            case.label,
+            case.params,
+            tuple(
+                role
+                for role, member in (
+                    ("tables", case in plan.cases),
+                    ("dt sweep", case in plan.convergence_cases),
+                    ("figures over time", case == plan.figure_case or case in series_cases),
+                )
+                if member
+            ),
+        )
+        for case in cases
+    )
+
+
 def header_section(data: ReportData) -> Section:
     """What was run: scenario, plan, engines and option sets, counts, machine, time."""
-    scenario, plan = data.scenario, data.plan
-    counts = data.status_counts()
-    started = data.started
-    versions = sorted({run.record.scenario_version for run in data.runs}) or [NOT_AVAILABLE]
+    return draw_header(what_was_run(data))
+
+
+def draw_header(run: WhatWasRun) -> Section:
+    """The page's first section, "What was run", from :func:`what_was_run`'s facts."""
+    return Section(
+        "What was run",
+        (
+            f"One sweep of the scenario {run.scenario} through every engine and option set "
+            "below; every number in this report is read back from the results store "
+            f"({run.sweep!r}), with the engine version stored beside each run.",
+            *run.plan.notes,
+        ),
+        tables=_header_tables(run),
+        items=_header_items(run),
+    )
+
+
+def _header_items(run: WhatWasRun) -> tuple[str, ...]:
+    plan = run.plan
+    versions = ", ".join(run.scenario_versions or (NOT_AVAILABLE,))
+    started = run.started.strftime("%Y-%m-%d %H:%M:%S UTC") if run.started else None
     items = [
-        f"Scenario: {scenario.name} (version {', '.join(versions)}): {scenario.summary}.",
-        f"Sweep {data.sweep!r}, started "
-        + (started.strftime("%Y-%m-%d %H:%M:%S UTC") if started else "at an unknown time")
-        + ".",
+        f"Scenario: {run.scenario} (version {versions}): {run.summary}.",
+        f"Sweep {run.sweep!r}, started {started or 'at an unknown time'}.",
         f"Table cases at dt = {plan.dt:g} s: " + "; ".join(c.label for c in plan.cases) + ".",
         *(
             f"Sweep '{sweep.title}': {sweep.observable} against {sweep.param} = "
@@ -182,113 +337,76 @@ def header_section(data: ReportData) -> Section:
             + "; ".join(case.label for case in plan.convergence_cases)
             + "."
         )
-    kept_cases = [c.label for c in (plan.figure_case, *data.suite.series_cases()) if c]
     kept = (
-        f"trajectories are kept for {'; '.join(dict.fromkeys(kept_cases))} at dt = "
-        f"{plan.dt:g} s only"
-        if kept_cases
+        f"trajectories are kept for {'; '.join(run.kept_cases)} at dt = {plan.dt:g} s only"
+        if run.kept_cases
         else "no trajectory is kept"
     )
+    counts = ", ".join(f"{count} {status}" for status, count in run.status_counts.items())
     items += [
         f"Every run simulates {plan.duration:g} s; {kept}.",
-        f"{len(data.runs)} runs: "
-        + ", ".join(f"{counts.get(status, 0)} {status}" for status in STATUSES)
-        + ".",
-        f"Time: {_wall_text(data)}.",
-        f"Machine: {machine_text()}.",
+        f"{run.runs} runs: {counts}.",
+        f"Time: {_wall_text(run)}.",
+        f"Machine: {run.machine}.",
     ]
-    engines_table = Table(
+    return tuple(items)
+
+
+def _wall_text(run: WhatWasRun) -> str:
+    if run.wall_time is None:
+        return f"sum of this scenario's stored per-run times: {run.run_time:.1f} s"
+    workers = f" with {run.jobs} worker processes" if run.jobs else ""
+    return (
+        f"the whole report's sweep took {run.wall_time:.1f} s wall clock{workers}; the sum "
+        f"of this scenario's stored per-run times is {run.run_time:.1f} s"
+    )
+
+
+def _header_tables(run: WhatWasRun) -> tuple[Table, ...]:
+    engines = Table(
         "Engines, their versions (as stored with the runs) and default profiles",
         ("engine", "version", "default profile", "option sets run"),
         tuple(
             (
-                name,
-                version,
-                ENGINES[name].profile_doc,
+                engine.name,
+                engine.version,
+                engine.profile,
                 "; ".join(
-                    s.label + (" (default)" if s.is_default else "")
-                    for s in data.option_sets()
-                    if s.engine == name
+                    label + (" (default)" if default else "")
+                    for label, default in engine.option_sets
                 ),
             )
-            for name, version in data.versions().items()
+            for engine in run.engines
         ),
     )
-    info_keys = sorted({key for run in data.runs for key in run.record.model_info})
-    option_rows = []
-    for option_set in data.option_sets():
-        runs = data.runs_of(option_set)
-        info = [
-            ", ".join(
-                f"{value:.3g}"
-                for value in sorted(
-                    {run.record.model_info[key] for run in runs if key in run.record.model_info}
-                )
-            )
-            or NOT_AVAILABLE
-            for key in info_keys
-        ]
-        option_rows.append(
-            (
-                option_set.label,
-                json.dumps(dict(option_set.options), sort_keys=True),
-                "yes" if option_set.is_default else "no",
-                str(len(runs)),
-                *info,
-            )
-        )
-    options_table = Table(
+    options = Table(
         "Option sets: options, runs, and the facts each built model reports (model_info)",
-        ("option set", "options", "default profile", "runs", *info_keys),
-        tuple(option_rows),
+        ("option set", "options", "default profile", "runs", *run.info_keys),
+        tuple(
+            (
+                use.label,
+                json.dumps(dict(use.options), sort_keys=True),
+                "yes" if use.is_default else "no",
+                str(use.runs),
+                *(
+                    ", ".join(f"{v:.3g}" for v in values) or NOT_AVAILABLE
+                    for values in use.model_info
+                ),
+            )
+            for use in run.option_sets
+        ),
     )
-    cases = list(plan.cases) + [c for c in plan.convergence_cases if c not in plan.cases]
-    if plan.figure_case is not None and plan.figure_case not in cases:
-        cases.append(plan.figure_case)
-    series_cases = data.suite.series_cases()
-    cases += [c for c in series_cases if c not in cases]
-    cases_table = Table(
+    cases = Table(
         "Cases and their parameters (overrides of the defaults below)",
         ("case", "parameters", "in"),
-        tuple(
-            (
-                case.label,
-                _overrides(case.params),
-                ", ".join(
-                    role
-                    for role, member in (
-                        ("tables", case in plan.cases),
-                        ("dt sweep", case in plan.convergence_cases),
-                        (
-                            "figures over time",
-                            case == plan.figure_case or case in series_cases,
-                        ),
-                    )
-                    if member
-                ),
-            )
-            for case in cases
-        ),
+        tuple((case.label, _overrides(case.params), ", ".join(case.roles)) for case in run.cases),
     )
-    params_table = Table(
+    params = Table(
         "Parameters of the scenario: defaults, units, meaning",
         ("parameter", "default", "unit", "meaning"),
-        tuple(
-            (p["name"], f"{p['default']:g}", p["unit"], p["doc"])
-            for p in scenario.params_type.describe()
-        ),
+        tuple((p["name"], f"{p['default']:g}", p["unit"], p["doc"]) for p in run.params),
     )
-    return Section(
-        "What was run",
-        (
-            f"One sweep of the scenario {scenario.name} through every engine and option set "
-            "below; every number in this report is read back from the results store "
-            f"({data.sweep!r}), with the engine version stored beside each run.",
-            *plan.notes,
-        ),
-        tables=(engines_table, options_table, cases_table, params_table),
-        items=tuple(items),
-    )
+    return (engines, options, cases, params)
 
 
 OBSERVABLE_HEADERS = (
@@ -753,10 +871,11 @@ def cost_section(data: ReportData) -> Section | None:
     """Error against cost per headline observable (:func:`~figures.cost_panels`), its
     Pareto frontier, and per error level the cheapest run that reaches it; None if no
     case of the plan gives a point."""
-    figure = figures.cost_figure(data, "cost_vs_error.png")
+    plot = figures.cost_plot(data)
+    figure = figures.draw_cost(plot, "cost_vs_error.png")
     if figure is None:
         return None
-    panels = figures.cost_panels(data)
+    panels = [(panel.spec, panel.case, panel.points) for panel in plot.panels]
     tables = []
     for spec, case, points in panels:
         # The engines alone: a textbook integrator is no setting an engine's user can choose.
@@ -979,19 +1098,39 @@ class Companions:
 
 
 def build_sections(data: ReportData, companions: Companions | None = None) -> list[Section]:
-    """Every section of one scenario's page, in order."""
+    """Every section of one scenario's page, in order: those the plan draws
+    (:attr:`ReportPlan.sections`, every one where None)."""
     companions = companions or Companions({})
+    drawn = data.plan.sections
+    sections: list[Section | None] = []
+    for name, build in SECTION_BUILDERS.items():
+        if drawn is None or name in drawn:
+            sections += build(data, companions)
+    return [section for section in sections if section is not None]
+
+
+def sweep_sections(data: ReportData, companions: Companions) -> list[Section]:
+    """One section per sweep of the plan, each figure's file named after its sweep."""
     sweeps = data.plan.sweeps
     names = [f"{s.observable}_vs_{s.param}.png" for s in sweeps]
-    sections: list[Section | None] = [header_section(data), observables_section(data)]
-    sections.append(verdict_cells.bands_section(data))
-    sections.append(claims_section(data))
-    sections.append(diagnostics_section(data))
-    sections += [
+    return [
         sweep_section(data, sweep, _unique(names[i], i, names), companions.of(sweep))
         for i, sweep in enumerate(sweeps)
     ]
-    sections += [convergence_section(data), cost_section(data), energy_section(data)]
-    sections += time_series_sections(data)
-    sections.append(failures_section(data))
-    return [section for section in sections if section is not None]
+
+
+SECTION_BUILDERS: dict[str, Callable[[ReportData, Companions], list[Section | None]]] = {
+    "header": lambda data, _: [header_section(data)],
+    "observables": lambda data, _: [observables_section(data)],
+    "bands": lambda data, _: [verdict_cells.bands_section(data)],
+    "claims": lambda data, _: [claims_section(data)],
+    "diagnostics": lambda data, _: [diagnostics_section(data)],
+    "sweeps": sweep_sections,
+    "convergence": lambda data, _: [convergence_section(data)],
+    "cost": lambda data, _: [cost_section(data)],
+    "energy": lambda data, _: [energy_section(data)],
+    "time_series": lambda data, _: time_series_sections(data),
+    "failures": lambda data, _: [failures_section(data)],
+}
+"""Each section of :data:`~mechval.scenarios.plan.SECTIONS`, by name, in page order: what
+builds it from a page's data (None, or no section, where the plan gives it nothing)."""
