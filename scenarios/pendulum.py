@@ -23,21 +23,22 @@ from scipy.integrate import solve_ivp
 
 from mechval.analytic import pendulum as exact
 from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
-from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
+from mechval.engines.bullet_engine import BulletModel, free_body
+from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
 from mechval.engines.pymunk_engine import PymunkModel, signed_force
 from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun
+from mechval.scenarios import measure, rod
+from mechval.scenarios import predicted as error_models
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Kind,
     Measurement,
     ObservableSpec,
     Scenario,
-    ScenarioParams,
     Trajectory,
+    column_indices,
     curve_bound,
     param,
 )
@@ -47,18 +48,11 @@ from mechval.scenarios.claims import (
     Nuisance,
     Ratio,
     Setup,
-    Slope,
     Unchanged,
     Vary,
 )
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
-
-POINT_INERTIA_RATIO = 1e-15
-"""Default ρ = I/(m l²) of the reduced-coordinate models' bob (MuJoCo's hinge, Bullet's
-revolute link; pymunk's body too, where the pin at its centre decouples it): a point mass
-as near as MuJoCo allows (point_mass_inertia raises it to its floor). A modelling choice,
-not physics: declared as the nuisance ``bob_inertia_ratio``, and every reference uses the
-model's own ρ (the compound pendulum of length l(1 + ρ))."""
+from mechval.scenarios.rod import MUJOCO_EULER, MUJOCO_RK4, REDUCED, RK4, dt_order
 
 BULLET_P2P_INERTIA_RATIO = 1e-3
 """Default ρ of the free bob held by Bullet's point-to-point constraint, which needs a body
@@ -66,7 +60,41 @@ inertia that is not tiny. A modelling choice, declared as the nuisance ``p2p_ine
 Bullet's errors depend on it (the finding of that nuisance's claims), because the three
 constraint rows couple the bob's turning (lever l, inertia I) to its travel."""
 
-THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = range(5)
+NO_ROD = "no rod in this model (the textbook ODE is in θ alone)"
+
+CHANNELS = (
+    ChannelSpec("theta", "rad", "angle from the downward vertical, unwrapped"),
+    ChannelSpec("theta_dot", "rad/s", "angular velocity"),
+    ChannelSpec(
+        "tension",
+        "N",
+        "rod tension from the engine's own constraint force (MuJoCo: force sensor at "
+        "the bob; Bullet: joint reaction, point-to-point constraint force, or for the "
+        "maximal-coordinate body its momentum change less gravity's; pymunk: pin joint "
+        "impulse/dt, signed from the velocity change)",
+        absent="no constraint force in this model (the textbook ODE is in θ alone)",
+    ),
+    ChannelSpec(
+        "rod_length",
+        "m",
+        "distance pivot–bob from the bob's world position",
+        absent=NO_ROD,
+    ),
+    ChannelSpec(
+        "energy",
+        "J",
+        "total mechanical energy from the free bob's world velocity, spin and height "
+        "(Bullet's free bodies, pymunk), where the rod can stretch; reduced-coordinate "
+        "models leave it out and E comes from θ and θ̇ exactly",
+        absent="a reduced-coordinate model: E from θ and θ̇",
+    ),
+)
+"""What every model records, in this order: θ and θ̇, the rod's tension, and where the bob
+is free its distance from the pivot and its own energy."""
+
+THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = column_indices(
+    CHANNELS, "theta", "theta_dot", "tension", "rod_length", "energy"
+)
 
 ROD_STRETCH_LIMIT = 0.5
 """|r − l| beyond this fraction of l means the model is no longer a pendulum, whatever its
@@ -76,30 +104,22 @@ is far below it (constraint_violation, and its bands' model)."""
 
 
 @dataclass(frozen=True)
-class PendulumParams(ScenarioParams):
-    """Parameters of the pendulum; every one a finite number."""
+class PendulumParams(rod.RodParams):
+    """Parameters of the pendulum (after the rod's length, mass and g); every one a finite
+    number."""
 
-    length: float = param(1.0, "m", "rod length l, pivot to the bob (> 0)")
-    mass: float = param(1.0, "kg", "bob mass m (> 0)")
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
     theta0: float = param(1.0, "rad", "initial angle from the downward vertical")
     omega0: float = param(0.0, "rad/s", "initial angular velocity θ̇(0)")
-    bob_inertia_ratio: float = param(
-        POINT_INERTIA_RATIO,
-        "1",
-        "I/(m l²) asked of the bob's own inertia in MuJoCo, Bullet's multibody and pymunk "
-        "(> 0; MuJoCo's floor raises it): a modelling choice, not physics",
-    )
+    bob_inertia_ratio: float = rod.bob_inertia_param("MuJoCo, Bullet's multibody and pymunk")
     p2p_inertia_ratio: float = param(
         BULLET_P2P_INERTIA_RATIO,
         "1",
         "I/(m l²) of the free bob on Bullet's point-to-point constraint (> 0): a modelling "
         "choice, not physics",
+        positive=True,
     )
 
-    def __post_init__(self):
-        for name in ("length", "mass", "g", "bob_inertia_ratio", "p2p_inertia_ratio"):
-            self.require_positive(name, getattr(self, name))
+    def validate(self) -> None:
         if exact.is_upright_at_rest(self.theta0, self.omega0):
             raise ValueError(
                 f"parameter theta0 = {self.theta0!r} with omega0 = 0 is the unstable upright "
@@ -107,52 +127,29 @@ class PendulumParams(ScenarioParams):
             )
 
 
-def _point_inertia(params: PendulumParams) -> float:
-    """The bob's own moment of inertia in the reduced-coordinate models, kg m²."""
-    return point_mass_inertia(params.bob_inertia_ratio * params.mass * params.length**2)
-
-
 # --- MuJoCo: a hinge about −y, the mass at the rod's end -------------------------
 
 
 def build_mujoco(params: PendulumParams, options) -> MujocoModel:
     """A hinge with the bob's mass at (0, 0, −l); force and position sensors at the bob."""
-    l, m = params.length, params.mass
-    inertia = _point_inertia(params)
-    xml = f"""
-<mujoco model="pendulum">
-  <option gravity="0 0 {-params.g!r}"/>
-  <worldbody>
-    <body name="rod">
-      <joint name="hinge" type="hinge" axis="0 -1 0"/>
-      <inertial pos="0 0 {-l!r}" mass="{m!r}" diaginertia="{inertia!r} {inertia!r} {inertia!r}"/>
-      <site name="bob" pos="0 0 {-l!r}"/>
-    </body>
-  </worldbody>
-  <sensor>
-    <force name="rod_force" site="bob"/>
-    <framepos name="bob_position" objtype="site" objname="bob"/>
-  </sensor>
-</mujoco>"""
 
     def initialise(model, data):
         data.qpos[0] = params.theta0
         data.qvel[0] = params.omega0
 
     def read_rollout(model, states, sensordata, values):
-        # Full-physics state: [time, qpos, qvel, ...]; sensors: force (3), position (3).
-        values[:, THETA] = states[:, 1]
-        values[:, THETA_DOT] = states[:, 2]
-        values[:, TENSION] = sensordata[:, 2]
-        x, y, z = sensordata[:, 3], sensordata[:, 4], sensordata[:, 5]
+        view = NamedRollout(model, states, sensordata)
+        values[:, THETA] = view.qpos["hinge"]
+        values[:, THETA_DOT] = view.qvel["hinge"]
+        values[:, TENSION] = view.sensor["rod_force"][:, 2]  # site frame: +z bob → pivot
+        position = view.sensor["bob_position"]
+        x, y, z = position[:, 0], position[:, 1], position[:, 2]
         values[:, ROD_LENGTH] = np.sqrt(x * x + y * y + z * z)
 
-    return MujocoModel(
-        xml=xml,
-        initialise=initialise,
-        read_rollout=read_rollout,
-        model_info={"inertia_ratio": inertia / (m * l * l)},
-    )
+    sensors = """    <force name="rod_force" site="bob"/>
+    <framepos name="bob_position" objtype="site" objname="bob"/>"""
+    joint = '<joint name="hinge" type="hinge" axis="0 -1 0"/>'
+    return rod.mujoco_rod("pendulum", joint, sensors, params, initialise, read_rollout)
 
 
 # --- Bullet: a multibody revolute link, or a free body on a point-to-point joint ---
@@ -167,26 +164,8 @@ def build_bullet(p, client, params: PendulumParams, options) -> BulletModel:
 
 
 def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
-    l, m = params.length, params.mass
-    inertia = _point_inertia(params)
-    body = p.createMultiBody(
-        baseMass=0,
-        basePosition=[0, 0, 0],
-        linkMasses=[m],
-        linkCollisionShapeIndices=[-1],
-        linkVisualShapeIndices=[-1],
-        linkPositions=[[0, 0, 0]],
-        linkOrientations=[[0, 0, 0, 1]],
-        linkInertialFramePositions=[[0, 0, -l]],
-        linkInertialFrameOrientations=[[0, 0, 0, 1]],
-        linkParentIndices=[0],
-        linkJointTypes=[p.JOINT_REVOLUTE],
-        linkJointAxis=[[0, -1, 0]],
-        physicsClientId=client,
-    )
-    free_multibody(p, client, body)
-    set_inertia(p, client, body, 0, m, [inertia] * 3)
-    p.enableJointForceTorqueSensor(body, 0, True, physicsClientId=client)
+    inertia = rod.bob_inertia(params)
+    body = rod.bullet_rod(p, client, params, "revolute", (0.0, -1.0, 0.0), inertia)
     p.resetJointState(body, 0, params.theta0, params.omega0, physicsClientId=client)
 
     def sample():
@@ -202,12 +181,9 @@ def _bullet_multibody(p, client, params: PendulumParams) -> BulletModel:
         values[:, THETA_DOT] = [joint[1] for joint, _ in samples]
         x, y, z = stacked([link[0] for _, link in samples], 3).T
         values[:, ROD_LENGTH] = np.sqrt(x * x + y * y + z * z)
-        # Joint reaction in the link frame, which turns with the rod: +z is bob → pivot.
-        values[:, TENSION] = [joint[2][2] for joint in force_samples]
+        values[:, TENSION] = rod.joint_tension(force_samples)
 
-    return BulletModel(
-        sample, sample_forces, derive, model_info={"inertia_ratio": inertia / (m * l * l)}
-    )
+    return BulletModel(sample, sample_forces, derive, model_info=rod.inertia_info(params, inertia))
 
 
 def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) -> BulletModel:
@@ -218,9 +194,7 @@ def _bullet_point_to_point(p, client, params: PendulumParams, *, maximal: bool) 
     flag = {"useMaximalCoordinates": 1} if maximal else {}
     anchor = p.createMultiBody(baseMass=0, basePosition=[0, 0, 0], physicsClientId=client, **flag)
     position = [l * math.sin(theta0), 0.0, -l * math.cos(theta0)]
-    bob = p.createMultiBody(baseMass=m, basePosition=position, physicsClientId=client, **flag)
-    free_multibody(p, client, bob)
-    set_inertia(p, client, bob, -1, m, [inertia] * 3)
+    bob = free_body(p, client, mass=m, position=position, maximal=maximal, inertia=(inertia,) * 3)
     # The bob turns with the rod: angular velocity θ̇ about −y.
     velocity = [l * omega0 * math.cos(theta0), 0.0, l * omega0 * math.sin(theta0)]
     p.resetBaseVelocity(bob, velocity, [0.0, -omega0, 0.0], physicsClientId=client)
@@ -290,7 +264,7 @@ def build_pymunk(pymunk, space, params: PendulumParams, options) -> PymunkModel:
     """A pin joint to the bob's centre of mass, so the bob's rotation is decoupled."""
     l, m, theta0, omega0, g = params.length, params.mass, params.theta0, params.omega0, params.g
     space.gravity = (0.0, -g)
-    bob = pymunk.Body(m, _point_inertia(params))
+    bob = pymunk.Body(m, rod.bob_inertia(params))
     bob.position = (l * math.sin(theta0), -l * math.cos(theta0))
     bob.velocity = (l * omega0 * math.cos(theta0), l * omega0 * math.sin(theta0))
     joint = pymunk.PinJoint(space.static_body, bob, (0, 0), (0, 0))
@@ -351,9 +325,13 @@ def build_textbook(params: PendulumParams, options) -> SecondOrderODE:
     )
 
 
-# --- observables -------------------------------------------------------------------
+BUILDERS = Builders(
+    mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk, textbook=build_textbook
+)
+"""The model in each engine."""
 
-NO_ROD = "no rod in this model (the textbook ODE is in θ alone)"
+
+# --- observables -------------------------------------------------------------------
 
 
 def measured_period(times, theta, theta_dot, regime: exact.PendulumRegime, centre: float):
@@ -519,8 +497,6 @@ def _exact_tension(params: PendulumParams, times: np.ndarray) -> np.ndarray:
 # the exact samples and the rounding of the run's steps (ε √N: a random walk of one rounding
 # a step). That is what the run's error should be, within a factor of a few.
 
-EPSILON = float(np.finfo(float).eps)
-
 PYMUNK_ERROR_BIAS = (1.0 - 0.1) ** 60
 """Chipmunk's default ``errorBias`` of a constraint, pow(1 − 0.1, 60): the share of a joint's
 error left uncorrected after one second (pymunk's ``Constraint.error_bias``; the tests read
@@ -538,11 +514,6 @@ def _scenario() -> Pendulum:
     from mechval.scenarios import get_scenario  # the registry imports this module
 
     return get_scenario("pendulum")
-
-
-def _run_times(dt: float, duration: float) -> np.ndarray:
-    """The sample times of a run (the runner's n_steps + 1 rows)."""
-    return dt * np.arange(max(1, round(duration / dt)) + 1)
 
 
 def _omega_sq(params: PendulumParams, rho: float) -> float:
@@ -740,14 +711,6 @@ MODELS = {
 channels of its own)."""
 
 
-def _difference(kind: Kind, a: float, b: float, reference: float) -> float:
-    if kind is Kind.RELATIVE:
-        return abs(a - b) / abs(reference)
-    if kind is Kind.ANGLE:
-        return float(measure.wrapped_angle_error(a, b))
-    return abs(a - b)
-
-
 def _rounding_scale(name: str, params: PendulumParams) -> float:
     """The size of what an observable reads, at which a step's rounding is ε."""
     if name == "period":
@@ -763,37 +726,19 @@ def _predicted_errors(
 ) -> dict[str, float]:
     params = PendulumParams(**dict(values))
     predict, free_bob = MODELS[model]
-    times = _run_times(dt, duration)
-    scenario = _scenario()
-    readings = scenario.compare(params, predict(params, rho, dt, times))
-    exact_readings = scenario.compare(params, _exact_samples(params, rho, times, free_bob=free_bob))
-    rounding = EPSILON * math.sqrt(len(times) - 1)
-    errors = {}
-    for spec in scenario.observables:
-        predicted, on_exact = readings[spec.name], exact_readings[spec.name]
-        if predicted.measured is None or on_exact.measured is None:
-            continue
-        floor = _difference(spec.kind, on_exact.measured, on_exact.reference, on_exact.reference)
-        errors[spec.name] = (
-            _difference(spec.kind, predicted.measured, on_exact.measured, on_exact.reference)
-            + floor
-            + rounding * _rounding_scale(spec.name, params)
-        )
+    times = error_models.run_times(dt, duration)
+    errors = error_models.read_errors(
+        _scenario(),
+        params,
+        predict(params, rho, dt, times),
+        _exact_samples(params, rho, times, free_bob=free_bob),
+        lambda name: _rounding_scale(name, params),
+    )
     if model == "rk4":
         errors["energy_drift"] = _rk4_energy_drift(
             params, rho, dt, times
-        ) + rounding * _rounding_scale("energy_drift", params)
+        ) + error_models.step_rounding(times) * _rounding_scale("energy_drift", params)
     return errors
-
-
-def predicted_error(model: str, observable: str, run: BandRun) -> float:
-    """The error ``model`` predicts for ``observable`` of ``run`` (inf where it has none: a
-    band then cannot pass, and says so)."""
-    rho = float(run.model_info.get("inertia_ratio", 0.0))
-    errors = _predicted_errors(
-        model, tuple(sorted(run.p.as_dict().items())), run.dt, run.duration, rho
-    )
-    return errors.get(observable, math.inf)
 
 
 # --- bands: each a prediction from the models above (mechval.scenarios.bands) ------------
@@ -816,10 +761,6 @@ the rotation's nears half the rod, where the runner flags the run as lost."""
 SYMPLECTIC = {"method": "symplectic_euler"}
 EXPLICIT = {"method": "explicit_euler"}
 VERLET = {"method": "velocity_verlet"}
-RK4 = {"method": "rk4"}
-MUJOCO_EULER = {"integrator": "Euler"}
-MUJOCO_RK4 = {"integrator": "RK4"}
-REDUCED = {"coordinates": "reduced"}
 
 _MODEL_WORDS = {
     "symplectic_euler": (
@@ -849,29 +790,9 @@ _MODEL_WORDS = {
 }
 
 
-def _model_text(model: str) -> str:
-    return (
-        f"{_MODEL_WORDS[model]}; read by this observable's estimator beside the exact "
-        "samples' reading, + that reading's own error, + ε √N of rounding"
-    )
-
-
-def _band(
-    observable, engine, options, model, reason, claim, *, params=None, safety=2.0, dt_max=None
-):
-    return Band(
-        "pendulum",
-        observable,
-        engine,
-        reason=reason,
-        options=options,
-        dt_max=DT_MAX if dt_max is None else dt_max,
-        params=params or {},
-        predicted=functools.partial(predicted_error, model, observable),
-        model=_model_text(model),
-        safety=safety,
-        claim=claim,
-    )
+ERROR_MODELS = error_models.ErrorModels("pendulum", _predicted_errors, _MODEL_WORDS, DT_MAX)
+predicted_error = ERROR_MODELS.predicted
+_band = ERROR_MODELS.band
 
 
 def _scoped(observable, engine, options, model, reason, claim, **kwargs):
@@ -1135,6 +1056,9 @@ CLAIM_ROTATION = {"theta0": 0.0, "omega0": 10.0}
 CLAIM_DTS = (4e-3, 2e-3)
 """The claims' dt pair for a scaling in dt (a factor 2)."""
 
+FINE_DTS = (2e-3, 1e-3)
+"""The finer pair: pymunk's and Bullet's free bobs (their stretch), explicit Euler's growth."""
+
 
 def _setup(engine, options=None, dt=CLAIM_DTS[0], duration=5.0, case=CLAIM_SWING) -> Setup:
     return Setup(engine, dt, duration, dict(case), dict(options or {}))
@@ -1242,13 +1166,13 @@ def _force_is_exact(records):
 
 
 CLAIMS = (
-    Claim(
+    dt_order(
         "se-period-second-order",
         "symplectic Euler's period error is second order in dt",
         _setup("textbook", SYMPLECTIC, duration=10.0),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "period",
-        Slope(2, 0.3),
+        2,
     ),
     Claim(
         "se-period-small-swing",
@@ -1272,91 +1196,102 @@ CLAIMS = (
         "energy_drift",
         Unchanged(0.05),
     ),
-    Claim(
+    dt_order(
         "se-energy-first-order",
         "symplectic Euler's energy error is first order in dt",
         _setup("textbook", SYMPLECTIC),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "energy_drift",
-        Slope(1, 0.3),
+        1,
     ),
-    Claim(
+    dt_order(
         "se-phase-first-order",
         "symplectic Euler's phase at a fixed time is first order in dt from rest",
         _setup("textbook", SYMPLECTIC, duration=10.0),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "phase",
-        Slope(1, 0.3),
+        1,
     ),
-    Claim(
+    dt_order(
         "se-rotation-phase-second-order",
         "symplectic Euler's phase converges at order 2 in the rotation from the bottom, where "
         "θ̈(0) = 0",
         _setup("textbook", SYMPLECTIC, duration=10.0, case=CLAIM_ROTATION),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "phase",
-        Slope(2, 0.3),
+        2,
     ),
-    Claim(
-        "engines-are-symplectic-euler",
-        "MuJoCo's Euler is symplectic Euler on the hinge, to rounding",
-        _setup("mujoco", MUJOCO_EULER, dt=1e-3, duration=2.0),
-        judge=_same_update("symplectic_euler"),
-        keep_trajectory=True,
+    *(
+        Claim(
+            name,
+            text,
+            _setup(engine, options, dt=1e-3, duration=2.0),
+            judge=_same_update(method),
+            keep_trajectory=True,
+        )
+        for name, text, engine, options, method in (
+            (
+                "engines-are-symplectic-euler",
+                "MuJoCo's Euler is symplectic Euler on the hinge, to rounding",
+                "mujoco",
+                MUJOCO_EULER,
+                "symplectic_euler",
+            ),
+            (
+                "engines-are-symplectic-euler-bullet",
+                "Bullet's multibody revolute joint is symplectic Euler, to rounding",
+                "bullet",
+                REDUCED,
+                "symplectic_euler",
+            ),
+            (
+                "mujoco-rk4-is-rk4",
+                "MuJoCo's RK4 is the classical RK4 step on the hinge, to rounding",
+                "mujoco",
+                MUJOCO_RK4,
+                "rk4",
+            ),
+        )
     ),
-    Claim(
-        "engines-are-symplectic-euler-bullet",
-        "Bullet's multibody revolute joint is symplectic Euler, to rounding",
-        _setup("bullet", REDUCED, dt=1e-3, duration=2.0),
-        judge=_same_update("symplectic_euler"),
-        keep_trajectory=True,
-    ),
-    Claim(
-        "mujoco-rk4-is-rk4",
-        "MuJoCo's RK4 is the classical RK4 step on the hinge, to rounding",
-        _setup("mujoco", MUJOCO_RK4, dt=1e-3, duration=2.0),
-        judge=_same_update("rk4"),
-        keep_trajectory=True,
-    ),
-    Claim(
+    dt_order(
         "verlet-period-second-order",
         "velocity Verlet's period error is second order in dt",
         _setup("textbook", VERLET, duration=10.0),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "period",
-        Slope(2, 0.3),
+        2,
     ),
-    Claim(
+    dt_order(
         "verlet-energy-second-order",
         "velocity Verlet's energy error is second order in dt",
         _setup("textbook", VERLET),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "energy_drift",
-        Slope(2, 0.3),
+        2,
     ),
-    Claim(
+    dt_order(
         "rk4-period-fourth-order",
         "RK4's period error is fourth order in dt",
         _setup("textbook", RK4, dt=0.02, duration=10.0),
-        Vary("dt", (0.02, 0.01)),
+        (0.02, 0.01),
         "period",
-        Slope(4, 0.3),
+        4,
     ),
     Claim(
         "explicit-euler-energy-grows",
         "explicit Euler's energy grows over the run, by an amount first order in dt",
         _setup("textbook", EXPLICIT, dt=2e-3),
-        Vary("dt", (2e-3, 1e-3)),
+        Vary("dt", FINE_DTS),
         judge=_energy_grows,
         keep_trajectory=True,
     ),
-    Claim(
+    dt_order(
         "pymunk-stretch-first-order",
         "pymunk's rod stretch is first order in dt",
         _setup("pymunk", dt=2e-3),
-        Vary("dt", (2e-3, 1e-3)),
+        FINE_DTS,
         "constraint_violation",
-        Slope(1, 0.3),
+        1,
     ),
     Claim(
         "pymunk-stretch-is-the-drift",
@@ -1364,13 +1299,13 @@ CLAIMS = (
         _setup("pymunk", dt=1e-3),
         judge=_pymunk_drift,
     ),
-    Claim(
+    dt_order(
         "pymunk-loss-first-order",
         "pymunk's energy loss is first order in dt",
         _setup("pymunk", dt=2e-3),
-        Vary("dt", (2e-3, 1e-3)),
+        FINE_DTS,
         "energy_drift",
-        Slope(1, 0.3),
+        1,
     ),
     Claim(
         "pymunk-period-grows-near-top",
@@ -1381,21 +1316,21 @@ CLAIMS = (
         "period",
         Ratio(100.0, 1e4),
     ),
-    Claim(
+    dt_order(
         "bullet-p2p-stretch",
         "Bullet's point-to-point rod stretch is second order in dt",
         _setup("bullet", {"coordinates": "maximal"}, dt=2e-3),
-        Vary("dt", (2e-3, 1e-3)),
+        FINE_DTS,
         "constraint_violation",
-        Slope(2, 0.3),
+        2,
     ),
-    Claim(
+    dt_order(
         "bullet-p2p-stretch-floating-base",
         "Bullet's floating-base point-to-point rod stretch is second order in dt",
         _setup("bullet", {"coordinates": "floating_base"}, dt=2e-3),
-        Vary("dt", (2e-3, 1e-3)),
+        FINE_DTS,
         "constraint_violation",
-        Slope(2, 0.3),
+        2,
     ),
     *(
         Claim(
@@ -1425,7 +1360,7 @@ CLAIMS = (
         "the compound reference absorbs the bob's own inertia: MuJoCo's RK4 period error stays "
         "RK4's with ρ = 1e-2",
         _setup("mujoco", MUJOCO_RK4, dt=2e-3, duration=10.0),
-        Vary("param:bob_inertia_ratio", (POINT_INERTIA_RATIO, 1e-2)),
+        Vary("param:bob_inertia_ratio", (rod.POINT_INERTIA_RATIO, 1e-2)),
         "period",
         Between(0.0, 1e-10),
     ),
@@ -1436,26 +1371,23 @@ CLAIMS = (
         _setup("mujoco", MUJOCO_EULER, dt=1e-3),
         judge=_force_is_exact,
     ),
-    Claim(
+    dt_order(
         "tension-error-is-the-trajectory",
         "in reduced coordinates the tension's error is the trajectory's, first order in dt for "
         "MuJoCo's Euler",
         _setup("mujoco", MUJOCO_EULER),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "tension",
-        Slope(1, 0.3),
+        1,
     ),
 )
 
 NUISANCES = (
-    Nuisance(
-        "bob_inertia_ratio",
+    rod.bob_inertia_nuisance(
         "the reduced models' bob has to be a body with some inertia; it turns with the rod "
         "and the reference is the compound pendulum of the model's own ρ",
         engines=("mujoco", "bullet", "pymunk"),
         observables=("period", "energy_drift"),
-        low=1e-16,
-        high=1e-6,
         dt=2e-3,
         duration=5.0,
         case=CLAIM_SWING,
@@ -1481,6 +1413,15 @@ NUISANCES = (
 )
 
 
+TENSION_READING = {
+    "kind": Kind.DEVIATION,
+    "requires": ("tension",),
+    "reference_bound": curve_bound(_tension_scale),
+}
+"""What the two tension observables share: a deviation of the tension channel, rounded at
+the size of the largest T/(m g)."""
+
+
 class Pendulum(Scenario):
     """The simple pendulum in its three regimes: oscillation, rotation, separatrix."""
 
@@ -1492,33 +1433,10 @@ class Pendulum(Scenario):
     summary = "point mass on a massless rod; exact period from K(k), all three regimes (§6)"
     params_type = PendulumParams
     default_duration = 20.0
-    channels = (
-        ChannelSpec("theta", "rad", "angle from the downward vertical, unwrapped"),
-        ChannelSpec("theta_dot", "rad/s", "angular velocity"),
-        ChannelSpec(
-            "tension",
-            "N",
-            "rod tension from the engine's own constraint force (MuJoCo: force sensor at "
-            "the bob; Bullet: joint reaction, point-to-point constraint force, or for the "
-            "maximal-coordinate body its momentum change less gravity's; pymunk: pin joint "
-            "impulse/dt, signed from the velocity change)",
-            absent="no constraint force in this model (the textbook ODE is in θ alone)",
-        ),
-        ChannelSpec(
-            "rod_length",
-            "m",
-            "distance pivot–bob from the bob's world position",
-            absent=NO_ROD,
-        ),
-        ChannelSpec(
-            "energy",
-            "J",
-            "total mechanical energy from the free bob's world velocity, spin and height "
-            "(Bullet's free bodies, pymunk), where the rod can stretch; reduced-coordinate "
-            "models leave it out and E comes from θ and θ̇ exactly",
-            absent="a reduced-coordinate model: E from θ and θ̇",
-        ),
-    )
+    builders = BUILDERS
+    # θ0 = 1 and l = 1 by default: row 0's θ and rod length would be equal.
+    conformance_params = {"theta0": 0.5, "omega0": 0.25}
+    channels = CHANNELS
     observables = (
         ObservableSpec(
             "period",
@@ -1551,9 +1469,7 @@ class Pendulum(Scenario):
             "max |T(t) − T_exact(t)| / (m g), T_exact the exact solution's tension at the "
             "same time: the force as a user reads it, the trajectory's error included",
             _tension,
-            kind=Kind.DEVIATION,
-            requires=("tension",),
-            reference_bound=curve_bound(_tension_scale),
+            **TENSION_READING,
         ),
         ObservableSpec(
             "tension_residual",
@@ -1561,9 +1477,7 @@ class Pendulum(Scenario):
             "max |T − m(l θ̇² + g cos θ)| / (m g) at the engine's own state: the constraint "
             "force solve alone, without the trajectory's error",
             _tension_residual,
-            kind=Kind.DEVIATION,
-            requires=("tension",),
-            reference_bound=curve_bound(_tension_scale),
+            **TENSION_READING,
         ),
         ObservableSpec(
             "constraint_violation",
@@ -1588,12 +1502,6 @@ class Pendulum(Scenario):
             saturation=0.3,
         ),
     )
-    builders = {
-        "mujoco": build_mujoco,
-        "bullet": build_bullet,
-        "pymunk": build_pymunk,
-        "textbook": build_textbook,
-    }
 
     def motion(self, params: PendulumParams, inertia_ratio: float = 0.0) -> exact.PendulumMotion:
         """The exact motion of ``params`` for a bob of inertia ratio ρ = I/(m l²)."""

@@ -37,33 +37,49 @@ from mechval.analytic import pendulum as exact_pendulum
 from mechval.analytic import sphere as exact
 from mechval.analytic.pendulum import series_cos, series_sin
 from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel, free_multibody, set_inertia
-from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
+from mechval.engines.bullet_engine import BulletModel
+from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
 from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun
+from mechval.scenarios import measure, rod
+from mechval.scenarios import predicted as error_models
 from mechval.scenarios.base import (
+    Builders,
     ChannelSpec,
     Comparison,
     Kind,
     Measurement,
     ObservableSpec,
     Scenario,
-    ScenarioParams,
     Trajectory,
+    column_indices,
     curve_bound,
     param,
     quadrature_bound,
 )
-from mechval.scenarios.claims import Between, Claim, Nuisance, Ratio, Setup, Slope, Unchanged, Vary
+from mechval.scenarios.claims import Between, Claim, Ratio, Setup, Unchanged, Vary
 from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
+from mechval.scenarios.rod import MUJOCO_EULER, MUJOCO_RK4, REDUCED, RK4, dt_order
 
-THETA, THETA_DOT, PHI, PHI_DOT, TENSION = range(5)
+CHANNELS = (
+    ChannelSpec("theta", "rad", "polar angle of the bob from the downward vertical"),
+    ChannelSpec("theta_dot", "rad/s", "its rate"),
+    ChannelSpec("phi", "rad", "azimuth of the bob about the vertical, unwrapped"),
+    ChannelSpec("phi_dot", "rad/s", "its rate"),
+    ChannelSpec(
+        "tension",
+        "N",
+        "rod tension from the engine's own joint force (MuJoCo: force sensor at the bob, "
+        "its z in the frame turning with the rod; Bullet: the spherical joint's reaction "
+        "force, z of the link frame, read after the step it belongs to the start of)",
+        absent="no constraint force in this model (the textbook ODE is in θ and φ alone)",
+    ),
+)
+"""What every model records, in this order: the bob's polar angles and rates (from its
+position and velocity where the model has a body), and the rod's tension."""
 
-POINT_INERTIA_RATIO = 1e-15
-"""ρ = I/(m l²) asked of the bob in MuJoCo and Bullet, raised to MuJoCo's floor
-(point_mass_inertia): 2e-15 kg m² at m = l = 1. Bullet's spherical link runs with it
-(only I = 0 is singular there)."""
+THETA, THETA_DOT, PHI, PHI_DOT, TENSION = column_indices(
+    CHANNELS, "theta", "theta_dot", "phi", "phi_dot", "tension"
+)
 
 CONICAL_TOLERANCE = 1e-9
 """A case is conical when |θ̇0| <= this (rad/s) and φ̇0² l cos θ0 / g is 1 to this: far
@@ -72,27 +88,18 @@ case meant to nutate (θ0 = 1 with φ̇0 off by 1e-9 relative nutates by ~1e-9 r
 
 
 @dataclass(frozen=True)
-class SphericalParams(ScenarioParams):
-    """Parameters of the spherical pendulum; every one a finite number."""
+class SphericalParams(rod.RodParams):
+    """Parameters of the spherical pendulum (after the rod's length, mass and g); every one
+    a finite number."""
 
-    length: float = param(1.0, "m", "rod length l, pivot to the bob (> 0)")
-    mass: float = param(1.0, "kg", "bob mass m (> 0)")
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)")
     theta0: float = param(
         1.0, "rad", "initial angle from the DOWNWARD vertical, in the x–z plane (0 < |θ0| < π)"
     )
     theta_dot0: float = param(0.0, "rad/s", "initial rate of θ0 along its meridian")
     phi_dot0: float = param(2.0, "rad/s", "initial azimuthal rate about the vertical (≠ 0)")
-    bob_inertia_ratio: float = param(
-        POINT_INERTIA_RATIO,
-        "1",
-        "I/(m l²) asked of the bob's own inertia in MuJoCo and Bullet (> 0; MuJoCo's floor "
-        "raises it): a modelling choice, not physics",
-    )
+    bob_inertia_ratio: float = rod.bob_inertia_param("MuJoCo and Bullet")
 
-    def __post_init__(self):
-        for name in ("length", "mass", "g", "bob_inertia_ratio"):
-            self.require_positive(name, getattr(self, name))
+    def validate(self) -> None:
         if not abs(self.theta0) < math.pi:
             raise ValueError(f"parameter theta0 must satisfy |theta0| < pi, got {self.theta0!r}")
         if self.theta0 == 0 or self.phi_dot0 == 0:
@@ -207,34 +214,12 @@ def _start_rotation(params: SphericalParams) -> tuple[float, float, list[float]]
     )
 
 
-def _inertia(params: SphericalParams) -> float:
-    return point_mass_inertia(params.bob_inertia_ratio * params.mass * params.length**2)
-
-
 # --- MuJoCo: a ball joint, the mass at the rod's end ----------------------------------
 
 
 def build_mujoco(params: SphericalParams, options) -> MujocoModel:
     """A ball joint with the bob's mass at (0, 0, −l); force, position and velocity
     sensors at the bob (RK4 leaves xpos at its last stage; sensors are of the start)."""
-    l, m = params.length, params.mass
-    inertia = _inertia(params)
-    xml = f"""
-<mujoco model="spherical">
-  <option gravity="0 0 {-params.g!r}"/>
-  <worldbody>
-    <body name="rod">
-      <joint name="ball" type="ball"/>
-      <inertial pos="0 0 {-l!r}" mass="{m!r}" diaginertia="{inertia!r} {inertia!r} {inertia!r}"/>
-      <site name="bob" pos="0 0 {-l!r}"/>
-    </body>
-  </worldbody>
-  <sensor>
-    <force name="rod_force" site="bob"/>
-    <framepos name="bob_position" objtype="site" objname="bob"/>
-    <framelinvel name="bob_velocity" objtype="site" objname="bob"/>
-  </sensor>
-</mujoco>"""
     cos_half, sin_half, spin = _start_rotation(params)
     phi = {"previous": initial_state(params)[2]}
 
@@ -243,18 +228,17 @@ def build_mujoco(params: SphericalParams, options) -> MujocoModel:
         data.qvel[:] = spin  # a ball joint's qvel is its angular velocity in the child frame
 
     def read_rollout(model, states, sensordata, values):
-        # force (3, site frame: +z from the bob to the pivot), position (3), velocity (3);
         # φ continues from the last block's (the step loop reads block by block).
-        position, velocity = sensordata[:, 3:6], sensordata[:, 6:9]
+        view = NamedRollout(model, states, sensordata)
+        position, velocity = view.sensor["bob_position"], view.sensor["bob_velocity"]
         phi["previous"] = _polar_block(position, velocity, phi["previous"], values)
-        values[:, TENSION] = sensordata[:, 2]
+        values[:, TENSION] = view.sensor["rod_force"][:, 2]  # site frame: +z bob → pivot
 
-    return MujocoModel(
-        xml=xml,
-        initialise=initialise,
-        read_rollout=read_rollout,
-        model_info={"inertia_ratio": inertia / (m * l * l)},
-    )
+    sensors = """    <force name="rod_force" site="bob"/>
+    <framepos name="bob_position" objtype="site" objname="bob"/>
+    <framelinvel name="bob_velocity" objtype="site" objname="bob"/>"""
+    joint = '<joint name="ball" type="ball"/>'
+    return rod.mujoco_rod("spherical", joint, sensors, params, initialise, read_rollout)
 
 
 # --- Bullet: a JOINT_SPHERICAL multibody link ----------------------------------------
@@ -262,27 +246,10 @@ def build_mujoco(params: SphericalParams, options) -> MujocoModel:
 
 def build_bullet(p, client, params: SphericalParams, options) -> BulletModel:
     """A fixed base and one spherical link with the mass at (0, 0, −l) in the link frame."""
-    l, m = params.length, params.mass
-    inertia = _inertia(params)
+    inertia = rod.bob_inertia(params)
     p.setGravity(0, 0, -params.g, physicsClientId=client)
-    body = p.createMultiBody(
-        baseMass=0,
-        basePosition=[0, 0, 0],
-        linkMasses=[m],
-        linkCollisionShapeIndices=[-1],
-        linkVisualShapeIndices=[-1],
-        linkPositions=[[0, 0, 0]],
-        linkOrientations=[[0, 0, 0, 1]],
-        linkInertialFramePositions=[[0, 0, -l]],
-        linkInertialFrameOrientations=[[0, 0, 0, 1]],
-        linkParentIndices=[0],
-        linkJointTypes=[p.JOINT_SPHERICAL],
-        linkJointAxis=[[0, 0, 1]],
-        physicsClientId=client,
-    )
-    free_multibody(p, client, body)  # frees the spherical joint's position motor too
-    set_inertia(p, client, body, 0, m, [inertia] * 3)
-    p.enableJointForceTorqueSensor(body, 0, True, physicsClientId=client)
+    # link_chain frees the spherical joint's position motor too.
+    body = rod.bullet_rod(p, client, params, "spherical", (0.0, 0.0, 1.0), inertia)
     cos_half, sin_half, spin = _start_rotation(params)
     # pybullet's quaternions are x, y, z, w; the velocity is in the child link's frame.
     p.resetJointStateMultiDof(
@@ -306,12 +273,9 @@ def build_bullet(p, client, params: SphericalParams, options) -> BulletModel:
         position = stacked([link[0] for link in samples], 3)  # centre of mass
         velocity = stacked([link[6] for link in samples], 3)
         phi["previous"] = _polar_block(position, velocity, phi["previous"], values)
-        # The joint reaction in the link frame, which turns with the rod: +z is bob → pivot.
-        values[:, TENSION] = [joint[2][2] for joint in force_samples]
+        values[:, TENSION] = rod.joint_tension(force_samples)
 
-    return BulletModel(
-        sample, sample_forces, derive, model_info={"inertia_ratio": inertia / (m * l * l)}
-    )
+    return BulletModel(sample, sample_forces, derive, model_info=rod.inertia_info(params, inertia))
 
 
 # --- textbook: the ODE in (θ, φ) --------------------------------------------------------
@@ -347,6 +311,10 @@ def build_textbook(params: SphericalParams, options) -> SecondOrderODE:
         channels=channels,
         model_info={"inertia_ratio": 0.0},
     )
+
+
+BUILDERS = Builders(mujoco=build_mujoco, bullet=build_bullet, textbook=build_textbook)
+"""The model in each engine."""
 
 
 # --- observables -------------------------------------------------------------------------
@@ -551,8 +519,6 @@ def _exact_theta(params: SphericalParams, times: np.ndarray) -> np.ndarray:
 # (θ, φ) ODE or MuJoCo's RK4 on the ball joint's exponential chart, is carried along the
 # exact motion by its sensitivity.
 
-EPSILON = float(np.finfo(float).eps)
-
 RK4_SERIES_ORDER = 6
 """Powers of h kept in RK4's local error: its h⁵ term and the one after it."""
 
@@ -561,11 +527,6 @@ def _scenario() -> Spherical:
     from mechval.scenarios import get_scenario  # the registry imports this module
 
     return get_scenario("spherical")
-
-
-def _run_times(dt: float, duration: float) -> np.ndarray:
-    """The sample times of a run (the runner's n_steps + 1 rows)."""
-    return dt * np.arange(max(1, round(duration / dt)) + 1)
 
 
 def _field(params: SphericalParams, rho: float):
@@ -609,7 +570,7 @@ def _jacobian(params: SphericalParams, rho: float, y) -> np.ndarray:
 def _exact_motion(values: tuple, rho: float, dt: float, duration: float):
     """The exact (θ, φ, θ̇, φ̇) at the run's times: DOP853 at its tightest (2.3e-14)."""
     params = SphericalParams(**dict(values))
-    times = _run_times(dt, duration)
+    times = error_models.run_times(dt, duration)
     field = _field(params, rho)
     solution = solve_ivp(
         lambda t, y: field(list(y)),
@@ -627,7 +588,7 @@ def _exact_motion(values: tuple, rho: float, dt: float, duration: float):
 def _sensitivity(values: tuple, rho: float, dt: float, duration: float) -> np.ndarray:
     """Φ(t) = ∂y(t)/∂y0 at the run's times, from the variational equation (DOP853, 1e-11)."""
     params = SphericalParams(**dict(values))
-    times = _run_times(dt, duration)
+    times = error_models.run_times(dt, duration)
     field = _field(params, rho)
 
     def variational(t, z):
@@ -655,7 +616,7 @@ def _splitting(params, rho, dt, duration) -> Trajectory:
     """Semi-implicit Euler on the sphere: the kick-drift-kick splitting's modified flow from
     the state kicked by h/2, its velocities read kicked back by h/2 (in §8's convention,
     θ from the upward vertical, p_θ = R² θ̇)."""
-    times = _run_times(dt, duration)
+    times = error_models.run_times(dt, duration)
     radius, g = params.length * (1 + rho), params.g
     theta, theta_dot, phi, phi_dot = initial_state(params)
     c = phi_dot * math.sin(theta) ** 2
@@ -811,6 +772,22 @@ def _bob(q, w, length: float):
     return _rotated(q, arm) + _rotated(q, _cross(w, arm))
 
 
+def _joint_state(trig, l: float, theta, phi, theta_dot, phi_dot):
+    """The ball joint (q, w) of the bob at (θ, φ) moving at (θ̇, φ̇): q the rod's minimal
+    rotation from the downward vertical, w = r × v / l² in the child frame. ``trig`` is
+    ``math`` for floats, ``numpy`` for arrays (the same formulas either way)."""
+    half = theta / 2
+    sin, cos = trig.sin, trig.cos
+    q = [cos(half), sin(half) * sin(phi), -sin(half) * cos(phi), 0 * theta]
+    r = [l * sin(theta) * cos(phi), l * sin(theta) * sin(phi), -l * cos(theta)]
+    v = [
+        l * (theta_dot * cos(theta) * cos(phi) - sin(theta) * sin(phi) * phi_dot),
+        l * (theta_dot * cos(theta) * sin(phi) + sin(theta) * cos(phi) * phi_dot),
+        l * theta_dot * sin(theta),
+    ]
+    return q, _rotated(q, [component / (l * l) for component in _cross(r, v)], inverse=True)
+
+
 def _polar(cartesian):
     """(θ, φ, θ̇, φ̇) of the bob from its (x, y, z, vx, vy, vz), arrays (as _polar_block)."""
     x, y, z, vx, vy, vz = cartesian
@@ -836,15 +813,7 @@ def _rk4_mujoco(params, rho, dt, duration) -> Trajectory:
 
     def local(y):
         theta, phi, theta_dot, phi_dot = y
-        half = theta / 2
-        q = [np.cos(half), np.sin(half) * np.sin(phi), -np.sin(half) * np.cos(phi), 0 * theta]
-        r = [l * np.sin(theta) * np.cos(phi), l * np.sin(theta) * np.sin(phi), -l * np.cos(theta)]
-        v = [
-            l * (theta_dot * np.cos(theta) * np.cos(phi) - np.sin(theta) * np.sin(phi) * phi_dot),
-            l * (theta_dot * np.cos(theta) * np.sin(phi) + np.sin(theta) * np.cos(phi) * phi_dot),
-            l * theta_dot * np.sin(theta),
-        ]
-        w = _rotated(q, [component / (l * l) for component in _cross(r, v)], inverse=True)
+        q, w = _joint_state(np, l, theta, phi, theta_dot, phi_dot)
         start = [np.asarray(component, dtype=float) for component in (*q, *w)]
         h = exact_pendulum.StepSeries.step(order, theta.shape)
         numerical = step(None, [exact_pendulum.StepSeries.constant(s, order) for s in start], h)
@@ -884,12 +853,6 @@ MODELS = {
 """Error model → its predicted samples."""
 
 
-def _difference(kind: Kind, a: float, b: float, reference: float) -> float:
-    if kind is Kind.RELATIVE:
-        return abs(a - b) / abs(reference)
-    return abs(a - b)
-
-
 def _rounding_scale(name: str, params: SphericalParams) -> float:
     """The size of what an observable reads, at which a step's rounding is ε."""
     if name == "cone_drift":
@@ -914,34 +877,14 @@ def _predicted_errors(
         # textbook-keeps-the-cone).
         return {name: 0.0 for name in scenario.observable_names}
     times, y = _exact_motion(values, rho, dt, duration)
-    readings = scenario.compare(params, MODELS[model](params, rho, dt, duration))
     theta, phi, theta_dot, phi_dot = y
-    exact_readings = scenario.compare(
-        params, _samples(params, rho, times, theta, theta_dot, phi, phi_dot)
+    return error_models.read_errors(
+        scenario,
+        params,
+        MODELS[model](params, rho, dt, duration),
+        _samples(params, rho, times, theta, theta_dot, phi, phi_dot),
+        lambda name: _rounding_scale(name, params),
     )
-    rounding = EPSILON * math.sqrt(len(times) - 1)
-    errors = {}
-    for spec in scenario.observables:
-        predicted, on_exact = readings[spec.name], exact_readings[spec.name]
-        if predicted.measured is None or on_exact.measured is None:
-            continue
-        floor = _difference(spec.kind, on_exact.measured, on_exact.reference, on_exact.reference)
-        errors[spec.name] = (
-            _difference(spec.kind, predicted.measured, on_exact.measured, on_exact.reference)
-            + floor
-            + rounding * _rounding_scale(spec.name, params)
-        )
-    return errors
-
-
-def predicted_error(model: str, observable: str, run: BandRun) -> float:
-    """The error ``model`` predicts for ``observable`` of ``run`` (inf where it has none: a
-    band then cannot pass, and says so)."""
-    rho = float(run.model_info.get("inertia_ratio", 0.0))
-    errors = _predicted_errors(
-        model, tuple(sorted(run.p.as_dict().items())), run.dt, run.duration, rho
-    )
-    return errors.get(observable, math.inf)
 
 
 # --- bands: each a prediction from the models above (mechval.scenarios.bands) ------------
@@ -949,11 +892,7 @@ def predicted_error(model: str, observable: str, run: BandRun) -> float:
 DT_MAX = 0.01
 """s: the models' range, the report's coarsest step (every band is checked there)."""
 
-MUJOCO_EULER = {"integrator": "Euler"}
 MUJOCO_IMPLICITFAST = {"integrator": "implicitfast"}
-MUJOCO_RK4 = {"integrator": "RK4"}
-REDUCED = {"coordinates": "reduced"}
-RK4 = {"method": "rk4"}
 
 _MODEL_WORDS = {
     "splitting": (
@@ -1018,11 +957,8 @@ _CLAIMS = {
 }
 
 
-def _model_text(model: str) -> str:
-    return (
-        f"{_MODEL_WORDS[model]}; read by this observable's estimator beside the exact "
-        "samples' reading, + that reading's own error, + ε √N of rounding"
-    )
+ERROR_MODELS = error_models.ErrorModels("spherical", _predicted_errors, _MODEL_WORDS, DT_MAX)
+predicted_error = ERROR_MODELS.predicted
 
 
 _ENGINES = (
@@ -1048,17 +984,13 @@ OBSERVABLES_BANDED = (
 )
 
 BANDS = tuple(
-    Band(
-        "spherical",
+    ERROR_MODELS.band(
         observable,
         engine,
-        reason=f"{who}: {_REASONS['splitting' if model == 'splitting' else 'rk4'][observable]}",
-        options=options,
-        dt_max=DT_MAX,
-        predicted=functools.partial(predicted_error, model, observable),
-        model=_model_text(model),
-        safety=2.0,
-        claim=_CLAIMS["splitting" if model == "splitting" else "rk4"][observable],
+        options,
+        model,
+        f"{who}: {_REASONS['splitting' if model == 'splitting' else 'rk4'][observable]}",
+        _CLAIMS["splitting" if model == "splitting" else "rk4"][observable],
     )
     for engine, options, model, who in _ENGINES
     for observable in OBSERVABLES_BANDED
@@ -1145,17 +1077,8 @@ def _is_rkmk(records):
     worst = 0.0
     l = p.length
     for k in range(50):
-        t, f, td, fd = theta[k], phi[k], rates[0, k], rates[1, k]
         # the joint at the minimal rotation to the bob (the step is the same at any spin)
-        half = t / 2
-        q = [math.cos(half), math.sin(half) * math.sin(f), -math.sin(half) * math.cos(f), 0.0]
-        r = [l * math.sin(t) * math.cos(f), l * math.sin(t) * math.sin(f), -l * math.cos(t)]
-        v = [
-            l * (td * math.cos(t) * math.cos(f) - math.sin(t) * math.sin(f) * fd),
-            l * (td * math.cos(t) * math.sin(f) + math.sin(t) * math.cos(f) * fd),
-            l * td * math.sin(t),
-        ]
-        w = _rotated(q, [c / (l * l) for c in _cross(r, v)], inverse=True)
+        q, w = _joint_state(math, l, theta[k], phi[k], rates[0, k], rates[1, k])
         after = step(None, [np.float64(c) for c in (*q, *w)], h)
         bob = _bob(after[:4], after[4:], l)
         t1, f1 = theta[k + 1], phi[k + 1]
@@ -1195,54 +1118,61 @@ def _nutation_period(records):
     return abs(ratio - 1) <= 0.01, f"nutation period {period:.6g} s against {exact_period:.6g} s"
 
 
+def _step_claim(name: str, text: str, engine: str, options, judge, vary=None) -> Claim:
+    """A claim on the step itself: ``judge`` reads the samples of one 2 s run at 2 ms (or of
+    the pair ``vary`` makes)."""
+    setup = _setup(engine, options, dt=2e-3, duration=2.0)
+    return Claim(name, text, setup, vary, judge=judge, keep_trajectory=True)
+
+
 CLAIMS = (
-    Claim(
+    _step_claim(
         "engines-are-the-splitting",
         "MuJoCo's Euler on the ball joint kicks the bob by gravity's torque, then turns the rod "
         "about its angular velocity: semi-implicit Euler on the sphere, to rounding",
-        _setup("mujoco", MUJOCO_EULER, dt=2e-3, duration=2.0),
-        judge=_is_the_splitting,
-        keep_trajectory=True,
+        "mujoco",
+        MUJOCO_EULER,
+        _is_the_splitting,
     ),
-    Claim(
+    _step_claim(
         "engines-are-the-splitting-bullet",
         "Bullet's spherical link takes the same step as MuJoCo's Euler, to rounding",
-        _setup("bullet", REDUCED, dt=2e-3, duration=2.0),
-        judge=_is_the_splitting,
-        keep_trajectory=True,
+        "bullet",
+        REDUCED,
+        _is_the_splitting,
     ),
-    Claim(
+    _step_claim(
         "implicitfast-is-euler",
         "MuJoCo's implicitfast takes Euler's step here (no damping, no actuators), bit for bit",
-        _setup("mujoco", MUJOCO_EULER, dt=2e-3, duration=2.0),
+        "mujoco",
+        MUJOCO_EULER,
+        _same_runs,
         Vary("option:integrator", ("Euler", "implicitfast")),
-        judge=_same_runs,
-        keep_trajectory=True,
     ),
-    Claim(
+    _step_claim(
         "bullet-iterations-do-not-enter",
         "Bullet's solver iterations do not enter a multibody spherical joint (no constraint "
         "rows): one iteration gives the same run bit for bit",
-        _setup("bullet", REDUCED, dt=2e-3, duration=2.0),
+        "bullet",
+        REDUCED,
+        _same_runs,
         Vary("option:solver_iterations", (50, 1)),
-        judge=_same_runs,
-        keep_trajectory=True,
     ),
-    Claim(
+    dt_order(
         "euler-period-second-order",
         "semi-implicit Euler's θ period error on the ball joint is second order in dt",
         _setup("mujoco", MUJOCO_EULER, duration=20.0),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "theta_period",
-        Slope(2, 0.3),
+        2,
     ),
-    Claim(
+    dt_order(
         "euler-apsidal-second-order",
         "semi-implicit Euler's apsidal angle error on the ball joint is second order in dt",
         _setup("mujoco", MUJOCO_EULER, duration=20.0),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "apsidal_angle",
-        Slope(2, 0.3),
+        2,
     ),
     Claim(
         "euler-energy-bounded",
@@ -1252,13 +1182,13 @@ CLAIMS = (
         "energy_drift",
         Unchanged(0.05),
     ),
-    Claim(
+    dt_order(
         "euler-cone-first-order",
         "the engines' nutation about the cone is first order in dt (the half kick of gravity)",
         _setup("mujoco", MUJOCO_EULER, case=CLAIM_CONE),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "cone_drift",
-        Slope(1, 0.3),
+        1,
     ),
     Claim(
         "cone-nutation-period",
@@ -1307,21 +1237,21 @@ CLAIMS = (
         "cone_drift",
         Between(0.0, 0.0),
     ),
-    Claim(
+    dt_order(
         "rk4-period-fourth-order",
         "RK4's θ period error on the (θ, φ) ODE is fourth order in dt",
         _setup("textbook", RK4),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "theta_period",
-        Slope(4, 0.3),
+        4,
     ),
-    Claim(
+    dt_order(
         "mujoco-rk4-period-fourth-order",
         "MuJoCo's RK4 θ period error on the ball joint is fourth order in dt",
         _setup("mujoco", MUJOCO_RK4),
-        Vary("dt", CLAIM_DTS),
+        CLAIM_DTS,
         "theta_period",
-        Slope(4, 0.3),
+        4,
     ),
     Claim(
         "mujoco-rk4-is-rkmk",
@@ -1336,27 +1266,30 @@ CLAIMS = (
         "the compound reference absorbs the bob's own inertia: MuJoCo's RK4 θ period error "
         "stays RK4's with ρ = 1e-2",
         _setup("mujoco", MUJOCO_RK4, dt=5e-3),
-        Vary("param:bob_inertia_ratio", (POINT_INERTIA_RATIO, 1e-2)),
+        Vary("param:bob_inertia_ratio", (rod.POINT_INERTIA_RATIO, 1e-2)),
         "theta_period",
         Between(0.0, 1e-8),
     ),
 )
 
 NUISANCES = (
-    Nuisance(
-        "bob_inertia_ratio",
+    rod.bob_inertia_nuisance(
         "the engines' bob has to be a body with some inertia (Bullet's spherical link is "
         "singular without); it stays spinless and the reference is the compound pendulum of "
         "the model's own ρ",
         engines=("mujoco", "bullet"),
         observables=("theta_period", "apsidal_angle"),
-        low=1e-16,
-        high=1e-6,
         dt=5e-3,
         duration=10.0,
         case=CLAIM_GENERAL,
     ),
 )
+
+
+QUADRATURE_READING = {"saturation": 0.01, "reference_bound": quadrature_bound(1e-13)}
+"""What the θ period and the apsidal angle share: off by a percent, neither is where the
+leading error term dominates; each exact value is a §8 quadrature, asked of quad to 1e-13
+relative."""
 
 
 class Spherical(Scenario):
@@ -1370,20 +1303,12 @@ class Spherical(Scenario):
     summary = "point mass on a rod with a ball joint; turning angles, apsides, cone (§8)"
     params_type = SphericalParams
     default_duration = 20.0
-    channels = (
-        ChannelSpec("theta", "rad", "polar angle of the bob from the downward vertical"),
-        ChannelSpec("theta_dot", "rad/s", "its rate"),
-        ChannelSpec("phi", "rad", "azimuth of the bob about the vertical, unwrapped"),
-        ChannelSpec("phi_dot", "rad/s", "its rate"),
-        ChannelSpec(
-            "tension",
-            "N",
-            "rod tension from the engine's own joint force (MuJoCo: force sensor at the bob, "
-            "its z in the frame turning with the rod; Bullet: the spherical joint's reaction "
-            "force, z of the link frame, read after the step it belongs to the start of)",
-            absent="no constraint force in this model (the textbook ODE is in θ and φ alone)",
-        ),
-    )
+    builders = BUILDERS
+    unsupported = {
+        "pymunk": "pymunk is 2-D: the spherical pendulum's bob turns about the vertical, out of "
+        "any one plane",
+    }
+    channels = CHANNELS
     observables = (
         ObservableSpec(
             "theta_min",
@@ -1411,10 +1336,7 @@ class Spherical(Scenario):
             # The crossings' extraction error on exact samples of the general case: 5e-14 s
             # at 2 ms, 6e-13 s at 5 ms (tests); 2e-13 s keeps it out of RK4's order fits.
             convergence_floor=2e-13,
-            # Off by a percent, a period is not where the leading error term dominates.
-            saturation=0.01,
-            # The exact period is the §8 quadrature, asked of quad to 1e-13 relative.
-            reference_bound=quadrature_bound(1e-13),
+            **QUADRATURE_READING,
         ),
         ObservableSpec(
             "apsidal_angle",
@@ -1425,9 +1347,7 @@ class Spherical(Scenario):
             requires=("theta", "theta_dot", "phi", "phi_dot"),
             # Extraction error on exact samples: 1.4e-13 rad at 2 ms, 3e-12 rad at 5 ms.
             convergence_floor=5e-13,
-            saturation=0.01,
-            # The exact advance is the §8 quadrature, asked of quad to 1e-13 relative.
-            reference_bound=quadrature_bound(1e-13),
+            **QUADRATURE_READING,
         ),
         ObservableSpec(
             "angular_momentum",
@@ -1466,11 +1386,6 @@ class Spherical(Scenario):
             requires=("theta",),
         ),
     )
-    builders = {"mujoco": build_mujoco, "bullet": build_bullet, "textbook": build_textbook}
-    unsupported = {
-        "pymunk": "pymunk is 2-D: the spherical pendulum's bob turns about the vertical, out of "
-        "any one plane",
-    }
 
     def unsupported_reason(self, engine, params, options) -> str | None:
         if engine == "bullet" and options.get("coordinates", "reduced") != "reduced":
