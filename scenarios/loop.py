@@ -863,46 +863,40 @@ CLAIMS = (
 LEAVES_PARAMS = {"friction": 0.2, "speed": 7.0}
 
 
-def _nuisance(name: str, text: str, engines: tuple[str, ...], low: float, high: float, **more):
-    """A nuisance checked on the leaving case (0.6 s, dt = 1 ms) by its end angle and speed
-    profile."""
-    return Nuisance(
-        name,
-        text,
-        engines=engines,
-        observables=("end_angle", "speed_profile"),
-        low=low,
-        high=high,
-        dt=MS,
-        duration=0.6,
-        case=LEAVES_PARAMS,
-        **more,
-    )
+_nuisance = functools.partial(
+    Nuisance,
+    observables=("end_angle", "speed_profile"),
+    dt=MS,
+    duration=0.6,
+    case=LEAVES_PARAMS,
+)
+"""A nuisance checked on the leaving case (0.6 s, dt = 1 ms) by its end angle and speed
+profile."""
 
 
 NUISANCES = (
     _nuisance(
         "piece_radius",
         "the capsules' radius: their inner faces lie at R + r whatever it is",
-        ("mujoco", "bullet", "pymunk"),
-        0.025,
-        2.5,
+        engines=("mujoco", "bullet", "pymunk"),
+        low=0.025,
+        high=2.5,
         finding="the engines' junction losses depend on the capsules' radius, most when the "
         "capsules are thin",
     ),
     _nuisance(
         "body_radius",
         "the body's collision radius: its centre runs on the same polygon whatever it is",
-        ("pymunk",),
-        0.001,
-        0.1,
+        engines=("pymunk",),
+        low=0.001,
+        high=0.1,
     ),
     _nuisance(
         "body_radius",
         "the body's collision radius (as above), MuJoCo and Bullet",
-        ("mujoco", "bullet"),
-        0.001,
-        0.1,
+        engines=("mujoco", "bullet"),
+        low=0.001,
+        high=0.1,
         finding="MuJoCo's and Bullet's end angles depend on the body's radius: their sphere-"
         "capsule contacts at the junctions are not the rigid point's",
     ),

@@ -49,6 +49,7 @@ its parameter range, the release point and the smooth curve's ODE and period.
 
 from __future__ import annotations
 
+import functools
 import math
 from abc import abstractmethod
 from collections.abc import Callable, Mapping
@@ -1222,47 +1223,41 @@ def track_claims(spec: ClaimSpec) -> tuple[Claim, ...]:
 def track_nuisances(spec: ClaimSpec) -> tuple[Nuisance, ...]:
     """The track build's modelling choices, scaled by 10 and 1/10 by the harness."""
 
-    def nuisance(name, text, engines, low, high=0.2, **more) -> Nuisance:
-        return Nuisance(
-            name,
-            text,
-            engines=engines,
-            observables=("period", "energy_loss"),
-            low=low,
-            high=high,
-            dt=MS,
-            duration=spec.duration,
-            case={spec.amplitude: spec.main},
-            **more,
-        )
-
+    nuisance = functools.partial(
+        Nuisance,
+        observables=("period", "energy_loss"),
+        high=0.2,
+        dt=MS,
+        duration=spec.duration,
+        case={spec.amplitude: spec.main},
+    )
     return (
         nuisance(
             "piece_thickness",
             "the boxes' depth below the surface: no ball reaches through it",
-            ("mujoco", "bullet"),
-            0.002,
+            engines=("mujoco", "bullet"),
+            low=0.002,
         ),
         nuisance(
             "piece_overlap",
             "how far each box reaches past its corners under its neighbours, once it covers "
             "the soft contacts' reach (from 5 cm; below, see short-overlap-meets-the-edges)",
-            ("mujoco", "bullet"),
-            OVERLAP_LOW,
-            1.0,
+            engines=("mujoco", "bullet"),
+            low=OVERLAP_LOW,
+            high=1.0,
         ),
         nuisance(
             "ball_radius",
             "the ball's radius: the pieces are laid one radius out, so its centre runs on "
             "the same polygon whatever the radius",
-            ("mujoco", "bullet"),
-            0.002,
+            engines=("mujoco", "bullet"),
+            low=0.002,
         ),
         nuisance(
             "ball_radius",
             "the ball's radius (as above), pymunk with collision slop 0",
-            ("pymunk",),
-            0.002,
+            engines=("pymunk",),
+            low=0.002,
             options={"pymunk": {"collision_slop": 0.0}},
             finding="pymunk's junction loss and period depend on the ball's radius: its "
             "circle-segment contacts at a junction are not the rigid ball's",
