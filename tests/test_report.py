@@ -1043,3 +1043,28 @@ def test_an_unknown_section_name_is_refused_when_the_plan_is_built(sections):
     assert repr("costs" if isinstance(sections, set) else sections) in str(found.value)
     plan = ReportPlan((("textbook", {}),), 0.01, 1.0, (SWING,), sections=["cost", "header"])
     assert plan.sections == frozenset({"cost", "header"})
+
+
+def test_the_sections_data_steps_hold_what_is_laid_out(datas):
+    from mechval.report.sections import fitted_orders
+    from mechval.report.verdict_cells import band_records
+
+    data = datas[TEST_SCENARIO]
+    rows = fitted_orders(data)
+    fitted = [spec.name for spec in data.scenario.observables if spec.fitted]
+    assert len(rows) == len(data.plan.convergence_cases) * len(data.option_sets()) * len(fitted)
+    by_label = {s.label: s for s in data.option_sets()}
+    for row in rows:
+        case = next(c for c in data.plan.convergence_cases if c.label == row.case)
+        assert row.fit == data.fit(by_label[row.option_set], case.params, row.observable)
+        assert all(row.notes)  # only what the note column prints
+    pendulum = datas["pendulum"]
+    records = band_records(pendulum)
+    own = [band for band in pendulum.scenario.bands if band.scenario == "pendulum"]
+    assert own and [record.band for record in records] == own
+    assert any(record.worst is not None for record in records)
+    for record in records:
+        judged = pendulum.verdicts.judged_by(record.band)
+        assert sum(record.counts.values()) == len(judged)
+        assert len(record.ratios) == sum(1 for j in judged if j.predicted)
+        assert (record.worst in judged) if judged else record.worst is None

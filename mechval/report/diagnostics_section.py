@@ -29,40 +29,42 @@ def _settings_text(diagnostics: dict[str, float]) -> str:
     return ", ".join(parts) or "—"
 
 
+def _diagnostics_row(label: str, runs: list) -> tuple[str, ...]:
+    """One option set's row: its runs' iterations, warnings and settings."""
+    means = [
+        r.diagnostics["solver_iterations_mean"]
+        for r in runs
+        if math.isfinite(r.diagnostics.get("solver_iterations_mean", math.nan))
+    ]
+    maxima = [
+        r.diagnostics["solver_iterations_max"]
+        for r in runs
+        if math.isfinite(r.diagnostics.get("solver_iterations_max", math.nan))
+    ]
+    warnings = {
+        key.removeprefix("warnings_"): sum(r.diagnostics.get(key, 0.0) for r in runs)
+        for key in runs[0].diagnostics
+        if key.startswith("warnings_")
+    }
+    raised = ", ".join(f"{name} {count:g}" for name, count in warnings.items() if count)
+    return (
+        label,
+        str(len(runs)),
+        f"{sum(means) / len(means):.3g}" if means else "not reported",
+        f"{max(maxima):g}" if maxima else "not reported",
+        raised or ("none" if warnings else "not reported"),
+        _settings_text(runs[0].diagnostics),
+    )
+
+
 def diagnostics_section(data: ReportData) -> Section | None:
     """Per option set over its runs of the page: iterations per step (mean of the runs'
     means, largest of their maxima), warnings raised, and the solver's settings."""
     rows = []
     for option_set in data.option_sets():
         runs = [run.record for run in data.runs_of(option_set) if run.record.diagnostics]
-        if not runs:
-            continue
-        means = [
-            r.diagnostics["solver_iterations_mean"]
-            for r in runs
-            if math.isfinite(r.diagnostics.get("solver_iterations_mean", math.nan))
-        ]
-        maxima = [
-            r.diagnostics["solver_iterations_max"]
-            for r in runs
-            if math.isfinite(r.diagnostics.get("solver_iterations_max", math.nan))
-        ]
-        warnings = {
-            key.removeprefix("warnings_"): sum(r.diagnostics.get(key, 0.0) for r in runs)
-            for key in runs[0].diagnostics
-            if key.startswith("warnings_")
-        }
-        raised = ", ".join(f"{name} {count:g}" for name, count in warnings.items() if count)
-        rows.append(
-            (
-                option_set.label,
-                str(len(runs)),
-                f"{sum(means) / len(means):.3g}" if means else "not reported",
-                f"{max(maxima):g}" if maxima else "not reported",
-                raised or ("none" if warnings else "not reported"),
-                _settings_text(runs[0].diagnostics),
-            )
-        )
+        if runs:
+            rows.append(_diagnostics_row(option_set.label, runs))
     if not rows:
         return None
     return Section(

@@ -4,6 +4,12 @@ Figures are built as :class:`matplotlib.figure.Figure` objects, never through
 pyplot, so that building a report changes no global matplotlib state (the CLI
 runs it in-process). Every figure names the engine versions in a footer line, and
 every option set keeps its colour and marker in every figure of its scenario.
+
+The larger figures come in two steps: a data step (:func:`sweep_plot`,
+:func:`convergence_plot`, :func:`cost_plot`) reads what is drawn from the stored runs into
+a plain dataclass, and a drawing step (:func:`draw_sweep`, :func:`draw_convergence`,
+:func:`draw_cost`) draws it; the data step draws nothing, so what a figure shows can be
+checked without rendering it.
 """
 
 from __future__ import annotations
@@ -961,6 +967,32 @@ def drift_figure(data: ReportData) -> Figure | None:
     )
 
 
+def _draw_series_row(row, scenario, series: TimeSeries, option_set, run, trajectory, colour):
+    """One option set's row of :func:`time_series_figure`: the channel, and beside it its
+    difference from the exact channel where the plan gives one."""
+    unit = scenario.channel(series.channel).unit
+    times, values = trajectory.times, trajectory[series.channel]
+    left = row[0]
+    left.plot(*_envelope(times, values), color=colour, linewidth=1.2)
+    left.set_ylabel(f"{series.channel} ({unit})")
+    left.set_title(f"{option_set.label}: {series.channel}", fontsize=10)  # wrapped in _png
+    left.grid(alpha=0.3)
+    if series.exact is None:
+        return
+    params = scenario.make_params(run.record.spec.params)
+    exact = np.asarray(series.exact(params, times), dtype=float)
+    left.plot(*_envelope(times, exact), color="0.4", linewidth=0.9, linestyle=":")
+    difference = values - exact
+    right = row[1]
+    right.axhline(0, color="0.6", linewidth=0.6)
+    _plot_scaled(right, times, difference, f"engine − exact ({unit})", color=colour, linewidth=0.8)
+    peak = float(np.nanmax(np.abs(difference)))
+    right.set_title(
+        f"{option_set.label}: engine − exact, max {peak:.2e} {unit}", fontsize=10
+    )  # wrapped to the panel's width in _png
+    right.grid(alpha=0.3)
+
+
 def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> Figure | None:
     """The channel of every option set that measures it over the figure case; beside it,
     its difference from the exact channel where the plan gives one."""
@@ -968,34 +1000,13 @@ def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
     if not shown:
         return None
     scenario = data.scenario
-    unit = scenario.channel(series.channel).unit
     style_of = styles(data)
     columns = 2 if series.exact is not None else 1
     figure = MplFigure(figsize=(13, 2.7 * len(shown) + 1.0), layout="constrained")
     axes = figure.subplots(len(shown), columns, squeeze=False)
     for row, (option_set, run, trajectory) in zip(axes, shown, strict=True):
-        times, values = trajectory.times, trajectory[series.channel]
         colour = style_of[option_set.key]["color"]
-        left = row[0]
-        left.plot(*_envelope(times, values), color=colour, linewidth=1.2)
-        left.set_ylabel(f"{series.channel} ({unit})")
-        left.set_title(f"{option_set.label}: {series.channel}", fontsize=10)  # wrapped in _png
-        left.grid(alpha=0.3)
-        if series.exact is not None:
-            params = scenario.make_params(run.record.spec.params)
-            exact = np.asarray(series.exact(params, times), dtype=float)
-            left.plot(*_envelope(times, exact), color="0.4", linewidth=0.9, linestyle=":")
-            difference = values - exact
-            right = row[1]
-            right.axhline(0, color="0.6", linewidth=0.6)
-            _plot_scaled(
-                right, times, difference, f"engine − exact ({unit})", color=colour, linewidth=0.8
-            )
-            peak = float(np.nanmax(np.abs(difference)))
-            right.set_title(
-                f"{option_set.label}: engine − exact, max {peak:.2e} {unit}", fontsize=10
-            )  # wrapped to the panel's width in _png
-            right.grid(alpha=0.3)
+        _draw_series_row(row, scenario, series, option_set, run, trajectory, colour)
     for axis in axes[-1]:
         axis.set_xlabel("time t (s)")
     first = axes[0][0]
@@ -1023,6 +1034,21 @@ def time_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
     )
 
 
+def _draw_case_line(axes, column: int, scenario, series: TimeSeries, stored, style) -> Line2D:
+    """One option set's channel in a column of :func:`case_series_figure` (and below it
+    |engine − exact| where the plan gives the exact channel); its line, for the legend."""
+    run, trajectory = stored
+    times, values = trajectory.times, trajectory[series.channel]
+    line_style = {"color": style["color"], "linestyle": style["linestyle"]}
+    (line,) = axes[0][column].plot(*_envelope(times, values), linewidth=1.1, **line_style)
+    if series.exact is not None:
+        params = scenario.make_params(run.record.spec.params)
+        exact = np.asarray(series.exact(params, times), dtype=float)
+        difference = np.maximum(np.abs(values - exact), SMALLEST_ERROR)
+        axes[1][column].semilogy(*_envelope(times, difference), linewidth=0.9, **line_style)
+    return line
+
+
 def case_series_figure(data: ReportData, series: TimeSeries, filename: str) -> Figure | None:
     """The channel of every option set over each of ``series.cases``, one column per case:
     on top the channel with the exact one (black dotted), below |engine − exact| on a log
@@ -1042,17 +1068,8 @@ def case_series_figure(data: ReportData, series: TimeSeries, filename: str) -> F
             stored = data.trajectory(option_set, case.params, plan.dt)
             if stored is None or not stored[1].has(series.channel):
                 continue
-            run, trajectory = stored
-            times, values = trajectory.times, trajectory[series.channel]
-            style = style_of[option_set.key]
-            line_style = {"color": style["color"], "linestyle": style["linestyle"]}
-            (line,) = top.plot(*_envelope(times, values), linewidth=1.1, **line_style)
+            line = _draw_case_line(axes, column, scenario, series, stored, style_of[option_set.key])
             handles.setdefault(option_set.label, line)
-            if series.exact is not None:
-                params = scenario.make_params(run.record.spec.params)
-                exact = np.asarray(series.exact(params, times), dtype=float)
-                difference = np.maximum(np.abs(values - exact), SMALLEST_ERROR)
-                axes[1][column].semilogy(*_envelope(times, difference), linewidth=0.9, **line_style)
         if series.exact is not None:
             params = scenario.make_params(case.params)
             exact = np.asarray(series.exact(params, grid), dtype=float)

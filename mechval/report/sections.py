@@ -2,7 +2,10 @@
 
 Every section works for any scenario from its declarations (channels, observables
 with their kinds and fit limits) and its report plan (cases, sweeps, time series);
-nothing here knows a scenario by name.
+nothing here knows a scenario by name. The longer sections read their facts into a plain
+dataclass first (:func:`what_was_run`, :func:`fitted_orders`) and lay them out after
+(:func:`draw_header`); :func:`build_sections` draws the sections the plan names
+(:attr:`~mechval.scenarios.plan.ReportPlan.sections`).
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from mechval.runner import DIVERGED, OK, STATUSES, RunRecord
 from mechval.scenarios import measure
 from mechval.scenarios.base import Comparison, Kind, ObservableSpec
 from mechval.scenarios.plan import Case, ReportPlan, Sweep
-from mechval.store import StoredRun
+from mechval.store import ConvergenceFit, StoredRun
 from mechval.verdicts import error_of
 
 NOT_AVAILABLE = "n/a"
@@ -576,41 +579,7 @@ def sweep_section(
     """One observable against one parameter: the figure and a table of errors, with the
     reason for every missing point."""
     spec = data.scenario.observable(sweep.observable)
-    rows = []
-    missing = []
-    notes = []
-    for option_set in data.suite.sweep_option_sets(sweep):
-        cells = [option_set.label]
-        reasons = {}
-        for value in sweep.values:
-            run = data.run(option_set, data.suite.sweep_overrides(sweep, value), data.plan.dt)
-            reason = missing_reason(run, sweep.observable)
-            if reason is None:
-                comparison = run.record.observables[sweep.observable]
-                judged = data.verdicts.of(run, spec.name)
-                cells.append(verdict_cells.coloured(judged, error_cell(spec, comparison)))
-                if comparison.note:
-                    notes.append(
-                        f"{option_set.label} at {sweep.param} = {value:g}: {comparison.note}"
-                    )
-                continue
-            cells.append(
-                run.record.status if run is not None and run.record.status != OK else NOT_AVAILABLE
-            )
-            reasons[value] = reason
-        if reasons:
-            distinct = set(reasons.values())
-            why = (
-                distinct.pop()
-                if len(distinct) == 1 and len(reasons) == len(sweep.values)
-                else "; ".join(f"{sweep.param} = {v:g}: {r}" for v, r in reasons.items())
-            )
-            missing += [
-                f"{option_set.label} at {sweep.param} = {v:g}: {r}" for v, r in reasons.items()
-            ]
-        else:
-            why = ""
-        rows.append((*cells, why))
+    rows, missing, notes = _sweep_rows(data, sweep)
     table = Table(
         f"{spec.name}: {error_name(spec)} at dt = {data.plan.dt:g} s",
         ("option set", *(f"{sweep.param} = {v:g}" for v in sweep.values), "why missing"),
@@ -640,6 +609,45 @@ def sweep_section(
     )
 
 
+def _sweep_rows(data: ReportData, sweep: Sweep) -> tuple[list[tuple], list[str], list[str]]:
+    """(rows of a sweep's error table, its missing points, its measurements' notes): per
+    option set, each value's error coloured by its verdict, or the run's status."""
+    spec = data.scenario.observable(sweep.observable)
+    rows, missing, notes = [], [], []
+    for option_set in data.suite.sweep_option_sets(sweep):
+        cells = [option_set.label]
+        reasons = {}
+        for value in sweep.values:
+            run = data.run(option_set, data.suite.sweep_overrides(sweep, value), data.plan.dt)
+            reason = missing_reason(run, sweep.observable)
+            if reason is None:
+                comparison = run.record.observables[sweep.observable]
+                judged = data.verdicts.of(run, spec.name)
+                cells.append(verdict_cells.coloured(judged, error_cell(spec, comparison)))
+                if comparison.note:
+                    notes.append(
+                        f"{option_set.label} at {sweep.param} = {value:g}: {comparison.note}"
+                    )
+                continue
+            cells.append(
+                run.record.status if run is not None and run.record.status != OK else NOT_AVAILABLE
+            )
+            reasons[value] = reason
+        why = ""
+        if reasons:
+            distinct = set(reasons.values())
+            why = (
+                distinct.pop()
+                if len(distinct) == 1 and len(reasons) == len(sweep.values)
+                else "; ".join(f"{sweep.param} = {v:g}: {r}" for v, r in reasons.items())
+            )
+            missing += [
+                f"{option_set.label} at {sweep.param} = {v:g}: {r}" for v, r in reasons.items()
+            ]
+        rows.append((*cells, why))
+    return rows, missing, notes
+
+
 def peak_table(data: ReportData, sweep: Sweep) -> Table:
     """Per option set, the peak of its measured points against the exact curve's, with the
     errors of both coordinates and the bias the sweep's spacing alone gives.
@@ -653,35 +661,10 @@ def peak_table(data: ReportData, sweep: Sweep) -> Table:
     """
     spec = data.scenario.observable(sweep.observable)
     exact = figures.exact_peak(data, sweep) if sweep.exact is not None else None
-    rows = []
-    for option_set in data.suite.sweep_option_sets(sweep):
-        xs, measured, _, _ = figures.sweep_points(data, sweep, option_set)
-        found = measure.sample_peak(xs, measured) if len(xs) >= 3 else None
-        if found is None or exact is None:
-            why = (
-                "no exact curve, or its largest value is at an end of the range"
-                if exact is None
-                else "no peak inside the measured points (fewer than three, or the largest "
-                "at an end)"
-            )
-            cells = [format_value(found[0]) if found else NOT_AVAILABLE] + [NOT_AVAILABLE] * 3
-            cells += [format_value(found[1]) if found else NOT_AVAILABLE] + [NOT_AVAILABLE] * 3
-            rows.append((option_set.label, *cells, NOT_AVAILABLE, why))
-            continue
-        cells = []
-        for got, want in zip(found, exact, strict=True):
-            error = abs(got - want)
-            relative = error / abs(want) if want != 0 else None
-            cells += [format_value(got), format_value(want), format_error(error)]
-            cells.append(format_error(relative))
-        biased = measure.sample_peak(xs, [figures.exact_at(data, sweep, x) for x in xs])
-        bias = (
-            NOT_AVAILABLE
-            if biased is None
-            else f"{format_error(abs(biased[0] - exact[0]))} in {sweep.param}, "
-            f"{format_error(abs(biased[1] - exact[1]))} in {spec.name}"
-        )
-        rows.append((option_set.label, *cells, bias, ""))
+    rows = [
+        _peak_row(data, sweep, option_set, exact)
+        for option_set in data.suite.sweep_option_sets(sweep)
+    ]
     unit = next(p["unit"] for p in data.scenario.params_type.describe() if p["name"] == sweep.param)
     return Table(
         f"Peak of {spec.name} against {sweep.param}: the vertex of the parabola through each "
@@ -703,6 +686,38 @@ def peak_table(data: ReportData, sweep: Sweep) -> Table:
         ),
         tuple(rows),
     )
+
+
+def _peak_row(
+    data: ReportData, sweep: Sweep, option_set: OptionSet, exact: tuple[float, float] | None
+) -> tuple[str, ...]:
+    """One option set's row of :func:`peak_table`: its peak against the exact one's."""
+    spec = data.scenario.observable(sweep.observable)
+    xs, measured, _, _ = figures.sweep_points(data, sweep, option_set)
+    found = measure.sample_peak(xs, measured) if len(xs) >= 3 else None
+    if found is None or exact is None:
+        why = (
+            "no exact curve, or its largest value is at an end of the range"
+            if exact is None
+            else "no peak inside the measured points (fewer than three, or the largest at an end)"
+        )
+        cells = [format_value(found[0]) if found else NOT_AVAILABLE] + [NOT_AVAILABLE] * 3
+        cells += [format_value(found[1]) if found else NOT_AVAILABLE] + [NOT_AVAILABLE] * 3
+        return (option_set.label, *cells, NOT_AVAILABLE, why)
+    cells = []
+    for got, want in zip(found, exact, strict=True):
+        error = abs(got - want)
+        relative = error / abs(want) if want != 0 else None
+        cells += [format_value(got), format_value(want), format_error(error)]
+        cells.append(format_error(relative))
+    biased = measure.sample_peak(xs, [figures.exact_at(data, sweep, x) for x in xs])
+    bias = (
+        NOT_AVAILABLE
+        if biased is None
+        else f"{format_error(abs(biased[0] - exact[0]))} in {sweep.param}, "
+        f"{format_error(abs(biased[1] - exact[1]))} in {spec.name}"
+    )
+    return (option_set.label, *cells, bias, "")
 
 
 def _saturation_note(
@@ -752,9 +767,26 @@ def _order_note(order: float, stderr: float | None, nominal: int) -> str:
     )
 
 
-def convergence_section(data: ReportData) -> Section | None:
-    """Error against dt, with the stored fitted orders, of every observable with a
-    convergence floor; None if the plan has no dt sweep or no such observable."""
+@dataclass(frozen=True)
+class FittedOrder:
+    """One row of the fitted-orders table (:func:`fitted_orders`): an option set's stored
+    fit of one observable in one dt-swept case."""
+
+    option_set: str
+    case: str
+    observable: str
+    fit: ConvergenceFit | None
+    """The stored fit; None: fewer than three points in range."""
+    nominal: int | None
+    """The method's textbook order (:data:`NOMINAL_ORDERS`); None: not known."""
+    notes: tuple[str, ...]
+    """What the note column flags: saturation, an order far off the nominal, or (no fit)
+    the runs that failed."""
+
+
+def fitted_orders(data: ReportData) -> list[FittedOrder] | None:
+    """Every option set's fits of every fitted observable in the dt-swept cases; None if
+    the plan has no dt sweep or no observable with a convergence floor."""
     plan = data.plan
     fitted = [spec for spec in data.scenario.observables if spec.fitted]
     if not plan.dts or not plan.convergence_cases or not fitted:
@@ -772,16 +804,6 @@ def convergence_section(data: ReportData) -> Section | None:
             ]
             for spec in fitted:
                 fit = data.fit(option_set, case.params, spec.name)
-                fitted_cells = (
-                    ("not fitted", "—", "< 3", "—")
-                    if fit is None
-                    else (
-                        f"{fit.order:.2f}",
-                        NOT_AVAILABLE if fit.order_stderr is None else f"{fit.order_stderr:.2f}",
-                        str(fit.n_points),
-                        f"{fit.dt_min:g} – {fit.dt_max:g}",
-                    )
-                )
                 notes = [_saturation_note(data, option_set, case, spec)]
                 if fit is not None and nominal is not None:
                     notes.append(_order_note(fit.order, fit.order_stderr, nominal))
@@ -789,16 +811,35 @@ def convergence_section(data: ReportData) -> Section | None:
                     notes.append(
                         "; ".join(sorted({f"dt = {r.spec.dt:g}: {run_failure(r)}" for r in failed}))
                     )
+                found = tuple(n for n in notes if n)
                 rows.append(
-                    (
-                        option_set.label,
-                        case.label,
-                        spec.name,
-                        *fitted_cells,
-                        "—" if nominal is None else str(nominal),
-                        "; ".join(n for n in notes if n),
-                    )
+                    FittedOrder(option_set.label, case.label, spec.name, fit, nominal, found)
                 )
+    return rows
+
+
+def _fitted_order_row(row: FittedOrder) -> tuple[str, ...]:
+    fit = row.fit
+    fitted_cells = (
+        ("not fitted", "—", "< 3", "—")
+        if fit is None
+        else (
+            f"{fit.order:.2f}",
+            NOT_AVAILABLE if fit.order_stderr is None else f"{fit.order_stderr:.2f}",
+            str(fit.n_points),
+            f"{fit.dt_min:g} – {fit.dt_max:g}",
+        )
+    )
+    nominal = "—" if row.nominal is None else str(row.nominal)
+    return (row.option_set, row.case, row.observable, *fitted_cells, nominal, "; ".join(row.notes))
+
+
+def convergence_section(data: ReportData) -> Section | None:
+    """Error against dt, with the stored fitted orders, of every observable with a
+    convergence floor; None if the plan has no dt sweep or no such observable."""
+    rows = fitted_orders(data)
+    if rows is None:
+        return None
     table = Table(
         "Fitted orders of convergence (slope of log error against log dt, from the store)",
         (
@@ -812,7 +853,7 @@ def convergence_section(data: ReportData) -> Section | None:
             "nominal order",
             "note",
         ),
-        tuple(rows),
+        tuple(_fitted_order_row(row) for row in rows),
     )
     return Section(
         "Error against time step",
@@ -831,7 +872,7 @@ def convergence_section(data: ReportData) -> Section | None:
         tables=(table,),
         figures=tuple(
             figures.convergence_figure(data, case, f"convergence_{i + 1}.png")
-            for i, case in enumerate(plan.convergence_cases)
+            for i, case in enumerate(data.plan.convergence_cases)
         ),
     )
 
@@ -867,6 +908,41 @@ def _cheapest_cells(best, *, none: str = "no run reaches it") -> tuple[str, str,
     return (best.option_set.label, f"{best.dt:g}", f"{best.cost:.3g}", format_error(best.error))
 
 
+def cheapest_table(spec: ObservableSpec, case: Case, points) -> Table:
+    """Per error level of ``points`` (one observable's cost points in ``case``), the
+    cheapest run that reaches it, of every option set and of the engines alone."""
+    # The engines alone: a textbook integrator is no setting an engine's user can choose.
+    engine_points = [p for p in points if p.option_set.engine != TEXTBOOK]
+    rows = []
+    for level in error_levels(points):
+        rows.append(
+            (
+                f"{level:.0e}",
+                *_cheapest_cells(figures.cheapest_within(points, level)),
+                *_cheapest_cells(
+                    figures.cheapest_within(engine_points, level),
+                    none="no engine setting reaches it",
+                ),
+            )
+        )
+    return Table(
+        f"{spec.name}: the cheapest run with {error_name(spec)} at most each level, "
+        f"of every option set and of the engines alone, {case.label}",
+        (
+            f"{error_name(spec)} at most",
+            "cheapest option set",
+            "dt (s)",
+            "wall s per simulated s",
+            "its error",
+            "cheapest engine setting",
+            "dt (s)",
+            "wall s per simulated s",
+            "its error",
+        ),
+        tuple(rows),
+    )
+
+
 def cost_section(data: ReportData) -> Section | None:
     """Error against cost per headline observable (:func:`~figures.cost_panels`), its
     Pareto frontier, and per error level the cheapest run that reaches it; None if no
@@ -876,40 +952,7 @@ def cost_section(data: ReportData) -> Section | None:
     if figure is None:
         return None
     panels = [(panel.spec, panel.case, panel.points) for panel in plot.panels]
-    tables = []
-    for spec, case, points in panels:
-        # The engines alone: a textbook integrator is no setting an engine's user can choose.
-        engine_points = [p for p in points if p.option_set.engine != TEXTBOOK]
-        rows = []
-        for level in error_levels(points):
-            rows.append(
-                (
-                    f"{level:.0e}",
-                    *_cheapest_cells(figures.cheapest_within(points, level)),
-                    *_cheapest_cells(
-                        figures.cheapest_within(engine_points, level),
-                        none="no engine setting reaches it",
-                    ),
-                )
-            )
-        tables.append(
-            Table(
-                f"{spec.name}: the cheapest run with {error_name(spec)} at most each level, "
-                f"of every option set and of the engines alone, {case.label}",
-                (
-                    f"{error_name(spec)} at most",
-                    "cheapest option set",
-                    "dt (s)",
-                    "wall s per simulated s",
-                    "its error",
-                    "cheapest engine setting",
-                    "dt (s)",
-                    "wall s per simulated s",
-                    "its error",
-                ),
-                tuple(rows),
-            )
-        )
+    tables = [cheapest_table(spec, case, points) for spec, case, points in panels]
     timed = sum(point.cost * data.plan.duration for _, _, points in panels for point in points)
     workers = f"{data.jobs} worker processes" if data.jobs else "an unknown number of processes"
     return Section(

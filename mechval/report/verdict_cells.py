@@ -17,6 +17,7 @@ from mechval.report.data import ReportData
 from mechval.report.render import Cell, Section, Table
 from mechval.report.suite import OptionSet
 from mechval.runner import UNSUPPORTED
+from mechval.scenarios.bands import Band
 from mechval.scenarios.base import Kind, ObservableSpec
 from mechval.store import StoredRun
 from mechval.verdicts import (
@@ -85,43 +86,74 @@ def row_anchor(case_index: int, option_set: OptionSet) -> str:
     return f"rows-{case_index + 1}-{slug(option_set.label)}"
 
 
-def bands_section(data: ReportData) -> Section:
-    """The bands that judge this scenario's records, each with its error model and, over
-    the records it judges, the prediction, tolerance and measured error side by side."""
-    rows, why = [], []
+@dataclass(frozen=True)
+class BandRecord:
+    """One band of a page and the records it judged (:func:`band_records`)."""
+
+    band: Band
+    spec: ObservableSpec
+    """The observable it judges."""
+    worst: Verdict | None
+    """The verdict of the record nearest to failing (largest error against its
+    tolerance); None: the band judged no record with an error."""
+    ratios: tuple[float, ...]
+    """Measured over predicted error of each record it judged (where it predicts)."""
+    counts: Counter
+    """Its verdicts by name."""
+
+
+def band_records(data: ReportData) -> list[BandRecord]:
+    """The scenario's own bands (not a parent's), each with what it judged on the page."""
+    found = []
     for band in (b for b in data.scenario.bands if b.scenario == data.scenario.name):
-        spec = data.scenario.observable(band.observable)
         judged = data.verdicts.judged_by(band)
         # The record nearest to failing: the largest error against its tolerance.
         worst_record = max(
             judged, key=lambda j: j.error / j.tolerance if j.tolerance else j.error, default=None
         )
-        ratios = [j.error / j.predicted for j in judged if j.predicted]
-        spread = f"{min(ratios):.2g} to {max(ratios):.2g}" if ratios else "—"
+        ratios = tuple(j.error / j.predicted for j in judged if j.predicted)
         counts = Counter(j.verdict for j in judged)
-        number = f"B{band_number(band)}"
-        rows.append(
-            (
-                number,
-                band.observable,
-                band.engine,
-                band.scope,
-                value_text(worst_record.predicted if worst_record else None, spec),
-                value_text(worst_record.tolerance if worst_record else None, spec),
-                value_text(worst_record.error if worst_record else None, spec),
-                spread,
-                ", ".join(f"{n} {v}" for v, n in counts.most_common()) or "no record",
+        found.append(
+            BandRecord(
+                band, data.scenario.observable(band.observable), worst_record, ratios, counts
             )
         )
-        why.append(
-            (
-                number,
-                f"{band.model} (safety {band.safety:g})",
-                band.reason
-                + (f" (claim {band.claim})" if band.claim else "")
-                + (f". Known limit: {band.known_limit}" if band.known_limit else ""),
-            )
-        )
+    return found
+
+
+def _band_row(record: BandRecord) -> tuple[str, ...]:
+    band, spec, worst_record = record.band, record.spec, record.worst
+    ratios = record.ratios
+    spread = f"{min(ratios):.2g} to {max(ratios):.2g}" if ratios else "—"
+    return (
+        f"B{band_number(band)}",
+        band.observable,
+        band.engine,
+        band.scope,
+        value_text(worst_record.predicted if worst_record else None, spec),
+        value_text(worst_record.tolerance if worst_record else None, spec),
+        value_text(worst_record.error if worst_record else None, spec),
+        spread,
+        ", ".join(f"{n} {v}" for v, n in record.counts.most_common()) or "no record",
+    )
+
+
+def _band_reason(band: Band) -> tuple[str, str, str]:
+    return (
+        f"B{band_number(band)}",
+        f"{band.model} (safety {band.safety:g})",
+        band.reason
+        + (f" (claim {band.claim})" if band.claim else "")
+        + (f". Known limit: {band.known_limit}" if band.known_limit else ""),
+    )
+
+
+def bands_section(data: ReportData) -> Section:
+    """The bands that judge this scenario's records, each with its error model and, over
+    the records it judges, the prediction, tolerance and measured error side by side."""
+    records = band_records(data)
+    rows = [_band_row(record) for record in records]
+    why = [_band_reason(record.band) for record in records]
     return Section(
         "Bands and verdicts",
         (
