@@ -26,7 +26,7 @@ from collections.abc import Iterator, Sequence
 from mechval.cluster import ClusterError, DaskExecutor
 from mechval.compare import DEFAULT_FLOOR, DEFAULT_THRESHOLD, Side, compare_sweeps, summary_text
 from mechval.engines import ENGINES, get_engine
-from mechval.records import option_label
+from mechval.records import format_error, one_line, option_label
 from mechval.runner import OK, RunRecord, RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, get_scenario
 from mechval.store import DEFAULT_PATH, LOCK_TIMEOUT, ResultsStore, StoreError, migrate
@@ -77,11 +77,6 @@ def _stop_on_signals() -> Iterator[None]:
 
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-
-def _one_line(text) -> str:
-    """``text`` on one line (an engine's message may span several)."""
-    return " ".join(line.strip() for line in str(text).splitlines())
 
 
 def _check_jobs(jobs: int) -> int:
@@ -293,10 +288,6 @@ def _number_or_text(value: str) -> float | str:
         return value
 
 
-def _format_error(value: float | None) -> str:
-    return "n/a" if value is None else f"{value:.3g}"
-
-
 def _verdict_text(record: RunRecord) -> str:
     """A record's verdicts in one cell: the worst, then the observables that fail, e.g.
     ``fail: period; 3 pass, 1 no band``."""
@@ -352,7 +343,7 @@ def _print_table(records: list[RunRecord]) -> None:
                     options,
                     f"{record.spec.dt:g}",
                     status,
-                    *[_format_error(record.observables[n].abs_error) for n in names],
+                    *[format_error(record.observables[n].abs_error) for n in names],
                     _verdict_text(record),
                 ]
             )
@@ -526,7 +517,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(
             "mechval: no run ended ok ("
             + ", ".join(f"{n} {status}" for status, n in counts.items())
-            + f"); first: {first.spec.engine}: {_one_line(first.message)}",
+            + f"); first: {first.spec.engine}: {one_line(first.message)}",
             file=sys.stderr,
         )
         return 1
@@ -592,7 +583,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         except RenderFailed as failure:
             print(
                 f"mechval: error: the runs are stored in {args.db} (sweep {failure.sweep}) but "
-                f"the pages were not written: {_one_line(failure.__cause__)}; render them with "
+                f"the pages were not written: {one_line(failure.__cause__)}; render them with "
                 f"`mechval report --db {args.db} --sweep {failure.sweep} --out DIR`",
                 file=sys.stderr,
             )
@@ -1037,7 +1028,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 return args.handler(args)
         return args.handler(args)
     except ValueError as error:  # UsageError and every validation error of the inputs
-        print(f"mechval: error: {_one_line(error)}", file=sys.stderr)
+        print(f"mechval: error: {one_line(error)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as interrupt:  # a signal outside a sweep: nothing to keep
         signum = getattr(interrupt, "signum", signal.SIGINT)

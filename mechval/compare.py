@@ -29,7 +29,7 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
-from mechval.records import error_name, option_label, sweep_runs
+from mechval.records import error_name, format_error, one_line, option_label, sweep_runs
 from mechval.runner import OK
 from mechval.scenarios import SCENARIOS
 from mechval.store import ResultsStore, StoredRun
@@ -588,10 +588,6 @@ def error_for(spec, comparison) -> float | None:
     return error_of(spec, comparison)
 
 
-def format_error(value: float | None) -> str:
-    return "n/a" if value is None else f"{value:.3g}"
-
-
 def versions_text(change: Change, arrow: str) -> str:
     """The engine's versions of A and B (one where they agree), and the scenario's where
     they differ: then the reference may have changed, not the engine."""
@@ -620,7 +616,7 @@ def change_text(change: Change) -> str:
         why = change.new.record.message or change.old.record.message
         text = f"status {change.old.record.status} -> {change.new.record.status}"
         text += f"; {verdicts_text(change)}"
-        return head + text + (f" ({_one_line(why)})" if why else "")
+        return head + text + (f" ({one_line(why)})" if why else "")
     ratio = change.ratio
     factor = "" if ratio is None else f" (x{ratio:.3g})"
     return (
@@ -628,10 +624,6 @@ def change_text(change: Change) -> str:
         + f"{change.what} {format_error(change.old_error)} -> "
         + f"{format_error(change.new_error)}{factor}; {verdicts_text(change)}"
     )
-
-
-def _one_line(text: str) -> str:
-    return " ".join(line.strip() for line in str(text).splitlines())
 
 
 def summary_text(result: SweepComparison) -> list[str]:

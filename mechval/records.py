@@ -1,5 +1,5 @@
-"""How a stored run's errors and options are read: the names both the report and
-``mechval compare`` give them.
+"""How a stored run's errors and options are read: the names and texts both the report
+and ``mechval compare`` (and ``mechval run``'s table) give them.
 
 These sit below :mod:`mechval.compare` and :mod:`mechval.report`, which both read stored
 runs the same way: the report's pages and the comparison name an option set, an error and
@@ -57,3 +57,13 @@ def sweep_runs(store: ResultsStore, sweep: str) -> list[StoredRun]:
             + (", ".join(held) if held else "no sweep at all")
         )
     return runs
+
+
+def format_error(value: float | None) -> str:
+    """An error as the terminal's tables and lines print it (``mechval run``, ``compare``)."""
+    return "n/a" if value is None else f"{value:.3g}"
+
+
+def one_line(text) -> str:
+    """``text`` (a run's message, an exception) on one line: an engine's may span several."""
+    return " ".join(line.strip() for line in str(text).splitlines())

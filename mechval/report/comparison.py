@@ -16,11 +16,11 @@ from mechval.compare import (
     SweepComparison,
     error_for,
     floor_of,
-    format_error,
     observable_spec,
     run_label,
     versions_text,
 )
+from mechval.records import format_error
 from mechval.report.figures import SMALLEST_ERROR, _png
 from mechval.report.render import Figure, Section, Table
 from mechval.runner import OK
