@@ -24,6 +24,7 @@ import json
 import math
 import re
 import signal
+import threading
 from collections import defaultdict, deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from datetime import UTC, datetime
@@ -260,16 +261,28 @@ class _Writer:
 @contextlib.contextmanager
 def _signals_deferred() -> Iterator[None]:
     """Hold SIGINT and SIGTERM for a moment: a signal then lands before or after the block,
-    never halfway through it. (A store write waits for a lock in SQLite's C code, where no
-    Python signal handler runs anyway, so holding them costs no responsiveness.)"""
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
+    never halfway through it. Python runs signal handlers in the main thread whichever
+    thread the signal reached (the Dask client's, say), so masking the signal in this
+    thread is not enough: the block swaps in handlers that only note the signal, then
+    restores the old ones and raises what was noted. (A store write waits for a lock in
+    SQLite's C code, where no Python signal handler runs anyway, so holding them costs no
+    responsiveness.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # handlers run in the main thread: none can cut into this block
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+    noted: list[int] = []
+    previous = {}
+    for signum in _STOP_SIGNALS:
+        handler = signal.getsignal(signum)
+        if handler is not None:  # None: set outside Python, left alone
+            previous[signum] = signal.signal(signum, lambda number, frame: noted.append(number))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        if noted:
+            signal.raise_signal(noted[0])
 
 
 def fit_orders(records: Iterable[RunRecord]) -> list[ConvergenceFit]:
