@@ -1068,3 +1068,18 @@ def test_the_sections_data_steps_hold_what_is_laid_out(datas):
         assert sum(record.counts.values()) == len(judged)
         assert len(record.ratios) == sum(1 for j in judged if j.predicted)
         assert (record.worst in judged) if judged else record.worst is None
+
+
+@pytest.mark.parametrize("versions", ["mujoco 1.0", "object"])
+def test_the_figure_footer_names_the_engine_versions(versions):
+    from matplotlib.figure import Figure as MplFigure
+
+    class Versions:  # as mechval.report.comparison passes them: by versions_text()
+        def versions_text(self) -> str:
+            return "mujoco 1.0"
+
+    figure = MplFigure(figsize=(3, 2), layout="constrained")
+    figure.subplots()
+    png = figures._png(figure, versions if versions != "object" else Versions())
+    assert png[:8] == PNG_SIGNATURE
+    assert [t.get_text() for t in figure.texts] == ["engine versions: mujoco 1.0"]

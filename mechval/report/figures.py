@@ -116,14 +116,16 @@ def _leave_footer(figure: MplFigure) -> None:
     figure.get_layout_engine().set(rect=(0, footer, 1, 1 - footer))
 
 
-def _png(figure: MplFigure, versions: str) -> bytes:
-    """The figure with the engine versions (``versions``, :meth:`ReportData.versions_text`)
-    as a footer, as PNG bytes."""
+def _png(figure: MplFigure, versions) -> bytes:
+    """The figure with the engine versions as a footer, as PNG bytes. ``versions``: their
+    text (:meth:`ReportData.versions_text`), or what gives it by ``versions_text()`` (a
+    :class:`ReportData`; :mod:`mechval.report.comparison` passes its own)."""
+    text = versions if isinstance(versions, str) else versions.versions_text()
     _leave_footer(figure)
     figure.text(
         0.5,
         0.004,
-        f"engine versions: {versions}",
+        f"engine versions: {text}",
         ha="center",
         va="bottom",
         fontsize=8,
