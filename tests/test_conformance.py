@@ -4,6 +4,9 @@ kind says. New scenarios and engines are picked up from the registries; what to 
 read from each scenario (its channels, its initial state, its observables' declarations),
 so no scenario is named here."""
 
+import dataclasses
+import itertools
+
 import numpy as np
 import pytest
 
@@ -60,24 +63,71 @@ def test_builds_runs_and_is_deterministic(scenario, engine, options):
     assert set(first.observables) == set(SCENARIOS[scenario].observable_names)
 
 
-@pytest.mark.parametrize(("scenario", "engine"), PAIRS)
-def test_initial_row_is_the_initial_condition(scenario, engine):
-    """Row 0 is sampled before the first step, so it holds the scenario's initial state."""
-    require_pair(scenario, engine)
+def _row_zero_mismatches(scenario: str, engine: str) -> tuple[list[str], int]:
+    """Channels whose row 0 is not the scenario's initial state (run from its conformance
+    state), and how many were checked."""
+    chosen = SCENARIOS[scenario]
     dt = _dt(scenario)
-    spec = make_spec(scenario, engine, dt=dt, duration=10 * dt)
+    spec = make_spec(scenario, engine, params=chosen.conformance_params, dt=dt, duration=10 * dt)
     record = execute(spec, keep_trajectory=True)
     assert record.status == OK, record.message
-    expected = SCENARIOS[scenario].initial_channels(SCENARIOS[scenario].make_params())
+    expected = chosen.initial_channels(chosen.make_params(chosen.conformance_params))
     assert expected, "a scenario states its initial state"
-    checked = 0
+    mismatched, checked = [], 0
     for name, value in expected.items():
         if record.trajectory.has(name):
             # Engines store positions in float32 here and there (pymunk's Vec2d is double;
             # Bullet's API returns doubles of its btScalar): 1e-9 of the value's scale.
-            assert record.trajectory[name][0] == pytest.approx(value, rel=1e-9, abs=1e-9), name
+            if record.trajectory[name][0] != pytest.approx(value, rel=1e-9, abs=1e-9):
+                mismatched.append(f"{name}: {record.trajectory[name][0]!r} != {value!r}")
             checked += 1
-    assert checked, f"{engine} measures none of {sorted(expected)}"
+    return mismatched, checked
+
+
+@pytest.mark.parametrize(("scenario", "engine"), PAIRS)
+def test_initial_row_is_the_initial_condition(scenario, engine):
+    """Row 0 is sampled before the first step, so it holds the scenario's initial state."""
+    require_pair(scenario, engine)
+    mismatched, checked = _row_zero_mismatches(scenario, engine)
+    assert not mismatched
+    assert checked, f"{engine} measures none of the initial channels"
+
+
+def test_a_reader_that_swaps_two_channels_fails_the_row_zero_check(monkeypatch):
+    # The check exists to catch this: the bounce's MuJoCo reader writing vx into vz.
+    bounce = SCENARIOS["bounce"]
+    vx, vz = bounce.channel_names.index("vx"), bounce.channel_names.index("vz")
+    original = bounce.builders["mujoco"]
+
+    def swapped_build(params, options):
+        model = original(params, options)
+
+        def read(mj_model, states, sensordata, values):
+            model.read_rollout(mj_model, states, sensordata, values)
+            values[:, [vx, vz]] = values[:, [vz, vx]]
+
+        return dataclasses.replace(model, read_rollout=read)
+
+    variant = type("SwappedBounce", (type(bounce),), {})()
+    variant.builders = {**bounce.builders, "mujoco": swapped_build}
+    monkeypatch.setitem(SCENARIOS, "bounce", variant)
+    mismatched, _ = _row_zero_mismatches("bounce", "mujoco")
+    assert {line.split(":")[0] for line in mismatched} == {"vx", "vz"}
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_the_conformance_state_tells_every_channel_apart(scenario):
+    """Row 0 is checked channel by channel: two channels swapped in a reader go unseen
+    where their initial values are equal, so the conformance state gives each its own."""
+    chosen = SCENARIOS[scenario]
+    initial = chosen.initial_channels(chosen.make_params(chosen.conformance_params))
+    allowed = {frozenset(pair) for pair in chosen.equal_at_start}
+    clashes = [
+        (a, b)
+        for a, b in itertools.combinations(initial, 2)
+        if initial[a] == initial[b] != 0 and frozenset((a, b)) not in allowed
+    ]
+    assert not clashes, f"equal initial values {clashes}: set conformance_params"
 
 
 @pytest.mark.parametrize(("scenario", "engine"), PAIRS)
