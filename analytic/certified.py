@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mechval.analytic._checks import as_finite, as_nonnegative, as_positive
+from ._checks import as_finite, as_nonnegative, as_positive
 
 SHARPNESS_FACTOR = 10.0
 """How many times the reference's error bound an engine's error must reach."""

@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mechval.analytic._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
+from ._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
 
 # Unit vectors and orthogonality are checked to this tolerance.
 FRAME_TOLERANCE = 1e-10

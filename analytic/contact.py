@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import optimize
 
-from mechval.analytic._checks import (
+from ._checks import (
     STANDARD_GRAVITY,
     as_finite,
     as_in_range,

@@ -31,8 +31,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.integrate import quad
 
-from mechval.analytic import onedim
-from mechval.analytic._checks import (
+from . import onedim
+from ._checks import (
     as_finite,
     as_in_range,
     as_nonnegative,

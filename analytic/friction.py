@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import integrate, optimize
 
-from mechval.analytic._checks import (
+from ._checks import (
     STANDARD_GRAVITY,
     as_finite,
     as_in_range,

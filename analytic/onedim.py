@@ -42,7 +42,7 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq, minimize_scalar
 
-from mechval.analytic._checks import as_finite, as_positive, scalar_or_array
+from ._checks import as_finite, as_positive, scalar_or_array
 
 Function = Callable[[float], float]
 MassLike = float | Callable[[float], float]

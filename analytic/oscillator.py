@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import integrate
 
-from mechval.analytic._checks import (
+from ._checks import (
     as_finite,
     as_nonnegative,
     as_positive,

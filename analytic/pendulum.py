@@ -34,7 +34,7 @@ from fractions import Fraction
 import numpy as np
 from scipy.special import ellipkm1, elliprf
 
-from mechval.analytic._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
+from ._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
 
 # Inputs carry rounding: 1 − e within this many ulps of the terms it is formed from
 # is the separatrix to within the precision of the initial conditions themselves.

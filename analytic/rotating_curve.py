@@ -25,8 +25,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.special import ellipe
 
-from mechval.analytic import onedim
-from mechval.analytic._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
+from . import onedim
+from ._checks import as_finite, as_nonnegative, as_positive, scalar_or_array
 
 _EPS = np.finfo(float).eps
 

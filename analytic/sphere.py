@@ -34,7 +34,7 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 from scipy.special import ellipk
 
-from mechval.analytic._checks import as_finite, as_in_range, as_positive, scalar_or_array
+from ._checks import as_finite, as_in_range, as_positive, scalar_or_array
 
 _EPS = np.finfo(float).eps
 

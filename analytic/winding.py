@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mechval.analytic._checks import as_in_range, as_positive, as_scalar, scalar_or_array
+from ._checks import as_in_range, as_positive, as_scalar, scalar_or_array
 
 
 class WindingState(NamedTuple):

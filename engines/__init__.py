@@ -2,7 +2,7 @@
 those other distributions register under the entry point group ``mechval.engines``
 (:mod:`mechval.engines.plugins`)."""
 
-from mechval.engines.base import (
+from .base import (
     Engine,
     EngineNotInstalled,
     OptionSpec,
@@ -10,11 +10,11 @@ from mechval.engines.base import (
     Simulation,
     SimulationDiverged,
 )
-from mechval.engines.bullet_engine import BulletEngine
-from mechval.engines.mujoco_engine import MujocoEngine
-from mechval.engines.plugins import load_plugins
-from mechval.engines.pymunk_engine import PymunkEngine
-from mechval.engines.textbook import TextbookEngine
+from .bullet_engine import BulletEngine
+from .mujoco_engine import MujocoEngine
+from .plugins import load_plugins
+from .pymunk_engine import PymunkEngine
+from .textbook import TextbookEngine
 
 ENGINES: dict[str, Engine] = {
     engine.name: engine

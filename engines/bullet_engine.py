@@ -16,7 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from mechval.engines.base import Engine, OptionSpec, Simulation
+from .base import Engine, OptionSpec, Simulation
 
 MAX_JOINT_VELOCITY = 1e6
 """rad/s (or m/s): what multibody joints are allowed, raised from Bullet's default cap of

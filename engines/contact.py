@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 from scipy import integrate
 
-from mechval.analytic.contact import damping_ratio_from_clipped_restitution
+from ..analytic.contact import damping_ratio_from_clipped_restitution
 
 
 def product_pair(value: float) -> tuple[float, float]:

@@ -38,7 +38,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from mechval.engines.base import (
+from .base import (
     Engine,
     OptionSpec,
     Simulation,

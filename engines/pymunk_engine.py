@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from mechval.engines.base import Engine, OptionSpec, Simulation
+from .base import Engine, OptionSpec, Simulation
 
 
 class PymunkBuilder(Protocol):

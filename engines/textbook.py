@@ -22,7 +22,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from mechval.engines.base import Engine, OptionSpec, Simulation, _distribution_version
+from .base import Engine, OptionSpec, Simulation, _distribution_version
 
 METHODS = ("explicit_euler", "symplectic_euler", "velocity_verlet", "rk4")
 

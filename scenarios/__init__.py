@@ -13,8 +13,8 @@ import importlib
 import warnings
 from collections.abc import Iterator, MutableMapping
 
-from mechval.engines.plugins import PluginWarning, load_plugins
-from mechval.scenarios.base import Comparison, Scenario, ScenarioParams, Trajectory
+from ..engines.plugins import PluginWarning, load_plugins
+from .base import Comparison, Scenario, ScenarioParams, Trajectory
 
 BUILT_IN = {
     "pendulum": "mechval.scenarios.pendulum:Pendulum",
@@ -60,7 +60,7 @@ class ScenarioRegistry(MutableMapping[str, Scenario]):
 
 
 def _load(name: str, where: str) -> Scenario:
-    from mechval.scenarios.declarations import check_declarations
+    from .declarations import check_declarations
 
     module, _, attribute = where.partition(":")
     scenario = getattr(importlib.import_module(module), attribute)()
@@ -72,7 +72,7 @@ def _load(name: str, where: str) -> Scenario:
 
 def _checked_plugins() -> dict[str, Scenario]:
     """The plugins' scenarios whose declarations hold; the others skipped, saying why."""
-    from mechval.scenarios.declarations import declaration_problems
+    from .declarations import declaration_problems
 
     kept = {}
     for name, scenario in load_plugins("mechval.scenarios", Scenario, BUILT_IN).items():

@@ -167,7 +167,7 @@ def find_band(
 def all_bands() -> tuple[Band, ...]:
     """Every scenario's bands, in registry order: a band's number (B1 first) is its place
     here. Each scenario keeps its own table beside its physics (``Scenario.bands``)."""
-    from mechval.scenarios import SCENARIOS  # the scenarios import this module
+    from . import SCENARIOS  # the scenarios import this module
 
     return tuple(
         band
@@ -236,7 +236,7 @@ TEXTBOOK_METHODS = (SYMPLECTIC, EXPLICIT, VERLET, RK4)
 def validated_params(scenario: str, params_key: str):
     """The validated params dataclass of a run's params, given as canonical JSON (made
     once per case: a report builds and judges thousands of runs of a few cases)."""
-    from mechval.scenarios import get_scenario  # the registry imports every scenario
+    from . import get_scenario  # the registry imports every scenario
 
     return get_scenario(scenario).make_params(json.loads(params_key))
 

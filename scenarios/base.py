@@ -19,16 +19,16 @@ from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from mechval.engines.base import Engine, ScenarioUnsupported, Simulation
+from ..engines.base import Engine, ScenarioUnsupported, Simulation
 
 if TYPE_CHECKING:
-    from mechval.engines.bullet_engine import BulletBuilder
-    from mechval.engines.mujoco_engine import MujocoBuilder
-    from mechval.engines.pymunk_engine import PymunkBuilder
-    from mechval.engines.textbook import TextbookBuilder
-    from mechval.scenarios.bands import Band
-    from mechval.scenarios.claims import Claim, Nuisance
-    from mechval.scenarios.plan import ReportPlan
+    from ..engines.bullet_engine import BulletBuilder
+    from ..engines.mujoco_engine import MujocoBuilder
+    from ..engines.pymunk_engine import PymunkBuilder
+    from ..engines.textbook import TextbookBuilder
+    from .bands import Band
+    from .claims import Claim, Nuisance
+    from .plan import ReportPlan
 
 
 @dataclass(frozen=True)

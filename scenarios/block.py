@@ -16,21 +16,21 @@ from typing import Any
 
 import numpy as np
 
-from mechval.engines import contact
-from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import (
+from ..engines import contact
+from ..engines.base import stacked
+from ..engines.bullet_engine import (
     BulletModel,
     Link,
     free_body,
     link_chain,
     normal_force,
 )
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
-from mechval.engines.pymunk_engine import PymunkModel
-from mechval.engines.textbook import METHODS
-from mechval.scenarios import measure
-from mechval.scenarios.bands import Band
-from mechval.scenarios.base import (
+from ..engines.mujoco_engine import MujocoModel, NamedRollout
+from ..engines.pymunk_engine import PymunkModel
+from ..engines.textbook import METHODS
+from . import measure
+from .bands import Band
+from .base import (
     ChannelSpec,
     Comparison,
     Kind,
@@ -39,8 +39,8 @@ from mechval.scenarios.base import (
     Trajectory,
     param,
 )
-from mechval.scenarios.claims import Between, Claim, Nuisance, Setup, Vary
-from mechval.scenarios.plan import Case, ReportPlan
+from .claims import Between, Claim, Nuisance, Setup, Vary
+from .plan import Case, ReportPlan
 
 HALF_WIDTH = 0.1
 """Default half width of the box, m (the ``half_width`` parameter of both friction

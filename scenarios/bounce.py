@@ -25,10 +25,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mechval.analytic import contact as exact
-from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel, Link, free_body, link_chain, normal_force
-from mechval.engines.contact import (
+from ..analytic import contact as exact
+from ..engines.base import stacked
+from ..engines.bullet_engine import BulletModel, Link, free_body, link_chain, normal_force
+from ..engines.contact import (
     DEFAULT_SOLIMP,
     mujoco_condim,
     mujoco_contact,
@@ -36,12 +36,12 @@ from mechval.engines.contact import (
     mujoco_stiffness_damping,
     product_pair,
 )
-from mechval.engines.contact import mujoco_contact_frequency as contact_frequency
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
-from mechval.engines.pymunk_engine import PymunkModel
-from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun
-from mechval.scenarios.base import (
+from ..engines.contact import mujoco_contact_frequency as contact_frequency
+from ..engines.mujoco_engine import MujocoModel, NamedRollout
+from ..engines.pymunk_engine import PymunkModel
+from . import measure
+from .bands import Band, BandRun
+from .base import (
     Builders,
     ChannelSpec,
     Comparison,
@@ -54,7 +54,7 @@ from mechval.scenarios.base import (
     column_indices,
     param,
 )
-from mechval.scenarios.claims import (
+from .claims import (
     Between,
     Claim,
     Nuisance,
@@ -65,7 +65,7 @@ from mechval.scenarios.claims import (
     Unchanged,
     Vary,
 )
-from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
+from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 CHANNELS = (
     ChannelSpec("x", "m", "horizontal position of the ball's centre"),

@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechval.analytic import pendulum
-from mechval.engines.textbook import SecondOrderODE
-from mechval.scenarios import tracks
-from mechval.scenarios.base import ScenarioParams, param
-from mechval.scenarios.claims import Claim, Setup
+from ..analytic import pendulum
+from ..engines.textbook import SecondOrderODE
+from . import tracks
+from .base import ScenarioParams, param
+from .claims import Claim, Setup
 
 HALF_ARC = math.pi / 2
 """The pieces cover |θ| <= π/2, the lower half of the circle: beyond it the track

@@ -16,11 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechval.analytic import curves
-from mechval.engines.textbook import SecondOrderODE
-from mechval.scenarios import tracks
-from mechval.scenarios.base import ScenarioParams, param
-from mechval.scenarios.claims import Claim, Ratio, Setup, Vary
+from ..analytic import curves
+from ..engines.textbook import SecondOrderODE
+from . import tracks
+from .base import ScenarioParams, param
+from .claims import Claim, Ratio, Setup, Vary
 
 
 @dataclass(frozen=True)

@@ -15,11 +15,11 @@ import dataclasses
 from collections.abc import Callable, Iterable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from mechval.engines import ENGINES
-from mechval.scenarios.base import ChannelSpec, ObservableSpec, Scenario, ScenarioParams
+from ..engines import ENGINES
+from .base import ChannelSpec, ObservableSpec, Scenario, ScenarioParams
 
 if TYPE_CHECKING:
-    from mechval.scenarios.plan import Case, ReportPlan
+    from .plan import Case, ReportPlan
 
 
 def _unknown(kind: str, name: str, known: Iterable[str]) -> str:
@@ -231,7 +231,7 @@ def _check_case(problems: _Problems, where: str, case: Case) -> None:
 def _check_companion(
     problems: _Problems, where: str, companion: tuple[str, str], observable: str
 ) -> None:
-    from mechval.scenarios import SCENARIOS  # the registry calls this module
+    from . import SCENARIOS  # the registry calls this module
 
     name, param = companion
     if problems.name_in(f"{where} companion", "scenario", name, tuple(SCENARIOS)):

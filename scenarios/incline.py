@@ -24,15 +24,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechval.analytic import friction as exact
-from mechval.engines import contact
-from mechval.engines.bullet_engine import BulletModel
-from mechval.engines.mujoco_engine import MujocoModel
-from mechval.engines.pymunk_engine import PymunkModel
-from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import base, block, measure
-from mechval.scenarios.claims import Between, Claim, Ratio, Setup, Slope, Unchanged, Vary
-from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
+from ..analytic import friction as exact
+from ..engines import contact
+from ..engines.bullet_engine import BulletModel
+from ..engines.mujoco_engine import MujocoModel
+from ..engines.pymunk_engine import PymunkModel
+from ..engines.textbook import METHODS, SecondOrderODE
+from . import base, block, measure
+from .claims import Between, Claim, Ratio, Setup, Slope, Unchanged, Vary
+from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 CHANNELS = (
     base.ChannelSpec("s", "m", "position of the block's centre down the slope (x)"),

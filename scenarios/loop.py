@@ -25,16 +25,16 @@ from typing import Any, NamedTuple
 import numpy as np
 from scipy import interpolate
 
-from mechval.analytic import friction as exact
-from mechval.engines import contact
-from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel, Link, link_chain, normal_force
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
-from mechval.engines.pymunk_engine import PymunkModel
-from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure
-from mechval.scenarios.bands import ALL, EXPLICIT, MS, SYMPLECTIC, Band, BandRun
-from mechval.scenarios.base import (
+from ..analytic import friction as exact
+from ..engines import contact
+from ..engines.base import stacked
+from ..engines.bullet_engine import BulletModel, Link, link_chain, normal_force
+from ..engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
+from ..engines.pymunk_engine import PymunkModel
+from ..engines.textbook import METHODS, SecondOrderODE
+from . import measure
+from .bands import ALL, EXPLICIT, MS, SYMPLECTIC, Band, BandRun
+from .base import (
     Builders,
     ChannelSpec,
     Comparison,
@@ -47,8 +47,8 @@ from mechval.scenarios.base import (
     column_indices,
     param,
 )
-from mechval.scenarios.claims import Claim, Nuisance, Ratio, Setup, Slope, Vary
-from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
+from .claims import Claim, Nuisance, Ratio, Setup, Slope, Vary
+from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 MASS = 1.0
 """kg: the body's mass (it scales every force alike; forces are quoted in m g)."""

@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mechval.scenarios.base import Comparison, Kind
+from .base import Comparison, Kind
 
 EPSILON = float(np.finfo(float).eps)
 

@@ -27,19 +27,19 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from mechval.analytic import oscillator as exact
-from mechval.engines.base import no_forces, stacked
-from mechval.engines.bullet_engine import BulletModel, Link, free_body, link_chain
-from mechval.engines.contact import (
+from ..analytic import oscillator as exact
+from ..engines.base import no_forces, stacked
+from ..engines.bullet_engine import BulletModel, Link, free_body, link_chain
+from ..engines.contact import (
     bullet_spring_damper_force,
     mujoco_slide_spring,
     pymunk_damped_spring,
 )
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
-from mechval.engines.pymunk_engine import PymunkModel
-from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure
-from mechval.scenarios.bands import (
+from ..engines.mujoco_engine import MujocoModel, NamedRollout
+from ..engines.pymunk_engine import PymunkModel
+from ..engines.textbook import METHODS, SecondOrderODE
+from . import measure
+from .bands import (
     EXPLICIT,
     MUJOCO_RK4,
     RK4,
@@ -48,7 +48,7 @@ from mechval.scenarios.bands import (
     Band,
     BandRun,
 )
-from mechval.scenarios.base import (
+from .base import (
     Builders,
     ChannelSpec,
     Comparison,
@@ -61,8 +61,8 @@ from mechval.scenarios.base import (
     column_indices,
     param,
 )
-from mechval.scenarios.claims import Between, Claim, Nuisance, Setup, Slope, Vary
-from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
+from .claims import Between, Claim, Nuisance, Setup, Slope, Vary
+from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 CHANNELS = (
     ChannelSpec("x", "m", "displacement from equilibrium along the spring"),

@@ -21,15 +21,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mechval.analytic import pendulum as exact
-from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel, free_body
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
-from mechval.engines.pymunk_engine import PymunkModel, signed_force
-from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure, rod
-from mechval.scenarios import predicted as error_models
-from mechval.scenarios.base import (
+from ..analytic import pendulum as exact
+from ..engines.base import stacked
+from ..engines.bullet_engine import BulletModel, free_body
+from ..engines.mujoco_engine import MujocoModel, NamedRollout
+from ..engines.pymunk_engine import PymunkModel, signed_force
+from ..engines.textbook import METHODS, SecondOrderODE
+from . import measure, rod
+from . import predicted as error_models
+from .base import (
     Builders,
     ChannelSpec,
     Comparison,
@@ -42,7 +42,7 @@ from mechval.scenarios.base import (
     curve_bound,
     param,
 )
-from mechval.scenarios.claims import (
+from .claims import (
     Between,
     Claim,
     Nuisance,
@@ -51,8 +51,8 @@ from mechval.scenarios.claims import (
     Unchanged,
     Vary,
 )
-from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
-from mechval.scenarios.rod import MUJOCO_EULER, MUJOCO_RK4, REDUCED, RK4, dt_order
+from .plan import Case, ReportPlan, Sweep, TimeSeries
+from .rod import MUJOCO_EULER, MUJOCO_RK4, REDUCED, RK4, dt_order
 
 BULLET_P2P_INERTIA_RATIO = 1e-3
 """Default ρ of the free bob held by Bullet's point-to-point constraint, which needs a body
@@ -511,7 +511,7 @@ RK4_SERIES_ORDER = 7
 
 
 def _scenario() -> Pendulum:
-    from mechval.scenarios import get_scenario  # the registry imports this module
+    from . import get_scenario  # the registry imports this module
 
     return get_scenario("pendulum")
 
@@ -674,7 +674,7 @@ def bullet_correction_per_step(coordinates: str, inertia_ratio: float) -> float:
     measured: the largest stretch s of a 2 s swing from 1 rad at 1 ms against the drift
     it balances, α = h² v²/(2 l s) at the largest v² (the claim ``bullet-p2p-stretch``
     checks the h² v² law this reads α from). A converged solve would remove ERP = 0.2."""
-    from mechval.engines import ENGINES  # the engine registry imports the scenarios
+    from ..engines import ENGINES  # the engine registry imports the scenarios
 
     dt, duration = 1e-3, 2.0
     params = PendulumParams(**{**BULLET_CALIBRATION, "p2p_inertia_ratio": inertia_ratio})

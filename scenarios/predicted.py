@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun
-from mechval.scenarios.base import Kind, Scenario, ScenarioParams, Trajectory
+from . import measure
+from .bands import Band, BandRun
+from .base import Kind, Scenario, ScenarioParams, Trajectory
 
 
 def run_times(dt: float, duration: float) -> np.ndarray:

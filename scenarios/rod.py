@@ -13,10 +13,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from mechval.engines.bullet_engine import Link, link_chain
-from mechval.engines.mujoco_engine import MujocoModel, point_mass_inertia
-from mechval.scenarios.base import ScenarioParams, param
-from mechval.scenarios.claims import Claim, Nuisance, Setup, Slope, Vary
+from ..engines.bullet_engine import Link, link_chain
+from ..engines.mujoco_engine import MujocoModel, point_mass_inertia
+from .base import ScenarioParams, param
+from .claims import Claim, Nuisance, Setup, Slope, Vary
 
 POINT_INERTIA_RATIO = 1e-15
 """Default ρ = I/(m l²) asked of the reduced-coordinate models' bob (MuJoCo's body, Bullet's

@@ -35,14 +35,14 @@ from typing import NamedTuple
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mechval.analytic import rotating_curve as exact
-from mechval.engines import mujoco_soft
-from mechval.engines.modified_equations import modified_motion
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
-from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun, band_run
-from mechval.scenarios.base import (
+from ..analytic import rotating_curve as exact
+from ..engines import mujoco_soft
+from ..engines.modified_equations import modified_motion
+from ..engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
+from ..engines.textbook import METHODS, SecondOrderODE
+from . import measure
+from .bands import Band, BandRun, band_run
+from .base import (
     Builders,
     ChannelSpec,
     Comparison,
@@ -55,7 +55,7 @@ from mechval.scenarios.base import (
     column_indices,
     param,
 )
-from mechval.scenarios.claims import (
+from .claims import (
     Claim,
     Nuisance,
     Ratio,
@@ -64,7 +64,7 @@ from mechval.scenarios.claims import (
     Unchanged,
     Vary,
 )
-from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
+from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 CHANNELS = (
     ChannelSpec("x", "m", "bead position along the plane's horizontal axis"),

@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mechval.analytic import friction as exact
-from mechval.engines.textbook import SecondOrderODE
-from mechval.scenarios import base, block, measure
-from mechval.scenarios.bands import BandRun
-from mechval.scenarios.claims import Between, Claim, Setup, Sign, Slope, Unchanged, Vary
-from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
+from ..analytic import friction as exact
+from ..engines.textbook import SecondOrderODE
+from . import base, block, measure
+from .bands import BandRun
+from .claims import Between, Claim, Setup, Sign, Slope, Unchanged, Vary
+from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 NO_LATERAL = "pymunk is 2-D: the plane has one horizontal axis, so no lateral coordinate"
 

@@ -33,16 +33,16 @@ from typing import NamedTuple
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mechval.analytic import pendulum as exact_pendulum
-from mechval.analytic import sphere as exact
-from mechval.analytic.pendulum import series_cos, series_sin
-from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import BulletModel
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
-from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure, rod
-from mechval.scenarios import predicted as error_models
-from mechval.scenarios.base import (
+from ..analytic import pendulum as exact_pendulum
+from ..analytic import sphere as exact
+from ..analytic.pendulum import series_cos, series_sin
+from ..engines.base import stacked
+from ..engines.bullet_engine import BulletModel
+from ..engines.mujoco_engine import MujocoModel, NamedRollout
+from ..engines.textbook import METHODS, SecondOrderODE
+from . import measure, rod
+from . import predicted as error_models
+from .base import (
     Builders,
     ChannelSpec,
     Comparison,
@@ -56,9 +56,9 @@ from mechval.scenarios.base import (
     param,
     quadrature_bound,
 )
-from mechval.scenarios.claims import Between, Claim, Ratio, Setup, Unchanged, Vary
-from mechval.scenarios.plan import Case, ReportPlan, Sweep, TimeSeries
-from mechval.scenarios.rod import MUJOCO_EULER, MUJOCO_RK4, REDUCED, RK4, dt_order
+from .claims import Between, Claim, Ratio, Setup, Unchanged, Vary
+from .plan import Case, ReportPlan, Sweep, TimeSeries
+from .rod import MUJOCO_EULER, MUJOCO_RK4, REDUCED, RK4, dt_order
 
 CHANNELS = (
     ChannelSpec("theta", "rad", "polar angle of the bob from the downward vertical"),
@@ -524,7 +524,7 @@ RK4_SERIES_ORDER = 6
 
 
 def _scenario() -> Spherical:
-    from mechval.scenarios import get_scenario  # the registry imports this module
+    from . import get_scenario  # the registry imports this module
 
     return get_scenario("spherical")
 

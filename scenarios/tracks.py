@@ -58,22 +58,22 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from mechval.analytic.faceted_track import FacetedMotion, Track, faceted_motion, lay_track
-from mechval.engines import contact
-from mechval.engines.base import stacked
-from mechval.engines.bullet_engine import (
+from ..analytic.faceted_track import FacetedMotion, Track, faceted_motion, lay_track
+from ..engines import contact
+from ..engines.base import stacked
+from ..engines.bullet_engine import (
     BulletModel,
     Link,
     free_body,
     link_chain,
     normal_force,
 )
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout
-from mechval.engines.pymunk_engine import PymunkModel
-from mechval.engines.textbook import SecondOrderODE
-from mechval.scenarios import measure
-from mechval.scenarios.bands import MS, SYMPLECTIC, Band, BandRun
-from mechval.scenarios.base import (
+from ..engines.mujoco_engine import MujocoModel, NamedRollout
+from ..engines.pymunk_engine import PymunkModel
+from ..engines.textbook import SecondOrderODE
+from . import measure
+from .bands import MS, SYMPLECTIC, Band, BandRun
+from .base import (
     Builders,
     ChannelSpec,
     Comparison,
@@ -85,7 +85,7 @@ from mechval.scenarios.base import (
     column_indices,
     param,
 )
-from mechval.scenarios.claims import (
+from .claims import (
     Between,
     Claim,
     Nuisance,
@@ -95,7 +95,7 @@ from mechval.scenarios.claims import (
     Unchanged,
     Vary,
 )
-from mechval.scenarios.plan import Case, ReportPlan, Sweep
+from .plan import Case, ReportPlan, Sweep
 
 MASS = 1.0
 """kg: the ball's mass. Nothing here depends on it except the contact force channel."""
@@ -683,7 +683,7 @@ OBSERVABLES = (
 
 def registered(name: str) -> TrackScenario:
     """The registered track scenario ``name``: its faceted models are kept there."""
-    from mechval.scenarios import get_scenario  # the registry imports this module
+    from . import get_scenario  # the registry imports this module
 
     return get_scenario(name)
 

@@ -32,14 +32,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from mechval.analytic import winding as exact
-from mechval.engines import mujoco_soft
-from mechval.engines.modified_equations import modified_motion
-from mechval.engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
-from mechval.engines.textbook import METHODS, SecondOrderODE
-from mechval.scenarios import measure
-from mechval.scenarios.bands import Band, BandRun, band_run
-from mechval.scenarios.base import (
+from ..analytic import winding as exact
+from ..engines import mujoco_soft
+from ..engines.modified_equations import modified_motion
+from ..engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
+from ..engines.textbook import METHODS, SecondOrderODE
+from . import measure
+from .bands import Band, BandRun, band_run
+from .base import (
     Builders,
     ChannelSpec,
     Comparison,
@@ -53,8 +53,8 @@ from mechval.scenarios.base import (
     curve_bound,
     param,
 )
-from mechval.scenarios.claims import Claim, Nuisance, Setup, Slope, Vary
-from mechval.scenarios.plan import Case, ReportPlan, TimeSeries
+from .claims import Claim, Nuisance, Setup, Slope, Vary
+from .plan import Case, ReportPlan, TimeSeries
 
 CHANNELS = (
     ChannelSpec("x", "m", "particle position x (the cylinder's axis at the origin)"),
@@ -247,7 +247,7 @@ below every error they predict (the smallest, velocity Verlet's at 1 ms, is 5e-9
 
 def _observed(params: WindingParams, times, values) -> dict[str, float | None]:
     """Every observable of a model's samples, measured as a run's are."""
-    from mechval.scenarios import get_scenario  # the registry imports this module
+    from . import get_scenario  # the registry imports this module
 
     scenario = get_scenario("winding")
     trajectory = Trajectory(
