@@ -476,23 +476,18 @@ class Scenario(ABC):
 
     def channel(self, name: str) -> ChannelSpec:
         """The channel called ``name``; ValueError naming the known ones otherwise."""
-        for spec in self.channels:
-            if spec.name == name:
-                return spec
-        raise ValueError(
-            f"scenario {self.name!r} has no channel {name!r} (channels: "
-            f"{', '.join(self.channel_names)})"
-        )
+        return self._named("channel", name, self.channels)
 
     def observable(self, name: str) -> ObservableSpec:
         """The observable called ``name``; ValueError naming the known ones otherwise."""
-        for spec in self.observables:
+        return self._named("observable", name, self.observables)
+
+    def _named(self, kind: str, name: str, declared: tuple) -> Any:
+        for spec in declared:
             if spec.name == name:
                 return spec
-        raise ValueError(
-            f"scenario {self.name!r} has no observable {name!r} (observables: "
-            f"{', '.join(self.observable_names)})"
-        )
+        known = ", ".join(spec.name for spec in declared)
+        raise ValueError(f"scenario {self.name!r} has no {kind} {name!r} ({kind}s: {known})")
 
     def make_params(self, values: Mapping[str, Any] | None = None) -> ScenarioParams:
         """Validated parameters from user values, defaults for the rest."""

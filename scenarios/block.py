@@ -28,17 +28,8 @@ from ..engines.bullet_engine import (
 from ..engines.mujoco_engine import MujocoModel, NamedRollout
 from ..engines.pymunk_engine import PymunkModel
 from ..engines.textbook import METHODS
-from . import measure
+from . import base, measure
 from .bands import Band
-from .base import (
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Trajectory,
-    param,
-)
 from .claims import Between, Claim, Nuisance, Setup, Vary
 from .plan import Case, ReportPlan
 
@@ -63,17 +54,17 @@ PLANE_HALF_LENGTH = 1000.0
 
 def mass_param() -> Any:
     """The block's mass, as both params classes declare it."""
-    return param(1.0, "kg", "block mass (> 0)", positive=True)
+    return base.param(1.0, "kg", "block mass (> 0)", positive=True)
 
 
 def g_param() -> Any:
     """The gravitational acceleration, as both params classes declare it."""
-    return param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
+    return base.param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
 
 
 def half_width_param() -> Any:
     """The engines' box size, as both params classes declare it (a nuisance)."""
-    return param(
+    return base.param(
         HALF_WIDTH,
         "m",
         "half width w of the engines' box, half extents (w, w, w/2) (> 0): a modelling "
@@ -299,7 +290,7 @@ def pymunk_model(pymunk, space, block: Block, options) -> PymunkModel:
 
 # --- the lift and the hop ---------------------------------------------------------------
 
-LIFT_CHANNEL = ChannelSpec(
+LIFT_CHANNEL = base.ChannelSpec(
     "lift",
     "m",
     "height of the block's centre above where it rests on the rigid plane (negative: a soft "
@@ -307,7 +298,7 @@ LIFT_CHANNEL = ChannelSpec(
     absent="the textbook ODE is in the plane alone",
 )
 
-LIFT_RATE_CHANNEL = ChannelSpec(
+LIFT_RATE_CHANNEL = base.ChannelSpec(
     "lift_rate",
     "m/s",
     "vertical velocity of the block's centre, the rate of lift (MuJoCo: the free joint's "
@@ -317,7 +308,7 @@ LIFT_RATE_CHANNEL = ChannelSpec(
 """The vertical momentum the friction estimators take out."""
 
 
-def hop_free_speed(trajectory: Trajectory, speed: np.ndarray, friction: float) -> np.ndarray:
+def hop_free_speed(trajectory: base.Trajectory, speed: np.ndarray, friction: float) -> np.ndarray:
     """speed + μ v_z: the speed net of what a hop does to sliding friction.
 
     While the block slides, friction is μ N against its motion, and the momentum balance
@@ -331,17 +322,17 @@ def hop_free_speed(trajectory: Trajectory, speed: np.ndarray, friction: float) -
     return speed + friction * trajectory["lift_rate"]
 
 
-def _lift(run: Measurement) -> Comparison:
+def _lift(run: base.Measurement) -> base.Comparison:
     return measure.deviation(run.trajectory.times, np.abs(run.trajectory["lift"]))
 
 
-LIFT_OBSERVABLE = ObservableSpec(
+LIFT_OBSERVABLE = base.ObservableSpec(
     "lift",
     "m",
     "largest |lift| over the run: how far the block's centre left the height at which it "
     "rests on the rigid plane (soft penetration, rocking, hopping); exact 0",
     _lift,
-    kind=Kind.DEVIATION,
+    kind=base.Kind.DEVIATION,
     requires=("lift",),
 )
 

@@ -39,21 +39,8 @@ from ..engines.contact import (
 from ..engines.contact import mujoco_contact_frequency as contact_frequency
 from ..engines.mujoco_engine import MujocoModel, NamedRollout
 from ..engines.pymunk_engine import PymunkModel
-from . import measure
+from . import base, measure
 from .bands import Band, BandRun
-from .base import (
-    Builders,
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    ScenarioParams,
-    Trajectory,
-    column_indices,
-    param,
-)
 from .claims import (
     Between,
     Claim,
@@ -68,11 +55,13 @@ from .claims import (
 from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 CHANNELS = (
-    ChannelSpec("x", "m", "horizontal position of the ball's centre"),
-    ChannelSpec("height", "m", "gap between the ball's lowest point and the plane (< 0: inside)"),
-    ChannelSpec("vx", "m/s", "horizontal velocity"),
-    ChannelSpec("vz", "m/s", "vertical velocity, up positive"),
-    ChannelSpec(
+    base.ChannelSpec("x", "m", "horizontal position of the ball's centre"),
+    base.ChannelSpec(
+        "height", "m", "gap between the ball's lowest point and the plane (< 0: inside)"
+    ),
+    base.ChannelSpec("vx", "m/s", "horizontal velocity"),
+    base.ChannelSpec("vz", "m/s", "vertical velocity, up positive"),
+    base.ChannelSpec(
         "normal_force",
         "N",
         "normal contact force on the ball, the engine's own (MuJoCo: a touch sensor "
@@ -84,7 +73,7 @@ CHANNELS = (
 """What every model records, in this order: the ball's position and velocity in the x–z
 plane (its gap to the plane for z) and the normal force the engine reports."""
 
-X, HEIGHT, VX, VZ, NORMAL_FORCE = column_indices(
+X, HEIGHT, VX, VZ, NORMAL_FORCE = base.column_indices(
     CHANNELS, "x", "height", "vx", "vz", "normal_force"
 )
 
@@ -107,19 +96,19 @@ EPSILON = float(np.finfo(float).eps)
 
 
 @dataclass(frozen=True)
-class BounceParams(ScenarioParams):
+class BounceParams(base.ScenarioParams):
     """Parameters of the bouncing ball; every one a finite number."""
 
-    height: float = param(
+    height: float = base.param(
         1.0, "m", "gap between the ball and the plane at release (>= 0)", nonnegative=True
     )
-    restitution: float = param(
+    restitution: float = base.param(
         0.8, "1", "coefficient of restitution e, in [0, 1]", between=(0.0, 1.0)
     )
-    vx0: float = param(0.5, "m/s", "horizontal speed along the frictionless plane")
-    radius: float = param(0.1, "m", "ball radius r (> 0)", positive=True)
-    mass: float = param(1.0, "kg", "ball mass m (> 0)", positive=True)
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
+    vx0: float = base.param(0.5, "m/s", "horizontal speed along the frictionless plane")
+    radius: float = base.param(0.1, "m", "ball radius r (> 0)", positive=True)
+    mass: float = base.param(1.0, "kg", "ball mass m (> 0)", positive=True)
+    g: float = base.param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
 
 
 # --- MuJoCo: a sphere on slide joints x, z over a plane, frictionless -------------------
@@ -289,7 +278,7 @@ def build_pymunk(pymunk, space, params: BounceParams, options) -> PymunkModel:
     return PymunkModel(sample, sample_forces, derive)
 
 
-BUILDERS = Builders(mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk)
+BUILDERS = base.Builders(mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk)
 """The model in each engine."""
 
 
@@ -336,7 +325,7 @@ class Bounces(NamedTuple):
     """Lowest apex counted, m."""
 
 
-def bounces(run: Measurement) -> Bounces:
+def bounces(run: base.Measurement) -> Bounces:
     """The counted bounces of a run: apexes from the height and vertical velocity, each at
     least APEX_OVER_PENETRATION times the run's deepest penetration and high enough for a
     flight of APEX_FLIGHT_STEPS steps; the count stops at the first that is not."""
@@ -361,13 +350,13 @@ def _listed(values: np.ndarray) -> str:
     return ", ".join(f"{value:.4g}" for value in values)
 
 
-def _restitution(run: Measurement) -> Comparison:
+def _restitution(run: base.Measurement) -> base.Comparison:
     params = run.params
     if params.height == 0:
-        return Comparison.unavailable(NO_DROP)
+        return base.Comparison.unavailable(NO_DROP)
     counted = bounces(run)
     if len(counted.landings) == 0:
-        return Comparison.unavailable("the run ends before the first impact")
+        return base.Comparison.unavailable("the run ends before the first impact")
     if not counted.apexes:
         # No apex to count: the highest the ball rose after its first impact still bounds
         # what its restitution can be, e ≤ √(h_after/h).
@@ -388,34 +377,34 @@ def _restitution(run: Measurement) -> Comparison:
     return measure.relative(float(np.mean(ratios)), params.restitution, note=note)
 
 
-def _rebound_height(run: Measurement) -> Comparison:
+def _rebound_height(run: base.Measurement) -> base.Comparison:
     if run.params.height == 0:
-        return Comparison.unavailable(NO_DROP)
+        return base.Comparison.unavailable(NO_DROP)
     counted = bounces(run)
     if not counted.apexes:
-        return Comparison.unavailable(f"no rebound rose to {counted.floor:.3g} m")
+        return base.Comparison.unavailable(f"no rebound rose to {counted.floor:.3g} m")
     n, last = len(counted.apexes), counted.apexes[-1]
     note = f"apex {n} (the last ≥ {counted.floor:.3g} m) at t = {last.time:.4g} s"
     return measure.relative(last.value, run.reference.rebound_height(n), note=note)
 
 
-def _impact_times(run: Measurement) -> Comparison:
+def _impact_times(run: base.Measurement) -> base.Comparison:
     if run.params.height == 0:
-        return Comparison.unavailable(NO_DROP)
+        return base.Comparison.unavailable(NO_DROP)
     landings = bounces(run).landings
     if len(landings) == 0:
-        return Comparison.unavailable("the run ends before the first impact")
+        return base.Comparison.unavailable("the run ends before the first impact")
     errors = np.abs(landings - run.reference.impact_times(len(landings)))
     note = f"{len(landings)} landings; errors {_listed(errors)} s"
     return measure.deviation(landings, errors, note=note)
 
 
-def _penetration(run: Measurement) -> Comparison:
+def _penetration(run: base.Measurement) -> base.Comparison:
     depth = np.maximum(-run.trajectory["height"], 0.0)
     return measure.deviation(run.trajectory.times, depth)
 
 
-def _tangential_speed(run: Measurement) -> Comparison:
+def _tangential_speed(run: base.Measurement) -> base.Comparison:
     slip = np.abs(run.trajectory["vx"] - run.params.vx0)
     return measure.deviation(run.trajectory.times, slip)
 
@@ -1229,7 +1218,7 @@ NUISANCES = (
 )
 
 
-class Bounce(Scenario):
+class Bounce(base.Scenario):
     """A ball dropped on a level plane: rebound heights, impact times, penetration."""
 
     name = "bounce"
@@ -1247,7 +1236,7 @@ class Bounce(Scenario):
     }
     channels = CHANNELS
     observables = (
-        ObservableSpec(
+        base.ObservableSpec(
             "restitution",
             "1",
             "mean of e_i = √(h_(i+1)/h_i) over successive apexes (h_0 the release gap), "
@@ -1257,36 +1246,36 @@ class Bounce(Scenario):
             _restitution,
             requires=("height", "vz"),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "rebound_height",
             "m",
             "the last counted apex against e^{2n} h",
             _rebound_height,
             requires=("height", "vz"),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "impact_times",
             "s",
             "largest |t_n − t_n,exact| of the landings (where the flight before each bounce "
             "meets the plane) of the counted bounces and the one after",
             _impact_times,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("height", "vz"),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "penetration",
             "m",
             "deepest penetration of the ball into the plane (rigid contact: 0)",
             _penetration,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("height",),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "tangential_speed",
             "m/s",
             "largest |vx − vx0|: a frictionless reflection keeps the tangential velocity",
             _tangential_speed,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("vx",),
         ),
     )
@@ -1317,7 +1306,7 @@ class Bounce(Scenario):
     def initial_channels(self, params: BounceParams) -> Mapping[str, float]:
         return {"x": 0.0, "height": params.height, "vx": params.vx0, "vz": 0.0}
 
-    def energy(self, params: BounceParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: BounceParams, trajectory: base.Trajectory) -> np.ndarray:
         """Kinetic plus potential energy from the gap (the contact's stored energy not
         counted: it dips during a soft contact)."""
         speed2 = trajectory["vx"] ** 2 + trajectory["vz"] ** 2

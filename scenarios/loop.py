@@ -32,21 +32,8 @@ from ..engines.bullet_engine import BulletModel, Link, link_chain, normal_force
 from ..engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
 from ..engines.pymunk_engine import PymunkModel
 from ..engines.textbook import METHODS, SecondOrderODE
-from . import measure
+from . import base, measure
 from .bands import ALL, EXPLICIT, MS, SYMPLECTIC, Band, BandRun
-from .base import (
-    Builders,
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    ScenarioParams,
-    Trajectory,
-    column_indices,
-    param,
-)
 from .claims import Claim, Nuisance, Ratio, Setup, Slope, Vary
 from .plan import Case, ReportPlan, Sweep, TimeSeries
 
@@ -71,16 +58,16 @@ COMPOUND_PIECES = 16
 """Track pieces per static Bullet body (its compound shapes keep at most 16 children)."""
 
 CHANNELS = (
-    ChannelSpec("theta", "rad", "angle of the body's centre from the bottom, unwrapped"),
-    ChannelSpec("theta_dot", "rad/s", "angular velocity (x ż − z ẋ)/r² about the centre"),
-    ChannelSpec("speed_squared", "m²/s²", "v², from the body's velocity (R²θ̇² in θ alone)"),
-    ChannelSpec(
+    base.ChannelSpec("theta", "rad", "angle of the body's centre from the bottom, unwrapped"),
+    base.ChannelSpec("theta_dot", "rad/s", "angular velocity (x ż − z ẋ)/r² about the centre"),
+    base.ChannelSpec("speed_squared", "m²/s²", "v², from the body's velocity (R²θ̇² in θ alone)"),
+    base.ChannelSpec(
         "radius",
         "m",
         "distance r of the body's centre from the circle's centre",
         absent="the textbook ODE is in θ alone, on the circle by construction",
     ),
-    ChannelSpec(
+    base.ChannelSpec(
         "normal_force",
         "N",
         "sum of the normal forces of the body's contacts (MuJoCo: a touch sensor "
@@ -89,7 +76,7 @@ CHANNELS = (
         "total_impulse along its normal, over dt, after the step)",
         absent="no contact in this model (the textbook ODE is in θ alone)",
     ),
-    ChannelSpec(
+    base.ChannelSpec(
         "contacts",
         "1",
         "number of the body's contacts (MuJoCo: a contact sensor's 'found', the "
@@ -99,7 +86,7 @@ CHANNELS = (
     ),
 )
 
-THETA, THETA_DOT, SPEED_SQUARED, RADIUS, NORMAL_FORCE, CONTACTS = column_indices(
+THETA, THETA_DOT, SPEED_SQUARED, RADIUS, NORMAL_FORCE, CONTACTS = base.column_indices(
     CHANNELS, "theta", "theta_dot", "speed_squared", "radius", "normal_force", "contacts"
 )
 STOP, LEAVE, LOOPS = 0, 1, 2
@@ -113,24 +100,26 @@ KIND_NAME = {STOP: "stops", LEAVE: "leaves", LOOPS: "no end within the run (loop
 
 
 @dataclass(frozen=True)
-class LoopParams(ScenarioParams):
+class LoopParams(base.ScenarioParams):
     """Parameters of the loop; every one a finite number."""
 
-    radius: float = param(
+    radius: float = base.param(
         1.0, "m", "radius R of the path of the body's centre (> 0)", positive=True
     )
-    friction: float = param(
+    friction: float = base.param(
         0.2, "1", "Coulomb sliding friction μ of body and track (>= 0)", nonnegative=True
     )
-    speed: float = param(4.0, "m/s", "speed v0 at the bottom, along the track (> 0)", positive=True)
-    pieces: int = param(
+    speed: float = base.param(
+        4.0, "m/s", "speed v0 at the bottom, along the track (> 0)", positive=True
+    )
+    pieces: int = base.param(
         256, "1", "flat track pieces in the full circle (>= 3)", integer=True, at_least=3
     )
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
-    body_radius: float = param(
+    g: float = base.param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
+    body_radius: float = base.param(
         BODY_RADIUS, "m", "collision radius of the body (> 0; a modelling choice)", positive=True
     )
-    piece_radius: float = param(
+    piece_radius: float = base.param(
         PIECE_RADIUS, "m", "radius of the capsule pieces (> 0; a modelling choice)", positive=True
     )
 
@@ -436,7 +425,7 @@ class MeasuredEnd(NamedTuple):
     """Samples before the end: the motion the other observables measure."""
 
 
-def measured_end(trajectory: Trajectory, params: LoopParams) -> MeasuredEnd:
+def measured_end(trajectory: base.Trajectory, params: LoopParams) -> MeasuredEnd:
     """The first of: θ̇ falls to 0 (it stops) or v² + g r cos θ falls to 0 (the normal force
     its state needs on a circle of its own radius r would pull: it leaves). Each is located
     from the samples before it only (after a stop friction reverses; after leaving the
@@ -456,7 +445,7 @@ def measured_end(trajectory: Trajectory, params: LoopParams) -> MeasuredEnd:
     return MeasuredEnd(kind, measure.advanced_value(times, theta, theta_dot, k, when), k + 1)
 
 
-def _end_in_run(run: Measurement) -> tuple[int, str]:
+def _end_in_run(run: base.Measurement) -> tuple[int, str]:
     """The exact end kind within the run's time, and a note when it lies beyond it."""
     reference, t_last = run.reference, float(run.trajectory.times[-1])
     if reference.end_time > t_last:
@@ -468,15 +457,15 @@ def _end_in_run(run: Measurement) -> tuple[int, str]:
     return KIND_CODE[reference.end.end], ""
 
 
-def _end_angle(run: Measurement) -> Comparison:
+def _end_angle(run: base.Measurement) -> base.Comparison:
     expected, late = _end_in_run(run)
     if run.reference.end.end is exact.CircleEnd.LOOPS:
-        return Comparison.unavailable("without friction it loops for ever: no end angle")
+        return base.Comparison.unavailable("without friction it loops for ever: no end angle")
     if late:
-        return Comparison.unavailable(late)
+        return base.Comparison.unavailable(late)
     end = measured_end(run.trajectory, run.params)
     if end.kind == LOOPS:
-        return Comparison.unavailable(
+        return base.Comparison.unavailable(
             f"no end within the run (θ = {end.theta:.4g} rad at its end; exact end at "
             f"θ = {run.reference.end.theta:.4g} rad): see end_kind"
         )
@@ -488,14 +477,14 @@ def _end_angle(run: Measurement) -> Comparison:
     return measure.relative(end.theta, run.reference.end.theta, note=note)
 
 
-def _end_kind(run: Measurement) -> Comparison:
+def _end_kind(run: base.Measurement) -> base.Comparison:
     expected, late = _end_in_run(run)
     end = measured_end(run.trajectory, run.params)
     note = f"{KIND_NAME[end.kind]} at θ = {end.theta:.4g} rad; exactly {KIND_NAME[expected]}"
     return measure.flag(end.kind, expected, note="; ".join(filter(None, [note, late])))
 
 
-def _before_end(run: Measurement) -> np.ndarray:
+def _before_end(run: base.Measurement) -> np.ndarray:
     """Indices of the samples before the measured end and within the exact slide's θ range,
     where u(θ) is the motion."""
     end = measured_end(run.trajectory, run.params)
@@ -519,14 +508,14 @@ def _exact_u(params: LoopParams, theta: np.ndarray) -> np.ndarray:
     )
 
 
-def _speed_profile(run: Measurement) -> Comparison:
+def _speed_profile(run: base.Measurement) -> base.Comparison:
     rows, params = _before_end(run), run.params
     theta = run.trajectory["theta"][rows]
     deviations = np.abs(run.trajectory["speed_squared"][rows] - _exact_u(params, theta))
     return measure.deviation(run.trajectory.times[rows], deviations / params.speed**2)
 
 
-def _normal_force(run: Measurement) -> Comparison:
+def _normal_force(run: base.Measurement) -> base.Comparison:
     rows, params = _before_end(run), run.params
     theta, force = run.trajectory["theta"][rows], run.trajectory["normal_force"][rows]
     weight = MASS * params.g
@@ -544,7 +533,7 @@ def _normal_force(run: Measurement) -> Comparison:
     # The last window holds the end, part of a window only: left out.
     times, engine_means, exact_means = times[:-1], engine_means[:-1], exact_means[:-1]
     if not len(times):
-        return Comparison.unavailable("the motion before the end fills no whole window")
+        return base.Comparison.unavailable("the motion before the end fills no whole window")
     # Row k holds the force of the step from row k, so row 0 holds the first step's, and
     # MuJoCo, Bullet and pymunk all apply none in it (the body starts exactly on the track,
     # at distance 0; measured: N = 0 in row 0 for every option set of the report in the three
@@ -903,7 +892,7 @@ NUISANCES = (
 )
 
 
-class Loop(Scenario):
+class Loop(base.Scenario):
     """A point body sliding with friction inside a vertical circle: it stops, leaves or
     loops."""
 
@@ -917,7 +906,7 @@ class Loop(Scenario):
     default_duration = 1.5
     channels = CHANNELS
     observables = (
-        ObservableSpec(
+        base.ObservableSpec(
             "end_angle",
             "rad",
             "θ where the forward slide ends (stops or leaves), unwrapped: a relative error, "
@@ -925,33 +914,33 @@ class Loop(Scenario):
             _end_angle,
             requires=("theta", "theta_dot", "speed_squared"),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "end_kind",
             "1",
             "how the forward slide ends within the run: 0 stops, 1 leaves, 2 no end (loops on)",
             _end_kind,
-            kind=Kind.FLAG,
+            kind=base.Kind.FLAG,
             requires=("theta", "theta_dot", "speed_squared"),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "speed_profile",
             "1",
             "max |v² − u(θ)| / v0² before the end, u from §2's closed form at the body's θ",
             _speed_profile,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("theta", "theta_dot", "speed_squared"),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "normal_force",
             "1",
             "max over windows of 1/32 turn (whole pieces) of |mean N − mean m(u/R + g cos θ)| "
             "/ (m g) before the end, both over the samples in the window",
             _normal_force,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("theta", "theta_dot", "speed_squared", "normal_force"),
         ),
     )
-    builders = Builders(
+    builders = base.Builders(
         mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk, textbook=build_textbook
     )
 
@@ -966,7 +955,7 @@ class Loop(Scenario):
             "radius": params.radius,
         }
 
-    def energy(self, params: LoopParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: LoopParams, trajectory: base.Trajectory) -> np.ndarray:
         """½ m v² + m g z, z = −r cos θ (r = R in θ alone)."""
         radius = trajectory["radius"] if trajectory.has("radius") else params.radius
         height = -radius * np.cos(trajectory["theta"])

@@ -38,7 +38,7 @@ from ..engines.contact import (
 from ..engines.mujoco_engine import MujocoModel, NamedRollout
 from ..engines.pymunk_engine import PymunkModel
 from ..engines.textbook import METHODS, SecondOrderODE
-from . import measure
+from . import base, measure
 from .bands import (
     EXPLICIT,
     MUJOCO_RK4,
@@ -48,28 +48,15 @@ from .bands import (
     Band,
     BandRun,
 )
-from .base import (
-    Builders,
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    ScenarioParams,
-    Trajectory,
-    column_indices,
-    param,
-)
 from .claims import Between, Claim, Nuisance, Setup, Slope, Vary
 from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 CHANNELS = (
-    ChannelSpec("x", "m", "displacement from equilibrium along the spring"),
-    ChannelSpec("v", "m/s", "velocity ẋ"),
+    base.ChannelSpec("x", "m", "displacement from equilibrium along the spring"),
+    base.ChannelSpec("v", "m/s", "velocity ẋ"),
 )
 
-X, V = column_indices(CHANNELS, "x", "v")
+X, V = base.column_indices(CHANNELS, "x", "v")
 
 RESOLUTION = measure.LINEAR_FIT_RESOLUTION
 """What the whole-run fits resolve (relative; the lag in rad): frequency, decay_rate,
@@ -77,21 +64,23 @@ amplitude, lag (scenarios/measure.py, shown in tests/scenarios/test_measure_osci
 
 
 @dataclass(frozen=True)
-class OscillatorParams(ScenarioParams):
+class OscillatorParams(base.ScenarioParams):
     """Parameters of the driven damped oscillator; every one a finite number."""
 
-    mass: float = param(1.0, "kg", "mass m (> 0)", positive=True)
-    stiffness: float = param(100.0, "N/m", "spring stiffness k (> 0): ω = √(k/m)", positive=True)
-    damping: float = param(
+    mass: float = base.param(1.0, "kg", "mass m (> 0)", positive=True)
+    stiffness: float = base.param(
+        100.0, "N/m", "spring stiffness k (> 0): ω = √(k/m)", positive=True
+    )
+    damping: float = base.param(
         2.0, "N s/m", "viscous damping c (>= 0) of the force −c ẋ: β = c/(2m)", nonnegative=True
     )
-    x0: float = param(1.0, "m", "initial displacement from equilibrium")
-    v0: float = param(0.0, "m/s", "initial velocity")
-    force: float = param(
+    x0: float = base.param(1.0, "m", "initial displacement from equilibrium")
+    v0: float = base.param(0.0, "m/s", "initial velocity")
+    force: float = base.param(
         0.0, "N", "drive amplitude F0 (>= 0) of the force F0 cos Ωt", nonnegative=True
     )
-    drive: float = param(0.0, "rad/s", "drive angular frequency Ω (>= 0)", nonnegative=True)
-    body_inertia: float = param(
+    drive: float = base.param(0.0, "rad/s", "drive angular frequency Ω (>= 0)", nonnegative=True)
+    body_inertia: float = base.param(
         1e-3,
         "kg m²",
         "moments of inertia (> 0) of the body in MuJoCo and Bullet, which need one to make a "
@@ -347,7 +336,7 @@ FORCED = "the run is driven (force > 0): the motion is not the free damped oscil
 NOT_DRIVEN = "no drive (force = 0): there is no steady forced response"
 
 
-def _free_oscillation(run: Measurement) -> str | None:
+def _free_oscillation(run: base.Measurement) -> str | None:
     """Why the run has no free oscillation to measure, or None."""
     if run.params.forced:
         return FORCED
@@ -360,7 +349,7 @@ def _free_oscillation(run: Measurement) -> str | None:
     return None
 
 
-def _free_fit(run: Measurement) -> measure.DampedOscillation:
+def _free_fit(run: base.Measurement) -> measure.DampedOscillation:
     """The free run's whole-motion fit, made once for frequency and decay rate."""
     fits = run.reference.fits
     if "free" not in fits:
@@ -375,21 +364,21 @@ def _free_note(fit: measure.DampedOscillation) -> str:
     return f"fit of e^(−βt)(a cos ω_d t + b sin ω_d t) to x; residual {fit.residual:.2g} max|x| RMS"
 
 
-def _free_fitted(run: Measurement, read: Callable, exact: Callable) -> Comparison:
+def _free_fitted(run: base.Measurement, read: Callable, exact: Callable) -> base.Comparison:
     """``read(fit)`` of the free run's fit against ``exact(run)``, or why the run has none
     (``exact`` is called only then: an overdamped run has no ω_d)."""
     why = _free_oscillation(run)
     if why is not None:
-        return Comparison.unavailable(why)
+        return base.Comparison.unavailable(why)
     fit = _free_fit(run)
     return measure.relative(read(fit), exact(run), note=_free_note(fit))
 
 
-def _frequency(run: Measurement) -> Comparison:
+def _frequency(run: base.Measurement) -> base.Comparison:
     return _free_fitted(run, lambda fit: fit.frequency, lambda r: r.reference.damped_frequency)
 
 
-def _decay_rate(run: Measurement) -> Comparison:
+def _decay_rate(run: base.Measurement) -> base.Comparison:
     return _free_fitted(run, lambda fit: fit.decay_rate, lambda r: r.params.beta)
 
 
@@ -406,7 +395,7 @@ def _no_steady_state(params: OscillatorParams) -> str | None:
     return None
 
 
-def _steady(run: Measurement) -> tuple[measure.LinearResponse | None, str]:
+def _steady(run: base.Measurement) -> tuple[measure.LinearResponse | None, str]:
     """(fit, note) of the whole run's steady sinusoid and transient, or (None, why)."""
     why = _no_steady_state(run.params)
     if why is not None:
@@ -429,17 +418,17 @@ def _steady(run: Measurement) -> tuple[measure.LinearResponse | None, str]:
     return fit, note
 
 
-def _amplitude(run: Measurement) -> Comparison:
+def _amplitude(run: base.Measurement) -> base.Comparison:
     fit, note = _steady(run)
     if fit is None:
-        return Comparison.unavailable(note)
+        return base.Comparison.unavailable(note)
     return measure.relative(fit.amplitude, float(run.reference.steady().amplitude), note=note)
 
 
-def _phase_lag(run: Measurement) -> Comparison:
+def _phase_lag(run: base.Measurement) -> base.Comparison:
     fit, note = _steady(run)
     if fit is None:
-        return Comparison.unavailable(note)
+        return base.Comparison.unavailable(note)
     return measure.angle(fit.lag, float(run.reference.steady().phase_lag), note=note)
 
 
@@ -455,15 +444,15 @@ def energy_balance_of(params: OscillatorParams, times, x, v) -> measure.EnergyBa
     )
 
 
-def _energy_balance(run: Measurement) -> Comparison:
+def _energy_balance(run: base.Measurement) -> base.Comparison:
     params, trajectory = run.params, run.trajectory
     if not params.forced:
-        return Comparison.unavailable("no drive (force = 0): no work to balance")
+        return base.Comparison.unavailable("no drive (force = 0): no work to balance")
     times = trajectory.times
     balance = energy_balance_of(params, times, trajectory["x"], trajectory["v"])
     work = abs(float(balance.supplied[-1]))
     if work == 0:
-        return Comparison.unavailable("the drive did no work over the run")
+        return base.Comparison.unavailable("the drive did no work over the run")
     note = (
         f"work of the drive {balance.supplied[-1]:.6g} J, dissipated "
         f"{balance.dissipated[-1]:.6g} J, change of energy {balance.change[-1]:.6g} J "
@@ -1199,7 +1188,7 @@ NUISANCES = tuple(
 )
 
 
-class Oscillator(Scenario):
+class Oscillator(base.Scenario):
     """The damped, driven linear oscillator: free regimes, resonance curve, energy."""
 
     name = "oscillator"
@@ -1212,7 +1201,7 @@ class Oscillator(Scenario):
     default_duration = 12.0
     channels = CHANNELS
     observables = (
-        ObservableSpec(
+        base.ObservableSpec(
             "frequency",
             "rad/s",
             "damped angular frequency ω_d of a least-squares fit of the free motion "
@@ -1227,7 +1216,7 @@ class Oscillator(Scenario):
             convergence_floor=10 * RESOLUTION["frequency"] * RESONANCE_OMEGA,
             saturation=0.05,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "decay_rate",
             "1/s",
             "β of the same fit, against c/(2m); resolution "
@@ -1237,7 +1226,7 @@ class Oscillator(Scenario):
             convergence_floor=10 * RESOLUTION["decay_rate"] * PHYSICS["damping"] / 2,
             saturation=0.05,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "amplitude",
             "m",
             "steady amplitude B of a least-squares fit of the whole linear motion to x over "
@@ -1248,27 +1237,27 @@ class Oscillator(Scenario):
             _amplitude,
             requires=("x",),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "phase_lag",
             "rad",
             "lag δ of the same fit behind the drive's cos Ωt, against atan2(2βΩ, ω² − Ω²); "
             f"resolution {RESOLUTION['lag']:g} rad",
             _phase_lag,
-            kind=Kind.ANGLE,
+            kind=base.Kind.ANGLE,
             requires=("x",),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "energy_balance",
             "1",
             "largest |W − D − ΔE| over the run relative to the drive's total work W, with "
             "W = ∫ F0 cos(Ωt) ẋ dt and D = ∫ c ẋ² dt by Simpson's rule on the samples and "
             "ΔE the change of ½mẋ² + ½kx²: 0 for the exact motion",
             _energy_balance,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("x", "v"),
         ),
     )
-    builders = Builders(
+    builders = base.Builders(
         mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk, textbook=build_textbook
     )
 
@@ -1278,7 +1267,7 @@ class Oscillator(Scenario):
     def initial_channels(self, params: OscillatorParams) -> Mapping[str, float]:
         return {"x": params.x0, "v": params.v0}
 
-    def energy(self, params: OscillatorParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: OscillatorParams, trajectory: base.Trajectory) -> np.ndarray:
         """½ m ẋ² + ½ k x² (the spring's energy and the kinetic)."""
         x, v = trajectory["x"], trajectory["v"]
         return 0.5 * params.mass * v * v + 0.5 * params.stiffness * x * x

@@ -27,21 +27,8 @@ from ..engines.bullet_engine import BulletModel, free_body
 from ..engines.mujoco_engine import MujocoModel, NamedRollout
 from ..engines.pymunk_engine import PymunkModel, signed_force
 from ..engines.textbook import METHODS, SecondOrderODE
-from . import measure, rod
+from . import base, measure, rod
 from . import predicted as error_models
-from .base import (
-    Builders,
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    Trajectory,
-    column_indices,
-    curve_bound,
-    param,
-)
 from .claims import (
     Between,
     Claim,
@@ -63,9 +50,9 @@ constraint rows couple the bob's turning (lever l, inertia I) to its travel."""
 NO_ROD = "no rod in this model (the textbook ODE is in θ alone)"
 
 CHANNELS = (
-    ChannelSpec("theta", "rad", "angle from the downward vertical, unwrapped"),
-    ChannelSpec("theta_dot", "rad/s", "angular velocity"),
-    ChannelSpec(
+    base.ChannelSpec("theta", "rad", "angle from the downward vertical, unwrapped"),
+    base.ChannelSpec("theta_dot", "rad/s", "angular velocity"),
+    base.ChannelSpec(
         "tension",
         "N",
         "rod tension from the engine's own constraint force (MuJoCo: force sensor at "
@@ -74,13 +61,13 @@ CHANNELS = (
         "impulse/dt, signed from the velocity change)",
         absent="no constraint force in this model (the textbook ODE is in θ alone)",
     ),
-    ChannelSpec(
+    base.ChannelSpec(
         "rod_length",
         "m",
         "distance pivot–bob from the bob's world position",
         absent=NO_ROD,
     ),
-    ChannelSpec(
+    base.ChannelSpec(
         "energy",
         "J",
         "total mechanical energy from the free bob's world velocity, spin and height "
@@ -92,7 +79,7 @@ CHANNELS = (
 """What every model records, in this order: θ and θ̇, the rod's tension, and where the bob
 is free its distance from the pivot and its own energy."""
 
-THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = column_indices(
+THETA, THETA_DOT, TENSION, ROD_LENGTH, ENERGY = base.column_indices(
     CHANNELS, "theta", "theta_dot", "tension", "rod_length", "energy"
 )
 
@@ -108,10 +95,10 @@ class PendulumParams(rod.RodParams):
     """Parameters of the pendulum (after the rod's length, mass and g); every one a finite
     number."""
 
-    theta0: float = param(1.0, "rad", "initial angle from the downward vertical")
-    omega0: float = param(0.0, "rad/s", "initial angular velocity θ̇(0)")
+    theta0: float = base.param(1.0, "rad", "initial angle from the downward vertical")
+    omega0: float = base.param(0.0, "rad/s", "initial angular velocity θ̇(0)")
     bob_inertia_ratio: float = rod.bob_inertia_param("MuJoCo, Bullet's multibody and pymunk")
-    p2p_inertia_ratio: float = param(
+    p2p_inertia_ratio: float = base.param(
         BULLET_P2P_INERTIA_RATIO,
         "1",
         "I/(m l²) of the free bob on Bullet's point-to-point constraint (> 0): a modelling "
@@ -325,7 +312,7 @@ def build_textbook(params: PendulumParams, options) -> SecondOrderODE:
     )
 
 
-BUILDERS = Builders(
+BUILDERS = base.Builders(
     mujoco=build_mujoco, bullet=build_bullet, pymunk=build_pymunk, textbook=build_textbook
 )
 """The model in each engine."""
@@ -355,7 +342,7 @@ def _measured_regime(reference: exact.PendulumMotion, theta: np.ndarray):
     return reference.regime
 
 
-def _period(run: Measurement) -> Comparison:
+def _period(run: base.Measurement) -> base.Comparison:
     """The period measured in the regime the engine shows, with what a reader must know."""
     params, reference, trajectory = run.params, run.reference, run.trajectory
     point_mass = motion(params)
@@ -369,7 +356,7 @@ def _period(run: Measurement) -> Comparison:
             f"not the point mass's {point_mass.regime.value}"
         )
     if reference.regime is exact.PendulumRegime.SEPARATRIX:
-        return Comparison.unavailable("undefined on the separatrix: θ → π only as t → ∞")
+        return base.Comparison.unavailable("undefined on the separatrix: θ → π only as t → ∞")
     theta = trajectory["theta"]
     regime = _measured_regime(reference, theta)
     if regime is not reference.regime:
@@ -381,50 +368,50 @@ def _period(run: Measurement) -> Comparison:
         trajectory.times, theta, trajectory["theta_dot"], regime, reference.centre
     )
     if period is None:
-        return Comparison.unavailable("fewer than two crossings in the run")
+        return base.Comparison.unavailable("fewer than two crossings in the run")
     return measure.relative(period, reference.period, note="; ".join(notes))
 
 
-def _energy_drift(run: Measurement) -> Comparison:
+def _energy_drift(run: base.Measurement) -> base.Comparison:
     scenario, params = run.scenario, run.params
     drift = measure.largest_drift(
         scenario.energy(params, run.trajectory) / scenario.energy_scale(params),
         run.reference.energy,
         1.0,
     )
-    return Comparison.of(drift, 0.0, kind=Kind.DEVIATION)
+    return base.Comparison.of(drift, 0.0, kind=base.Kind.DEVIATION)
 
 
-def _tension_over_weight(run: Measurement) -> np.ndarray:
+def _tension_over_weight(run: base.Measurement) -> np.ndarray:
     return run.trajectory["tension"] / (run.params.mass * run.params.g)
 
 
-def _tension(run: Measurement) -> Comparison:
+def _tension(run: base.Measurement) -> base.Comparison:
     times = run.trajectory.times
     exact_tension = run.reference.tension_over_weight(times)
     return measure.deviation(times, np.abs(_tension_over_weight(run) - exact_tension))
 
 
-def _tension_scale(run: Measurement) -> float:
+def _tension_scale(run: base.Measurement) -> float:
     """The largest T/(m g) of the exact motion, from its energy: l θ̇²/g + cos θ <=
     3 − 2 cos θ0 + l ω0²/g (the size the tension curve is rounded at)."""
     p = run.params
     return 3 - 2 * math.cos(p.theta0) + p.length * p.omega0**2 / p.g
 
 
-def _tension_residual(run: Measurement) -> Comparison:
+def _tension_residual(run: base.Measurement) -> base.Comparison:
     trajectory, params = run.trajectory, run.params
     theta, theta_dot = trajectory["theta"], trajectory["theta_dot"]
     own_state = params.length * theta_dot**2 / params.g + np.cos(theta)
     return measure.deviation(trajectory.times, np.abs(_tension_over_weight(run) - own_state))
 
 
-def _constraint_violation(run: Measurement) -> Comparison:
+def _constraint_violation(run: base.Measurement) -> base.Comparison:
     violation = float(np.max(np.abs(run.trajectory["rod_length"] - run.params.length)))
-    return Comparison.of(violation, 0.0, kind=Kind.DEVIATION)
+    return base.Comparison.of(violation, 0.0, kind=base.Kind.DEVIATION)
 
 
-def _phase(run: Measurement) -> Comparison:
+def _phase(run: base.Measurement) -> base.Comparison:
     times, theta = run.trajectory.times, run.trajectory["theta"]
     final_exact = float(run.reference.theta(times[-1]))
     note = (
@@ -520,7 +507,7 @@ def _omega_sq(params: PendulumParams, rho: float) -> float:
     return params.g / (params.length * (1 + rho))
 
 
-def _samples(params, rho, times, theta, theta_dot, *, rod=None, energy=None) -> Trajectory:
+def _samples(params, rho, times, theta, theta_dot, *, rod=None, energy=None) -> base.Trajectory:
     """A trajectory of predicted or exact samples with the channels every model can have:
     the tension an engine's force solve gives at that state (exact to rounding in reduced
     coordinates), the rod's length and the free bob's energy where given."""
@@ -530,10 +517,10 @@ def _samples(params, rho, times, theta, theta_dot, *, rod=None, energy=None) -> 
     values = np.column_stack(
         [theta, theta_dot, tension, nan if rod is None else rod, nan if energy is None else energy]
     )
-    return Trajectory(times, values, _scenario().channel_names, {"inertia_ratio": rho})
+    return base.Trajectory(times, values, _scenario().channel_names, {"inertia_ratio": rho})
 
 
-def _exact_samples(params, rho, times, *, free_bob: bool) -> Trajectory:
+def _exact_samples(params, rho, times, *, free_bob: bool) -> base.Trajectory:
     motion_ = motion(params, rho)
     theta, theta_dot = motion_.theta(times), motion_.theta_dot(times)
     if not free_bob:
@@ -553,7 +540,7 @@ def _modified_flow(field, y0, times) -> tuple[np.ndarray, np.ndarray]:
     return solution.y[0], solution.y[1]
 
 
-def _symplectic_euler(params, rho, dt, times) -> Trajectory:
+def _symplectic_euler(params, rho, dt, times) -> base.Trajectory:
     """Symplectic Euler = velocity Verlet from the state kicked by h/2, read kicked back by
     h/2: the Verlet modified flow from θ̇0 + (h/2) a(θ0), its θ̇ less (h/2) a(θ)."""
     w2 = _omega_sq(params, rho)
@@ -562,21 +549,21 @@ def _symplectic_euler(params, rho, dt, times) -> Trajectory:
     return _samples(params, rho, times, q, p + 0.5 * dt * w2 * np.sin(q))
 
 
-def _velocity_verlet(params, rho, dt, times) -> Trajectory:
+def _velocity_verlet(params, rho, dt, times) -> base.Trajectory:
     w2 = _omega_sq(params, rho)
     start = [params.theta0, params.omega0]
     q, p = _modified_flow(exact.verlet_modified_field(w2, dt), start, times)
     return _samples(params, rho, times, q, p)
 
 
-def _explicit_euler(params, rho, dt, times) -> Trajectory:
+def _explicit_euler(params, rho, dt, times) -> base.Trajectory:
     w2 = _omega_sq(params, rho)
     start = [params.theta0, params.omega0]
     q, p = _modified_flow(exact.explicit_euler_modified_field(w2, dt), start, times)
     return _samples(params, rho, times, q, p)
 
 
-def _rk4(params, rho, dt, times) -> Trajectory:
+def _rk4(params, rho, dt, times) -> base.Trajectory:
     """The exact motion plus RK4's local error (its h⁵ to h⁷ terms from each exact state)
     carried to every sample by the motion's sensitivity Φ(t)."""
     motion_ = motion(params, rho)
@@ -657,7 +644,7 @@ def _relaxing_rod(
     return trajectory
 
 
-def _pymunk(params, rho, dt, times) -> Trajectory:
+def _pymunk(params, rho, dt, times) -> base.Trajectory:
     """pymunk's pin joint: Chipmunk moves the bob, then sets its radial velocity to −β s/h
     with β = 1 − b^h, b the error bias: λ = (1 − b^h)/h (−ln b = 6.3/s as h → 0)."""
     rate = (1.0 - PYMUNK_ERROR_BIAS**dt) / dt
@@ -689,7 +676,7 @@ def bullet_correction_per_step(coordinates: str, inertia_ratio: float) -> float:
 
 
 def _bullet_p2p(coordinates: str):
-    def model(params, rho, dt, times) -> Trajectory:
+    def model(params, rho, dt, times) -> base.Trajectory:
         alpha = bullet_correction_per_step(coordinates, params.p2p_inertia_ratio)
         return _relaxing_rod(
             params, rho, dt, times, alpha / dt, free_body=True, position_first=False
@@ -1414,15 +1401,15 @@ NUISANCES = (
 
 
 TENSION_READING = {
-    "kind": Kind.DEVIATION,
+    "kind": base.Kind.DEVIATION,
     "requires": ("tension",),
-    "reference_bound": curve_bound(_tension_scale),
+    "reference_bound": base.curve_bound(_tension_scale),
 }
 """What the two tension observables share: a deviation of the tension channel, rounded at
 the size of the largest T/(m g)."""
 
 
-class Pendulum(Scenario):
+class Pendulum(base.Scenario):
     """The simple pendulum in its three regimes: oscillation, rotation, separatrix."""
 
     name = "pendulum"
@@ -1438,7 +1425,7 @@ class Pendulum(Scenario):
     conformance_params = {"theta0": 0.5, "omega0": 0.25}
     channels = CHANNELS
     observables = (
-        ObservableSpec(
+        base.ObservableSpec(
             "period",
             "s",
             "period of the oscillation (or of one turn) from interpolated crossings over "
@@ -1453,17 +1440,17 @@ class Pendulum(Scenario):
             # A period off by a percent is not yet where the leading error term dominates.
             saturation=0.01,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "energy_drift",
             "1",
             "max |E(t) − E0| / (m g l): E from the free bob's own state where the model has "
             "one, from θ and θ̇ (compound bob included) in reduced coordinates",
             _energy_drift,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             # E/(m g l) is evaluated in floats at the size of the largest energy.
-            reference_bound=curve_bound(_tension_scale),
+            reference_bound=base.curve_bound(_tension_scale),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "tension",
             "1",
             "max |T(t) − T_exact(t)| / (m g), T_exact the exact solution's tension at the "
@@ -1471,7 +1458,7 @@ class Pendulum(Scenario):
             _tension,
             **TENSION_READING,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "tension_residual",
             "1",
             "max |T − m(l θ̇² + g cos θ)| / (m g) at the engine's own state: the constraint "
@@ -1479,20 +1466,20 @@ class Pendulum(Scenario):
             _tension_residual,
             **TENSION_READING,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "constraint_violation",
             "m",
             "max |r − l| of the distance pivot–bob",
             _constraint_violation,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("rod_length",),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "phase",
             "rad",
             "θ at the final time; the error is |θ − θ_exact| wrapped to [0, π]",
             _phase,
-            kind=Kind.ANGLE,
+            kind=base.Kind.ANGLE,
             requires=("theta",),
             # N·ε ≈ 4e-12 rad of accumulated rounding over ~2e4 steps, rounded up.
             convergence_floor=5e-12,
@@ -1513,7 +1500,7 @@ class Pendulum(Scenario):
     def initial_channels(self, params: PendulumParams) -> Mapping[str, float]:
         return {"theta": params.theta0, "theta_dot": params.omega0, "rod_length": params.length}
 
-    def energy(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: PendulumParams, trajectory: base.Trajectory) -> np.ndarray:
         """The engine's own energy where it has a free bob, else E from θ and θ̇."""
         if trajectory.has("energy"):
             return trajectory["energy"]
@@ -1613,7 +1600,9 @@ class Pendulum(Scenario):
         f"the rod is stretched or compressed by more than {ROD_STRETCH_LIMIT:.0%} of its length"
     )
 
-    def state_violation(self, params: PendulumParams, trajectory: Trajectory) -> np.ndarray | None:
+    def state_violation(
+        self, params: PendulumParams, trajectory: base.Trajectory
+    ) -> np.ndarray | None:
         """Rows whose pivot–bob distance is off by more than ROD_STRETCH_LIMIT · l."""
         if not trajectory.has("rod_length"):
             return None  # the textbook ODE has no rod: θ alone cannot leave the circle

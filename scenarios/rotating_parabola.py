@@ -40,21 +40,8 @@ from ..engines import mujoco_soft
 from ..engines.modified_equations import modified_motion
 from ..engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
 from ..engines.textbook import METHODS, SecondOrderODE
-from . import measure
+from . import base, measure
 from .bands import Band, BandRun, band_run
-from .base import (
-    Builders,
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    ScenarioParams,
-    Trajectory,
-    column_indices,
-    param,
-)
 from .claims import (
     Claim,
     Nuisance,
@@ -67,17 +54,17 @@ from .claims import (
 from .plan import Case, ReportPlan, Sweep, TimeSeries
 
 CHANNELS = (
-    ChannelSpec("x", "m", "bead position along the plane's horizontal axis"),
-    ChannelSpec("z", "m", "bead height above the vertex"),
-    ChannelSpec("x_dot", "m/s", "ẋ in the rotating frame"),
-    ChannelSpec("z_dot", "m/s", "ż"),
-    ChannelSpec(
+    base.ChannelSpec("x", "m", "bead position along the plane's horizontal axis"),
+    base.ChannelSpec("z", "m", "bead height above the vertex"),
+    base.ChannelSpec("x_dot", "m/s", "ẋ in the rotating frame"),
+    base.ChannelSpec("z_dot", "m/s", "ż"),
+    base.ChannelSpec(
         "off_curve",
         "m",
         "z − λx² from the engine's own joint positions (MuJoCo's soft equality)",
         absent="the textbook ODE is in x alone: the bead is on the curve by construction",
     ),
-    ChannelSpec(
+    base.ChannelSpec(
         "rate",
         "rad/s",
         "rate of the rotor (MuJoCo's hinge velocity)",
@@ -85,7 +72,7 @@ CHANNELS = (
     ),
 )
 
-X, Z, X_DOT, Z_DOT, OFF_CURVE, RATE = column_indices(
+X, Z, X_DOT, Z_DOT, OFF_CURVE, RATE = base.column_indices(
     CHANNELS, "x", "z", "x_dot", "z_dot", "off_curve", "rate"
 )
 
@@ -119,17 +106,17 @@ a speed that tends to √(ω² − 2λg)/(2λ)), past 2|A| within each planned r
 
 
 @dataclass(frozen=True)
-class RotatingParabolaParams(ScenarioParams):
+class RotatingParabolaParams(base.ScenarioParams):
     """Parameters of the bead on the rotating parabola; every one a finite number."""
 
-    lam: float = param(0.8, "1/m", "λ of the curve z = λx² (> 0)", positive=True)
-    omega: float = param(
+    lam: float = base.param(0.8, "1/m", "λ of the curve z = λx² (> 0)", positive=True)
+    omega: float = base.param(
         2.0, "rad/s", "rate ω of the plane about the vertical (>= 0)", nonnegative=True
     )
-    amplitude: float = param(0.7, "m", "release position x = A, at rest (≠ 0)")
-    mass: float = param(1.0, "kg", "bead mass m (> 0)", positive=True)
-    g: float = param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
-    rotor_inertia: float = param(
+    amplitude: float = base.param(0.7, "m", "release position x = A, at rest (≠ 0)")
+    mass: float = base.param(1.0, "kg", "bead mass m (> 0)", positive=True)
+    g: float = base.param(9.81, "m/s²", "gravitational acceleration (> 0)", positive=True)
+    rotor_inertia: float = base.param(
         ROTOR_INERTIA,
         "1",
         "MuJoCo's rotor: its moment of inertia over m A² (> 0), a modelling choice that holds "
@@ -455,26 +442,26 @@ def textbook_model_run(
 # --- observables -------------------------------------------------------------------
 
 
-def _period(run: Measurement) -> Comparison:
+def _period(run: base.Measurement) -> base.Comparison:
     if run.reference["stability"] != "stable":
-        return Comparison.unavailable(
+        return base.Comparison.unavailable(
             f"the vertex is {run.reference['stability']} (ω² >= 2λg): no oscillation"
         )
     trajectory = run.trajectory
     period = measure.oscillation_period(trajectory.times, trajectory["x"], trajectory["x_dot"])
     if period is None:
-        return Comparison.unavailable("fewer than two upward crossings of x = 0 in the run")
+        return base.Comparison.unavailable("fewer than two upward crossings of x = 0 in the run")
     return measure.relative(period, run.reference["period"])
 
 
-def _stable(run: Measurement) -> Comparison:
+def _stable(run: base.Measurement) -> base.Comparison:
     reach = float(np.max(np.abs(run.trajectory["x"]))) / abs(run.params.amplitude)
     measured = 1.0 if reach <= STABLE_BOUND else 0.0
     note = f"max |x| = {reach:.3g} |A|; exact: the vertex is {run.reference['stability']}"
     return measure.flag(measured, exact_stable(run.params), note=note)
 
 
-def _constraint_violation(run: Measurement) -> Comparison:
+def _constraint_violation(run: base.Measurement) -> base.Comparison:
     return measure.deviation(run.trajectory.times, np.abs(run.trajectory["off_curve"]))
 
 
@@ -485,7 +472,7 @@ def bounded_rows(params: RotatingParabolaParams, x) -> np.ndarray:
     return np.arange(len(out)) < end
 
 
-def _jacobi_drift(run: Measurement) -> Comparison:
+def _jacobi_drift(run: base.Measurement) -> base.Comparison:
     t = run.trajectory
     rows = bounded_rows(run.params, t["x"])
     j = jacobi(run.params, t["x"][rows], t["z"][rows], t["x_dot"][rows], t["z_dot"][rows])
@@ -499,7 +486,7 @@ def _jacobi_drift(run: Measurement) -> Comparison:
     return measure.deviation(t.times[rows], np.abs(j - run.reference["jacobi"]) / scale, note)
 
 
-def _rate_variation(run: Measurement) -> Comparison:
+def _rate_variation(run: base.Measurement) -> base.Comparison:
     rate = run.trajectory["rate"]
     if run.params.omega == 0:
         return measure.deviation(run.trajectory.times, np.abs(rate))
@@ -507,7 +494,7 @@ def _rate_variation(run: Measurement) -> Comparison:
 
 
 OBSERVABLES = (
-    ObservableSpec(
+    base.ObservableSpec(
         "period",
         "s",
         "mean spacing of the upward crossings of x = 0 over the run, against "
@@ -518,38 +505,38 @@ OBSERVABLES = (
         convergence_floor=2e-12,
         saturation=0.01,
     ),
-    ObservableSpec(
+    base.ObservableSpec(
         "stable",
         "1",
         f"1 if |x| stays within {STABLE_BOUND:g} |A| over the run, else 0; exact: 1 iff ω² <= 2λg",
         _stable,
-        kind=Kind.FLAG,
+        kind=base.Kind.FLAG,
         requires=("x",),
     ),
-    ObservableSpec(
+    base.ObservableSpec(
         "constraint_violation",
         "m",
         "max |z − λx²| of the engine's own joints",
         _constraint_violation,
-        kind=Kind.DEVIATION,
+        kind=base.Kind.DEVIATION,
         requires=("off_curve",),
     ),
-    ObservableSpec(
+    base.ObservableSpec(
         "jacobi_drift",
         "1",
         f"max |J(t) − J(0)| / (m g λ A²), J the energy in the rotating frame, while |x| "
         f"<= {STABLE_BOUND:g} |A| (beyond it a run-away bead's J grows as x², and MuJoCo's "
         "free rotor slows by m x² / I)",
         _jacobi_drift,
-        kind=Kind.DEVIATION,
+        kind=base.Kind.DEVIATION,
         requires=("x", "z", "x_dot", "z_dot"),
     ),
-    ObservableSpec(
+    base.ObservableSpec(
         "rate_variation",
         "1",
         "max |Ω(t)/ω − 1| of the rotor's rate (max |Ω| in rad/s where ω = 0)",
         _rate_variation,
-        kind=Kind.DEVIATION,
+        kind=base.Kind.DEVIATION,
         requires=("rate",),
     ),
 )
@@ -1156,7 +1143,7 @@ NUISANCES = (
 )
 
 
-class RotatingParabola(Scenario):
+class RotatingParabola(base.Scenario):
     """A bead on a parabola in a plane turning about the vertical: stability and period."""
 
     name = "rotating_parabola"
@@ -1169,7 +1156,7 @@ class RotatingParabola(Scenario):
     default_duration = DURATION
     channels = CHANNELS
     observables = OBSERVABLES
-    builders = Builders(mujoco=build_mujoco, textbook=build_textbook)
+    builders = base.Builders(mujoco=build_mujoco, textbook=build_textbook)
     unsupported = {
         "bullet": "Bullet has no joint that follows a curve and no nonlinear coupling of two "
         "joints (its gear constraint ties two joints' velocities by a constant ratio); a "
@@ -1199,7 +1186,7 @@ class RotatingParabola(Scenario):
             "rate": params.omega,
         }
 
-    def energy(self, params: RotatingParabolaParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: RotatingParabolaParams, trajectory: base.Trajectory) -> np.ndarray:
         """The Jacobi integral (conserved in the rotating frame), J."""
         t = trajectory
         return jacobi(params, t["x"], t["z"], t["x_dot"], t["z_dot"])

@@ -40,32 +40,18 @@ from ..engines.base import stacked
 from ..engines.bullet_engine import BulletModel
 from ..engines.mujoco_engine import MujocoModel, NamedRollout
 from ..engines.textbook import METHODS, SecondOrderODE
-from . import measure, rod
+from . import base, measure, rod
 from . import predicted as error_models
-from .base import (
-    Builders,
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    Trajectory,
-    column_indices,
-    curve_bound,
-    param,
-    quadrature_bound,
-)
 from .claims import Between, Claim, Ratio, Setup, Unchanged, Vary
 from .plan import Case, ReportPlan, Sweep, TimeSeries
 from .rod import MUJOCO_EULER, MUJOCO_RK4, REDUCED, RK4, dt_order
 
 CHANNELS = (
-    ChannelSpec("theta", "rad", "polar angle of the bob from the downward vertical"),
-    ChannelSpec("theta_dot", "rad/s", "its rate"),
-    ChannelSpec("phi", "rad", "azimuth of the bob about the vertical, unwrapped"),
-    ChannelSpec("phi_dot", "rad/s", "its rate"),
-    ChannelSpec(
+    base.ChannelSpec("theta", "rad", "polar angle of the bob from the downward vertical"),
+    base.ChannelSpec("theta_dot", "rad/s", "its rate"),
+    base.ChannelSpec("phi", "rad", "azimuth of the bob about the vertical, unwrapped"),
+    base.ChannelSpec("phi_dot", "rad/s", "its rate"),
+    base.ChannelSpec(
         "tension",
         "N",
         "rod tension from the engine's own joint force (MuJoCo: force sensor at the bob, "
@@ -77,7 +63,7 @@ CHANNELS = (
 """What every model records, in this order: the bob's polar angles and rates (from its
 position and velocity where the model has a body), and the rod's tension."""
 
-THETA, THETA_DOT, PHI, PHI_DOT, TENSION = column_indices(
+THETA, THETA_DOT, PHI, PHI_DOT, TENSION = base.column_indices(
     CHANNELS, "theta", "theta_dot", "phi", "phi_dot", "tension"
 )
 
@@ -92,11 +78,11 @@ class SphericalParams(rod.RodParams):
     """Parameters of the spherical pendulum (after the rod's length, mass and g); every one
     a finite number."""
 
-    theta0: float = param(
+    theta0: float = base.param(
         1.0, "rad", "initial angle from the DOWNWARD vertical, in the x–z plane (0 < |θ0| < π)"
     )
-    theta_dot0: float = param(0.0, "rad/s", "initial rate of θ0 along its meridian")
-    phi_dot0: float = param(2.0, "rad/s", "initial azimuthal rate about the vertical (≠ 0)")
+    theta_dot0: float = base.param(0.0, "rad/s", "initial rate of θ0 along its meridian")
+    phi_dot0: float = base.param(2.0, "rad/s", "initial azimuthal rate about the vertical (≠ 0)")
     bob_inertia_ratio: float = rod.bob_inertia_param("MuJoCo and Bullet")
 
     def validate(self) -> None:
@@ -313,7 +299,7 @@ def build_textbook(params: SphericalParams, options) -> SecondOrderODE:
     )
 
 
-BUILDERS = Builders(mujoco=build_mujoco, bullet=build_bullet, textbook=build_textbook)
+BUILDERS = base.Builders(mujoco=build_mujoco, bullet=build_bullet, textbook=build_textbook)
 """The model in each engine."""
 
 
@@ -326,7 +312,7 @@ NOT_CONICAL = (
 CONICAL = "the conical motion has no θ oscillation to time (θ stays at θ0): see cone_drift"
 
 
-def _turning(run: Measurement, *, lowest: bool) -> Comparison:
+def _turning(run: base.Measurement, *, lowest: bool) -> base.Comparison:
     """The run's turning angle (refined local extremum of θ) farthest from the exact root:
     drift shows whichever way it goes."""
     trajectory = run.trajectory
@@ -341,15 +327,15 @@ def _turning(run: Measurement, *, lowest: bool) -> Comparison:
     return measure.relative(farthest, reference, note=f"farthest of {len(turns)} turning points")
 
 
-def _theta_max(run: Measurement) -> Comparison:
+def _theta_max(run: base.Measurement) -> base.Comparison:
     return _turning(run, lowest=True)
 
 
-def _theta_min(run: Measurement) -> Comparison:
+def _theta_min(run: base.Measurement) -> base.Comparison:
     return _turning(run, lowest=False)
 
 
-def _mid_crossings(run: Measurement) -> np.ndarray:
+def _mid_crossings(run: base.Measurement) -> np.ndarray:
     """Times θ rises through the middle of its exact range: one per θ period (the period
     from them is that from lowest to lowest, the exact motion being periodic)."""
     trajectory, reference = run.trajectory, run.reference
@@ -359,21 +345,21 @@ def _mid_crossings(run: Measurement) -> np.ndarray:
     )
 
 
-def _theta_period(run: Measurement) -> Comparison:
+def _theta_period(run: base.Measurement) -> base.Comparison:
     if is_conical(run.params):
-        return Comparison.unavailable(CONICAL)
+        return base.Comparison.unavailable(CONICAL)
     period = measure.mean_period(_mid_crossings(run))
     if period is None:
-        return Comparison.unavailable("fewer than two θ periods in the run")
+        return base.Comparison.unavailable("fewer than two θ periods in the run")
     return measure.relative(period, run.reference.theta_period)
 
 
-def _apsidal_angle(run: Measurement) -> Comparison:
+def _apsidal_angle(run: base.Measurement) -> base.Comparison:
     if is_conical(run.params):
-        return Comparison.unavailable(CONICAL)
+        return base.Comparison.unavailable(CONICAL)
     crossings = _mid_crossings(run)
     if len(crossings) < 2:
-        return Comparison.unavailable("fewer than two θ periods in the run")
+        return base.Comparison.unavailable("fewer than two θ periods in the run")
     trajectory = run.trajectory
     phi = measure.hermite_values(
         trajectory.times, trajectory["phi"], trajectory["phi_dot"], crossings
@@ -382,26 +368,26 @@ def _apsidal_angle(run: Measurement) -> Comparison:
     return measure.relative(advance, run.reference.apsidal_angle)
 
 
-def _angular_momentum(run: Measurement) -> Comparison:
+def _angular_momentum(run: base.Measurement) -> base.Comparison:
     trajectory, c = run.trajectory, run.reference.c
     measured = trajectory["phi_dot"] * np.sin(trajectory["theta"]) ** 2
     return measure.deviation(trajectory.times, np.abs(measured - c) / abs(c))
 
 
-def _energy_drift(run: Measurement) -> Comparison:
+def _energy_drift(run: base.Measurement) -> base.Comparison:
     scenario, params = run.scenario, run.params
     energy = scenario.energy(params, run.trajectory)
     drift = np.abs(energy - run.reference.energy) / scenario.energy_scale(params)
     return measure.deviation(run.trajectory.times, drift)
 
 
-def _energy_scale(run: Measurement) -> float:
+def _energy_scale(run: base.Measurement) -> float:
     """The size E/(m g l) is rounded at: its potential term (at most 1) and |E0|/(m g l)."""
     p = run.params
     return 1.0 + abs(run.reference.energy) / (p.mass * p.g * p.length)
 
 
-def _tension(run: Measurement) -> Comparison:
+def _tension(run: base.Measurement) -> base.Comparison:
     trajectory, params = run.trajectory, run.params
     l, m, g = params.length, params.mass, params.g
     theta, phi_dot = trajectory["theta"], trajectory["phi_dot"]
@@ -413,9 +399,9 @@ def _tension(run: Measurement) -> Comparison:
     return measure.deviation(trajectory.times, np.abs(trajectory["tension"] - own) / (m * g))
 
 
-def _cone_drift(run: Measurement) -> Comparison:
+def _cone_drift(run: base.Measurement) -> base.Comparison:
     if not is_conical(run.params):
-        return Comparison.unavailable(NOT_CONICAL)
+        return base.Comparison.unavailable(NOT_CONICAL)
     trajectory = run.trajectory
     return measure.deviation(trajectory.times, np.abs(trajectory["theta"] - run.reference.theta0))
 
@@ -607,12 +593,12 @@ def _sensitivity(values: tuple, rho: float, dt: float, duration: float) -> np.nd
     return carried.y[4:].T.reshape(-1, 4, 4)
 
 
-def _samples(params, rho, times, theta, theta_dot, phi, phi_dot) -> Trajectory:
+def _samples(params, rho, times, theta, theta_dot, phi, phi_dot) -> base.Trajectory:
     values = np.column_stack([theta, theta_dot, phi, phi_dot, np.full_like(times, np.nan)])
-    return Trajectory(times, values, _scenario().channel_names, {"inertia_ratio": rho})
+    return base.Trajectory(times, values, _scenario().channel_names, {"inertia_ratio": rho})
 
 
-def _splitting(params, rho, dt, duration) -> Trajectory:
+def _splitting(params, rho, dt, duration) -> base.Trajectory:
     """Semi-implicit Euler on the sphere: the kick-drift-kick splitting's modified flow from
     the state kicked by h/2, its velocities read kicked back by h/2 (in §8's convention,
     θ from the upward vertical, p_θ = R² θ̇)."""
@@ -638,7 +624,7 @@ def _splitting(params, rho, dt, duration) -> Trajectory:
     return _samples(params, rho, times, down, -p_theta / radius**2, phi, c / np.sin(down) ** 2)
 
 
-def _carried(params, rho, dt, duration, local_error) -> Trajectory:
+def _carried(params, rho, dt, duration, local_error) -> base.Trajectory:
     """The exact motion plus the local errors ``local_error(y_n)`` (shape (4, N), from the
     exact states) carried to every sample: e_N = Σ_{n<N} Φ(t_N) Φ(t_{n+1})⁻¹ ℓ_n."""
     values = tuple(sorted(params.as_dict().items()))
@@ -652,7 +638,7 @@ def _carried(params, rho, dt, duration, local_error) -> Trajectory:
     return _samples(params, rho, times, theta, theta_dot, phi, phi_dot)
 
 
-def _rk4_textbook(params, rho, dt, duration) -> Trajectory:
+def _rk4_textbook(params, rho, dt, duration) -> base.Trajectory:
     """The classical RK4 step on the (θ, φ) ODE: its h⁵ and h⁶ local error terms."""
 
     def local(y):
@@ -803,7 +789,7 @@ def _polar(cartesian):
     )
 
 
-def _rk4_mujoco(params, rho, dt, duration) -> Trajectory:
+def _rk4_mujoco(params, rho, dt, duration) -> base.Trajectory:
     """MuJoCo's RK4 on the ball joint: its local error in the bob's position and velocity,
     from the exact states (the joint at the rod's minimal rotation from the vertical), into
     (θ, φ, θ̇, φ̇) by the polar map's derivative."""
@@ -1286,13 +1272,13 @@ NUISANCES = (
 )
 
 
-QUADRATURE_READING = {"saturation": 0.01, "reference_bound": quadrature_bound(1e-13)}
+QUADRATURE_READING = {"saturation": 0.01, "reference_bound": base.quadrature_bound(1e-13)}
 """What the θ period and the apsidal angle share: off by a percent, neither is where the
 leading error term dominates; each exact value is a §8 quadrature, asked of quad to 1e-13
 relative."""
 
 
-class Spherical(Scenario):
+class Spherical(base.Scenario):
     """The spherical pendulum: turning angles, θ period, apsidal angle, the conical pendulum."""
 
     name = "spherical"
@@ -1310,7 +1296,7 @@ class Spherical(Scenario):
     }
     channels = CHANNELS
     observables = (
-        ObservableSpec(
+        base.ObservableSpec(
             "theta_min",
             "rad",
             "highest turning angle θ_min (where θ̇ turns up, on the Hermite cubic of θ and θ̇), "
@@ -1318,7 +1304,7 @@ class Spherical(Scenario):
             _theta_min,
             requires=("theta", "theta_dot"),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "theta_max",
             "rad",
             "lowest turning angle θ_max (where θ̇ turns down, on the Hermite cubic of θ and θ̇), "
@@ -1326,7 +1312,7 @@ class Spherical(Scenario):
             _theta_max,
             requires=("theta", "theta_dot"),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "theta_period",
             "s",
             "period of θ (lowest to lowest), from θ's Hermite-interpolated rising crossings "
@@ -1338,7 +1324,7 @@ class Spherical(Scenario):
             convergence_floor=2e-13,
             **QUADRATURE_READING,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "apsidal_angle",
             "rad",
             "azimuth advanced per θ period: φ at those crossings (Hermite in φ and φ̇), "
@@ -1349,40 +1335,40 @@ class Spherical(Scenario):
             convergence_floor=5e-13,
             **QUADRATURE_READING,
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "angular_momentum",
             "1",
             "max |φ̇ sin²θ − c| / |c|: the vertical angular momentum's largest relative drift",
             _angular_momentum,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("theta", "phi_dot"),
             # |φ̇ sin²θ − c| / |c| is rounded at size 1.
-            reference_bound=curve_bound(lambda run: 1.0),
+            reference_bound=base.curve_bound(lambda run: 1.0),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "energy_drift",
             "1",
             "max |E(t) − E0| / (m g l), E from θ, θ̇, φ̇ (the compound bob included)",
             _energy_drift,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             # E/(m g l) is evaluated in floats at the size of its terms, |E0|/(m g l) + 1.
-            reference_bound=curve_bound(_energy_scale),
+            reference_bound=base.curve_bound(_energy_scale),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "tension",
             "1",
             "max |T − T_§8| / (m g), T_§8 = m v²/l + m g cos θ at the engine's own state: the "
             "joint force solve alone, without the trajectory's error",
             _tension,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("tension",),
         ),
-        ObservableSpec(
+        base.ObservableSpec(
             "cone_drift",
             "rad",
             "max |θ − θ0| of the conical case (θ̇0 = 0, φ̇0 = √(g/(l cos θ0)))",
             _cone_drift,
-            kind=Kind.DEVIATION,
+            kind=base.Kind.DEVIATION,
             requires=("theta",),
         ),
     )
@@ -1403,7 +1389,7 @@ class Spherical(Scenario):
         theta, theta_dot, phi, phi_dot = initial_state(params)
         return {"theta": theta, "theta_dot": theta_dot, "phi": phi, "phi_dot": phi_dot}
 
-    def energy(self, params: SphericalParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: SphericalParams, trajectory: base.Trajectory) -> np.ndarray:
         """E from θ, θ̇ and φ̇ (every model's rod is rigid), the compound bob included."""
         rho = trajectory.model_info.get("inertia_ratio", 0.0)
         return energy_of(

@@ -71,20 +71,8 @@ from ..engines.bullet_engine import (
 from ..engines.mujoco_engine import MujocoModel, NamedRollout
 from ..engines.pymunk_engine import PymunkModel
 from ..engines.textbook import SecondOrderODE
-from . import measure
+from . import base, measure
 from .bands import MS, SYMPLECTIC, Band, BandRun
-from .base import (
-    Builders,
-    ChannelSpec,
-    Comparison,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    ScenarioParams,
-    Trajectory,
-    column_indices,
-    param,
-)
 from .claims import (
     Between,
     Claim,
@@ -131,17 +119,17 @@ MUJOCO_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 
 def ball_radius_param() -> Any:
     """A track scenario's ``ball_radius``."""
-    return param(0.02, "m", "radius of the ball (> 0)", positive=True)
+    return base.param(0.02, "m", "radius of the ball (> 0)", positive=True)
 
 
 def pieces_param(over: str) -> Any:
     """A track scenario's ``pieces``, laid ``over`` its range ("over the arch")."""
-    return param(101, "1", f"number of flat pieces {over} (>= 3)", integer=True, at_least=3)
+    return base.param(101, "1", f"number of flat pieces {over} (>= 3)", integer=True, at_least=3)
 
 
 def piece_thickness_param() -> Any:
     """A track scenario's ``piece_thickness`` (:data:`PIECE_THICKNESS`)."""
-    return param(
+    return base.param(
         PIECE_THICKNESS,
         "m",
         "depth of a box piece below its surface, MuJoCo and Bullet (> 0; a modelling choice)",
@@ -151,7 +139,7 @@ def piece_thickness_param() -> Any:
 
 def piece_overlap_param() -> Any:
     """A track scenario's ``piece_overlap`` (:data:`PIECE_OVERLAP`)."""
-    return param(
+    return base.param(
         PIECE_OVERLAP,
         "m",
         "how far each box piece extends past its corners under its neighbours, MuJoCo and "
@@ -569,11 +557,11 @@ def _turn_indices(velocity: np.ndarray) -> np.ndarray:
     return np.flatnonzero(sign[1:-1] * sign[2:] < 0) + 1
 
 
-def _period(run: Measurement) -> Comparison:
+def _period(run: base.Measurement) -> base.Comparison:
     times, x, vx = run.trajectory.times, run.trajectory["x"], run.trajectory["x_dot"]
     period = measure.mean_period(measure.crossing_times(times, x, vx))
     if period is None:
-        return Comparison.unavailable("fewer than two crossings of the bottom in the run")
+        return base.Comparison.unavailable("fewer than two crossings of the bottom in the run")
     reference, notes = run.reference, []
     if reference.faceted is not None:
         rigid = model_period(reference.faceted, times[-1])
@@ -598,12 +586,12 @@ def _loss_per_period(turn_energies: np.ndarray, swing_energy: float) -> tuple[fl
     return lost / (periods * swing_energy), periods
 
 
-def _energy_loss(run: Measurement) -> Comparison:
+def _energy_loss(run: base.Measurement) -> base.Comparison:
     trajectory, reference = run.trajectory, run.reference
     energy = run.scenario.energy(run.params, trajectory) / MASS
     turns = _turn_indices(trajectory["x_dot"])
     if len(turns) < 3:
-        return Comparison.unavailable("fewer than three turns in the run: no whole period")
+        return base.Comparison.unavailable("fewer than three turns in the run: no whole period")
     measured, periods = _loss_per_period(energy[turns], reference.swing_energy)
     if reference.faceted is None:
         return measure.relative(
@@ -613,7 +601,7 @@ def _energy_loss(run: Measurement) -> Comparison:
         )
     exact_turns = reference.faceted.turn_energies[: 2 * periods + 1]
     if len(exact_turns) < 2 * periods + 1:
-        return Comparison.unavailable("the run turned more often than the rigid faceted model")
+        return base.Comparison.unavailable("the run turned more often than the rigid faceted model")
     expected, _ = _loss_per_period(exact_turns, reference.swing_energy)
     note = (
         f"over {periods} period(s) from the first turn; reference: rigid faceted track, "
@@ -627,11 +615,13 @@ def _energy_loss(run: Measurement) -> Comparison:
 
 
 CHANNELS = (
-    ChannelSpec("x", "m", "horizontal position of the ball's centre (0 at the lowest point)"),
-    ChannelSpec("z", "m", "height of the ball's centre (0 at the smooth curve's lowest point)"),
-    ChannelSpec("x_dot", "m/s", "horizontal velocity of the centre"),
-    ChannelSpec("z_dot", "m/s", "vertical velocity of the centre"),
-    ChannelSpec(
+    base.ChannelSpec("x", "m", "horizontal position of the ball's centre (0 at the lowest point)"),
+    base.ChannelSpec(
+        "z", "m", "height of the ball's centre (0 at the smooth curve's lowest point)"
+    ),
+    base.ChannelSpec("x_dot", "m/s", "horizontal velocity of the centre"),
+    base.ChannelSpec("z_dot", "m/s", "vertical velocity of the centre"),
+    base.ChannelSpec(
         "contact_force",
         "N",
         "total normal force of the track on the ball, from the engine's own contacts "
@@ -641,7 +631,7 @@ CHANNELS = (
         "over dt: the resultant of normal and friction parts, not a sum of normal forces)",
         absent="the textbook ODE is on the smooth curve in its own coordinate: no contact",
     ),
-    ChannelSpec(
+    base.ChannelSpec(
         "contacts",
         "1",
         "number of the ball's contacts (MuJoCo: a contact sensor's 'found', the contacts "
@@ -652,12 +642,12 @@ CHANNELS = (
     ),
 )
 
-X, Z, X_DOT, Z_DOT, CONTACT_FORCE, CONTACTS = column_indices(
+X, Z, X_DOT, Z_DOT, CONTACT_FORCE, CONTACTS = base.column_indices(
     CHANNELS, "x", "z", "x_dot", "z_dot", "contact_force", "contacts"
 )
 
 OBSERVABLES = (
-    ObservableSpec(
+    base.ObservableSpec(
         "period",
         "s",
         "mean time between the centre's crossings of x = 0 towards +x over the run, "
@@ -669,7 +659,7 @@ OBSERVABLES = (
         convergence_floor=1e-12,
         saturation=0.01,
     ),
-    ObservableSpec(
+    base.ObservableSpec(
         "energy_loss",
         "1",
         "mechanical energy lost per period over the swing energy at release, from the "
@@ -840,7 +830,7 @@ def track_bands(
 # --- claims: every cause and scaling the pages state, with the runs that check it -------
 
 
-def _records_params(name: str, record) -> tuple[TrackScenario, ScenarioParams, float]:
+def _records_params(name: str, record) -> tuple[TrackScenario, base.ScenarioParams, float]:
     scenario = registered(name)
     return (
         scenario,
@@ -1265,7 +1255,7 @@ def track_nuisances(spec: ClaimSpec) -> tuple[Nuisance, ...]:
     )
 
 
-class TrackScenario(Scenario):
+class TrackScenario(base.Scenario):
     """A frictionless ball released at rest in a valley of flat pieces laid on a curve.
 
     Subclasses give the curve (:meth:`curve_point`, :meth:`parameter_range`), the smooth
@@ -1276,14 +1266,14 @@ class TrackScenario(Scenario):
 
     channels = CHANNELS
     observables = OBSERVABLES
-    builders: Builders
+    builders: base.Builders
     plan: ClassVar[PlanSpec]
     """The scenario's plan: its release parameter (``amplitude``), its smooth period
     (``period``) and what the report runs (:func:`track_plan`)."""
 
     def __init__(self) -> None:
-        self._motions: dict[tuple[ScenarioParams, float], FacetedMotion] = {}
-        self.builders = Builders(
+        self._motions: dict[tuple[base.ScenarioParams, float], FacetedMotion] = {}
+        self.builders = base.Builders(
             mujoco=lambda params, options: build_mujoco_ball(self.release(params), options),
             bullet=lambda p, client, params, options: build_bullet_ball(
                 p, client, self.release(params), options
@@ -1295,18 +1285,18 @@ class TrackScenario(Scenario):
         )
 
     @abstractmethod
-    def curve_point(self, params: ScenarioParams, p: float) -> tuple[float, float]:
+    def curve_point(self, params: base.ScenarioParams, p: float) -> tuple[float, float]:
         """The centre's smooth curve (x, z) at parameter p, lowest point (0, 0)."""
 
     @abstractmethod
-    def parameter_range(self, params: ScenarioParams) -> tuple[float, float]:
+    def parameter_range(self, params: base.ScenarioParams) -> tuple[float, float]:
         """The range of p the pieces cover."""
 
-    def release_parameter(self, params: ScenarioParams) -> float:
+    def release_parameter(self, params: base.ScenarioParams) -> float:
         """The curve parameter of the release point: the plan's ``amplitude``."""
         return getattr(params, self.plan.amplitude)
 
-    def smooth_period(self, params: ScenarioParams) -> float:
+    def smooth_period(self, params: base.ScenarioParams) -> float:
         """Exact period on the smooth curve, s: the plan's ``period``."""
         return self.plan.period(params)
 
@@ -1316,17 +1306,17 @@ class TrackScenario(Scenario):
         return track_plan(self.plan, quick=quick)
 
     @abstractmethod
-    def smooth_ode(self, params: ScenarioParams) -> SecondOrderODE:
+    def smooth_ode(self, params: base.ScenarioParams) -> SecondOrderODE:
         """The textbook model on the smooth curve (:func:`smooth_ode`)."""
 
-    def track(self, params: ScenarioParams) -> Track:
+    def track(self, params: base.ScenarioParams) -> Track:
         """The pieces of ``params``."""
         low, high = self.parameter_range(params)
         return lay_track(
             lambda p: self.curve_point(params, p), low, high, params.pieces, params.ball_radius
         )
 
-    def release(self, params: ScenarioParams) -> Release:
+    def release(self, params: base.ScenarioParams) -> Release:
         """The ball's start on the pieces: at rest, its centre on the chord above the
         smooth curve's release point."""
         x0, _ = self.curve_point(params, self.release_parameter(params))
@@ -1334,7 +1324,7 @@ class TrackScenario(Scenario):
             self.track(params), x0, params.g, params.piece_thickness, params.piece_overlap
         )
 
-    def reference(self, params: ScenarioParams, model_info: Mapping[str, float]):
+    def reference(self, params: base.ScenarioParams, model_info: Mapping[str, float]):
         period = self.smooth_period(params)
         _, z0 = self.curve_point(params, self.release_parameter(params))
         if not model_info.get("pieces"):
@@ -1351,7 +1341,7 @@ class TrackScenario(Scenario):
             sink,
         )
 
-    def motion(self, params: ScenarioParams, sink: float = 0.0) -> FacetedMotion:
+    def motion(self, params: base.ScenarioParams, sink: float = 0.0) -> FacetedMotion:
         """The faceted model of ``params`` (:func:`faceted_motion`) over 40 smooth periods
         (long enough for every turn a run of the plan can show), with the junction cost of
         a contact of rest penetration ``sink`` (0: rigid); kept per (params, sink)."""
@@ -1363,17 +1353,17 @@ class TrackScenario(Scenario):
             )
         return self._motions[key]
 
-    def initial_channels(self, params: ScenarioParams) -> Mapping[str, float]:
+    def initial_channels(self, params: base.ScenarioParams) -> Mapping[str, float]:
         # z is left out: the engines start on the chord, the textbook ODE on the curve
         # below it (they differ by the chord's sagitta, part of the faceting).
         x0, _ = self.curve_point(params, self.release_parameter(params))
         return {"x": x0, "x_dot": 0.0, "z_dot": 0.0}
 
-    def energy(self, params: ScenarioParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: base.ScenarioParams, trajectory: base.Trajectory) -> np.ndarray:
         speed2 = trajectory["x_dot"] ** 2 + trajectory["z_dot"] ** 2
         return MASS * (params.g * trajectory["z"] + 0.5 * speed2)
 
-    def energy_scale(self, params: ScenarioParams) -> float:
+    def energy_scale(self, params: base.ScenarioParams) -> float:
         _, z0 = self.curve_point(params, self.release_parameter(params))
         return MASS * params.g * z0
 

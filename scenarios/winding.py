@@ -37,37 +37,23 @@ from ..engines import mujoco_soft
 from ..engines.modified_equations import modified_motion
 from ..engines.mujoco_engine import MujocoModel, NamedRollout, point_mass_inertia
 from ..engines.textbook import METHODS, SecondOrderODE
-from . import measure
+from . import base, measure
 from .bands import Band, BandRun, band_run
-from .base import (
-    Builders,
-    ChannelSpec,
-    Comparison,
-    Kind,
-    Measurement,
-    ObservableSpec,
-    Scenario,
-    ScenarioParams,
-    Trajectory,
-    column_indices,
-    curve_bound,
-    param,
-)
 from .claims import Claim, Nuisance, Setup, Slope, Vary
 from .plan import Case, ReportPlan, TimeSeries
 
 CHANNELS = (
-    ChannelSpec("x", "m", "particle position x (the cylinder's axis at the origin)"),
-    ChannelSpec("y", "m", "particle position y"),
-    ChannelSpec("vx", "m/s", "particle velocity x"),
-    ChannelSpec("vy", "m/s", "particle velocity y"),
-    ChannelSpec(
+    base.ChannelSpec("x", "m", "particle position x (the cylinder's axis at the origin)"),
+    base.ChannelSpec("y", "m", "particle position y"),
+    base.ChannelSpec("vx", "m/s", "particle velocity x"),
+    base.ChannelSpec("vy", "m/s", "particle velocity y"),
+    base.ChannelSpec(
         "tension",
         "N",
         "string tension: MuJoCo's tendonlimitfrc sensor, of the state at the start of the step",
         absent="no string force in the textbook ODE in φ",
     ),
-    ChannelSpec(
+    base.ChannelSpec(
         "string_length",
         "m",
         "the tendon's length less the fixed piece from the anchor to the circle "
@@ -76,7 +62,7 @@ CHANNELS = (
     ),
 )
 
-X, Y, VX, VY, TENSION, STRING_LENGTH = column_indices(
+X, Y, VX, VY, TENSION, STRING_LENGTH = base.column_indices(
     CHANNELS, "x", "y", "vx", "vy", "tension", "string_length"
 )
 
@@ -103,16 +89,18 @@ The wrap is sound until the particle's direction is opposite it (3π/2); a sides
 
 
 @dataclass(frozen=True)
-class WindingParams(ScenarioParams):
+class WindingParams(base.ScenarioParams):
     """Parameters of the winding string; every one a finite number."""
 
-    free_length: float = param(1.0, "m", "initial free length l of the string (> 0)", positive=True)
-    radius: float = param(0.1, "m", "cylinder radius R (> 0)", positive=True)
-    speed: float = param(
+    free_length: float = base.param(
+        1.0, "m", "initial free length l of the string (> 0)", positive=True
+    )
+    radius: float = base.param(0.1, "m", "cylinder radius R (> 0)", positive=True)
+    speed: float = base.param(
         1.0, "m/s", "particle speed v0, perpendicular to the string (> 0)", positive=True
     )
-    mass: float = param(1.0, "kg", "particle mass m (> 0)", positive=True)
-    anchor_offset: float = param(
+    mass: float = base.param(1.0, "kg", "particle mass m (> 0)", positive=True)
+    anchor_offset: float = base.param(
         1.0,
         "1",
         "MuJoCo's tendon anchor: its distance below the tangent point (R, 0), over R (> 0); "
@@ -250,7 +238,7 @@ def _observed(params: WindingParams, times, values) -> dict[str, float | None]:
     from . import get_scenario  # the registry imports this module
 
     scenario = get_scenario("winding")
-    trajectory = Trajectory(
+    trajectory = base.Trajectory(
         times, values, scenario.channel_names, {"limit_timeconst": LIMIT_TIMECONST}
     )
     return {name: c.measured for name, c in scenario.compare(params, trajectory).items()}
@@ -386,7 +374,7 @@ def textbook_model_run(
 # --- observables -------------------------------------------------------------------
 
 
-def _compared(run: Measurement) -> tuple[np.ndarray, str]:
+def _compared(run: base.Measurement) -> tuple[np.ndarray, str]:
     """The rows before the wind-up time (past it there is no string left, and the exact
     tension is infinite at it) and what a reader must know about the run's span."""
     times = run.trajectory.times
@@ -402,7 +390,7 @@ def _compared(run: Measurement) -> tuple[np.ndarray, str]:
     return times < wind_up, "; ".join(notes)
 
 
-def _free_length(run: Measurement) -> Comparison:
+def _free_length(run: base.Measurement) -> base.Comparison:
     rows, note = _compared(run)
     t = run.trajectory
     # The tangent from the particle to the circle: the free part of a taut string.
@@ -411,7 +399,7 @@ def _free_length(run: Measurement) -> Comparison:
     return measure.deviation(t.times[rows], error, note=note)
 
 
-def _tension(run: Measurement) -> Comparison:
+def _tension(run: base.Measurement) -> base.Comparison:
     rows, note = _compared(run)
     settle = run.reference["settling_time"]
     if settle > 0:
@@ -422,21 +410,21 @@ def _tension(run: Measurement) -> Comparison:
         )
         note = "; ".join(filter(None, [settled, note]))
         if not rows.any():
-            return Comparison.unavailable(f"the run ends before t = {settle:.3g} s: {settled}")
+            return base.Comparison.unavailable(f"the run ends before t = {settle:.3g} s: {settled}")
     params, times = run.params, run.trajectory.times[rows]
     initial = params.mass * params.speed**2 / params.free_length
     error = np.abs(run.trajectory["tension"][rows] - motion(params, times).tension) / initial
     return measure.deviation(times, error, note=note)
 
 
-def _speed_drift(run: Measurement) -> Comparison:
+def _speed_drift(run: base.Measurement) -> base.Comparison:
     rows, note = _compared(run)
     t = run.trajectory
     speed = np.hypot(t["vx"][rows], t["vy"][rows])
     return measure.deviation(t.times[rows], np.abs(speed / run.params.speed - 1.0), note=note)
 
 
-def _stretch(run: Measurement) -> Comparison:
+def _stretch(run: base.Measurement) -> base.Comparison:
     rows, note = _compared(run)
     t = run.trajectory
     stretch = np.abs(t["string_length"][rows] - run.params.free_length)
@@ -444,41 +432,41 @@ def _stretch(run: Measurement) -> Comparison:
 
 
 OBSERVABLES = (
-    ObservableSpec(
+    base.ObservableSpec(
         "free_length",
         "m",
         "max |L(t) − √(l² − 2 R v0 t)|, L = √(x² + y² − R²)",
         _free_length,
-        kind=Kind.DEVIATION,
+        kind=base.Kind.DEVIATION,
         requires=("x", "y"),
         # RK4 at dt = 1 ms: 1.4e-15 m, rounding; below 1e-14 m is round-off.
         convergence_floor=1e-14,
         # √(l² − 2 R v0 t) is rounded at the size of l.
-        reference_bound=curve_bound(lambda run: run.params.free_length),
+        reference_bound=base.curve_bound(lambda run: run.params.free_length),
     ),
-    ObservableSpec(
+    base.ObservableSpec(
         "tension",
         "1",
         "max |τ(t) − m v0²/L(t)| / (m v0²/l), relative to the initial tension; in MuJoCo "
         "from 10 time constants of the soft limit on (its force starts at 0)",
         _tension,
-        kind=Kind.DEVIATION,
+        kind=base.Kind.DEVIATION,
         requires=("tension",),
     ),
-    ObservableSpec(
+    base.ObservableSpec(
         "speed_drift",
         "1",
         "max |v − v0| / v0",
         _speed_drift,
-        kind=Kind.DEVIATION,
+        kind=base.Kind.DEVIATION,
         requires=("vx", "vy"),
     ),
-    ObservableSpec(
+    base.ObservableSpec(
         "stretch",
         "m",
         "max |string length − l|: the soft limit's stretch",
         _stretch,
-        kind=Kind.DEVIATION,
+        kind=base.Kind.DEVIATION,
         requires=("string_length",),
     ),
 )
@@ -821,7 +809,7 @@ NUISANCES = (
 )
 
 
-class Winding(Scenario):
+class Winding(base.Scenario):
     """A particle on a taut string winding onto a fixed cylinder."""
 
     name = "winding"
@@ -837,7 +825,7 @@ class Winding(Scenario):
     # its length and the particle's height are both l whatever the parameters.
     equal_at_start = (("y", "string_length"),)
     observables = OBSERVABLES
-    builders = Builders(mujoco=build_mujoco, textbook=build_textbook)
+    builders = base.Builders(mujoco=build_mujoco, textbook=build_textbook)
     unsupported = {
         "bullet": "Bullet has no string that wraps a body; a chain of short links would be "
         "another system (the links' mass and inertia, their contacts with the cylinder), "
@@ -864,7 +852,7 @@ class Winding(Scenario):
             "string_length": params.free_length,
         }
 
-    def energy(self, params: WindingParams, trajectory: Trajectory) -> np.ndarray:
+    def energy(self, params: WindingParams, trajectory: base.Trajectory) -> np.ndarray:
         """Kinetic energy ½ m v², J (no potential)."""
         return 0.5 * params.mass * (trajectory["vx"] ** 2 + trajectory["vy"] ** 2)
 
