@@ -73,13 +73,6 @@ def half_width_param() -> Any:
     )
 
 
-def params_of(params_type: type, record):
-    """The validated parameters of a claim's run ``record`` (its spec holds them as a
-    mapping)."""
-    names = params_type.field_names()
-    return params_type(**{k: v for k, v in record.spec.params.items() if k in names})
-
-
 # --- the box on a level plane, in each engine ---------------------------------------------
 
 

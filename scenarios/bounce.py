@@ -892,11 +892,6 @@ FAST = {"stepping": "rollout"}
 fine-step claims' runs in a fraction of the time."""
 
 
-def _params_of(record) -> BounceParams:
-    """The validated params of a claim's record."""
-    return BounceParams.from_mapping(dict(record.spec.params))
-
-
 def _first_release(records) -> tuple[bool, str]:
     """The contact force is never negative, and it falls to 0 while the ball is still below
     the plane, at the depth the clipped law gives (mujoco_contact's release_depth)."""
@@ -910,7 +905,7 @@ def _first_release(records) -> tuple[bool, str]:
     # from row k; the first row after the deepest whose force is 0 is the release.
     after = np.arange(deepest, contact[-1] + 1)
     released = after[force[after] <= 0]
-    params = _params_of(record)
+    params = record.spec.validated_params()
     solref = (record.model_info["solref_0"], record.model_info["solref_1"])
     model = mujoco_contact(math.sqrt(2 * params.g * params.height), solref, g=params.g)
     if not released.size:
@@ -928,7 +923,7 @@ def _matches_the_model(records) -> tuple[bool, str]:
     """The first bounce's restitution against the model's (mujoco_contact: clipped, with
     gravity's share and solimp's ramp), and against §3's unclipped law."""
     (record,) = records
-    params = _params_of(record)
+    params = record.spec.validated_params()
     solref = (record.model_info["solref_0"], record.model_info["solref_1"])
     model = mujoco_contact(math.sqrt(2 * params.g * params.height), solref, g=params.g)
     measured = record.observables["restitution"].measured
@@ -950,7 +945,7 @@ def _within_step_bound(records) -> tuple[bool, str]:
     late at worst)."""
     shares = []
     for record in records:
-        params = _params_of(record)
+        params = record.spec.validated_params()
         bound = D0 * params.g * record.spec.dt / math.sqrt(2 * params.g * params.height)
         shares.append(record.observables["restitution"].rel_error / bound)
     listed = ", ".join(f"{share:.2g}" for share in shares)
@@ -979,7 +974,7 @@ def _one_step_deep(records) -> tuple[bool, str]:
     """The deepest penetration over v dt in (0, 1] at every dt (v the impact speed)."""
     shares = []
     for record in records:
-        params = _params_of(record)
+        params = record.spec.validated_params()
         travel = math.sqrt(2 * params.g * params.height) * record.spec.dt
         shares.append(record.observables["penetration"].measured / travel)
     listed = ", ".join(f"{share:.3g}" for share in shares)

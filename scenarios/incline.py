@@ -528,7 +528,7 @@ def _friction_is_mu_n(records) -> tuple[bool, str]:
     g(sin α − μ cos α) dt: zero where friction is μ N against the motion at every step."""
     worst = []
     for record in records:
-        params, trajectory = block.params_of(InclineParams, record), record.trajectory
+        params, trajectory = record.spec.validated_params(), record.trajectory
         times = trajectory.times
         u = block.hop_free_speed(trajectory, trajectory["v"], params.friction)
         late = times >= times[-1] - SLIDE_WINDOW
@@ -546,9 +546,7 @@ def _plain_mean_reads_momentum(records) -> tuple[bool, str]:
     lines, holds = [], True
     for record in records:
         comparison = record.observables["normal_force"]
-        weight, window = _weight_and_window(
-            block.params_of(InclineParams, record), record.trajectory
-        )
+        weight, window = _weight_and_window(record.spec.validated_params(), record.trajectory)
         identity = abs((window.raw_mean - weight) - window.momentum_term - (window.mean - weight))
         plain = abs(window.raw_mean - weight) / weight
         holds &= identity < 1e-12 and plain > 1e-3 and comparison.rel_error < 1e-6

@@ -894,10 +894,6 @@ CLAIM_DTS = (4e-3, 1e-3)
 """The claims' dt pair for a scaling in dt (a factor 4)."""
 
 
-def _params_of(record) -> OscillatorParams:
-    return OscillatorParams(**record.spec.params)
-
-
 def _signed(record, observable: str, relative: bool = False) -> float:
     comparison = record.observables[observable]
     signed = comparison.measured - comparison.reference
@@ -911,7 +907,7 @@ def _decay_per_step(expected: float, scale: str = "beta"):
     def judge(records):
         ratios = []
         for record in records:
-            p, h = _params_of(record), record.spec.dt
+            p, h = record.spec.validated_params(), record.spec.dt
             unit = p.beta * h if scale == "beta" else p.omega**2 * h / (2 * p.beta)
             ratios.append(_signed(record, "decay_rate", relative=True) / unit)
         holds = all(abs(ratio - expected) <= 0.03 for ratio in ratios)
@@ -931,7 +927,7 @@ def _delay_judge(steps: float):
 
     def judge(records):
         driven, free = records
-        p, h = _params_of(driven), driven.spec.dt
+        p, h = driven.spec.validated_params(), driven.spec.dt
         lag = _signed(driven, "phase_lag")
         frequency_error = _signed(free, "frequency")
         shift = -frequency_error / p.beta
@@ -952,7 +948,7 @@ def _held_drive_judge(observable: str):
     def judge(records):
         ratios = []
         for record in records:
-            omega_h = _params_of(record).drive * record.spec.dt
+            omega_h = record.spec.validated_params().drive * record.spec.dt
             if observable == "phase_lag":
                 ratios.append(_signed(record, "phase_lag") / (omega_h / 2))
             else:
@@ -969,7 +965,7 @@ def _is_the_map(records):
     """A judge: the run's amplitude and lag are its one-step map's steady response (computed,
     analytic.oscillator.discrete_steady) to 1e-9, relative and in rad."""
     (record,) = records
-    p = _params_of(record)
+    p = record.spec.validated_params()
     method = step_method(record.spec.engine, record.spec.options)
     one_step = exact.step_map(
         method, record.spec.dt, p.omega, p.beta, mass=p.mass, drive_frequency=p.drive

@@ -1051,15 +1051,11 @@ def _setup(engine, options=None, dt=CLAIM_DTS[0], duration=5.0, case=CLAIM_SWING
     return Setup(engine, dt, duration, dict(case), dict(options or {}))
 
 
-def _params_of(record) -> PendulumParams:
-    return PendulumParams(**record.spec.params)
-
-
 def _small_swing_period(records):
     """Symplectic Euler's small-swing period is short by (ω0 h)²/24 (the linear map's
     (2/h) asin(ω0 h/2)): the signed relative error over −(ω0 h)²/24 within 3 % of 1."""
     (record,) = records
-    p, h = _params_of(record), record.spec.dt
+    p, h = record.spec.validated_params(), record.spec.dt
     comparison = record.observables["period"]
     signed = (comparison.measured - comparison.reference) / comparison.reference
     ratio = signed / (-((math.sqrt(p.g / p.length) * h) ** 2) / 24)
@@ -1073,7 +1069,7 @@ def _same_update(method: str):
 
     def judge(records):
         (record,) = records
-        p, h = _params_of(record), record.spec.dt
+        p, h = record.spec.validated_params(), record.spec.dt
         w2 = p.g / (p.length * (1 + record.model_info.get("inertia_ratio", 0.0)))
         theta = record.trajectory["theta"]
         q, v = p.theta0, p.omega0
@@ -1101,7 +1097,7 @@ def _energy_grows(records):
     of the two gains 2 ± 0.3: first order)."""
     gains = []
     for record in records:
-        p = _params_of(record)
+        p = record.spec.validated_params()
         theta, rate = record.trajectory["theta"], record.trajectory["theta_dot"]
         energy = exact.energy(theta, rate, p.length, p.g)
         gains.append(float(energy[-1] - energy[0]))
@@ -1114,7 +1110,7 @@ def _pymunk_drift(records):
     """pymunk's largest stretch over the drift it balances, h v²_max/(2 l λ), λ = (1 − b^h)/h
     with b the error bias: within [0.7, 1.05] (below 1 by the stretch's lag behind v²)."""
     (record,) = records
-    p, h = _params_of(record), record.spec.dt
+    p, h = record.spec.validated_params(), record.spec.dt
     rate = (1.0 - PYMUNK_ERROR_BIAS**h) / h
     speed_sq = 2 * p.g * p.length * (1 - math.cos(p.theta0)) + (p.length * p.omega0) ** 2
     drift = h * speed_sq / (2 * p.length * rate)
@@ -1129,7 +1125,7 @@ def _bullet_correction(records):
     """Bullet's point-to-point share of the stretch removed per step, α = h² v²/(2 l s), well
     below the ERP (0.2) a converged solve would remove: α < ERP/4."""
     (record,) = records
-    p, h = _params_of(record), record.spec.dt
+    p, h = record.spec.validated_params(), record.spec.dt
     speed_sq = 2 * p.g * p.length * (1 - math.cos(p.theta0))
     stretch = record.observables["constraint_violation"].measured
     alpha = h * h * speed_sq / (2 * p.length * stretch)

@@ -706,15 +706,11 @@ BANDS = (
 ALONG_X = {"speed": SPEED, "direction": 0.0, "friction": FRICTION}
 
 
-def _params_of(record) -> SlideParams:
-    return block.params_of(SlideParams, record)
-
-
 def _friction_is_mu_n(records) -> tuple[bool, str]:
     """Every step's change of speed + μ v_z against −μ g dt while the speed is above v0/4."""
     worst = []
     for record in records:
-        params, trajectory = _params_of(record), record.trajectory
+        params, trajectory = record.spec.validated_params(), record.trajectory
         speed = _speed(trajectory)
         u = block.hop_free_speed(trajectory, speed, params.friction)
         sliding = np.flatnonzero(speed < 0.25 * params.speed)[0]
@@ -729,7 +725,7 @@ def _friction_is_mu_n(records) -> tuple[bool, str]:
 def _threshold_free(records) -> tuple[bool, str]:
     """The old threshold rule against the fitted line, on the same run."""
     (record,) = records
-    params, trajectory = _params_of(record), record.trajectory
+    params, trajectory = record.spec.validated_params(), record.trajectory
     times, speed = trajectory.times, _speed(trajectory)
     exact_time = params.speed / _deceleration(params)
     thresholds = (1e-3, 3e-3, 1e-2, 3e-2, 1e-1)
@@ -767,7 +763,11 @@ def _tail_model(records) -> tuple[bool, str]:
         record.observables["tail_time"].measured
         / mujoco_tail_time_of(
             BandRun(
-                _params_of(record), record.spec.dt, record.spec.duration, record.spec.options, {}
+                record.spec.validated_params(),
+                record.spec.dt,
+                record.spec.duration,
+                record.spec.options,
+                {},
             ),
             "isotropic",
         )

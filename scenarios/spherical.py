@@ -1002,15 +1002,11 @@ def _setup(engine, options=None, dt=CLAIM_DTS[0], duration=10.0, case=CLAIM_GENE
     return Setup(engine, dt, duration, dict(case), dict(options or {}))
 
 
-def _params_of(record) -> SphericalParams:
-    return SphericalParams(**record.spec.params)
-
-
 def _is_the_splitting(records):
     """The engine's θ and φ are those of the kick-then-turn step, computed here in the world
     frame: ω += h (r × g)/(l²(1 + ρ)), then r turned about ω by h|ω|; to 1e-10 rad."""
     (record,) = records
-    p, h = _params_of(record), record.spec.dt
+    p, h = record.spec.validated_params(), record.spec.dt
     rho = record.model_info.get("inertia_ratio", 0.0)
     theta, theta_dot, phi, phi_dot = initial_state(p)
     l = p.length
@@ -1054,7 +1050,7 @@ def _is_rkmk(records):
     """MuJoCo's RK4 on the ball joint is RK4 in the exponential chart (the model's step,
     run here on floats from each of the first 50 states): the next state's bob to 1e-12 m."""
     (record,) = records
-    p, h = _params_of(record), record.spec.dt
+    p, h = record.spec.validated_params(), record.spec.dt
     rho = record.model_info.get("inertia_ratio", 0.0)
     step = _rkmk_step(p, rho, 12)
     trajectory = record.trajectory
@@ -1091,7 +1087,7 @@ def _nutation_period(records):
     """The cone's nutation (θ's oscillation about θ0) has §8's small-oscillation period
     2π/√((g/(l cos θ0))(1 + 3 cos²θ0)), to 1 %."""
     (record,) = records
-    p = _params_of(record)
+    p = record.spec.validated_params()
     trajectory = record.trajectory
     theta = trajectory["theta"]
     crossings = measure.crossing_times(

@@ -628,7 +628,7 @@ def _stretch_formula(records):
     """The stretch against v0² τ² / L · (d_width / d)² along the run (RK4: no step lag),
     d the impedance at the measured stretch."""
     (record,) = records
-    p = _params_of(record)
+    p = record.spec.validated_params()
     t = record.trajectory
     checked = [0.5, 1.0, 1.5, 2.0, 2.5]
     rows = [int(np.argmin(np.abs(t.times - at))) for at in checked]
@@ -646,11 +646,6 @@ def _stretch_formula(records):
         + ", ".join(f"{d:.4g}" for d in impedance)
         + "; expected within 3 % of 1)"
     )
-
-
-def _params_of(record) -> WindingParams:  # noqa: N802 - a small local reader
-    """The validated params of a claim's record."""
-    return WindingParams(**dict(record.spec.params))
 
 
 def _follows_soft_law(records):
@@ -673,7 +668,7 @@ def _tension_window(records):
     """The tension's largest error from 5, 10 and 20 time constants on: the start's
     transient still in the first, gone by the second (the third the same)."""
     (record,) = records
-    p = _params_of(record)
+    p = record.spec.validated_params()
     t = record.trajectory
     error = np.abs(t["tension"] - motion(p, t.times).tension) / (
         p.mass * p.speed**2 / p.free_length
@@ -696,7 +691,7 @@ def _tension_window(records):
 def _flip(records):
     """Where MuJoCo's string length jumps, against flip_time / flip_angle."""
     (record,) = records
-    p = _params_of(record)
+    p = record.spec.validated_params()
     t = record.trajectory
     jumps = np.flatnonzero(np.abs(np.diff(t["string_length"])) > 0.01)
     if not len(jumps):
