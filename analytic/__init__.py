@@ -14,6 +14,8 @@ mechval. Every formula is from docs/physics.md (Fasano & Marmi,
 - ``sphere``: the spherical and conical pendulum, geodesics (§8);
 - ``rotating_curve``: a bead on z = λ|x|ⁿ in a rotating plane (§9);
 - ``winding``: a string winding round a fixed circle (§10);
+- ``faceted_track``: a ball sliding on a track of flat pieces, exactly: the pieces'
+  geometry, v → v cos δ at each corner (the smooth limit is §5 and §6);
 - ``certified``: DOP853 at two tolerances with the difference as the error bound.
 
 Every public function checks its inputs and raises ``ValueError`` naming the

@@ -190,7 +190,8 @@ def _by_coordinates() -> dict[tuple[str, str, str], list[Band]]:
 # --- the table -------------------------------------------------------------------------
 
 # Option values that name a method. MuJoCo's Euler and Bullet's reduced (multibody)
-# coordinates are symplectic Euler, bit for bit, on smooth scenarios (ENGINE_NOTES.md).
+# coordinates are symplectic Euler on smooth scenarios (the pendulum's same-update
+# claims check it to 1e-11 rad).
 SYMPLECTIC = {"method": "symplectic_euler"}
 EXPLICIT = {"method": "explicit_euler"}
 VERLET = {"method": "velocity_verlet"}

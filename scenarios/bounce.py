@@ -416,7 +416,7 @@ ELASTIC_BULLET = {
     "contact_processing_threshold": 0.0,
     "contact_erp": 0.0,
 }
-"""What an elastic bounce needs in Bullet (ENGINE_NOTES): restitution at every speed,
+"""What an elastic bounce needs in Bullet (engines/bullet_engine.py): restitution at every speed,
 contacts only once touching, no penetration recovery."""
 
 OPTION_SETS = (

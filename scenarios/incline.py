@@ -1,7 +1,7 @@
 """A block released on an incline under Coulomb friction (docs/physics.md §2).
 
-A flat box lies on a level plane under tilted gravity g(sin α, 0, −cos α) (ENGINE_NOTES:
-the same physics as a tilted plane, with exact contact geometry), so +x points down the
+A flat box lies on a level plane under tilted gravity g(sin α, 0, −cos α) (the same
+physics as a tilted plane, with exact contact geometry), so +x points down the
 slope and s is the box's x. From speed v0 down the slope (negative: thrown up it) the
 exact motion runs through sliding up, stopping, sticking or sliding down
 (:func:`mechval.analytic.friction.incline_motion`), static and dynamic coefficient both μ.

@@ -214,7 +214,7 @@ def build_pymunk(pymunk, space, params: OscillatorParams, options) -> PymunkMode
     static body's anchor at the equilibrium (0, 0). No groove: the spring's force is −k
     times the displacement vector and its damping acts along it, so a body started on the
     x axis moving along it stays on it exactly, and a groove joint would only add a
-    velocity-level constraint (which dissipates, ENGINE_NOTES) that the physics does not
+    velocity-level constraint (which dissipates) that the physics does not
     have. The drive is applied before each step; pymunk resets forces after it."""
     body = pymunk.Body(params.mass, math.inf)
     body.position = (params.x0, 0.0)
@@ -543,7 +543,7 @@ def _exact_x(params: OscillatorParams, times: np.ndarray) -> np.ndarray:
 
 def step_method(engine: str, options: Mapping[str, Any]) -> str:
     """The one-step map (:data:`analytic.oscillator.STEP_METHODS`) an engine's option set
-    takes on this linear ODE, from its update as documented (ENGINE_NOTES.md) and as the
+    takes on this linear ODE, from its update as its documentation gives it and as the
     builders feed it: MuJoCo's Euler (eulerdamp), implicit and implicitfast take the joint
     damper implicitly and the spring explicitly, its RK4 is classical RK4, each with the
     motor's control held over the step; Bullet's multibody and rigid body are semi-implicit

@@ -4,8 +4,8 @@ early.
 MuJoCo's constraint solver stops once an iteration's improvement, divided by
 ``stat.meaninertia · nv``, is below ``opt.tolerance``: one heavy body in a model (a rotor
 of 1e8 kg m² to hold a rate) makes it stop after a fraction of an iteration a step, and
-every soft constraint then reads wrong (ENGINE_NOTES.md, "Traps"). So every scenario's
-report plan is run, per MuJoCo option set of the plan, at MuJoCo's default tolerance and
+every soft constraint then reads wrong (MuJoCo's solver, not physics). So every
+scenario's report plan is run, per MuJoCo option set of the plan, at MuJoCo's default tolerance and
 at ``tolerance=0`` (iterate until an iteration improves nothing, or to the cap): no
 observable's error may move by more than :data:`MOVE` of itself, unless the move is within
 the observable's ``convergence_floor`` (absolute, in its unit) where it has one, or within
