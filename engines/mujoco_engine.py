@@ -139,12 +139,12 @@ function (whose SIMD path may depend on the array) gives both the same bits."""
 class MujocoSimulation(Simulation):
     """One MjModel/MjData pair stepped with ``mj_step`` (or one ``rollout`` call)."""
 
-    def __init__(self, mujoco, spec: MujocoModel, dt: float, options: dict, channels):
+    def __init__(self, mujoco, scene: MujocoModel, dt: float, options: dict, channels):
         self.channels = channels
-        self.model_info = dict(spec.model_info)
+        self.model_info = dict(scene.model_info)
         self._mujoco = mujoco
-        self._spec = spec
-        self.model = mujoco.MjModel.from_xml_string(spec.xml)
+        self._scene = scene
+        self.model = mujoco.MjModel.from_xml_string(scene.xml)
         self.model.opt.timestep = dt
         integrator = options["integrator"]
         self.model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
@@ -163,8 +163,8 @@ class MujocoSimulation(Simulation):
         if options.get("equality_impedance") is not None:
             self.model.eq_solimp[:, :2] = options["equality_impedance"]
         self.data = mujoco.MjData(self.model)
-        if spec.initialise is not None:
-            spec.initialise(self.model, self.data)
+        if scene.initialise is not None:
+            scene.initialise(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)
         self._bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         # Solver iterations of the steps kept so far (the step loop's), and whether
@@ -215,13 +215,13 @@ class MujocoSimulation(Simulation):
             self._warning_counts[:] = warned  # the block's warnings are counted once
             row = self._step_rows(states, sensors, n, stop_at_reset=True)
             self._count_iterations(row)
-            self._spec.read_rollout(model, states[:row], sensors[:row], values[:row])
+            self._scene.read_rollout(model, states[:row], sensors[:row], values[:row])
             raise SimulationDiverged(
                 "MuJoCo reset the state after a non-finite acceleration", row=row
             )
         self._count_iterations(n)
         self._step_index += n
-        self._spec.read_rollout(model, states, sensors, values)
+        self._scene.read_rollout(model, states, sensors, values)
 
     def _count_iterations(self, rows: int) -> None:
         """Add the solver iterations of the block's first ``rows`` steps to the run's."""
@@ -238,7 +238,7 @@ class MujocoSimulation(Simulation):
         warning and return its row (else n)."""
         mujoco, model, data, kind = self._mujoco, self.model, self.data, self._state_kind
         get_state, step, sensordata = mujoco.mj_getState, mujoco.mj_step, data.sensordata
-        control, first = self._spec.control, self._step_index
+        control, first = self._scene.control, self._step_index
         niter, one_island, iterations = self._niter, self._one_island, memoryview(self._iterations)
         # Rows by iteration (numpy makes the views in C), not by index, and the common case
         # (no control, no reset to find, one island) without its branches: together they
@@ -305,7 +305,7 @@ class MujocoSimulation(Simulation):
 
     def controls(self, n: int) -> np.ndarray | None:
         """Controls of the first ``n`` steps (n, nu), computed in the step loop's blocks."""
-        if self._spec.control is None:
+        if self._scene.control is None:
             return None
         blocks = range(-(-n // CONTROL_BLOCK))
         return np.concatenate([self._control_block(b) for b in blocks])[:n]
@@ -316,12 +316,12 @@ class MujocoSimulation(Simulation):
         initial, after, sensors = rolled
         # After step k the state is t_{k+1} and the sensors are those of t_k, as in the loop.
         states = np.vstack([initial, after[:-1]])
-        self._spec.read_rollout(self.model, states, sensors, values)
+        self._scene.read_rollout(self.model, states, sensors, values)
 
     def _control_block(self, block: int) -> np.ndarray:
         """Controls of the steps of block ``block`` (CONTROL_BLOCK steps), shape checked."""
         steps = np.arange(block * CONTROL_BLOCK, (block + 1) * CONTROL_BLOCK)
-        controls = np.asarray(self._spec.control(self._dt * steps), dtype=float)
+        controls = np.asarray(self._scene.control(self._dt * steps), dtype=float)
         if controls.shape != (len(steps), self.model.nu):
             raise ValueError(
                 f"the model's control must give ({len(steps)}, {self.model.nu}) controls "

@@ -88,7 +88,7 @@ def bare_loop(spec: RunSpec) -> np.ndarray:
         raw = _BARE[spec.engine](simulation, n_rows, values)
         # Outside the timed loop's own work: the scenario's reader forms the channels.
         if spec.engine == "mujoco":
-            simulation._spec.read_rollout(simulation.model, *raw, values)
+            simulation._scene.read_rollout(simulation.model, *raw, values)
         elif spec.engine == "textbook":
             simulation._ode.fill(*raw, values)
         else:
