@@ -28,6 +28,7 @@ BUILT_IN = {
     "winding": "mechval.scenarios.winding:Winding",
     "spherical": "mechval.scenarios.spherical:Spherical",
     "oscillator": "mechval.scenarios.oscillator:Oscillator",
+    "rolling": "mechval.scenarios.rolling:Rolling",
 }
 """The built-in scenarios in report order: name -> ``"module:Class"``."""
 

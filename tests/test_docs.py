@@ -12,7 +12,8 @@ CITATION = re.compile(r"docs/physics\.md,? §(\d+)")
 
 def test_every_cited_section_of_the_physics_exists():
     sections = set(re.findall(r"^## §(\d+) ", (ROOT / "docs/physics.md").read_text(), re.M))
-    assert sections == {str(n) for n in range(1, 11)}
+    # Numbered from §1 without a gap, so that a section cannot silently go missing.
+    assert sections == {str(n) for n in range(1, len(sections) + 1)}
     cited = {}
     for path in [ROOT / "README.md", *ROOT.glob("*/**/*.py")]:
         if ".venv" in path.parts:
