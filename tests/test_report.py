@@ -1010,6 +1010,14 @@ def test_the_figures_data_steps_hold_what_is_drawn(datas):
     for panel in cost.panels:
         assert list(panel.frontier) == figures.pareto_frontier(list(panel.points))
         assert sum(len(line.costs) for line in panel.lines) == len(panel.points)
+        # The engines' frontier leaves the textbook integrators out, and is drawn only
+        # where it is not the frontier itself.
+        engines = [p for p in panel.points if p.option_set.engine != figures.TEXTBOOK]
+        expected = figures.pareto_frontier(engines)
+        if expected == list(panel.frontier):
+            assert panel.engine_frontier == ()
+        else:
+            assert list(panel.engine_frontier) == expected
 
 
 def test_a_plan_names_the_sections_it_draws(datas):

@@ -1158,6 +1158,11 @@ def cost_panels(data: ReportData) -> list[tuple[ObservableSpec, Case, list[CostP
     return panels
 
 
+TEXTBOOK = "textbook"
+"""The textbook integrators' engine name: the cost figure and tables give the engines'
+frontier apart."""
+
+
 def cost_dts(data: ReportData) -> list[float]:
     """Every time step the cost case is run at, largest first."""
     return sorted({*data.plan.dts, data.plan.dt}, reverse=True)
@@ -1285,6 +1290,9 @@ class CostPanel:
     """The points per option set, in the plan's order."""
     frontier: tuple[CostPoint, ...]
     """The points no other beats in both cost and error (:func:`pareto_frontier`)."""
+    engine_frontier: tuple[CostPoint, ...] = ()
+    """The frontier of the engines' runs alone (a textbook integrator is no setting an
+    engine's user can choose); empty where it is the frontier itself or has no point."""
 
 
 @dataclass(frozen=True)
@@ -1312,7 +1320,9 @@ def cost_plot(data: ReportData) -> CostPlot:
                 errors = tuple(_log_error(p.error) for p in mine)
                 lines.append(CostLine(option_set.label, style_of[option_set.key], costs, errors))
         frontier = tuple(pareto_frontier(points))
-        panels.append(CostPanel(spec, case, tuple(points), tuple(lines), frontier))
+        engines = tuple(pareto_frontier([p for p in points if p.option_set.engine != TEXTBOOK]))
+        engine_frontier = () if engines == frontier else engines
+        panels.append(CostPanel(spec, case, tuple(points), tuple(lines), frontier, engine_frontier))
     return CostPlot(
         data.scenario.name,
         tuple(cost_dts(data)),
@@ -1358,7 +1368,14 @@ def draw_cost(plot: CostPlot, filename: str) -> Figure | None:
         "option set and dt). To reach an error, follow its level from the left to where the "
         "staircase drops below it: the circled point at the foot of that drop is the "
         "cheapest run that reaches it. "
-        f"Engine versions: {plot.versions}.",
+        + (
+            "The dashed red staircase is the engines' own frontier, the textbook "
+            "integrators left out (no engine user can choose one): where it lies above "
+            "an error level, no engine setting reaches that level. "
+            if any(panel.engine_frontier for panel in plot.panels)
+            else ""
+        )
+        + f"Engine versions: {plot.versions}.",
         _png(figure, plot.versions),
     )
 
@@ -1386,6 +1403,19 @@ def _draw_cost_panel(axis, panel: CostPanel) -> list:
         zorder=1,
         label="Pareto frontier (cheapest at each error)",
     )
+    if panel.engine_frontier:
+        engine_costs = [p.cost for p in panel.engine_frontier]
+        engine_errors = [_log_error(p.error) for p in panel.engine_frontier]
+        axis.plot(
+            [*engine_costs, max(p.cost for p in panel.points) * 1.5],
+            [*engine_errors, engine_errors[-1]],
+            drawstyle="steps-post",
+            color="tab:red",
+            linestyle="--",
+            linewidth=1.2,
+            zorder=2,  # above the frontier: where the two agree the dashes lie on it
+            label="engines' frontier (no textbook integrator)",
+        )
     axis.plot(
         costs,
         errors,

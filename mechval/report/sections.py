@@ -897,8 +897,7 @@ def error_levels(points: list[figures.CostPoint]) -> list[float]:
     return [10.0**e for e in chosen]
 
 
-TEXTBOOK = "textbook"
-"""The textbook integrators' engine name: the cost tables give the engines' frontier apart."""
+TEXTBOOK = figures.TEXTBOOK
 
 
 def _cheapest_cells(best, *, none: str = "no run reaches it") -> tuple[str, str, str, str]:
