@@ -1091,3 +1091,11 @@ def test_the_figure_footer_names_the_engine_versions(versions):
     png = figures._png(figure, versions if versions != "object" else Versions())
     assert png[:8] == PNG_SIGNATURE
     assert [t.get_text() for t in figure.texts] == ["engine versions: mujoco 1.0"]
+
+
+def test_a_header_may_break_after_an_underscore_and_stays_escaped():
+    # A table with a column per scenario fits the page by breaking rotating_parabola.
+    from mechval.report.render import breakable_header
+
+    assert str(breakable_header("rotating_parabola")) == "rotating_<wbr>parabola"
+    assert str(breakable_header("a<b")) == "a&lt;b"

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import jinja2
+import markupsafe
 
 TEMPLATES = Path(__file__).parent / "templates"
 """Where ``report.html.j2`` and ``report.md.j2`` live (package data)."""
@@ -129,7 +130,16 @@ def _environment() -> jinja2.Environment:
     environment.tests["number"] = is_number
     environment.tests["long_text"] = is_long_text
     environment.tests["short_text"] = lambda cell: isinstance(cell, str) and len(cell) < SHORT_TEXT
+    environment.filters["breakable"] = breakable_header
     return environment
+
+
+def breakable_header(text: str) -> markupsafe.Markup:
+    """A header escaped for HTML with a line-break opportunity after each underscore: a
+    table with one column per scenario stays within the page as scenarios are added
+    (``rotating_parabola`` may break after ``rotating_``), without breaking inside a word."""
+    parts = (markupsafe.escape(part) for part in str(text).split("_"))
+    return markupsafe.Markup("_<wbr>").join(parts)
 
 
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
