@@ -41,47 +41,32 @@ def _first(items, why):
     return items[0]
 
 
+def _typo_in_first(s, field: str, why: str, **change):
+    """The scenario with the first item of its plans' ``field`` (sweeps, time series)
+    changed as ``change`` says."""
+    _first(getattr(s.report_plan(), field), why)
+
+    def change_plan(plan):
+        items = getattr(plan, field)
+        if not items:
+            return plan
+        return dataclasses.replace(
+            plan, **{field: (dataclasses.replace(items[0], **change), *items[1:])}
+        )
+
+    return _plan_variant(s, change_plan)
+
+
 def typo_in_sweep_param(s):
-    sweep = _first(s.report_plan().sweeps, "sweep")
-    return _plan_variant(
-        s,
-        lambda plan: (
-            dataclasses.replace(
-                plan, sweeps=(dataclasses.replace(sweep, param=TYPO), *plan.sweeps[1:])
-            )
-            if plan.sweeps
-            else plan
-        ),
-    )
+    return _typo_in_first(s, "sweeps", "sweep", param=TYPO)
 
 
 def typo_in_sweep_observable(s):
-    sweep = _first(s.report_plan().sweeps, "sweep")
-    return _plan_variant(
-        s,
-        lambda plan: (
-            dataclasses.replace(
-                plan, sweeps=(dataclasses.replace(sweep, observable=TYPO), *plan.sweeps[1:])
-            )
-            if plan.sweeps
-            else plan
-        ),
-    )
+    return _typo_in_first(s, "sweeps", "sweep", observable=TYPO)
 
 
 def typo_in_time_series_channel(s):
-    series = _first(s.report_plan().time_series, "time series")
-    return _plan_variant(
-        s,
-        lambda plan: (
-            dataclasses.replace(
-                plan,
-                time_series=(dataclasses.replace(series, channel=TYPO), *plan.time_series[1:]),
-            )
-            if plan.time_series
-            else plan
-        ),
-    )
+    return _typo_in_first(s, "time_series", "time series", channel=TYPO)
 
 
 def typo_in_case_param(s):
