@@ -14,6 +14,7 @@ import functools
 import importlib
 import importlib.metadata
 import itertools
+import re
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -57,6 +58,30 @@ def stacked(rows, width: int) -> np.ndarray:
     return flat.reshape(-1, width)
 
 
+_PLAIN_NUMBER = re.compile(
+    r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:inf|infinity|nan)",
+    re.IGNORECASE,
+)
+
+
+def plain_number(raw: Any) -> float:
+    """``raw`` as a float: a number, or text written plainly in ASCII (``2.5``, ``-1e-3``;
+    ``inf`` and ``nan`` too, for the caller's own finiteness message). Python's float()
+    also takes ``1_0`` and full-width or other scripts' digits; a user who typed those
+    most likely meant something else, so they are refused.
+
+    Raises:
+        ValueError: text that is not such a number, or a value that is not a number.
+    """
+    if isinstance(raw, bool):
+        raise ValueError(f"not a number: {raw!r}")
+    if isinstance(raw, str):
+        if not _PLAIN_NUMBER.fullmatch(raw.strip()):
+            raise ValueError(f"not a plain decimal number: {raw!r}")
+        return float(raw)
+    return float(raw)
+
+
 def no_forces() -> None:
     """A Bullet or pymunk model's sample_forces where it has no force to read after a step."""
     return None
@@ -96,7 +121,7 @@ class OptionSpec:
                 raise ValueError(f"{label} must be one of {', '.join(self.choices)}, got {raw!r}")
             return value
         try:
-            number = float(raw)
+            number = plain_number(raw)
         except (TypeError, ValueError):
             raise ValueError(f"{label} must be a number, got {raw!r}") from None
         if not np.isfinite(number):

@@ -26,6 +26,7 @@ from collections.abc import Iterator, Sequence
 from mechval.cluster import ClusterError, DaskExecutor
 from mechval.compare import DEFAULT_FLOOR, DEFAULT_THRESHOLD, Side, compare_sweeps, summary_text
 from mechval.engines import ENGINES, get_engine
+from mechval.engines.base import plain_number
 from mechval.records import format_error, one_line, option_label
 from mechval.runner import OK, RunRecord, RunSpec, make_spec
 from mechval.scenarios import SCENARIOS, get_scenario
@@ -47,9 +48,30 @@ class UsageError(ValueError):
     """Bad command-line input: printed as one line, exit status 2."""
 
 
+class _StoreOnce(argparse._StoreAction):
+    """A single-valued option given twice is refused, not silently the last one."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        seen = namespace.__dict__.setdefault("_given_once", set())
+        if self.dest in seen:
+            raise UsageError(f"{option_string} is given twice; give it once")
+        seen.add(self.dest)
+        super().__call__(parser, namespace, values, option_string)
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)
+        self.register("action", "store", _StoreOnce)
+
     def error(self, message: str):  # one line, not argparse's usage block
         raise UsageError(message)
+
+    def parse_args(self, *args, **kwargs):
+        namespace = super().parse_args(*args, **kwargs)
+        namespace.__dict__.pop("_given_once", None)
+        return namespace
 
 
 class Stopped(KeyboardInterrupt):
@@ -129,7 +151,7 @@ def _executor(args: argparse.Namespace) -> Iterator[DaskExecutor | None]:
 
 def _check_lock_timeout(raw: str) -> float:
     try:
-        seconds = float(raw)
+        seconds = plain_number(raw)
     except (TypeError, ValueError):
         raise UsageError(f"--lock-timeout must be a number of seconds, got {raw!r}") from None
     if not (math.isfinite(seconds) and seconds > 0):
@@ -283,7 +305,7 @@ def plan_runs(args: argparse.Namespace) -> list[RunSpec]:
 
 def _number_or_text(value: str) -> float | str:
     try:
-        return float(value)
+        return plain_number(value)
     except ValueError:
         return value
 
@@ -631,7 +653,7 @@ def _render_stored(args: argparse.Namespace) -> int:
 
 def _check_threshold(raw: str, flag: str) -> float:
     try:
-        value = float(raw)
+        value = plain_number(raw)
     except (TypeError, ValueError):
         raise UsageError(f"{flag} must be a number, got {raw!r}") from None
     if not (math.isfinite(value) and value >= 0):

@@ -24,6 +24,7 @@ import numpy as np
 
 from mechval.engines import ENGINES, EngineNotInstalled, ScenarioUnsupported, SimulationDiverged
 from mechval.engines import get_engine as _get_engine
+from mechval.engines.base import plain_number
 from mechval.scenarios import SCENARIOS, Comparison, Trajectory, get_scenario
 from mechval.scenarios.bands import validated_params
 from mechval.scenarios.base import ScenarioParams
@@ -105,7 +106,7 @@ class RunSpec:
 
 def _check_time(name: str, value: Any) -> float:
     try:
-        number = float(value)
+        number = plain_number(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number, got {value!r}") from None
     if not math.isfinite(number) or number <= 0:

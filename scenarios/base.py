@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from ..engines.base import Engine, ScenarioUnsupported, Simulation
+from ..engines.base import Engine, ScenarioUnsupported, Simulation, plain_number
 
 if TYPE_CHECKING:
     from ..engines.bullet_engine import BulletBuilder
@@ -336,7 +336,7 @@ class ScenarioParams:
             if name not in fields:
                 raise ValueError(f"unknown parameter {name!r} (parameters: {', '.join(fields)})")
             try:
-                number = float(raw)
+                number = plain_number(raw)
             except (TypeError, ValueError):
                 raise ValueError(f"parameter {name} must be a number, got {raw!r}") from None
             if not math.isfinite(number):

@@ -35,6 +35,13 @@ RUN = [
     (["--engine", "ode"], ("engine", "'ode'")),
     (["--engine", "mujoco", "--engine", "mujoco"], ("--engine mujoco", "twice")),
     (["--param", "theta0=abc"], ("theta0", "'abc'")),
+    # float() takes these; a user who typed them meant something else (issue 19).
+    (["--param", "theta0=0_5"], ("theta0", "'0_5'")),
+    (["--param", "theta0=\uff10.5"], ("theta0", "'\uff10.5'")),
+    (["--duration", "1_0"], ("duration", "'1_0'")),
+    (["--lock-timeout", "1", "--lock-timeout", "2"], ("--lock-timeout", "twice")),
+    (["--duration", "1", "--duration", "2"], ("--duration", "twice")),
+    (["--option", "mujoco.iterations=1_00"], ("iterations", "'1_00'")),
     (["--param", "theta0=inf"], ("theta0", "finite", "'inf'")),
     (["--param", "theta0="], ("theta0", "''")),
     (["--param", "=1"], ("--param", "NAME=VALUE")),
