@@ -176,6 +176,14 @@ def _check_db(raw: str) -> str:
     return raw
 
 
+def _existing_db(path: str) -> str:
+    """``path``, which a command that only reads (or upgrades) a results file needs to
+    exist: opening a missing one would create an empty store there."""
+    if not os.path.isfile(path):
+        raise UsageError(f"--db: no results file at {path!r}")
+    return path
+
+
 def _open_store(args: argparse.Namespace) -> ResultsStore:
     """The results file, checked before any run; a problem is a one-line --db error."""
     try:
@@ -631,6 +639,7 @@ def _render_stored(args: argparse.Namespace) -> int:
     if not args.out.strip():
         raise UsageError(f"--out must name a folder, got {args.out!r}")
     started = time.perf_counter()
+    _existing_db(args.db)
     with _open_store(args) as store:
         try:
             suites, unplanned = stored_suites(store, sweep, args.scenario or None, quick=args.quick)
@@ -667,7 +676,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     threshold = _check_threshold(args.threshold, "--threshold")
     floor = _check_threshold(args.floor, "--floor")
     lock_timeout = _check_lock_timeout(args.lock_timeout)
-    dbs = [_check_db(db) for db in args.dbs or [DEFAULT_PATH]]
+    dbs = [_existing_db(_check_db(db)) for db in args.dbs or [DEFAULT_PATH]]
     if len(dbs) > 2:
         raise UsageError(f"--db is given {len(dbs)} times: once (both sweeps) or twice (A, B)")
     sweeps = [_check_sweep(args.a), _check_sweep(args.b)]
@@ -712,6 +721,7 @@ def cmd_migrate(args: argparse.Namespace) -> int:
     """Upgrade a results file of an older mechval to this one's schema."""
     from mechval.store import SCHEMA_VERSION
 
+    _existing_db(args.db)
     try:
         version = migrate(args.db, lock_timeout=args.lock_timeout)
     except StoreError as problem:

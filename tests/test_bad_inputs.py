@@ -485,3 +485,20 @@ def test_refused(mechval_run, call, expected):
 
 def test_the_table_has_at_least_sixty_rows():
     assert len(RUN) + len(REPORT) + len(STORE) + len(API) + len(PLUGIN) >= 60
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["compare", "a", "b", "--db", "{db}"],
+        ["migrate", "--db", "{db}"],
+        ["report", "--sweep", "x", "--db", "{db}", "--out", "{out}"],
+    ],
+    ids=["compare", "migrate", "report --sweep"],
+)
+def test_commands_that_read_refuse_a_missing_results_file_and_create_none(tmp_path, capsys, args):
+    db, out = tmp_path / "missing.sqlite", tmp_path / "pages"
+    filled = [a.format(db=db, out=out) for a in args]
+    assert main(filled) == 2
+    assert f"no results file at '{db}'" in capsys.readouterr().err
+    assert not db.exists()
