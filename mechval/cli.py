@@ -746,11 +746,16 @@ def cmd_teach(args: argparse.Namespace) -> int:
         raise UsageError(f"--out: {problem}") from None
     if args.notebook is not None and not args.notebook.endswith(".ipynb"):
         raise UsageError(f"--notebook must name an .ipynb file, got {args.notebook!r}")
+    if args.notebook is not None:
+        try:
+            teach.check_notebook_path(args.notebook, force=args.force)
+        except ValueError as problem:
+            raise UsageError(f"--notebook: {problem}") from None
     started = time.perf_counter()
     directory = teach.write_lesson(args.out, force=args.force)
     print(f"lesson written to {directory}/index.html and README.md", end="")
     if args.notebook is not None:
-        teach.write_notebook(args.notebook)
+        teach.write_notebook(args.notebook, force=args.force)
         print(f"; notebook to {args.notebook}", end="")
     print(f" ({time.perf_counter() - started:.1f} s)")
     return 0
@@ -924,7 +929,9 @@ def _add_teach_parser(commands: Commands) -> None:
         help="also write the lesson's notebook there (docs/integrator_error.ipynb)",
     )
     lesson.add_argument(
-        "--force", action="store_true", help="write into --out even if mechval did not write it"
+        "--force",
+        action="store_true",
+        help="write into --out and over --notebook even if mechval did not write them",
     )
     lesson.set_defaults(handler=cmd_teach)
 

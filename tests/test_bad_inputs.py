@@ -10,6 +10,7 @@ held by real connections, read-only files really are read-only.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import shutil
@@ -502,3 +503,13 @@ def test_commands_that_read_refuse_a_missing_results_file_and_create_none(tmp_pa
     assert main(filled) == 2
     assert f"no results file at '{db}'" in capsys.readouterr().err
     assert not db.exists()
+
+
+def test_teach_does_not_write_over_a_users_notebook(tmp_path, capsys):
+    mine = tmp_path / "mine.ipynb"
+    mine.write_text('{"cells": [], "metadata": {}, "nbformat": 4, "nbformat_minor": 4}\n')
+    args = ["teach", "--out", str(tmp_path / "lesson"), "--notebook", str(mine)]
+    assert main(args) == 2
+    assert "not written by mechval" in capsys.readouterr().err
+    assert json.loads(mine.read_text())["cells"] == []  # untouched, and nothing was computed
+    assert not (tmp_path / "lesson").exists()

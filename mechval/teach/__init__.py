@@ -76,6 +76,7 @@ from mechval.teach.growth import (
 )
 from mechval.teach.jupyter import (
     CODE_CHECK,
+    check_notebook_path,
     notebook,
     notebook_text,
     show,

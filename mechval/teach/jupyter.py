@@ -101,6 +101,7 @@ def notebook() -> dict:
         "metadata": {
             "kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"},
             "language_info": {"name": "python"},
+            MARK: {"written_by": "mechval teach --notebook"},
         },
         "nbformat": 4,
         "nbformat_minor": 4,
@@ -112,8 +113,32 @@ def notebook_text() -> str:
     return json.dumps(notebook(), indent=1, ensure_ascii=False) + "\n"
 
 
-def write_notebook(path: str | Path) -> Path:
-    """Write :func:`notebook_text` to ``path`` (its folder made if missing)."""
+MARK = "mechval"
+"""The notebook's metadata key that says mechval wrote it: only such a file is written over
+(as ``report`` writes only into folders it marked), unless the caller forces it."""
+
+
+def check_notebook_path(path: str | Path, *, force: bool = False) -> None:
+    """Raise ValueError unless ``path`` may be written: missing, or a notebook mechval wrote,
+    or ``force``. A user's own notebook there is never written over by default."""
+    path = Path(path)
+    if force or not path.exists():
+        return
+    try:
+        metadata = json.loads(path.read_text(encoding="utf-8")).get("metadata", {})
+    except (OSError, ValueError, AttributeError):
+        metadata = {}
+    if not isinstance(metadata, dict) or MARK not in metadata:
+        raise ValueError(
+            f"{path} exists and was not written by mechval: give another path, or --force "
+            "to write over it"
+        )
+
+
+def write_notebook(path: str | Path, *, force: bool = False) -> Path:
+    """Write :func:`notebook_text` to ``path`` (its folder made if missing), refusing to
+    write over a notebook mechval did not write unless ``force``."""
+    check_notebook_path(path, force=force)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(notebook_text(), encoding="utf-8")
