@@ -163,10 +163,8 @@ def _check_sweep(name: str | None) -> str | None:
     """A sweep name the store and one-line messages can hold, or None for a new one."""
     if name is None:
         return None
-    if not name.strip() or any(ord(c) < 32 for c in name) or len(name) > 200:
-        raise UsageError(
-            f"--sweep must be a name of 1 to 200 characters, no control characters, got {name!r}"
-        )
+    if not name.strip() or not name.isprintable() or len(name) > 200:
+        raise UsageError(f"--sweep must be a name of 1 to 200 printable characters, got {name!r}")
     return name
 
 

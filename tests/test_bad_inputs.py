@@ -112,6 +112,9 @@ REPORT = [
     (["--name", "../escape"], ("report name", "'../escape'")),
     (["--name", "/etc"], ("report name", "'/etc'")),
     (["--name", "tab\there"], ("report name", "'tab\\there'")),
+    (["--name", "x" * 151], ("report name", "at most 150")),  # its sweep would be refused
+    (["--name", "zero\u200bwidth"], ("report name", "unprintable")),
+    (["--sweep", "bell\x7f"], ("--sweep", "printable")),
     (["--out", ""], ("--out", "''")),
     (["--out", "a-file.txt"], ("--out", "report folder", "a-file.txt", "not a folder")),
     (["--out", "a-file.txt/sub"], ("--out", "report output folder", "a-file.txt", "not a folder")),

@@ -204,12 +204,18 @@ def check_report_name(name: str) -> None:
         or "/" in name
         or os.sep in name
         or (os.altsep is not None and os.altsep in name)
-        or any(ord(c) < 32 for c in name)
+        or not name.isprintable()
+        or len(name) > REPORT_NAME_MAX
     ):
         raise ValueError(
             "report name must be one folder name (not empty, '.' or '..', no path separator "
-            f"or control character), got {name!r}"
+            f"or unprintable character, at most {REPORT_NAME_MAX} characters), got {name!r}"
         )
+
+
+REPORT_NAME_MAX = 150
+"""Characters a report's name may have: its sweep, ``report-NAME-<time stamp>-claims``,
+then stays within the 200 characters a sweep name may have (``--sweep``)."""
 
 
 def check_report_dir(directory: str | Path, *, force: bool = False) -> None:
