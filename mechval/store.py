@@ -616,6 +616,15 @@ def _check_contents(path: Path, connection: sqlite3.Connection, lock_timeout: fl
                 "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'"
             )
         }
+        # Views, triggers and indexes are another program's too: a database that holds
+        # only a view is not empty.
+        others = {
+            f"{row[1]} {row[0]}"
+            for row in connection.execute(
+                "SELECT name, type FROM sqlite_master WHERE type != 'table' "
+                "AND name NOT LIKE 'sqlite_%'"
+            )
+        }
     except sqlite3.Error as failure:
         raise _store_error(path, failure, lock_timeout) from None
     if problems != ["ok"]:
@@ -623,7 +632,7 @@ def _check_contents(path: Path, connection: sqlite3.Connection, lock_timeout: fl
             f"results file {path} is corrupted (SQLite's quick_check: {problems[0]}"
             + (f", and {len(problems) - 1} more problems)" if len(problems) > 1 else ")")
         )
-    if not tables and application_id == 0 and version == 0:  # new: give it the schema
+    if not tables and not others and application_id == 0 and version == 0:  # new: the schema
         _write(path, connection, lock_timeout, SCHEMA + _STAMP)
         return SCHEMA_VERSION
     if application_id == APPLICATION_ID:
@@ -633,10 +642,10 @@ def _check_contents(path: Path, connection: sqlite3.Connection, lock_timeout: fl
                 f"mechval's {SCHEMA_VERSION}: upgrade mechval to use it"
             )
     elif not (application_id == 0 and version == 0 and _is_schema_1(connection, tables)):
-        listed = ", ".join(sorted(tables)) or "none"
+        listed = ", ".join([*sorted(tables), *sorted(others)]) or "none"
         raise StoreError(
             f"results file {path} is a database of another program (application_id "
-            f"{application_id:#x}, user_version {version}, tables: {listed}): mechval will not "
+            f"{application_id:#x}, user_version {version}, holding: {listed}): mechval will not "
             "add its tables to it; choose another results file"
         )
     else:

@@ -286,6 +286,11 @@ def make_other_program(d: Path):
     ), None
 
 
+def make_only_a_view(d: Path):
+    # No table, yet not empty: another program's view (it would once get mechval's tables).
+    return _sqlite(d / "r.sqlite", "CREATE VIEW answer AS SELECT 42 AS value;"), None
+
+
 def make_other_application_id(d: Path):
     return _sqlite(d / "r.sqlite", "PRAGMA application_id = 1234;"), None
 
@@ -339,7 +344,8 @@ STORE = [
     (make_header_only, ("is truncated", "60 bytes")),
     (make_truncated, ("is truncated", "its header says")),
     (make_corrupted, ("is corrupted",)),
-    (make_other_program, ("another program", "tables: users", "will not add its tables")),
+    (make_other_program, ("another program", "holding: users", "will not add its tables")),
+    (make_only_a_view, ("another program", "holding: view answer", "will not add its tables")),
     (make_other_application_id, ("another program", "application_id 0x4d2")),
     (make_other_user_version, ("another program", "user_version 7")),
     (make_schema_1, ("schema version 1", "mechval migrate --db")),
