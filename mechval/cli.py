@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import json
 import math
 import os
@@ -1071,6 +1072,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         signum = getattr(interrupt, "signum", signal.SIGINT)
         print(f"mechval: stopped by {signal.Signals(signum).name}", file=sys.stderr)
         return 128 + signum
+    except OSError as failure:
+        if failure.errno not in _OUTPUT_ERRORS:
+            raise
+        where = failure.filename or "stdout"
+        if where == "stdout":
+            _silence_stdout()
+        why = "the reader closed it" if isinstance(failure, BrokenPipeError) else failure.strerror
+        print(f"mechval: error: could not write to {where}: {why}", file=sys.stderr)
+        return 1
+
+
+_OUTPUT_ERRORS = {errno.EPIPE, errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO, errno.EFBIG}
+"""Errors of a write whose output is lost (a closed pipe, a full disk or quota, a read-only
+file system): the user hears of it in one line and a non-zero exit, not a traceback."""
+
+
+def _silence_stdout() -> None:
+    """Point stdout at the null device, so that Python's flush at exit does not fail again
+    with a traceback."""
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

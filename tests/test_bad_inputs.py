@@ -16,6 +16,7 @@ import os
 import shutil
 import sqlite3
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -522,3 +523,28 @@ def test_teach_does_not_write_over_a_users_notebook(tmp_path, capsys):
     assert "not written by mechval" in capsys.readouterr().err
     assert json.loads(mine.read_text())["cells"] == []  # untouched, and nothing was computed
     assert not (tmp_path / "lesson").exists()
+
+
+MECHVAL = str(Path(sys.executable).with_name("mechval"))
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
+def test_a_full_stdout_is_one_line_and_exit_1():
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([MECHVAL, "list"], stdout=full, stderr=subprocess.PIPE, text=True)
+    assert done.returncode == 1
+    assert done.stderr.strip().endswith("could not write to stdout: No space left on device")
+    assert "Traceback" not in done.stderr
+
+
+def test_a_reader_that_closes_stdout_early_is_one_line_and_exit_1():
+    # `mechval list --format json | head -c 10`: the JSON is larger than a pipe's buffer.
+    process = subprocess.Popen(
+        [MECHVAL, "list", "--format", "json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    process.stdout.read(10)
+    process.stdout.close()
+    stderr = process.stderr.read().decode()
+    assert process.wait() == 1
+    assert "could not write to stdout: the reader closed it" in stderr
+    assert "Traceback" not in stderr
