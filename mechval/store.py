@@ -28,6 +28,7 @@ with one line naming the file and the problem. The schema without a version
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import json
 import math
@@ -641,6 +642,8 @@ def _check_contents(path: Path, connection: sqlite3.Connection, lock_timeout: fl
                 f"results file {path} has mechval's schema version {version}, newer than this "
                 f"mechval's {SCHEMA_VERSION}: upgrade mechval to use it"
             )
+        if version == SCHEMA_VERSION:
+            _check_tables(path, connection)
     elif not (application_id == 0 and version == 0 and _is_schema_1(connection, tables)):
         listed = ", ".join([*sorted(tables), *sorted(others)]) or "none"
         raise StoreError(
@@ -657,6 +660,39 @@ def _check_contents(path: Path, connection: sqlite3.Connection, lock_timeout: fl
 
 
 _STAMP = f"PRAGMA application_id = {APPLICATION_ID}; PRAGMA user_version = {SCHEMA_VERSION};"
+
+
+@functools.cache
+def _schema_columns() -> dict[str, tuple[str, ...]]:
+    """Every table of :data:`SCHEMA` and its columns, read from a database made with it."""
+    fresh = sqlite3.connect(":memory:")
+    try:
+        fresh.executescript(SCHEMA)
+        names = [r[0] for r in fresh.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+        return {
+            name: tuple(row[1] for row in fresh.execute(f"PRAGMA table_info({name})"))
+            for name in names
+        }
+    finally:
+        fresh.close()
+
+
+def _check_tables(path: Path, connection: sqlite3.Connection) -> None:
+    """Raise StoreError unless every table of the schema is there with its columns: a store
+    that lost one would pass the other checks and fail at the first run's write, after the
+    run was computed."""
+    problems = []
+    for table, columns in _schema_columns().items():
+        found = tuple(row[1] for row in connection.execute(f"PRAGMA table_info({table})"))
+        if not found:
+            problems.append(f"no table {table}")
+        elif found != columns:
+            problems.append(f"table {table} has columns {', '.join(found)}")
+    if problems:
+        raise StoreError(
+            f"results file {path} has mechval's schema version {SCHEMA_VERSION} but "
+            f"{'; '.join(problems)}: it is damaged; choose another results file"
+        )
 
 
 def _is_schema_1(connection: sqlite3.Connection, tables: set[str]) -> bool:

@@ -309,6 +309,12 @@ def make_newer_schema(d: Path):
     return _sqlite(path, f"PRAGMA user_version = {SCHEMA_VERSION + 1};"), None
 
 
+def make_missing_table(d: Path):
+    # mechval's store that lost a table: refused at opening, before any run is computed.
+    path = _store_with_runs(d / "r.sqlite", 1)
+    return _sqlite(path, "DROP TABLE diagnostics;"), None
+
+
 def make_read_only(d: Path):
     path = _store_with_runs(d / "r.sqlite", 1)
     return path, _immutable(path)
@@ -351,6 +357,7 @@ STORE = [
     (make_other_user_version, ("another program", "user_version 7")),
     (make_schema_1, ("schema version 1", "mechval migrate --db")),
     (make_newer_schema, (f"schema version {SCHEMA_VERSION + 1}", "upgrade mechval")),
+    (make_missing_table, ("schema version", "no table diagnostics", "damaged")),
     (make_read_only, ("read-only",)),
     (make_read_only_folder, ("cannot be opened for writing", "folder")),
     (make_locked_by_reader, ("is locked by another process", "waited 0.2 s")),
