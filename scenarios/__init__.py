@@ -29,6 +29,7 @@ BUILT_IN = {
     "spherical": "mechval.scenarios.spherical:Spherical",
     "oscillator": "mechval.scenarios.oscillator:Oscillator",
     "rolling": "mechval.scenarios.rolling:Rolling",
+    "top": "mechval.scenarios.top:Top",
 }
 """The built-in scenarios in report order: name -> ``"module:Class"``."""
 
