@@ -81,6 +81,9 @@ class Table:
     """Column titles."""
     rows: tuple[tuple[str | Link | Cell, ...], ...]
     """Cells, one tuple per row, as many as :attr:`headers`."""
+    compact: bool = False
+    """Drawn in a smaller type with narrower cells (HTML): a table with a column per
+    scenario, which must fit the page however many scenarios there are."""
 
 
 @dataclass(frozen=True)

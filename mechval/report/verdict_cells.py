@@ -455,6 +455,7 @@ def settings_table(datas: Sequence[ReportData]) -> Table:
         "Option set × scenario: what each setting shows on the scenario's table cases",
         ("engine", "option set", *(data.scenario.name for data in datas), "pass or known limit"),
         tuple(rows),
+        compact=True,
     )
 
 
