@@ -19,7 +19,7 @@ from ..engines import ENGINES
 from .base import ChannelSpec, ObservableSpec, Scenario, ScenarioParams
 
 if TYPE_CHECKING:
-    from .plan import Case, ReportPlan
+    from .plan import ReportPlan
 
 
 def _unknown(kind: str, name: str, known: Iterable[str]) -> str:
@@ -203,7 +203,7 @@ def _check_plan(problems: _Problems, plan: ReportPlan, label: str) -> None:
     if plan.figure_case is not None:
         cases.append(plan.figure_case)
     for case in cases:
-        _check_case(problems, f"{label} case {case.label!r}", case)
+        problems.params_mapping(f"{label} case {case.label!r}", case.params)
     for sweep in plan.sweeps:
         where = f"{label} sweep {sweep.title!r}"
         problems.name_in(where, "observable", sweep.observable, problems.observables)
@@ -219,13 +219,9 @@ def _check_plan(problems: _Problems, plan: ReportPlan, label: str) -> None:
         where = f"{label} time series {series.title!r}"
         problems.name_in(where, "channel", series.channel, problems.channels)
         for case in series.cases:
-            _check_case(problems, f"{where} case {case.label!r}", case)
+            problems.params_mapping(f"{where} case {case.label!r}", case.params)
     if list(plan.dts) != sorted(plan.dts, reverse=True) or any(dt <= 0 for dt in plan.dts):
         problems.add(f"{label} dts", f"must be positive, largest first, got {plan.dts!r}")
-
-
-def _check_case(problems: _Problems, where: str, case: Case) -> None:
-    problems.params_mapping(where, case.params)
 
 
 def _check_companion(

@@ -1,8 +1,6 @@
 """The rolling body: measurement on exact samples, then each engine against the exact
 motion at the report's cases (1.2 s at dt = 1 ms, the issue's α = 0.3, μ = 0.6, κ = 0.4),
 judged by the scenario's bands where it has one and by the physics asserted here.
-
-Until the lead registers it in BUILT_IN, the module registers the scenario itself.
 """
 
 import math
@@ -11,13 +9,9 @@ import numpy as np
 import pytest
 
 from mechval.runner import OK, execute, make_spec
-from mechval.scenarios import SCENARIOS
+from mechval.scenarios import SCENARIOS, rolling
 from mechval.scenarios.base import Trajectory
 from mechval.verdicts import verdict
-
-SCENARIOS.setdefault("rolling", "mechval.scenarios.rolling:Rolling")
-
-from mechval.scenarios import rolling  # noqa: E402  (after the registration above)
 
 ROLLING = SCENARIOS["rolling"]
 DT, DURATION = 1e-3, rolling.DURATION

@@ -1,8 +1,6 @@
 """The torque-free body: measurement on exact samples, then each engine against the exact
 motion at the report's cases (60 s at dt = 1 ms), judged by the scenario's bands where it
 has one and by the physics asserted here.
-
-Until the lead registers it in BUILT_IN, the module registers the scenario itself.
 """
 
 import numpy as np
@@ -10,13 +8,9 @@ import pytest
 
 from mechval.analytic import top as exact
 from mechval.runner import OK, execute, make_spec
-from mechval.scenarios import SCENARIOS
+from mechval.scenarios import SCENARIOS, top
 from mechval.scenarios.base import Trajectory
 from mechval.verdicts import verdict
-
-SCENARIOS.setdefault("top", "mechval.scenarios.top:Top")
-
-from mechval.scenarios import top  # noqa: E402  (after the registration above)
 
 TOP = SCENARIOS["top"]
 DT, DURATION = 1e-3, top.DURATION
